@@ -22,6 +22,7 @@ from dropsim.gnc.mpc import MpcController, MpcSettings, RollYawModel
 from dropsim.gnc.navigation import NavigationSettings, Navigator
 from dropsim.gnc.phases import PHASES, Guidance, GuidanceParams
 from dropsim.truth import dynamics
+from dropsim.truth.actuator import Servo, ServoSettings
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorBiases, SensorErrors, measure
 from dropsim.truth.wind import GustProfile, ProfileWind, RampWind, with_gusts
@@ -104,6 +105,9 @@ class DropConfig:
     gusts : GustProfile or None
         Turbulence realisation added to ``wind`` (``None``: the mean wind only).
     sim : SimSettings
+    actuator : ServoSettings or None
+        The brake servo between the flight software's command and the canopy (truth side;
+        ``None``: the command is applied at once).
     """
 
     parafoil: ParafoilParams = field(default_factory=ParafoilParams)
@@ -128,6 +132,7 @@ class DropConfig:
     prior_sink_rate_mps: float | None = None
     gusts: GustProfile | None = None
     sim: SimSettings = field(default_factory=SimSettings)
+    actuator: ServoSettings | None = None
 
     def __post_init__(self) -> None:
         if self.release_altitude_m <= 0.0 or not math.isfinite(self.release_altitude_m):
@@ -327,6 +332,7 @@ def simulate_drop(
         start=cfg.start,
     )
     fsw = FlightSoftware(navigator, guidance, controller)
+    servo = None if cfg.actuator is None else Servo(cfg.actuator)
     n_sub = round(st.control_period_s / st.dt_s)
     buf = np.empty((n_sub + 1, dynamics.N_STATES))
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
@@ -350,7 +356,8 @@ def simulate_drop(
         n_events_seen = len(guidance.events)
         if record:
             _record(rec, t, state, fsw, brake, guidance.phase, wind_table)
-        states, n_done = plant.propagate(state, brake, n_sub, st.dt_s, wind_table, out=buf)
+        applied = brake if servo is None else servo.deliver(brake, n_sub, st.dt_s)
+        states, n_done = plant.propagate(state, applied, n_sub, st.dt_s, wind_table, out=buf)
         new = states[n_done]
         if not np.all(np.isfinite(new)) or (
             abs(new[dynamics.IX_PHI]) > _MAX_ATTITUDE_RAD

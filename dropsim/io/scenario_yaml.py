@@ -32,6 +32,7 @@ A scenario, in brief (see ``scenarios/*.yaml`` for complete, commented files)::
       wind: {speed_mps: {distribution: normal, mean: 4.75, std: 2.0}}
     campaign: {drops: 100, seed: 20110301}
     simulation: {dt_s: 0.05, control_period_s: 0.5, max_time_s: 1200.0}
+    actuator: {time_constant_s: 0.2, rate_limit_per_s: null}  # optional brake servo
 """
 
 from __future__ import annotations
@@ -64,6 +65,7 @@ from dropsim.scenario import (
     distribution_by_name,
 )
 from dropsim.sim import DropConfig, SimSettings
+from dropsim.truth.actuator import ServoSettings
 from dropsim.truth.parafoil import PARAFOIL_VARIANTS, ParafoilParams
 from dropsim.truth.sensors import SensorErrors
 from dropsim.truth.wind import (
@@ -106,6 +108,7 @@ _TOP_KEYS = (
     "dispersions",
     "campaign",
     "simulation",
+    "actuator",
 )
 _REQUIRED_TOP_KEYS = ("target", "release", "wind")
 _SENSOR_PRESETS = ("table1", "none")
@@ -771,6 +774,9 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
     dispersions = _dispersions_section(r, top.get("dispersions"), "dispersions")
     campaign = _campaign_section(r, top.get("campaign"), "campaign")
     sim = _dataclass_section(r, SimSettings, top.get("simulation"), "simulation")
+    actuator = None
+    if top.get("actuator") is not None:  # truth-side brake servo; absent: instant
+        actuator = _dataclass_section(r, ServoSettings, top["actuator"], "actuator")
 
     nominal = r.build(
         "",
@@ -793,6 +799,7 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
             prior_airspeed_h_mps=prior.airspeed_h_mps,
             prior_sink_rate_mps=prior.sink_rate_mps,
             sim=sim,
+            actuator=actuator,
         ),
         {
             "release_altitude_m": "release.altitude_m",
@@ -967,6 +974,8 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
     out["dispersions"] = disp
     out["campaign"] = _Flow(drops=scenario.campaign.n_drops, seed=scenario.campaign.root_seed)
     out["simulation"] = _dataclass_to_yaml(nom.sim)
+    if nom.actuator is not None:
+        out["actuator"] = _Flow(_dataclass_to_yaml(nom.actuator))
     return out
 
 

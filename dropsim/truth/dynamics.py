@@ -49,7 +49,13 @@ _P_IAM = _P_RBM + 3
 _P_IROT = _P_IAM + 9
 _P_MINV = _P_IROT + 9
 _P_EXACT = _P_MINV + 36
-_P_SIZE = _P_EXACT + 1
+# The optional model terms (ParafoilParams): flags and values, zero when off.
+_P_X = _P_EXACT + 1
+_X_AERO, _X_AX, _X_AZ = 0, 1, 2  # aerodynamic reference point on, its x and z [m]
+_X_CANOPY, _X_CG, _X_SG = 3, 4, 5  # canopy-axis aerodynamics on, cos and sin of incidence
+_X_PAY, _X_PS, _X_PCD0, _X_PCDA2, _X_PX, _X_PZ = 6, 7, 8, 9, 10, 11  # payload drag
+_X_MUNK, _X_CLPHI, _X_CLDS, _X_CDDS, _X_CMDS = 12, 13, 14, 15, 16
+_P_SIZE = _P_X + 17
 
 
 @dataclass(frozen=True)
@@ -98,16 +104,27 @@ def pack_params(params: ParafoilParams) -> FloatArray:
     """Flatten the parameters and the inverted mass matrix for the compiled kernels."""
     p = params
     out = np.empty(_P_SIZE)
+    clda, cnda, clds, cdds, cmds = p.brake_derivatives()
     out[:_P_SCALARS] = [
         p.mass_kg, p.canopy_area_m2, p.span_m, p.chord_m, p.air_density_kgpm3, p.gravity_mps2,
         p.CD0, p.CDa2, p.CYb, p.CL0, p.CLa, p.Cm0, p.Cma, p.Cmq,
-        p.Clb, p.Clp, p.Clr, p.Clda, p.Cnb, p.Cnp, p.Cnr, p.Cnda,
+        p.Clb, p.Clp, p.Clr, clda, p.Cnb, p.Cnp, p.Cnr, cnda,
     ]  # fmt: skip
     out[_P_RBM:_P_IAM] = p.r_bm_m()
     out[_P_IAM:_P_IROT] = p.apparent_mass_kg().ravel()
     out[_P_IROT:_P_MINV] = (p.inertia_kgm2() + p.apparent_inertia_kgm2()).ravel()
     out[_P_MINV:_P_EXACT] = np.linalg.inv(p.mass_matrix()).ravel()
     out[_P_EXACT] = 1.0 if p.exact_wind_apparent_mass else 0.0
+    x = out[_P_X:]
+    x[_X_AERO] = 1.0 if (p.aero_x_m != 0.0 or p.aero_z_m != 0.0) else 0.0
+    x[_X_AX], x[_X_AZ] = p.aero_x_m, p.aero_z_m
+    x[_X_CANOPY] = 1.0 if p.aero_axes == "canopy" else 0.0
+    x[_X_CG], x[_X_SG] = math.cos(p.incidence_rad), math.sin(p.incidence_rad)
+    x[_X_PAY] = 1.0 if p.payload_drag_area_m2 > 0.0 else 0.0
+    x[_X_PS], x[_X_PCD0], x[_X_PCDA2] = p.payload_drag_area_m2, p.payload_CD0, p.payload_CDa2
+    x[_X_PX], x[_X_PZ] = p.payload_x_m, p.payload_z_m
+    x[_X_MUNK] = 1.0 if p.munk_moment else 0.0
+    x[_X_CLPHI], x[_X_CLDS], x[_X_CDDS], x[_X_CMDS] = p.Clphi, clds, cdds, cmds
     return out
 
 
@@ -125,7 +142,11 @@ def aero_angles(v_air_body_mps: FloatArray) -> tuple[float, float, float]:
 
 
 def rhs_reference(
-    state: FloatArray, delta_a: float, wind_ned_mps: FloatArray, params: ParafoilParams
+    state: FloatArray,
+    delta_a: float,
+    wind_ned_mps: FloatArray,
+    params: ParafoilParams,
+    delta_s: float = 0.0,
 ) -> FloatArray:
     """Time derivative of the state, written in the matrix form of MODEL.md section 3.
 
@@ -134,10 +155,13 @@ def rhs_reference(
     state : ndarray, shape (12,)
         Plant state (module docstring layout).
     delta_a : float
-        Normalised asymmetric brake delta_a / d [-], clipped to [-1, 1].
+        Normalised asymmetric brake delta_a / d [-], right minus left, clipped to [-1, 1].
     wind_ned_mps : ndarray, shape (3,)
         Air velocity at the mass centre, NED [m/s].
     params : ParafoilParams
+    delta_s : float
+        Normalised symmetric brake delta_s / d [-], clipped to [0, 1] (acts only through
+        ``CLds``, ``CDds``, ``Cmds``).
 
     Returns
     -------
@@ -148,6 +172,8 @@ def rhs_reference(
     vel = state[6:9]
     omega = state[9:12]
     da = min(1.0, max(-1.0, delta_a))
+    ds = min(1.0, max(0.0, delta_s))
+    clda, cnda, clds, cdds, cmds = p.brake_derivatives()
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
     t_ib = np.array(
@@ -159,17 +185,24 @@ def rhs_reference(
     )
     wind_body = t_ib @ np.asarray(wind_ned_mps, dtype=float)
     v_air = vel - wind_body  # MODEL 3.2
-    va, alpha, beta = aero_angles(v_air)
+    # the air velocity and rates the canopy's coefficients are defined for
+    r_aero = p.r_aero_m()
+    v_aero = v_air + np.cross(omega, r_aero)
+    t_cb = p.canopy_to_body_dcm() if p.aero_axes == "canopy" else np.eye(3)
+    v_aero = t_cb @ v_aero
+    w_aero = t_cb @ omega
+    va, alpha, beta = aero_angles(v_aero)
     qbar = 0.5 * p.air_density_kgpm3 * va**2
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
-    cl = p.CL0 + p.CLa * alpha  # MODEL 3.3
-    cd = p.CD0 + p.CDa2 * alpha**2
+    cl = p.CL0 + p.CLa * alpha + clds * ds  # MODEL 3.3
+    cd = p.CD0 + p.CDa2 * alpha**2 + cdds * ds
     cy = -p.CYb * beta
     x_w = np.array([ca * cb, sb, sa * cb])
     y_w = np.array([-ca * sb, cb, -sa * sb])
     z_w = np.array([-sa, 0.0, ca])
     f_aero = qbar * p.canopy_area_m2 * (-cd * x_w + cy * y_w - cl * z_w)
     vd = max(va, MIN_AIRSPEED_MPS)
+    pa, qa, ra = w_aero
     m_aero = (
         qbar
         * p.canopy_area_m2
@@ -178,19 +211,32 @@ def rhs_reference(
                 p.span_m
                 * (
                     p.Clb * beta
-                    + p.span_m / (2 * vd) * (p.Clp * omega[0] + p.Clr * omega[2])
-                    + p.Clda * da
+                    + p.span_m / (2 * vd) * (p.Clp * pa + p.Clr * ra)
+                    + clda * da
+                    + p.Clphi * phi
                 ),
-                p.chord_m * (p.Cm0 + p.Cma * alpha + p.chord_m / (2 * vd) * p.Cmq * omega[1]),
+                p.chord_m * (p.Cm0 + p.Cma * alpha + p.chord_m / (2 * vd) * p.Cmq * qa + cmds * ds),
                 p.span_m
-                * (
-                    p.Cnb * beta
-                    + p.span_m / (2 * vd) * (p.Cnp * omega[0] + p.Cnr * omega[2])
-                    + p.Cnda * da
-                ),
+                * (p.Cnb * beta + p.span_m / (2 * vd) * (p.Cnp * pa + p.Cnr * ra) + cnda * da),
             ]
         )
     )
+    f_aero = t_cb.T @ f_aero
+    m_aero = t_cb.T @ m_aero + np.cross(r_aero, f_aero)
+    if p.payload_drag_area_m2 > 0.0:
+        r_pay = p.r_payload_m()
+        v_pay = v_air + np.cross(omega, r_pay)
+        alpha_pay = math.atan2(v_pay[2], v_pay[0])
+        cd_pay = p.payload_CD0 + p.payload_CDa2 * alpha_pay**2
+        f_pay = (
+            -0.5
+            * p.air_density_kgpm3
+            * p.payload_drag_area_m2
+            * cd_pay
+            * (np.linalg.norm(v_pay) * v_pay)
+        )
+        f_aero = f_aero + f_pay
+        m_aero = m_aero + np.cross(r_pay, f_pay)
     f_weight = p.mass_kg * p.gravity_mps2 * np.array([-st, sf * ct, cf * ct])  # MODEL 3.5
     i_am = p.apparent_mass_kg()
     r_bm = p.r_bm_m()
@@ -204,6 +250,8 @@ def rhs_reference(
             - skew(r_bm) @ s_w @ i_am @ v_m,
         ]
     )
+    if p.munk_moment:  # the apparent mass's Munk moment about its own centre
+        rhs[3:] -= np.cross(v_m, i_am @ v_m)
     if p.exact_wind_apparent_mass:  # MODEL.md C4b
         f_extra = -i_am @ np.cross(omega, wind_body)
         rhs = rhs + np.concatenate([f_extra, np.cross(r_bm, f_extra)])
@@ -227,15 +275,20 @@ def rhs_reference(
 
 @numba.njit(cache=True, fastmath=False)
 def _rhs_kernel(
-    x: FloatArray, da: float, wn: float, we: float, P: FloatArray, out: FloatArray
+    x: FloatArray, da: float, ds: float, wn: float, we: float, P: FloatArray, out: FloatArray
 ) -> None:
     m, S, b, c, rho, g = P[0], P[1], P[2], P[3], P[4], P[5]
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
+    X = _P_X
     if da > 1.0:
         da = 1.0
     elif da < -1.0:
         da = -1.0
+    if ds > 1.0:
+        ds = 1.0
+    elif ds < 0.0:
+        ds = 0.0
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
     t00, t01, t02 = ct * cp, ct * sp, -st
@@ -248,9 +301,23 @@ def _rhs_kernel(
     ua = u - wbx
     va_ = v - wby
     wa = w - wbz
-    Va = math.sqrt(ua * ua + va_ * va_ + wa * wa)
-    alpha = math.atan2(wa, ua)
-    sbeta = va_ / Va if Va > 1e-12 else 0.0
+    # air velocity and rates the coefficients are defined for: at the aerodynamic reference
+    # point, in body or canopy axes (ParafoilParams aero_x_m, aero_z_m, aero_axes)
+    xa, ya, za = ua, va_, wa
+    pa, ra = p, r
+    ax, az = P[X + _X_AX], P[X + _X_AZ]
+    if P[X + _X_AERO] != 0.0:
+        xa = ua + q * az
+        ya = va_ + (r * ax - p * az)
+        za = wa - q * ax
+    canopy = P[X + _X_CANOPY] != 0.0
+    cg, sg = P[X + _X_CG], P[X + _X_SG]
+    if canopy:
+        xa, za = cg * xa - sg * za, sg * xa + cg * za
+        pa, ra = cg * p - sg * r, sg * p + cg * r
+    Va = math.sqrt(xa * xa + ya * ya + za * za)
+    alpha = math.atan2(za, xa)
+    sbeta = ya / Va if Va > 1e-12 else 0.0
     if sbeta > 1.0:
         sbeta = 1.0
     elif sbeta < -1.0:
@@ -259,16 +326,43 @@ def _rhs_kernel(
     qS = 0.5 * rho * Va * Va * S
     ca, sa, cb = math.cos(alpha), math.sin(alpha), math.cos(beta)
     sb = sbeta
-    CL = P[9] + P[10] * alpha
-    CD = P[6] + P[7] * alpha * alpha
+    CL = P[9] + P[10] * alpha + P[X + _X_CLDS] * ds
+    CD = P[6] + P[7] * alpha * alpha + P[X + _X_CDDS] * ds
     CY = -P[8] * beta
     fx = qS * (-CD * ca * cb - CY * ca * sb + CL * sa)
     fy = qS * (-CD * sb + CY * cb)
     fz = qS * (-CD * sa * cb - CY * sa * sb - CL * ca)
     vd = Va if Va > MIN_AIRSPEED_MPS else MIN_AIRSPEED_MPS
-    mx = qS * b * (P[14] * beta + b / (2.0 * vd) * (P[15] * p + P[16] * r) + P[17] * da)
-    my = qS * c * (P[11] + P[12] * alpha + c / (2.0 * vd) * P[13] * q)
-    mz = qS * b * (P[18] * beta + b / (2.0 * vd) * (P[19] * p + P[20] * r) + P[21] * da)
+    mx = qS * b * (
+        P[14] * beta + b / (2.0 * vd) * (P[15] * pa + P[16] * ra) + P[17] * da
+        + P[X + _X_CLPHI] * phi
+    )  # fmt: skip
+    my = qS * c * (P[11] + P[12] * alpha + c / (2.0 * vd) * P[13] * q + P[X + _X_CMDS] * ds)
+    mz = qS * b * (P[18] * beta + b / (2.0 * vd) * (P[19] * pa + P[20] * ra) + P[21] * da)
+    if canopy:  # back to body axes
+        fx, fz = cg * fx + sg * fz, -sg * fx + cg * fz
+        mx, mz = cg * mx + sg * mz, -sg * mx + cg * mz
+    if P[X + _X_AERO] != 0.0:  # moment of the aerodynamic force about the mass centre
+        mx += -az * fy
+        my += az * fx - ax * fz
+        mz += ax * fy
+    if P[X + _X_PAY] != 0.0:  # payload drag against the payload's own air velocity
+        px_, pz_ = P[X + _X_PX], P[X + _X_PZ]
+        bx = ua + q * pz_
+        by = va_ + (r * px_ - p * pz_)
+        bz = wa - q * px_
+        ab = math.atan2(bz, bx)
+        kd = (
+            -0.5 * rho * P[X + _X_PS] * (P[X + _X_PCD0] + P[X + _X_PCDA2] * ab * ab)
+            * math.sqrt(bx * bx + by * by + bz * bz)
+        )  # fmt: skip
+        dx, dy, dz = kd * bx, kd * by, kd * bz
+        fx += dx
+        fy += dy
+        fz += dz
+        mx += -pz_ * dy
+        my += pz_ * dx - px_ * dz
+        mz += px_ * dy
     mg = m * g
     fx += -mg * st
     fy += mg * sf * ct
@@ -298,6 +392,10 @@ def _rhs_kernel(
     e3 = mx - (q * lz - r * ly) - (ry * ohz - rz * ohy)
     e4 = my - (r * lx - p * lz) - (rz * ohx - rx * ohz)
     e5 = mz - (p * ly - q * lx) - (rx * ohy - ry * ohx)
+    if P[X + _X_MUNK] != 0.0:  # Munk moment -v_M x (I_AM v_M)
+        e3 -= vmy * hz - vmz * hy
+        e4 -= vmz * hx - vmx * hz
+        e5 -= vmx * hy - vmy * hx
     if P[_P_EXACT] != 0.0:  # MODEL.md C4b: -I_AM (omega x W_body) and its moment
         cx = q * wbz - r * wby
         cy_ = r * wbx - p * wbz
@@ -333,7 +431,8 @@ def _rhs_kernel(
 @numba.njit(cache=True)
 def _propagate_kernel(
     x0: FloatArray,
-    da: float,
+    da_steps: FloatArray,
+    ds: float,
     n_steps: int,
     dt: float,
     alt: FloatArray,
@@ -351,20 +450,21 @@ def _propagate_kernel(
     x = x0.copy()
     out[0, :] = x
     for step in range(n_steps):
+        da = da_steps[step]
         h = -x[2]
-        _rhs_kernel(x, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k1)
+        _rhs_kernel(x, da, ds, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k1)
         for i in range(n):
             xs[i] = x[i] + 0.5 * dt * k1[i]
         h = -xs[2]
-        _rhs_kernel(xs, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k2)
+        _rhs_kernel(xs, da, ds, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k2)
         for i in range(n):
             xs[i] = x[i] + 0.5 * dt * k2[i]
         h = -xs[2]
-        _rhs_kernel(xs, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k3)
+        _rhs_kernel(xs, da, ds, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k3)
         for i in range(n):
             xs[i] = x[i] + dt * k3[i]
         h = -xs[2]
-        _rhs_kernel(xs, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k4)
+        _rhs_kernel(xs, da, ds, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k4)
         for i in range(n):
             x[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         out[step + 1, :] = x
@@ -407,32 +507,37 @@ class Plant:
         self.params = params
         self._packed = pack_params(params)
 
-    def rhs(self, state: FloatArray, delta_a: float, wind_ned_mps: FloatArray) -> FloatArray:
+    def rhs(
+        self, state: FloatArray, delta_a: float, wind_ned_mps: FloatArray, delta_s: float = 0.0
+    ) -> FloatArray:
         """State derivative from the compiled kernel (same as :func:`rhs_reference`)."""
         out = np.empty(N_STATES)
         x = np.ascontiguousarray(state, dtype=np.float64)
-        _rhs_kernel(x, float(delta_a), float(wind_ned_mps[0]), float(wind_ned_mps[1]),
-                    self._packed, out)  # fmt: skip
+        _rhs_kernel(x, float(delta_a), float(delta_s), float(wind_ned_mps[0]),
+                    float(wind_ned_mps[1]), self._packed, out)  # fmt: skip
         return out
 
     def propagate(
         self,
         state: FloatArray,
-        delta_a: float,
+        delta_a: float | FloatArray,
         n_steps: int,
         dt_s: float,
         wind: WindTable,
         out: FloatArray | None = None,
+        *,
+        delta_s: float = 0.0,
     ) -> tuple[FloatArray, int]:
-        """Advance with fixed-step RK4 under a constant brake command.
+        """Advance with fixed-step RK4 under a brake held over each step.
 
         Stops early, after the step on which the mass centre reaches the ground (down >= 0).
 
         Parameters
         ----------
         state : ndarray, shape (12,)
-        delta_a : float
-            Normalised brake delta_a / d, held over the interval (clipped to [-1, 1]).
+        delta_a : float or ndarray, shape (n_steps,)
+            Normalised asymmetric brake delta_a / d (clipped to [-1, 1]): one value held over
+            the interval, or the value of each step (a servo's output).
         n_steps : int
             Number of RK4 steps.
         dt_s : float
@@ -441,6 +546,8 @@ class Plant:
             Wind as a function of altitude, evaluated at each RK4 stage.
         out : ndarray, shape (>= n_steps + 1, 12), optional
             Buffer to write into (avoids an allocation per call).
+        delta_s : float
+            Normalised symmetric brake delta_s / d, held over the interval ([0, 1]).
 
         Returns
         -------
@@ -451,43 +558,158 @@ class Plant:
         """
         if out is None:
             out = np.empty((n_steps + 1, N_STATES))
+        if np.ndim(delta_a) == 0:
+            da_steps = np.full(int(n_steps), float(delta_a))
+        else:
+            da_steps = np.ascontiguousarray(delta_a, dtype=np.float64)
+            if da_steps.shape != (int(n_steps),):
+                raise ValueError(
+                    f"delta_a: expected one value per step ({n_steps}), got {da_steps.shape}"
+                )
         n_done = _propagate_kernel(
-            np.ascontiguousarray(state, dtype=np.float64), float(delta_a), int(n_steps),
-            float(dt_s), wind.altitude_m, wind.north_mps, wind.east_mps, self._packed, out,
+            np.ascontiguousarray(state, dtype=np.float64), da_steps, float(delta_s),
+            int(n_steps), float(dt_s), wind.altitude_m, wind.north_mps, wind.east_mps,
+            self._packed, out,
         )  # fmt: skip
         return out, int(n_done)
 
 
-def trim(params: ParafoilParams) -> Trim:
+#: Airspeeds a trim glide must fall within to be taken as a plausible parafoil [m/s].
+TRIM_AIRSPEED_RANGE_MPS = (3.0, 150.0)
+#: Bank or pitch beyond which a steady-turn run counts as diverged [rad] (as in a drop).
+TURN_ATTITUDE_LIMIT_RAD = math.radians(80.0)
+
+
+class TrimError(RuntimeError):
+    """A parafoil without a usable steady glide or turn; ``str()`` is one line naming why."""
+
+
+def trim_guess(params: ParafoilParams, delta_s: float = 0.0) -> FloatArray:
+    """Starting point [u, w, theta] of the trim search, from the wing loading.
+
+    The angle of attack where the canopy's pitch moment vanishes, alpha = -Cm0 / Cma, the
+    force coefficient there and the weight give the airspeed, V = sqrt(2 m g / (rho S C_R));
+    the glide angle is atan(CD / CL). Rounded to 0.1 m/s and 0.01 rad, so that the guess
+    (and with it the converged trim, to the last bit) does not move with round-off in the
+    parameters; for the paper's system it is the historical 6.6 / 3.5 m/s.
+    """
+    p = params
+    _, _, clds, cdds, cmds = p.brake_derivatives()
+    ds = min(1.0, max(0.0, delta_s))
+    alpha = min(1.2, max(-0.2, -(p.Cm0 + cmds * ds) / p.Cma))
+    return _guess_at(p, alpha, ds, clds, cdds)
+
+
+def _guess_at(p: ParafoilParams, alpha: float, ds: float, clds: float, cdds: float) -> FloatArray:
+    cl = p.CL0 + p.CLa * alpha + clds * ds
+    cd = p.CD0 + p.CDa2 * alpha**2 + cdds * ds
+    cd += p.payload_drag_area_m2 * (p.payload_CD0 + p.payload_CDa2 * alpha**2) / p.canopy_area_m2
+    c_r = max(math.hypot(cl, cd), 0.05)
+    v = math.sqrt(2.0 * p.mass_kg * p.gravity_mps2 / (p.air_density_kgpm3 * p.canopy_area_m2 * c_r))
+    gamma = math.atan2(cd, cl) if cl > 0.0 else math.pi / 4
+    return np.array(
+        [round(v * math.cos(alpha), 1), round(v * math.sin(alpha), 1), round(alpha - gamma, 2)]
+    )
+
+
+def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
     """Solve the steady straight glide in still air (delta_a = 0).
 
     Unknowns u, w, theta with phi = v = p = q = r = 0; equations u_dot = w_dot = q_dot = 0.
+    The search starts from :func:`trim_guess` and, should that fail, from the same wing
+    loading at angles of attack from -6 to 63 deg.
+
+    Parameters
+    ----------
+    params : ParafoilParams
+    delta_s : float
+        Normalised symmetric brake [-] held in the glide.
+
+    Raises
+    ------
+    TrimError
+        No converged glide, an airspeed outside :data:`TRIM_AIRSPEED_RANGE_MPS`, a climbing
+        glide, or a pitch trim that is unstable (a longitudinal eigenvalue with a positive
+        real part).
     """
     zero_wind = np.zeros(3)
 
     def residual(z: FloatArray) -> FloatArray:
         x = np.zeros(N_STATES)
         x[IX_U], x[IX_W], x[IX_THETA] = z
-        d = rhs_reference(x, 0.0, zero_wind, params)
+        d = rhs_reference(x, 0.0, zero_wind, params, delta_s)
         return np.array([d[IX_U], d[IX_W], d[IX_Q]])
 
-    sol = scipy.optimize.root(residual, np.array([6.6, 3.5, 0.0]), tol=1e-13)
-    if not sol.success:
-        raise RuntimeError(f"trim did not converge: {sol.message}")
+    _, _, clds, cdds, _ = params.brake_derivatives()
+    ds = min(1.0, max(0.0, delta_s))
+    starts = [trim_guess(params, delta_s)]
+    starts += [_guess_at(params, a, ds, clds, cdds) for a in np.arange(-0.1, 1.15, 0.1)]
+    sol = None
+    for start in starts:
+        with np.errstate(all="ignore"):
+            candidate = scipy.optimize.root(residual, start, tol=1e-13)
+        if (
+            candidate.success
+            and np.all(np.isfinite(candidate.x))
+            and np.max(np.abs(candidate.fun)) < 1e-8
+            and candidate.x[0] > 0.0
+            and abs(candidate.x[2]) < math.pi / 2
+        ):
+            sol = candidate
+            break
+    if sol is None:
+        raise TrimError(
+            f"trim did not converge: no steady glide found from {len(starts)} starting points "
+            "(wing-loading guess and alpha from -6 to 63 deg)"
+        )
     x = np.zeros(N_STATES)
     x[IX_U], x[IX_W], x[IX_THETA] = sol.x
-    d = rhs_reference(x, 0.0, zero_wind, params)
+    d = rhs_reference(x, 0.0, zero_wind, params, delta_s)
     vh = math.hypot(d[IX_N], d[IX_E])
     vv = d[IX_D]
+    va = math.hypot(x[IX_U], x[IX_W])
+    low, high = TRIM_AIRSPEED_RANGE_MPS
+    if not low <= va <= high:
+        raise TrimError(
+            f"trim airspeed {va:.3g} m/s is outside the plausible {low:g}-{high:g} m/s "
+            "(check mass, canopy area and the lift and drag coefficients)"
+        )
+    if not vv > 0.0:
+        raise TrimError(
+            f"the trim glide climbs (sink rate {vv:.3g} m/s): no parafoil can; check CD0, "
+            "CL0 and CLa"
+        )
+    worst = _longitudinal_eigenvalue(x, params, delta_s)
+    if worst > 1e-6:
+        raise TrimError(
+            f"the pitch trim is unstable (longitudinal eigenvalue with real part {worst:.3g} "
+            "1/s > 0): check Cma, Cmq and the aerodynamic reference point"
+        )
     return Trim(
         state=x,
         Vh_mps=vh,
         Vv_mps=vv,
-        airspeed_mps=math.hypot(x[IX_U], x[IX_W]),
+        airspeed_mps=va,
         alpha_rad=math.atan2(x[IX_W], x[IX_U]),
         theta_rad=float(x[IX_THETA]),
         glide_ratio=vh / vv,
     )
+
+
+def _longitudinal_eigenvalue(x_trim: FloatArray, params: ParafoilParams, delta_s: float) -> float:
+    """Largest real part of the eigenvalues of the [u, w, q, theta] Jacobian at trim [1/s]."""
+    idx = (IX_U, IX_W, IX_Q, IX_THETA)
+    zero_wind = np.zeros(3)
+    jac = np.zeros((4, 4))
+    for j, k in enumerate(idx):
+        eps = 1e-6 * max(1.0, abs(x_trim[k]))
+        xp, xm = x_trim.copy(), x_trim.copy()
+        xp[k] += eps
+        xm[k] -= eps
+        fp = rhs_reference(xp, 0.0, zero_wind, params, delta_s)
+        fm = rhs_reference(xm, 0.0, zero_wind, params, delta_s)
+        jac[:, j] = (fp[list(idx)] - fm[list(idx)]) / (2 * eps)
+    return float(np.max(np.linalg.eigvals(jac).real))
 
 
 @dataclass(frozen=True)
@@ -504,22 +726,45 @@ class SteadyTurn:
 
 
 def steady_turn(
-    params: ParafoilParams, delta_a: float, duration_s: float = 60.0, dt_s: float = 0.05
+    params: ParafoilParams,
+    delta_a: float,
+    duration_s: float = 60.0,
+    dt_s: float = 0.05,
+    *,
+    delta_s: float = 0.0,
 ) -> SteadyTurn:
     """Fly ``duration_s`` from trim at a constant brake and measure the settled turn.
 
     The rates are averaged over the last 10 s of the run (the yaw-rate response settles in
     well under a second, MODEL.md 5.3, the lateral oscillation in about 4 s).
+
+    Raises
+    ------
+    TrimError
+        No trim, or the turn diverges (a non-finite state, or bank or pitch beyond
+        :data:`TURN_ATTITUDE_LIMIT_RAD`, the limit a drop is stopped at).
     """
     plant = Plant(params)
-    x0 = trim(params).state.copy()
-    x0[IX_D] = -1.0e5  # keep clear of the ground
+    x0 = trim(params, delta_s).state.copy()
+    x0[IX_D] = -1.0e6  # keep clear of the ground
     n = round(duration_s / dt_s)
-    states, _ = plant.propagate(x0, delta_a, n, dt_s, WindTable.uniform(0.0, 0.0))
+    with np.errstate(all="ignore"):
+        states, _ = plant.propagate(
+            x0, delta_a, n, dt_s, WindTable.uniform(0.0, 0.0), delta_s=delta_s
+        )
+    attitude = np.abs(states[:, IX_PHI : IX_THETA + 1])
+    bad = ~np.isfinite(states).all(axis=1) | (attitude > TURN_ATTITUDE_LIMIT_RAD).any(axis=1)
+    if bad.any():
+        t_bad = float(np.argmax(bad)) * dt_s
+        raise TrimError(
+            f"the steady turn at delta_a/d = {delta_a:g} diverges: bank or pitch beyond "
+            f"{math.degrees(TURN_ATTITUDE_LIMIT_RAD):.0f} deg after {t_bad:.1f} s (check "
+            "Clb, Clp, Cnr and the inertia)"
+        )
     tail = states[-round(10.0 / dt_s) :]
     psi = np.unwrap(tail[:, IX_PSI])
     rate = (psi[-1] - psi[0]) / (dt_s * (len(tail) - 1))
-    d = np.array([plant.rhs(s, delta_a, np.zeros(3)) for s in tail])
+    d = np.array([plant.rhs(s, delta_a, np.zeros(3), delta_s) for s in tail])
     vh = float(np.mean(np.hypot(d[:, IX_N], d[:, IX_E])))
     vv = float(np.mean(d[:, IX_D]))
     x_end = tail[-1]

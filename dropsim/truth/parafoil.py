@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +43,34 @@ class ParafoilParams:
         Include the rotation of the wind seen in body axes in the apparent-mass acceleration,
         the force -I_AM (omega x T_IB W) and its moment (MODEL.md C4b). Off by default, as in
         Slegers-type models; with it the model is exactly Galilean-invariant in a uniform wind.
+
+    The optional model terms below are off by default (the plant is then the paper's, bit for
+    bit); ``docs/reference/vehicle.md`` states each one's convention.
+
+    aero_x_m, aero_z_m : aerodynamic reference point (canopy aerodynamic centre) relative to
+        the mass centre, body axes [m]. The canopy's air velocity is taken there (v_a + omega
+        x r) and the aerodynamic force's moment r x F is added about the mass centre.
+    aero_axes : {"body", "canopy"}
+        Axes of the aerodynamic coefficients. ``"canopy"``: alpha, beta, the rates and the
+        coefficients are in the canopy axes, the body axes rotated about y by
+        ``incidence_rad`` (the rigging angle, positive nose up), as the apparent mass is.
+    payload_drag_area_m2, payload_CD0, payload_CDa2, payload_x_m, payload_z_m : payload drag
+        D = 1/2 rho S_p (CD0 + CDa2 alpha_p^2) |v_p| v_p against the payload's own air
+        velocity v_p = v_a + omega x r_p at (x, 0, z) from the mass centre [m^2, -, -, m, m].
+    munk_moment : bool
+        Add the Munk moment of the apparent mass, -v_M x (I_AM v_M), v_M the air velocity of
+        the apparent-mass centre.
+    Clphi : roll moment per radian of bank angle [-] (a pendulum-type roll stiffness).
+    CLds, CDds, Cmds : lift, drag and pitch moment per unit of symmetric brake [-].
+    brake_unit : {"fraction", "m", "rad"}
+        Unit the brake derivatives (Clda, Cnda, CLds, CDds, Cmds) are given per. The plant's
+        inputs are always fractions of full deflection (delta_a / d in [-1, 1], delta_s / d
+        in [0, 1]); a derivative per metre is multiplied by ``brake_max_m``, one per radian
+        by ``brake_max_rad``.
+    brake_max_rad : full trailing-edge deflection angle [rad] (``brake_unit = "rad"`` only).
+    brake_sign : {"right_minus_left", "left_minus_right"}
+        Definition of the asymmetric brake the Clda and Cnda are given for; the plant's input
+        is always right minus left (positive turns right for Cnda > 0).
 
     References
     ----------
@@ -85,15 +114,36 @@ class ParafoilParams:
     air_density_kgpm3: float = 1.225
     gravity_mps2: float = 9.81
     exact_wind_apparent_mass: bool = False
+    aero_x_m: float = 0.0
+    aero_z_m: float = 0.0
+    aero_axes: Literal["body", "canopy"] = "body"
+    payload_drag_area_m2: float = 0.0
+    payload_CD0: float = 0.0
+    payload_CDa2: float = 0.0
+    payload_x_m: float = 0.0
+    payload_z_m: float = 0.0
+    munk_moment: bool = False
+    Clphi: float = 0.0
+    CLds: float = 0.0
+    CDds: float = 0.0
+    Cmds: float = 0.0
+    brake_unit: Literal["fraction", "m", "rad"] = "fraction"
+    brake_max_rad: float | None = None
+    brake_sign: Literal["right_minus_left", "left_minus_right"] = "right_minus_left"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.exact_wind_apparent_mass, bool):
-            raise ValueError(
-                "exact_wind_apparent_mass: expected true or false, "
-                f"got {self.exact_wind_apparent_mass!r}"
-            )
+        for name in _FLAGS:
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name}: expected true or false, got {getattr(self, name)!r}")
+        for name, options in _CHOICES.items():
+            if getattr(self, name) not in options:
+                raise ValueError(
+                    f"{name}: expected one of {', '.join(options)}, got {getattr(self, name)!r}"
+                )
         for f in fields(self):
-            if f.name == "exact_wind_apparent_mass":
+            if f.name in _FLAGS or f.name in _CHOICES:
+                continue
+            if f.name == "brake_max_rad" and self.brake_max_rad is None:
                 continue
             value = getattr(self, f.name)
             if not isinstance(value, int | float) or isinstance(value, bool):
@@ -115,7 +165,11 @@ class ParafoilParams:
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"{name}: expected > 0, got {getattr(self, name)!r}")
-        for name in ("am_A_kg", "am_B_kg", "am_C_kg", "ai_P_kgm2", "ai_Q_kgm2", "ai_R_kgm2"):
+        nonnegative = (
+            "am_A_kg", "am_B_kg", "am_C_kg", "ai_P_kgm2", "ai_Q_kgm2", "ai_R_kgm2",
+            "payload_drag_area_m2", "payload_CD0", "payload_CDa2",
+        )  # fmt: skip
+        for name in nonnegative:
             if getattr(self, name) < 0.0:
                 raise ValueError(f"{name}: expected >= 0, got {getattr(self, name)!r}")
         if abs(self.incidence_rad) >= math.pi / 2:
@@ -127,6 +181,17 @@ class ParafoilParams:
                 "Ixz_kgm2: inertia tensor [[Ixx,0,Ixz],[0,Iyy,0],[Ixz,0,Izz]] must be positive "
                 f"definite (Ixz^2 < Ixx Izz), got Ixz = {self.Ixz_kgm2!r} kg m^2"
             )
+        if self.CD0 < 0.0:
+            raise ValueError(f"CD0: expected >= 0 (a drag, not a thrust), got {self.CD0!r}")
+        if self.CDa2 < 0.0:
+            raise ValueError(f"CDa2: expected >= 0 (drag grows with alpha), got {self.CDa2!r}")
+        if self.brake_unit == "rad" and not (
+            self.brake_max_rad is not None and self.brake_max_rad > 0.0
+        ):
+            raise ValueError(
+                "brake_max_rad: expected > 0 rad (the full deflection) with brake_unit = rad, "
+                f"got {self.brake_max_rad!r}"
+            )
         if self.CLa <= 0.0:
             raise ValueError(f"CLa: expected a positive lift slope, got {self.CLa!r}")
         if self.Cma >= 0.0:
@@ -136,6 +201,44 @@ class ParafoilParams:
             )
 
     # -- derived matrices -------------------------------------------------------------------
+
+    def brake_scale(self) -> float:
+        """Full deflection in ``brake_unit``: the factor from a derivative per unit to one
+        per fraction of full deflection."""
+        if self.brake_unit == "m":
+            return self.brake_max_m
+        if self.brake_unit == "rad":
+            assert self.brake_max_rad is not None  # checked in __post_init__
+            return self.brake_max_rad
+        return 1.0
+
+    def brake_derivatives(self) -> tuple[float, float, float, float, float]:
+        """Clda, Cnda, CLds, CDds, Cmds per fraction of full deflection, with the asymmetric
+        pair for a right-minus-left input [-]."""
+        k = self.brake_scale()
+        sign = -1.0 if self.brake_sign == "left_minus_right" else 1.0
+        return (
+            self.Clda * k * sign,
+            self.Cnda * k * sign,
+            self.CLds * k,
+            self.CDds * k,
+            self.Cmds * k,
+        )
+
+    def canopy_to_body_dcm(self) -> FloatArray:
+        """T_CB: body-axis vector to canopy axes (rotation about y by ``incidence_rad``)."""
+        g = self.incidence_rad
+        return np.array(
+            [[math.cos(g), 0.0, -math.sin(g)], [0.0, 1.0, 0.0], [math.sin(g), 0.0, math.cos(g)]]
+        )
+
+    def r_aero_m(self) -> FloatArray:
+        """Mass centre to aerodynamic reference point, body axes [m], (3,)."""
+        return np.array([self.aero_x_m, 0.0, self.aero_z_m])
+
+    def r_payload_m(self) -> FloatArray:
+        """Mass centre to payload drag point, body axes [m], (3,)."""
+        return np.array([self.payload_x_m, 0.0, self.payload_z_m])
 
     def inertia_kgm2(self) -> FloatArray:
         """Inertia tensor I_T about the mass centre, body axes [kg m^2], (3, 3)."""
@@ -176,6 +279,14 @@ class ParafoilParams:
         m6[3:, :3] = s_r @ i_am
         m6[3:, 3:] = self.inertia_kgm2() + self.apparent_inertia_kgm2() - s_r @ i_am @ s_r
         return m6
+
+
+_FLAGS = ("exact_wind_apparent_mass", "munk_moment")
+_CHOICES: dict[str, tuple[str, ...]] = {
+    "aero_axes": ("body", "canopy"),
+    "brake_unit": ("fraction", "m", "rad"),
+    "brake_sign": ("right_minus_left", "left_minus_right"),
+}
 
 
 def skew(a: FloatArray) -> FloatArray:
