@@ -24,7 +24,7 @@ def test_trim_prints_tables() -> None:
 
 def test_trim_of_a_users_parafoil(tmp_path: Path) -> None:
     foil = tmp_path / "foil.yaml"
-    foil.write_text("schema_version: 1\nvariant: slegers2011_recalibrated\n")
+    foil.write_text("schema_version: 1\nbase: slegers2011_recalibrated\n")
     result = runner.invoke(app, ["trim", "--parafoil", str(foil)])
     assert result.exit_code == 0, result.output
     assert "6.820 m/s" in result.output  # MODEL.md 5.2 recalibrated variant
@@ -32,7 +32,7 @@ def test_trim_of_a_users_parafoil(tmp_path: Path) -> None:
 
 def test_trim_bad_parafoil_is_one_line(tmp_path: Path) -> None:
     foil = tmp_path / "foil.yaml"
-    foil.write_text("schema_version: 1\nmass_kg: -2.3\n")
+    foil.write_text("schema_version: 1\nbase: slegers2011\nmass_kg: -2.3\n")
     result = runner.invoke(app, ["trim", "--parafoil", str(foil)])
     assert result.exit_code == 2
     lines = [line for line in result.output.splitlines() if line.strip()]

@@ -209,7 +209,7 @@ def test_parafoil_file_relative_to_the_scenario(tmp_path: Path) -> None:
     (tmp_path / "foils").mkdir()
     write(
         tmp_path,
-        {"schema_version": 1, "variant": "slegers2011", "mass_kg": 2.5, "incidence_deg": -10.0},
+        {"schema_version": 1, "base": "slegers2011", "mass_kg": 2.5, "incidence_deg": -10.0},
         "foils/heavy.yaml",
     )
     params = load_parafoil(tmp_path / "foils" / "heavy.yaml")
@@ -219,7 +219,7 @@ def test_parafoil_file_relative_to_the_scenario(tmp_path: Path) -> None:
     assert s.nominal.parafoil == params
     inline = edited({"parafoil": {"file": "foils/heavy.yaml", "span_m": 1.4}})
     assert load_scenario(write(tmp_path, inline)).nominal.parafoil.span_m == 1.4
-    variant = edited({"parafoil": {"variant": "slegers2011_recalibrated"}})
+    variant = edited({"parafoil": {"base": "slegers2011_recalibrated"}})
     assert (
         load_scenario(write(tmp_path, variant)).nominal.parafoil
         == PARAFOIL_VARIANTS["slegers2011_recalibrated"]
@@ -329,10 +329,15 @@ MALFORMED: list[tuple[str, dict[str, Any] | str, str, str]] = [
     ("non-increasing profile", {"wind": PROFILE}, "wind.table[2].altitude_m", "increasing"),
     ("release below ground", {"release.altitude_m": -5.0}, "release.altitude_m", "below ground"),
     ("missing required key", {"release.altitude_m": ...}, "release.altitude_m", "missing"),
-    ("negative mass", {"parafoil": {"mass_kg": -1.0}}, "parafoil.mass_kg", "> 0"),
+    (
+        "negative mass",
+        {"parafoil": {"base": "slegers2011", "mass_kg": -1.0}},
+        "parafoil.mass_kg",
+        "> 0",
+    ),
     (
         "inertia not positive definite",
-        {"parafoil": {"Ixz_kgm2": 0.5}},
+        {"parafoil": {"base": "slegers2011", "Ixz_kgm2": 0.5}},
         "parafoil.Ixz_kgm2",
         "positive definite",
     ),

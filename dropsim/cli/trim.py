@@ -2,12 +2,26 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from dropsim.cli._common import fail
+
+
+def _brakes(text: str) -> tuple[float, ...]:
+    values = []
+    for item in text.split(","):
+        try:
+            value = float(item)
+        except ValueError:
+            fail(f"--brake: expected numbers separated by commas, got {item.strip()!r}")
+        if not (-1.0 <= value <= 1.0) or value == 0.0:
+            fail(f"--brake: expected deflections delta_a/d in [-1, 1], not 0, got {item!r}")
+        values.append(value)
+    return tuple(values)
 
 
 def trim(
@@ -22,6 +36,10 @@ def trim(
     sample_time: Annotated[
         float, typer.Option(help="Sample time of the discrete roll/yaw model (s).")
     ] = 0.5,
+    brake: Annotated[
+        str,
+        typer.Option(help="Asymmetric deflections delta_a/d of the steady turns, e.g. 0.2,0.42,1."),
+    ] = "0.25,0.5,1.0",
 ) -> None:
     """Print the trim glide, steady turns and the discrete roll/yaw model."""
     import math
@@ -31,21 +49,34 @@ def trim(
     from dropsim.truth import dynamics
     from dropsim.truth.parafoil import ParafoilParams, parafoil_by_name
 
+    deflections = _brakes(brake)
     params: ParafoilParams
+    notes: tuple[str, ...] = ()
+    inherited: tuple[str, ...] = ()
+    base: str | None = None
     try:
         if parafoil is not None:
-            from dropsim.io.scenario_yaml import load_parafoil
+            from dropsim.io.scenario_yaml import read_parafoil
 
-            params = load_parafoil(parafoil)
+            vehicle = read_parafoil(parafoil)
+            params, notes = vehicle.params, vehicle.warnings
+            base, inherited = vehicle.base, vehicle.inherited
         else:
             params = parafoil_by_name(variant)
         if not sample_time > 0.0:
             raise ValueError(f"--sample-time: expected > 0 s, got {sample_time!r}")
-    except ValueError as exc:
-        fail(str(exc))
-    t = dynamics.trim(params)
+        t = dynamics.trim(params)
+        turns = tuple(dynamics.steady_turn(params, da) for da in deflections)
+    except (ValueError, dynamics.TrimError) as exc:
+        where = f"{parafoil}: " if parafoil is not None and str(parafoil) not in str(exc) else ""
+        fail(f"{where}{exc}")
     source = str(parafoil) if parafoil is not None else variant
+    for w in (*notes, *dynamics.vehicle_warnings(params, t, turns)):
+        print(f"dropsim: warning: {source}: {w}", file=sys.stderr)
     print(f"Parafoil: {source} (m = {params.mass_kg:g} kg, S = {params.canopy_area_m2:g} m^2)")
+    if base is not None:
+        listed = ", ".join(inherited) if inherited else "none"
+        print(f"  base {base}; inherited keys: {listed}")
     print(f"Trim glide (delta_a = 0, still air, rho = {params.air_density_kgpm3:.3f} kg/m^3)")
     print(f"  Vh            {t.Vh_mps:8.3f} m/s")
     print(f"  Vv            {t.Vv_mps:8.3f} m/s")
@@ -56,10 +87,9 @@ def trim(
     print()
     print("Steady turns (60 s from trim, averaged over the last 10 s)")
     print("  delta_a/d  rate[deg/s]  radius[m]  Vh[m/s]  sink[m/s]  bank[deg]  beta[deg]")
-    for da in (0.25, 0.5, 1.0):
-        s = dynamics.steady_turn(params, da)
+    for s in turns:
         print(
-            f"  {da:9.2f}  {math.degrees(s.turn_rate_radps):11.2f}  {s.radius_m:9.1f}  "
+            f"  {s.delta_a:9.2f}  {math.degrees(s.turn_rate_radps):11.2f}  {s.radius_m:9.1f}  "
             f"{s.Vh_mps:7.2f}  {s.sink_rate_mps:9.2f}  {math.degrees(s.bank_rad):9.2f}  "
             f"{math.degrees(s.sideslip_rad):9.2f}"
         )

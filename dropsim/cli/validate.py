@@ -20,11 +20,24 @@ def validate(
 
     A malformed file ends with a one-line error naming the file and the key, exit code 2.
     """
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario, resolved_summary
+    import sys
+
+    from dropsim.io.scenario_yaml import (
+        ScenarioError,
+        load_scenario,
+        parafoil_provenance,
+        resolved_summary,
+    )
 
     try:
         scenario = load_scenario(path)
+        vehicle = parafoil_provenance(path)
     except ScenarioError as exc:
         fail(str(exc))
+    for w in vehicle.warnings:
+        print(f"dropsim: warning: {path}: {w}", file=sys.stderr)
     print(resolved_summary(scenario))
+    if vehicle.base is not None:
+        listed = ", ".join(vehicle.inherited) if vehicle.inherited else "none"
+        print(f"parafoil: base {vehicle.base}; inherited keys: {listed}")
     print(f"{path}: valid (schema version 1)")

@@ -16,7 +16,7 @@ A scenario, in brief (see ``scenarios/*.yaml`` for complete, commented files)::
 
     schema_version: 1                      # required
     name: example                          # optional, default: the file's stem
-    parafoil: slegers2011                  # a variant, a file, or {variant|file: .., <fields>}
+    parafoil: slegers2011                  # a variant, a file, or {base|file: .., <fields>}
     target: {north_m: 0.0, east_m: 0.0}
     release: {north_m: -760.0, east_m: 0.0, altitude_m: 700.0, heading_deg: 0.0}
     start: release                         # or tip
@@ -66,7 +66,14 @@ from dropsim.scenario import (
 )
 from dropsim.sim import DropConfig, SimSettings
 from dropsim.truth.actuator import ServoSettings
-from dropsim.truth.parafoil import PARAFOIL_VARIANTS, ParafoilParams
+from dropsim.truth.parafoil import (
+    PARAFOIL_VARIANTS,
+    POSITION_FIELDS,
+    REQUIRED_FIELDS,
+    MassPart,
+    ParafoilParams,
+    combine_parts,
+)
 from dropsim.truth.sensors import SensorErrors
 from dropsim.truth.wind import (
     DRYDEN_INTENSITIES_W20_MPS,
@@ -78,7 +85,10 @@ from dropsim.truth.wind import (
 __all__ = [
     "SCHEMA_VERSION",
     "ScenarioError",
+    "VehicleFile",
     "load_parafoil",
+    "parafoil_provenance",
+    "read_parafoil",
     "load_scenario",
     "parse_scenario",
     "resolved_summary",
@@ -403,6 +413,33 @@ def _dataclass_section(
 # -- parafoil -------------------------------------------------------------------------------------
 
 
+@dataclasses.dataclass(frozen=True)
+class VehicleFile:
+    """A parafoil as read from a file or a scenario's ``parafoil`` section.
+
+    Attributes
+    ----------
+    params : ParafoilParams
+    base : str or None
+        The named variant or file it builds on (``None``: complete on its own).
+    inherited : tuple of str
+        The required keys it takes from its base (YAML names).
+    warnings : tuple of str
+        One line each, ``<key>: <why it is probably wrong>``.
+    """
+
+    params: ParafoilParams
+    base: str | None = None
+    inherited: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
+_PARTS = ("payload", "canopy")
+_INERTIA_KEYS = ("Ixx_kgm2", "Iyy_kgm2", "Izz_kgm2", "Ixz_kgm2")
+#: The share a base's mass may move by before keeping its inertia earns a warning.
+MASS_OVERRIDE_WARNING = 0.10
+
+
 def _parafoil_variant(r: _Reader, name: Any, key: str) -> ParafoilParams:
     if isinstance(name, str) and name in PARAFOIL_VARIANTS:
         return PARAFOIL_VARIANTS[name]
@@ -410,39 +447,126 @@ def _parafoil_variant(r: _Reader, name: Any, key: str) -> ParafoilParams:
     raise r.error(key, f"unknown parafoil variant {name!r} (expected one of: {valid})")
 
 
+def _part(r: _Reader, node: Any, key: str) -> MassPart:
+    m = r.mapping(node, key)
+    allowed = ("mass_kg", "x_m", "z_m", "box_m", *_INERTIA_KEYS)
+    r.check_keys(m, key, allowed, ("mass_kg", "z_m"))
+    values = {k: r.number(v, _join(key, k)) for k, v in m.items() if k != "box_m"}
+    fields = {k: _join(key, k) for k in allowed}
+    if "box_m" in m:
+        if any(k in m for k in _INERTIA_KEYS):
+            raise r.error(_join(key, "box_m"), "give either box_m or the inertia keys, not both")
+        edges = m["box_m"]
+        if not isinstance(edges, list) or len(edges) != 3:
+            raise r.error(_join(key, "box_m"), f"expected [x, y, z] in m, got {_describe(edges)}")
+        size = tuple(r.number(e, _join(key, "box_m")) for e in edges)
+        return r.build(key, lambda: MassPart.box(size_m=size, **values), fields)
+    return r.build(key, lambda: MassPart(**values), fields)
+
+
+def _parts(r: _Reader, node: Any, key: str) -> tuple[float, float, float, Any]:
+    m = r.mapping(node, key)
+    r.check_keys(m, key, _PARTS, _PARTS)
+    return combine_parts(tuple(_part(r, m[k], _join(key, k)) for k in _PARTS))
+
+
 def _parafoil_mapping(
     r: _Reader, node: Mapping[str, Any], key: str, *, allow_file: bool
-) -> ParafoilParams:
-    extra = ["variant", "file"] if allow_file else ["name", "description", "variant"]
+) -> VehicleFile:
+    extra = ["base", "parts", "file"] if allow_file else ["name", "description", "base", "parts"]
     if not allow_file:
         extra.insert(0, "schema_version")
-    values = _dataclass_values(r, ParafoilParams, node, key, extra=extra, require_all=False)
-    if "variant" in node and "file" in node:
-        raise r.error(_join(key, "file"), "give either variant or file, not both")
-    base = PARAFOIL_VARIANTS["slegers2011"]
     if "variant" in node:
-        base = _parafoil_variant(r, node["variant"], _join(key, "variant"))
-    elif "file" in node:
-        rel = r.string(node["file"], _join(key, "file"))
-        base = load_parafoil(r.base_dir / rel)
+        raise r.error(
+            _join(key, "variant"), "renamed: name the parameter set to start from with base:"
+        )
+    values = _dataclass_values(r, ParafoilParams, node, key, extra=extra, require_all=False)
+    if "base" in node and "file" in node:
+        raise r.error(_join(key, "file"), "give either base or file, not both")
+    base: ParafoilParams | None = None
+    base_name: str | None = None
+    for k in ("base", "file"):
+        if k in node:
+            name = r.string(node[k], _join(key, k))
+            if k == "base" and name in PARAFOIL_VARIANTS:
+                base = PARAFOIL_VARIANTS[name]
+            elif name.endswith((".yaml", ".yml")):
+                base = load_parafoil(r.base_dir / name)
+            else:
+                base = _parafoil_variant(r, name, _join(key, k))
+            base_name = name
     for k in ("name", "description"):
         if k in node:
             r.string(node[k], _join(key, k))
-    return r.build(
+    given = {_yaml_name(f)[0] for f in values}
+    if "parts" in node:
+        clash = [k for k in ("mass_kg", *_INERTIA_KEYS) if k in node]
+        if clash:
+            raise r.error(
+                _join(key, clash[0]),
+                "give the mass and inertia either as parts or as mass_kg and I.._kgm2, not both",
+            )
+        unplaced = [k for k in ("xBM_m", "zBM_m") if k not in node]
+        if unplaced:
+            raise r.error(
+                _join(key, unplaced[0]),
+                "missing: with parts every position is from the parts' reference point, so "
+                "the apparent-mass centre must be given too",
+            )
+        mass, x_cg, z_cg, inertia = _parts(r, node["parts"], _join(key, "parts"))
+        values.update(
+            mass_kg=mass,
+            Ixx_kgm2=float(inertia[0, 0]),
+            Iyy_kgm2=float(inertia[1, 1]),
+            Izz_kgm2=float(inertia[2, 2]),
+            Ixz_kgm2=float(inertia[0, 2]),
+        )
+        for f in POSITION_FIELDS:  # from the reference point to the mass centre
+            if f in values:
+                values[f] -= x_cg if f.startswith("x") or "_x_" in f else z_cg
+        given |= {"mass_kg", *_INERTIA_KEYS}
+    required = [_yaml_name(f)[0] for f in REQUIRED_FIELDS]
+    missing = [k for k in required if k not in given]
+    if base is None and missing:
+        raise r.error(
+            key,
+            f"missing required keys: {', '.join(missing)} (give them, or name a parameter set "
+            "to start from, e.g. base: slegers2011)",
+        )
+    start = base if base is not None else ParafoilParams()
+    params = r.build(
         key,
-        lambda: dataclasses.replace(base, **values),
+        lambda: dataclasses.replace(start, **values),
         _field_keys(ParafoilParams, key),
+    )
+    warnings = []
+    if (
+        base is not None
+        and "mass_kg" in node
+        and not any(k in node for k in _INERTIA_KEYS)
+        and abs(params.mass_kg / base.mass_kg - 1.0) > MASS_OVERRIDE_WARNING
+    ):
+        change = params.mass_kg / base.mass_kg - 1.0
+        warnings.append(
+            f"{_join(key, 'mass_kg')}: {change:+.0%} from the base's {base.mass_kg:g} kg with "
+            "the base's inertia kept (give Ixx_kgm2 .. Ixz_kgm2, or the mass as parts)"
+        )
+    return VehicleFile(
+        params=params,
+        base=base_name,
+        inherited=tuple(missing) if base is not None else (),
+        warnings=tuple(warnings),
     )
 
 
-def _parafoil_section(r: _Reader, node: Any, key: str) -> ParafoilParams:
+def _parafoil_section(r: _Reader, node: Any, key: str) -> VehicleFile:
     if node is None:
-        return PARAFOIL_VARIANTS["slegers2011"]
+        return VehicleFile(PARAFOIL_VARIANTS["slegers2011"], base="slegers2011")
     if isinstance(node, str):
         if node in PARAFOIL_VARIANTS:
-            return PARAFOIL_VARIANTS[node]
+            return VehicleFile(PARAFOIL_VARIANTS[node], base=node)
         if node.endswith((".yaml", ".yml")):
-            return load_parafoil(r.base_dir / node)
+            return read_parafoil(r.base_dir / node)
         valid = ", ".join(sorted(PARAFOIL_VARIANTS))
         raise r.error(
             key,
@@ -452,13 +576,41 @@ def _parafoil_section(r: _Reader, node: Any, key: str) -> ParafoilParams:
     return _parafoil_mapping(r, r.mapping(node, key), key, allow_file=True)
 
 
-def load_parafoil(path: str | Path) -> ParafoilParams:
-    """Read a parafoil file.
+def read_parafoil(path: str | Path) -> VehicleFile:
+    """Read a vehicle (parafoil) file, with what it inherits and its warnings.
 
-    The file holds ``schema_version: 1``, optionally ``name``, ``description`` and
-    ``variant`` (the named parameter set to start from, default ``slegers2011``), and any
-    :class:`~dropsim.truth.parafoil.ParafoilParams` field, with ``incidence_deg`` for
-    ``incidence_rad``.
+    The file holds ``schema_version: 1``, optionally ``name`` and ``description``, and
+    either every required key (:data:`~dropsim.truth.parafoil.REQUIRED_FIELDS`, YAML names)
+    or ``base:`` (a named parameter set or another vehicle file) whose values it takes for
+    the keys it leaves out. ``parts: {payload: .., canopy: ..}`` may replace ``mass_kg`` and
+    the inertia. Every key is listed in ``docs/reference/vehicle.md``.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file and key; also when the vehicle has no plausible, stable trim glide.
+    """
+    p = Path(path)
+    data, _ = _read_yaml(p)
+    r = _Reader(str(p), p.parent)
+    top = r.mapping(data, "")
+    _check_schema_version(r, top)
+    vehicle = _parafoil_mapping(r, top, "", allow_file=False)
+    _check_glides(r, vehicle.params, "")
+    return vehicle
+
+
+def _check_glides(r: _Reader, params: ParafoilParams, key: str) -> None:
+    from dropsim.truth.dynamics import TrimError, trim
+
+    try:
+        trim(params)
+    except TrimError as exc:
+        raise r.error(key or "trim", str(exc)) from None
+
+
+def load_parafoil(path: str | Path) -> ParafoilParams:
+    """Read a parafoil file (see :func:`read_parafoil`).
 
     Parameters
     ----------
@@ -473,12 +625,16 @@ def load_parafoil(path: str | Path) -> ParafoilParams:
     ScenarioError
         Naming the file and key.
     """
+    return read_parafoil(path).params
+
+
+def parafoil_provenance(path: str | Path) -> VehicleFile:
+    """The vehicle of a scenario file with its base, inherited keys and warnings."""
     p = Path(path)
     data, _ = _read_yaml(p)
     r = _Reader(str(p), p.parent)
     top = r.mapping(data, "")
-    _check_schema_version(r, top)
-    return _parafoil_mapping(r, top, "", allow_file=False)
+    return _parafoil_section(r, top.get("parafoil"), "parafoil")
 
 
 # -- scenario sections ----------------------------------------------------------------------------
@@ -751,7 +907,7 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
     if "description" in top:
         r.string(top["description"], "description")
 
-    parafoil = _parafoil_section(r, top.get("parafoil"), "parafoil")
+    parafoil = _parafoil_section(r, top.get("parafoil"), "parafoil").params
     target = _point(r, top["target"], "target", ("north_m", "east_m"), ())
     release = _point(
         r, top["release"], "release", ("north_m", "east_m", "altitude_m"), ("heading_deg",)
@@ -827,8 +983,8 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
                 "altitude_step_m": "wind.gusts.altitude_step_m",
             },
         )
-    except RuntimeError as exc:  # the parafoil has no trim glide
-        raise r.error("parafoil", f"no steady glide ({exc})") from None
+    except RuntimeError as exc:  # the parafoil has no trim glide (TrimError)
+        raise r.error("parafoil", str(exc)) from None
 
 
 def load_scenario(path: str | Path) -> Scenario:

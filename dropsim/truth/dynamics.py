@@ -822,3 +822,48 @@ def linearize_roll_yaw(
     aug[:4, :] = jac * sample_time_s
     phi = scipy.linalg.expm(aug)
     return phi[:4, :4], phi[:4, 4]
+
+
+def lateral_eigenvalue(params: ParafoilParams) -> float:
+    """Largest real part of the eigenvalues of the [v, p, r, phi] Jacobian at trim [1/s]
+    (psi, a pure integrator, left out): >= 0 means no roll/sideslip stiffness."""
+    x_trim = trim(params).state
+    idx = (IX_V, IX_P, IX_R, IX_PHI)
+    zero_wind = np.zeros(3)
+    jac = np.zeros((4, 4))
+    for j, k in enumerate(idx):
+        eps = 1e-6
+        xp, xm = x_trim.copy(), x_trim.copy()
+        xp[k] += eps
+        xm[k] -= eps
+        fp = rhs_reference(xp, 0.0, zero_wind, params)
+        fm = rhs_reference(xm, 0.0, zero_wind, params)
+        jac[:, j] = (fp[list(idx)] - fm[list(idx)]) / (2 * eps)
+    return float(np.max(np.linalg.eigvals(jac).real))
+
+
+def vehicle_warnings(
+    params: ParafoilParams, glide: Trim, turns: tuple[SteadyTurn, ...] = ()
+) -> list[str]:
+    """Plausibility warnings for a vehicle, one line each (legal but probably wrong).
+
+    Neutral or unstable roll/sideslip (:func:`lateral_eigenvalue` > -0.01 1/s), a glide
+    ratio outside 1-6, a steady turn pulling more than 1 g of centripetal acceleration.
+    """
+    out = []
+    lam = lateral_eigenvalue(params)
+    if lam > -0.01:
+        out.append(
+            f"roll stability: neutral or unstable (lateral eigenvalue {lam:.3g} 1/s; "
+            "check Clb, Clphi, the aerodynamic reference point and zBM_m)"
+        )
+    if not 1.0 <= glide.glide_ratio <= 6.0:
+        out.append(f"glide ratio {glide.glide_ratio:.2f} is outside the 1-6 of parafoils")
+    for t in turns:
+        accel = abs(t.turn_rate_radps) * t.Vh_mps
+        if accel > params.gravity_mps2:
+            out.append(
+                f"the steady turn at delta_a/d = {t.delta_a:g} pulls "
+                f"{accel / params.gravity_mps2:.2f} g (above 1 g)"
+            )
+    return out

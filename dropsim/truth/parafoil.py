@@ -310,3 +310,108 @@ def parafoil_by_name(name: str) -> ParafoilParams:
     except KeyError:
         valid = ", ".join(sorted(PARAFOIL_VARIANTS))
         raise ValueError(f"unknown parafoil {name!r}: expected one of {valid}") from None
+
+
+@dataclass(frozen=True, kw_only=True)
+class MassPart:
+    """One rigid part of the system (payload or canopy) for :func:`combine_parts`.
+
+    Attributes
+    ----------
+    mass_kg : float
+        Its mass [kg].
+    x_m, z_m : float
+        Its mass centre from the file's reference point, body axes (x forward, z down) [m].
+    Ixx_kgm2, Iyy_kgm2, Izz_kgm2, Ixz_kgm2 : float
+        Its own inertia about its own mass centre, body axes [kg m^2]; ``Ixz_kgm2`` is the
+        tensor's (1, 3) entry as for :class:`ParafoilParams`. Zero: a point mass.
+    """
+
+    mass_kg: float
+    x_m: float = 0.0
+    z_m: float = 0.0
+    Ixx_kgm2: float = 0.0
+    Iyy_kgm2: float = 0.0
+    Izz_kgm2: float = 0.0
+    Ixz_kgm2: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not isinstance(value, int | float) or isinstance(value, bool):
+                raise ValueError(f"{f.name}: expected a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"{f.name}: expected a finite number, got {value!r}")
+        if self.mass_kg <= 0.0:
+            raise ValueError(f"mass_kg: expected > 0 kg, got {self.mass_kg!r}")
+        for name in ("Ixx_kgm2", "Iyy_kgm2", "Izz_kgm2"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"{name}: expected >= 0 kg m^2, got {getattr(self, name)!r}")
+
+    @classmethod
+    def box(cls, *, mass_kg: float, x_m: float, z_m: float, size_m: tuple[float, ...]) -> MassPart:
+        """A solid cuboid of edges (x, y, z) [m]: I_xx = m (y^2 + z^2) / 12 and so on."""
+        if len(size_m) != 3 or not all(math.isfinite(s) and s >= 0.0 for s in size_m):
+            raise ValueError(f"box_m: expected three edges >= 0 m (x, y, z), got {size_m!r}")
+        lx, ly, lz = size_m
+        k = mass_kg / 12.0
+        return cls(
+            mass_kg=mass_kg,
+            x_m=x_m,
+            z_m=z_m,
+            Ixx_kgm2=k * (ly**2 + lz**2),
+            Iyy_kgm2=k * (lx**2 + lz**2),
+            Izz_kgm2=k * (lx**2 + ly**2),
+        )
+
+
+def combine_parts(parts: tuple[MassPart, ...]) -> tuple[float, float, float, FloatArray]:
+    """Total mass, mass-centre position and inertia about it of rigid parts.
+
+    Returns
+    -------
+    mass_kg : float
+    x_cg_m, z_cg_m : float
+        The mass centre from the parts' reference point, body axes [m].
+    inertia_kgm2 : ndarray, shape (3, 3)
+        The tensor about the mass centre: each part's own plus m (|d|^2 E - d d^T).
+    """
+    mass = sum(p.mass_kg for p in parts)
+    x_cg = sum(p.mass_kg * p.x_m for p in parts) / mass
+    z_cg = sum(p.mass_kg * p.z_m for p in parts) / mass
+    inertia = np.zeros((3, 3))
+    for p in parts:
+        own = np.array(
+            [[p.Ixx_kgm2, 0.0, p.Ixz_kgm2], [0.0, p.Iyy_kgm2, 0.0], [p.Ixz_kgm2, 0.0, p.Izz_kgm2]]
+        )
+        d = np.array([p.x_m - x_cg, 0.0, p.z_m - z_cg])
+        inertia += own + p.mass_kg * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    return mass, x_cg, z_cg, inertia
+
+
+#: Fields a complete vehicle file must give (the optional model terms, the environment and
+#: the brake's scale are not among them).
+REQUIRED_FIELDS = (
+    "mass_kg", "canopy_area_m2", "span_m", "chord_m", "incidence_rad",
+    "Ixx_kgm2", "Iyy_kgm2", "Izz_kgm2", "Ixz_kgm2",
+    "am_A_kg", "am_B_kg", "am_C_kg", "ai_P_kgm2", "ai_Q_kgm2", "ai_R_kgm2",
+    "xBM_m", "zBM_m",
+    "CD0", "CDa2", "CYb", "CL0", "CLa", "Cm0", "Cma", "Cmq",
+    "Clb", "Clp", "Clr", "Clda", "Cnb", "Cnp", "Cnr", "Cnda",
+)  # fmt: skip
+#: Fields that are positions from the mass centre (from the reference point with parts).
+POSITION_FIELDS = ("xBM_m", "zBM_m", "aero_x_m", "aero_z_m", "payload_x_m", "payload_z_m")
+
+
+def with_mass(params: ParafoilParams, mass_kg: float) -> ParafoilParams:
+    """The same vehicle at another mass, every part scaled alike: the inertia in proportion
+    to the mass, the geometry, aerodynamics and apparent mass (air, not vehicle) unchanged."""
+    k = mass_kg / params.mass_kg
+    return replace(
+        params,
+        mass_kg=mass_kg,
+        Ixx_kgm2=params.Ixx_kgm2 * k,
+        Iyy_kgm2=params.Iyy_kgm2 * k,
+        Izz_kgm2=params.Izz_kgm2 * k,
+        Ixz_kgm2=params.Ixz_kgm2 * k,
+    )
