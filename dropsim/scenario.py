@@ -463,6 +463,9 @@ class Scenario:
         estimate of energy management is taken as exact); otherwise the nominal's prior.
     source_text : str
         Text of the file the scenario was read from ('' when built in code); not compared.
+    notes : tuple of str
+        What the reader derived rather than read (e.g. guidance values from the vehicle),
+        one line each, for the commands to print; not compared.
     gusts : DrydenGusts or None
         Continuous turbulence added to each drop's wind, one realisation per drop from its
         ``gusts`` stream (``None``: the mean wind only). With ``w20_mps=None`` its intensity
@@ -492,6 +495,7 @@ class Scenario:
     gusts: DrydenGusts | None = None
     gust_intensity_dispersions: Dispersions | None = None
     source_text: str = field(default="", compare=False, repr=False)
+    notes: tuple[str, ...] = field(default=(), compare=False, repr=False)
     trim_Vh_mps: float = field(init=False, compare=False)
     trim_Vv_mps: float = field(init=False, compare=False)
 

@@ -66,6 +66,8 @@ def fly(
     result = simulate_drop(sampled.config, sampled.rng, record=True)
     what = "nominal drop" if nominal else f"drop {drop} of root seed {root}"
     sensors = "perfect sensors" if perfect_sensors else "sensors as configured"
+    for note in sc.notes:
+        print(f"{sc.name}: {note}")
     print(f"{sc.name}: {what} ({sensors})")
     print(f"  {'event':<11} {'time[s]':>8} {'north[m]':>9} {'east[m]':>9} {'alt[m]':>8}")
     for ev in result.events:

@@ -87,10 +87,10 @@ __all__ = [
     "ScenarioError",
     "VehicleFile",
     "load_parafoil",
-    "parafoil_provenance",
-    "read_parafoil",
     "load_scenario",
+    "parafoil_provenance",
     "parse_scenario",
+    "read_parafoil",
     "resolved_summary",
     "scenario_to_text",
 ]
@@ -637,6 +637,45 @@ def parafoil_provenance(path: str | Path) -> VehicleFile:
     return _parafoil_section(r, top.get("parafoil"), "parafoil")
 
 
+# -- guidance geometry from the vehicle ---------------------------------------------------------
+
+#: The guidance values a scenario may leave to the vehicle, in the order they are derived.
+DERIVED_GUIDANCE = ("turn_radius_m", "approach_time_s", "away_distance_m", "cycle_distance_m")
+#: Brake fraction of the steady turn whose radius is the planned turn radius (the paper's
+#: 37.5 m is its system's turn at about 0.36 of full brake, docs/reference/vehicle.md).
+TURN_BRAKE_FRACTION = 0.36
+#: Final-approach length in turn radii (the paper: 7.5 s x 6.6 m/s = 1.33 x 37.5 m).
+APPROACH_TURN_RADII = 4.0 / 3.0
+#: Energy-management distance as a share of the still-air glide range from the release
+#: (the paper: 450 m of 700 m x 1.90), and the cycle distance as a share of it (125 / 450).
+AWAY_RANGE_SHARE = 1.0 / 3.0
+CYCLE_AWAY_SHARE = 125.0 / 450.0
+
+
+def derive_guidance(parafoil: ParafoilParams, release_altitude_m: float) -> dict[str, float]:
+    """The paper's guidance geometry scaled to a vehicle (docs/reference/vehicle.md).
+
+    Returns
+    -------
+    dict
+        ``turn_radius_m`` (its steady turn at :data:`TURN_BRAKE_FRACTION` of full brake),
+        ``approach_time_s`` (:data:`APPROACH_TURN_RADII` turn radii at its trim Vh),
+        ``away_distance_m`` (:data:`AWAY_RANGE_SHARE` of its still-air range from the
+        release altitude) and ``cycle_distance_m`` (:data:`CYCLE_AWAY_SHARE` of that).
+    """
+    from dropsim.truth.dynamics import steady_turn, trim
+
+    glide = trim(parafoil)
+    radius = float(steady_turn(parafoil, TURN_BRAKE_FRACTION).radius_m)
+    away = AWAY_RANGE_SHARE * release_altitude_m * float(glide.glide_ratio)
+    return {
+        "turn_radius_m": radius,
+        "approach_time_s": APPROACH_TURN_RADII * radius / float(glide.Vh_mps),
+        "away_distance_m": away,
+        "cycle_distance_m": CYCLE_AWAY_SHARE * away,
+    }
+
+
 # -- scenario sections ----------------------------------------------------------------------------
 
 
@@ -922,6 +961,26 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
     if "start" in top:
         start = r.choice(top["start"], "start", ("release", "tip"))
     guidance = _dataclass_section(r, GuidanceParams, top.get("guidance"), "guidance")
+    notes: list[str] = []
+    given = r.mapping(top.get("guidance"), "guidance", optional=True)
+    absent = [k for k in DERIVED_GUIDANCE if k not in given]
+    if absent:
+        from dropsim.truth.dynamics import TrimError
+
+        try:
+            derived = derive_guidance(parafoil, release["altitude_m"])
+        except TrimError as exc:
+            raise r.error("parafoil", str(exc)) from None
+        chosen: dict[str, Any] = {k: derived[k] for k in absent}
+        guidance = r.build(
+            "guidance",
+            lambda: dataclasses.replace(guidance, **chosen),
+            _field_keys(GuidanceParams, "guidance"),
+        )
+        notes.append(
+            "guidance derived from the vehicle (not set in the scenario): "
+            + ", ".join(f"{k} {v:.4g}" for k, v in chosen.items())
+        )
     control, control_model = _control_section(r, top.get("control"), "control")
     navigation = _dataclass_section(r, NavigationSettings, top.get("navigation"), "navigation")
     sensors = _sensors_section(r, top.get("sensors"), "sensors")
@@ -975,6 +1034,7 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
                 prior_wind_from_truth=prior.wind_from_truth,
                 gusts=gusts,
                 source_text=text,
+                notes=tuple(notes),
             ),
             {
                 "name": "name",
@@ -1173,6 +1233,7 @@ def resolved_summary(scenario: Scenario) -> str:
         if dist is not None and not (isinstance(dist, Fixed) and dist.value == 0.0)
     ]
     lines.append("dispersed (mean +- std): " + ("; ".join(dispersed) if dispersed else "nothing"))
+    lines.extend(scenario.notes)
     g = scenario.gusts
     if g is not None:
         w20 = "each drop's surface wind" if g.w20_mps is None else f"{g.w20_mps:.3g} m/s"
