@@ -269,17 +269,24 @@ def miss_histogram(
 # origin at the target), with the wind blowing up the page like the dispersion plot.
 
 #: Phase names in the order of the trajectory's integer ``phase`` channel.
-PHASE_LABELS = ("energy management", "homing", "final turn", "final approach")
-_PHASE_COLOURS = ("#4C72B0", "#55A868", "#C44E52", "#8172B2")
+PHASE_LABELS = (
+    "energy management",
+    "homing",
+    "final turn",
+    "final approach",
+    "backing approach",
+    "min-miss",
+)
+_PHASE_COLOURS = ("#4C72B0", "#55A868", "#C44E52", "#8172B2", "#CCB974", "#64B5CD")
 
 
 def trajectory_plot(
     trajectory: dict[str, np.ndarray],
     events: Sequence[tuple[str, float, float, float, float]],
     *,
-    away_distance_m: float,
-    cycle_distance_m: float,
-    turn_radius_m: float,
+    away_distance_m: float | None = None,
+    cycle_distance_m: float | None = None,
+    turn_radius_m: float | None = None,
     target_north_m: float = 0.0,
     target_east_m: float = 0.0,
     title: str = "",
@@ -293,7 +300,8 @@ def trajectory_plot(
         frame_heading_rad, and plan_north_m / plan_east_m (k, N) when the turn was planned).
     events : sequence of (name, time_s, north_m, east_m, altitude_m)
     away_distance_m, cycle_distance_m, turn_radius_m : float
-        Guidance geometry, for the energy-management box [m].
+        Guidance geometry, for the energy-management box [m] (``None``: no box, e.g. a law
+        without one).
     target_north_m, target_east_m : float
         The target, NED [m]: the origin of the ground track.
     title : str
@@ -331,7 +339,9 @@ def trajectory_plot(
     # the box as it was laid out when energy management ended (its frame follows the wind
     # estimate), drawn in the final frame; not at all for runs that start at the TIP
     em = np.flatnonzero(phase == 0)
-    if em.size:
+    if em.size and None not in (away_distance_m, cycle_distance_m, turn_radius_m):
+        assert away_distance_m is not None and cycle_distance_m is not None
+        assert turn_radius_m is not None
         R = turn_radius_m
         chi_box = float(np.asarray(trajectory["frame_heading_rad"])[em[-1]])
         near, far = -away_distance_m, -away_distance_m - cycle_distance_m

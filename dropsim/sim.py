@@ -11,16 +11,16 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from dropsim.frames import dcm_ned_to_body, ned_to_target, target_to_ned, wrap_angle
+from dropsim.frames import dcm_ned_to_body, ned_to_target, wrap_angle
 from dropsim.gnc.flight_software import FlightSoftware
+from dropsim.gnc.guidance import GuidanceContext, GuidanceOutput, GuidanceParams, guidance_law
 from dropsim.gnc.mpc import MpcController, MpcSettings, RollYawModel
 from dropsim.gnc.navigation import NavigationSettings, Navigator
-from dropsim.gnc.phases import PHASES, Guidance, GuidanceParams
 from dropsim.truth import dynamics
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorBiases, SensorErrors, measure
@@ -83,7 +83,15 @@ class DropConfig:
         Heading at release [rad].
     wind : RampWind or ProfileWind
         The true wind.
-    guidance : GuidanceParams
+    guidance_law : str
+        Name of the guidance law (``"slegers2011"``, another built-in law, or a law outside
+        dropsim, see :func:`dropsim.gnc.guidance.guidance_law`).
+    guidance : object
+        The law's parameters: an instance of its ``Params`` dataclass (for ``slegers2011``,
+        :class:`~dropsim.gnc.guidance.GuidanceParams`).
+    assumed_wind_heading_rad : float
+        Heading the prevailing wind is assumed to blow towards, clockwise from north [rad]:
+        the guidance's down-range axis, and that of the miss columns.
     control : MpcSettings
     control_model : {"plant", "paper_eq35"}
         The MPC's discrete roll/yaw model: linearised from this parafoil's own plant at the
@@ -116,7 +124,9 @@ class DropConfig:
     wind: RampWind | ProfileWind = field(
         default_factory=lambda: RampWind(speed_mps=4.75, heading_rad=0.0)
     )
-    guidance: GuidanceParams = field(default_factory=GuidanceParams)
+    guidance_law: str = "slegers2011"
+    guidance: Any = field(default_factory=GuidanceParams)
+    assumed_wind_heading_rad: float = 0.0
     control: MpcSettings = field(default_factory=MpcSettings)
     control_model: Literal["plant", "paper_eq35"] = "plant"
     navigation: NavigationSettings = field(default_factory=NavigationSettings)
@@ -134,6 +144,14 @@ class DropConfig:
             raise ValueError(
                 f"release_altitude_m: expected > 0 m above ground, got {self.release_altitude_m!r}"
             )
+        law = guidance_law(self.guidance_law)
+        if not isinstance(self.guidance, law.Params):
+            raise ValueError(
+                f"guidance: expected the parameters of the {self.guidance_law!r} law "
+                f"({law.Params.__name__}), got {type(self.guidance).__name__}"
+            )
+        if not math.isfinite(self.assumed_wind_heading_rad):
+            raise ValueError("assumed_wind_heading_rad: expected a finite number")
         if self.control_model not in ("plant", "paper_eq35"):
             raise ValueError(
                 f"control_model: expected 'plant' or 'paper_eq35', got {self.control_model!r}"
@@ -318,19 +336,19 @@ def simulate_drop(
         prior_airspeed_h_mps=cfg.prior_airspeed_h_mps or trim.Vh_mps,
         prior_sink_rate_mps=cfg.prior_sink_rate_mps or trim.Vv_mps,
     )
-    guidance = Guidance(
-        cfg.guidance,
+    context = GuidanceContext(
         target_north_m=cfg.target_north_m,
         target_east_m=cfg.target_east_m,
+        assumed_wind_heading_rad=cfg.assumed_wind_heading_rad,
         horizon_steps=controller.horizon_steps,
         control_period_s=st.control_period_s,
         start=cfg.start,
     )
-    fsw = FlightSoftware(navigator, guidance, controller)
+    law = guidance_law(cfg.guidance_law)(cfg.guidance, context)
+    fsw = FlightSoftware(navigator, law, controller)
     n_sub = round(st.control_period_s / st.dt_s)
     buf = np.empty((n_sub + 1, dynamics.N_STATES))
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
-    n_events_seen = 0
     tip_seen = False
     rec: dict[str, list[FloatArray | float]] = {}
     t = 0.0
@@ -341,15 +359,16 @@ def simulate_drop(
             brake = fsw.step(t, meas)
         except (ValueError, ArithmeticError, RuntimeError) as exc:
             return _failed("error", f"flight software at t = {t:.1f} s: {exc}", events)
-        for ev in guidance.events[n_events_seen:]:
+        out = fsw.last_output
+        assert out is not None
+        for ev in out.events:
             events.append(_event(ev.name, ev.time_s, state))
             if ev.name == "tip" and not tip_seen:
                 tip_seen = True
                 tip_alt = -float(state[dynamics.IX_D])
                 wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(tip_alt), cfg.gusts))
-        n_events_seen = len(guidance.events)
         if record:
-            _record(rec, t, state, fsw, brake, guidance.phase, wind_table)
+            _record(rec, t, state, fsw, brake, out, wind_table)
         states, n_done = plant.propagate(state, brake, n_sub, st.dt_s, wind_table, out=buf)
         new = states[n_done]
         if not np.all(np.isfinite(new)) or (
@@ -359,8 +378,6 @@ def simulate_drop(
             return _failed("diverged", f"plant state diverged at t = {t:.1f} s", events)
         if new[dynamics.IX_D] >= 0.0:  # the step that reached the ground is the last written
             prev = states[n_done - 1]
-            if record:
-                _record_plans(rec, guidance)
             return _impact(
                 cfg, prev, new, t + (n_done - 1) * st.dt_s, st.dt_s, events, rec if record else None
             )
@@ -412,7 +429,7 @@ def _impact(
         float(point[dynamics.IX_E]),
         cfg.target_north_m,
         cfg.target_east_m,
-        cfg.guidance.assumed_wind_heading_rad,
+        cfg.assumed_wind_heading_rad,
     )
     events = [*events, _event("impact", t_imp, point)]
     trajectory = None
@@ -435,32 +452,17 @@ def _impact(
     )
 
 
-def _record_plans(rec: dict[str, list[FloatArray | float]], guidance: Guidance) -> None:
-    """The final-turn plans (initial solution and updates), converted to NED."""
-    for t_solve, turn in guidance.solves:
-        north, east = target_to_ned(
-            np.asarray(turn.x_m),
-            np.asarray(turn.y_m),
-            guidance.target_north_m,
-            guidance.target_east_m,
-            guidance.frame_heading_rad,
-        )
-        rec.setdefault("plan_time_s", []).append(t_solve)
-        rec.setdefault("plan_north_m", []).append(np.asarray(north))
-        rec.setdefault("plan_east_m", []).append(np.asarray(east))
-
-
 def _record(
     rec: dict[str, list[FloatArray | float]],
     t: float,
     state: FloatArray,
     fsw: FlightSoftware,
     brake: float,
-    phase: str,
+    out: GuidanceOutput,
     wind_table: dynamics.WindTable,
 ) -> None:
     est = fsw.last_estimate
-    assert est is not None and fsw.last_reference is not None
+    assert est is not None
     wn, we = wind_table.at(-float(state[dynamics.IX_D]))
     values: dict[str, FloatArray | float] = {
         "time_s": t,
@@ -472,9 +474,13 @@ def _record(
         "est_sink_rate_mps": est.sink_rate_mps,
         "wind_ned_mps": np.array([wn, we]),
         "brake": brake,
-        "heading_ref_rad": float(fsw.last_reference[0]),
-        "phase": float(PHASES.index(phase)),
-        "frame_heading_rad": fsw.guidance.frame_heading_rad,
+        "heading_ref_rad": float(out.heading_refs_rad[0]),
+        "phase": float(out.phase.code),
+        "frame_heading_rad": out.frame_heading_rad,
     }
     for k, v in values.items():
         rec.setdefault(k, []).append(v)
+    if out.plan is not None:  # a final turn planned at this sample, NED
+        rec.setdefault("plan_time_s", []).append(out.plan.time_s)
+        rec.setdefault("plan_north_m", []).append(out.plan.north_m)
+        rec.setdefault("plan_east_m", []).append(out.plan.east_m)

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from dropsim.gnc.phases import GuidanceParams
+from dropsim.gnc.guidance import GuidanceParams
 from dropsim.io.scenario_yaml import load_scenario
 from dropsim.scenario import Scenario
 from dropsim.sim import DropConfig, DropResult, simulate_drop

@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pytest
 
-from dropsim.gnc.phases import GuidanceParams
+from dropsim.gnc.guidance import GuidanceParams
 from dropsim.sim import DropConfig, simulate_drop
 from dropsim.truth.sensors import SensorErrors
 from dropsim.truth.wind import RampWind
@@ -63,20 +63,17 @@ def test_fig8_lands_backwards_heading_into_wind() -> None:
     assert result.impact_ground_speed_mps < 7.7 - 6.0
 
 
-def test_two_updates_are_made(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Section 6: two trajectory updates during the final turn (three IDVD solutions)."""
-    from dropsim.gnc import phases
-
-    solves: list[int] = []
-    original = phases.Guidance._solve
-
-    def counting(self: phases.Guidance, s: phases.TargetFrameState) -> float:
-        solves.append(1)
-        return original(self, s)
-
-    monkeypatch.setattr(phases.Guidance, "_solve", counting)
-    simulate_drop(terminal_config(3.7, -33.0), np.random.default_rng(0))
-    assert len(solves) == 3
+def test_two_updates_are_made() -> None:
+    """Section 6: two trajectory updates during the final turn (three IDVD solutions, each
+    published in the guidance output and recorded as a plan)."""
+    result = simulate_drop(terminal_config(3.7, -33.0), np.random.default_rng(0), record=True)
+    assert result.trajectory is not None
+    plan_times = result.trajectory["plan_time_s"]
+    assert len(plan_times) == 3
+    tip, fa = result.event("tip"), result.event("fa_start")
+    assert tip is not None and fa is not None
+    assert plan_times[0] == tip.time_s and np.all(np.diff(plan_times) > 0.0)
+    assert plan_times[-1] < fa.time_s
 
 
 def test_terminal_run_is_deterministic() -> None:

@@ -95,12 +95,13 @@ def fly(
         raise typer.Exit(1)
     table = write_trajectory(out_dir / "trajectory.parquet", result, description=description)
     g = sampled.config.guidance
+    box = {  # the energy-management box of the paper's pattern, if the law flies one
+        k: getattr(g, k, None) for k in ("away_distance_m", "cycle_distance_m", "turn_radius_m")
+    }
     fig = trajectory_plot(
         result.trajectory,
         [(e.name, e.time_s, e.north_m, e.east_m, e.altitude_m) for e in result.events],
-        away_distance_m=g.away_distance_m,
-        cycle_distance_m=g.cycle_distance_m,
-        turn_radius_m=g.turn_radius_m,
+        **box,
         target_north_m=sampled.config.target_north_m,
         target_east_m=sampled.config.target_east_m,
         title=f"{sc.name}: {what}, miss {result.miss_m:.1f} m",

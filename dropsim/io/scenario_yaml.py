@@ -20,7 +20,7 @@ A scenario, in brief (see ``scenarios/*.yaml`` for complete, commented files)::
     target: {north_m: 0.0, east_m: 0.0}
     release: {north_m: -760.0, east_m: 0.0, altitude_m: 700.0, heading_deg: 0.0}
     start: release                         # or tip
-    guidance: {turn_radius_m: 37.5, idvd: {n_nodes: 25, psidot_max_degps: 20.0}}
+    guidance: {law: slegers2011, turn_radius_m: 37.5, idvd: {n_nodes: 25}}  # the law's keys
     control: {model: plant, horizon_steps: 10}
     navigation: {}
     sensors: table1                        # or none, or {preset: table1, <fields>}
@@ -49,9 +49,9 @@ from typing import Any, Literal, TypeVar
 import numpy as np
 import yaml
 
+from dropsim.gnc.guidance import entry_point_laws, guidance_law
 from dropsim.gnc.mpc import MpcSettings
 from dropsim.gnc.navigation import NavigationSettings
-from dropsim.gnc.phases import GuidanceParams
 from dropsim.scenario import (
     DISTRIBUTIONS,
     CampaignSettings,
@@ -715,7 +715,47 @@ def _campaign_section(r: _Reader, node: Any, key: str) -> CampaignSettings:
     )
 
 
-def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
+_GUIDANCE_COMMON_KEYS = ("law", "assumed_wind_heading_deg")
+
+
+def _law_allowed(name: str, plugins: Sequence[str]) -> bool:
+    """A law outside dropsim named in a file loads only from a module the command line
+    allowed, or as an installed entry point (a scenario never imports code by itself)."""
+    module = name.partition(":")[0]
+    return module in plugins or name in entry_point_laws().values()
+
+
+def _guidance_section(
+    r: _Reader, node: Any, key: str, plugins: Sequence[str]
+) -> tuple[str, Any, float]:
+    """(law name, its parameters, assumed wind heading [rad]) of ``guidance:``."""
+    m = r.mapping(node, key, optional=True)
+    law = "slegers2011"
+    if "law" in m:
+        law = r.string(m["law"], _join(key, "law"))
+        if ":" in law and not _law_allowed(law, plugins):
+            module = law.partition(":")[0]
+            raise r.error(
+                _join(key, "law"),
+                f"{law!r} is code outside dropsim, and a scenario file does not import code "
+                f"by itself: allow it with --plugin {module}, or install it as an entry point "
+                "of the group dropsim.guidance_laws",
+            )
+    try:
+        cls = guidance_law(law)
+    except ValueError as exc:
+        raise r.error(_join(key, "law"), str(exc).removeprefix("law: ")) from None
+    heading = 0.0
+    if "assumed_wind_heading_deg" in m:
+        k = _join(key, "assumed_wind_heading_deg")
+        heading = r.number(m["assumed_wind_heading_deg"], k) * _DEG
+    params = _dataclass_section(r, cls.Params, m, key, extra=_GUIDANCE_COMMON_KEYS)
+    return law, params, heading
+
+
+def parse_scenario(
+    data: Any, *, path: str | Path, text: str = "", plugins: Sequence[str] = ()
+) -> Scenario:
     """Build a scenario from already-parsed YAML data.
 
     Parameters
@@ -727,6 +767,9 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
         parafoil files.
     text : str
         The document's text, kept as ``Scenario.source_text``.
+    plugins : sequence of str
+        Modules from which ``guidance.law`` may load a law outside dropsim
+        (``package.module:ClassName``); the command line's ``--plugin``.
 
     Raises
     ------
@@ -762,7 +805,7 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
     start = "release"
     if "start" in top:
         start = r.choice(top["start"], "start", ("release", "tip"))
-    guidance = _dataclass_section(r, GuidanceParams, top.get("guidance"), "guidance")
+    law, guidance, assumed_heading = _guidance_section(r, top.get("guidance"), "guidance", plugins)
     control, control_model = _control_section(r, top.get("control"), "control")
     navigation = _dataclass_section(r, NavigationSettings, top.get("navigation"), "navigation")
     sensors = _sensors_section(r, top.get("sensors"), "sensors")
@@ -783,7 +826,9 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
             release_altitude_m=release["altitude_m"],
             release_heading_rad=release.get("heading_deg", 0.0) * _DEG,
             wind=wind,
+            guidance_law=law,
             guidance=guidance,
+            assumed_wind_heading_rad=assumed_heading,
             control=control,
             control_model=typing.cast(Literal["plant", "paper_eq35"], control_model),
             navigation=navigation,
@@ -797,6 +842,7 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
         {
             "release_altitude_m": "release.altitude_m",
             "release_heading_rad": "release.heading_deg",
+            "assumed_wind_heading_rad": "guidance.assumed_wind_heading_deg",
             "control_model": "control.model",
             "start": "start",
         },
@@ -824,13 +870,15 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
         raise r.error("parafoil", f"no steady glide ({exc})") from None
 
 
-def load_scenario(path: str | Path) -> Scenario:
+def load_scenario(path: str | Path, *, plugins: Sequence[str] = ()) -> Scenario:
     """Read and validate a scenario file.
 
     Parameters
     ----------
     path : str or Path
         The YAML file; a parafoil ``file`` inside it is relative to its directory.
+    plugins : sequence of str
+        Modules from which ``guidance.law`` may load a law outside dropsim.
 
     Returns
     -------
@@ -844,7 +892,7 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     p = Path(path)
     data, text = _read_yaml(p)
-    return parse_scenario(data, path=p, text=text)
+    return parse_scenario(data, path=p, text=text, plugins=plugins)
 
 
 # -- writing --------------------------------------------------------------------------------------
@@ -916,7 +964,11 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
         heading_deg=_out_float(nom.release_heading_rad, _DEG),
     )
     out["start"] = nom.start
-    out["guidance"] = _dataclass_to_yaml(nom.guidance)
+    out["guidance"] = {
+        "law": nom.guidance_law,
+        "assumed_wind_heading_deg": _out_float(nom.assumed_wind_heading_rad, _DEG),
+        **_dataclass_to_yaml(nom.guidance),
+    }
     out["control"] = {"model": nom.control_model, **_dataclass_to_yaml(nom.control)}
     out["navigation"] = _dataclass_to_yaml(nom.navigation)
     if nom.sensors == SensorErrors():

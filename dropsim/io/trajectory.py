@@ -12,7 +12,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 import dropsim
-from dropsim.gnc.phases import PHASES
+from dropsim.gnc.guidance import PHASES
 from dropsim.io.results import atomic_write
 from dropsim.sim import DropResult
 

@@ -1,0 +1,216 @@
+"""What every guidance law shares: its phases, its view of the estimate, its output record
+and the protocol a law meets (see docs/model/guidance-laws.md).
+
+A guidance law sees only the navigation :class:`~dropsim.gnc.navigation.Estimate`, the
+mission (:class:`GuidanceContext`: target, assumed wind heading, MPC horizon, sample time)
+and its own parameters; never the truth. Once per control period :meth:`GuidanceLaw.update`
+returns one :class:`GuidanceOutput`.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dropsim.frames import wrap_angle
+from dropsim.gnc.navigation import Estimate
+
+FloatArray = NDArray[np.float64]
+
+#: How a drop starts: from release (the whole strategy) or at the turn initiation point.
+Start = Literal["release", "tip"]
+
+
+class Phase(enum.Enum):
+    """Phases of flight a guidance law reports; the value is the name written in tables.
+
+    The order is the integer code of a recorded trajectory's ``phase`` channel.
+    """
+
+    ENERGY_MANAGEMENT = "energy_management"
+    HOMING = "homing"
+    FINAL_TURN = "final_turn"
+    FINAL_APPROACH = "final_approach"
+    BACKING_APPROACH = "backing_approach"
+    MIN_MISS = "min_miss"
+
+    @property
+    def code(self) -> int:
+        """Integer code of the phase (its position in the enum)."""
+        return _PHASE_CODES[self]
+
+
+_PHASE_CODES = {phase: k for k, phase in enumerate(Phase)}
+
+#: Phase names, in the order of their integer codes.
+PHASES = tuple(phase.value for phase in Phase)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GuidanceContext:
+    """The mission a guidance law flies, the same for every law.
+
+    Attributes
+    ----------
+    target_north_m, target_east_m : float
+        Target, NED [m].
+    assumed_wind_heading_rad : float
+        Heading the prevailing wind is assumed to blow towards, clockwise from north [rad]
+        (section 6: "assumed by the system to travel down range at a heading of zero
+        degrees"); the x axis of the target frame.
+    horizon_steps : int
+        Number of future heading references the MPC needs (its Hp).
+    control_period_s : float
+        Sample time of guidance and control [s].
+    start : {"release", "tip"}
+        ``"tip"``: the drop begins at the turn initiation point (the paper's Fig. 7 and 8).
+    """
+
+    target_north_m: float = 0.0
+    target_east_m: float = 0.0
+    assumed_wind_heading_rad: float = 0.0
+    horizon_steps: int = 10
+    control_period_s: float = 0.5
+    start: Start = "release"
+
+    def __post_init__(self) -> None:
+        for name in ("target_north_m", "target_east_m", "assumed_wind_heading_rad"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name}: expected a finite number")
+        if not isinstance(self.horizon_steps, int) or self.horizon_steps < 1:
+            raise ValueError(f"horizon_steps: expected an integer >= 1, got {self.horizon_steps!r}")
+        if not (math.isfinite(self.control_period_s) and self.control_period_s > 0.0):
+            raise ValueError(f"control_period_s: expected > 0 s, got {self.control_period_s!r}")
+        if self.start not in ("release", "tip"):
+            raise ValueError(f"start: expected 'release' or 'tip', got {self.start!r}")
+
+    @property
+    def horizon_offsets_s(self) -> FloatArray:
+        """Times of the MPC's references after the current sample, ``k dt``, k = 1..Hp [s]."""
+        offsets = np.arange(1, self.horizon_steps + 1) * self.control_period_s
+        return np.asarray(offsets, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class TargetFrameState:
+    """The estimate expressed in a target frame (x along a wind heading, y to its right).
+
+    ``W`` follows the paper's sign: the air moves towards +x at ``-W`` (W < 0 downwind).
+    Positions [m], heading [rad] in the frame (wrapped to (-pi, pi]), yaw rate [rad/s],
+    speeds [m/s]; ``z_m`` is NED down (negative above the ground).
+    """
+
+    time_s: float
+    x_m: float
+    y_m: float
+    z_m: float
+    psi_rad: float
+    psidot_radps: float
+    W_mps: float
+    W_cross_mps: float
+    Vh_mps: float
+    Vv_mps: float
+    wind_converged: bool = False
+
+
+def target_state(
+    est: Estimate, *, target_north_m: float, target_east_m: float, chi_rad: float
+) -> TargetFrameState:
+    """Express a navigation estimate in the target frame of heading ``chi_rad`` [rad]."""
+    dn = float(est.position_ned_m[0]) - target_north_m
+    de = float(est.position_ned_m[1]) - target_east_m
+    c, s = math.cos(chi_rad), math.sin(chi_rad)
+    wn, we = float(est.wind_ned_mps[0]), float(est.wind_ned_mps[1])
+    phi, theta = float(est.euler_rad[0]), float(est.euler_rad[1])
+    q, r = float(est.rate_body_radps[1]), float(est.rate_body_radps[2])
+    return TargetFrameState(
+        time_s=est.time_s,
+        x_m=c * dn + s * de,
+        y_m=-s * dn + c * de,
+        z_m=float(est.position_ned_m[2]),
+        psi_rad=float(wrap_angle(float(est.euler_rad[2]) - chi_rad)),
+        psidot_radps=(q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta),
+        W_mps=-(c * wn + s * we),
+        W_cross_mps=-s * wn + c * we,
+        Vh_mps=est.airspeed_h_mps,
+        Vv_mps=est.sink_rate_mps,
+        wind_converged=bool(est.wind_converged),
+    )
+
+
+@dataclass(frozen=True)
+class GuidanceEvent:
+    """A phase transition decided by the flight software: its name and time [s]."""
+
+    name: str
+    time_s: float
+
+
+@dataclass(frozen=True)
+class TurnPlan:
+    """A path the guidance has planned (e.g. an optimal final turn), NED.
+
+    Attributes
+    ----------
+    time_s : float
+        When it was planned [s].
+    north_m, east_m : ndarray, shape (N,)
+        The planned path's points, NED [m].
+    """
+
+    time_s: float
+    north_m: FloatArray
+    east_m: FloatArray
+
+
+@dataclass(frozen=True)
+class GuidanceOutput:
+    """What a guidance law returns every control period.
+
+    Attributes
+    ----------
+    heading_refs_rad : ndarray, shape (horizon_steps,)
+        NED headings [rad] for the samples k+1 ... k+Hp, continuous (unwrapped).
+    phase : Phase
+        The phase the law is in after this update.
+    frame_heading_rad : float
+        Heading of the target frame the law works in (x along it) [rad], for plots.
+    events : tuple of GuidanceEvent
+        Events decided at this update (usually none).
+    plan : TurnPlan or None
+        A path planned at this update, if any.
+    freeze_air_data : bool
+        True when the law wants navigation to hold its wind, Vh and Vv estimates from now on
+        (the paper plans the final turn with "the last known wind").
+    """
+
+    heading_refs_rad: FloatArray
+    phase: Phase
+    frame_heading_rad: float
+    events: tuple[GuidanceEvent, ...] = ()
+    plan: TurnPlan | None = None
+    freeze_air_data: bool = False
+
+
+@runtime_checkable
+class GuidanceLaw(Protocol):
+    """The protocol of a guidance law (docs/model/guidance-laws.md).
+
+    A law is a class with a ``Params`` class attribute (a frozen, keyword-only dataclass of
+    its parameters: the scenario's ``guidance`` keys other than ``law`` and
+    ``assumed_wind_heading_deg``), constructed as ``Law(params, context)``, whose
+    :meth:`update` is called once per control period with the navigation estimate.
+    """
+
+    Params: ClassVar[type[Any]]
+
+    def __init__(self, params: Any, context: GuidanceContext) -> None: ...
+
+    def update(self, est: Estimate) -> GuidanceOutput:
+        """Advance the law by one sample and return its references and phase."""
+        ...
