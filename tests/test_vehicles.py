@@ -17,7 +17,7 @@ from dropsim.truth.parafoil import MassPart, ParafoilParams, combine_parts, with
 
 ROOT = Path(__file__).resolve().parents[1]
 TOGLIA = ROOT / "vehicles" / "toglia2010_paraglider.yaml"
-HEAVY = ROOT / "vehicles" / "yang2024_heavy_cargo.yaml"
+HEAVY = ROOT / "vehicles" / "heavy_cargo_1555kg.yaml"
 runner = CliRunner()
 
 

@@ -1,7 +1,8 @@
 # A 148 kg autonomous paraglider: the 6-DoF model of
 #   C. Toglia and M. Vendittelli, "Modeling and motion analysis of autonomous paragliders",
-#   Technical Report 5/2010, Department of Computer and System Sciences Antonio Ruberti,
-#   Sapienza University of Rome (2010), section 3 with Tables 1 and 2.
+#   Technical report, Dipartimento di Informatica e Sistemistica (Department of Computer and
+#   System Sciences Antonio Ruberti), Sapienza University of Rome (2010), section 3 with
+#   Tables 1 and 2.
 # Entered as printed, in the report's own terms (docs/reference/vehicle.md says how each
 # maps). Its published behaviour, read off the 6-DoF curves of the report's figures, is what
 # tests/test_vehicles.py checks: glide ratio about 3.9 (Fig. 8b), pitch about +6 deg at trim

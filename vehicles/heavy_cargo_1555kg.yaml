@@ -6,7 +6,7 @@
 # paper's Appendix 2 scaled to 1555 kg, with the canopy's coefficients about the mass centre,
 # a 12 deg rigging (incidence) angle on the apparent mass, symmetric brake and a payload drag.
 schema_version: 1
-name: yang2024_heavy_cargo
+name: heavy_cargo_1555kg
 description: 1555 kg heavy-cargo parafoil of a public 6-DoF code (100 m^2 canopy)
 
 mass_kg: 1555.0
