@@ -135,7 +135,7 @@ def run(
     except ScenarioError as exc:
         fail(str(exc))
     for note in sc.notes:
-        print(f"{sc.name}: {note}", file=sys.stderr)
+        print(f"{sc.name}: {note}")
     n_drops = sc.campaign.n_drops if drops is None else drops
     root_seed = sc.campaign.root_seed if seed is None else seed
     out_dir = Path("results") / sc.name if out is None else out
