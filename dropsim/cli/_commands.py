@@ -14,6 +14,7 @@ COMMANDS = (
     ("dropsim.cli.validate", "validate"),
     ("dropsim.cli.trim", "trim"),
     ("dropsim.cli.budget", "budget"),
+    ("dropsim.cli.export", "export"),
 )
 
 

@@ -88,6 +88,8 @@ def fly(
         "drop": drop,
         "nominal": nominal,
         "perfect_sensors": perfect_sensors,
+        "target_north_m": sampled.config.target_north_m,
+        "target_east_m": sampled.config.target_east_m,
         **result.as_row(),
     }
     if result.trajectory is None or len(result.trajectory.get("time_s", ())) == 0:

@@ -1015,3 +1015,91 @@ def resolved_summary(scenario: Scenario) -> str:
     lines.append("")
     lines.append(scenario_to_text(scenario).rstrip("\n"))
     return "\n".join(lines)
+
+
+# -- the resolved scenario of a results file ------------------------------------------------------
+
+#: First line of :func:`scenario_to_text` (up to the scenario name).
+RESOLVED_HEADER = "# dropsim scenario, resolved (every default explicit): "
+#: Sections of the resolved scenario that no drop depends on (the default drop count and
+#: seed: a campaign's own are its root seed and drop count, compared on their own).
+_NOT_DROP_IDENTITY = ("campaign",)
+
+
+def resolved_part(stored_text: str) -> str | None:
+    """The resolved scenario inside a results file's scenario text, or None.
+
+    A campaign stores the source file followed by :func:`scenario_to_text`; the resolved
+    part is the text from the last :data:`RESOLVED_HEADER` on.
+    """
+    at = stored_text.rfind(RESOLVED_HEADER)
+    return stored_text[at:] if at >= 0 else None
+
+
+def scenario_from_stored_text(stored_text: str, source: str) -> Scenario:
+    """The scenario of a results file, rebuilt from its resolved text.
+
+    Parameters
+    ----------
+    stored_text : str
+        The ``scenario_text`` of an impacts table's metadata.
+    source : str
+        The file it came from, named in errors.
+
+    Raises
+    ------
+    ScenarioError
+        No resolved scenario in the text, or one this dropsim cannot read.
+    """
+    part = resolved_part(stored_text)
+    if part is None:
+        raise ScenarioError(source, "scenario_text", "no resolved scenario in the metadata")
+    try:
+        data = yaml.load(part, Loader=_Loader)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(source, "scenario_text", f"unreadable YAML ({exc})") from None
+    return parse_scenario(data, path=source, text=stored_text)
+
+
+def drop_identity_text(scenario: Scenario) -> str:
+    """The resolved scenario without what no drop depends on (the ``campaign`` defaults).
+
+    Two scenarios with the same text here fly the same drop for the same (root seed, drop
+    index), whatever their comments, formatting or key order: this is what a resumed
+    campaign compares.
+    """
+    mapping = {k: v for k, v in _scenario_mapping(scenario).items() if k not in _NOT_DROP_IDENTITY}
+    header = f"# dropsim drop identity (resolved scenario): {scenario.name}\n"
+    return header + yaml.dump(mapping, Dumper=_Dumper, sort_keys=False, width=96)
+
+
+def changed_keys(old_text: str, new_text: str) -> list[str]:
+    """Dotted keys whose values differ between two resolved scenario texts.
+
+    Returns
+    -------
+    list of str
+        E.g. ``["dispersions.wind.speed_mps.std"]``; empty when the documents are equal.
+    """
+    try:
+        old = yaml.safe_load(old_text)
+        new = yaml.safe_load(new_text)
+    except yaml.YAMLError:
+        return ["(unreadable scenario text)"]
+    out: list[str] = []
+
+    def walk(a: Any, b: Any, key: str) -> None:
+        if isinstance(a, dict) and isinstance(b, dict):
+            for k in [*a, *(k for k in b if k not in a)]:
+                walk(a.get(k, _MISSING), b.get(k, _MISSING), _join(key, str(k)))
+        elif isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+            for i, (x, y) in enumerate(zip(a, b, strict=True)):
+                walk(x, y, f"{key}[{i}]")
+        elif a != b:
+            out.append(key or "(document)")
+
+    walk(old, new, "")
+    return out
+
+
+_MISSING = object()

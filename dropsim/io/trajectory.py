@@ -75,3 +75,37 @@ def write_trajectory(path: Path, result: DropResult, *, description: Mapping[str
     path = Path(path)
     atomic_write(path, lambda f: pq.write_table(table, f))
     return path
+
+
+def is_trajectory_file(path: Path) -> bool:
+    """Whether ``path`` is a trajectory table written by :func:`write_trajectory`."""
+    try:
+        meta = pq.read_schema(Path(path)).metadata or {}
+    except (OSError, pa.ArrowException):
+        return False
+    return b"trajectory_schema_version" in meta
+
+
+def read_trajectory(path: Path) -> tuple[pd.DataFrame, dict[str, object], list[dict[str, object]]]:
+    """Read a trajectory table with its drop description and events.
+
+    Returns
+    -------
+    (pandas.DataFrame, dict, list of dict)
+        The table of :func:`trajectory_frame`, the ``description`` given to
+        :func:`write_trajectory`, and the events (name, time_s, north_m, east_m, altitude_m).
+
+    Raises
+    ------
+    ValueError
+        One line: not a readable trajectory table.
+    """
+    path = Path(path)
+    try:
+        table = pq.read_table(path)
+        meta = table.schema.metadata or {}
+        description = json.loads(meta[b"drop"].decode("utf-8"))
+        events = json.loads(meta[b"events"].decode("utf-8"))
+    except (OSError, pa.ArrowException, KeyError, ValueError) as exc:
+        raise ValueError(f"{path}: not a dropsim trajectory table ({exc})") from None
+    return table.to_pandas(), dict(description), [dict(e) for e in events]

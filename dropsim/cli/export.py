@@ -1,0 +1,228 @@
+"""``dropsim export``: a campaign's impacts (or one drop's trajectory) as KML and GeoJSON."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from dropsim.cli._common import fail
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from dropsim.io.geodesy import Site
+    from dropsim.io.maps import MapLine
+    from dropsim.scenario import Scenario
+
+#: Most trajectories that --trajectories re-flies (each is a whole drop).
+MAX_TRAJECTORIES = 50
+
+
+def resolve_site(site: str | None, scenario: Scenario | None, source: Path) -> Site:
+    """The geodetic site of the map: ``--site``, else the scenario's (once scenarios have
+    one), else a one-line error."""
+    from dropsim.io.geodesy import Site
+
+    if site is not None:
+        try:
+            return Site.parse(site)
+        except ValueError as exc:
+            fail(f"--site: {exc}")
+    own = getattr(scenario, "site", None)
+    if isinstance(own, Site):
+        return own
+    fail(
+        f"{source}: no geodetic site (the scenario has no site); pass --site LAT,LON[,ELEV] "
+        "(degrees, degrees, metres above the WGS84 ellipsoid) for the NED origin"
+    )
+
+
+def parse_drop_ids(text: str, df: pd.DataFrame) -> list[int]:
+    """``"3,17,42"`` or ``"worst:5"`` as drop ids of the table (one-line error otherwise)."""
+    text = text.strip()
+    if text.startswith("worst:"):
+        try:
+            n = int(text.split(":", 1)[1])
+        except ValueError:
+            fail(f"--trajectories: expected worst:N with an integer N, got {text!r}")
+        if not 1 <= n <= MAX_TRAJECTORIES:
+            fail(f"--trajectories: expected 1 <= N <= {MAX_TRAJECTORIES}, got {n}")
+        landed = df[df["status"] == "landed"]
+        worst = landed.sort_values("miss_m", ascending=False, kind="stable").head(n)
+        return [int(i) for i in worst["drop_id"]]
+    try:
+        ids = [int(p) for p in text.split(",") if p.strip()]
+    except ValueError:
+        fail(f"--trajectories: expected drop ids like 3,17,42 or worst:N, got {text!r}")
+    known = set(int(i) for i in df["drop_id"])
+    unknown = [i for i in ids if i not in known]
+    if unknown or not ids:
+        fail(f"--trajectories: no such drop(s) {unknown or text!r} in the table")
+    if len(ids) > MAX_TRAJECTORIES:
+        fail(f"--trajectories: at most {MAX_TRAJECTORIES} drops, got {len(ids)}")
+    return ids
+
+
+def fly_lines(scenario: Scenario, root_seed: int, ids: list[int]) -> list[MapLine]:
+    """Re-fly the chosen drops (a drop is a pure function of its seed) as 3-D lines."""
+    import numpy as np
+
+    from dropsim.io.maps import trajectory_line
+    from dropsim.sim import simulate_drop
+
+    lines = []
+    for i in ids:
+        sampled = scenario.sample(root_seed, i)
+        result = simulate_drop(sampled.config, sampled.rng, record=True)
+        state = np.asarray(result.trajectory["state"]) if result.trajectory else None
+        if state is None or not len(state):
+            continue
+        lines.append(
+            trajectory_line(
+                state[:, 0],
+                state[:, 1],
+                -state[:, 2],
+                name=f"drop {i} (miss {result.miss_m:.1f} m)",
+                properties={"drop_id": i, "status": result.status, "miss_m": result.miss_m},
+            )
+        )
+    return lines
+
+
+def export(
+    results: Annotated[
+        Path,
+        typer.Argument(
+            help="impacts.parquet of 'dropsim run' (or its directory), or trajectory.parquet "
+            "of 'dropsim fly'.",
+            show_default=False,
+        ),
+    ],
+    kml: Annotated[Path | None, typer.Option("--kml", help="Write a KML file here.")] = None,
+    geojson: Annotated[
+        Path | None, typer.Option("--geojson", help="Write an RFC 7946 GeoJSON file here.")
+    ] = None,
+    site: Annotated[
+        str | None,
+        typer.Option(
+            "--site",
+            help="LAT,LON[,ELEV]: WGS84 position of the NED origin (degrees; ELEV metres "
+            "above the ellipsoid, default 0).",
+        ),
+    ] = None,
+    trajectories: Annotated[
+        str | None,
+        typer.Option(
+            "--trajectories",
+            help="Also draw these drops' 3-D trajectories (re-flown): ids like 3,17 or worst:N.",
+        ),
+    ] = None,
+    about: Annotated[
+        str, typer.Option("--about", help="Centre of the CEP circle: target or mpi.")
+    ] = "target",
+) -> None:
+    """Put a campaign's impacts on a map: each drop's impact (coloured by miss, with its id,
+    status and miss), the target, the CEP circle, the 50 % and 95 % ellipses and the mean
+    point of impact; or one drop's 3-D trajectory with its phase events.
+    """
+    if kml is None and geojson is None:
+        fail("expected --kml FILE and/or --geojson FILE")
+    if about not in ("target", "mpi"):
+        fail(f"--about: expected 'target' or 'mpi', got {about!r}")
+
+    from dropsim.io.maps import MapError, write_geojson, write_kml
+    from dropsim.io.trajectory import is_trajectory_file
+
+    if results.is_file() and is_trajectory_file(results):
+        if trajectories is not None:
+            fail("--trajectories: only for an impacts table (this is one drop's trajectory)")
+        layers, where = _trajectory_layers(results, site)
+    else:
+        layers, where = _impact_layers(results, site, trajectories, about)
+    try:
+        written = []
+        if geojson is not None:
+            written.append(str(write_geojson(layers, where, geojson)))
+        if kml is not None:
+            written.append(str(write_kml(layers, where, kml)))
+    except MapError as exc:
+        fail(str(exc), code=3)
+    n = sum(1 for _ in layers.items())
+    print(f"{layers.title}: {n} features at {_site_text(where)}")
+    print("wrote " + " and ".join(written))
+
+
+def _site_text(site: Site) -> str:
+    return (
+        f"lat {math.degrees(site.latitude_rad):.6f} deg, lon "
+        f"{math.degrees(site.longitude_rad):.6f} deg, {site.height_m:g} m"
+    )
+
+
+def _impact_layers(results: Path, site: str | None, trajectories: str | None, about: str) -> Any:
+    from dropsim.campaign.stats import campaign_stats
+    from dropsim.io.maps import impact_layers
+    from dropsim.io.results import ResultsError, read_impacts
+    from dropsim.io.scenario_yaml import ScenarioError, scenario_from_stored_text
+
+    try:
+        df, meta = read_impacts(results)
+    except ResultsError as exc:
+        fail(str(exc))
+    try:
+        sc = scenario_from_stored_text(meta.scenario_text, str(results))
+    except ScenarioError as exc:
+        fail(str(exc))
+    where = resolve_site(site, sc, results)
+    try:
+        stats = campaign_stats(df, meta.root_seed)
+    except (KeyError, ValueError) as exc:
+        fail(f"{results}: {exc}")
+    lines = []
+    if trajectories is not None:
+        lines = fly_lines(sc, meta.root_seed, parse_drop_ids(trajectories, df))
+    layers = impact_layers(
+        df,
+        stats,
+        target_north_m=sc.nominal.target_north_m,
+        target_east_m=sc.nominal.target_east_m,
+        wind_heading_rad=sc.nominal.guidance.assumed_wind_heading_rad,
+        about=about,
+        title=f"{sc.name}: {stats.n_landed} of {stats.n_drops} landed, CEP {stats.cep_m:.1f} m",
+        trajectories=lines,
+    )
+    return layers, where
+
+
+def _trajectory_layers(path: Path, site: str | None) -> Any:
+    from dropsim.io.maps import trajectory_layers
+    from dropsim.io.trajectory import read_trajectory
+
+    try:
+        frame, description, events = read_trajectory(path)
+    except ValueError as exc:
+        fail(str(exc))
+    where = resolve_site(site, None, path)
+    tn, te = description.get("target_north_m"), description.get("target_east_m")
+    miss = description.get("miss_m")
+    what = "nominal drop" if description.get("nominal") else f"drop {description.get('drop')}"
+    title = f"{Path(str(description.get('scenario', path))).stem}: {what}"
+    if isinstance(miss, float) and math.isfinite(miss):
+        title += f", miss {miss:.1f} m"
+    props: dict[str, Any] = {
+        k: description[k]
+        for k in ("drop", "root_seed", "status", "miss_m", "nominal")
+        if k in description
+    }
+    layers = trajectory_layers(
+        frame,
+        events,
+        target_north_m=float(tn) if isinstance(tn, int | float) else None,
+        target_east_m=float(te) if isinstance(te, int | float) else None,
+        title=title,
+        properties=props,
+    )
+    return layers, where

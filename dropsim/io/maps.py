@@ -1,0 +1,526 @@
+"""Map exports of a campaign or of one drop: GeoJSON (RFC 7946) and KML.
+
+What goes on the map is first collected as :class:`MapLayers` in local NED coordinates
+(points, closed rings, 3-D lines, each with a colour and properties); :func:`geojson_document`
+and :func:`kml_text` then place them on the earth about a :class:`~dropsim.io.geodesy.Site`.
+The statistics are read by attribute (``dropsim.campaign.stats.DispersionStats`` fits), so
+this module does not import the campaign layer.
+
+GeoJSON follows RFC 7946: WGS84, positions as ``[longitude, latitude, height]`` with the
+height above the ellipsoid, polygon exterior rings counter-clockwise, no ``crs`` member.
+Styling uses the widely read simplestyle properties (``marker-color``, ``stroke``...).
+KML is written with simplekml (KML 2.2, as Google Earth reads it); trajectory heights are
+``relativeToGround`` there, so they sit on the viewer's terrain.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import pandas as pd
+
+from dropsim.frames import target_to_ned
+from dropsim.io.geodesy import Site, ned_to_geodetic
+from dropsim.io.results import atomic_write
+
+#: Decimal places of exported longitudes and latitudes: 1e-8 deg is about 1 mm.
+COORD_DECIMALS = 8
+#: Points on a drawn circle or ellipse.
+RING_POINTS = 96
+
+
+class MapError(ValueError):
+    """A map that cannot be made or written; the message is one line."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class MapPoint:
+    """A point on the ground (or at ``altitude_m`` above it) in the site's NED frame [m]."""
+
+    name: str
+    north_m: float
+    east_m: float
+    altitude_m: float = 0.0
+    colour: str = "#000000"
+    kind: str = "point"
+    properties: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MapRing:
+    """A closed outline on the ground (circle, ellipse) in the site's NED frame [m]."""
+
+    name: str
+    north_m: np.ndarray
+    east_m: np.ndarray
+    colour: str = "#000000"
+    kind: str = "ring"
+    properties: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MapLine:
+    """A 3-D line (a trajectory), NED position and altitude above the ground [m]."""
+
+    name: str
+    north_m: np.ndarray
+    east_m: np.ndarray
+    altitude_m: np.ndarray
+    colour: str = "#1f77b4"
+    kind: str = "trajectory"
+    properties: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MapLayers:
+    """Everything one map shows, grouped into named folders."""
+
+    title: str
+    folders: tuple[tuple[str, tuple[MapPoint | MapRing | MapLine, ...]], ...]
+
+    def items(self) -> Iterable[tuple[str, MapPoint | MapRing | MapLine]]:
+        """(folder name, item) of every item, in order."""
+        for name, items in self.folders:
+            for item in items:
+                yield name, item
+
+
+class _EllipseLike(Protocol):
+    @property
+    def label(self) -> str: ...
+    @property
+    def center_x_m(self) -> float: ...
+    @property
+    def center_y_m(self) -> float: ...
+    @property
+    def semi_major_m(self) -> float: ...
+    @property
+    def semi_minor_m(self) -> float: ...
+    @property
+    def orientation_rad(self) -> float: ...
+
+
+class _StatsLike(Protocol):
+    @property
+    def cep_m(self) -> float: ...
+    @property
+    def cep_mpi_m(self) -> float: ...
+    @property
+    def r95_m(self) -> float: ...
+    @property
+    def mpi_x_m(self) -> float: ...
+    @property
+    def mpi_y_m(self) -> float: ...
+    @property
+    def ellipses(self) -> Sequence[_EllipseLike]: ...
+
+
+# -- colours ---------------------------------------------------------------------------------
+
+_RAMP = ((0.0, (26, 152, 80)), (0.5, (254, 224, 139)), (1.0, (215, 48, 39)))
+
+
+def miss_colour(miss_m: float, scale_m: float) -> str:
+    """``#rrggbb`` from green (on target) through yellow to red (``miss >= scale_m``)."""
+    if not (math.isfinite(miss_m) and math.isfinite(scale_m) and scale_m > 0):
+        return "#808080"
+    f = min(max(miss_m / scale_m, 0.0), 1.0)
+    for (f0, c0), (f1, c1) in itertools.pairwise(_RAMP):
+        if f <= f1:
+            w = (f - f0) / (f1 - f0)
+            rgb = [round(a + w * (b - a)) for a, b in zip(c0, c1, strict=True)]
+            return "#{:02x}{:02x}{:02x}".format(*rgb)
+    return "#{:02x}{:02x}{:02x}".format(*_RAMP[-1][1])  # pragma: no cover
+
+
+# -- layers of a campaign and of one drop -----------------------------------------------------
+
+
+def _json_value(value: Any) -> Any:
+    """A table value as JSON (NaN -> null, numpy scalars -> Python)."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _circle(
+    centre_x_m: float, centre_y_m: float, a_m: float, b_m: float, angle_rad: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Closed ellipse outline in the target frame (x down range, y cross range) [m]."""
+    t = np.linspace(0.0, 2.0 * np.pi, RING_POINTS + 1)
+    u, v = a_m * np.cos(t), b_m * np.sin(t)
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    x = centre_x_m + c * u - s * v
+    y = centre_y_m + s * u + c * v
+    x[-1], y[-1] = x[0], y[0]
+    return x, y
+
+
+def impact_layers(
+    df: pd.DataFrame,
+    stats: _StatsLike,
+    *,
+    target_north_m: float,
+    target_east_m: float,
+    wind_heading_rad: float,
+    about: str = "target",
+    title: str = "",
+    trajectories: Sequence[MapLine] = (),
+) -> MapLayers:
+    """The map of a campaign: impacts, target, CEP circle, ellipses, MPI, trajectories.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        An impacts table (:func:`dropsim.io.results.read_impacts`).
+    stats : DispersionStats
+        Its statistics (target frame).
+    target_north_m, target_east_m : float
+        The target in the NED frame of the site [m].
+    wind_heading_rad : float
+        Heading the assumed wind blows towards (the x axis of the target frame) [rad].
+    about : {"target", "mpi"}
+        Centre of the CEP circle, with the matching radius.
+    title : str
+        Name of the map.
+    trajectories : sequence of MapLine
+        Optional 3-D lines, e.g. from :func:`trajectory_line`.
+    """
+    if about not in ("target", "mpi"):
+        raise MapError(f"about: expected 'target' or 'mpi', got {about!r}")
+    tn, te = target_north_m, target_east_m
+
+    def to_ned(x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+        n, e = target_to_ned(np.asarray(x, float), np.asarray(y, float), tn, te, wind_heading_rad)
+        return np.asarray(n, float), np.asarray(e, float)
+
+    scale = stats.r95_m if math.isfinite(stats.r95_m) and stats.r95_m > 0 else 1.0
+    keep = ("drop_id", "status", "message", "miss_m", "miss_downwind_m", "miss_crosswind_m")
+    extra = [c for c in ("impact_time_s", "wind_to_airspeed_ratio") if c in df.columns]
+    points = []
+    for rec in df.to_dict("records"):
+        n, e = float(rec["impact_north_m"]), float(rec["impact_east_m"])
+        if not (math.isfinite(n) and math.isfinite(e)):
+            continue  # a drop that never reached the ground has no place on the map
+        props = {k: _json_value(rec[k]) for k in (*keep, *extra) if k in rec}
+        props["message"] = props.get("message") or ""
+        points.append(
+            MapPoint(
+                name=f"drop {int(rec['drop_id'])}",
+                north_m=n,
+                east_m=e,
+                colour=miss_colour(float(rec["miss_m"]), scale),
+                kind="impact",
+                properties=props,
+            )
+        )
+    stat_items: list[MapPoint | MapRing | MapLine] = [
+        MapPoint(name="target", north_m=tn, east_m=te, colour="#000000", kind="target")
+    ]
+    has_mpi = math.isfinite(stats.mpi_x_m) and math.isfinite(stats.mpi_y_m)
+    if has_mpi:
+        mn, me = to_ned(stats.mpi_x_m, stats.mpi_y_m)
+        stat_items.append(
+            MapPoint(
+                name="mean point of impact",
+                north_m=float(mn),
+                east_m=float(me),
+                colour="#d62728",
+                kind="mpi",
+                properties={
+                    "mpi_downrange_m": _json_value(stats.mpi_x_m),
+                    "mpi_crossrange_m": _json_value(stats.mpi_y_m),
+                },
+            )
+        )
+    if about == "target":
+        cx, cy, radius, name = 0.0, 0.0, stats.cep_m, "CEP about target"
+    else:
+        cx, cy, radius, name = stats.mpi_x_m, stats.mpi_y_m, stats.cep_mpi_m, "CEP about MPI"
+    if math.isfinite(radius) and radius > 0 and (about == "target" or has_mpi):
+        rn, re = to_ned(*_circle(cx, cy, radius, radius, 0.0))
+        stat_items.append(
+            MapRing(
+                name=f"{name} ({radius:.1f} m)",
+                north_m=rn,
+                east_m=re,
+                colour="#000000",
+                kind="cep",
+                properties={"radius_m": radius, "about": about},
+            )
+        )
+    for ell in stats.ellipses:
+        if not (math.isfinite(ell.semi_major_m) and math.isfinite(ell.semi_minor_m)):
+            continue
+        en, ee = to_ned(
+            *_circle(
+                ell.center_x_m,
+                ell.center_y_m,
+                ell.semi_major_m,
+                ell.semi_minor_m,
+                ell.orientation_rad,
+            )
+        )
+        stat_items.append(
+            MapRing(
+                name=ell.label,
+                north_m=en,
+                east_m=ee,
+                colour="#d62728",
+                kind="ellipse",
+                properties={
+                    "semi_major_m": ell.semi_major_m,
+                    "semi_minor_m": ell.semi_minor_m,
+                    "orientation_from_downrange_deg": math.degrees(ell.orientation_rad),
+                },
+            )
+        )
+    folders: list[tuple[str, tuple[MapPoint | MapRing | MapLine, ...]]] = [
+        ("impacts", tuple(points)),
+        ("statistics", tuple(stat_items)),
+    ]
+    if trajectories:
+        folders.append(("trajectories", tuple(trajectories)))
+    return MapLayers(title=title or "dropsim impacts", folders=tuple(folders))
+
+
+def trajectory_line(
+    north_m: Any, east_m: Any, altitude_m: Any, *, name: str, properties: Mapping[str, Any]
+) -> MapLine:
+    """A trajectory as a 3-D line (positions NED, altitude above the ground) [m]."""
+    return MapLine(
+        name=name,
+        north_m=np.asarray(north_m, dtype=float),
+        east_m=np.asarray(east_m, dtype=float),
+        altitude_m=np.asarray(altitude_m, dtype=float),
+        properties={k: _json_value(v) for k, v in properties.items()},
+    )
+
+
+def trajectory_layers(
+    frame: pd.DataFrame,
+    events: Sequence[Mapping[str, Any]],
+    *,
+    target_north_m: float | None,
+    target_east_m: float | None,
+    title: str,
+    properties: Mapping[str, Any],
+) -> MapLayers:
+    """The map of one drop: its 3-D track, its phase events, the target (when known).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A trajectory table (:func:`dropsim.io.trajectory.trajectory_frame`).
+    events : sequence of mapping
+        Its events (name, time_s, north_m, east_m, altitude_m).
+    target_north_m, target_east_m : float or None
+        The target in the site's NED frame [m]; None leaves it off the map.
+    """
+    line = trajectory_line(
+        frame["true_north_m"],
+        frame["true_east_m"],
+        -frame["true_down_m"].to_numpy(dtype=float),
+        name=title,
+        properties=properties,
+    )
+    marks = [
+        MapPoint(
+            name=str(ev["name"]),
+            north_m=float(ev["north_m"]),
+            east_m=float(ev["east_m"]),
+            altitude_m=float(ev["altitude_m"]),
+            colour="#1f77b4",
+            kind="event",
+            properties={
+                "time_s": _json_value(float(ev["time_s"])),
+                "altitude_m": _json_value(float(ev["altitude_m"])),
+            },
+        )
+        for ev in events
+    ]
+    if target_north_m is not None and target_east_m is not None:
+        marks.append(
+            MapPoint(
+                name="target",
+                north_m=target_north_m,
+                east_m=target_east_m,
+                colour="#000000",
+                kind="target",
+            )
+        )
+    return MapLayers(title=title, folders=(("trajectory", (line,)), ("events", tuple(marks))))
+
+
+# -- GeoJSON ---------------------------------------------------------------------------------
+
+
+def _lonlat(site: Site, north_m: Any, east_m: Any, altitude_m: Any) -> list[list[float]]:
+    lat, lon, h = ned_to_geodetic(north_m, east_m, -np.asarray(altitude_m, dtype=float), site)
+    lon_d = np.round(np.degrees(np.atleast_1d(lon)), COORD_DECIMALS)
+    lat_d = np.round(np.degrees(np.atleast_1d(lat)), COORD_DECIMALS)
+    h_r = np.round(np.atleast_1d(h), 3)
+    return [[float(a), float(b), float(c)] for a, b, c in zip(lon_d, lat_d, h_r, strict=True)]
+
+
+def _counter_clockwise(ring: list[list[float]]) -> list[list[float]]:
+    """RFC 7946 section 3.1.6: exterior rings are counter-clockwise (in lon, lat)."""
+    x = np.array([p[0] for p in ring])
+    y = np.array([p[1] for p in ring])
+    area2 = float(np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
+    return ring if area2 >= 0 else ring[::-1]
+
+
+def geojson_document(layers: MapLayers, site: Site) -> dict[str, Any]:
+    """The layers as an RFC 7946 FeatureCollection (a plain ``dict`` ready for JSON)."""
+    features = []
+    for folder, item in layers.items():
+        props: dict[str, Any] = {"name": item.name, "kind": item.kind, "folder": folder}
+        props.update(item.properties)
+        if isinstance(item, MapPoint):
+            geometry = {
+                "type": "Point",
+                "coordinates": _lonlat(site, item.north_m, item.east_m, item.altitude_m)[0],
+            }
+            props["marker-color"] = item.colour
+            props["marker-size"] = "small" if item.kind in ("impact", "event") else "medium"
+        elif isinstance(item, MapRing):
+            ring = _lonlat(site, item.north_m, item.east_m, np.zeros_like(item.north_m))
+            ring[-1] = ring[0]
+            geometry = {"type": "Polygon", "coordinates": [_counter_clockwise(ring)]}
+            props.update({"stroke": item.colour, "stroke-width": 2, "fill-opacity": 0.0})
+        else:
+            geometry = {
+                "type": "LineString",
+                "coordinates": _lonlat(site, item.north_m, item.east_m, item.altitude_m),
+            }
+            props.update({"stroke": item.colour, "stroke-width": 2})
+        features.append({"type": "Feature", "geometry": geometry, "properties": props})
+    return {
+        "type": "FeatureCollection",
+        "name": layers.title,
+        "site": {
+            "latitude_deg": math.degrees(site.latitude_rad),
+            "longitude_deg": math.degrees(site.longitude_rad),
+            "height_m": site.height_m,
+        },
+        "features": features,
+    }
+
+
+# -- KML ---------------------------------------------------------------------------------------
+
+
+def _kml_colour(rgb: str, alpha: int = 255) -> str:
+    """``#rrggbb`` as KML's ``aabbggrr``."""
+    r, g, b = rgb[1:3], rgb[3:5], rgb[5:7]
+    return f"{alpha:02x}{b}{g}{r}"
+
+
+def kml_text(layers: MapLayers, site: Site) -> str:
+    """The layers as a KML 2.2 document (simplekml), one folder per layer group."""
+    import simplekml
+
+    kml = simplekml.Kml(name=layers.title)
+    styles: dict[tuple[str, str], Any] = {}
+
+    def style(kind: str, colour: str) -> Any:
+        key = (kind, colour)
+        if key not in styles:
+            st = simplekml.Style()
+            if kind in ("ring", "cep", "ellipse"):
+                st.linestyle.color = _kml_colour(colour)
+                st.linestyle.width = 2
+                st.polystyle.fill = 0
+            elif kind == "trajectory":
+                st.linestyle.color = _kml_colour(colour)
+                st.linestyle.width = 2
+            else:
+                st.iconstyle.color = _kml_colour(colour)
+                st.iconstyle.scale = 0.6 if kind in ("impact", "event") else 1.1
+                st.iconstyle.icon.href = (
+                    "http://maps.google.com/mapfiles/kml/shapes/placemark_circle.png"
+                )
+                st.labelstyle.scale = 0.0 if kind == "impact" else 0.9
+            styles[key] = st
+        return styles[key]
+
+    def degrees(north: Any, east: Any, alt: Any) -> list[tuple[float, float, float]]:
+        lat, lon, _ = ned_to_geodetic(north, east, -np.asarray(alt, dtype=float), site)
+        lon_d = np.round(np.degrees(np.atleast_1d(lon)), COORD_DECIMALS)
+        lat_d = np.round(np.degrees(np.atleast_1d(lat)), COORD_DECIMALS)
+        alt_r = np.round(np.broadcast_to(np.asarray(alt, dtype=float), lon_d.shape), 2)
+        return [(float(a), float(b), float(c)) for a, b, c in zip(lon_d, lat_d, alt_r, strict=True)]
+
+    folders: dict[str, Any] = {}
+    for folder_name, item in layers.items():
+        if folder_name not in folders:
+            folders[folder_name] = kml.newfolder(name=folder_name)
+        folder = folders[folder_name]
+        if isinstance(item, MapPoint):
+            obj = folder.newpoint(
+                name=item.name, coords=degrees(item.north_m, item.east_m, item.altitude_m)
+            )
+            if item.altitude_m:
+                obj.altitudemode = simplekml.AltitudeMode.relativetoground
+        elif isinstance(item, MapRing):
+            obj = folder.newpolygon(
+                name=item.name,
+                outerboundaryis=degrees(item.north_m, item.east_m, np.zeros_like(item.north_m)),
+            )
+            obj.altitudemode = simplekml.AltitudeMode.clamptoground
+            obj.tessellate = 1
+        else:
+            obj = folder.newlinestring(
+                name=item.name, coords=degrees(item.north_m, item.east_m, item.altitude_m)
+            )
+            obj.altitudemode = simplekml.AltitudeMode.relativetoground
+            obj.extrude = 0
+        obj.style = style(item.kind, item.colour)
+        if item.properties:
+            obj.description = "<br/>".join(
+                f"{k}: {_describe(v)}" for k, v in item.properties.items()
+            )
+            for k, v in item.properties.items():
+                obj.extendeddata.newdata(name=str(k), value=_describe(v))
+    return str(kml.kml())
+
+
+def _describe(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+# -- writing ---------------------------------------------------------------------------------
+
+
+def _write_text(path: Path, text: str) -> Path:
+    path = Path(path)
+    try:
+        atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+    except OSError as exc:
+        raise MapError(f"{path}: cannot write ({exc.strerror or exc})") from None
+    return path
+
+
+def write_geojson(layers: MapLayers, site: Site, path: Path) -> Path:
+    """Write :func:`geojson_document` to ``path`` (atomically)."""
+    text = json.dumps(geojson_document(layers, site), indent=1, allow_nan=False)
+    return _write_text(path, text + "\n")
+
+
+def write_kml(layers: MapLayers, site: Site, path: Path) -> Path:
+    """Write :func:`kml_text` to ``path`` (atomically)."""
+    return _write_text(path, kml_text(layers, site))
