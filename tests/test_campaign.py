@@ -619,7 +619,9 @@ def test_progress_bar_only_on_a_terminal() -> None:
     bar = ProgressBar(tty)
     bar(p)
     bar.close()
-    text = tty.getvalue()
+    import re
+
+    text = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", tty.getvalue())  # rich's colours and cursor
     assert "30/100 drops" in text and "2 failed" in text and "10.0 drops/s" in text
     assert "left 00:07" in text and text.endswith("\n")
     quiet = io.StringIO()

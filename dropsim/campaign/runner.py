@@ -393,6 +393,29 @@ def _identity_text(scenario: Scenario) -> str:
     return (scenario.source_text or repr(scenario)) + "\n" + scenario_to_text(scenario)
 
 
+def campaign_identity(
+    scenario: Scenario, *, root_seed: int, n_drops: int
+) -> tuple[_results.CampaignIdentity, str]:
+    """What a resumed campaign must share with the one on disk, and the resolved text.
+
+    The scenario is compared resolved (every default explicit, the ``campaign`` defaults
+    left out), not as the file's text: editing a comment or the layout changes no drop and
+    resumes; changing a value that a drop depends on is refused, naming the key. More drops
+    than on disk extends the campaign with the next drop ids (a drop depends on its index,
+    not on the campaign's size).
+    """
+    from dropsim.io.scenario_yaml import drop_identity_digest, drop_identity_text
+
+    identity_text = drop_identity_text(scenario)
+    identity = _results.CampaignIdentity(
+        scenario_sha256=drop_identity_digest(identity_text),
+        root_seed=int(root_seed),
+        n_drops=int(n_drops),
+        dropsim_version=dropsim.__version__,
+    )
+    return identity, identity_text
+
+
 def _input_columns(scenario: Scenario, root_seed: int) -> list[str]:
     """Input names in the scenario's own order (from drop 0; it is pure, so this is cheap)."""
     try:
@@ -438,7 +461,9 @@ def run_campaign(
     resume : bool
         Continue the campaign in ``out_dir``, running exactly the drops not yet written.
         Refused (:class:`~dropsim.io.results.CampaignMismatchError`) when ``out_dir`` holds
-        another campaign (scenario text, root seed, number of drops or dropsim version).
+        another campaign (resolved scenario, root seed, fewer drops or dropsim version; see
+        :func:`campaign_identity`). With more drops than on disk, a finished campaign is
+        extended by the next drop ids and its table equals a run of that many drops.
     progress : callable or None
         Called with a :class:`Progress` at the start and after each chunk is written.
     chunk_size : int or None
@@ -479,8 +504,10 @@ def run_campaign(
 
     out_dir = Path(out_dir)
     text = _identity_text(scenario)
-    identity = _results.CampaignIdentity.of(text, root_seed=root_seed, n_drops=n_drops)
-    store = _results.PartStore(out_dir, identity, resume=resume)
+    identity, identity_text = campaign_identity(scenario, root_seed=root_seed, n_drops=n_drops)
+    store = _results.PartStore(
+        out_dir, identity, resume=resume, scenario_identity_text=identity_text
+    )
     final = out_dir / _results.IMPACTS
     missing = store.missing_ids()
     n_workers = max(1, _n_workers(jobs))

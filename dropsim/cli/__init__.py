@@ -8,6 +8,8 @@ messages on stderr with exit code 2, never tracebacks.
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import typer
 
 from dropsim.cli import _commands
@@ -21,8 +23,26 @@ app = typer.Typer(
 )
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        import dropsim
+
+        print(f"dropsim {dropsim.__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            help="Print dropsim's version and exit.",
+            callback=_print_version,
+            is_eager=True,
+        ),
+    ] = False,
+) -> None:
     """Monte Carlo dispersion analysis of autonomous guided parafoil airdrops."""
 
 

@@ -48,20 +48,39 @@ def cep(
         fail(f"--about: expected 'target' or 'mpi', got {about!r}")
 
     from dropsim.campaign.stats import campaign_stats
-    from dropsim.io.results import ResultsError, read_impacts, write_csv
+    from dropsim.io.results import (
+        ResultsError,
+        is_unfinished_campaign,
+        read_impacts,
+        read_partial,
+        write_csv,
+    )
 
+    partial = ""
     try:
-        df, meta = read_impacts(results)
+        if is_unfinished_campaign(results):
+            df, part = read_partial(results)
+            if not len(df):
+                fail(f"{results}: no drop finished yet (0 of {part.n_drops}); try again later")
+            root_seed, version = part.root_seed, part.dropsim_version
+            partial = f"PARTIAL: {part.n_done} of {part.n_drops} drops done"
+            heading = f"impacts: {results}  ({partial}, root seed {root_seed}, dropsim {version})"
+        else:
+            df, meta = read_impacts(results)
+            root_seed = meta.root_seed
+            heading = (
+                f"impacts: {results}  ({meta.n_drops} drops, root seed {meta.root_seed}, "
+                f"dropsim {meta.dropsim_version})"
+            )
     except ResultsError as exc:
         fail(str(exc))
     try:
-        stats = campaign_stats(df, meta.root_seed)
+        stats = campaign_stats(df, root_seed)
     except (KeyError, ValueError) as exc:
         fail(f"{results}: {exc}")
-    print(
-        f"impacts: {results}  ({meta.n_drops} drops, root seed {meta.root_seed}, "
-        f"dropsim {meta.dropsim_version})"
-    )
+    print(heading)
+    if partial:
+        print(f"{partial}: statistics of the drops finished so far (the campaign is unfinished)")
     for line in stats.lines(about=about):
         print(line)
     if plot is not None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, TextIO
+from typing import TYPE_CHECKING, Annotated, Any, TextIO
 
 import typer
 
@@ -25,42 +25,75 @@ def _clock(seconds: float) -> str:
 
 
 class ProgressBar:
-    """One self-overwriting line on a terminal: drops done, failures, rate, time left.
+    """A rich progress bar on a terminal: drops done, failures, rate, time left.
 
     Parameters
     ----------
     stream : text file
         Where to draw (stderr). Nothing is drawn unless it is a terminal.
-    width : int
-        Characters of the bar itself.
+    force_terminal : bool or None
+        Passed to :class:`rich.console.Console` (tests draw into a string).
     """
 
-    def __init__(self, stream: TextIO, width: int = 28) -> None:
-        self.stream = stream
-        self.width = width
-        self.enabled = bool(getattr(stream, "isatty", lambda: False)())
-        self._drawn = False
+    def __init__(self, stream: TextIO, *, force_terminal: bool | None = None) -> None:
+        from rich.console import Console
+
+        self.console = Console(file=stream, force_terminal=force_terminal, highlight=False)
+        self.enabled = self.console.is_terminal
+        self._progress: Any = None
+        self._task: Any = None
+
+    def _start(self, total: int) -> None:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+        self._progress = Progress(
+            BarColumn(bar_width=28),
+            MofNCompleteColumn(),
+            TextColumn("drops  {task.fields[failed]} failed  {task.fields[rate]}"),
+            TextColumn("left {task.fields[left]}"),
+            console=self.console,
+            transient=False,
+            auto_refresh=False,
+        )
+        self._progress.start()
+        self._task = self._progress.add_task("drops", total=total, failed=0, rate="", left="")
 
     def __call__(self, p: Progress) -> None:
         if not self.enabled:
             return
-        frac = p.n_done / p.n_drops if p.n_drops else 1.0
-        filled = round(frac * self.width)
+        if self._progress is None:
+            self._start(p.n_drops)
         rate = f"{p.rate_per_s:.1f} drops/s" if math.isfinite(p.rate_per_s) else "- drops/s"
-        line = (
-            f"[{'#' * filled}{'-' * (self.width - filled)}] {p.n_done}/{p.n_drops} drops  "
-            f"{p.n_failed} failed  {rate}  left {_clock(p.remaining_s)}"
+        self._progress.update(
+            self._task,
+            completed=p.n_done,
+            total=p.n_drops,
+            failed=p.n_failed,
+            rate=rate,
+            left=_clock(p.remaining_s),
+            refresh=True,
         )
-        self.stream.write("\r" + line + "\x1b[K")
-        self.stream.flush()
-        self._drawn = True
 
     def close(self) -> None:
-        """End the line so that what follows starts on its own."""
-        if self._drawn:
-            self.stream.write("\n")
-            self.stream.flush()
-            self._drawn = False
+        """Stop drawing (the bar stays as the last line) so that what follows starts on its
+        own line."""
+        if self._progress is not None:
+            self._progress.stop()
+            self._progress = None
+
+
+def compile_notice(stream: TextIO) -> None:
+    """Say so when the compiled plant is not cached yet (the first run after installing or
+    upgrading dropsim builds it, in every worker, before the first drop finishes)."""
+    from dropsim.truth.dynamics import compiled_kernels_cached
+
+    if not compiled_kernels_cached():
+        print(
+            "dropsim: building the compiled plant (first run after install or upgrade; "
+            "about 20-60 s, cached afterwards)",
+            file=stream,
+            flush=True,
+        )
 
 
 def summary_lines(summary: CampaignSummary, scenario_name: str) -> list[str]:
@@ -109,7 +142,21 @@ def run(
     ] = None,
     resume: Annotated[
         bool,
-        typer.Option("--resume", help="Continue an interrupted campaign in the output directory."),
+        typer.Option(
+            "--resume",
+            help="Continue the campaign in the output directory: an interrupted one, or a "
+            "finished one extended to more --drops.",
+        ),
+    ] = False,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force", help="Delete the campaign already in the output directory and start anew."
+        ),
+    ] = False,
+    quiet: Annotated[
+        bool,
+        typer.Option("--quiet", "-q", help="No progress bar, notices or summary; errors only."),
     ] = False,
 ) -> None:
     """Fly the scenario's Monte Carlo campaign and write OUT/impacts.parquet.
@@ -125,9 +172,11 @@ def run(
         fail(f"--backend: expected 'loky' or 'dask', got {backend!r}")
     if scheduler is not None and backend != "dask":
         fail("--scheduler: only used with --backend dask")
+    if force and resume:
+        fail("--force and --resume: choose one (--force deletes what --resume would continue)")
 
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, run_campaign
-    from dropsim.io.results import ResultsError
+    from dropsim.io.results import ResultsError, clear_campaign
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:
@@ -137,7 +186,16 @@ def run(
     n_drops = sc.campaign.n_drops if drops is None else drops
     root_seed = sc.campaign.root_seed if seed is None else seed
     out_dir = Path("results") / sc.name if out is None else out
+    if force:
+        try:
+            clear_campaign(out_dir)
+        except ResultsError as exc:
+            fail(str(exc), code=3)
     bar = ProgressBar(sys.stderr)
+    if quiet:
+        bar.enabled = False
+    elif bar.enabled:
+        compile_notice(sys.stderr)
     try:
         try:
             summary = run_campaign(
@@ -158,5 +216,6 @@ def run(
         raise typer.Exit(EXIT_INTERRUPTED) from None
     except (CampaignError, ResultsError) as exc:
         fail(str(exc))
-    for line in summary_lines(summary, sc.name):
-        print(line)
+    if not quiet:
+        for line in summary_lines(summary, sc.name):
+            print(line)

@@ -96,13 +96,24 @@ class CampaignIdentity:
         )
 
     def differences(self, other: CampaignIdentity) -> list[str]:
-        """Human-readable list of the fields that differ (empty when the same campaign)."""
+        """Human-readable list of the fields that differ (empty when the same campaign).
+
+        ``self`` is the campaign requested, ``other`` the one on disk. More drops than on
+        disk is no difference: a campaign grows by its next drop ids (:func:`can_grow`).
+        """
         out = []
         for name, mine in asdict(self).items():
             theirs = getattr(other, name)
+            if name == "n_drops" and mine > theirs:
+                continue
             if mine != theirs:
                 if name == "scenario_sha256":
-                    out.append("scenario text differs")
+                    out.append("resolved scenario differs")
+                elif name == "n_drops":
+                    out.append(
+                        f"n_drops {theirs!r} on disk vs {mine!r} requested (a campaign can "
+                        f"grow, not shrink: --drops {theirs} or more)"
+                    )
                 else:
                     out.append(f"{name} {theirs!r} on disk vs {mine!r} requested")
         return out
@@ -259,10 +270,18 @@ class PartStore:
         The directory holds a campaign and ``resume`` is false, or the manifest is unreadable.
     """
 
-    def __init__(self, out_dir: Path, identity: CampaignIdentity, *, resume: bool) -> None:
+    def __init__(
+        self,
+        out_dir: Path,
+        identity: CampaignIdentity,
+        *,
+        resume: bool,
+        scenario_identity_text: str = "",
+    ) -> None:
         self.out_dir = Path(out_dir)
         self.parts_dir = self.out_dir / PARTS_DIR
         self.identity = identity
+        self.scenario_identity_text = scenario_identity_text
         self._parts: list[_Part] = []
         manifest = self.parts_dir / MANIFEST
         final = self.out_dir / IMPACTS
@@ -278,7 +297,7 @@ class PartStore:
             raise ResultsError(f"{self.parts_dir}: cannot create ({exc.strerror})") from None
         if manifest.exists():
             on_disk, parts = self._read_manifest(manifest)
-            diff = identity.differences(on_disk)
+            diff = self._named_differences(on_disk, self._stored_identity_text)
             if diff:
                 raise CampaignMismatchError(
                     f"{self.out_dir} holds a different campaign ({'; '.join(diff)}); "
@@ -288,14 +307,15 @@ class PartStore:
             self._parts = [p for p in parts if (self.parts_dir / p.file).is_file()]
         elif final.exists():
             _, meta = read_impacts(final)
+            stored = _stored_drop_identity(meta.scenario_text)
             on_disk = CampaignIdentity(
-                scenario_sha256=scenario_sha256(meta.scenario_text),
+                scenario_sha256=stored_identity_digest(stored),
                 root_seed=meta.root_seed,
                 n_drops=meta.n_drops,
                 dropsim_version=meta.dropsim_version,
                 schema_version=meta.schema_version,
             )
-            diff = identity.differences(on_disk)
+            diff = self._named_differences(on_disk, stored)
             if diff:
                 raise CampaignMismatchError(
                     f"{final} is a different campaign ({'; '.join(diff)}); "
@@ -309,11 +329,33 @@ class PartStore:
 
     # manifest ---------------------------------------------------------------------------
 
+    _stored_identity_text = ""
+
+    def _named_differences(self, on_disk: CampaignIdentity, stored_text: str) -> list[str]:
+        """:meth:`CampaignIdentity.differences`, naming the scenario keys that changed."""
+        diff = self.identity.differences(on_disk)
+        if on_disk.scenario_sha256 != self.identity.scenario_sha256:
+            keys = (
+                _changed_scenario_keys(stored_text, self.scenario_identity_text)
+                if stored_text and self.scenario_identity_text
+                else []
+            )
+            if keys:
+                shown = ", ".join(keys[:5]) + (
+                    f" and {len(keys) - 5} more" if len(keys) > 5 else ""
+                )
+                diff = [
+                    f"scenario changed at {shown}" if d == "resolved scenario differs" else d
+                    for d in diff
+                ]
+        return diff
+
     def _read_manifest(self, path: Path) -> tuple[CampaignIdentity, list[_Part]]:
         try:
             doc = json.loads(path.read_text(encoding="utf-8"))
             if doc.get("format") != _MANIFEST_FORMAT:
                 raise ValueError(f"format {doc.get('format')!r}")
+            self._stored_identity_text = str(doc.get("scenario", ""))
             identity = CampaignIdentity(**doc["identity"])
             parts = [
                 _Part(file=str(p["file"]), drop_ids=tuple(_from_runs(p["drop_ids"])))
@@ -327,6 +369,8 @@ class PartStore:
         doc = {
             "format": _MANIFEST_FORMAT,
             "identity": asdict(self.identity),
+            # the resolved scenario, so that a refused resume can name the keys that changed
+            "scenario": self.scenario_identity_text,
             "parts": [
                 {"file": p.file, "n_rows": len(p.drop_ids), "drop_ids": _to_runs(p.drop_ids)}
                 for p in self._parts
@@ -482,3 +526,163 @@ def write_csv(df: pd.DataFrame, path: Path) -> Path:
     except OSError as exc:
         raise ResultsError(f"{path}: cannot write ({exc.strerror})") from None
     return path
+
+
+# -- the resolved scenario a campaign is identified by ---------------------------------------
+
+
+def _stored_drop_identity(scenario_text: str) -> str:
+    """The resolved scenario part of a table's stored scenario text (all of it if none)."""
+    from dropsim.io.scenario_yaml import resolved_part
+
+    return resolved_part(scenario_text) or scenario_text
+
+
+def stored_identity_digest(scenario_text: str) -> str:
+    """Digest of the drops' identity in a table's stored scenario text (the
+    ``scenario_sha256`` a campaign of the same resolved scenario has)."""
+    from dropsim.io.scenario_yaml import drop_identity_digest
+
+    return drop_identity_digest(_stored_drop_identity(scenario_text))
+
+
+def _changed_scenario_keys(old_text: str, new_text: str) -> list[str]:
+    from dropsim.io.scenario_yaml import changed_keys
+
+    return changed_keys(old_text, new_text)
+
+
+# -- a campaign still running (or killed): the drops done so far -------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class PartialCampaign:
+    """What the manifest of an unfinished campaign says.
+
+    Attributes
+    ----------
+    out_dir : Path
+    n_done : int
+        Drops written so far (in listed parts that exist).
+    n_drops : int
+        Drops the campaign will have.
+    root_seed : int
+    dropsim_version : str
+    """
+
+    out_dir: Path
+    n_done: int
+    n_drops: int
+    root_seed: int
+    dropsim_version: str
+
+
+def _manifest_doc(out_dir: Path) -> dict[str, Any] | None:
+    path = Path(out_dir) / PARTS_DIR / MANIFEST
+    if not path.is_file():
+        return None
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        if doc.get("format") != _MANIFEST_FORMAT:
+            raise ValueError(f"format {doc.get('format')!r}")
+        doc["identity"] = CampaignIdentity(**doc["identity"])
+        doc["parts"] = [
+            _Part(file=str(p["file"]), drop_ids=tuple(_from_runs(p["drop_ids"])))
+            for p in doc["parts"]
+        ]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ResultsError(f"{path}: unreadable campaign manifest ({exc})") from None
+    return doc
+
+
+def is_unfinished_campaign(path: Path) -> bool:
+    """Whether ``path`` is a campaign directory whose final table is missing or holds
+    fewer drops than its manifest (running, killed, or being extended)."""
+    path = Path(path)
+    if not path.is_dir():
+        return False
+    doc = _manifest_doc(path)
+    if doc is None:
+        return False
+    if not (path / IMPACTS).is_file():
+        return True
+    try:
+        meta = pq.read_schema(path / IMPACTS).metadata or {}
+        n_final = int(meta.get((META_PREFIX + "n_drops").encode(), b"-1"))
+    except (OSError, ValueError, pa.ArrowException):
+        return False  # read_impacts will say what is wrong with it
+    return bool(doc["identity"].n_drops != n_final)
+
+
+def read_partial(out_dir: Path) -> tuple[pd.DataFrame, PartialCampaign]:
+    """The drops an unfinished campaign has written so far, sorted by drop id.
+
+    Safe while the campaign runs: a part is complete before the manifest lists it, and the
+    manifest is replaced atomically. The rows are those the final table will hold.
+
+    Raises
+    ------
+    ResultsError
+        No manifest, or a listed part that cannot be read.
+    """
+    out_dir = Path(out_dir)
+    doc = _manifest_doc(out_dir)
+    if doc is None:
+        raise ResultsError(f"{out_dir}: no campaign manifest ({PARTS_DIR}/{MANIFEST})")
+    identity: CampaignIdentity = doc["identity"]
+    frames = []
+    n_done = 0
+    for part in doc["parts"]:
+        path = out_dir / PARTS_DIR / part.file
+        if not path.is_file():
+            continue  # the runner recomputes a vanished part; so is it left out here
+        try:
+            frames.append(pq.read_table(path).to_pandas())
+        except (OSError, pa.ArrowException) as exc:
+            raise ResultsError(f"{path}: unreadable part ({_first_line(exc)})") from None
+        n_done += len(part.drop_ids)
+    df = pd.concat(frames, ignore_index=True, sort=False) if frames else pd.DataFrame()
+    if len(df):
+        df = df.sort_values("drop_id", kind="stable", ignore_index=True)
+    return df, PartialCampaign(
+        out_dir=out_dir,
+        n_done=n_done,
+        n_drops=identity.n_drops,
+        root_seed=identity.root_seed,
+        dropsim_version=identity.dropsim_version,
+    )
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def clear_campaign(out_dir: Path) -> int:
+    """Delete a campaign's own files in ``out_dir`` (``--force``): the final table, the
+    manifest, the parts and temporary files; nothing else. Returns the files removed."""
+    out_dir = Path(out_dir)
+    parts = out_dir / PARTS_DIR
+    victims = [out_dir / IMPACTS]
+    if parts.is_dir():
+        victims += [
+            p
+            for p in parts.iterdir()
+            if p.name == MANIFEST
+            or (p.name.startswith("part-") and p.suffix == ".parquet")
+            or is_temp_file(p)
+        ]
+    if out_dir.is_dir():
+        victims += [p for p in out_dir.iterdir() if is_temp_file(p)]
+    removed = 0
+    for p in victims:
+        try:
+            p.unlink()
+            removed += 1
+        except FileNotFoundError:
+            pass
+        except OSError as exc:
+            raise ResultsError(f"{p}: cannot remove ({exc.strerror})") from None
+    with contextlib.suppress(OSError):
+        parts.rmdir()
+    return removed

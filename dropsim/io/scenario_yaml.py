@@ -38,6 +38,8 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import hashlib
+import json
 import math
 import re
 import types
@@ -1073,8 +1075,30 @@ def drop_identity_text(scenario: Scenario) -> str:
     return header + yaml.dump(mapping, Dumper=_Dumper, sort_keys=False, width=96)
 
 
+def _identity_mapping(resolved_text: str) -> Any:
+    data = yaml.safe_load(resolved_text)
+    if isinstance(data, dict):
+        data = {k: v for k, v in data.items() if k not in _NOT_DROP_IDENTITY}
+    return data
+
+
+def drop_identity_digest(resolved_text: str) -> str:
+    """SHA-256 of a resolved scenario's drop identity (see :func:`drop_identity_text`).
+
+    Computed on the parsed document (canonical JSON), so the YAML layout does not matter;
+    the ``campaign`` section is left out whether or not the text has it.
+    """
+    try:
+        data = _identity_mapping(resolved_text)
+    except yaml.YAMLError:
+        data = resolved_text
+    canonical = json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
+
+
 def changed_keys(old_text: str, new_text: str) -> list[str]:
-    """Dotted keys whose values differ between two resolved scenario texts.
+    """Dotted keys whose values differ between two resolved scenario texts (the
+    ``campaign`` section, which no drop depends on, left out).
 
     Returns
     -------
@@ -1082,8 +1106,8 @@ def changed_keys(old_text: str, new_text: str) -> list[str]:
         E.g. ``["dispersions.wind.speed_mps.std"]``; empty when the documents are equal.
     """
     try:
-        old = yaml.safe_load(old_text)
-        new = yaml.safe_load(new_text)
+        old = _identity_mapping(old_text)
+        new = _identity_mapping(new_text)
     except yaml.YAMLError:
         return ["(unreadable scenario text)"]
     out: list[str] = []

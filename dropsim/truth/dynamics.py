@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numba
 import numpy as np
@@ -577,3 +578,20 @@ def linearize_roll_yaw(
     aug[:4, :] = jac * sample_time_s
     phi = scipy.linalg.expm(aug)
     return phi[:4, :4], phi[:4, 4]
+
+
+def compiled_kernels_cached() -> bool:
+    """Whether numba's on-disk cache holds a current build of every compiled kernel here.
+
+    False means the next call compiles (about 20-60 s, once per install or upgrade). Reads
+    numba's cache index (not a public API): anything unexpected counts as cached, so that
+    at worst a notice is missing.
+    """
+    kernels: tuple[Any, ...] = (_rhs_kernel, _propagate_kernel)
+    for kernel in kernels:
+        try:
+            if not kernel._cache._cache_file._load_index():
+                return False
+        except Exception:
+            return True
+    return True
