@@ -18,7 +18,7 @@ from matplotlib.patches import Circle
 from matplotlib.patches import Ellipse as EllipsePatch
 from numpy.typing import ArrayLike
 
-from dropsim.frames import ned_to_target, target_to_ned
+from dropsim.frames import ned_to_target, target_to_ned, wrap_angle
 
 
 def _axes(ax: Axes | None, figsize: tuple[float, float]) -> tuple[Figure, Axes]:
@@ -82,6 +82,10 @@ class DispersionStatsLike(Protocol):
     @property
     def r95_m(self) -> float: ...
     @property
+    def r90_mpi_m(self) -> float: ...
+    @property
+    def r95_mpi_m(self) -> float: ...
+    @property
     def mpi_x_m(self) -> float: ...
     @property
     def mpi_y_m(self) -> float: ...
@@ -106,6 +110,10 @@ def cep_plot(
     about: str = "target",
     ellipses: bool = True,
     title: str | None = None,
+    scenario_name: str | None = None,
+    wind_heading_rad: float | None = None,
+    colour_by: ArrayLike | None = None,
+    colour_label: str = "wind-to-airspeed ratio W/Vh [-]",
     ax: Axes | None = None,
 ) -> Figure:
     """Impact dispersion with the target, the CEP circle and the containment ellipses.
@@ -126,7 +134,17 @@ def cep_plot(
     ellipses : bool
         Also draw the containment ellipses (about the mean point of impact).
     title : str or None
-        Axes title; default "Impact dispersion (n landed)".
+        Axes title; default "<scenario>: impact dispersion (n of m landed)".
+    scenario_name : str or None
+        Put in the default title.
+    wind_heading_rad : float or None
+        Heading the assumed wind blows towards (the down-range axis), clockwise from north
+        [rad]; when given, a north arrow shows where north lies on the page.
+    colour_by : array_like, shape (n,), or None
+        A value per impact (e.g. the table's ``wind_to_airspeed_ratio``) to colour the
+        points by, with a colour bar; None: one colour.
+    colour_label : str
+        Label of that colour bar.
     ax : matplotlib.axes.Axes or None
         Axes to draw on; a new figure when None.
 
@@ -140,9 +158,23 @@ def cep_plot(
     """
     if about not in ("target", "mpi"):
         raise ValueError(f"about: expected 'target' or 'mpi', got {about!r}")
-    x, y = _finite_pairs(downrange_m, crossrange_m)
-    fig, ax = _axes(ax, (6.4, 6.4))
-    ax.scatter(y, x, s=14, color="tab:blue", alpha=0.75, linewidths=0, label="impacts", zorder=3)
+    x_all = np.asarray(downrange_m, dtype=float)
+    y_all = np.asarray(crossrange_m, dtype=float)
+    x, y = _finite_pairs(x_all, y_all)
+    fig, ax = _axes(ax, (7.2, 6.4) if colour_by is not None else (6.4, 6.4))
+    if colour_by is None:
+        ax.scatter(
+            y, x, s=14, color="tab:blue", alpha=0.75, linewidths=0, label="impacts", zorder=3
+        )
+    else:
+        c_all = np.asarray(colour_by, dtype=float)
+        if c_all.shape != x_all.shape:
+            raise ValueError(f"colour_by: expected shape {x_all.shape}, got {c_all.shape}")
+        c = c_all[np.isfinite(x_all) & np.isfinite(y_all)]
+        points = ax.scatter(
+            y, x, c=c, s=16, cmap="viridis", alpha=0.9, linewidths=0, label="impacts", zorder=3
+        )
+        fig.colorbar(points, ax=ax, shrink=0.8, label=colour_label)
     ax.plot(0.0, 0.0, marker="+", color="black", ms=14, mew=2, ls="", label="target", zorder=4)
     has_mpi = math.isfinite(stats.mpi_x_m) and math.isfinite(stats.mpi_y_m)
     if has_mpi:
@@ -187,7 +219,7 @@ def cep_plot(
                     color="tab:red",
                     ls=ls,
                     lw=1.2,
-                    label=e.label,
+                    label=f"{e.label} (about MPI)",
                     zorder=2,
                 )
             )
@@ -206,21 +238,56 @@ def cep_plot(
         arrowprops={"arrowstyle": "-|>", "color": "0.3"},
         color="0.3",
     )
+    if wind_heading_rad is not None and math.isfinite(wind_heading_rad):
+        _north_arrow(ax, wind_heading_rad)
     ax.grid(True, alpha=0.3)
-    ax.set_title(title or f"Impact dispersion ({stats.n_landed} of {stats.n_drops} landed)")
+    default = f"impact dispersion ({stats.n_landed} of {stats.n_drops} landed)"
+    ax.set_title(
+        title or (f"{scenario_name}: {default}" if scenario_name else default.capitalize())
+    )
     # "best" placement costs O(points); past a few thousand impacts a fixed corner is used.
     ax.legend(loc="best" if x.size <= 2000 else "upper left", fontsize="small", framealpha=0.9)
     return fig
+
+
+def _north_arrow(ax: Axes, wind_heading_rad: float) -> None:
+    """An arrow to north in the top-right corner of a plot whose vertical axis is down
+    range (the way the assumed wind blows, ``wind_heading_rad`` clockwise from north) and
+    whose horizontal axis is cross range (to its right)."""
+    # north in the target frame: x = cos(chi) down range, y = -sin(chi) cross range
+    dx, dy = -math.sin(wind_heading_rad), math.cos(wind_heading_rad)  # page: right, up
+    cx, cy, half = 0.92, 0.86, 0.06
+    ax.annotate(
+        "",
+        xy=(cx + half * dx, cy + half * dy),
+        xytext=(cx - half * dx, cy - half * dy),
+        xycoords="axes fraction",
+        arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 1.5},
+        zorder=6,
+    )
+    ax.text(
+        cx + 1.8 * half * dx,
+        cy + 1.8 * half * dy,
+        "N",
+        transform=ax.transAxes,
+        ha="center",
+        va="center",
+        fontweight="bold",
+        zorder=6,
+    )
 
 
 def miss_histogram(
     miss_m: ArrayLike,
     stats: DispersionStatsLike,
     *,
+    about: str = "target",
+    downrange_m: ArrayLike | None = None,
+    crossrange_m: ArrayLike | None = None,
     bins: int | str = "auto",
     ax: Axes | None = None,
 ) -> Figure:
-    """Histogram of the radial miss about the target with the CEP, R90 and R95 marked.
+    """Histogram of the radial miss with the CEP, R90 and R95 marked.
 
     Parameters
     ----------
@@ -229,6 +296,11 @@ def miss_histogram(
         values (failed drops) are left out.
     stats : DispersionStats
         Statistics of the same impacts.
+    about : {"target", "mpi"}
+        Distance from the target, or from the mean point of impact (then ``downrange_m``
+        and ``crossrange_m`` give the impacts, and the radii marked are those about it).
+    downrange_m, crossrange_m : array_like, shape (n,), or None
+        The impacts in the target frame [m]; needed with ``about="mpi"``.
     bins : int or str
         Passed to :func:`numpy.histogram_bin_edges`.
     ax : matplotlib.axes.Axes or None
@@ -238,24 +310,32 @@ def miss_histogram(
     -------
     matplotlib.figure.Figure
     """
-    r = np.asarray(miss_m, dtype=float)
+    if about not in ("target", "mpi"):
+        raise ValueError(f"about: expected 'target' or 'mpi', got {about!r}")
+    if about == "mpi":
+        if downrange_m is None or crossrange_m is None:
+            raise ValueError("about='mpi': expected downrange_m and crossrange_m")
+        xs, ys = _finite_pairs(downrange_m, crossrange_m)
+        r = np.hypot(xs - stats.mpi_x_m, ys - stats.mpi_y_m)
+        marks = (stats.cep_mpi_m, stats.r90_mpi_m, stats.r95_mpi_m)
+        where = "mean point of impact"
+    else:
+        r = np.asarray(miss_m, dtype=float)
+        marks = (stats.cep_m, stats.r90_m, stats.r95_m)
+        where = "target"
     r = r[np.isfinite(r)]
     fig, ax = _axes(ax, (6.4, 4.0))
     if r.size:
         edges = np.histogram_bin_edges(r, bins=bins, range=(0.0, float(r.max()) or 1.0))
         ax.hist(r, bins=edges.tolist(), color="tab:blue", alpha=0.7, edgecolor="white")
-    for value, name, ls in (
-        (stats.cep_m, "CEP", "-"),
-        (stats.r90_m, "R90", "--"),
-        (stats.r95_m, "R95", ":"),
-    ):
+    for value, name, ls in zip(marks, ("CEP", "R90", "R95"), ("-", "--", ":"), strict=True):
         if math.isfinite(value):
             ax.axvline(value, color="black", ls=ls, lw=1.5, label=f"{name} = {value:.1f} m")
-    ax.set_xlabel("Miss distance from target [m]")
+    ax.set_xlabel(f"Miss distance from the {where} [m]")
     ax.set_ylabel("Drops")
     ax.set_xlim(left=0.0)
     ax.grid(True, alpha=0.3)
-    ax.set_title(f"Radial miss ({r.size} landed drops)")
+    ax.set_title(f"Radial miss about the {where} ({r.size} landed drops)")
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize="small")
     return fig
@@ -271,6 +351,21 @@ def miss_histogram(
 #: Phase names in the order of the trajectory's integer ``phase`` channel.
 PHASE_LABELS = ("energy management", "homing", "final turn", "final approach")
 _PHASE_COLOURS = ("#4C72B0", "#55A868", "#C44E52", "#8172B2")
+
+
+#: The zoom panel of the trajectory plot shows the track from where it last came within this
+#: horizontal distance of the target [m]: the final turn and approach, which decide the miss.
+ZOOM_RADIUS_M = 150.0
+
+
+def _wrapped_deg(t: np.ndarray, angle_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Angles wrapped to (-180, 180] deg against time, with a NaN breaking the line at each
+    wrap (so that no vertical stroke joins +180 to -180)."""
+    deg = np.degrees(np.asarray(wrap_angle(np.asarray(angle_rad, dtype=float)), dtype=float))
+    jump = np.flatnonzero(np.abs(np.diff(deg)) > 180.0) + 1
+    if not jump.size:
+        return t, deg
+    return np.insert(t.astype(float), jump, np.nan), np.insert(deg, jump, np.nan)
 
 
 def trajectory_plot(
@@ -302,8 +397,10 @@ def trajectory_plot(
     -------
     matplotlib.figure.Figure
         Left: ground track (cross range right, down range up, metres, equal aspect) with the
-        target, the EM box, the TIP, the FA start and the trajectory updates. Right:
-        altitude, heading (with its command) and brake against time, shaded by phase.
+        target, the EM box, the TIP, the FA start and the trajectory updates. Middle: the
+        same, zoomed on the last :data:`ZOOM_RADIUS_M` to the target (final turn and
+        approach; its extent is outlined on the whole track). Right: altitude, heading
+        wrapped to +-180 deg (with its command) and brake against time, shaded by phase.
     """
     t = np.asarray(trajectory["time_s"], dtype=float)
     state = np.asarray(trajectory["state"], dtype=float)
@@ -317,10 +414,14 @@ def trajectory_plot(
 
     x, y = to_frame(state[:, 0], state[:, 1])
     ev = {name: (tt, n, e, h) for name, tt, n, e, h in reversed(list(events))}
-
-    fig = Figure(figsize=(13.0, 7.0), layout="constrained")
-    grid = fig.add_gridspec(3, 2, width_ratios=(1.15, 1.0))
+    altitude = -state[:, 2]
+    fig = Figure(figsize=(17.0, 7.0), layout="constrained")
+    grid = fig.add_gridspec(3, 3, width_ratios=(1.15, 0.9, 1.0))
     ax = fig.add_subplot(grid[:, 0])
+    zoom = fig.add_subplot(grid[:, 1])
+    # the zoom: from the last time the drop came within ZOOM_RADIUS_M of the target
+    outside = np.flatnonzero(np.hypot(x, y) > ZOOM_RADIUS_M)
+    z0 = int(outside[-1]) + 1 if outside.size else 0
     for k, label in enumerate(PHASE_LABELS):
         mask = phase == k
         if np.any(mask):
@@ -328,6 +429,8 @@ def trajectory_plot(
             xs = np.where(mask, x, np.nan)
             ys = np.where(mask, y, np.nan)
             ax.plot(ys, xs, color=_PHASE_COLOURS[k], lw=1.6, label=label)
+            if np.any(mask[z0:]):
+                zoom.plot(ys[z0:], xs[z0:], color=_PHASE_COLOURS[k], lw=1.8, label=label)
     # the box as it was laid out when energy management ended (its frame follows the wind
     # estimate), drawn in the final frame; not at all for runs that start at the TIP
     em = np.flatnonzero(phase == 0)
@@ -344,25 +447,44 @@ def trajectory_plot(
         plans_e = np.atleast_2d(np.asarray(trajectory["plan_east_m"], dtype=float))
         for i in range(plans_n.shape[0]):
             px, py = to_frame(plans_n[i], plans_e[i])
-            ax.plot(py, px, "k--", lw=0.9, label="planned turn" if i == 0 else None)
-            if i > 0:
-                ax.plot(py[0], px[0], "kd", ms=6, label="trajectory update" if i == 1 else None)
+            for a in (ax, zoom):
+                a.plot(py, px, "k--", lw=0.9, label="planned turn" if i == 0 else None)
+                if i > 0:
+                    a.plot(py[0], px[0], "kd", ms=6, label="trajectory update" if i == 1 else None)
     marks = (("release", "k^", "release"), ("em_exit", "bs", "EM exit"), ("tip", "ro", "TIP"),
              ("fa_start", "mD", "FA start"), ("impact", "kx", "impact"))  # fmt: skip
     for name, style, label in marks:
         if name in ev:
             ex, ey = to_frame(ev[name][1], ev[name][2])
-            ax.plot(ey, ex, style, ms=8, label=f"{label} ({ev[name][3]:.0f} m)")
-    ax.plot(0.0, 0.0, "*", color="gold", mec="k", ms=16, label="target", zorder=5)
+            ax.plot(ey, ex, style, ms=8, label=f"{label} ({round(ev[name][3])} m)")
+            if math.hypot(ex, ey) <= ZOOM_RADIUS_M:
+                zoom.plot(ey, ex, style, ms=8, label=f"{label} ({round(ev[name][3])} m)")
+    for a in (ax, zoom):
+        a.plot(0.0, 0.0, "*", color="gold", mec="k", ms=16, label="target", zorder=5)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("cross range [m]")
     ax.set_ylabel("down range (along the wind) [m]")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     ax.set_title(title or "ground track")
+    if z0 > 0:
+        # the zoom's extent: its own track and the target, with a margin
+        zx = np.concatenate([x[z0:], [0.0]])
+        zy = np.concatenate([y[z0:], [0.0]])
+        pad = 0.08 * max(float(np.ptp(zx)), float(np.ptp(zy)), 20.0)
+        zoom.set_xlim(float(zy.min()) - pad, float(zy.max()) + pad)
+        zoom.set_ylim(float(zx.min()) - pad, float(zx.max()) + pad)
+        # its outline on the whole track
+        (x_lo, x_hi), (y_lo, y_hi) = zoom.get_ylim(), zoom.get_xlim()
+        ax.plot([y_lo, y_hi, y_hi, y_lo, y_lo], [x_lo, x_lo, x_hi, x_hi, x_lo], color="0.4",
+                lw=0.8, ls=":", zorder=1)  # fmt: skip
+    zoom.set_aspect("equal", adjustable="box")
+    zoom.set_xlabel("cross range [m]")
+    zoom.set_ylabel("down range [m]")
+    zoom.grid(True, alpha=0.3)
+    zoom.set_title(f"last {ZOOM_RADIUS_M:.0f} m to the target: final turn and approach")
 
-    altitude = -state[:, 2]
-    axes = [fig.add_subplot(grid[i, 1]) for i in range(3)]
+    axes = [fig.add_subplot(grid[i, 2]) for i in range(3)]
     # phase spans, each reaching to the start of the next so that they tile the time axis
     change = np.flatnonzero(np.diff(phase)) + 1
     starts = np.concatenate([[0], change])
@@ -373,13 +495,16 @@ def trajectory_plot(
         a.grid(True, alpha=0.3)
     axes[0].plot(t, altitude, "k", lw=1.2)
     axes[0].set_ylabel("altitude [m]")
-    psi = np.degrees(np.unwrap(state[:, 5]))
-    ref = np.asarray(trajectory["heading_ref_rad"], dtype=float)
-    ref_deg = np.degrees(ref + 2 * np.pi * np.round((state[:, 5] - ref) / (2 * np.pi)))
-    ref_deg = ref_deg + (psi - np.degrees(state[:, 5]))
-    axes[1].plot(t, psi, "k", lw=1.2, label="heading")
-    axes[1].plot(t, ref_deg, "r--", lw=1.0, label="command")
+    axes[1].plot(*_wrapped_deg(t, state[:, 5]), "k", lw=1.2, label="heading")
+    axes[1].plot(
+        *_wrapped_deg(t, np.asarray(trajectory["heading_ref_rad"], dtype=float)),
+        "r--",
+        lw=1.0,
+        label="command",
+    )
     axes[1].set_ylabel("heading [deg]")
+    axes[1].set_ylim(-185.0, 185.0)
+    axes[1].set_yticks([-180, -90, 0, 90, 180])
     axes[1].legend(loc="best", fontsize=8)
     axes[2].step(t, np.asarray(trajectory["brake"], dtype=float), "k", where="post", lw=1.0)
     axes[2].set_ylabel("brake δa/d [-]")

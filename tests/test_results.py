@@ -94,7 +94,7 @@ def test_manifest_lists_parts_and_ids(tmp_path: Path) -> None:
     assert doc["identity"]["root_seed"] == 3
     assert doc["identity"]["n_drops"] == 6
     assert doc["identity"]["dropsim_version"] == dropsim.__version__
-    assert doc["identity"]["scenario_sha256"] == results.scenario_sha256(TEXT)
+    assert doc["identity"]["scenario_sha256"] == results.stored_identity_digest(TEXT)
     assert [p["drop_ids"] for p in doc["parts"]] == [[[4, 6]], [[0, 1], [2, 3]]]
     assert all((tmp_path / "parts" / p["file"]).is_file() for p in doc["parts"])
     assert store.missing_ids() == [1, 3]
@@ -147,11 +147,11 @@ def test_existing_campaign_needs_resume(tmp_path: Path) -> None:
     ("other", "word"),
     [
         (identity(root_seed=4), "root_seed"),
-        (identity(n_drops=7), "n_drops"),
-        (identity(text=TEXT + "# edited\n"), "scenario text"),
+        (identity(n_drops=5), "n_drops 6 on disk vs 5 requested .a campaign can grow, not shrink"),
+        (identity(text=TEXT.replace("name: test", "name: other")), "resolved scenario differs"),
         (
             CampaignIdentity(
-                scenario_sha256=results.scenario_sha256(TEXT),
+                scenario_sha256=results.stored_identity_digest(TEXT),
                 root_seed=3,
                 n_drops=6,
                 dropsim_version="0.0.1",
@@ -167,6 +167,17 @@ def test_mismatched_campaign_is_refused(tmp_path: Path, other: CampaignIdentity,
         PartStore(tmp_path, other, resume=True)
     assert one_line(err.value)
     assert "different campaign" in str(err.value)
+
+
+def test_comment_edits_resume_and_more_drops_extend(tmp_path: Path) -> None:
+    """The identity is the parsed scenario (comments and layout do not count, nor the
+    campaign defaults); more drops than on disk extend the campaign by the next ids."""
+    store = PartStore(tmp_path, identity(), resume=False)
+    store.write_part([row(0)])
+    edited = "# a comment\nname:   test   # another\ncampaign: {n_drops: 60, root_seed: 3}\n"
+    assert identity(text=edited) == identity()
+    assert PartStore(tmp_path, identity(text=edited), resume=True).missing_ids() == [1, 2, 3, 4, 5]
+    assert PartStore(tmp_path, identity(n_drops=8), resume=True).missing_ids() == list(range(1, 8))
 
 
 def test_mismatch_checked_against_final_table_without_manifest(tmp_path: Path) -> None:

@@ -404,15 +404,10 @@ def campaign_identity(
     than on disk extends the campaign with the next drop ids (a drop depends on its index,
     not on the campaign's size).
     """
-    from dropsim.io.scenario_yaml import drop_identity_digest, drop_identity_text
+    from dropsim.io.scenario_yaml import drop_identity_text
 
     identity_text = drop_identity_text(scenario)
-    identity = _results.CampaignIdentity(
-        scenario_sha256=drop_identity_digest(identity_text),
-        root_seed=int(root_seed),
-        n_drops=int(n_drops),
-        dropsim_version=dropsim.__version__,
-    )
+    identity = _results.CampaignIdentity.of(identity_text, root_seed=root_seed, n_drops=n_drops)
     return identity, identity_text
 
 
@@ -589,6 +584,11 @@ def run_campaign(
             store.finalize(metadata, column_order)
         except KeyboardInterrupt:
             raise _interrupted("interrupted writing the final table", store, out_dir) from None
+    wall_time_s = time.perf_counter() - t_start
+    if n_run:
+        _log_run(
+            out_dir, n_run=n_run, n_drops=n_drops, backend=backend, jobs=jobs, wall=wall_time_s
+        )
     df, _ = _results.read_impacts(final)
     summary_stats = _stats.campaign_stats(df, root_seed)
     return CampaignSummary(
@@ -599,9 +599,31 @@ def run_campaign(
         n_failed=summary_stats.n_failed,
         root_seed=root_seed,
         backend=backend,
-        wall_time_s=time.perf_counter() - t_start,
+        wall_time_s=wall_time_s,
         stats=summary_stats,
     )
+
+
+def _log_run(
+    out_dir: Path, *, n_run: int, n_drops: int, backend: str, jobs: int, wall: float
+) -> None:
+    """Record this invocation's wall time beside the table (for reports); best effort: the
+    drops are saved whatever happens here."""
+    import datetime
+
+    entry = {
+        "finished_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "dropsim_version": dropsim.__version__,
+        "n_run": n_run,
+        "n_drops": n_drops,
+        "backend": backend,
+        "jobs": jobs,
+        "wall_time_s": round(wall, 3),
+    }
+    try:
+        _results.append_run_log(out_dir, entry)
+    except OSError:
+        pass
 
 
 def _interrupted(what: str, store: _results.PartStore, out_dir: Path) -> CampaignInterrupted:

@@ -343,6 +343,8 @@ class DispersionStats:
         Standard deviation (``ddof=1``) of the miss along and across the assumed wind [m].
     cep_mpi_m : float
         CEP about the mean point of impact [m] (the precision part, bias removed).
+    r90_mpi_m, r95_mpi_m : float
+        Radii about the mean point of impact holding 90 % and 95 % of the impacts [m].
     ellipses : tuple of Ellipse
         Containment ellipses for :data:`ELLIPSE_CONTAINMENTS` (50 % and 95 %).
     by_wind_ratio : tuple of RatioBin
@@ -368,6 +370,8 @@ class DispersionStats:
     std_y_m: float
     cep_mpi_m: float
     ellipses: tuple[Ellipse, ...]
+    r90_mpi_m: float = math.nan
+    r95_mpi_m: float = math.nan
     by_wind_ratio: tuple[RatioBin, ...]
 
     @property
@@ -404,7 +408,10 @@ class DispersionStats:
             f"drops: {self.n_drops}  landed: {self.n_landed}  failed: {self.n_failed} ({failed})",
             f"failure policy: {self.failure_policy}",
             *((cep_target, cep_mpi) if about == "target" else (cep_mpi, cep_target)),
-            f"R90: {self.r90_m:.2f} m  R95: {self.r95_m:.2f} m (about target)",
+            f"R90: {self.r90_m:.2f} m  R95: {self.r95_m:.2f} m (about target)"
+            if about == "target"
+            else f"R90: {self.r90_mpi_m:.2f} m  R95: {self.r95_mpi_m:.2f} m (about mean point "
+            f"of impact; about target {self.r90_m:.2f} m, {self.r95_m:.2f} m)",
             f"mean point of impact: {self.mpi_x_m:+.2f} m down range, "
             f"{self.mpi_y_m:+.2f} m cross range",
             f"miss along wind: mean {self.mpi_x_m:+.2f} m, std {self.std_x_m:.2f} m; "
@@ -511,6 +518,8 @@ def dispersion_stats(
         std_x_m=float(np.std(x, ddof=1)) if n > 1 else math.nan,
         std_y_m=float(np.std(y, ddof=1)) if n > 1 else math.nan,
         cep_mpi_m=cep(np.hypot(x - mpi_x, y - mpi_y)),
+        r90_mpi_m=radius_quantile(np.hypot(x - mpi_x, y - mpi_y), 0.90),
+        r95_mpi_m=radius_quantile(np.hypot(x - mpi_x, y - mpi_y), 0.95),
         ellipses=tuple(containment_ellipse(x, y, p) for p in ELLIPSE_CONTAINMENTS),
         by_wind_ratio=by_ratio,
     )

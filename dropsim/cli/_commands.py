@@ -15,6 +15,7 @@ COMMANDS = (
     ("dropsim.cli.trim", "trim"),
     ("dropsim.cli.budget", "budget"),
     ("dropsim.cli.export", "export"),
+    ("dropsim.cli.report", "report"),
 )
 
 

@@ -36,8 +36,15 @@ def cep(
         typer.Option("--about", help="Centre of the plotted CEP circle: target or mpi."),
     ] = "target",
     csv: Annotated[
-        Path | None, typer.Option("--csv", help="Also export the impacts table as CSV.")
+        Path | None,
+        typer.Option("--csv", help="Also export the impacts table as CSV (angles in degrees)."),
     ] = None,
+    colour_by_ratio: Annotated[
+        bool,
+        typer.Option(
+            "--colour-by-ratio", help="Colour the plotted impacts by wind-to-airspeed ratio."
+        ),
+    ] = False,
 ) -> None:
     """Print the CEP (with bootstrap interval), R90, R95, mean point of impact, ellipses,
     along/across-wind misses and CEP by wind-to-airspeed ratio of a campaign.
@@ -63,11 +70,13 @@ def cep(
             if not len(df):
                 fail(f"{results}: no drop finished yet (0 of {part.n_drops}); try again later")
             root_seed, version = part.root_seed, part.dropsim_version
+            scenario_text = part.scenario_text
             partial = f"PARTIAL: {part.n_done} of {part.n_drops} drops done"
             heading = f"impacts: {results}  ({partial}, root seed {root_seed}, dropsim {version})"
         else:
             df, meta = read_impacts(results)
             root_seed = meta.root_seed
+            scenario_text = meta.scenario_text
             heading = (
                 f"impacts: {results}  ({meta.n_drops} drops, root seed {meta.root_seed}, "
                 f"dropsim {meta.dropsim_version})"
@@ -84,18 +93,36 @@ def cep(
     for line in stats.lines(about=about):
         print(line)
     if plot is not None:
+        from dropsim.io.scenario_yaml import name_and_wind_heading
         from dropsim.plots import cep_plot, miss_histogram
 
+        name, wind_heading = name_and_wind_heading(scenario_text)
+        if partial and name:
+            name = f"{name} ({partial.lower()})"
+        ratio_column = "wind_to_airspeed_ratio"
+        if colour_by_ratio and ratio_column not in df.columns:
+            fail(f"--colour-by-ratio: {results} has no {ratio_column} column")
         hist = histogram_path(plot)
+        x = df["miss_downwind_m"].to_numpy(dtype=float)
+        y = df["miss_crosswind_m"].to_numpy(dtype=float)
         try:
             cep_plot(
-                df["miss_downwind_m"].to_numpy(),
-                df["miss_crosswind_m"].to_numpy(),
+                x,
+                y,
                 stats,
                 about=about,
+                scenario_name=name,
+                wind_heading_rad=wind_heading,
+                colour_by=df[ratio_column].to_numpy(dtype=float) if colour_by_ratio else None,
             ).savefig(plot, dpi=150)
             landed = df["status"].to_numpy() == "landed"
-            miss_histogram(df["miss_m"].to_numpy()[landed], stats).savefig(hist, dpi=150)
+            miss_histogram(
+                df["miss_m"].to_numpy()[landed],
+                stats,
+                about=about,
+                downrange_m=x[landed],
+                crossrange_m=y[landed],
+            ).savefig(hist, dpi=150)
         except (OSError, ValueError) as exc:
             fail(f"{plot}: cannot write the plot ({exc})")
         print(f"plot: {plot}  histogram: {hist}")

@@ -31,6 +31,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -68,7 +69,7 @@ class CampaignIdentity:
     Attributes
     ----------
     scenario_sha256 : str
-        Digest of the scenario text.
+        Digest of the resolved scenario the drops depend on (:func:`stored_identity_digest`).
     root_seed : int
         Root of every drop's seed sequence.
     n_drops : int
@@ -87,9 +88,14 @@ class CampaignIdentity:
 
     @classmethod
     def of(cls, scenario_text: str, *, root_seed: int, n_drops: int) -> CampaignIdentity:
-        """Identity of a campaign of this scenario text run by this dropsim."""
+        """Identity of a campaign of this scenario text run by this dropsim.
+
+        The digest is that of the resolved scenario in the text, parsed, without its
+        ``campaign`` defaults (:func:`stored_identity_digest`): comments and layout do not
+        count.
+        """
         return cls(
-            scenario_sha256=scenario_sha256(scenario_text),
+            scenario_sha256=stored_identity_digest(scenario_text),
             root_seed=int(root_seed),
             n_drops=int(n_drops),
             dropsim_version=dropsim.__version__,
@@ -509,8 +515,30 @@ def read_impacts(path: Path) -> tuple[pd.DataFrame, ImpactsMetadata]:
     return table.to_pandas(), meta
 
 
+def csv_frame(df: pd.DataFrame) -> pd.DataFrame:
+    """The impacts table as people read it in a spreadsheet: angles in degrees.
+
+    Columns ending ``_rad`` become ``_deg`` and ``_radps`` become ``_degps`` (values
+    converted); ``drop_index``, which repeats ``drop_id`` in a campaign table, is dropped
+    when it does.
+    """
+    out = df.copy()
+    if "drop_index" in out.columns and "drop_id" in out.columns:
+        if out["drop_index"].equals(out["drop_id"]):
+            out = out.drop(columns="drop_index")
+    renames = {}
+    for col in out.columns:
+        for unit, deg in (("_radps", "_degps"), ("_rad", "_deg")):
+            if str(col).endswith(unit):
+                renames[col] = str(col)[: -len(unit)] + deg
+                out[col] = np.degrees(out[col].to_numpy(dtype=float))
+                break
+    return out.rename(columns=renames)
+
+
 def write_csv(df: pd.DataFrame, path: Path) -> Path:
-    """Export an impacts table as CSV (atomically), with full float precision.
+    """Export an impacts table as CSV (atomically), with full float precision, angles in
+    degrees (:func:`csv_frame`).
 
     Parameters
     ----------
@@ -520,7 +548,7 @@ def write_csv(df: pd.DataFrame, path: Path) -> Path:
         Destination ``.csv``.
     """
     path = Path(path)
-    text = df.to_csv(index=False, float_format="%.17g")
+    text = csv_frame(df).to_csv(index=False, float_format="%.17g")
     try:
         atomic_write(path, lambda f: f.write(text.encode("utf-8")))
     except OSError as exc:
@@ -575,6 +603,7 @@ class PartialCampaign:
     n_drops: int
     root_seed: int
     dropsim_version: str
+    scenario_text: str = ""
 
 
 def _manifest_doc(out_dir: Path) -> dict[str, Any] | None:
@@ -650,6 +679,7 @@ def read_partial(out_dir: Path) -> tuple[pd.DataFrame, PartialCampaign]:
         n_drops=identity.n_drops,
         root_seed=identity.root_seed,
         dropsim_version=identity.dropsim_version,
+        scenario_text=str(doc.get("scenario", "")),
     )
 
 
@@ -663,7 +693,7 @@ def clear_campaign(out_dir: Path) -> int:
     manifest, the parts and temporary files; nothing else. Returns the files removed."""
     out_dir = Path(out_dir)
     parts = out_dir / PARTS_DIR
-    victims = [out_dir / IMPACTS]
+    victims = [out_dir / IMPACTS, out_dir / RUN_LOG]
     if parts.is_dir():
         victims += [
             p
@@ -686,3 +716,27 @@ def clear_campaign(out_dir: Path) -> int:
     with contextlib.suppress(OSError):
         parts.rmdir()
     return removed
+
+
+# -- the run log: wall time of each invocation that flew drops ---------------------------------
+
+#: File of the run log beside the impacts table.
+RUN_LOG = "run_log.json"
+
+
+def read_run_log(out_dir: Path) -> list[dict[str, Any]]:
+    """The entries of a campaign's run log (empty when there is none or it is unreadable)."""
+    path = Path(out_dir) / RUN_LOG
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    runs = doc.get("runs") if isinstance(doc, dict) else None
+    return [dict(r) for r in runs if isinstance(r, dict)] if isinstance(runs, list) else []
+
+
+def append_run_log(out_dir: Path, entry: Mapping[str, Any]) -> None:
+    """Add one invocation (wall time, drops flown, backend...) to the run log, atomically."""
+    runs = [*read_run_log(out_dir), dict(entry)]
+    text = json.dumps({"format": "dropsim-run-log/1", "runs": runs}, indent=1) + "\n"
+    atomic_write(Path(out_dir) / RUN_LOG, lambda f: f.write(text.encode("utf-8")))

@@ -1127,3 +1127,22 @@ def changed_keys(old_text: str, new_text: str) -> list[str]:
 
 
 _MISSING = object()
+
+
+def name_and_wind_heading(resolved_text: str) -> tuple[str | None, float | None]:
+    """Scenario name and assumed wind heading (towards, clockwise from north) [rad] of a
+    resolved scenario text, for labelling figures; (None, None) where absent or unreadable.
+    """
+    try:
+        doc = yaml.safe_load(resolved_part(resolved_text) or resolved_text)
+    except yaml.YAMLError:
+        return None, None
+    if not isinstance(doc, dict):
+        return None, None
+    name = doc.get("name")
+    guidance = doc.get("guidance")
+    heading = guidance.get("assumed_wind_heading_deg") if isinstance(guidance, dict) else None
+    return (
+        str(name) if name is not None else None,
+        math.radians(heading) if isinstance(heading, int | float) else None,
+    )
