@@ -15,7 +15,7 @@ drop every named stream has its own child with a fixed stream index (:data:`STRE
 
 which is exactly the k-th child that ``SeedSequence(root_seed, spawn_key=(drop_index,))``
 spawns. The scalar dispersions go one level further, one grandchild per quantity
-(``spawn_key=(drop_index, k, j)``, :data:`RELEASE_QUANTITIES`, :data:`WIND_QUANTITIES`), so
+(``spawn_key=(drop_index, k, j)``, ``stream`` and ``index`` of the registry :data:`DISPERSED`), so
 that changing the distribution of one quantity (a ``Fixed`` that draws nothing becoming a
 ``Normal``) leaves the draws of every other quantity unchanged. Adding a stream or a quantity
 at a new index never reshuffles the existing ones.
@@ -28,8 +28,9 @@ Slegers & Yakimenko (2011), section 6 (the Monte Carlo case); Scientific Python 
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -37,6 +38,7 @@ import numpy as np
 from dropsim.frames import wrap_angle
 from dropsim.sim import DropConfig
 from dropsim.truth.dynamics import trim
+from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import (
     MEASUREMENT_NAMES,
     SensorBiases,
@@ -46,12 +48,14 @@ from dropsim.truth.sensors import (
 from dropsim.truth.wind import DrydenGusts, GustProfile, ProfileWind, RampWind
 
 __all__ = [
+    "DISPERSED",
+    "DISPERSED_BY_FIELD",
+    "DISPERSION_GROUPS",
     "DISTRIBUTIONS",
     "MAX_ROOT_SEED",
-    "RELEASE_QUANTITIES",
     "STREAMS",
-    "WIND_QUANTITIES",
     "CampaignSettings",
+    "DispersedQuantity",
     "Dispersions",
     "Distribution",
     "Fixed",
@@ -59,6 +63,8 @@ __all__ = [
     "SampledDrop",
     "Scenario",
     "distribution_by_name",
+    "forecast_wind_ned_mps",
+    "mean_wind_below_ned_mps",
     "seed_text",
     "stream_seed",
 ]
@@ -70,11 +76,8 @@ STREAMS: Mapping[str, int] = {
     "sensor_biases": 2,
     "sensor_noise": 3,
     "gusts": 4,
+    "vehicle": 5,
 }
-#: Quantities of the ``release`` stream, in grandchild order (third spawn-key entry).
-RELEASE_QUANTITIES = ("north", "east", "altitude")
-#: Quantities of the ``wind`` stream, in grandchild order (third spawn-key entry).
-WIND_QUANTITIES = ("speed", "heading", "ground_increment")
 #: Largest root seed accepted: seeds are stored in a signed 64-bit column of the results.
 MAX_ROOT_SEED = 2**63 - 1
 #: A dispersed release altitude must stay above ground at this many standard deviations.
@@ -118,6 +121,10 @@ class Normal:
         """The same distribution in another unit (every parameter times ``factor > 0``)."""
         return Normal(mean=self.mean * factor, std=self.std * factor)
 
+    def shifted(self, offset: float) -> Normal:
+        """The same distribution moved by ``offset``."""
+        return Normal(mean=self.mean + offset, std=self.std)
+
     @property
     def expected_mean(self) -> float:
         """Mean of the distribution."""
@@ -157,6 +164,10 @@ class Uniform:
         """The same distribution in another unit (every parameter times ``factor > 0``)."""
         return Uniform(low=self.low * factor, high=self.high * factor)
 
+    def shifted(self, offset: float) -> Uniform:
+        """The same distribution moved by ``offset``."""
+        return Uniform(low=self.low + offset, high=self.high + offset)
+
     @property
     def expected_mean(self) -> float:
         """Mean of the distribution."""
@@ -189,6 +200,10 @@ class Fixed:
     def scaled(self, factor: float) -> Fixed:
         """The same value in another unit."""
         return Fixed(value=self.value * factor)
+
+    def shifted(self, offset: float) -> Fixed:
+        """The value plus ``offset``."""
+        return Fixed(value=self.value + offset)
 
     @property
     def expected_mean(self) -> float:
@@ -260,62 +275,310 @@ def distribution_by_name(name: str, parameters: Mapping[str, float]) -> Distribu
 # -- scenario -----------------------------------------------------------------------------------
 
 
-def _zero() -> Distribution:
-    return Fixed(value=0.0)
+@dataclass
+class DropDraft:
+    """The parts of a drop that dispersed quantities change, while one drop is drawn.
 
-
-@dataclass(frozen=True, kw_only=True)
-class Dispersions:
-    """Distributions of the uncertain inputs of a drop (SI units).
-
-    The release dispersions are *offsets* added to the nominal release point. The wind
-    dispersions are the *values* of the true wind of each drop (the section 6 ramp), and
-    replace the nominal wind's; ``None`` keeps the nominal value. Sensor biases are not listed
-    here: their sigmas are the scenario's :class:`~dropsim.truth.sensors.SensorErrors`.
+    Mutable on purpose and private to the sampler: each :class:`DispersedQuantity` applies
+    its draw to it, then the sampler builds the frozen :class:`~dropsim.sim.DropConfig`.
 
     Attributes
     ----------
-    release_north_m, release_east_m : Distribution
-        Offsets of the release point from the nominal, NED [m]. Default: none.
-    release_altitude_m : Distribution
-        Offset of the release altitude from the nominal [m]. Default: none.
-    wind_speed_mps : Distribution or None
-        W, the wind speed aloft [m/s]. A negative draw is clipped to 0 (a normal W of
-        4.75 +- 2.0 m/s is negative in about 1 % of drops; the paper is silent). The inputs
-        record the value flown.
-    wind_heading_rad : Distribution or None
-        Heading the true wind blows towards, clockwise from north [rad]; wrapped to (-pi, pi].
-    wind_ground_increment_mps : Distribution or None
-        WF, the change of wind speed from the ramp top to the ground [m/s].
+    release_north_m, release_east_m, release_altitude_m : float
+        Release point [m].
+    wind : RampWind or ProfileWind
+        The true wind.
+    truth_parafoil : ParafoilParams
+        The vehicle the truth flies (the flight software keeps the nominal one).
+    """
+
+    release_north_m: float
+    release_east_m: float
+    release_altitude_m: float
+    wind: RampWind | ProfileWind
+    truth_parafoil: ParafoilParams
+
+
+def _ramp(draft: DropDraft) -> RampWind:
+    wind = draft.wind
+    assert isinstance(wind, RampWind)  # Scenario checks the wind model of each quantity
+    return wind
+
+
+def _add_north(d: DropDraft, v: float) -> None:
+    d.release_north_m = d.release_north_m + v
+
+
+def _add_east(d: DropDraft, v: float) -> None:
+    d.release_east_m = d.release_east_m + v
+
+
+def _add_altitude(d: DropDraft, v: float) -> None:
+    d.release_altitude_m = d.release_altitude_m + v
+
+
+def _set_wind_speed(d: DropDraft, v: float) -> None:
+    d.wind = replace(_ramp(d), speed_mps=max(0.0, v))
+
+
+def _set_wind_towards(d: DropDraft, v: float) -> None:
+    d.wind = replace(_ramp(d), heading_rad=float(wrap_angle(v)))
+
+
+def _set_wind_increment(d: DropDraft, v: float) -> None:
+    d.wind = replace(_ramp(d), ground_increment_mps=v)
+
+
+def _set_parafoil_mass(d: DropDraft, v: float) -> None:
+    d.truth_parafoil = replace(d.truth_parafoil, mass_kg=v)
+
+
+def _wind_summary(wind: RampWind | ProfileWind) -> tuple[float, float, float]:
+    """(speed aloft, direction towards, ground increment) of a wind, for the inputs record.
+
+    For a profile: the largest speed of the table (as ``speed_at_release_mps``), the
+    direction towards which the top row blows, and the bottom-row minus top-row speed.
+    """
+    if isinstance(wind, RampWind):
+        return wind.speed_mps, wind.heading_rad, wind.ground_increment_mps
+    heading = float(wrap_angle(float(wind.from_direction_rad[-1]) + math.pi))
+    increment = float(wind.speed_mps[0] - wind.speed_mps[-1])
+    return wind.speed_at_release_mps(), heading, increment
+
+
+#: Factor from the unit of a YAML key to the SI unit of its field.
+UNIT_FACTORS: Mapping[str, float] = {"m": 1.0, "m/s": 1.0, "kg": 1.0, "deg": math.pi / 180.0}
+
+
+@dataclass(frozen=True, kw_only=True)
+class DispersedQuantity:
+    """One row of the registry of dispersed quantities (:data:`DISPERSED`).
+
+    Everything that reads, writes, draws, summarises or budgets a dispersion iterates the
+    registry; adding a quantity is adding one row (see ``docs/reference/dispersions.md``).
+
+    Attributes
+    ----------
+    field : str
+        Name of the quantity in :class:`Dispersions` (SI unit in the name):
+        ``release_north_m``.
+    group, yaml_key : str
+        Its key in a scenario file: ``dispersions.<group>.<yaml_key>``.
+    unit : str
+        Unit of the YAML key, one of :data:`UNIT_FACTORS`.
+    stream : str
+        The drop's named random stream it draws from (:data:`STREAMS`).
+    index : int
+        Its grandchild index in that stream: its draws come from
+        ``SeedSequence(root_seed, spawn_key=(drop, STREAMS[stream], index))``. Never reuse
+        or renumber an index: that would reshuffle the committed campaigns.
+    column : str
+        The impacts-table column recording the value flown.
+    source : str
+        The error source of the budget it belongs to (several quantities may share one).
+    label : str
+        Words for people (the resolved summary).
+    offset : bool
+        True: the draw is an offset added to the nominal, and an undispersed quantity is
+        ``Fixed(0)``. False: the draw is the value itself, replacing the nominal; an
+        undispersed quantity is ``None`` (the nominal is kept).
+    apply : callable
+        ``apply(draft, value)`` puts one draw (SI) into the :class:`DropDraft`.
+    record : callable
+        ``record(config)`` is the value written in ``column`` for a drop's configuration.
+    always_recorded : bool
+        True: the column is in every impacts table; False: only when the scenario
+        disperses the quantity (so that adding a row leaves older tables' columns alone).
+    winds : tuple of type
+        The wind models it applies to (empty: any).
+    from_key : str
+        For a wind direction given towards: the YAML key of the same quantity as a
+        meteorological direction (the value differs by 180 deg); '' otherwise.
+    refused_keys : tuple of str
+        Former or ambiguous YAML keys refused with a hint naming ``yaml_key`` (and
+        ``from_key``).
+    truth_only : bool
+        True for a property of the vehicle the flight software does not know.
+    """
+
+    field: str
+    group: str
+    yaml_key: str
+    unit: str
+    stream: str
+    index: int
+    column: str
+    source: str
+    label: str
+    offset: bool
+    apply: Callable[[DropDraft, float], None] = dataclasses.field(compare=False, repr=False)
+    record: Callable[[DropConfig], float] = dataclasses.field(compare=False, repr=False)
+    always_recorded: bool = True
+    winds: tuple[type, ...] = ()
+    from_key: str = ""
+    refused_keys: tuple[str, ...] = ()
+    truth_only: bool = False
+
+    def __post_init__(self) -> None:
+        if self.stream not in STREAMS:
+            raise ValueError(f"stream: unknown stream {self.stream!r}")
+        if self.unit not in UNIT_FACTORS:
+            raise ValueError(f"unit: expected one of {', '.join(UNIT_FACTORS)}")
+
+    @property
+    def factor(self) -> float:
+        """From the YAML key's unit to the field's SI unit."""
+        return UNIT_FACTORS[self.unit]
+
+    def default(self) -> Distribution | None:
+        """The distribution of a quantity the scenario does not disperse."""
+        return Fixed(value=0.0) if self.offset else None
+
+
+#: The registry of dispersed quantities, in the order of the files, the table and the budget.
+DISPERSED: tuple[DispersedQuantity, ...] = (
+    DispersedQuantity(
+        field="release_north_m", group="release", yaml_key="north_offset_m", unit="m",
+        stream="release", index=0, column="release_north_m", source="release",
+        label="release north offset", offset=True, apply=_add_north,
+        record=lambda c: c.release_north_m,
+    ),
+    DispersedQuantity(
+        field="release_east_m", group="release", yaml_key="east_offset_m", unit="m",
+        stream="release", index=1, column="release_east_m", source="release",
+        label="release east offset", offset=True, apply=_add_east,
+        record=lambda c: c.release_east_m,
+    ),
+    DispersedQuantity(
+        field="release_altitude_m", group="release", yaml_key="altitude_offset_m", unit="m",
+        stream="release", index=2, column="release_altitude_m", source="release",
+        label="release altitude offset", offset=True, apply=_add_altitude,
+        record=lambda c: c.release_altitude_m,
+    ),
+    DispersedQuantity(
+        field="wind_speed_mps", group="wind", yaml_key="speed_mps", unit="m/s",
+        stream="wind", index=0, column="wind_speed_mps", source="wind_speed",
+        label="wind speed", offset=False, apply=_set_wind_speed,
+        record=lambda c: _wind_summary(c.wind)[0], winds=(RampWind,),
+    ),
+    DispersedQuantity(
+        field="wind_towards_rad", group="wind", yaml_key="towards_deg", unit="deg",
+        stream="wind", index=1, column="wind_towards_rad", source="wind_direction",
+        label="wind direction (towards)", offset=False, apply=_set_wind_towards,
+        record=lambda c: _wind_summary(c.wind)[1], winds=(RampWind,),
+        from_key="from_deg", refused_keys=("heading_deg",),
+    ),
+    DispersedQuantity(
+        field="wind_ground_increment_mps", group="wind", yaml_key="ground_increment_mps",
+        unit="m/s", stream="wind", index=2, column="wind_ground_increment_mps",
+        source="wind_increment", label="wind ground increment", offset=False,
+        apply=_set_wind_increment, record=lambda c: _wind_summary(c.wind)[2],
+        winds=(RampWind,),
+    ),
+    DispersedQuantity(
+        field="parafoil_mass_kg", group="parafoil", yaml_key="mass_kg", unit="kg",
+        stream="vehicle", index=0, column="parafoil_mass_kg", source="parafoil_mass",
+        label="parafoil mass", offset=False, apply=_set_parafoil_mass,
+        record=lambda c: c.flown_parafoil.mass_kg, always_recorded=False, truth_only=True,
+    ),
+)  # fmt: skip
+#: The registry by field name.
+DISPERSED_BY_FIELD: Mapping[str, DispersedQuantity] = {q.field: q for q in DISPERSED}
+#: The YAML groups under ``dispersions``, in file order.
+DISPERSION_GROUPS: tuple[str, ...] = tuple(dict.fromkeys(q.group for q in DISPERSED))
+
+
+class Dispersions:
+    """Distributions of the uncertain inputs of a drop (SI units), one per quantity of the
+    registry :data:`DISPERSED`; immutable.
+
+    Build it with keyword arguments named by the quantities' fields
+    (``Dispersions(release_north_m=Normal(mean=0.0, std=50.0))``); read a quantity as an
+    attribute (``d.release_north_m``) or with :meth:`get`. An offset quantity not given is
+    ``Fixed(0)``; a value quantity not given is ``None`` (the nominal value is kept).
+    Sensor biases are not listed here: their sigmas are the scenario's
+    :class:`~dropsim.truth.sensors.SensorErrors`.
+
+    The quantities today: ``release_north_m``, ``release_east_m``, ``release_altitude_m``
+    (offsets of the release point [m]); ``wind_speed_mps`` (W, the ramp wind speed aloft
+    [m/s]; a negative draw is clipped to 0), ``wind_towards_rad`` (the direction the ramp
+    wind blows towards, clockwise from north [rad], wrapped to (-pi, pi]),
+    ``wind_ground_increment_mps`` (WF [m/s]); ``parafoil_mass_kg`` (the mass of the vehicle
+    flown [kg], truth only: the flight software keeps the nominal).
 
     References
     ----------
     Slegers & Yakimenko (2011), section 6.
     """
 
-    release_north_m: Distribution = field(default_factory=_zero)
-    release_east_m: Distribution = field(default_factory=_zero)
-    release_altitude_m: Distribution = field(default_factory=_zero)
-    wind_speed_mps: Distribution | None = None
-    wind_heading_rad: Distribution | None = None
-    wind_ground_increment_mps: Distribution | None = None
+    __slots__ = ("_values",)
+    _values: dict[str, Distribution | None]
 
-    def __post_init__(self) -> None:
-        for name in ("release_north_m", "release_east_m", "release_altitude_m"):
-            if not isinstance(getattr(self, name), Normal | Uniform | Fixed):
-                raise ValueError(f"{name}: expected a Normal, Uniform or Fixed distribution")
-        for name in ("wind_speed_mps", "wind_heading_rad", "wind_ground_increment_mps"):
-            value = getattr(self, name)
-            if value is not None and not isinstance(value, Normal | Uniform | Fixed):
-                raise ValueError(f"{name}: expected a Normal, Uniform or Fixed distribution")
+    def __init__(self, **distributions: Distribution | None) -> None:
+        unknown = sorted(set(distributions) - set(DISPERSED_BY_FIELD))
+        if unknown:
+            valid = ", ".join(DISPERSED_BY_FIELD)
+            raise ValueError(f"{unknown[0]}: unknown dispersed quantity (expected one of: {valid})")
+        values: dict[str, Distribution | None] = {}
+        for q in DISPERSED:
+            dist = distributions.get(q.field, q.default())
+            if dist is None and q.offset:
+                dist = q.default()
+            if dist is not None and not isinstance(dist, Normal | Uniform | Fixed):
+                raise ValueError(f"{q.field}: expected a Normal, Uniform or Fixed distribution")
+            values[q.field] = dist
+        object.__setattr__(self, "_values", values)
+
+    def get(self, name: str) -> Distribution | None:
+        """The distribution of a quantity by field name (``None``: not dispersed)."""
+        try:
+            return self._values[name]
+        except KeyError:
+            valid = ", ".join(DISPERSED_BY_FIELD)
+            raise ValueError(
+                f"{name}: unknown dispersed quantity (expected one of: {valid})"
+            ) from None
+
+    def __getattr__(self, name: str) -> Distribution | None:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self._values[name]
+        except KeyError:
+            raise AttributeError(f"Dispersions has no quantity {name!r}") from None
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError("Dispersions is immutable: use replace()")
+
+    def replace(self, **changes: Distribution | None) -> Dispersions:
+        """A copy with some quantities changed."""
+        return Dispersions(**{**self._values, **changes})
+
+    def items(self) -> list[tuple[DispersedQuantity, Distribution | None]]:
+        """Every quantity of the registry with its distribution, registry order."""
+        return [(q, self._values[q.field]) for q in DISPERSED]
+
+    def is_dispersed(self, name: str) -> bool:
+        """Whether a quantity draws a random value (a distribution of non-zero width)."""
+        dist = self.get(name)
+        return dist is not None and dist.expected_std > 0.0
 
     @property
     def disperses_wind(self) -> bool:
-        """Whether any wind quantity is drawn per drop."""
-        return any(
-            d is not None
-            for d in (self.wind_speed_mps, self.wind_heading_rad, self.wind_ground_increment_mps)
-        )
+        """Whether any wind quantity is set per drop (a value quantity not ``None``)."""
+        return any(d is not None for q, d in self.items() if q.group == "wind")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Dispersions):
+            return NotImplemented
+        return self._values == other._values
+
+    def __hash__(self) -> int:
+        return hash(tuple(self._values.items()))
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{k}={v!r}" for k, v in self._values.items() if v is not None)
+        return f"Dispersions({shown})"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -398,6 +661,17 @@ def _quantity_rng(
     return np.random.default_rng(ss)
 
 
+def _apply(
+    d: Dispersions, draft: DropDraft, seed: int, index: int, *, group: str | None = None
+) -> None:
+    """Draw every quantity ``d`` sets (of one group, or all) from its own grandchild stream
+    and apply it to the draft."""
+    for q, dist in d.items():
+        if dist is None or (group is not None and q.group != group):
+            continue
+        q.apply(draft, dist.sample(_quantity_rng(seed, index, q.stream, q.index)))
+
+
 @dataclass(frozen=True, kw_only=True)
 class SampledDrop:
     """One drop of a campaign, ready for :func:`dropsim.sim.simulate_drop`.
@@ -409,11 +683,12 @@ class SampledDrop:
     rng : numpy.random.Generator
         The drop's ``sensor_noise`` stream, to pass to ``simulate_drop``.
     inputs : dict of str to float, int or str
-        Every sampled input, flat, SI units: ``release_north_m``, ``release_east_m``,
-        ``release_altitude_m``, ``wind_speed_mps``, ``wind_heading_rad``,
-        ``wind_ground_increment_mps``, ``gust_rms_mps`` (with gusts only: the RMS
-        horizontal gust speed from the ground to the nominal release altitude, so that it
-        does not depend on the release dispersion; 0 for the nominal drop),
+        Every sampled input, flat, SI units: the ``column`` of every quantity of
+        :data:`DISPERSED` (``release_north_m``, ``release_east_m``, ``release_altitude_m``,
+        ``wind_speed_mps``, ``wind_towards_rad``, ``wind_ground_increment_mps``; and those
+        recorded only when dispersed, e.g. ``parafoil_mass_kg``), ``gust_rms_mps`` (with
+        gusts only: the RMS horizontal gust speed from the ground to the nominal release
+        altitude, so that it does not depend on the release dispersion; 0 for the nominal drop),
         ``sensor_bias_<channel>`` for the twelve measurement
         channels (``dropsim.truth.sensors.MEASUREMENT_NAMES``), ``wind_to_airspeed_ratio``,
         ``root_seed``, ``drop_index`` and ``seed`` (a text description of the drop's seed
@@ -425,23 +700,47 @@ class SampledDrop:
     inputs: dict[str, float | int | str]
 
 
-def _wind_summary(wind: RampWind | ProfileWind) -> tuple[float, float, float]:
-    """(speed aloft, heading towards, ground increment) of a wind, for the inputs record.
-
-    For a profile: the largest speed of the table (as ``speed_at_release_mps``), the
-    heading towards which the top row blows, and the bottom-row minus top-row speed.
-    """
-    if isinstance(wind, RampWind):
-        return wind.speed_mps, wind.heading_rad, wind.ground_increment_mps
-    heading = float(wrap_angle(float(wind.from_direction_rad[-1]) + math.pi))
-    increment = float(wind.speed_mps[0] - wind.speed_mps[-1])
-    return wind.speed_at_release_mps(), heading, increment
-
-
 def _wind_at_ned_mps(wind: RampWind | ProfileWind, altitude_m: float) -> tuple[float, float]:
     """Wind at an altitude before the turn initiation point, NED [m/s]."""
     alt, north, east = wind.arrays(None)
     return float(np.interp(altitude_m, alt, north)), float(np.interp(altitude_m, alt, east))
+
+
+def _lowest(dist: Distribution, base: float) -> float:
+    """Lowest value of ``base + draw``, counting RELEASE_ALTITUDE_SIGMAS sigma for a normal."""
+    if isinstance(dist, Normal):
+        return base + (dist.mean - RELEASE_ALTITUDE_SIGMAS * dist.std)
+    return base + dist.support[0]
+
+
+def forecast_wind_ned_mps(wind: RampWind | ProfileWind, altitude_m: float) -> tuple[float, float]:
+    """The forecast a flight software starts from: the wind at the release altitude, NED [m/s].
+
+    For the section 6 ramp that is its W along its direction (the ramp starts below, at the
+    turn initiation point); for a profile, the table interpolated in components at the
+    release. This is the default prior wind and assumed wind direction of a scenario file.
+    """
+    return _wind_at_ned_mps(wind, altitude_m)
+
+
+def mean_wind_below_ned_mps(wind: RampWind | ProfileWind, altitude_m: float) -> tuple[float, float]:
+    """Mean wind between the ground and ``altitude_m``, NED [m/s].
+
+    The altitude average of the table (linear between its rows, constant beyond them): the
+    mean wind a parafoil descending at a steady sink rate meets. A ramp is taken before its
+    turn initiation point (constant W), since that altitude is known only in flight.
+    """
+    alt, north, east = wind.arrays(None)
+    if not altitude_m > 0.0:
+        return _wind_at_ned_mps(wind, 0.0)
+    inside = alt[(alt > 0.0) & (alt < altitude_m)]
+    grid = np.concatenate(([0.0], inside, [altitude_m]))
+    n = np.interp(grid, alt, north)
+    e = np.interp(grid, alt, east)
+    dz = np.diff(grid)
+    mean_n = float(np.sum(0.5 * (n[1:] + n[:-1]) * dz) / altitude_m)
+    mean_e = float(np.sum(0.5 * (e[1:] + e[:-1]) * dz) / altitude_m)
+    return mean_n, mean_e
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -499,22 +798,28 @@ class Scenario:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"name: expected a non-empty string, got {self.name!r}")
         d = self.dispersions
-        if d.disperses_wind and not isinstance(self.nominal.wind, RampWind):
-            raise ValueError(
-                "wind_speed_mps: wind dispersions apply to the ramp wind only, "
-                "not to a profile table"
-            )
-        low, _ = d.release_altitude_m.support
-        floor = self.nominal.release_altitude_m + low
-        if isinstance(d.release_altitude_m, Normal):
-            floor = self.nominal.release_altitude_m + (
-                d.release_altitude_m.mean - RELEASE_ALTITUDE_SIGMAS * d.release_altitude_m.std
-            )
-        if not floor > 0.0:
+        for q, dist in d.items():
+            if dist is not None and q.winds and not isinstance(self.nominal.wind, q.winds):
+                words = {RampWind: "the ramp wind", ProfileWind: "a profile table"}
+                models = " or ".join(words.get(w, w.__name__) for w in q.winds)
+                raise ValueError(
+                    f"{q.field}: this dispersion applies to {models} only, not to "
+                    f"{words.get(type(self.nominal.wind), type(self.nominal.wind).__name__)}"
+                )
+        alt = d.release_altitude_m
+        assert alt is not None  # an offset quantity: Fixed(0) when not dispersed
+        if not _lowest(alt, self.nominal.release_altitude_m) > 0.0:
             raise ValueError(
                 "release_altitude_m: the dispersed release can fall below ground (lowest "
-                f"release {floor:.6g} m, counting {RELEASE_ALTITUDE_SIGMAS:g} sigma for a "
-                "normal); expected it to stay above 0 m"
+                f"release {_lowest(alt, self.nominal.release_altitude_m):.6g} m, counting "
+                f"{RELEASE_ALTITUDE_SIGMAS:g} sigma for a normal); expected it to stay above 0 m"
+            )
+        mass = d.parafoil_mass_kg
+        if mass is not None and not _lowest(mass, 0.0) > 0.0:
+            raise ValueError(
+                "parafoil_mass_kg: the dispersed mass can be zero or negative (lowest "
+                f"{_lowest(mass, 0.0):.6g} kg, counting {RELEASE_ALTITUDE_SIGMAS:g} sigma for a "
+                "normal); expected it to stay above 0 kg"
             )
         glide = trim(self.nominal.parafoil)
         object.__setattr__(self, "trim_Vh_mps", float(glide.Vh_mps))
@@ -556,58 +861,38 @@ class Scenario:
         """
         seed = _check_root_seed(root_seed)
         index = _check_drop_index(drop_index)
-        d = self.dispersions
         nom = self.nominal
-
-        def draw(dist: Distribution, stream: str, quantity: str, names: tuple[str, ...]) -> float:
-            return dist.sample(_quantity_rng(seed, index, stream, names.index(quantity)))
-
-        north = nom.release_north_m + draw(
-            d.release_north_m, "release", "north", RELEASE_QUANTITIES
-        )
-        east = nom.release_east_m + draw(d.release_east_m, "release", "east", RELEASE_QUANTITIES)
-        alt = nom.release_altitude_m + draw(
-            d.release_altitude_m, "release", "altitude", RELEASE_QUANTITIES
-        )
-        wind = self._draw_wind(d, seed, index)
+        draft = self._draft()
+        _apply(self.dispersions, draft, seed, index)
         bias_rng = np.random.default_rng(stream_seed(seed, index, "sensor_biases"))
         biases = draw_biases(nom.sensors, bias_rng)
         gusts = None
         if self.gusts is not None:
             model = self.gusts
             if model.w20_mps is None:
-                surface = wind  # the full scenario's wind, drawn again only for a budget variant
+                surface = draft.wind  # the full scenario's wind, drawn again for a budget variant
                 if self.gust_intensity_dispersions is not None:
-                    surface = self._draw_wind(self.gust_intensity_dispersions, seed, index)
+                    reference = self._draft()
+                    _apply(self.gust_intensity_dispersions, reference, seed, index, group="wind")
+                    surface = reference.wind
                 model = replace(model, w20_mps=surface.surface_speed_mps())
             gusts = model.realise(
                 np.random.default_rng(stream_seed(seed, index, "gusts")),
-                top_altitude_m=max(alt, nom.release_altitude_m),
+                top_altitude_m=max(draft.release_altitude_m, nom.release_altitude_m),
                 airspeed_mps=self.trim_airspeed_mps,
                 sink_rate_mps=self.trim_Vv_mps,
             )
-        return self._assemble(seed, index, north, east, alt, wind, nom.sensors, biases, gusts=gusts)
+        return self._assemble(seed, index, draft, nom.sensors, biases, gusts=gusts)
 
-    def _draw_wind(self, d: Dispersions, seed: int, index: int) -> RampWind | ProfileWind:
-        """The true wind of drop ``index`` under the dispersions ``d`` (its ``wind`` stream)."""
-        wind = self.nominal.wind
-        if not (d.disperses_wind and isinstance(wind, RampWind)):
-            return wind
-
-        def draw(dist: Distribution, quantity: str) -> float:
-            k = WIND_QUANTITIES.index(quantity)
-            return dist.sample(_quantity_rng(seed, index, "wind", k))
-
-        speed = wind.speed_mps
-        heading = wind.heading_rad
-        increment = wind.ground_increment_mps
-        if d.wind_speed_mps is not None:
-            speed = max(0.0, draw(d.wind_speed_mps, "speed"))
-        if d.wind_heading_rad is not None:
-            heading = float(wrap_angle(draw(d.wind_heading_rad, "heading")))
-        if d.wind_ground_increment_mps is not None:
-            increment = draw(d.wind_ground_increment_mps, "ground_increment")
-        return replace(wind, speed_mps=speed, heading_rad=heading, ground_increment_mps=increment)
+    def _draft(self) -> DropDraft:
+        nom = self.nominal
+        return DropDraft(
+            release_north_m=nom.release_north_m,
+            release_east_m=nom.release_east_m,
+            release_altitude_m=nom.release_altitude_m,
+            wind=nom.wind,
+            truth_parafoil=nom.flown_parafoil,
+        )
 
     def nominal_drop(
         self, *, sensor_errors: bool = True, root_seed: int | None = None
@@ -636,25 +921,13 @@ class Scenario:
         else:
             sensors = SensorErrors.none(sample_period_s=nom.sensors.sample_period_s)
             biases = SensorBiases.zero()
-        return self._assemble(
-            seed,
-            0,
-            nom.release_north_m,
-            nom.release_east_m,
-            nom.release_altitude_m,
-            nom.wind,
-            sensors,
-            biases,
-        )
+        return self._assemble(seed, 0, self._draft(), sensors, biases)
 
     def _assemble(
         self,
         seed: int,
         index: int,
-        north: float,
-        east: float,
-        alt: float,
-        wind: RampWind | ProfileWind,
+        draft: DropDraft,
         sensors: SensorErrors,
         biases: SensorBiases,
         *,
@@ -662,33 +935,31 @@ class Scenario:
     ) -> SampledDrop:
         prior = self.nominal.prior_wind_ned_mps
         if self.prior_wind_from_truth:
-            prior = _wind_at_ned_mps(wind, alt)
+            prior = _wind_at_ned_mps(draft.wind, draft.release_altitude_m)
+        truth_parafoil = draft.truth_parafoil
         config = replace(
             self.nominal,
-            release_north_m=north,
-            release_east_m=east,
-            release_altitude_m=alt,
-            wind=wind,
+            release_north_m=draft.release_north_m,
+            release_east_m=draft.release_east_m,
+            release_altitude_m=draft.release_altitude_m,
+            wind=draft.wind,
+            truth_parafoil=None if truth_parafoil == self.nominal.parafoil else truth_parafoil,
             sensors=sensors,
             sensor_biases=biases,
             prior_wind_ned_mps=prior,
             gusts=gusts,
         )
-        speed, heading, increment = _wind_summary(wind)
         inputs: dict[str, float | int | str] = {
-            "release_north_m": north,
-            "release_east_m": east,
-            "release_altitude_m": alt,
-            "wind_speed_mps": speed,
-            "wind_heading_rad": heading,
-            "wind_ground_increment_mps": increment,
+            q.column: q.record(config)
+            for q, dist in self.dispersions.items()
+            if q.always_recorded or dist is not None
         }
         if self.gusts is not None:
             up_to = self.nominal.release_altitude_m
             inputs["gust_rms_mps"] = 0.0 if gusts is None else gusts.rms_mps(up_to)
         for name, value in zip(MEASUREMENT_NAMES, biases.values, strict=True):
             inputs[f"sensor_bias_{name}"] = float(value)
-        inputs["wind_to_airspeed_ratio"] = wind.speed_at_release_mps() / self.trim_Vh_mps
+        inputs["wind_to_airspeed_ratio"] = draft.wind.speed_at_release_mps() / self.trim_Vh_mps
         inputs["root_seed"] = seed
         inputs["drop_index"] = index
         inputs["seed"] = seed_text(seed, index)

@@ -75,6 +75,11 @@ class DropConfig:
     Attributes
     ----------
     parafoil : ParafoilParams
+        The vehicle as the flight software knows it (its MPC model, its prior glide), and the
+        vehicle flown unless ``truth_parafoil`` is given.
+    truth_parafoil : ParafoilParams or None
+        The vehicle the truth flies when it differs from the one the flight software knows
+        (a dispersed mass); ``None``: ``parafoil``.
     target_north_m, target_east_m : float
         Target position on the ground, NED [m].
     release_north_m, release_east_m, release_altitude_m : float
@@ -107,6 +112,7 @@ class DropConfig:
     """
 
     parafoil: ParafoilParams = field(default_factory=ParafoilParams)
+    truth_parafoil: ParafoilParams | None = None
     target_north_m: float = 0.0
     target_east_m: float = 0.0
     release_north_m: float = -760.0
@@ -154,6 +160,11 @@ class DropConfig:
                 "control period (simulation.control_period_s): the sensors are sampled once "
                 f"per control period; got {self.sensors.sample_period_s} s"
             )
+
+    @property
+    def flown_parafoil(self) -> ParafoilParams:
+        """The vehicle the truth flies: ``truth_parafoil``, else ``parafoil``."""
+        return self.truth_parafoil if self.truth_parafoil is not None else self.parafoil
 
 
 @dataclass(frozen=True)
@@ -270,7 +281,7 @@ def _controller(
 def release_state(config: DropConfig, wind_north_mps: float, wind_east_mps: float) -> FloatArray:
     """Plant state at release: the trim glide (air-relative) at the release point and heading,
     carried by the local wind."""
-    x = _trim(config.parafoil).state.copy()
+    x = _trim(config.flown_parafoil).state.copy()
     x[dynamics.IX_N] = config.release_north_m
     x[dynamics.IX_E] = config.release_east_m
     x[dynamics.IX_D] = -config.release_altitude_m
@@ -305,8 +316,8 @@ def simulate_drop(
     """
     cfg = config
     st = cfg.sim
-    plant = _plant(cfg.parafoil)
-    trim = _trim(cfg.parafoil)
+    plant = _plant(cfg.flown_parafoil)
+    trim = _trim(cfg.parafoil)  # the flight software's calibration: the vehicle it knows
     controller = _controller(cfg.parafoil, cfg.control_model, st.control_period_s, cfg.control)
     wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(None), cfg.gusts))
     w0n, w0e = wind_table.at(cfg.release_altitude_m)

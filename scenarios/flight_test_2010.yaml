@@ -35,7 +35,7 @@ guidance:
   entry_lead_gain: 1.0
   n_updates: 2
   # Wind from 310 deg blows towards 130 deg: the target frame's x axis (down wind).
-  assumed_wind_heading_deg: 130.0
+  assumed_wind_towards_deg: 130.0
   idvd: {n_nodes: 25, psidot_max_degps: 20.0, k_psi: 400.0}
 
 control: {model: plant}
@@ -55,7 +55,7 @@ wind:
 # What the flight software believes at release: the wind the team reported aloft, 6.7 m/s
 # from 310 deg, i.e. towards 130 deg; Vh and Vv of the trim glide.
 prior:
-  wind: {speed_mps: 6.7, heading_deg: 130.0}
+  wind: {speed_mps: 6.7, towards_deg: 130.0}
   airspeed_h_mps: null
   sink_rate_mps: null
 

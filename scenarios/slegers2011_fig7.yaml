@@ -28,7 +28,7 @@ guidance:
   entry_lead_time_s: 6.0
   entry_lead_gain: 1.0
   n_updates: 2
-  assumed_wind_heading_deg: 0.0
+  assumed_wind_towards_deg: 0.0
   idvd: {n_nodes: 25, psidot_max_degps: 20.0, k_psi: 400.0}
 
 control: {model: plant}
@@ -36,7 +36,7 @@ control: {model: plant}
 sensors: none              # the single runs of Fig. 7 and 8 show no sensor errors
 
 # Constant wind (no ramp: ground increment 0), blowing towards heading 0 deg.
-wind: {model: ramp, speed_mps: 3.7, heading_deg: 0.0, ground_increment_mps: 0.0}
+wind: {model: ramp, speed_mps: 3.7, towards_deg: 0.0, ground_increment_mps: 0.0}
 
 # The wind estimate made during energy management is taken as exact; Vh and Vv: the trim glide.
 prior: {wind: true_wind, airspeed_h_mps: null, sink_rate_mps: null}

@@ -42,7 +42,7 @@ guidance:
   air_data_after_tip: estimate   # beyond the paper: keep estimating the wind after the TIP
   strong_wind_approach: backing  # beyond the paper: back in when the TIP is behind, W > Vh
   unreachable_target: min_miss   # beyond the paper: out of reach, land as close as possible
-  assumed_wind_heading_deg: 0.0   # "assumed by the system to travel down range at 0 deg"
+  assumed_wind_towards_deg: 0.0   # "assumed by the system to travel down range at 0 deg"
   idvd:
     n_nodes: 25
     psidot_max_degps: 20.0
@@ -63,14 +63,14 @@ sensors: table1           # Table 1: bias drawn once per drop, noise on every sa
 wind:
   model: ramp
   speed_mps: 4.75
-  heading_deg: 0.0          # direction the air moves TOWARDS (0 = blowing north, down range)
+  towards_deg: 0.0          # direction the air moves TOWARDS (0 = blowing north, down range)
   ground_increment_mps: 0.0
   ramp_top_altitude_m: null # null: the ramp starts where the parafoil reaches its TIP
 
 # What the flight software believes at release, before navigation has estimated anything.
 prior:
   # The forecast: the mean wind blowing down range (the paper gives only the assumed heading).
-  wind: {speed_mps: 4.75, heading_deg: 0.0}
+  wind: {speed_mps: 4.75, towards_deg: 0.0}
   airspeed_h_mps: null      # null: the parafoil's trim glide (a calibration from earlier flights)
   sink_rate_mps: null
 
@@ -81,7 +81,7 @@ dispersions:
     altitude_offset_m: {distribution: normal, mean: 0.0, std: 50.0}
   wind:                     # the true wind of each drop (values, not offsets)
     speed_mps: {distribution: normal, mean: 4.75, std: 2.0}            # W
-    heading_deg: {distribution: normal, mean: 0.0, std: 15.0}          # true heading
+    towards_deg: {distribution: normal, mean: 0.0, std: 15.0}          # true direction (towards)
     ground_increment_mps: {distribution: normal, mean: 0.0, std: 1.5}  # WF
 
 campaign:

@@ -6,7 +6,7 @@ sits at its mean, sensors off are perfect) and ARCHITECTURE.md ("per-drop random
 into named streams ..., so adding a new uncertainty source does not reshuffle the others"),
 which is what makes the variants comparable drop by drop.
 
-The campaigns are small: 8 drops of the Fig. 7 terminal-guidance run from the TIP at 93 m
+The campaigns are small: 4 drops of the Fig. 7 terminal-guidance run from the TIP at 93 m
 with every source dispersed, about 30 ms of simulation a drop, in this process (jobs=1).
 """
 
@@ -24,20 +24,21 @@ from typer.testing import CliRunner
 
 from dropsim.campaign.budget import (
     KINDS,
-    SOURCE_FIELDS,
+    SENSOR_PARTS,
     SOURCE_INPUTS,
     SOURCES,
     ErrorBudget,
     Variant,
     budget_variants,
     run_budget,
+    scenario_sources,
     variant_scenario,
 )
 from dropsim.campaign.stats import campaign_stats
 from dropsim.cli import app
 from dropsim.io import results
 from dropsim.io.scenario_yaml import load_scenario
-from dropsim.scenario import Fixed, Normal, Scenario, Uniform
+from dropsim.scenario import DISPERSED, Fixed, Normal, Scenario, Uniform
 from dropsim.truth.wind import RampWind
 
 YAML = """\
@@ -50,7 +51,7 @@ release: {north_m: -33.0, east_m: 75.0, altitude_m: 93.0, heading_deg: 0.0}
 start: tip
 sensors: table1
 wind:
-  {model: ramp, speed_mps: 3.0, heading_deg: 0.0, ground_increment_mps: 0.0,
+  {model: ramp, speed_mps: 3.0, towards_deg: 0.0, ground_increment_mps: 0.0,
    gusts: {model: dryden, intensity: surface_wind}}
 prior: {wind: true_wind}
 dispersions:
@@ -60,18 +61,20 @@ dispersions:
     altitude_offset_m: {distribution: uniform, low: -2.0, high: 4.0}
   wind:
     speed_mps: {distribution: normal, mean: 3.7, std: 1.0}
-    heading_deg: {distribution: normal, mean: 5.0, std: 10.0}
+    towards_deg: {distribution: normal, mean: 5.0, std: 10.0}
     ground_increment_mps: {distribution: normal, mean: 0.5, std: 1.0}
-campaign: {drops: 8, seed: 11}
+campaign: {drops: 4, seed: 11}
 simulation: {max_time_s: 300.0}
 """
-N_DROPS = 8
+N_DROPS = 4
 SEED = 11
+#: Every source but the parafoil mass, which this scenario does not disperse.
+ON = tuple(s for s in SOURCES if s != "parafoil_mass")
 NAMES = (
-    "all",
-    *(f"alone_{s}" for s in SOURCES),
-    *(f"without_{s}" for s in SOURCES),
     "none",
+    *(f"alone_{s}" for s in ON),
+    *(f"without_{s}" for s in ON),
+    "all",
 )
 
 
@@ -110,7 +113,7 @@ def mean_inputs(scenario: Scenario) -> dict[str, float]:
         "release_altitude_m": nom.release_altitude_m + 1.0,
         # Wind dispersions are values: the distribution's mean.
         "wind_speed_mps": 3.7,
-        "wind_heading_rad": math.radians(5.0),
+        "wind_towards_rad": math.radians(5.0),
         "wind_ground_increment_mps": 0.5,
         # Gusts off: zero intensity, a calm realisation.
         "gust_rms_mps": 0.0,
@@ -120,7 +123,8 @@ def mean_inputs(scenario: Scenario) -> dict[str, float]:
         93.0,
         3.0,
     )
-    values.update(dict.fromkeys(SOURCE_INPUTS["sensors"], 0.0))
+    for part in SENSOR_PARTS:
+        values.update(dict.fromkeys(SOURCE_INPUTS[f"sensor_{part}"], 0.0))
     return values
 
 
@@ -131,16 +135,18 @@ def inputs(scenario: Scenario, drop_id: int) -> dict[str, Any]:
 # -- variant construction ------------------------------------------------------------------------
 
 
-def test_variants_names_kinds_and_order(variants: dict[str, Variant]) -> None:
+def test_variants_names_kinds_and_order(scenario: Scenario, variants: dict[str, Variant]) -> None:
+    assert scenario_sources(scenario) == ON
     assert tuple(variants) == NAMES
-    assert [v.kind for v in variants.values()] == ["all"] + ["alone"] * 6 + ["without"] * 6 + [
-        "none"
+    n = len(ON)
+    assert [v.kind for v in variants.values()] == ["none"] + ["alone"] * n + ["without"] * n + [
+        "all"
     ]
     assert set(KINDS) == {v.kind for v in variants.values()}
-    for s in SOURCES:
+    for s in ON:
         assert variants[f"alone_{s}"].sources_on == (s,)
-        assert variants[f"without_{s}"].sources_on == tuple(x for x in SOURCES if x != s)
-    assert variants["all"].sources_on == tuple(SOURCES)
+        assert variants[f"without_{s}"].sources_on == tuple(x for x in ON if x != s)
+    assert variants["all"].sources_on == ON
     assert variants["none"].sources_on == ()
     assert len({v.label for v in variants.values()}) == len(NAMES)
 
@@ -154,30 +160,31 @@ def test_all_sources_is_the_scenario_as_is(
         assert inputs(variants["all"].scenario, i) == inputs(scenario, i)
 
 
-@pytest.mark.parametrize("source", list(SOURCES))
+@pytest.mark.parametrize("source", list(ON))
 def test_source_alone_turns_every_other_source_off(
     scenario: Scenario, variants: dict[str, Variant], source: str
 ) -> None:
     sc = variants[f"alone_{source}"].scenario
     means = mean_inputs(scenario)
-    for other, names in SOURCE_FIELDS.items():
-        for name in names:
-            dist = getattr(sc.dispersions, name)
-            assert isinstance(dist, Fixed) == (other != source), name
+    for q in DISPERSED:
+        dist = sc.dispersions.get(q.field)
+        if dist is not None:
+            assert isinstance(dist, Fixed) == (q.source != source), q.field
     for i in range(N_DROPS):
         got, full = inputs(sc, i), inputs(scenario, i)
-        for other, names in SOURCE_INPUTS.items():
-            for name in names:
+        for other in ON:
+            for name in SOURCE_INPUTS[other]:
                 if other == source:
                     assert got[name] == full[name], name  # the very same draw
                 else:
                     assert got[name] == pytest.approx(means[name], abs=1e-12), name
-    # The source itself really is dispersed: its draws vary from drop to drop.
-    first = SOURCE_INPUTS[source][0]
-    assert len({inputs(sc, i)[first] for i in range(N_DROPS)}) == N_DROPS
+    # The source itself really is dispersed: its draws vary from drop to drop (the GPS
+    # noise has no per-drop input: it is drawn on every sample).
+    for first in SOURCE_INPUTS[source][:1]:
+        assert len({inputs(sc, i)[first] for i in range(N_DROPS)}) == N_DROPS
 
 
-@pytest.mark.parametrize("source", list(SOURCES))
+@pytest.mark.parametrize("source", list(ON))
 def test_source_removed_keeps_every_other_source(
     scenario: Scenario, variants: dict[str, Variant], source: str
 ) -> None:
@@ -185,8 +192,8 @@ def test_source_removed_keeps_every_other_source(
     means = mean_inputs(scenario)
     for i in range(N_DROPS):
         got, full = inputs(sc, i), inputs(scenario, i)
-        for other, names in SOURCE_INPUTS.items():
-            for name in names:
+        for other in ON:
+            for name in SOURCE_INPUTS[other]:
                 if other == source:
                     assert got[name] == pytest.approx(means[name], abs=1e-12), name
                 else:
@@ -204,42 +211,59 @@ def test_none_has_no_randomness(scenario: Scenario, variants: dict[str, Variant]
         assert isinstance(getattr(sc.dispersions, name), Fixed)
 
 
-def test_sensors_off_variants_have_zero_sigmas(
-    scenario: Scenario, variants: dict[str, Variant]
-) -> None:
+#: The channels (measurement order) of each sensor part, for biases and noises, written out
+#: from Table 1's rows: GPS north/east, altitude, roll/pitch/yaw, u/v/w, p/q/r.
+PART_CHANNELS = {
+    "gps_bias": ((0, 1), ()),
+    "gps_noise": ((), (0, 1)),
+    "altimeter": ((2,), (2,)),
+    "heading": ((5,), (5,)),
+    "attitude": ((3, 4), (3, 4)),
+    "velocity": ((6, 7, 8), (6, 7, 8)),
+    "body_rates": ((9, 10, 11), (9, 10, 11)),
+}
+
+
+def test_sensor_parts_split_table_1(scenario: Scenario, variants: dict[str, Variant]) -> None:
     table1 = scenario.nominal.sensors
     assert np.all(table1.bias_sigmas() > 0) and np.all(table1.noise_sigmas() > 0)
+    assert set(PART_CHANNELS) == set(SENSOR_PARTS)
     for v in variants.values():
         sensors = v.scenario.nominal.sensors
-        if "sensors" in v.sources_on:
-            assert sensors == table1
-        else:
-            assert np.all(sensors.bias_sigmas() == 0.0), v.name
-            assert np.all(sensors.noise_sigmas() == 0.0), v.name
-            assert sensors.sample_period_s == table1.sample_period_s
+        bias_on = np.zeros(12, dtype=bool)
+        noise_on = np.zeros(12, dtype=bool)
+        for part, (b, n) in PART_CHANNELS.items():
+            if f"sensor_{part}" in v.sources_on:
+                bias_on[list(b)] = True
+                noise_on[list(n)] = True
+        np.testing.assert_array_equal(sensors.bias_sigmas()[bias_on], table1.bias_sigmas()[bias_on])
+        assert np.all(sensors.bias_sigmas()[~bias_on] == 0.0), v.name
+        np.testing.assert_array_equal(
+            sensors.noise_sigmas()[noise_on], table1.noise_sigmas()[noise_on]
+        )
+        assert np.all(sensors.noise_sigmas()[~noise_on] == 0.0), v.name
+        assert sensors.sample_period_s == table1.sample_period_s
+        if not (bias_on.any() or noise_on.any()):
             drop = v.scenario.sample(SEED, 3)
-            assert np.all(drop.config.sensors.noise_sigmas() == 0.0)
             assert np.all(drop.config.sensor_biases.values == 0.0)  # type: ignore[union-attr]
-    # alone_<each of the five other sources>, without_sensors and none
-    assert sum("sensors" not in v.sources_on for v in variants.values()) == 7
+    assert variants["all"].scenario.nominal.sensors == table1
 
 
 def test_off_means_the_distribution_mean_not_the_nominal(scenario: Scenario) -> None:
     # A uniform offset on [0, 10] m sits at 5 m when off; an undispersed wind stays nominal.
     sc = dataclasses.replace(
         scenario,
-        dispersions=dataclasses.replace(
-            scenario.dispersions,
+        dispersions=scenario.dispersions.replace(
             release_north_m=Uniform(low=0.0, high=10.0),
-            wind_heading_rad=None,
+            wind_towards_rad=None,
         ),
     )
-    off = variant_scenario(sc, on=("sensors",))
+    off = variant_scenario(sc, on=("sensor_gps_bias",))
     assert off.dispersions.release_north_m == Fixed(value=5.0)
-    assert off.dispersions.wind_heading_rad is None
+    assert off.dispersions.wind_towards_rad is None
     assert off.dispersions.wind_speed_mps == Fixed(value=3.7)
     assert sc.dispersions.wind_speed_mps == Normal(mean=3.7, std=1.0)
-    assert inputs(off, 0)["wind_heading_rad"] == 0.0  # the nominal heading
+    assert inputs(off, 0)["wind_towards_rad"] == 0.0  # the nominal heading
 
 
 def test_unknown_source_is_an_error(scenario: Scenario) -> None:
@@ -287,10 +311,11 @@ def test_budget_rows_match_their_campaigns(budget: ErrorBudget, tmp_path: Path) 
 
 def test_named_streams_survive_switching_sources_off(budget: ErrorBudget) -> None:
     full = table(budget, "all")
-    for s, names in SOURCE_INPUTS.items():
+    for s in ON:
+        names = SOURCE_INPUTS[s]
         alone = table(budget, f"alone_{s}")
         without = table(budget, f"without_{s}")
-        others = [n for o, ns in SOURCE_INPUTS.items() if o != s for n in ns]
+        others = [n for o in ON if o != s for n in SOURCE_INPUTS[o]]
         pd.testing.assert_frame_equal(alone[list(names)], full[list(names)], check_exact=True)
         pd.testing.assert_frame_equal(without[others], full[others], check_exact=True)
         assert (alone[others].nunique() == 1).all()  # everything else is constant
@@ -307,17 +332,22 @@ def test_none_is_one_deterministic_drop_repeated(budget: ErrorBudget) -> None:
 
 
 def test_dominant_sources_and_table(budget: ErrorBudget) -> None:
-    alone = {s: budget.row(f"alone_{s}").cep_m for s in SOURCES}
-    without = {s: budget.row(f"without_{s}").cep_m for s in SOURCES}
+    alone = {s: budget.row(f"alone_{s}").cep_m for s in ON}
+    without = {s: budget.row(f"without_{s}").cep_m for s in ON}
     assert budget.dominant_alone == max(alone, key=alone.__getitem__)
     assert budget.dominant_removed == min(without, key=without.__getitem__)
     lines = budget.lines()
     assert f"largest CEP alone: {SOURCES[budget.dominant_alone]}" in "\n".join(lines)
     body = lines[2 : 2 + len(NAMES)]
+    assert body[0].startswith("none (guidance residual)")  # the residual first
+    residual = budget.row("none").cep_m
     for line, r in zip(body, budget.rows, strict=True):
         assert line.startswith(r.label)
         assert f"{r.cep_m:.2f}" in line and f"{r.r90_m:.2f}" in line
         assert f"{r.cep_ci_low_m:.2f}-{r.cep_ci_high_m:.2f}" in line
+        if r.kind == "alone":  # each source alone also as its increment over the residual
+            assert f"{r.cep_m - residual:+.2f}" in line
+            assert budget.increment_m(r.source or "") == r.cep_m - residual
     with pytest.raises(KeyError, match="no variant 'wind'"):
         budget.row("wind")
 
@@ -374,7 +404,7 @@ def test_cli_budget_drops_and_seed_options(scenario_path: Path, tmp_path: Path) 
     )
     assert res.exit_code == 0, res.output
     assert "2 drops a variant  root seed 5" in res.stdout
-    _, meta = results.read_impacts(tmp_path / "without_sensors")
+    _, meta = results.read_impacts(tmp_path / "without_sensor_gps_bias")
     assert meta.n_drops == 2 and meta.root_seed == 5
 
 

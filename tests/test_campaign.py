@@ -48,7 +48,7 @@ release: {north_m: -33.0, east_m: 75.0, altitude_m: 93.0, heading_deg: 0.0}
 start: tip
 sensors: table1
 wind:
-  {model: ramp, speed_mps: 3.7, heading_deg: 0.0, ground_increment_mps: 0.0,
+  {model: ramp, speed_mps: 3.7, towards_deg: 0.0, ground_increment_mps: 0.0,
    gusts: {model: dryden, intensity: surface_wind}}
 prior: {wind: true_wind}
 dispersions:
@@ -57,7 +57,7 @@ dispersions:
     east_offset_m: {distribution: normal, mean: 0.0, std: 6.0}
   wind:
     speed_mps: {distribution: normal, mean: 3.7, std: 1.0}
-    heading_deg: {distribution: normal, mean: 0.0, std: 10.0}
+    towards_deg: {distribution: normal, mean: 0.0, std: 10.0}
 campaign: {drops: 12, seed: 11}
 simulation: {max_time_s: 300.0}
 """
@@ -579,7 +579,7 @@ def test_cli_run_missing_or_bad_scenario(tmp_path: Path) -> None:
     line = error_line(invoke("run", str(tmp_path / "nope.yaml")))
     assert "file not found" in line
     bad = tmp_path / "bad.yaml"
-    bad.write_text(SMALL_YAML.replace("speed_mps: 3.7, heading_deg", "sped_mps: 3.7, heading_deg"))
+    bad.write_text(SMALL_YAML.replace("speed_mps: 3.7, heading_deg", "sped_mps: 3.7, towards_deg"))
     line = error_line(invoke("run", str(bad), "--out", str(tmp_path / "o")))
     assert "sped_mps" in line
 

@@ -177,12 +177,12 @@ def _fly_min_miss(mode: str, **config: Any) -> DropResult:
 
 
 @pytest.mark.parametrize(
-    ("wind_heading_rad", "release_north_m", "release_east_m"),
+    ("wind_towards_rad", "release_north_m", "release_east_m"),
     [(0.0, -500.0, 0.0), (0.5 * math.pi, 0.0, -500.0), (0.25 * math.pi, -350.0, -350.0)],
     ids=["along", "across", "diagonal"],
 )
 def test_min_miss_when_the_target_is_out_of_reach(
-    wind_heading_rad: float, release_north_m: float, release_east_m: float
+    wind_towards_rad: float, release_north_m: float, release_east_m: float
 ) -> None:
     """A constant 10 m/s wind (1.5 Vh) and a release 500 m upwind of the target: drifting at
     least W - Vh while facing the wind, the parafoil cannot get back. The guidance frame is
@@ -193,12 +193,12 @@ def test_min_miss_when_the_target_is_out_of_reach(
     constant, so the miss must equal the gap at the 'unreachable' event: within 3 % (the
     glide speeds are the trim's, 6.625 / 3.489 m/s, while the turn onto D costs a little).
     The paper's pattern, flown regardless, misses by more."""
-    wn, we = 10.0 * math.cos(wind_heading_rad), 10.0 * math.sin(wind_heading_rad)
+    wn, we = 10.0 * math.cos(wind_towards_rad), 10.0 * math.sin(wind_towards_rad)
     config = {
         "release_north_m": release_north_m,
         "release_east_m": release_east_m,
-        "release_heading_rad": wind_heading_rad,
-        "wind": RampWind(speed_mps=10.0, heading_rad=wind_heading_rad),
+        "release_heading_rad": wind_towards_rad,
+        "wind": RampWind(speed_mps=10.0, heading_rad=wind_towards_rad),
         "prior_wind_ned_mps": (wn, we),
     }
     mm = _fly_min_miss("min_miss", **config)

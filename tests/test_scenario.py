@@ -73,7 +73,7 @@ BASE = {
     "parafoil": "slegers2011",
     "target": {"north_m": 0.0, "east_m": 0.0},
     "release": {"north_m": -760.0, "east_m": 0.0, "altitude_m": 700.0},
-    "wind": {"model": "ramp", "speed_mps": 4.75, "heading_deg": 0.0},
+    "wind": {"model": "ramp", "speed_mps": 4.75, "towards_deg": 0.0},
     "dispersions": {
         "release": {"north_offset_m": {"distribution": "normal", "mean": 0.0, "std": 50.0}}
     },
@@ -144,8 +144,8 @@ def test_montecarlo_values_are_section_6() -> None:
         assert dist == Normal(mean=0.0, std=50.0)
     assert d.wind_speed_mps == Normal(mean=4.75, std=2.0)
     assert d.wind_ground_increment_mps == Normal(mean=0.0, std=1.5)
-    assert isinstance(d.wind_heading_rad, Normal)
-    assert d.wind_heading_rad.std == pytest.approx(math.radians(15.0), rel=1e-12)
+    assert isinstance(d.wind_towards_rad, Normal)
+    assert d.wind_towards_rad.std == pytest.approx(math.radians(15.0), rel=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -201,7 +201,7 @@ def test_resolved_text_reads_back_to_the_same_scenario(path: Path, tmp_path: Pat
 def test_resolved_summary_shows_degrees() -> None:
     text = resolved_summary(load_scenario(MONTECARLO))
     assert "psidot_max_degps: 20.0" in text
-    assert "heading_deg: {distribution: normal, mean: 0.0, std: 15.0}" in text
+    assert "towards_deg: {distribution: normal, mean: 0.0, std: 15.0}" in text
     assert not re.search(r"_rad(ps)?\b", text)
 
 
@@ -241,7 +241,7 @@ def _tail() -> str:
     return (
         "target: {north_m: 0, east_m: 0}\n"
         "release: {north_m: -760, east_m: 0, altitude_m: 700}\n"
-        "wind: {model: ramp, speed_mps: 4.75, heading_deg: 0}\n"
+        "wind: {model: ramp, speed_mps: 4.75, towards_deg: 0}\n"
     )
 
 
@@ -366,7 +366,7 @@ MALFORMED: list[tuple[str, dict[str, Any] | str, str, str]] = [
             "wind": {"model": "profile", "table": PROFILE["table"][:2]},
             "dispersions.wind": {"speed_mps": {"distribution": "uniform", "low": 3, "high": 6}},
         },
-        "dispersions.wind",
+        "dispersions.wind.speed_mps",
         "ramp",
     ),
     (
@@ -429,8 +429,8 @@ def test_unknown_key_lists_the_valid_ones(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError) as info:
         load_scenario(write(tmp_path, edited({"wind.sped_mps": 5.0})))
     assert str(info.value).endswith(
-        "wind.sped_mps: unknown key (expected one of: model, gusts, speed_mps, heading_deg, "
-        "ground_increment_mps, ramp_top_altitude_m); did you mean speed_mps?"
+        "wind.sped_mps: unknown key (expected one of: model, gusts, speed_mps, towards_deg, "
+        "from_deg, ground_increment_mps, ramp_top_altitude_m); did you mean speed_mps?"
     )
 
 
@@ -466,7 +466,7 @@ def test_cli_validate_missing_file(tmp_path: Path) -> None:
 def test_cli_validate_prints_resolved_values() -> None:
     result = runner.invoke(app, ["validate", str(MONTECARLO)])
     assert result.exit_code == 0, result.output
-    assert "assumed_wind_heading_deg: 0.0" in result.output
+    assert "assumed_wind_towards_deg: 0.0" in result.output
     assert "psidot_max_degps: 20.0" in result.output
     assert "valid" in result.output.splitlines()[-1]
 
@@ -532,7 +532,7 @@ def test_a_new_dispersion_does_not_reshuffle_the_others(montecarlo: Scenario) ->
     # the wind or the sensor biases.
     fixed_east = dataclasses.replace(
         montecarlo,
-        dispersions=dataclasses.replace(montecarlo.dispersions, release_east_m=Fixed(value=0)),
+        dispersions=montecarlo.dispersions.replace(release_east_m=Fixed(value=0)),
     )
     a = montecarlo.sample(7, 11).inputs
     b = fixed_east.sample(7, 11).inputs
@@ -548,7 +548,7 @@ def test_inputs_record(montecarlo: Scenario) -> None:
     assert inputs["release_north_m"] == c.release_north_m
     assert isinstance(c.wind, RampWind)
     assert inputs["wind_speed_mps"] == c.wind.speed_mps
-    assert inputs["wind_heading_rad"] == c.wind.heading_rad
+    assert inputs["wind_towards_rad"] == c.wind.heading_rad
     assert inputs["wind_ground_increment_mps"] == c.wind.ground_increment_mps
     for i, name in enumerate(MEASUREMENT_NAMES):
         assert inputs[f"sensor_bias_{name}"] == c.sensor_biases.values[i]  # type: ignore[union-attr]
@@ -607,7 +607,7 @@ def mc_draws(montecarlo: Scenario) -> dict[str, np.ndarray]:
         # W ~ N(4.75, 2.0); the clip at 0 (P = 0.9 %) shifts the mean by 0.006 m/s and the
         # std by 0.02 m/s, well inside the tolerances (0.14 and 0.10 m/s).
         ("wind_speed_mps", 4.75, 2.0),
-        ("wind_heading_rad", 0.0, math.radians(15.0)),
+        ("wind_towards_rad", 0.0, math.radians(15.0)),
         ("wind_ground_increment_mps", 0.0, 1.5),
         ("sensor_bias_gps_north_m", 0.0, 2.0),  # Table 1
         ("sensor_bias_altitude_m", 0.0, 2.0),

@@ -1,27 +1,30 @@
 """Error budget of a scenario: how much of the CEP each error source is responsible for.
 
-The error sources of a scenario (:data:`SOURCES`) are the release dispersion (north, east and
-altitude offsets together), the wind magnitude W, the wind heading, the ground-wind increment
-WF of the section 6 ramp (W at the turn initiation point varying linearly to W + WF at the
-ground), the Table 1 sensor errors (per-drop biases and per-sample noise) and, in a scenario
-with turbulence, the gusts (:func:`scenario_sources`). The budget flies
-the same campaign (same root seed, same number of drops) for several variants of the scenario:
+The error sources (:data:`SOURCES`) are the budget sources of the registry of dispersed
+quantities (:data:`dropsim.scenario.DISPERSED`: the release dispersion, the wind magnitude W,
+the wind direction, the ground-wind increment WF of the section 6 ramp, the parafoil mass),
+the parts of the Table 1 sensor errors (:data:`SENSOR_PARTS`: GPS bias, GPS noise, altimeter,
+heading, attitude, velocity, body rates) and the gusts. A budget varies only the sources the
+scenario actually disperses (:func:`scenario_sources`). It flies the same campaign (same root
+seed, same number of drops) for several variants of the scenario:
 
-``all``
-    The scenario as it is.
-``alone_<source>``
-    Only that source dispersed: every other dispersion is fixed at its mean and the sensors
-    are perfect, unless the source is ``sensors``.
-``without_<source>``
-    Every source but that one (its dispersion fixed at its mean, or perfect sensors).
 ``none``
-    No dispersion and perfect sensors: what is left is the guidance's own residual miss.
+    No dispersion and perfect sensors: what is left is the guidance's own residual miss
+    (in a sheared or veering wind it can be the whole CEP). Printed first.
+``alone_<source>``
+    Only that source dispersed: every other dispersion is fixed at its mean and every other
+    sensor error is zero. Reported as its CEP and as the increment over the residual.
+``without_<source>``
+    Every source but that one (when the scenario disperses two or more).
+``all``
+    The scenario as it is (when it disperses anything).
 
 Because every dispersed quantity of a drop draws from its own named stream
-(:data:`dropsim.scenario.STREAMS`, one grandchild ``SeedSequence`` per quantity), fixing one
-source leaves the draws of every other source unchanged: drop 17 of ``alone_release`` has the
-same release point as drop 17 of ``all``. The differences between the variants are therefore
-the effect of the sources, not of reshuffled random numbers.
+(:data:`dropsim.scenario.STREAMS`, one grandchild ``SeedSequence`` per quantity) and the
+sensor biases and noise are drawn whatever the sigmas, fixing one source leaves the draws of
+every other source unchanged: drop 17 of ``alone_release`` has the same release point as drop
+17 of ``all``. The differences between the variants are therefore the effect of the sources,
+not of reshuffled random numbers.
 
 References
 ----------
@@ -36,16 +39,17 @@ import time
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 from dropsim.campaign import stats as _stats
 from dropsim.campaign.runner import run_campaign
-from dropsim.scenario import Dispersions, Distribution, Fixed, Scenario
-from dropsim.truth.sensors import MEASUREMENT_NAMES, SensorErrors
+from dropsim.scenario import DISPERSED, Distribution, Fixed, Scenario
+from dropsim.truth.sensors import IM_PSI, MEASUREMENT_NAMES, SensorErrors
 
 __all__ = [
     "KINDS",
+    "SENSOR_PARTS",
     "SOURCES",
-    "SOURCE_FIELDS",
     "SOURCE_INPUTS",
     "BudgetRow",
     "ErrorBudget",
@@ -53,39 +57,54 @@ __all__ = [
     "budget_variants",
     "run_budget",
     "scenario_sources",
+    "sensors_with",
     "variant_scenario",
 ]
 
-#: The error sources, in table order, with the words used in the table.
-SOURCES: Mapping[str, str] = {
+#: The words of each registry budget source (the ``source`` of :data:`DISPERSED`).
+_REGISTRY_LABELS: Mapping[str, str] = {
     "release": "release",
     "wind_speed": "wind magnitude W",
-    "wind_heading": "wind heading",
+    "wind_direction": "wind direction",
     "wind_increment": "ground-wind increment WF",
-    "sensors": "sensors",
+    "parafoil_mass": "parafoil mass",
+}
+#: The parts of the Table 1 sensor errors: the :class:`~dropsim.truth.sensors.SensorErrors`
+#: sigmas each keeps (``heading`` is the yaw channel, ``attitude`` roll and pitch) and words.
+SENSOR_PARTS: Mapping[str, tuple[tuple[str, ...], str]] = {
+    "gps_bias": (("gps_bias_m",), "GPS bias"),
+    "gps_noise": (("gps_noise_m",), "GPS noise"),
+    "altimeter": (("altitude_bias_m", "altitude_noise_m"), "altimeter"),
+    "heading": (("heading_bias_rad", "heading_noise_rad"), "heading (yaw)"),
+    "attitude": (("euler_bias_rad", "euler_noise_rad"), "attitude (roll, pitch)"),
+    "velocity": (("velocity_bias_mps", "velocity_noise_mps"), "velocity u, v, w"),
+    "body_rates": (("rate_bias_radps", "rate_noise_radps"), "body rates p, q, r"),
+}
+_REGISTRY_SOURCES = tuple(dict.fromkeys(q.source for q in DISPERSED))
+#: Every error source, in table order, with the words used in the table.
+SOURCES: Mapping[str, str] = {
+    **{s: _REGISTRY_LABELS.get(s, s.replace("_", " ")) for s in _REGISTRY_SOURCES},
+    **{f"sensor_{p}": f"sensors: {label}" for p, (_, label) in SENSOR_PARTS.items()},
     "gusts": "gusts",
 }
-#: The :class:`~dropsim.scenario.Dispersions` fields of each source (sensors have none: their
-#: sigmas are the nominal drop's :class:`~dropsim.truth.sensors.SensorErrors`).
-SOURCE_FIELDS: Mapping[str, tuple[str, ...]] = {
-    "release": ("release_north_m", "release_east_m", "release_altitude_m"),
-    "wind_speed": ("wind_speed_mps",),
-    "wind_heading": ("wind_heading_rad",),
-    "wind_increment": ("wind_ground_increment_mps",),
-    "sensors": (),
-    "gusts": (),
+#: The bias columns of the impacts table of each sensor part.
+_PART_BIASES: Mapping[str, tuple[str, ...]] = {
+    "gps_bias": ("gps_north_m", "gps_east_m"),
+    "gps_noise": (),
+    "altimeter": ("altitude_m",),
+    "heading": (MEASUREMENT_NAMES[IM_PSI],),
+    "attitude": ("phi_rad", "theta_rad"),
+    "velocity": ("u_mps", "v_mps", "w_mps"),
+    "body_rates": ("p_radps", "q_radps", "r_radps"),
 }
 #: The sampled inputs (columns of the impacts table) that each source draws.
 SOURCE_INPUTS: Mapping[str, tuple[str, ...]] = {
-    "release": ("release_north_m", "release_east_m", "release_altitude_m"),
-    "wind_speed": ("wind_speed_mps",),
-    "wind_heading": ("wind_heading_rad",),
-    "wind_increment": ("wind_ground_increment_mps",),
-    "sensors": tuple(f"sensor_bias_{name}" for name in MEASUREMENT_NAMES),
+    **{s: tuple(q.column for q in DISPERSED if q.source == s) for s in _REGISTRY_SOURCES},
+    **{f"sensor_{p}": tuple(f"sensor_bias_{c}" for c in cols) for p, cols in _PART_BIASES.items()},
     "gusts": ("gust_rms_mps",),
 }
 #: Kinds of variant, in table order.
-KINDS = ("all", "alone", "without", "none")
+KINDS = ("none", "alone", "without", "all")
 
 
 def _at_mean(dist: Distribution) -> Distribution:
@@ -93,10 +112,52 @@ def _at_mean(dist: Distribution) -> Distribution:
     return dist if isinstance(dist, Fixed) else Fixed(value=dist.expected_mean)
 
 
+def _part_sigmas(sensors: SensorErrors, part: str) -> tuple[float, ...]:
+    if part == "heading":
+        return (sensors.yaw_bias_rad, sensors.yaw_noise_rad)
+    return tuple(float(getattr(sensors, f)) for f in SENSOR_PARTS[part][0])
+
+
+def sensors_with(sensors: SensorErrors, parts: Collection[str]) -> SensorErrors:
+    """The sensor errors with only some parts of :data:`SENSOR_PARTS` left on.
+
+    Every sigma of a part not listed is zero; the heading and the attitude are separated
+    through ``heading_bias_rad`` / ``heading_noise_rad``. With every part on it is
+    ``sensors`` itself; with none, :meth:`SensorErrors.none` (same sample period).
+    """
+    keep = set(parts)
+    if keep >= set(SENSOR_PARTS):
+        return sensors
+    changes: dict[str, Any] = {}
+    for part, (names, _) in SENSOR_PARTS.items():
+        if part == "heading":
+            bias, noise = (sensors.yaw_bias_rad, sensors.yaw_noise_rad)
+            changes["heading_bias_rad"] = bias if part in keep else 0.0
+            changes["heading_noise_rad"] = noise if part in keep else 0.0
+        elif part not in keep:
+            changes.update(dict.fromkeys(names, 0.0))
+    if not keep:
+        return SensorErrors.none(sample_period_s=sensors.sample_period_s)
+    return replace(sensors, **changes)
+
+
+def _source_disperses(scenario: Scenario, source: str) -> bool:
+    if source == "gusts":
+        return scenario.gusts is not None and scenario.gusts.w20_mps != 0.0
+    if source.startswith("sensor_"):
+        return any(v > 0.0 for v in _part_sigmas(scenario.nominal.sensors, source[7:]))
+    d = scenario.dispersions
+    return any(d.is_dispersed(q.field) for q in DISPERSED if q.source == source)
+
+
 def scenario_sources(scenario: Scenario) -> tuple[str, ...]:
-    """The error sources a scenario has, in :data:`SOURCES` order: every one, except
-    ``gusts`` in a scenario without turbulence (its budget would only repeat ``none``)."""
-    return tuple(s for s in SOURCES if s != "gusts" or scenario.gusts is not None)
+    """The error sources a scenario disperses, in :data:`SOURCES` order.
+
+    A registry source counts when one of its quantities has a distribution of non-zero
+    width; a sensor part when one of its sigmas is above zero; the gusts when the scenario
+    has turbulence of non-zero intensity. The others would only repeat ``none``.
+    """
+    return tuple(s for s in SOURCES if _source_disperses(scenario, s))
 
 
 def _check_sources(on: Collection[str]) -> frozenset[str]:
@@ -116,11 +177,11 @@ def variant_scenario(scenario: Scenario, *, on: Collection[str]) -> Scenario:
     scenario : Scenario
         The scenario as it is (every source on).
     on : collection of str
-        Names of :data:`SOURCES` to keep. Each dispersion of a source not listed becomes a
-        :class:`~dropsim.scenario.Fixed` at the distribution's mean (a wind quantity that is
-        not dispersed keeps its nominal value); ``"sensors"`` not listed makes the sensors
-        perfect (:meth:`SensorErrors.none`, same sample period); ``"gusts"`` not listed
-        sets the turbulence intensity to zero.
+        Names of :data:`SOURCES` to keep. Each dispersion of a registry source not listed
+        becomes a :class:`~dropsim.scenario.Fixed` at the distribution's mean (a quantity
+        that is not dispersed keeps its nominal value); the sigmas of a sensor part not
+        listed become zero (:func:`sensors_with`); ``"gusts"`` not listed sets the
+        turbulence intensity to zero.
 
     Returns
     -------
@@ -137,18 +198,20 @@ def variant_scenario(scenario: Scenario, *, on: Collection[str]) -> Scenario:
     keep = _check_sources(on)
     d = scenario.dispersions
     off = {
-        name: _at_mean(getattr(d, name))
-        for source, names in SOURCE_FIELDS.items()
-        if source not in keep
-        for name in names
-        if getattr(d, name) is not None  # a wind quantity not dispersed keeps its nominal
+        q.field: _at_mean(dist)
+        for q, dist in d.items()
+        if q.source not in keep and dist is not None
     }
-    dispersions: Dispersions = replace(d, **off)
+    dispersions = d.replace(**off)
     nominal = scenario.nominal
-    if "sensors" not in keep:
-        nominal = replace(
-            nominal, sensors=SensorErrors.none(sample_period_s=nominal.sensors.sample_period_s)
-        )
+    parts = [
+        p
+        for p in SENSOR_PARTS
+        if f"sensor_{p}" in keep or not _source_disperses(scenario, f"sensor_{p}")
+    ]
+    sensors = sensors_with(nominal.sensors, parts)
+    if sensors != nominal.sensors:
+        nominal = replace(nominal, sensors=sensors)
     gusts = scenario.gusts
     if gusts is not None and "gusts" not in keep:
         # Zero intensity rather than none: the variant's impacts table keeps the
@@ -181,7 +244,7 @@ class Variant:
     source : str or None
         The source a variant of kind ``alone`` or ``without`` is about; otherwise ``None``.
     label : str
-        Row label of the table (``"wind heading alone"``).
+        Row label of the table (``"wind direction alone"``).
     sources_on : tuple of str
         The sources left on, in :data:`SOURCES` order.
     scenario : Scenario
@@ -237,15 +300,17 @@ def budget_variants(scenario: Scenario) -> tuple[Variant, ...]:
     Returns
     -------
     tuple of Variant
-        ``all``; ``alone_<source>`` for each of :func:`scenario_sources`;
-        ``without_<source>`` for each; ``none``: 12 variants, 14 with gusts.
+        ``none`` (the guidance residual); ``alone_<source>`` for each of
+        :func:`scenario_sources`; ``without_<source>`` for each when there are two or more
+        (with one it is ``none``); ``all`` when there is any (with none it is ``none``).
     """
     sources = scenario_sources(scenario)
+    without = sources if len(sources) > 1 else ()
     return (
-        _variant(scenario, "all", None),
-        *(_variant(scenario, "alone", s) for s in sources),
-        *(_variant(scenario, "without", s) for s in sources),
         _variant(scenario, "none", None),
+        *(_variant(scenario, "alone", s) for s in sources),
+        *(_variant(scenario, "without", s) for s in without),
+        *((_variant(scenario, "all", None),) if sources else ()),
     )
 
 
@@ -339,6 +404,21 @@ class ErrorBudget:
         return {r.source: r for r in self.rows if r.kind == kind and r.source is not None}
 
     @property
+    def residual_cep_m(self) -> float:
+        """CEP of the ``none`` variant: the guidance's own residual [m]."""
+        return self.row("none").cep_m
+
+    @property
+    def all_cep_m(self) -> float:
+        """CEP of the scenario as it is [m] (``none``'s when it disperses nothing)."""
+        names = {r.name for r in self.rows}
+        return self.row("all" if "all" in names else "none").cep_m
+
+    def increment_m(self, source: str) -> float:
+        """CEP of ``alone_<source>`` minus the residual CEP [m]: what the source adds."""
+        return self.row(f"alone_{source}").cep_m - self.residual_cep_m
+
+    @property
     def dominant_alone(self) -> str | None:
         """The source whose ``alone`` variant has the largest CEP (``None``: no finite CEP)."""
         alone = {s: r.cep_m for s, r in self._by_source("alone").items() if math.isfinite(r.cep_m)}
@@ -354,33 +434,45 @@ class ErrorBudget:
         return min(without, key=without.__getitem__) if without else None
 
     def lines(self) -> list[str]:
-        """The budget as a text table, one variant a line, and the dominant source."""
+        """The budget as a text table, one variant a line, the residual first, each source
+        alone with its increment over the residual, and the conclusions."""
         pct = f"{100 * self.rows[0].ci_level:g} %" if self.rows else "95 %"
         width = max([len("variant"), *(len(r.label) for r in self.rows)])
         out = [
             f"error budget: {self.scenario_name}  {self.n_drops} drops a variant  "
             f"root seed {self.root_seed}",
-            f"{'variant':<{width}}  {'CEP [m]':>8}  {pct + ' CI [m]':>15}  "
-            f"{'mean miss [m]':>13}  {'R90 [m]':>8}  failures",
+            f"{'variant':<{width}}  {'CEP [m]':>8}  {'over resid. [m]':>15}  "
+            f"{pct + ' CI [m]':>15}  {'mean miss [m]':>13}  {'R90 [m]':>8}  failures",
         ]
+        residual = self.residual_cep_m
         for r in self.rows:
             ci = f"{r.cep_ci_low_m:.2f}-{r.cep_ci_high_m:.2f}"
             detail = ", ".join(f"{s} {n}" for s, n in r.failures)
             failed = f"{r.n_failed} ({detail})" if r.n_failed else "0"
+            over = f"{r.cep_m - residual:+.2f}" if r.kind == "alone" else ""
             out.append(
-                f"{r.label:<{width}}  {r.cep_m:>8.2f}  {ci:>15}  {r.mean_miss_m:>13.2f}  "
-                f"{r.r90_m:>8.2f}  {failed}"
+                f"{r.label:<{width}}  {r.cep_m:>8.2f}  {over:>15}  {ci:>15}  "
+                f"{r.mean_miss_m:>13.2f}  {r.r90_m:>8.2f}  {failed}"
+            )
+        total = self.all_cep_m
+        if math.isfinite(total) and total > 0.0 and math.isfinite(residual):
+            out.append(
+                f"guidance residual (no error at all): {residual:.2f} m of the {total:.2f} m "
+                f"CEP with every source ({100.0 * residual / total:.0f} %)"
             )
         alone, removed = self.dominant_alone, self.dominant_removed
         if alone is not None:
             out.append(
-                f"largest CEP alone: {SOURCES[alone]} ({self.row(f'alone_{alone}').cep_m:.2f} m)"
+                f"largest CEP alone: {SOURCES[alone]} ({self.row(f'alone_{alone}').cep_m:.2f} m, "
+                f"{self.increment_m(alone):+.2f} m over the residual)"
             )
         if removed is not None and "all" in {r.name for r in self.rows}:
             out.append(
                 f"largest CEP reduction when removed: {SOURCES[removed]} "
                 f"({self.row('all').cep_m:.2f} -> {self.row(f'without_{removed}').cep_m:.2f} m)"
             )
+        if len(self.rows) == 1:
+            out.append("the scenario disperses nothing: its CEP is the guidance's residual")
         out.append("CEP, mean miss and R90 about the target, failed drops excluded")
         return out
 

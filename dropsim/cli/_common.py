@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import sys
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn
 
 import typer
+
+if TYPE_CHECKING:
+    from dropsim.scenario import Scenario
 
 #: Exit code for bad input (a malformed file, a bad argument).
 EXIT_BAD_INPUT = 2
@@ -18,3 +21,21 @@ def fail(message: str, code: int = EXIT_BAD_INPUT) -> NoReturn:
     text = " ".join(str(message).split())
     print(f"dropsim: error: {text}", file=sys.stderr)
     raise typer.Exit(code)
+
+
+#: The ``--strict`` option of the commands that read a scenario.
+STRICT_HELP = "Treat the scenario's plausibility warnings as errors (exit 2)."
+
+
+def report_warnings(path: object, scenario: Scenario, *, strict: bool) -> None:
+    """Print the scenario's plausibility warnings on stderr, one line each, naming the file
+    and the key; with ``strict`` they are errors and the command exits with code 2."""
+    from dropsim.io.plausibility import check_scenario
+
+    found = check_scenario(scenario)
+    level = "error" if strict else "warning"
+    for w in found:
+        text = " ".join(f"{path}: {w}".split())
+        print(f"dropsim: {level}: {text}", file=sys.stderr)
+    if strict and found:
+        raise typer.Exit(EXIT_BAD_INPUT)

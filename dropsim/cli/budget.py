@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from dropsim.cli._common import EXIT_INTERRUPTED, fail
+from dropsim.cli._common import EXIT_INTERRUPTED, STRICT_HELP, fail, report_warnings
 
 if TYPE_CHECKING:
     from dropsim.campaign.budget import BudgetRow
@@ -51,14 +51,17 @@ def budget(
     resume: Annotated[
         bool, typer.Option("--resume", help="Continue an interrupted budget in the directory.")
     ] = False,
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
 ) -> None:
-    """Error budget: the CEP with all error sources, each source alone, each removed, none.
+    """Error budget: the guidance residual (no error), each source alone, each removed, all.
 
-    The sources are the release dispersion, the wind magnitude W, the wind heading, the
-    ground-wind increment WF, the Table 1 sensor errors and (if the scenario has them) the
-    gusts. Every variant flies the same
-    drops (same root seed): a source's draws are the same wherever it is on. A source that
-    is off has its dispersion fixed at its mean (or perfect sensors).
+    Only the sources the scenario disperses are varied: the release, the wind magnitude W,
+    its direction, the ground-wind increment WF, the parafoil mass, each part of the Table 1
+    sensor errors (GPS bias, GPS noise, altimeter, heading, attitude, velocity, body rates)
+    and the gusts. Each source is reported as its CEP alone and as the increment over the
+    residual. Every variant flies the same drops (same root seed): a source's draws are the
+    same wherever it is on. A source that is off has its dispersion fixed at its mean (or
+    zero sensor errors).
     """
     if drops is not None and drops < 1:
         fail(f"--drops: expected an integer >= 1, got {drops}")
@@ -76,6 +79,7 @@ def budget(
         sc = load_scenario(scenario)
     except ScenarioError as exc:
         fail(str(exc))
+    report_warnings(scenario, sc, strict=strict)
     out_dir = Path("results") / sc.name / "budget" if out is None else out
     try:
         result = run_budget(

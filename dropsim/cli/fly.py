@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import STRICT_HELP, fail, report_warnings
 
 
 def fly(
@@ -29,6 +29,7 @@ def fly(
         Path | None,
         typer.Option(help="Output directory (default: results/<scenario>/fly_<drop>/)."),
     ] = None,
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
 ) -> None:
     """Fly one drop and print its events; write trajectory.parquet and trajectory.png.
 
@@ -49,6 +50,10 @@ def fly(
 
     try:
         sc = load_scenario(scenario)
+    except ValueError as exc:
+        fail(str(exc))
+    report_warnings(scenario, sc, strict=strict)
+    try:
         root = sc.campaign.root_seed if seed is None else seed
         if nominal:
             sampled = sc.nominal_drop(sensor_errors=not perfect_sensors, root_seed=root)

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, TextIO
 
 import typer
 
-from dropsim.cli._common import EXIT_INTERRUPTED, fail
+from dropsim.cli._common import EXIT_INTERRUPTED, STRICT_HELP, fail, report_warnings
 
 if TYPE_CHECKING:
     from dropsim.campaign.runner import CampaignSummary, Progress
@@ -111,6 +111,7 @@ def run(
         bool,
         typer.Option("--resume", help="Continue an interrupted campaign in the output directory."),
     ] = False,
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
 ) -> None:
     """Fly the scenario's Monte Carlo campaign and write OUT/impacts.parquet.
 
@@ -134,6 +135,7 @@ def run(
         sc = load_scenario(scenario)
     except ScenarioError as exc:
         fail(str(exc))
+    report_warnings(scenario, sc, strict=strict)
     n_drops = sc.campaign.n_drops if drops is None else drops
     root_seed = sc.campaign.root_seed if seed is None else seed
     out_dir = Path("results") / sc.name if out is None else out

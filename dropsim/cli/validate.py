@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import STRICT_HELP, fail, report_warnings
 
 
 def validate(
@@ -15,10 +15,13 @@ def validate(
         Path,
         typer.Argument(help="Scenario YAML file to check.", show_default=False),
     ],
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
 ) -> None:
     """Check a scenario file and print every resolved value (YAML units, angles in degrees).
 
     A malformed file ends with a one-line error naming the file and the key, exit code 2.
+    Legal but probably wrong values get a one-line warning each on stderr (errors with
+    --strict).
     """
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario, resolved_summary
 
@@ -26,5 +29,6 @@ def validate(
         scenario = load_scenario(path)
     except ScenarioError as exc:
         fail(str(exc))
+    report_warnings(path, scenario, strict=strict)
     print(resolved_summary(scenario))
     print(f"{path}: valid (schema version 1)")

@@ -1,8 +1,11 @@
 """Scenario and parafoil YAML files <-> the frozen dataclasses of the numerical core.
 
-Schema version 1. Every key carries its unit (``altitude_m``, ``heading_deg``,
+Schema version 1. Every key carries its unit (``altitude_m``, ``towards_deg``,
 ``psidot_max_degps``). Degrees exist only in keys that say so and are converted to radians
-here: a dataclass field ``x_rad`` is the key ``x_deg`` and ``x_radps`` is ``x_degps``. The keys
+here: a dataclass field ``x_rad`` is the key ``x_deg`` and ``x_radps`` is ``x_degps``. Every
+wind direction says its convention in its key: ``towards_deg`` (where the air moves) or
+``from_deg`` (meteorological, where it comes from); the ambiguous ``heading_deg`` of a wind is
+refused with a hint (:data:`_DIRECTION_FIELDS`). The keys
 of the sections that mirror a dataclass (parafoil, guidance, idvd, control, navigation,
 sensors, ramp wind, simulation) are derived from its fields, so the schema cannot drift from
 the code.
@@ -24,9 +27,9 @@ A scenario, in brief (see ``scenarios/*.yaml`` for complete, commented files)::
     control: {model: plant, horizon_steps: 10}
     navigation: {}
     sensors: table1                        # or none, or {preset: table1, <fields>}
-    wind: {model: ramp, speed_mps: 4.75, heading_deg: 0.0, ground_increment_mps: 0.0,
+    wind: {model: ramp, speed_mps: 4.75, towards_deg: 0.0, ground_increment_mps: 0.0,
            gusts: {model: dryden, intensity: light}}  # gusts optional; or w20_mps: 7.7
-    prior: {wind: calm, airspeed_h_mps: null}  # wind: calm, true_wind or {speed_mps, heading_deg}
+    prior: {wind: forecast, airspeed_h_mps: null}  # or calm, true_wind, {speed_mps, towards_deg}
     dispersions:
       release: {north_offset_m: {distribution: normal, mean: 0.0, std: 50.0}}
       wind: {speed_mps: {distribution: normal, mean: 4.75, std: 2.0}}
@@ -49,10 +52,13 @@ from typing import Any, Literal, TypeVar
 import numpy as np
 import yaml
 
+from dropsim.frames import wrap_angle
 from dropsim.gnc.mpc import MpcSettings
 from dropsim.gnc.navigation import NavigationSettings
 from dropsim.gnc.phases import GuidanceParams
 from dropsim.scenario import (
+    DISPERSED,
+    DISPERSION_GROUPS,
     DISTRIBUTIONS,
     CampaignSettings,
     Dispersions,
@@ -62,6 +68,7 @@ from dropsim.scenario import (
     Scenario,
     Uniform,
     distribution_by_name,
+    forecast_wind_ned_mps,
 )
 from dropsim.sim import DropConfig, SimSettings
 from dropsim.truth.parafoil import PARAFOIL_VARIANTS, ParafoilParams
@@ -112,16 +119,6 @@ _SENSOR_PRESETS = ("table1", "none")
 _WIND_MODELS = ("ramp", "profile")
 _GUST_MODELS = ("dryden",)
 _PROFILE_COLUMNS = ("altitude_m", "speed_mps", "from_deg")
-_RELEASE_DISPERSIONS = {
-    "north_offset_m": "release_north_m",
-    "east_offset_m": "release_east_m",
-    "altitude_offset_m": "release_altitude_m",
-}
-_WIND_DISPERSIONS = {
-    "speed_mps": "wind_speed_mps",
-    "heading_deg": "wind_heading_rad",
-    "ground_increment_mps": "wind_ground_increment_mps",
-}
 
 
 class ScenarioError(ValueError):
@@ -314,16 +311,54 @@ def _yaml_name(field_name: str) -> tuple[str, float]:
     return field_name, 1.0
 
 
+# -- wind directions ------------------------------------------------------------------------------
+
+#: Wind-direction fields of the dataclass sections (a direction the air moves towards, [rad])
+#: and the stem of their YAML keys: the field is read from ``<stem>towards_deg`` or
+#: ``<stem>from_deg`` (180 deg apart); ``<stem>heading_deg`` is refused with a hint.
+_DIRECTION_FIELDS: Mapping[tuple[type, str], str] = {
+    (RampWind, "heading_rad"): "",
+    (GuidanceParams, "assumed_wind_heading_rad"): "assumed_wind_",
+}
+
+
+def _direction_hint(stem: str) -> str:
+    return (
+        f"ambiguous wind direction: give {stem}towards_deg (the direction the air moves "
+        f"towards, clockwise from north) or {stem}from_deg (meteorological, where it comes from)"
+    )
+
+
+def _towards_from(from_rad: float) -> float:
+    """The direction towards [rad] of a meteorological direction from [rad]."""
+    return float(wrap_angle(from_rad + math.pi))
+
+
+def _direction_keys(cls: type, field_name: str) -> tuple[str, str] | None:
+    stem = _DIRECTION_FIELDS.get((cls, field_name))
+    if stem is None:
+        return None
+    return f"{stem}towards_deg", f"{stem}from_deg"
+
+
 def _init_fields(cls: type) -> list[dataclasses.Field[Any]]:
     return [f for f in dataclasses.fields(cls) if f.init]
 
 
 def _field_keys(cls: type, key: str) -> dict[str, str]:
-    return {f.name: _join(key, _yaml_name(f.name)[0]) for f in _init_fields(cls)}
+    out = {}
+    for f in _init_fields(cls):
+        keys = _direction_keys(cls, f.name)
+        out[f.name] = _join(key, keys[0] if keys else _yaml_name(f.name)[0])
+    return out
 
 
 def _section_keys(cls: type, extra: Sequence[str] = ()) -> list[str]:
-    return [*extra, *(_yaml_name(f.name)[0] for f in _init_fields(cls))]
+    out = [*extra]
+    for f in _init_fields(cls):
+        keys = _direction_keys(cls, f.name)
+        out.extend(keys if keys else (_yaml_name(f.name)[0],))
+    return out
 
 
 def _convert(r: _Reader, hint: Any, value: Any, key: str, factor: float) -> Any:
@@ -364,10 +399,25 @@ def _dataclass_values(
     hints = typing.get_type_hints(cls)
     by_key = {}
     required = []
+    from_keys = set()
     for f in _init_fields(cls):
+        no_default = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        directions = _direction_keys(cls, f.name)
+        if directions is not None:
+            towards, from_ = directions
+            stem = _DIRECTION_FIELDS[(cls, f.name)]
+            if f"{stem}heading_deg" in node:
+                raise r.error(_join(key, f"{stem}heading_deg"), _direction_hint(stem))
+            if towards in node and from_ in node:
+                raise r.error(_join(key, from_), f"give either {towards} or {from_}, not both")
+            if require_all and no_default and towards not in node and from_ not in node:
+                raise r.error(_join(key, towards), f"missing required key (or {from_})")
+            by_key[towards] = (f.name, _DEG)
+            by_key[from_] = (f.name, _DEG)
+            from_keys.add(from_)
+            continue
         name, factor = _yaml_name(f.name)
         by_key[name] = (f.name, factor)
-        no_default = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
         if require_all and no_default:
             required.append(name)
     r.check_keys(node, key, _section_keys(cls, extra), required)
@@ -376,7 +426,8 @@ def _dataclass_values(
         if k in extra:
             continue
         field_name, factor = by_key[k]
-        values[field_name] = _convert(r, hints[field_name], v, _join(key, k), factor)
+        value = _convert(r, hints[field_name], v, _join(key, k), factor)
+        values[field_name] = _towards_from(value) if k in from_keys else value
     return values
 
 
@@ -619,8 +670,28 @@ def _wind_section(
 class _Prior:
     wind_ned_mps: tuple[float, float] | None = None
     wind_from_truth: bool = False
+    wind_from_forecast: bool = True
     airspeed_h_mps: float | None = None
     sink_rate_mps: float | None = None
+
+
+#: The spellings of ``prior.wind`` other than a mapping.
+_PRIOR_WINDS = ("forecast", "calm", "true_wind")
+
+
+def _direction_value(r: _Reader, m: Mapping[str, Any], key: str, stem: str = "") -> float:
+    """A direction towards [rad] from ``<stem>towards_deg`` or ``<stem>from_deg`` of ``m``
+    (exactly one of them; ``<stem>heading_deg`` refused with a hint)."""
+    towards, from_ = f"{stem}towards_deg", f"{stem}from_deg"
+    if f"{stem}heading_deg" in m:
+        raise r.error(_join(key, f"{stem}heading_deg"), _direction_hint(stem))
+    if towards in m and from_ in m:
+        raise r.error(_join(key, from_), f"give either {towards} or {from_}, not both")
+    if towards in m:
+        return r.number(m[towards], _join(key, towards)) * _DEG
+    if from_ in m:
+        return _towards_from(r.number(m[from_], _join(key, from_)) * _DEG)
+    raise r.error(_join(key, towards), f"missing required key (or {from_})")
 
 
 def _prior_section(r: _Reader, node: Any, key: str) -> _Prior:
@@ -635,22 +706,28 @@ def _prior_section(r: _Reader, node: Any, key: str) -> _Prior:
                 raise r.error(_join(key, k), f"expected > 0 m/s or null, got {v!r}")
         speeds[k] = v
     wkey = _join(key, "wind")
-    wind = m.get("wind")
+    wind = m.get("wind", "forecast")
     ned: tuple[float, float] | None = None
     from_truth = False
-    if isinstance(wind, str):
-        from_truth = r.choice(wind, wkey, ("calm", "true_wind")) == "true_wind"
-    elif wind is not None:
-        values = _point(r, wind, wkey, ("speed_mps", "heading_deg"), ())
-        if values["speed_mps"] < 0.0:
-            raise r.error(
-                _join(wkey, "speed_mps"), f"expected >= 0 m/s, got {values['speed_mps']!r}"
-            )
-        h = values["heading_deg"] * _DEG
-        ned = (values["speed_mps"] * math.cos(h), values["speed_mps"] * math.sin(h))
+    forecast = False
+    if isinstance(wind, str) or wind is None:
+        choice = r.choice(wind, wkey, _PRIOR_WINDS)
+        from_truth = choice == "true_wind"
+        forecast = choice == "forecast"
+    else:
+        w = r.mapping(wind, wkey)
+        if "heading_deg" in w:
+            raise r.error(_join(wkey, "heading_deg"), _direction_hint(""))
+        r.check_keys(w, wkey, ("speed_mps", "towards_deg", "from_deg"), ("speed_mps",))
+        speed = r.number(w["speed_mps"], _join(wkey, "speed_mps"))
+        if speed < 0.0:
+            raise r.error(_join(wkey, "speed_mps"), f"expected >= 0 m/s, got {speed!r}")
+        h = _direction_value(r, w, wkey)
+        ned = (speed * math.cos(h), speed * math.sin(h))
     return _Prior(
         wind_ned_mps=ned,
         wind_from_truth=from_truth,
+        wind_from_forecast=forecast,
         airspeed_h_mps=speeds["airspeed_h_mps"],
         sink_rate_mps=speeds["sink_rate_mps"],
     )
@@ -688,16 +765,37 @@ def _distribution(r: _Reader, node: Any, key: str, factor: float) -> Distributio
 
 
 def _dispersions_section(r: _Reader, node: Any, key: str) -> Dispersions:
+    """``dispersions.<group>.<yaml_key>`` for every quantity of the registry
+    :data:`~dropsim.scenario.DISPERSED` (a direction also as its ``from_key``)."""
     m = r.mapping(node, key, optional=True)
-    r.check_keys(m, key, ("release", "wind"), ())
+    r.check_keys(m, key, DISPERSION_GROUPS, ())
     values: dict[str, Distribution] = {}
-    for group, table in (("release", _RELEASE_DISPERSIONS), ("wind", _WIND_DISPERSIONS)):
+    for group in DISPERSION_GROUPS:
         gkey = _join(key, group)
         g = r.mapping(m.get(group), gkey, optional=True)
-        r.check_keys(g, gkey, list(table), ())
-        for k, v in g.items():
-            values[table[k]] = _distribution(r, v, _join(gkey, k), _yaml_name(table[k])[1])
+        rows = [q for q in DISPERSED if q.group == group]
+        for q in rows:
+            for old in q.refused_keys:
+                if old in g:
+                    raise r.error(_join(gkey, old), _direction_hint(""))
+            if q.from_key and q.yaml_key in g and q.from_key in g:
+                raise r.error(
+                    _join(gkey, q.from_key), f"give either {q.yaml_key} or {q.from_key}, not both"
+                )
+        allowed = [k for q in rows for k in (q.yaml_key, q.from_key) if k]
+        r.check_keys(g, gkey, allowed, ())
+        for q in rows:
+            if q.yaml_key in g:
+                values[q.field] = _distribution(r, g[q.yaml_key], _join(gkey, q.yaml_key), q.factor)
+            elif q.from_key and q.from_key in g:
+                dist = _distribution(r, g[q.from_key], _join(gkey, q.from_key), q.factor)
+                values[q.field] = dist.shifted(math.pi)  # towards = from + 180 deg
     return Dispersions(**values)
+
+
+def _dispersion_keys() -> dict[str, str]:
+    """The dotted YAML key of every dispersed quantity, by field (for error messages)."""
+    return {q.field: f"dispersions.{q.group}.{q.yaml_key}" for q in DISPERSED}
 
 
 def _campaign_section(r: _Reader, node: Any, key: str) -> CampaignSettings:
@@ -763,11 +861,22 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
     if "start" in top:
         start = r.choice(top["start"], "start", ("release", "tip"))
     guidance = _dataclass_section(r, GuidanceParams, top.get("guidance"), "guidance")
+    assumed_given = isinstance(top.get("guidance"), Mapping) and any(
+        k in top["guidance"] for k in ("assumed_wind_towards_deg", "assumed_wind_from_deg")
+    )
     control, control_model = _control_section(r, top.get("control"), "control")
     navigation = _dataclass_section(r, NavigationSettings, top.get("navigation"), "navigation")
     sensors = _sensors_section(r, top.get("sensors"), "sensors")
     wind, gusts = _wind_section(r, top["wind"], "wind")
     prior = _prior_section(r, top.get("prior"), "prior")
+    # The flight software starts from the forecast (the scenario's wind at the release)
+    # unless the file says otherwise: never from calm and north by default.
+    forecast = forecast_wind_ned_mps(wind, release["altitude_m"])
+    prior_wind = forecast if prior.wind_from_forecast else prior.wind_ned_mps
+    if not assumed_given and math.hypot(*forecast) > 0.0:
+        guidance = dataclasses.replace(
+            guidance, assumed_wind_heading_rad=math.atan2(forecast[1], forecast[0])
+        )
     dispersions = _dispersions_section(r, top.get("dispersions"), "dispersions")
     campaign = _campaign_section(r, top.get("campaign"), "campaign")
     sim = _dataclass_section(r, SimSettings, top.get("simulation"), "simulation")
@@ -789,7 +898,7 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
             navigation=navigation,
             sensors=sensors,
             start=typing.cast(Literal["release", "tip"], start),
-            prior_wind_ned_mps=prior.wind_ned_mps,
+            prior_wind_ned_mps=prior_wind,
             prior_airspeed_h_mps=prior.airspeed_h_mps,
             prior_sink_rate_mps=prior.sink_rate_mps,
             sim=sim,
@@ -814,9 +923,8 @@ def parse_scenario(data: Any, *, path: str | Path, text: str = "") -> Scenario:
                 source_text=text,
             ),
             {
+                **_dispersion_keys(),
                 "name": "name",
-                "wind_speed_mps": "dispersions.wind",
-                "release_altitude_m": "dispersions.release.altitude_offset_m",
                 "altitude_step_m": "wind.gusts.altitude_step_m",
             },
         )
@@ -877,6 +985,9 @@ def _dataclass_to_yaml(obj: Any, skip: Sequence[str] = ()) -> dict[str, Any]:
         if f.name in skip:
             continue
         name, factor = _yaml_name(f.name)
+        directions = _direction_keys(type(obj), f.name)
+        if directions is not None:
+            name = directions[0]  # written towards, as the field holds it
         value = getattr(obj, f.name)
         if dataclasses.is_dataclass(value) and not isinstance(value, type):
             out[name] = _dataclass_to_yaml(value)
@@ -949,21 +1060,15 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
         north, east = nom.prior_wind_ned_mps
         prior["wind"] = _Flow(
             speed_mps=math.hypot(north, east),
-            heading_deg=_out_float(math.atan2(east, north), _DEG),
+            towards_deg=_out_float(math.atan2(east, north), _DEG),
         )
     prior["airspeed_h_mps"] = nom.prior_airspeed_h_mps
     prior["sink_rate_mps"] = nom.prior_sink_rate_mps
     out["prior"] = prior
-    d = scenario.dispersions
     disp: dict[str, Any] = {}
-    for group, table in (("release", _RELEASE_DISPERSIONS), ("wind", _WIND_DISPERSIONS)):
-        written = {
-            k: _distribution_to_yaml(getattr(d, f), _yaml_name(f)[1])
-            for k, f in table.items()
-            if getattr(d, f) is not None  # a wind quantity not dispersed is not written
-        }
-        if written:
-            disp[group] = written
+    for q, dist in scenario.dispersions.items():
+        if dist is not None:  # a value quantity not dispersed is not written
+            disp.setdefault(q.group, {})[q.yaml_key] = _distribution_to_yaml(dist, q.factor)
     out["dispersions"] = disp
     out["campaign"] = _Flow(drops=scenario.campaign.n_drops, seed=scenario.campaign.root_seed)
     out["simulation"] = _dataclass_to_yaml(nom.sim)
@@ -996,15 +1101,9 @@ def resolved_summary(scenario: Scenario) -> str:
         f"{w:.2f} m/s, wind-to-airspeed ratio {w / scenario.trim_Vh_mps:.2f}",
     ]
     dispersed = [
-        f"{label} {dist.expected_mean / f:+.4g} +- {dist.expected_std / f:.4g} {unit}"
-        for label, dist, f, unit in (
-            ("release north offset", d.release_north_m, 1.0, "m"),
-            ("release east offset", d.release_east_m, 1.0, "m"),
-            ("release altitude offset", d.release_altitude_m, 1.0, "m"),
-            ("wind speed", d.wind_speed_mps, 1.0, "m/s"),
-            ("wind heading", d.wind_heading_rad, _DEG, "deg"),
-            ("wind ground increment", d.wind_ground_increment_mps, 1.0, "m/s"),
-        )
+        f"{q.label} {dist.expected_mean / q.factor:+.4g} +- "
+        f"{dist.expected_std / q.factor:.4g} {q.unit}"
+        for q, dist in d.items()
         if dist is not None and not (isinstance(dist, Fixed) and dist.value == 0.0)
     ]
     lines.append("dispersed (mean +- std): " + ("; ".join(dispersed) if dispersed else "nothing"))

@@ -80,9 +80,11 @@ def _readonly(array: ArrayLike) -> FloatArray:
     return out
 
 
-def _by_group(gps: float, alt: float, euler: float, vel: float, rate: float) -> FloatArray:
-    """One sigma per channel, in measurement order."""
-    return _readonly([gps, gps, alt, euler, euler, euler, vel, vel, vel, rate, rate, rate])
+def _by_group(
+    gps: float, alt: float, euler: float, vel: float, rate: float, yaw: float
+) -> FloatArray:
+    """One sigma per channel, in measurement order (``euler`` for roll and pitch)."""
+    return _readonly([gps, gps, alt, euler, euler, yaw, vel, vel, vel, rate, rate, rate])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -97,6 +99,11 @@ class SensorErrors:
         Altitude above the ground [m]. Table 1: 2.0 / 0.5 m.
     euler_bias_rad, euler_noise_rad : float
         Each of roll, pitch and yaw [rad]. Table 1: 2.0 / 1.0 deg.
+    heading_bias_rad, heading_noise_rad : float or None
+        Yaw (the heading) alone [rad], when it differs from roll and pitch; ``None`` (the
+        default, Table 1's single row for the three angles): ``euler_bias_rad`` /
+        ``euler_noise_rad``. An error budget sets them to study the heading and the attitude
+        (roll, pitch) apart.
     velocity_bias_mps, velocity_noise_mps : float
         Each of the body-axis velocities u, v, w [m/s]. Table 1: 0.1 / 0.2 m/s.
     rate_bias_radps, rate_noise_radps : float
@@ -127,6 +134,8 @@ class SensorErrors:
     velocity_noise_mps: float = 0.2
     rate_bias_radps: float = math.radians(1.0)
     rate_noise_radps: float = math.radians(1.0)
+    heading_bias_rad: float | None = None
+    heading_noise_rad: float | None = None
     sample_period_s: float = 0.5
     _bias: FloatArray = field(init=False, repr=False, compare=False)
     _noise: FloatArray = field(init=False, repr=False, compare=False)
@@ -137,6 +146,8 @@ class SensorErrors:
                 continue
             value = getattr(self, f.name)
             unit = f.name.rsplit("_", 1)[-1]
+            if value is None and f.name.startswith("heading_"):
+                continue
             if not isinstance(value, int | float) or isinstance(value, bool):
                 raise ValueError(f"{f.name}: expected a number [{unit}], got {value!r}")
             if not (math.isfinite(value) and value >= 0.0):
@@ -150,6 +161,7 @@ class SensorErrors:
             self.euler_bias_rad,
             self.velocity_bias_mps,
             self.rate_bias_radps,
+            self.yaw_bias_rad,
         )
         noise = _by_group(
             self.gps_noise_m,
@@ -157,6 +169,7 @@ class SensorErrors:
             self.euler_noise_rad,
             self.velocity_noise_mps,
             self.rate_noise_radps,
+            self.yaw_noise_rad,
         )
         object.__setattr__(self, "_bias", bias)
         object.__setattr__(self, "_noise", noise)
@@ -177,6 +190,16 @@ class SensorErrors:
             rate_noise_radps=0.0,
             sample_period_s=sample_period_s,
         )
+
+    @property
+    def yaw_bias_rad(self) -> float:
+        """One-sigma bias of the heading (yaw) channel [rad]."""
+        return self.euler_bias_rad if self.heading_bias_rad is None else self.heading_bias_rad
+
+    @property
+    def yaw_noise_rad(self) -> float:
+        """One-sigma noise of the heading (yaw) channel [rad]."""
+        return self.euler_noise_rad if self.heading_noise_rad is None else self.heading_noise_rad
 
     def bias_sigmas(self) -> FloatArray:
         """One-sigma bias per channel, shape (12,), measurement order and units (read-only)."""

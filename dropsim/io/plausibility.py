@@ -1,0 +1,172 @@
+"""Warnings for scenarios that are legal but probably wrong.
+
+:func:`check_scenario` runs a few quick checks on a valid :class:`~dropsim.scenario.Scenario`
+and returns one :class:`ScenarioWarning` per finding, naming the scenario file's key in the
+file's own terms. The commands that read a scenario (``validate``, ``run``, ``fly``,
+``budget``) print them on stderr, one line each; with ``--strict`` they are errors (exit 2).
+See ``docs/reference/plausibility.md``.
+
+The checks:
+
+* a prior wind or an assumed wind direction more than :data:`MAX_DIRECTION_ERROR_DEG` from
+  the mean wind below the release (the flight software would lay its pattern out across or
+  against the wind);
+* a release outside the reach of the vehicle in the mean wind: gliding at its trim from the
+  release for ``t = h / Vv`` it can land anywhere in a disc of radius ``Vh t`` about
+  ``release + W t``, with ``W`` the mean wind below the release; a target outside that disc
+  cannot be reached by any guidance;
+* a guidance geometry that does not fit the release: one circuit of the energy-management
+  box (two legs of ``cycle_distance_m`` and two half turns of radius ``turn_radius_m``)
+  longer than the still-air glide from the release, ``Vh h / Vv``; a turn radius below the
+  smallest radius the vehicle flies at full asymmetric brake (its steady turn at
+  ``control.brake_limit``);
+* a dispersion of zero width (a normal with ``std: 0``, a uniform with ``low == high``):
+  it draws nothing; a number or ``{distribution: fixed}`` says so.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+from dropsim.frames import wrap_angle
+from dropsim.scenario import Fixed, Scenario, mean_wind_below_ned_mps
+from dropsim.truth.dynamics import steady_turn
+from dropsim.truth.parafoil import ParafoilParams
+
+__all__ = ["MAX_DIRECTION_ERROR_DEG", "ScenarioWarning", "check_scenario"]
+
+#: Largest angle between a prior or assumed wind direction and the mean wind [deg].
+MAX_DIRECTION_ERROR_DEG = 45.0
+#: Below this mean wind speed its direction is not compared [m/s].
+_CALM_MPS = 1.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScenarioWarning:
+    """One finding: the dotted key of the scenario file and what is probably wrong.
+
+    ``str(warning)`` is one line, ``<key>: <message>``.
+    """
+
+    key: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.key}: {self.message}"
+
+
+def _deg(rad: float) -> float:
+    return math.degrees(float(wrap_angle(rad))) % 360.0
+
+
+@functools.lru_cache(maxsize=8)
+def _smallest_radius_m(parafoil: ParafoilParams, brake: float) -> float:
+    return steady_turn(parafoil, brake).radius_m
+
+
+def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
+    """The plausibility warnings of a scenario (empty: nothing looks wrong).
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    list of ScenarioWarning
+        In the order of the checks in the module's description.
+    """
+    out: list[ScenarioWarning] = []
+    nom = scenario.nominal
+    h = nom.release_altitude_m
+    vh, vv = scenario.trim_Vh_mps, scenario.trim_Vv_mps
+    wn, we = mean_wind_below_ned_mps(nom.wind, h)
+    w = math.hypot(wn, we)
+    mean_towards = math.atan2(we, wn)
+
+    def direction(key: str, towards_rad: float, what: str) -> None:
+        off = abs(float(wrap_angle(towards_rad - mean_towards)))
+        if w >= _CALM_MPS and math.degrees(off) > MAX_DIRECTION_ERROR_DEG:
+            out.append(
+                ScenarioWarning(
+                    key=key,
+                    message=(
+                        f"{what} blows towards {_deg(towards_rad):.0f} deg (from "
+                        f"{_deg(towards_rad + math.pi):.0f}), {math.degrees(off):.0f} deg off "
+                        f"the mean wind below the release ({w:.1f} m/s towards "
+                        f"{_deg(mean_towards):.0f} deg, from {_deg(mean_towards + math.pi):.0f}); "
+                        f"expected within {MAX_DIRECTION_ERROR_DEG:g} deg (is a from/towards "
+                        "convention swapped?)"
+                    ),
+                )
+            )
+
+    prior = nom.prior_wind_ned_mps
+    if prior is not None and not scenario.prior_wind_from_truth and math.hypot(*prior) > 0.0:
+        direction("prior.wind", math.atan2(prior[1], prior[0]), "the prior wind")
+    direction(
+        "guidance.assumed_wind_towards_deg",
+        nom.guidance.assumed_wind_heading_rad,
+        "the assumed wind",
+    )
+
+    t = h / vv
+    cn = nom.release_north_m + wn * t
+    ce = nom.release_east_m + we * t
+    gap = math.hypot(nom.target_north_m - cn, nom.target_east_m - ce) - vh * t
+    if gap > 0.0:
+        out.append(
+            ScenarioWarning(
+                key="release",
+                message=(
+                    f"the target is {gap:.0f} m beyond the reach of the vehicle in the mean wind "
+                    f"below the release (a {t:.0f} s glide at Vh {vh:.2f} m/s, Vv {vv:.2f} m/s "
+                    f"reaches {vh * t:.0f} m about the point the wind carries it to, "
+                    f"{w * t:.0f} m downwind)"
+                ),
+            )
+        )
+
+    g = nom.guidance
+    glide_m = vh * h / vv
+    circuit_m = 2.0 * g.cycle_distance_m + 2.0 * math.pi * g.turn_radius_m
+    if nom.start == "release" and circuit_m > glide_m:
+        out.append(
+            ScenarioWarning(
+                key="guidance.cycle_distance_m",
+                message=(
+                    f"one circuit of the energy-management box ({circuit_m:.0f} m of air path: "
+                    f"two legs of {g.cycle_distance_m:g} m and two half turns of radius "
+                    f"{g.turn_radius_m:g} m) is longer than the glide from the release "
+                    f"({glide_m:.0f} m in still air)"
+                ),
+            )
+        )
+    smallest = _smallest_radius_m(nom.parafoil, nom.control.brake_limit)
+    if g.turn_radius_m < smallest:
+        out.append(
+            ScenarioWarning(
+                key="guidance.turn_radius_m",
+                message=(
+                    f"{g.turn_radius_m:g} m is below the smallest turn radius of the vehicle, "
+                    f"{smallest:.1f} m at full brake ({nom.control.brake_limit:g}): it cannot "
+                    "fly the planned turns"
+                ),
+            )
+        )
+
+    for q, dist in scenario.dispersions.items():
+        if dist is not None and not isinstance(dist, Fixed) and dist.expected_std == 0.0:
+            out.append(
+                ScenarioWarning(
+                    key=f"dispersions.{q.group}.{q.yaml_key}",
+                    message=(
+                        "a distribution of zero width draws nothing (every drop gets "
+                        f"{dist.expected_mean / q.factor:g} {q.unit}); give a number or "
+                        "{distribution: fixed, value: ...} if that is meant"
+                    ),
+                )
+            )
+    return out
