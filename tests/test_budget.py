@@ -448,3 +448,75 @@ def test_cli_budget_help_lists_options() -> None:
     assert res.exit_code == 0
     for opt in ("--drops", "--seed", "--jobs", "--out", "--resume"):
         assert opt in res.stdout
+
+
+# -- a budget for any scenario -------------------------------------------------------------------
+
+SENSORS_ONLY = """\
+# Table 1 sensors only, from the turn initiation point of Fig. 7: nothing else is dispersed.
+schema_version: 1
+name: sensors_only
+release: {north_m: -33.0, east_m: 75.0, altitude_m: 93.0, heading_deg: 0.0}
+target: {north_m: 0.0, east_m: 0.0}
+start: tip
+sensors: table1
+wind: {model: ramp, speed_mps: 3.7, towards_deg: 0.0}
+prior: {wind: true_wind}
+campaign: {drops: 2, seed: 3}
+"""
+
+SHEARED = """\
+# A sheared, veering profile and nothing dispersed: no release, wind or sensor error.
+schema_version: 1
+name: sheared
+release: {north_m: -60.0, east_m: 40.0, altitude_m: 93.0, heading_deg: 0.0}
+target: {north_m: 0.0, east_m: 0.0}
+start: tip
+sensors: none
+wind:
+  model: profile
+  table:
+    - {altitude_m: 0.0, speed_mps: 1.0, from_deg: 150.0}
+    - {altitude_m: 100.0, speed_mps: 5.0, from_deg: 200.0}
+prior: {wind: forecast}
+campaign: {drops: 2, seed: 3}
+"""
+
+
+def test_budget_of_a_sensor_only_scenario_flies_only_sensor_variants(tmp_path: Path) -> None:
+    path = tmp_path / "sensors_only.yaml"
+    path.write_text(SENSORS_ONLY)
+    sc = load_scenario(path)
+    parts = tuple(f"sensor_{p}" for p in SENSOR_PARTS)
+    assert scenario_sources(sc) == parts
+    result = run_budget(sc, n_drops=2, root_seed=3, jobs=1, out_dir=tmp_path / "b")
+    names = [r.name for r in result.rows]
+    assert names == [
+        "none",
+        *(f"alone_{p}" for p in parts),
+        *(f"without_{p}" for p in parts),
+        "all",
+    ]
+    assert sorted(d.name for d in (tmp_path / "b").iterdir()) == sorted(names)
+    # Nothing but the sensors differs between variants: the release and wind are the nominal.
+    for r in result.rows:
+        df, _ = results.read_impacts(r.impacts_path)
+        assert (df["release_north_m"] == -33.0).all() and (df["wind_speed_mps"] == 3.7).all()
+
+
+def test_budget_in_a_sheared_profile_without_dispersion_is_all_residual(tmp_path: Path) -> None:
+    path = tmp_path / "sheared.yaml"
+    path.write_text(SHEARED)
+    sc = load_scenario(path)
+    assert scenario_sources(sc) == ()
+    result = run_budget(sc, n_drops=2, root_seed=3, jobs=1, out_dir=tmp_path / "b")
+    assert [r.name for r in result.rows] == ["none"]
+    residual = result.row("none")
+    assert residual.n_landed == 2 and residual.cep_m > 0.0
+    assert result.all_cep_m == result.residual_cep_m == residual.cep_m
+    text = "\n".join(result.lines())
+    assert (
+        f"{residual.cep_m:.2f} m of the {residual.cep_m:.2f} m CEP with every source (100 %)"
+        in (text)
+    )
+    assert "the scenario disperses nothing: its CEP is the guidance's residual" in text
