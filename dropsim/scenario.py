@@ -488,6 +488,10 @@ DISPERSED_BY_FIELD: Mapping[str, DispersedQuantity] = {q.field: q for q in DISPE
 DISPERSION_GROUPS: tuple[str, ...] = tuple(dict.fromkeys(q.group for q in DISPERSED))
 
 
+def _dispersions_from(values: dict[str, Distribution | None]) -> Dispersions:
+    return Dispersions(**values)
+
+
 class Dispersions:
     """Distributions of the uncertain inputs of a drop (SI units), one per quantity of the
     registry :data:`DISPERSED`; immutable.
@@ -549,6 +553,11 @@ class Dispersions:
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError("Dispersions is immutable: use replace()")
+
+    def __reduce__(
+        self,
+    ) -> tuple[Callable[..., Dispersions], tuple[dict[str, Distribution | None]]]:
+        return (_dispersions_from, (dict(self._values),))  # for the worker processes
 
     def replace(self, **changes: Distribution | None) -> Dispersions:
         """A copy with some quantities changed."""

@@ -289,8 +289,9 @@ def test_step_bound_is_a_quarter_of_the_shortest_correlation_length() -> None:
 
 def test_a_calm_scenario_has_no_gust_source_in_its_budget(calm: Scenario) -> None:
     names = [v.name for v in budget_variants(calm)]
-    assert len(names) == 12 and "alone_gusts" not in names
-    assert scenario_sources(calm)[-1] == "sensors"
+    # none, 11 sources alone and removed (release, W, direction, WF, 7 sensor parts), all
+    assert len(names) == 24 and "alone_gusts" not in names
+    assert scenario_sources(calm)[-1] == "sensor_body_rates"
 
 
 def test_validate_summary_names_the_gusts(gusty: Scenario, calm: Scenario) -> None:

@@ -441,3 +441,14 @@ def test_flight_software_never_sees_the_true_mass(monkeypatch: pytest.MonkeyPatc
     assert len(seen) == 4
     assert seen[0] == ("controller", nominal) and seen[2] == ("controller", nominal)
     assert seen[1] == seen[3] == ("prior Vh", sim._trim(nominal).Vh_mps)
+
+
+def test_dispersions_survive_pickling_to_the_workers() -> None:
+    import pickle
+
+    d = Dispersions(release_north_m=Normal(mean=0.0, std=50.0), parafoil_mass_kg=Fixed(value=2.0))
+    again = pickle.loads(pickle.dumps(d))
+    assert again == d and hash(again) == hash(d)
+    assert again.parafoil_mass_kg == Fixed(value=2.0) and again.wind_speed_mps is None
+    with pytest.raises(AttributeError, match="immutable"):
+        d.release_north_m = Fixed(value=1.0)  # type: ignore[misc]
