@@ -106,11 +106,7 @@ def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
     prior = nom.prior_wind_ned_mps
     if prior is not None and not scenario.prior_wind_from_truth and math.hypot(*prior) > 0.0:
         direction("prior.wind", math.atan2(prior[1], prior[0]), "the prior wind")
-    direction(
-        "guidance.assumed_wind_towards_deg",
-        nom.guidance.assumed_wind_heading_rad,
-        "the assumed wind",
-    )
+    direction("guidance.assumed_wind_towards_deg", nom.assumed_wind_heading_rad, "the assumed wind")
 
     t = h / vv
     cn = nom.release_north_m + wn * t
@@ -129,33 +125,11 @@ def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
             )
         )
 
-    g = nom.guidance
-    glide_m = vh * h / vv
-    circuit_m = 2.0 * g.cycle_distance_m + 2.0 * math.pi * g.turn_radius_m
-    if nom.start == "release" and circuit_m > glide_m:
-        out.append(
-            ScenarioWarning(
-                key="guidance.cycle_distance_m",
-                message=(
-                    f"one circuit of the energy-management box ({circuit_m:.0f} m of air path: "
-                    f"two legs of {g.cycle_distance_m:g} m and two half turns of radius "
-                    f"{g.turn_radius_m:g} m) is longer than the glide from the release "
-                    f"({glide_m:.0f} m in still air)"
-                ),
-            )
-        )
-    smallest = _smallest_radius_m(nom.parafoil, nom.control.brake_limit)
-    if g.turn_radius_m < smallest:
-        out.append(
-            ScenarioWarning(
-                key="guidance.turn_radius_m",
-                message=(
-                    f"{g.turn_radius_m:g} m is below the smallest turn radius of the vehicle, "
-                    f"{smallest:.1f} m at full brake ({nom.control.brake_limit:g}): it cannot "
-                    "fly the planned turns"
-                ),
-            )
-        )
+    g = nom.guidance  # a law's parameters: the pattern checks apply to those that have them
+    cycle = getattr(g, "cycle_distance_m", None)
+    radius = getattr(g, "turn_radius_m", None)
+    if isinstance(cycle, float) and isinstance(radius, float):
+        out.extend(_pattern_warnings(scenario, cycle, radius))
 
     for q, dist in scenario.dispersions.items():
         if dist is not None and not isinstance(dist, Fixed) and dist.expected_std == 0.0:
@@ -169,4 +143,38 @@ def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
                     ),
                 )
             )
+    return out
+
+
+def _pattern_warnings(scenario: Scenario, cycle_m: float, radius_m: float) -> list[ScenarioWarning]:
+    """The energy-management box and the turn radius against the vehicle and the release."""
+    out: list[ScenarioWarning] = []
+    nom = scenario.nominal
+    h, vh, vv = nom.release_altitude_m, scenario.trim_Vh_mps, scenario.trim_Vv_mps
+    glide_m = vh * h / vv
+    circuit_m = 2.0 * cycle_m + 2.0 * math.pi * radius_m
+    if nom.start == "release" and circuit_m > glide_m:
+        out.append(
+            ScenarioWarning(
+                key="guidance.cycle_distance_m",
+                message=(
+                    f"one circuit of the energy-management box ({circuit_m:.0f} m of air path: "
+                    f"two legs of {cycle_m:g} m and two half turns of radius "
+                    f"{radius_m:g} m) is longer than the glide from the release "
+                    f"({glide_m:.0f} m in still air)"
+                ),
+            )
+        )
+    smallest = _smallest_radius_m(nom.parafoil, nom.control.brake_limit)
+    if radius_m < smallest:
+        out.append(
+            ScenarioWarning(
+                key="guidance.turn_radius_m",
+                message=(
+                    f"{radius_m:g} m is below the smallest turn radius of the vehicle, "
+                    f"{smallest:.1f} m at full brake ({nom.control.brake_limit:g}): it cannot "
+                    "fly the planned turns"
+                ),
+            )
+        )
     return out
