@@ -579,7 +579,8 @@ def test_cli_run_missing_or_bad_scenario(tmp_path: Path) -> None:
     line = error_line(invoke("run", str(tmp_path / "nope.yaml")))
     assert "file not found" in line
     bad = tmp_path / "bad.yaml"
-    bad.write_text(SMALL_YAML.replace("speed_mps: 3.7, heading_deg", "sped_mps: 3.7, towards_deg"))
+    assert "speed_mps: 3.7, towards_deg" in SMALL_YAML
+    bad.write_text(SMALL_YAML.replace("speed_mps: 3.7, towards_deg", "sped_mps: 3.7, towards_deg"))
     line = error_line(invoke("run", str(bad), "--out", str(tmp_path / "o")))
     assert "sped_mps" in line
 
