@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any, TextIO
 
 import typer
 
-from dropsim.cli._common import EXIT_INTERRUPTED, fail
+from dropsim.cli._common import EXIT_INTERRUPTED, STRICT_HELP, fail, report_warnings
 
 if TYPE_CHECKING:
     from dropsim.campaign.runner import CampaignSummary, Progress
@@ -158,6 +158,7 @@ def run(
         bool,
         typer.Option("--quiet", "-q", help="No progress bar, notices or summary; errors only."),
     ] = False,
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
 ) -> None:
     """Fly the scenario's Monte Carlo campaign and write OUT/impacts.parquet.
 
@@ -183,6 +184,7 @@ def run(
         sc = load_scenario(scenario)
     except ScenarioError as exc:
         fail(str(exc))
+    report_warnings(scenario, sc, strict=strict)
     n_drops = sc.campaign.n_drops if drops is None else drops
     root_seed = sc.campaign.root_seed if seed is None else seed
     out_dir = Path("results") / sc.name if out is None else out
