@@ -18,7 +18,7 @@ release: {north_m: -2000.0, east_m: 0.0, altitude_m: 1000.0, heading_deg: 0.0}
 start: release
 
 guidance:
-  assumed_wind_heading_deg: 0.0
+  assumed_wind_towards_deg: 0.0
   idvd:
     n_nodes: 25
     psidot_max_degps: 8.0   # ~0.7 of this vehicle's 11 deg/s full-brake turn (dropsim trim)
@@ -31,12 +31,12 @@ sensors: table1
 wind:
   model: ramp
   speed_mps: 4.75
-  heading_deg: 0.0          # direction the air moves TOWARDS (0 = blowing north, down range)
+  towards_deg: 0.0          # direction the air moves TOWARDS (0 = blowing north, down range)
   ground_increment_mps: 0.0
   ramp_top_altitude_m: null
 
 prior:
-  wind: {speed_mps: 4.75, heading_deg: 0.0}
+  wind: {speed_mps: 4.75, towards_deg: 0.0}
   airspeed_h_mps: null
   sink_rate_mps: null
 
@@ -47,7 +47,7 @@ dispersions:
     altitude_offset_m: {distribution: normal, mean: 0.0, std: 50.0}
   wind:
     speed_mps: {distribution: normal, mean: 4.75, std: 2.0}
-    heading_deg: {distribution: normal, mean: 0.0, std: 15.0}
+    towards_deg: {distribution: normal, mean: 0.0, std: 15.0}
     ground_increment_mps: {distribution: normal, mean: 0.0, std: 1.5}
 
 campaign:
