@@ -37,7 +37,7 @@ _INPUTS = (
     ("release_east_m", "release E [m]", 1.0, 1),
     ("release_altitude_m", "release alt [m]", 1.0, 1),
     ("wind_speed_mps", "W [m/s]", 1.0, 2),
-    ("wind_heading_rad", "wind towards [deg]", 180.0 / math.pi, 1),
+    ("wind_towards_rad", "wind towards [deg]", 180.0 / math.pi, 1),
     ("wind_ground_increment_mps", "WF [m/s]", 1.0, 2),
     ("wind_to_airspeed_ratio", "W/Vh [-]", 1.0, 2),
 )

@@ -39,7 +39,7 @@ release: {north_m: -33.0, east_m: 75.0, altitude_m: 93.0, heading_deg: 0.0}
 start: tip
 sensors: table1
 wind:
-  {model: ramp, speed_mps: 3.7, heading_deg: 0.0, ground_increment_mps: 0.0,
+  {model: ramp, speed_mps: 3.7, towards_deg: 0.0, ground_increment_mps: 0.0,
    gusts: {model: dryden, intensity: surface_wind}}
 prior: {wind: true_wind}
 dispersions:
@@ -48,7 +48,7 @@ dispersions:
     east_offset_m: {distribution: normal, mean: 0.0, std: 6.0}
   wind:
     speed_mps: {distribution: normal, mean: 3.7, std: 1.0}
-    heading_deg: {distribution: normal, mean: 0.0, std: 10.0}
+    towards_deg: {distribution: normal, mean: 0.0, std: 10.0}
 campaign: {drops: 12, seed: 11}
 simulation: {max_time_s: 300.0}
 """
@@ -68,13 +68,13 @@ sensors: table1
 wind:
   model: ramp
   speed_mps: 3.7
-  heading_deg: 0.0
+  towards_deg: 0.0
   ground_increment_mps: 0.0
   gusts: {model: dryden, intensity: surface_wind}
 prior: {wind: true_wind}
 dispersions:
   wind:
-    heading_deg: {distribution: normal, mean: 0.0, std: 10.0}
+    towards_deg: {distribution: normal, mean: 0.0, std: 10.0}
     speed_mps: {distribution: normal, mean: 3.7, std: 1.0}
   release:
     north_offset_m: {distribution: normal, mean: 0.0, std: 6.0}

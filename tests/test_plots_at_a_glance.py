@@ -117,7 +117,7 @@ def test_csv_in_degrees_without_duplicates(tmp_path: Path) -> None:
     back = pd.read_csv(path)
     assert not [c for c in back.columns if c.endswith(("_rad", "_radps"))]
     assert len(set(back.columns)) == len(back.columns) and "drop_index" not in back.columns
-    assert np.array_equal(back["wind_heading_deg"], np.degrees(df["wind_heading_rad"]))
+    assert np.array_equal(back["wind_towards_deg"], np.degrees(df["wind_towards_rad"]))
     assert np.array_equal(back["sensor_bias_p_degps"], np.degrees(df["sensor_bias_p_radps"]))
     assert np.array_equal(back["miss_m"], df["miss_m"])  # full precision, metres untouched
     assert list(back["drop_id"]) == list(range(100))

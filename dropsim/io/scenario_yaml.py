@@ -1288,7 +1288,7 @@ def name_and_wind_heading(resolved_text: str) -> tuple[str | None, float | None]
         return None, None
     name = doc.get("name")
     guidance = doc.get("guidance")
-    heading = guidance.get("assumed_wind_heading_deg") if isinstance(guidance, dict) else None
+    heading = guidance.get("assumed_wind_towards_deg") if isinstance(guidance, dict) else None
     return (
         str(name) if name is not None else None,
         math.radians(heading) if isinstance(heading, int | float) else None,
