@@ -174,7 +174,9 @@ def test_a_campaign_grows_but_does_not_shrink(
     scenario: Scenario, small: Path, tmp_path: Path
 ) -> None:
     out = copy_of(small, tmp_path)
-    with pytest.raises(results.CampaignMismatchError, match="can grow, not shrink: --drops 8"):
+    with pytest.raises(
+        results.CampaignMismatchError, match="can grow, not shrink, so --drops 8 or more"
+    ):
         run_campaign(scenario, n_drops=6, root_seed=SEED, jobs=1, out_dir=out, resume=True)
     with pytest.raises(results.CampaignMismatchError, match="root_seed"):
         run_campaign(scenario, n_drops=N_FULL, root_seed=SEED + 1, jobs=1, out_dir=out, resume=True)

@@ -147,7 +147,7 @@ def test_existing_campaign_needs_resume(tmp_path: Path) -> None:
     ("other", "word"),
     [
         (identity(root_seed=4), "root_seed"),
-        (identity(n_drops=5), "n_drops 6 on disk vs 5 requested .a campaign can grow, not shrink"),
+        (identity(n_drops=5), "n_drops 6 on disk vs 5 requested: a campaign can grow, not shrink"),
         (identity(text=TEXT.replace("name: test", "name: other")), "resolved scenario differs"),
         (
             CampaignIdentity(

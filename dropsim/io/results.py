@@ -117,8 +117,8 @@ class CampaignIdentity:
                     out.append("resolved scenario differs")
                 elif name == "n_drops":
                     out.append(
-                        f"n_drops {theirs!r} on disk vs {mine!r} requested (a campaign can "
-                        f"grow, not shrink: --drops {theirs} or more)"
+                        f"n_drops {theirs!r} on disk vs {mine!r} requested: a campaign can "
+                        f"grow, not shrink, so --drops {theirs} or more"
                     )
                 else:
                     out.append(f"{name} {theirs!r} on disk vs {mine!r} requested")
