@@ -34,6 +34,8 @@ from dropsim.io.results import atomic_write
 COORD_DECIMALS = 8
 #: Points on a drawn circle or ellipse.
 RING_POINTS = 96
+#: Steps of the miss colour scale, from on target to R95 and beyond.
+COLOUR_STEPS = 10
 
 
 class MapError(ValueError):
@@ -128,10 +130,11 @@ _RAMP = ((0.0, (26, 152, 80)), (0.5, (254, 224, 139)), (1.0, (215, 48, 39)))
 
 
 def miss_colour(miss_m: float, scale_m: float) -> str:
-    """``#rrggbb`` from green (on target) through yellow to red (``miss >= scale_m``)."""
+    """``#rrggbb`` from green (on target) through yellow to red (``miss >= scale_m``), in
+    :data:`COLOUR_STEPS` steps (so that a KML file shares a few styles)."""
     if not (math.isfinite(miss_m) and math.isfinite(scale_m) and scale_m > 0):
         return "#808080"
-    f = min(max(miss_m / scale_m, 0.0), 1.0)
+    f = round(min(max(miss_m / scale_m, 0.0), 1.0) * COLOUR_STEPS) / COLOUR_STEPS
     for (f0, c0), (f1, c1) in itertools.pairwise(_RAMP):
         if f <= f1:
             w = (f - f0) / (f1 - f0)
