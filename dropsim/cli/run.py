@@ -185,8 +185,9 @@ def run(
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
-    for note in sc.notes:
-        print(f"{sc.name}: {note}")
+    if not quiet:
+        for note in sc.notes:
+            print(f"{sc.name}: {note}")
     n_drops = sc.campaign.n_drops if drops is None else drops
     root_seed = sc.campaign.root_seed if seed is None else seed
     out_dir = Path("results") / sc.name if out is None else out
