@@ -1,6 +1,7 @@
 """Benchmark of one optimal-final-turn solve (IDVD, Slegers & Yakimenko 2011, section 4).
 
-Times :func:`dropsim.gnc.idvd.solve_final_turn` with N = 25 on the two cases of EQUATIONS.md
+Times :func:`dropsim.gnc.idvd.solve_final_turn` with N = 25 on the two cases of
+docs/model/idvd.md#fig-5-case
 section 4 (the Fig. 5 case, W = -3.4 m/s, and the W = -7.7 m/s case), from the TIP at
 y = 2R with psi0 = 0, psidot0 = 0 and the required time Tturn = pi R / Vh. Prints the median
 wall time over many repeats (and the 10th/90th percentiles), the number of cost evaluations of

@@ -2,7 +2,7 @@
 
 The parafoil skids in turns: its horizontal air velocity leans outwards of the heading by an
 angle that grows with the yaw rate (sideslip plus the banked vertical airspeed; about -6 deg
-at 10 deg/s, -18 deg at full brake, MODEL.md 5.3). The circle fit of
+at 10 deg/s, -18 deg at full brake, docs/model/plant.md#steady-turns). The circle fit of
 ``dropsim.gnc.navigation`` models it by a lateral air velocity ``d r``; this script compares
 the fit with that term (the default) and without it (``prior_skid_gain_sigma_m = 0``, the
 four-parameter fit of earlier versions).
@@ -17,7 +17,8 @@ are learned), in a constant (4.0, 1.5) m/s wind:
 For each it prints the wind error |W_est - W| and the Vh error |Vh_est - Vh_trim| at the start
 of the turn, their largest values during it and in the 20 s after it, with perfect sensors and
 with the Table 1 errors (mean over seeds of each run's value). ``Vh`` is reported as the
-straight-flight airspeed, so it is compared with the trim glide's 6.625 m/s (MODEL.md 5.1).
+straight-flight airspeed, so it is compared with the trim glide's 6.625 m/s
+(docs/model/plant.md#trim).
 The cost of ``Navigator.update`` is timed in ``control_nav.py``.
 
 Run:  python benchmarks/nav_turns.py

@@ -51,7 +51,7 @@ def dcm_ned_to_body(phi_rad: float, theta_rad: float, psi_rad: float) -> FloatAr
     Returns
     -------
     ndarray, shape (3, 3)
-        ``T_IB`` with ``v_body = T_IB @ v_ned`` (MODEL.md section 3.1).
+        ``T_IB`` with ``v_body = T_IB @ v_ned`` (docs/model/frames.md#kinematics).
     """
     cf, sf = np.cos(phi_rad), np.sin(phi_rad)
     ct, st = np.cos(theta_rad), np.sin(theta_rad)

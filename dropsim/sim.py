@@ -87,7 +87,8 @@ class DropConfig:
     control : MpcSettings
     control_model : {"plant", "paper_eq35"}
         The MPC's discrete roll/yaw model: linearised from this parafoil's own plant at the
-        control period (default), or the paper's eq. (35) A with B / 0.221 (MODEL.md 5.5).
+        control period (default), or the paper's eq. (35) A with B / 0.221
+        (docs/model/mpc.md#roll-yaw-model).
     navigation : NavigationSettings
     sensors : SensorErrors
     sensor_biases : SensorBiases

@@ -4,9 +4,11 @@
 # The run starts at the TIP (x0, y0, z0) = (-33, 75, -93) m in the target frame (x down wind,
 # y to its right). With the wind blowing towards heading 0 deg (north) the target frame is
 # NED: north -33 m, east 75 m (= 2R, the final turn sweeps -2R across the target line), 93 m
-# above ground, heading 0 deg = flying down wind (EQUATIONS.md: psi0 = 0 at the TIP).
+# above ground, heading 0 deg = flying down wind (psi0 = 0 at the TIP,
+# docs/model/guidance.md#closed-form-terminal-guidance).
 # Note: the figure caption says W = -3.7 m/s, the body text -3.4 m/s; the TIP's -33 m is the
-# Dswitch of eq. (7) for W = -3.4 m/s (EQUATIONS.md, section 3 check). 3.7 m/s is used here.
+# Dswitch of eq. (7) for W = -3.4 m/s (docs/model/guidance.md#closed-form-check). 3.7 m/s is
+# used here.
 schema_version: 1
 name: slegers2011_fig7
 description: Terminal guidance from the TIP, W = 3.7 m/s, no sensor errors (Fig. 7)

@@ -4,7 +4,8 @@
 # The run starts at the TIP (x0, y0, z0) = (-137, 75, -93) m in the target frame (x down wind,
 # y to its right). With the wind blowing towards heading 0 deg (north) the target frame is
 # NED: north -137 m, east 75 m (= 2R, the final turn sweeps -2R across the target line), 93 m
-# above ground, heading 0 deg = flying down wind (EQUATIONS.md: psi0 = 0 at the TIP).
+# above ground, heading 0 deg = flying down wind (psi0 = 0 at the TIP,
+# docs/model/guidance.md#closed-form-terminal-guidance).
 # (The paper's text gives this TIP "in Fig. 9", a slip for Fig. 8, whose caption has
 # W = -7.7 m/s; eq. (7) puts Dswitch at -139.6 m for that wind.)
 schema_version: 1

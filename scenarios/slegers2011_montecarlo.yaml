@@ -10,7 +10,8 @@ name: slegers2011_montecarlo
 description: Section 6 Monte Carlo of the complete precision-placement strategy (Fig. 9)
 
 # Appendix 2 as printed (trims at Vh = 6.63 m/s, Vv = 3.49 m/s, not the quoted 6.82 / 3.05;
-# MODEL.md 5.2 recommends keeping it and letting navigation estimate Vh and Vv in flight).
+# docs/model/plant.md#recalibrated-variant explains keeping it and letting navigation estimate
+# Vh and Vv in flight).
 parafoil: slegers2011
 
 target: {north_m: 0.0, east_m: 0.0}

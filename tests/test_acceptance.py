@@ -1,10 +1,14 @@
 """Acceptance: the paper's section 6 Monte Carlo, run as `dropsim run` runs it.
 
 Slegers & Yakimenko (2011) section 6 and Fig. 9: 100 drops, CEP = 16.8 m. The band asserted
-here, 12-22 m, is the issue's: the sampling error of a 100-drop CEP alone is about 7 %
-(1-sigma), and our plant trims at 6.6 / 3.5 m/s where the paper quotes 6.82 / 3.05 m/s
-(MODEL.md 5.2), which changes the wind-to-airspeed ratios and the time under the ground-wind
-ramp. The README explains where our number sits and why, from an error budget.
+here, 12-22 m, is a chosen acceptance bound (docs/validation/tolerances.md#monte-carlo-cep-band),
+about four standard errors either side of 16.8 m: the sampling error of a 100-drop CEP alone
+is about 7 % (1-sigma), and our plant trims at 6.6 / 3.5 m/s where the paper quotes
+6.82 / 3.05 m/s (docs/model/plant.md#recalibrated-variant), which changes the wind-to-airspeed
+ratios and the time under the ground-wind ramp.
+docs/validation/montecarlo.md#why-it-differs-from-168-m
+explains where our number sits and why, from an error budget; the value-for-value comparison
+with the committed table is what catches a change of behaviour.
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """Tests of the constant-rate terminal guidance, eq. (1)-(9) of Slegers & Yakimenko (2011).
 
 Reference values come from the paper (section 3, the text describing Fig. 3) and from the
-closed-form check table of EQUATIONS.md section 3; each assertion states its source and the
+closed-form check table of docs/model/guidance.md#closed-form-check; each assertion states its
+source and the
 reason for its tolerance.
 """
 
@@ -35,7 +36,8 @@ def eq6_residual(
     return z + Vv * (L + Dswitch) / (Vh - W) + Vv * Tturn + Vv * Tapp
 
 
-# EQUATIONS.md section 3 "Check" table (closed form, rounded to 0.01 m) and the paper's text
+# docs/model/guidance.md#closed-form-check table (closed form, rounded to 0.01 m) and the paper's
+# text
 # for Fig. 3 ("starts at an altitude of 110 m ... Dswitch of -33.3 m ... FA beginning 25.7 m
 # downwind"; "78 m ... -137 m ... 6.0 m upwind"). Each paper value comes with half a unit of
 # its last quoted digit (it is rounded), and each case with its relative tolerance.
@@ -70,11 +72,13 @@ def test_fig3_closed_form_matches_equations_table_and_paper(
     xfa = an.fa_start_x_m(VH, W, Tapp)
     ours = (z, d, xfa)
 
-    # EQUATIONS.md table, rounded to 0.01 m: agreement to 0.01 m (rounding plus float noise).
+    # docs/model/guidance.md#closed-form-check table, rounded to 0.01 m: agreement to 0.01 m
+    # (rounding plus float noise).
     assert ours == pytest.approx(table, abs=0.01)
 
     # Paper's text for Fig. 3: its numbers come from its simulation, not the closed form, so
-    # they differ by a few per cent (EQUATIONS.md): within 3 % in the 50 % wind and 10 % in
+    # they differ by a few per cent (docs/model/guidance.md#closed-form-check): within 3 % in the
+    # 50 % wind and 10 % in
     # the 110 % wind, plus the rounding of the quoted value.
     for value, (quoted, half_unit) in zip(ours, paper, strict=True):
         assert abs(value - quoted) <= rel * abs(quoted) + half_unit, (value, quoted)
@@ -128,7 +132,8 @@ def test_constant_rate_turn_geometry_eq3_eq4() -> None:
     W = -3.4
     Tturn = an.final_turn_time_s(VH, R)
     rate = an.final_turn_rate_radps(VH, R)
-    assert Tturn == pytest.approx(17.27, abs=0.005)  # EQUATIONS.md "required time 17.27 s"
+    # docs/model/idvd.md#fig-5-case: "required time Tturn = 17.27 s"
+    assert Tturn == pytest.approx(17.27, abs=0.005)
     assert rate == pytest.approx(-math.radians(10.42), abs=math.radians(0.005))
     assert rate * Tturn == pytest.approx(-math.pi, abs=1e-12)
     dx = quad(lambda t: an.ground_velocity_target_mps(VH, VV, W, rate * t)[0], 0.0, Tturn)[0]

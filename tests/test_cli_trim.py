@@ -17,8 +17,8 @@ def test_trim_prints_tables() -> None:
     result = runner.invoke(app, ["trim"])
     assert result.exit_code == 0, result.output
     out = result.output
-    assert "6.625 m/s" in out  # MODEL.md 5.1 trim Vh
-    assert "28.41" in out  # MODEL.md 5.3 full-brake turn rate [deg/s]
+    assert "6.625 m/s" in out  # docs/model/plant.md#trim Vh
+    assert "28.41" in out  # docs/model/plant.md#steady-turns full-brake turn rate [deg/s]
     assert "A[1]" in out and "B[3]" in out
 
 
@@ -27,7 +27,7 @@ def test_trim_of_a_users_parafoil(tmp_path: Path) -> None:
     foil.write_text("schema_version: 1\nvariant: slegers2011_recalibrated\n")
     result = runner.invoke(app, ["trim", "--parafoil", str(foil)])
     assert result.exit_code == 0, result.output
-    assert "6.820 m/s" in result.output  # MODEL.md 5.2 recalibrated variant
+    assert "6.820 m/s" in result.output  # docs/model/plant.md#recalibrated-variant
 
 
 def test_trim_bad_parafoil_is_one_line(tmp_path: Path) -> None:

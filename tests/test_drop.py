@@ -128,8 +128,10 @@ def test_flight_test_replay() -> None:
     """Section 7 replay (nominal wind of flight_test_2010.yaml, Table 1 sensors): the events
     come in the paper's order and the impact is within 20 m of the target (the paper: 7.4 m).
     Our plant sinks at 3.5 m/s against the test's average 4.2 m/s (610 m in 146 s), so the
-    times differ; the table is printed for the record. The 20 m bound is the issue's; the
-    measured 4.0 m is also held to 12 m (three times) so that a regression shows."""
+    times differ; the table is printed for the record. The 20 m bound is a chosen acceptance
+    bound (docs/validation/tolerances.md#flight-test): one drop is one draw from a dispersion
+    whose CEP is about 15 m. The measured 4.0 m is also held to 12 m (three times) so that a
+    regression shows."""
     sc = load_scenario(SCENARIOS / "flight_test_2010.yaml")
     sampled = sc.nominal_drop(sensor_errors=True)
     result = simulate_drop(sampled.config, sampled.rng)

@@ -1,6 +1,6 @@
 """The 6-DoF plant against the published and specified values.
 
-Sources: MODEL.md (shared/paper) sections 5.1-5.5, which reproduce the paper's eq. (35);
+Sources: docs/model/plant.md#checks (trim, steady turns, modes, the eq. (35) linearisation);
 Slegers & Yakimenko (2011) Appendix 2.
 """
 
@@ -31,17 +31,18 @@ B_EQ35 = np.array([-0.006, 0.0501, -0.0131, 0.1098])
 
 
 def test_trim_matches_model_spec() -> None:
-    """MODEL.md 5.1: Vh 6.625, Vv 3.489 m/s, alpha 27.85 deg. 0.5 %: the spec quotes four
-    significant figures, and the solver converges to 1e-13."""
+    """docs/model/plant.md#trim: Vh 6.625, Vv 3.489 m/s, alpha 27.85 deg. 0.5 %: the page quotes
+    four significant figures, and the solver converges to 1e-13."""
     t = dynamics.trim(PARAMS)
     assert t.Vh_mps == pytest.approx(6.625, rel=5e-3)
     assert t.Vv_mps == pytest.approx(3.489, rel=5e-3)
     assert math.degrees(t.alpha_rad) == pytest.approx(27.85, rel=5e-3)
-    assert abs(math.degrees(t.theta_rad)) < 0.5  # MODEL.md 5.1: theta = 0.08 deg
+    assert abs(math.degrees(t.theta_rad)) < 0.5  # docs/model/plant.md#trim: theta = 0.08 deg
 
 
 def test_recalibrated_variant_trims_at_quoted_speeds() -> None:
-    """MODEL.md 5.2: CD0 = 0.214, Cm0 = 0.3654 glide at the paper's 6.82 / 3.05 m/s."""
+    """docs/model/plant.md#recalibrated-variant: CD0 = 0.214, Cm0 = 0.3654 glide at the
+    paper's 6.82 / 3.05 m/s."""
     t = dynamics.trim(parafoil_by_name("slegers2011_recalibrated"))
     assert t.Vh_mps == pytest.approx(6.82, rel=5e-3)
     assert t.Vv_mps == pytest.approx(3.05, rel=5e-3)
@@ -49,24 +50,26 @@ def test_recalibrated_variant_trims_at_quoted_speeds() -> None:
 
 @pytest.mark.parametrize(("delta_a", "rate_degps"), [(0.25, 6.96), (0.5, 13.99), (1.0, 28.41)])
 def test_steady_turn_rates(delta_a: float, rate_degps: float) -> None:
-    """MODEL.md 5.3 steady turns; 2 % covers the averaging window and RK4 step choice."""
+    """docs/model/plant.md#steady-turns; 2 % covers the averaging window and RK4 step choice."""
     turn = dynamics.steady_turn(PARAMS, delta_a)
     assert math.degrees(turn.turn_rate_radps) == pytest.approx(rate_degps, rel=0.02)
     assert turn.bank_rad > 0.0  # a right brake banks right
 
 
 def test_linearisation_reproduces_eq35() -> None:
-    """MODEL.md 5.5: every entry of A within 0.01 of eq. (35) (the paper prints 2-3
-    significant figures; the spec's fit is 0.0032)."""
+    """docs/model/plant.md#linearisation: every entry of A within 0.01 of eq. (35) (the paper
+    prints 2-3 significant figures; the documented fit is 0.0032)."""
     ad, _ = dynamics.linearize_roll_yaw(PARAMS, 0.5)
     assert np.max(np.abs(ad - A_EQ35)) < 0.01
 
 
 def test_linearisation_input_is_paper_b_over_0221() -> None:
-    """MODEL.md 5.5: the paper's B equals 0.221 x our B per unit delta_a/d.
+    """docs/model/plant.md#linearisation: the paper's B equals 0.221 x our B per unit delta_a/d.
 
-    The issue asks for 5 %. Three of the four entries meet it elementwise; the roll-rate
-    entry B[2] (paper -0.0131) is 6.1 % off (MODEL.md's own ratio for it is 0.208, not
+    5 % is a chosen bound (docs/validation/tolerances.md#eq-35-input-scale): the print has
+    two to three figures and 0.221 is a fit with a 3 % spread. Three of the four entries meet it
+    elementwise; the roll-rate
+    entry B[2] (paper -0.0131) is 6.1 % off (the docs' own ratio for it is 0.208, not
     0.221), more than the 0.4 % rounding of a three-figure print. We therefore assert 5 %
     on the vector (relative to its norm) and elementwise on the three others, and pin B[2]
     at its measured 6.1 % so a change of the model shows up.
@@ -113,7 +116,7 @@ def _turning_flight(dt_s: float) -> np.ndarray:
 def test_rk4_step_convergence() -> None:
     """RK4 at 0.05 s against 0.01 s on a 60 s turn at half brake in wind: the end points
     agree within 0.05 m (RK4's error scales as dt^4; the fastest mode, -22.5 1/s, has
-    |lambda dt| = 1.13 at 0.05 s, inside the stability limit, MODEL.md 3.7)."""
+    |lambda dt| = 1.13 at 0.05 s, inside the stability limit, docs/model/plant.md#integration)."""
     coarse, fine = _turning_flight(0.05), _turning_flight(0.01)
     assert math.hypot(coarse[IX_N] - fine[IX_N], coarse[IX_E] - fine[IX_E]) < 0.05
     assert abs(coarse[IX_PSI] - fine[IX_PSI]) < 1e-3
@@ -123,7 +126,8 @@ def test_rk4_step_convergence() -> None:
 def test_uniform_wind_shifts_track(exact: bool, tol_m: float) -> None:
     """In a uniform wind the ground track is the still-air track shifted by wind x time.
 
-    Exactly with the exact apparent-mass wind term (MODEL.md C4b): measured 4e-6 m after
+    Exactly with the exact apparent-mass wind term (docs/model/plant.md#exact-wind-apparent-mass):
+    measured 4e-6 m after
     800 steps, round-off; 1e-4 m allows for it. Without the term, the default, the omitted
     force -I_AM (omega x W_body), of order 0.6 N in this turn, moves the track by a bounded
     amount: measured 0.89 m after 40 s of turning at 0.3 brake in 4.7 m/s; bound 1.5 m."""

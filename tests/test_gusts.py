@@ -37,7 +37,7 @@ from dropsim.truth.wind import (
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 FT = 0.3048
 KT = 1852.0 / 3600.0
-#: The default parafoil's trim (MODEL.md 5.1): airspeed and sink rate [m/s].
+#: The default parafoil's trim (docs/model/plant.md#trim): airspeed and sink rate [m/s].
 V_MPS = math.hypot(6.625, 3.489)
 VV_MPS = 3.489
 

@@ -1,7 +1,7 @@
 """Tests of the optimal final turn by IDVD, eq. (10)-(34) of Slegers & Yakimenko (2011).
 
 Reference values come from the paper (section 4, Fig. 4-6) and from the prototype checks in
-EQUATIONS.md section 4; each assertion states its source and the reason for its tolerance.
+docs/model/idvd.md; each assertion states its source and the reason for its tolerance.
 The heading march of eq. (25)-(30) and the kinematics of eq. (11) are re-implemented here
 plainly (loops, no precomputation) as independent oracles.
 """
@@ -39,7 +39,7 @@ RATE = VH / R  # |eq. (3)|, 0.182 rad/s = 10.4 deg/s
 PSIDOT_MAX = math.radians(20.0)  # section 6
 MARGIN = IdvdSettings().psidot_margin_radps
 
-# EQUATIONS.md section 4: the Fig. 5 case and the W = -7.7 m/s case, both from the TIP
+# docs/model/idvd.md#fig-5-case: the Fig. 5 case and the W = -7.7 m/s case, both from the TIP
 # at y = 2R with psi0 = 0, psidot0 = 0, required time Tturn.
 FIG5 = {"W": -3.4, "x0": -33.08, "xf": 25.65}
 STRONG = {"W": -7.7, "x0": -139.61, "xf": -6.60}
@@ -137,7 +137,8 @@ def solve(
 
 
 def test_closed_form_eq20_equals_linear_solve_of_eq19() -> None:
-    # The matrix of eq. (19) (EQUATIONS.md) solved numerically must give the closed form of
+    # The matrix of eq. (19) (docs/model/idvd.md#candidate-path) solved numerically must give the
+    # closed form of
     # eq. (20), including the corrected sign of a1. Tolerance: round-off of a well-conditioned
     # 6x6 solve on inputs of order 100.
     m = np.array(
@@ -180,7 +181,7 @@ def test_evaluate_candidate_derivatives_match_finite_differences() -> None:
 
 
 # Mid-turn update: on the constant-rate turn 3.57 s after the Fig. 5 TIP, turning at -Vh/R,
-# with 13.70 s left, like the 13.7 s update of EQUATIONS.md "Search interval".
+# with 13.70 s left, like the 13.7 s update of docs/model/idvd.md#search-interval.
 T_IN = 3.57  # [s]
 MID_CASE = {"W": -3.4, "x0": -33.08 + 3.4 * T_IN + R * math.sin(RATE * T_IN), "xf": 25.65}
 MID_KW: dict[str, Any] = {
@@ -260,7 +261,7 @@ def test_heading_march_matches_a_literal_eq25_to_eq31(
 
 def test_fig5_optimal_turn() -> None:
     turn = solve(FIG5)
-    # EQUATIONS.md section 4 prototype: tau_f = 16.85, total 17.30 s, peak 20.0 deg/s, yaw
+    # docs/model/idvd.md#fig-5-case: tau_f = 16.85, total 17.30 s, peak 20.0 deg/s, yaw
     # from 0 to -180 deg. Those figures are rounded to the last digit shown; our tau_f is
     # resolved to xtol = 1e-3 s, so 0.01 (s, s) and 0.05 deg/s.
     assert turn.tau_f_s == pytest.approx(16.85, abs=0.01)
@@ -294,12 +295,13 @@ def test_fig5_optimal_turn() -> None:
     assert abs(turn.psidot_radps[1]) < 0.25 * RATE
     assert abs(turn.psidot_radps[-1]) < 0.25 * RATE
     assert turn.peak_psidot_radps > 1.5 * RATE
-    # Paper: ten iterations on the flight computer; EQUATIONS.md: about 20 evaluations.
+    # Paper: ten iterations on the flight computer; docs/model/idvd.md#fig-5-case: 13 here.
     assert turn.n_evaluations <= 25
 
 
 def test_fig5_eq24_guess_is_a_length_far_above_the_solution() -> None:
-    # EQUATIONS.md: the eq. (24) guess is 149.6 (rounded to 0.1) against tau_f = 16.85 s,
+    # docs/model/idvd.md#fig-5-case: the eq. (24) guess is 149.6 (rounded to 0.1) against tau_f =
+    # 16.85 s,
     # which is why the search brackets the required time instead (IdvdSettings).
     guess = tau_f_initial_guess(FIG5["x0"], 2 * R, FIG5["xf"], 0.0)
     assert guess == pytest.approx(149.6, abs=0.05)
@@ -308,7 +310,7 @@ def test_fig5_eq24_guess_is_a_length_far_above_the_solution() -> None:
 
 def test_strong_wind_case_trades_timing_for_the_yaw_rate_limit() -> None:
     turn = solve(STRONG)
-    # EQUATIONS.md section 4: tau_f = 20.09, total 17.77 s (rounded to 0.01): "the yaw-rate
+    # docs/model/idvd.md#fig-5-case: tau_f = 20.09, total 17.77 s (rounded to 0.01): "the yaw-rate
     # penalty binds and trades 0.5 s of timing for the limit".
     assert turn.tau_f_s == pytest.approx(20.09, abs=0.01)
     assert turn.total_time_s == pytest.approx(17.77, abs=0.01)
@@ -317,7 +319,8 @@ def test_strong_wind_case_trades_timing_for_the_yaw_rate_limit() -> None:
     assert not turn.feasible
     assert turn.psi_rad[-1] == pytest.approx(-math.pi, abs=1e-9)  # still reaches the FA
     # The compromise really is the cost minimum: the path that meets the time exactly (found
-    # by root-finding the total time, monotonic in tau_f per EQUATIONS.md) costs more.
+    # by root-finding the total time, monotonic in tau_f per docs/model/idvd.md#fig-5-case) costs
+    # more.
     settings = IdvdSettings()
     bx, by = boundary_conditions(STRONG["x0"], 2 * R, 0.0, 0.0, STRONG["W"], VH, STRONG["xf"])
 
@@ -382,7 +385,7 @@ def test_fig4_fig6_initial_errors_still_reach_the_fa_point() -> None:
 
 
 def test_mid_turn_update_with_a_turning_start() -> None:
-    # EQUATIONS.md "Search interval": a mid-turn update (13.7 s left) that a wide bracket
+    # docs/model/idvd.md#search-interval: a mid-turn update (13.7 s left) that a wide bracket
     # got wrong (98 s). From a point on the constant-rate turn, turning at -Vh/R, the plan
     # meets the remaining time (0.05 s) and its first planned rate continues the current
     # one (the acceleration boundary condition of eq. 16): within 10 % of Vh/R.
@@ -395,7 +398,8 @@ def test_mid_turn_update_with_a_turning_start() -> None:
     assert turn.psidot_radps[1] == pytest.approx(-RATE, rel=0.10)
     # The reason for the bracket (IdvdSettings): searched over [0.01, 2] times the eq. (24)
     # guess, Brent's method stops in a wrong valley, a path far longer than required that
-    # breaks the yaw-rate limit (EQUATIONS.md saw 98 s for 13.7 s; the valley found depends on
+    # breaks the yaw-rate limit (docs/model/idvd.md#search-interval: 98 s for 13.7 s; the valley
+    # found depends on
     # the details, so only "far off" is asserted: more than twice the required time).
     guess = tau_f_initial_guess(case["x0"], kw["y0"], case["xf"], 0.0)
     wide = IdvdSettings(
@@ -434,7 +438,8 @@ def test_final_turn_is_immutable() -> None:
 
 
 def test_settings_defaults_are_the_papers() -> None:
-    # Section 6 of the paper: N = 25, psidot_max = 20 deg/s, k_psi = 400; EQUATIONS.md
+    # Section 6 of the paper: N = 25, psidot_max = 20 deg/s, k_psi = 400;
+    # docs/model/idvd.md#evaluation-and-cost
     # search interval [0.5, 1.5] x required time.
     s = IdvdSettings()
     assert (s.n_nodes, s.k_psi, s.bracket_lo, s.bracket_hi) == (25, 400.0, 0.5, 1.5)
@@ -477,7 +482,8 @@ def test_solver_rejects_bad_inputs(kw: dict[str, Any], field: str) -> None:
 
 
 def test_turn_entry_lead_eq33() -> None:
-    # EQUATIONS.md reading of eq. (33): Kturn Vh / R, the yaw swept by the nominal turn in
+    # docs/model/idvd.md#turn-entry-lead reading of eq. (33): Kturn Vh / R, the yaw swept by the
+    # nominal turn in
     # one second: 0.18 rad = 10.4 deg for Kturn = 1, R = 37.5 m (rounded; 0.005 rad).
     assert turn_entry_lead_rad(VH, R, 1.0) == pytest.approx(0.18, abs=0.005)
     assert math.degrees(turn_entry_lead_rad(VH, R, 1.0)) == pytest.approx(10.4, abs=0.05)
@@ -488,7 +494,8 @@ def test_turn_entry_lead_eq33() -> None:
 
 
 def test_fa_point_eq34_keeps_the_wind() -> None:
-    # EQUATIONS.md reading of eq. (34): xf = (Vh + W) Tapp_des eta_final. With eta = 1 it is
+    # docs/model/idvd.md#fa-point reading of eq. (34): xf = (Vh + W) Tapp_des eta_final. With eta =
+    # 1 it is
     # the FA start of the Fig. 3 table (25.65 m, -6.60 m); eta = 0.95 (section 6) shortens
     # the FA on either side of the target. Exact arithmetic up to round-off.
     assert fa_point_x_m(VH, -3.4, TAPP_DES, 1.0) == pytest.approx(25.65, abs=1e-9)
@@ -500,7 +507,8 @@ def test_fa_point_eq34_keeps_the_wind() -> None:
 
 
 def test_remaining_time_eq10_equals_tturn_at_the_tip() -> None:
-    # EQUATIONS.md: "At the TIP tf equals Tturn". For the Fig. 3 case the parafoil leaves
+    # docs/model/idvd.md#boundary-value-problem: at the TIP tf equals Tturn. For the Fig. 3 case the
+    # parafoil leaves
     # energy management at zstart, descends while homing to Dswitch, and at the TIP eq. (10)
     # with Tapp_final = Tapp_des must give Tturn; round-off only.
     W = -3.4

@@ -73,7 +73,8 @@ def test_model_validates_shapes() -> None:
 
 
 def test_paper_model_is_eq35_with_B_rescaled(model: RollYawModel) -> None:
-    # Source: eq. 35 (A, B as printed) and MODEL.md 5.5 (B per unit delta_a/d = B / 0.221).
+    # Source: eq. 35 (A, B as printed) and docs/model/plant.md#linearisation (B per unit delta_a/d =
+    # B / 0.221).
     # Exact up to round-off: the values are copied constants, so tolerance 1e-15.
     np.testing.assert_allclose(model.Ad, PAPER_A, rtol=0, atol=1e-15)
     np.testing.assert_allclose(model.Bd * PAPER_B_SCALE, PAPER_B, rtol=1e-14)
@@ -255,7 +256,7 @@ def test_plant_heading_step_settles_without_overshoot(source: str, brake_limit: 
     # Never beyond the brake limit (it is the saturation itself, so exact).
     assert np.all(np.abs(brake) <= brake_limit)
     # The brake is used: saturated at the start (90 deg needs >= 3.2 s at the full-brake
-    # turn rate of 28.4 deg/s, MODEL.md 5.3), off again once settled.
+    # turn rate of 28.4 deg/s, docs/model/plant.md#steady-turns), off again once settled.
     assert brake[0] == brake_limit
     assert np.all(np.abs(brake[t >= 15.0]) < 0.02)
     # Overshoot bound 1 deg: the Table 1 yaw noise (1 sigma), below which the navigator

@@ -4,7 +4,8 @@ The kinematic flights follow the paper's kinematic model (eq. 2, 11): constant h
 airspeed Vh and descent rate Vv in a known constant wind, with straight legs and constant-rate
 turns, in a clockwise pattern like the energy-management box of section 2. The plant flights
 (``dropsim.truth.dynamics``) add what that model leaves out: the canopy skids in turns, by an
-angle that grows with the yaw rate (MODEL.md 5.3). Measurements come from the Table 1 sensor
+angle that grows with the yaw rate (docs/model/plant.md#steady-turns). Measurements come from the
+Table 1 sensor
 model (``dropsim.truth.sensors.measure``).
 """
 
@@ -23,7 +24,7 @@ from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorBiases, SensorErrors, draw_biases, measure
 
 G = 9.81
-VH = 6.62  # m/s, trim of the Appendix 2 model (MODEL.md 5.1)
+VH = 6.62  # m/s, trim of the Appendix 2 model (docs/model/plant.md#trim)
 VV = 3.49  # m/s
 WIND = (4.0, 1.5)  # m/s, NED; 4.3 m/s, near the paper's mean of 4.75 m/s (section 6)
 PRIOR: dict[str, Any] = {
@@ -328,7 +329,8 @@ def test_estimate_arrays_are_independent_copies(pattern) -> None:
 PLANT_WIND = (4.0, 1.5)  # m/s, NED, as for the kinematic flights
 PLANT_DT = 0.05  # s, the RK4 step of the closed loop (section 6)
 # (duration_s, brake delta_a / d) segments. First an energy-management-like history: a 20 s
-# leg and four 90 deg right turns at about 10 deg/s (brake 0.37, MODEL.md 5.3), during which
+# leg and four 90 deg right turns at about 10 deg/s (brake 0.37, docs/model/plant.md#steady-turns),
+# during which
 # the wind, Vh and the skid gain are learned (116 s) ...
 LEARN = [(20.0, 0.0)] + [(9.0, 0.37), (15.0, 0.0)] * 4
 # ... then the turns under test, left and right, from 7 deg/s to full brake (28 deg/s), each
@@ -388,9 +390,10 @@ def plant_errors(
 ) -> tuple[Navigator, np.ndarray, np.ndarray]:
     """Largest wind error |W_est - W| and Vh error |Vh_est - Vh_trim| [m/s] once learned.
 
-    Vh is compared with the trim glide's 6.625 m/s (MODEL.md 5.1): the navigator reports the
+    Vh is compared with the trim glide's 6.625 m/s (docs/model/plant.md#trim): the navigator reports
+    the
     airspeed of straight flight, and the plant's own horizontal airspeed in turns is at most
-    0.06 m/s above it (full brake, MODEL.md 5.3).
+    0.06 m/s above it (full brake, docs/model/plant.md#steady-turns).
     """
     nav, est = fly(times, states, errors, np.random.default_rng(seed), settings=settings)
     vh_trim = trim(ParafoilParams()).Vh_mps
@@ -411,7 +414,8 @@ def test_plant_skid_is_proportional_to_the_yaw_rate() -> None:
 
 def test_skid_term_keeps_wind_and_vh_through_plant_turns(plant_turns) -> None:
     # Perfect sensors isolate the model error. With the skid term what is left is the lag of
-    # the skid behind the yaw rate (the lateral mode, tau = 1.3 s, MODEL.md 5.4) and the
+    # the skid behind the yaw rate (the lateral mode, tau = 1.3 s, docs/model/plant.md#modes) and
+    # the
     # along-heading airspeed drop of hard turns (0.28 m/s at full brake), which the fit does
     # not model: 0.05 m/s of wind and 0.025 m/s of Vh over the whole sequence (bounds 0.08
     # and 0.04 m/s).

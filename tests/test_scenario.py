@@ -1,7 +1,7 @@
 """Scenario files, their validation, and the seeded per-drop sampling.
 
 References: Slegers & Yakimenko (2011), section 6 (Monte Carlo case, Fig. 7 and 8) and
-section 7 (flight test); ``shared/design/ARCHITECTURE.md`` (seeding).
+section 7 (flight test); ``docs/guide/results.md#same-seed-same-results`` (seeding).
 """
 
 from __future__ import annotations

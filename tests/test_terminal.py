@@ -4,7 +4,8 @@ Slegers & Yakimenko (2011) section 6: from the TIP (-33, 75, -93) m in W = -3.7 
 (-137, 75, -93) m in W = -7.7 m/s, constant wind, no noise, R = 37.5 m, Tapp = 7.5 s,
 eta_final = 0.95, t1 - texit = 3 s, tpre = 6 s, Kturn = 1, two updates; the paper's impact
 errors are 0.4 m and 0.5 m. The guidance uses the plant's own Vh and Vv (6.62 / 3.49 m/s,
-MODEL.md 5.1) as the estimates the paper's system makes in flight, and the true wind as its
+docs/model/plant.md#trim) as the estimates the paper's system makes in flight, and the true wind as
+its
 estimate from energy management.
 """
 
@@ -21,8 +22,9 @@ from dropsim.sim import DropConfig, simulate_drop
 from dropsim.truth.sensors import SensorErrors
 from dropsim.truth.wind import RampWind
 
-# 2 m: the issue's acceptance bound, five times the paper's 0.4-0.5 m, allowing for a plant
-# that sinks 14 % faster and turns with a different lag than the paper's (MODEL.md 5.2).
+# 2 m: a chosen acceptance bound (docs/validation/tolerances.md#terminal-runs), five times the
+# paper's 0.4-0.5 m, allowing for a plant that sinks 14 % faster and turns with a different lag
+# than the paper's (docs/model/plant.md#recalibrated-variant).
 MISS_BOUND_M = 2.0
 
 
@@ -90,7 +92,8 @@ def test_terminal_run_is_deterministic() -> None:
 
 @pytest.mark.parametrize(("wind_mps", "tip_x_m"), [(3.7, -33.0), (7.7, -137.0)])
 def test_paper_eq35_model_also_lands(wind_mps: float, tip_x_m: float) -> None:
-    """The MPC on the paper's own eq. (35) A with B / 0.221 (MODEL.md 5.5) instead of our
+    """The MPC on the paper's own eq. (35) A with B / 0.221 (docs/model/mpc.md#roll-yaw-model)
+    instead of our
     linearisation: the two models differ by < 0.01 per entry, so the same 2 m bound holds."""
     cfg = dataclasses.replace(terminal_config(wind_mps, tip_x_m), control_model="paper_eq35")
     result = simulate_drop(cfg, np.random.default_rng(0))

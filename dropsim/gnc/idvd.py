@@ -92,7 +92,8 @@ class IdvdSettings:
         W = -7.7 m/s case and about 0.65-1.3 over the 1-sigma TIP errors of Fig. 4. The
         guess of eq. (24) is a length in metres, roughly ten times larger, and on an interval
         that wide the cost is multimodal (looping paths make the yaw-rate penalty spike), so
-        Brent's method can stop in a wrong valley: EQUATIONS.md reports a mid-turn update
+        Brent's method can stop in a wrong valley (docs/model/idvd.md#search-interval): a mid-turn
+        update
         searched over [0.01, 2] times (24) that returned a 98 s path for a 13.7 s
         requirement. The default [0.5, 1.5] contains every solution found in those studies.
     xtol_s : float
@@ -342,7 +343,8 @@ def coefficients(
     + b2 sin(2 pi s)`` given position, first and second derivative at both ends. The
     derivatives are taken with respect to the virtual argument ``tau = s tau_f``; with the
     speed factor ``lambda = 1`` and ``lambda' = 0`` at the ends (eq. 21-23) they equal the
-    physical time derivatives. The sign of ``a1`` follows EQUATIONS.md (the extracted paper
+    physical time derivatives. The sign of ``a1`` follows docs/model/idvd.md#candidate-path (the
+    extracted paper
     text garbles it): ``a1 = (pf - p0) - (2 ddp0 + ddpf) tau_f^2 / 6``.
 
     Parameters

@@ -14,8 +14,8 @@ paper's eq. 35 rescaled to the brake unit used here (:meth:`RollYawModel.paper_e
 
 References
 ----------
-Slegers & Yakimenko (2011), section 5, eq. 35-40. ``shared/paper/EQUATIONS.md`` section 5,
-``shared/paper/MODEL.md`` section 5.5 (the 0.221 scaling of B).
+Slegers & Yakimenko (2011), section 5, eq. 35-40. ``docs/model/mpc.md#roll-yaw-model`` and
+``docs/model/plant.md#linearisation`` (the 0.221 scaling of B).
 """
 
 from __future__ import annotations
@@ -44,7 +44,8 @@ _PAPER_A = (
 )
 #: Discrete B of eq. 35 in the paper's (unstated) brake unit.
 _PAPER_B = (-0.006, 0.0501, -0.0131, 0.1098)
-#: Least-squares ratio Bd(paper) / Bd(model per unit delta_a / d), MODEL.md 5.5.
+#: Least-squares ratio Bd(paper) / Bd(model per unit delta_a / d),
+#: docs/model/plant.md#linearisation.
 PAPER_B_SCALE = 0.221
 #: Sample time of eq. 35 [s].
 PAPER_SAMPLE_TIME_S = 0.5
@@ -83,11 +84,13 @@ class MpcSettings:
     (Hp = 10, r / q = 0.02) were chosen on the 6-DoF plant, with the model linearised from it:
 
     * The brake here is ``delta_a / d``. Per unit of it the model turns about 0.49 rad/s in the
-      steady state, so 0.24 rad per sample (``Bd[psi]`` of MODEL.md 5.5 is 0.226). A weight
+      steady state, so 0.24 rad per sample (``Bd[psi]`` of docs/model/plant.md#linearisation is
+      0.226). A weight
       ratio r / q = 0.02 puts the "cost" of full brake equal to a heading error of
       sqrt(0.02) = 0.14 rad (8 deg) held over a sample. So the controller uses most of its
       authority for errors of a few degrees, and less for sub-degree sensor noise.
-    * EQUATIONS.md section 5 reports that the sluggish Hp = 10, R_u = 0.5 Q lagged the final
+    * The terminal prototype (docs/model/idvd.md#terminal-phase-prototype): the sluggish Hp = 10,
+      R_u = 0.5 Q lagged the final
       turn and missed by 8-10 m, and that R_u = 0.02 Q cut the miss to 4-6 m. The ratio 0.5 is
       the cost of full brake equal to a 40 deg error: the controller then refuses to brake
       hard enough to keep up with a 10-20 deg/s turn.
@@ -107,7 +110,8 @@ class MpcSettings:
 
     References
     ----------
-    Slegers & Yakimenko (2011), eq. 39, 40; EQUATIONS.md section 5; MODEL.md 5.5.
+    Slegers & Yakimenko (2011), eq. 39, 40; docs/model/mpc.md#weights;
+    docs/model/plant.md#linearisation.
     """
 
     horizon_steps: int = 10
@@ -157,7 +161,7 @@ class RollYawModel:
 
     References
     ----------
-    Slegers & Yakimenko (2011), eq. 35; MODEL.md 5.5.
+    Slegers & Yakimenko (2011), eq. 35; docs/model/plant.md#linearisation.
     """
 
     Ad: FloatArray
@@ -210,12 +214,13 @@ class RollYawModel:
         -----
         The input of eq. 35 is not ``delta_a / d``: linearising the 6-DoF model gives a B
         per unit ``delta_a / d`` that is 1 / 0.221 times the printed one in all four entries
-        (MODEL.md 5.5). Used literally, eq. 35 would make the controller think the brake is
+        (docs/model/plant.md#linearisation). Used literally, eq. 35 would make the controller think
+        the brake is
         4.5 times weaker than it is.
 
         References
         ----------
-        Slegers & Yakimenko (2011), eq. 35; MODEL.md 5.5.
+        Slegers & Yakimenko (2011), eq. 35; docs/model/plant.md#linearisation.
         """
         return cls(
             Ad=np.array(_PAPER_A),

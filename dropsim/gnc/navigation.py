@@ -37,7 +37,8 @@ would inflate it exponentially there ("wind-up").
   Vh x bias (0.24 m/s for the Table 1 bias of 2 deg).
 * The skid term ``d r``. In a turn the parafoil's horizontal air velocity leans outwards of
   its heading. Two effects add up: the sideslip (-2.5, -5.2 and -13 deg at 7, 14 and 28 deg/s,
-  MODEL.md 5.3) and the bank, which tips part of the 3.5 m/s vertical airspeed into the
+  docs/model/plant.md#steady-turns) and the bank, which tips part of the 3.5 m/s vertical airspeed
+  into the
   horizontal plane, across the heading. On the 6-DoF plant the lateral air velocity is -0.48,
   -0.98 and -2.11 m/s at those rates: -3.9 to -4.3 m/s per rad/s. It is proportional to the
   yaw rate within 10 %, and the same for left and right turns. So ``d r`` is the first,
@@ -61,14 +62,15 @@ would inflate it exponentially there ("wind-up").
   ``prior_skid_gain_sigma_m = 0`` removes the term and gives the four-parameter fit, with
   identical results. The term costs about 0.6 us per update (5.3 to 5.9 us).
 * What the skid term leaves: the skid lags the yaw rate by the lateral mode (tau = 1.3 s,
-  MODEL.md 5.4; it overshoots by about 24 % at turn entry), and in hard turns the along-heading
+  docs/model/plant.md#modes; it overshoots by about 24 % at turn entry), and in hard turns the
+  along-heading
   air velocity drops, roughly as r^2 (0.03 m/s at 10 deg/s, 0.28 m/s at full brake). With
   perfect sensors, these leave at most 0.05 m/s of wind error and 0.025 m/s of Vh error through
   a sequence of left and right turns up to full brake (``tests/test_navigation.py``). An
   along-heading term ``e r^2`` was tried; it gained less than 0.01 m/s, so it was left out.
 * Vh = hypot(a, c) is the airspeed of straight flight: the constant Vh of the kinematic model,
   and the one the final approach flies. The plant's horizontal airspeed in a turn is at most
-  0.06 m/s above it (6.68 m/s at full brake, MODEL.md 5.3).
+  0.06 m/s above it (6.68 m/s at full brake, docs/model/plant.md#steady-turns).
 * The GPS bias cancels in the differences, and the attitude, body-velocity and rate sensors
   do not enter the fit except as regressors (psi, and r for the skid, whose bias ``c``
   absorbs). So no sensor bias of Table 1 biases the wind or Vh. GPS noise does enter: 0.5 m
@@ -110,7 +112,8 @@ References
 ----------
 Slegers & Yakimenko (2011), section 2 (what is estimated and when), eq. 2 and 11 (the
 kinematic model fitted here), Table 1 (the sensor errors the defaults are matched to).
-``shared/paper/MODEL.md`` 5.3 and 5.4 (the plant's steady turns and lateral mode, which the
+``docs/model/plant.md#steady-turns`` and ``#modes`` (the plant's steady turns and lateral mode,
+which the
 skid term is checked against).
 """
 
@@ -152,7 +155,7 @@ class NavigationSettings:
         that changes with altitude.
     airspeed_random_walk_mps_per_rts : float
         Random-walk density of ``a`` and ``c`` [m/s/sqrt(s)]. Default 0.02. Vh changes little:
-        about 1 % between straight flight and half-brake turns (MODEL.md 5.3).
+        about 1 % between straight flight and half-brake turns (docs/model/plant.md#steady-turns).
     prior_wind_sigma_mps : float
         One-sigma error of the prior wind, per component [m/s]. Default 3.0: the dispersion of
         the paper's Monte Carlo wind (2 m/s in magnitude, 15 deg in direction) with margin.
@@ -178,7 +181,7 @@ class NavigationSettings:
     sink_rate_time_constant_s : float
         Time constant of the descent-rate low-pass [s]. Default 10 s. With the Table 1
         altimeter noise that leaves about 0.05 m/s of noise, and it follows the sink-rate
-        change of a turn (a few tenths of a m/s, MODEL.md 5.3) within a turn.
+        change of a turn (a few tenths of a m/s, docs/model/plant.md#steady-turns) within a turn.
     position_time_constant_s : float
         Time constant of the GPS complementary filter [s]; 0 uses the raw fixes. Default 1 s.
     min_sink_rate_mps : float

@@ -53,7 +53,8 @@ class GuidanceParams:
         ``xf = Vh Tapp eta_final``, which is the air-distance term of eq. (17)'s
         ``xf = (Vh + W) Tapp`` with the efficiency applied. ``"airspeed"`` (default) reads it
         so: ``xf = (eta Vh + W) Tapp``, an approach that penetrates the wind with only a
-        fraction eta of Vh. ``"ground_distance"`` is EQUATIONS.md's reading,
+        fraction eta of Vh. ``"ground_distance"`` is the other reading
+        (docs/model/idvd.md#fa-point),
         ``xf = (Vh + W) Tapp eta``. The two agree in light wind; when the wind exceeds the
         airspeed (Vh + W < 0) the second moves the FA point *downwind* for a less efficient
         approach, the opposite of the compensation eta is meant to make.

@@ -8,9 +8,9 @@ NED position of the mass centre [m]; 3-2-1 Euler angles [rad]; inertial velocity
 [m/s]; body rates [rad/s]. The control is the normalised asymmetric brake
 ``delta_a / d`` in [-1, 1] (positive turns right). Wind is the air velocity in NED [m/s].
 
-The equations are those of ``shared/paper/MODEL.md`` section 3. Two evaluations exist:
+The equations are those of ``docs/model/plant.md#equations-of-motion``. Two evaluations exist:
 
-* :func:`rhs_reference` writes them in matrix form with numpy, readable against MODEL.md;
+* :func:`rhs_reference` writes them in matrix form with numpy, readable against the docs page;
 * a compiled scalar version (numba, on-disk cache) used by :class:`Plant` for propagation,
   which costs well under a microsecond per call instead of tens of microseconds. The two agree
   to round-off (tested to 1e-12).
@@ -18,7 +18,7 @@ The equations are those of ``shared/paper/MODEL.md`` section 3. Two evaluations 
 References
 ----------
 Slegers & Yakimenko (2011), section 5 and Appendix 2; Slegers, Beyer & Costello, JGCD 31(3)
-2008 (the model's source); MODEL.md sections 3-5.
+2008 (the model's source); docs/model/plant.md.
 """
 
 from __future__ import annotations
@@ -127,7 +127,7 @@ def aero_angles(v_air_body_mps: FloatArray) -> tuple[float, float, float]:
 def rhs_reference(
     state: FloatArray, delta_a: float, wind_ned_mps: FloatArray, params: ParafoilParams
 ) -> FloatArray:
-    """Time derivative of the state, written in the matrix form of MODEL.md section 3.
+    """Time derivative of the state, written in the matrix form of docs/model/plant.md#mass-matrix.
 
     Parameters
     ----------
@@ -204,7 +204,7 @@ def rhs_reference(
             - skew(r_bm) @ s_w @ i_am @ v_m,
         ]
     )
-    if p.exact_wind_apparent_mass:  # MODEL.md C4b
+    if p.exact_wind_apparent_mass:  # docs/model/plant.md#exact-wind-apparent-mass
         f_extra = -i_am @ np.cross(omega, wind_body)
         rhs = rhs + np.concatenate([f_extra, np.cross(r_bm, f_extra)])
     acc = np.linalg.solve(p.mass_matrix(), rhs)
@@ -298,7 +298,8 @@ def _rhs_kernel(
     e3 = mx - (q * lz - r * ly) - (ry * ohz - rz * ohy)
     e4 = my - (r * lx - p * lz) - (rz * ohx - rx * ohz)
     e5 = mz - (p * ly - q * lx) - (rx * ohy - ry * ohx)
-    if P[_P_EXACT] != 0.0:  # MODEL.md C4b: -I_AM (omega x W_body) and its moment
+    # docs/model/plant.md#exact-wind-apparent-mass: -I_AM (omega x W_body) and its moment
+    if P[_P_EXACT] != 0.0:
         cx = q * wbz - r * wby
         cy_ = r * wbx - p * wbz
         cz = p * wby - q * wbx
@@ -436,7 +437,8 @@ class Plant:
         n_steps : int
             Number of RK4 steps.
         dt_s : float
-            Step [s] (the paper: 0.05 s; MODEL.md 3.7 gives the stability margin).
+            Step [s] (the paper: 0.05 s; docs/model/plant.md#integration gives the stability
+            margin).
         wind : WindTable
             Wind as a function of altitude, evaluated at each RK4 stage.
         out : ndarray, shape (>= n_steps + 1, 12), optional
@@ -509,7 +511,7 @@ def steady_turn(
     """Fly ``duration_s`` from trim at a constant brake and measure the settled turn.
 
     The rates are averaged over the last 10 s of the run (the yaw-rate response settles in
-    well under a second, MODEL.md 5.3, the lateral oscillation in about 4 s).
+    well under a second, docs/model/plant.md#steady-turns, the lateral oscillation in about 4 s).
     """
     plant = Plant(params)
     x0 = trim(params).state.copy()
@@ -548,12 +550,13 @@ def linearize_roll_yaw(
     -------
     Ad : ndarray, shape (4, 4)
     Bd : ndarray, shape (4,)
-        Per unit of normalised brake delta_a / d (MODEL.md 5.5: the paper's B is 0.221 times
+        Per unit of normalised brake delta_a / d (docs/model/plant.md#linearisation: the paper's B
+        is 0.221 times
         this; its input is not delta_a / d).
 
     References
     ----------
-    Slegers & Yakimenko (2011), eq. (35); MODEL.md 5.5.
+    Slegers & Yakimenko (2011), eq. (35); docs/model/plant.md#linearisation.
     """
     if not sample_time_s > 0.0:
         raise ValueError(f"sample_time_s: expected > 0 s, got {sample_time_s!r}")

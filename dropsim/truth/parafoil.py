@@ -2,7 +2,7 @@
 
 The readings adopted where the paper is silent (CY0, Cl0 and Cn0 as sideslip derivatives,
 +Ixz, Gamma = -12 deg, zBM = -1.1 m, brake normalised by d) are those of
-``shared/paper/MODEL.md`` section 4, each pinned by the paper's eq. (35).
+``docs/model/readings.md#the-plant``, each pinned by the paper's eq. (35).
 """
 
 from __future__ import annotations
@@ -30,22 +30,25 @@ class ParafoilParams:
     canopy_area_m2, span_m, chord_m : S_p, b, c [m^2, m, m]
     incidence_rad : canopy incidence Gamma [rad]; orients the apparent-mass tensors only
     Ixx_kgm2, Iyy_kgm2, Izz_kgm2, Ixz_kgm2 : inertia about the mass centre, body axes
-        [kg m^2]; ``Ixz_kgm2`` is the (1, 3) entry of the tensor as written (MODEL.md C5)
+        [kg m^2]; ``Ixz_kgm2`` is the (1, 3) entry of the tensor as written
+        (docs/model/readings.md#the-plant)
     am_A_kg, am_B_kg, am_C_kg : apparent mass, canopy axes [kg]
     ai_P_kgm2, ai_Q_kgm2, ai_R_kgm2 : apparent inertia, canopy axes [kg m^2]
     xBM_m, zBM_m : mass centre to apparent-mass centre, body axes [m]
     brake_max_m : maximum brake deflection d [m]; the model's input is delta_a / d
     CD0 ... Cnda : aerodynamic coefficients [-] (per rad for derivatives)
-    air_density_kgpm3 : rho [kg/m^3] (MODEL.md C12: 1.225)
+    air_density_kgpm3 : rho [kg/m^3] (docs/model/readings.md#the-plant: 1.225)
     gravity_mps2 : g [m/s^2]
     exact_wind_apparent_mass : bool
         Include the rotation of the wind seen in body axes in the apparent-mass acceleration,
-        the force -I_AM (omega x T_IB W) and its moment (MODEL.md C4b). Off by default, as in
+        the force -I_AM (omega x T_IB W) and its moment
+        (docs/model/plant.md#exact-wind-apparent-mass). Off by default, as in
         Slegers-type models; with it the model is exactly Galilean-invariant in a uniform wind.
 
     References
     ----------
-    Slegers & Yakimenko (2011), Appendix 2; MODEL.md sections 3.8 and 4.
+    Slegers & Yakimenko (2011), Appendix 2; docs/model/plant.md#parameters,
+    docs/model/readings.md#the-plant.
     """
 
     mass_kg: float = 2.3
@@ -155,11 +158,13 @@ class ParafoilParams:
         return t_cb.T @ np.diag(diag) @ t_cb
 
     def apparent_mass_kg(self) -> FloatArray:
-        """Apparent-mass tensor I_AM in body axes [kg], (3, 3) (MODEL.md 3.6)."""
+        """Apparent-mass tensor I_AM in body axes [kg], (3, 3)
+        (docs/model/plant.md#apparent-mass)."""
         return self._canopy_to_body((self.am_A_kg, self.am_B_kg, self.am_C_kg))
 
     def apparent_inertia_kgm2(self) -> FloatArray:
-        """Apparent-inertia tensor I_AI in body axes [kg m^2], (3, 3) (MODEL.md 3.6)."""
+        """Apparent-inertia tensor I_AI in body axes [kg m^2], (3, 3)
+        (docs/model/plant.md#apparent-mass)."""
         return self._canopy_to_body((self.ai_P_kgm2, self.ai_Q_kgm2, self.ai_R_kgm2))
 
     def r_bm_m(self) -> FloatArray:
@@ -167,7 +172,7 @@ class ParafoilParams:
         return np.array([self.xBM_m, 0.0, self.zBM_m])
 
     def mass_matrix(self) -> FloatArray:
-        """Constant 6x6 generalised mass matrix M6 of MODEL.md 3.7 (SI)."""
+        """Constant 6x6 generalised mass matrix M6 of docs/model/plant.md#mass-matrix (SI)."""
         i_am = self.apparent_mass_kg()
         s_r = skew(self.r_bm_m())
         m6 = np.zeros((6, 6))
@@ -184,7 +189,8 @@ def skew(a: FloatArray) -> FloatArray:
 
 
 #: Named parafoil variants. ``slegers2011`` is Appendix 2 as printed;
-#: ``slegers2011_recalibrated`` is the minimal change of MODEL.md 5.2 (CD0 = 0.214,
+#: ``slegers2011_recalibrated`` is the minimal change of docs/model/plant.md#recalibrated-variant
+#: (CD0 = 0.214,
 #: Cm0 = 0.3654) that glides at the 6.82 / 3.05 m/s the paper quotes.
 PARAFOIL_VARIANTS: dict[str, ParafoilParams] = {
     "slegers2011": ParafoilParams(),

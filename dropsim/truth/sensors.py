@@ -21,7 +21,7 @@ the random stream of the draws that follow.
 
 References
 ----------
-Slegers & Yakimenko (2011), section 6 and Table 1; ``shared/paper/EQUATIONS.md`` section 6.
+Slegers & Yakimenko (2011), section 6 and Table 1; ``docs/model/sensors.md#table-1``.
 """
 
 from __future__ import annotations
