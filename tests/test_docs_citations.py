@@ -66,9 +66,7 @@ def _anchors(page: Path) -> frozenset[str]:
 def _git(*args: str) -> list[str]:
     if shutil.which("git") is None or not (ROOT / ".git").exists():
         pytest.skip("not a git checkout")
-    done = subprocess.run(
-        ["git", *args], cwd=ROOT, capture_output=True, text=True, check=False
-    )
+    done = subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=False)
     if done.returncode not in (0, 1):  # 1: git grep found nothing
         pytest.fail(f"git {' '.join(args)} failed: {done.stderr.strip()}")
     return done.stdout.splitlines()
