@@ -18,7 +18,7 @@ import dropsim  # noqa: E402
 
 project = "dropsim"
 author = "the dropsim developers"
-copyright = "the dropsim developers"  # noqa: A001
+copyright = "the dropsim developers"
 release = dropsim.__version__
 version = release
 
@@ -27,7 +27,6 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.mathjax",
     "numpydoc",
-    "sphinx_click",
     "dropsim_docs",
 ]
 
@@ -37,7 +36,7 @@ myst_dmath_double_inline = True
 
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 root_doc = "index"
-exclude_patterns = ["_build", "examples", "_ext", "README.md"]
+exclude_patterns = ["_build", "_generated", "examples", "_ext"]
 
 nitpicky = True
 # Types named in numpydoc docstrings that are not cross-referenceable targets.

@@ -135,7 +135,7 @@ def test_github_slug_matches_the_docs_build() -> None:
 
 def test_every_docs_page_has_one_title() -> None:
     for page in sorted(DOCS.rglob("*.md")):
-        if "_build" in page.parts:
+        if "_build" in page.parts or "_generated" in page.parts:
             continue
         heads = _headings(page.read_text("utf-8"))
         titles = [t for _, level, t in heads if level == 1]

@@ -18,6 +18,10 @@ QUICK_START = (
     "scenarios/slegers2011_montecarlo.yaml --out results/quickstart && .venv/bin/dropsim cep "
     "results/quickstart/impacts.parquet --plot results/quickstart/cep.png"
 )
+DOCS_COMMAND = (
+    ".venv/bin/pip install -e '.[docs]' && .venv/bin/sphinx-build -W --keep-going -b html docs "
+    "docs/_build/html"
+)
 TEST_COMMAND = (
     "python3 -m venv .venv && .venv/bin/pip install -e '.[test]' && .venv/bin/python -m pytest"
 )
@@ -38,7 +42,10 @@ def test_readme_quick_start_commands_are_the_ones_ci_runs() -> None:
     text = README.read_text()
     assert f"```bash\n{QUICK_START}\n```" in text
     assert f"```bash\n{TEST_COMMAND}\n```" in text
-    assert TEST_COMMAND in (ROOT / ".ci" / "run").read_text()
+    assert f"```bash\n{DOCS_COMMAND}\n```" in text
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert TEST_COMMAND in ci
+    assert DOCS_COMMAND in ci
 
 
 def test_readme_is_a_two_minute_read() -> None:
