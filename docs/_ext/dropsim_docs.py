@@ -191,10 +191,25 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
         "`slegers2011`",
         "The guidance law ([guidance laws](../model/guidance-laws.md)); the other `guidance` keys are its parameters, listed here for the default law.",
     ),
-    ("guidance", "assumed_wind_heading_deg"): (
+    ("guidance", "assumed_wind_towards_deg"): (
         "float",
-        "0",
-        "Direction the prevailing wind is assumed to blow **towards**, clockwise from north [deg]; it orients the energy-management box and the target frame ([target frame](../model/guidance.md#target-frame)).",
+        "the forecast's",
+        "Direction the prevailing wind is assumed to blow **towards**, clockwise from north [deg]; it orients the energy-management box and the target frame ([target frame](../model/guidance.md#target-frame)). Default: the direction of the scenario's wind at the release altitude.",
+    ),
+    ("guidance", "assumed_wind_from_deg"): (
+        "float",
+        "the forecast's",
+        "The same, as the meteorological direction it blows **from** [deg]; give one of the two.",
+    ),
+    ("wind", "towards_deg"): (
+        "float",
+        "required, or `from_deg`",
+        "Direction the ramp wind blows **towards**, clockwise from north [deg].",
+    ),
+    ("wind", "from_deg"): (
+        "float",
+        "required, or `towards_deg`",
+        "Direction it blows **from** (meteorological) [deg]; give one of the two.",
     ),
     ("control", "model"): (
         "choice",
@@ -235,9 +250,9 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
         "`light`, `moderate`, `severe`: the handbook's W20 of 15 / 30 / 45 kt; `surface_wind`: each drop's own surface wind W + WF.",
     ),
     ("prior", "wind"): (
-        "`calm`, `true_wind` or mapping",
-        "`calm`",
-        "The wind the flight software starts from: none, the drop's true wind (an exact forecast), or `{speed_mps, heading_deg}` (heading towards).",
+        "choice or mapping",
+        "`forecast`",
+        "The wind the flight software starts from: `forecast` (the scenario's wind at the release altitude), `calm`, `true_wind` (the drop's true wind, an exact forecast), or `{speed_mps, towards_deg}` (or `from_deg`).",
     ),
     ("prior", "airspeed_h_mps"): (
         "float or null",
@@ -250,10 +265,15 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
         "Vv likewise [m/s]; null: the trim glide.",
     ),
     ("prior.wind", "speed_mps"): ("float", "0", "Forecast wind speed [m/s], >= 0."),
-    ("prior.wind", "heading_deg"): (
+    ("prior.wind", "towards_deg"): (
         "float",
-        "0",
-        "Direction the forecast wind blows **towards**, clockwise from north [deg].",
+        "one of the two",
+        "Direction the prior wind blows **towards**, clockwise from north [deg].",
+    ),
+    ("prior.wind", "from_deg"): (
+        "float",
+        "one of the two",
+        "Direction it blows **from** (meteorological) [deg].",
     ),
     ("dispersions", "release"): ("mapping", "none", "Offsets added to the nominal release point."),
     ("dispersions", "wind"): (
@@ -273,15 +293,30 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
         "Offset of the release altitude.",
     ),
     ("dispersions.wind", "speed_mps"): ("distribution [m/s]", "none", "W, the wind speed aloft."),
-    ("dispersions.wind", "heading_deg"): (
+    ("dispersions.wind", "towards_deg"): (
         "distribution [deg]",
         "none",
-        "The true heading the wind blows towards.",
+        "The true direction the wind blows towards.",
+    ),
+    ("dispersions.wind", "from_deg"): (
+        "distribution [deg]",
+        "none",
+        "The same as the direction it blows from.",
     ),
     ("dispersions.wind", "ground_increment_mps"): (
         "distribution [m/s]",
         "none",
         "WF, the increment of the ramp at the ground.",
+    ),
+    ("dispersions", "parafoil"): (
+        "mapping",
+        "none",
+        "Per-drop draws of the true parafoil (the flight software is not told them).",
+    ),
+    ("dispersions.parafoil", "mass_kg"): (
+        "distribution [kg]",
+        "none",
+        "The system mass of each drop, a truth-only dispersion.",
     ),
     ("dist:fixed", "value"): ("float", "required", "The value (a bare number means the same)."),
     ("dist:normal", "mean"): ("float", "required", "Mean, in the unit of the key."),
@@ -345,6 +380,7 @@ SCENARIO_SECTIONS: dict[str, str] = {
     "dispersions": "dispersions",
     "dispersions.release": "dispersions.release",
     "dispersions.wind": "dispersions.wind",
+    "dispersions.parafoil": "dispersions.parafoil",
     "dist:fixed": "Distribution fixed",
     "dist:normal": "Distribution normal",
     "dist:uniform": "Distribution uniform",
@@ -456,8 +492,10 @@ def coverage_variants(base: dict[str, Any]) -> list[dict[str, Any]]:
         " {altitude_m: 600.0, speed_mps: 6.7, from_deg: 310.0}]"
     )
     b["wind"] = {"model": "profile", "table": rows}
-    b["prior"] = {"wind": "true_wind"}
-    return [base, a, b]
+    b["prior"] = {"wind": {"speed_mps": 4.0, "towards_deg": 0.0}}
+    c = copy.deepcopy(base)
+    c["prior"] = {"wind": "true_wind"}
+    return [base, a, b, c]
 
 
 def discover_scenario_keys() -> tuple[dict[str, list[str]], dict[str, list[str]]]:
