@@ -367,7 +367,10 @@ def _dask_context(scheduler: str | None, n_workers: int) -> AbstractContextManag
                         n_workers=n_workers,
                         threads_per_worker=1,
                         processes=True,
-                        dashboard_address=None,
+                        # None means distributed's default port 8787, which warns (an
+                        # error under -W error) when another cluster on the host holds it;
+                        # ":0" takes any free port.
+                        dashboard_address=":0",
                         # Teardown after Ctrl-C makes workers log lost connections; a
                         # failed drop is a row and a lost worker stops the run, so the
                         # private cluster's own logs add nothing.
