@@ -29,6 +29,7 @@ Slegers & Yakimenko (2011), section 6 (the Monte Carlo case); Scientific Python 
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
@@ -62,6 +63,9 @@ __all__ = [
     "seed_text",
     "stream_seed",
 ]
+
+#: What a scenario name may be: a plain file name, since it names the default output folder.
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
 
 #: Fixed stream index of every named per-drop random stream (the second spawn-key entry).
 STREAMS: Mapping[str, int] = {
@@ -498,6 +502,13 @@ class Scenario:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"name: expected a non-empty string, got {self.name!r}")
+        if not _SAFE_NAME.fullmatch(self.name):
+            # the name is the default output folder results/<name>/: never a path
+            raise ValueError(
+                "name: expected a safe file name (letters, digits and '_', then also '-' and '.'; "
+                f"at most 100 characters; it names the folder results/<name>/), got "
+                f"{self.name[:60]!r}"
+            )
         d = self.dispersions
         if d.disperses_wind and not isinstance(self.nominal.wind, RampWind):
             raise ValueError(

@@ -40,7 +40,18 @@ def test_paper_monte_carlo_cep_and_committed_reference(tmp_path: Path) -> None:
     assert 12.0 <= stats.cep_m <= 22.0, f"CEP {stats.cep_m:.2f} m outside 12-22 m"
     # The table committed under results/ is exactly what this code produces from a clean
     # checkout (same seed, same results), so the README's figures cannot go stale.
+    # It is compared in the reference environment (constraints.txt, which CI installs); a
+    # difference elsewhere is first a difference of versions, which both tables record.
     fresh, meta = read_impacts(tmp_path / "impacts.parquet")
     reference, ref_meta = read_impacts(REFERENCE)
     assert ref_meta.root_seed == meta.root_seed
-    pd.testing.assert_frame_equal(fresh, reference, check_exact=True)
+    versions = ("python_version", "numpy_version", "scipy_version", "numba_version")
+    env = {k: (getattr(ref_meta, k), getattr(meta, k)) for k in versions}
+    assert all(committed for committed, _ in env.values()), "results/ records no versions"
+    try:
+        pd.testing.assert_frame_equal(fresh, reference, check_exact=True)
+    except AssertionError as exc:
+        differs = {k: v for k, v in env.items() if v[0] != v[1]}
+        raise AssertionError(
+            f"{exc}\n(committed, this run) versions that differ: {differs}"
+        ) from None

@@ -276,3 +276,46 @@ def test_csv_export_round_trips_floats(tmp_path: Path) -> None:
     pd.testing.assert_frame_equal(back, df)
     with pytest.raises(ResultsError, match="cannot write"):
         results.write_csv(df, tmp_path / "no_such_dir" / "x.csv")
+
+
+# -- verification against the manifest ------------------------------------------------------
+
+
+def test_listed_parts_are_verified(tmp_path: Path) -> None:
+    """A manifest entry is trusted only when its file is a part inside parts/ with the
+    manifest's SHA-256, row count and ids; runs outside the campaign are not expanded."""
+    store = PartStore(tmp_path, identity(), resume=False)
+    for ids in ([0, 1], [2, 3], [4], [5]):
+        store.write_part([row(i) for i in ids])
+    path = tmp_path / "parts" / "manifest.json"
+    doc = json.loads(path.read_text())
+    doc["parts"][0]["sha256"] = "f" * 64
+    doc["parts"][1]["file"] = "../" + doc["parts"][1]["file"]
+    doc["parts"][2]["drop_ids"] = [[0, 10**15]]  # a crafted run: refused, not expanded
+    path.write_text(json.dumps(doc))
+    again = PartStore(tmp_path, identity(), resume=True)
+    assert again.missing_ids() == [0, 1, 2, 3, 4]
+    assert len(again.rejected) == 3 and all(one_line(ValueError(r)) for r in again.rejected)
+    assert "checksum" in again.rejected[0] and "not a part file name" in again.rejected[1]
+    assert "outside the campaign" in again.rejected[2]
+
+
+def test_manifest_counts_only_what_it_wrote(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A failed manifest write leaves the store's count at what the manifest on disk lists."""
+    store = PartStore(tmp_path, identity(), resume=False)
+    store.write_part([row(0)])
+    real = results.atomic_write
+
+    def full(path: Path, write: object) -> None:
+        if Path(path).name == results.MANIFEST:
+            raise OSError(28, "No space left on device")
+        real(path, write)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(results, "atomic_write", full)
+    with pytest.raises(results.OutputError, match=r"manifest.json: cannot write \(No space"):
+        store.write_part([row(1), row(2)])
+    assert store.completed_ids() == {0}
+    monkeypatch.undo()
+    assert PartStore(tmp_path, identity(), resume=True).completed_ids() == {0}

@@ -39,6 +39,7 @@ from pathlib import Path
 
 from dropsim.campaign import stats as _stats
 from dropsim.campaign.runner import run_campaign
+from dropsim.io.results import lock_folder
 from dropsim.scenario import Dispersions, Distribution, Fixed, Scenario
 from dropsim.truth.sensors import MEASUREMENT_NAMES, SensorErrors
 
@@ -429,6 +430,8 @@ def run_budget(
         are on disk, ``resume=True`` continues).
     dropsim.io.results.ResultsError
         A variant's directory holds a campaign and ``resume`` is false, or another campaign.
+    dropsim.io.results.FolderLockedError
+        Another process is writing ``out_dir`` (a budget) or one of its variants.
 
     References
     ----------
@@ -438,39 +441,41 @@ def run_budget(
     out_dir = Path(out_dir)
     variants = budget_variants(scenario)
     rows: list[BudgetRow] = []
-    for k, v in enumerate(variants, start=1):
-        summary = run_campaign(
-            v.scenario,
-            n_drops=n_drops,
-            root_seed=root_seed,
-            jobs=jobs,
-            out_dir=out_dir / v.name,
-            resume=resume,
-        )
-        s = summary.stats
-        row = BudgetRow(
-            name=v.name,
-            kind=v.kind,
-            source=v.source,
-            label=v.label,
-            out_dir=summary.out_dir,
-            impacts_path=summary.impacts_path,
-            n_drops=s.n_drops,
-            n_landed=s.n_landed,
-            n_failed=s.n_failed,
-            failures=s.failures,
-            cep_m=s.cep_m,
-            cep_ci_low_m=s.cep_ci_low_m,
-            cep_ci_high_m=s.cep_ci_high_m,
-            ci_level=s.ci_level,
-            mean_miss_m=s.mean_miss_m,
-            r90_m=s.r90_m,
-            wall_time_s=summary.wall_time_s,
-            stats=s,
-        )
-        rows.append(row)
-        if on_variant is not None:
-            on_variant(k, len(variants), row)
+    # The budget's folder is locked for the whole budget, each variant's by its campaign.
+    with lock_folder(out_dir):
+        for k, v in enumerate(variants, start=1):
+            summary = run_campaign(
+                v.scenario,
+                n_drops=n_drops,
+                root_seed=root_seed,
+                jobs=jobs,
+                out_dir=out_dir / v.name,
+                resume=resume,
+            )
+            s = summary.stats
+            row = BudgetRow(
+                name=v.name,
+                kind=v.kind,
+                source=v.source,
+                label=v.label,
+                out_dir=summary.out_dir,
+                impacts_path=summary.impacts_path,
+                n_drops=s.n_drops,
+                n_landed=s.n_landed,
+                n_failed=s.n_failed,
+                failures=s.failures,
+                cep_m=s.cep_m,
+                cep_ci_low_m=s.cep_ci_low_m,
+                cep_ci_high_m=s.cep_ci_high_m,
+                ci_level=s.ci_level,
+                mean_miss_m=s.mean_miss_m,
+                r90_m=s.r90_m,
+                wall_time_s=summary.wall_time_s,
+                stats=s,
+            )
+            rows.append(row)
+            if on_variant is not None:
+                on_variant(k, len(variants), row)
     return ErrorBudget(
         scenario_name=scenario.name,
         n_drops=n_drops,

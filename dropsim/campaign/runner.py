@@ -14,18 +14,32 @@ the campaign. When every drop is written the parts are assembled into
 
 Failures stay at the single-drop boundary: an exception while sampling or flying a drop,
 and a "landed" result with a non-finite impact, become a row with status ``"error"`` or
-``"diverged"`` and the message; the campaign goes on.
+``"diverged"`` and the message; the campaign goes on. So does a worker process that dies
+(SIGKILL from the out-of-memory killer, SIGSEGV): the drops it may have been flying are
+flown again one a task, then those that still kill a worker alone, one at a time, so that
+the drop is known; a drop that kills its worker :data:`CRASH_ATTEMPTS` times alone becomes
+an ``"error"`` row saying so (the same row however often the campaign is run).
+
+The process running the campaign holds the output folder's lock
+(:func:`dropsim.io.results.lock_folder`) from start to end. Its loky workers (and those of
+its private dask cluster) watch it and exit within :data:`WATCHDOG_PERIOD_S` seconds when it
+dies, so ``kill -9`` leaves no orphaned worker. SIGTERM and SIGHUP stop the campaign as
+Ctrl-C does, with its finished drops saved.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
+import re
 import signal
 import sys
+import threading
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import AbstractContextManager, ExitStack, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +60,16 @@ MAX_CHUNK = 200
 #: Columns that lead the impacts table, in this order; sampled inputs follow the results.
 HEAD_COLUMNS = ("drop_id", "seed", "root_seed", "drop_index")
 RESULT_COLUMNS = tuple(DropResult.failure("error", "").as_row())
+#: Times a drop that kills its worker process is flown alone before it becomes a failure row.
+CRASH_ATTEMPTS = 2
+#: Worker deaths in a row that neither write a drop nor point at one before the campaign stops.
+MAX_FRUITLESS_CRASHES = 3
+#: How often a worker checks that the campaign's process is still alive [s].
+WATCHDOG_PERIOD_S = 0.5
+#: Signals that stop a campaign as Ctrl-C does (those present on this platform).
+STOP_SIGNALS = tuple(
+    getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)
+)
 
 
 class CampaignError(Exception):
@@ -53,7 +77,8 @@ class CampaignError(Exception):
 
 
 class CampaignInterrupted(CampaignError):
-    """The campaign was stopped (Ctrl-C or a lost worker) with its finished drops saved.
+    """The campaign was stopped (Ctrl-C, SIGTERM, workers that keep dying) with its finished
+    drops saved.
 
     Attributes
     ----------
@@ -67,6 +92,12 @@ class CampaignInterrupted(CampaignError):
         self.n_done = n_done
         self.n_drops = n_drops
         self.out_dir = out_dir
+
+
+class CampaignOutputError(CampaignInterrupted):
+    """The campaign stopped because a part, the manifest or the final table could not be
+    written (full disk, file-size limit, read-only folder); the drops already saved are
+    on disk and ``resume=True`` continues once the output can be written."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -206,12 +237,76 @@ def _run_chunk(scenario: Scenario, root_seed: int, drop_ids: Sequence[int]) -> l
     return [run_drop(scenario, root_seed, int(i)) for i in drop_ids]
 
 
+def crash_row(scenario: Scenario, root_seed: int, drop_id: int, how: str) -> dict[str, Any]:
+    """The row of a drop that killed its worker process :data:`CRASH_ATTEMPTS` times.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    root_seed : int
+    drop_id : int
+    how : str
+        How the worker died (e.g. ``"SIGSEGV(-11)"``).
+
+    Returns
+    -------
+    dict
+        The seed columns, the drop's sampled inputs (drawn here: sampling is pure) and a
+        failure with status ``"error"``.
+    """
+    row = _seed_columns(root_seed, drop_id)
+    try:
+        row.update(scenario.sample(root_seed, drop_id).inputs)
+    except Exception:  # the drop's own row would say why; here the crash is the news
+        pass
+    message = (
+        f"worker process died flying this drop alone (exit {how}, attempts alone: "
+        f"{CRASH_ATTEMPTS}); out of memory or a crash in compiled code"
+    )
+    row.update(DropResult.failure("error", message).as_row())
+    return row
+
+
+class _WorkersKeepDying(Exception):
+    """Workers died :data:`MAX_FRUITLESS_CRASHES` times in a row with nothing to show."""
+
+
+def _is_worker_death(exc: BaseException) -> bool:
+    """A loky worker that died (TerminatedWorkerError) or dask's KilledWorker."""
+    return isinstance(exc, BrokenProcessPool) or type(exc).__name__ == "KilledWorker"
+
+
+def _how_it_died(exc: BaseException) -> str:
+    """The exit codes loky reports (``"SIGKILL(-9)"``), or ``"unknown"``."""
+    found = re.search(r"exit codes of the workers are \{([^}]*)\}", str(exc))
+    return found.group(1) if found and found.group(1) else "unknown"
+
+
 # -- fan-out -----------------------------------------------------------------------------------
 
 
-def _ignore_sigint() -> None:
-    """Initializer of the loky workers."""
+def _watch_parent(parent_pid: int, period_s: float = WATCHDOG_PERIOD_S) -> None:
+    """In a worker: exit at once when the process ``parent_pid`` is no longer our parent.
+
+    A process whose parent dies is re-parented (to init or a subreaper), so ``os.getppid``
+    changes; a daemon thread polls it. This is how the workers of a ``kill -9``'d campaign
+    go away instead of living on, each holding its memory and the caller's terminal.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(period_s)
+        os._exit(1)
+
+    if os.getppid() != parent_pid:
+        os._exit(1)
+    threading.Thread(target=watch, name="dropsim-parent-watchdog", daemon=True).start()
+
+
+def _init_loky_worker(parent_pid: int) -> None:
+    """Initializer of the loky workers: ignore Ctrl-C, exit when the campaign dies."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _watch_parent(parent_pid)
 
 
 def _chunks(ids: Sequence[int], size: int) -> Iterator[list[int]]:
@@ -252,7 +347,8 @@ def _sigint_ignored() -> Iterator[None]:
 
 
 class _CtrlC:
-    """Ctrl-C for the duration of a campaign, remembered even where Python loses it.
+    """Ctrl-C (and SIGTERM, SIGHUP) for the duration of a campaign, remembered even where
+    Python loses it.
 
     Python turns SIGINT into a KeyboardInterrupt in whatever code the main thread is running.
     When that code is a garbage-collector callback or a ``__del__`` (distributed installs one
@@ -260,33 +356,37 @@ class _CtrlC:
     Ctrl-C is gone and the campaign would run to the end. This handler raises the same
     KeyboardInterrupt and also records the press, and :meth:`check`, called after each part
     is written, raises it again; the "Exception ignored" report of a lost press is dropped,
-    since the press is not lost. A SIGINT that was ignored when the campaign started (a
-    background job of a non-interactive shell) stays ignored, as Python itself does.
+    since the press is not lost. SIGTERM (``kill``, a batch system's time limit) and SIGHUP (a
+    closed terminal) are handled the same way, so they too stop the campaign with its drops
+    saved. A signal that was ignored when the campaign started (SIGINT in a background job
+    of a non-interactive shell, SIGHUP under ``nohup``) stays ignored, as Python itself does.
     """
 
     def __init__(self) -> None:
         self.pressed = False
-        self._previous: Any = None
+        #: Name of the first stop signal received (``"SIGTERM"``), or ``""``.
+        self.signal_name = ""
+        self._previous: dict[int, Any] = {}
         self._previous_hook: Any = None
-        self._installed = False
 
     def __enter__(self) -> _CtrlC:
         try:
-            current = signal.getsignal(signal.SIGINT)
-            if current is not signal.SIG_IGN:
-                self._previous = signal.signal(signal.SIGINT, self._handler)
-                self._installed = True
+            for sig in STOP_SIGNALS:
+                if signal.getsignal(sig) is not signal.SIG_IGN:
+                    self._previous[sig] = signal.signal(sig, self._handler)
         except ValueError:  # not the main thread: signals are not ours to change
             pass
-        if self._installed:
+        if self._previous:
             self._previous_hook = sys.unraisablehook
             sys.unraisablehook = self._unraisable
         return self
 
     def __exit__(self, *exc: object) -> None:
-        if self._installed:
-            signal.signal(signal.SIGINT, self._previous)
+        for sig, previous in self._previous.items():
+            signal.signal(sig, previous)
+        if self._previous:
             sys.unraisablehook = self._previous_hook
+        self._previous = {}
 
     def _unraisable(self, unraisable: Any) -> None:
         if self.pressed and isinstance(unraisable.exc_value, KeyboardInterrupt):
@@ -294,6 +394,8 @@ class _CtrlC:
         self._previous_hook(unraisable)
 
     def _handler(self, signum: int, frame: object) -> None:
+        if not self.pressed:
+            self.signal_name = signal.Signals(signum).name
         self.pressed = True
         raise KeyboardInterrupt
 
@@ -304,7 +406,8 @@ class _CtrlC:
 
 
 def _quiet_worker_plugin() -> Any:
-    """A plugin for the workers of *our* local cluster that hides one shutdown message.
+    """A plugin for the workers of *our* local cluster: they exit when this process dies
+    (:func:`_watch_parent`), and one shutdown message is hidden.
 
     joblib's dask backend makes every worker open a client of its own (for nested
     parallelism). When the cluster is torn down mid-campaign (Ctrl-C), that client can be
@@ -314,8 +417,12 @@ def _quiet_worker_plugin() -> Any:
     """
     from distributed import WorkerPlugin
 
+    campaign_pid = os.getpid()
+
     class QuietClientShutdown(WorkerPlugin):
         def setup(self, worker: Any) -> None:
+            if os.getppid() == campaign_pid:  # a worker process started by our nanny
+                _watch_parent(campaign_pid)
             previous = sys.unraisablehook
 
             def hook(unraisable: Any) -> None:
@@ -413,6 +520,7 @@ def run_campaign(
     resume: bool = False,
     progress: Callable[[Progress], None] | None = None,
     chunk_size: int | None = None,
+    on_warning: Callable[[str], None] | None = None,
 ) -> CampaignSummary:
     """Fly every drop of a campaign in parallel and write ``out_dir/impacts.parquet``.
 
@@ -444,6 +552,9 @@ def run_campaign(
     chunk_size : int or None
         Drops per task and per part file; default :func:`default_chunk_size`. Does not
         change the results.
+    on_warning : callable or None
+        Called with a one-line message for each part on disk that does not verify against
+        the manifest (it is flown again).
 
     Returns
     -------
@@ -451,11 +562,19 @@ def run_campaign(
 
     Raises
     ------
+    CampaignOutputError
+        A part, the manifest or the final table could not be written; the drops saved
+        before are on disk.
     CampaignInterrupted
-        On Ctrl-C or a lost worker; every finished chunk is on disk and ``resume=True``
+        On Ctrl-C, SIGTERM or SIGHUP; every finished chunk is on disk and ``resume=True``
         completes the campaign.
     CampaignError
-        Bad arguments or an unusable dask scheduler.
+        Bad arguments, an unusable dask scheduler, or workers that keep dying before they
+        fly anything.
+    dropsim.io.results.FolderLockedError
+        Another process is writing ``out_dir``.
+    dropsim.io.results.OutputError
+        ``out_dir`` cannot be created or its manifest cannot be written.
     dropsim.io.results.ResultsError
         ``out_dir`` already holds a campaign and ``resume`` is false, or holds another one.
     """
@@ -478,9 +597,44 @@ def run_campaign(
         raise CampaignError(f"root_seed: expected 0 <= seed <= 2**63 - 1, got {root_seed!r}")
 
     out_dir = Path(out_dir)
+    with _results.lock_folder(out_dir):
+        summary = _run_locked(
+            scenario,
+            n_drops=n_drops,
+            root_seed=root_seed,
+            jobs=jobs,
+            out_dir=out_dir,
+            backend=backend,
+            scheduler=scheduler,
+            resume=resume,
+            progress=progress,
+            chunk_size=chunk_size,
+            on_warning=on_warning,
+        )
+    return dataclasses.replace(summary, wall_time_s=time.perf_counter() - t_start)
+
+
+def _run_locked(
+    scenario: Scenario,
+    *,
+    n_drops: int,
+    root_seed: int,
+    jobs: int,
+    out_dir: Path,
+    backend: str,
+    scheduler: str | None,
+    resume: bool,
+    progress: Callable[[Progress], None] | None,
+    chunk_size: int | None,
+    on_warning: Callable[[str], None] | None,
+) -> CampaignSummary:
+    """:func:`run_campaign` once the output folder's lock is held."""
     text = _identity_text(scenario)
     identity = _results.CampaignIdentity.of(text, root_seed=root_seed, n_drops=n_drops)
     store = _results.PartStore(out_dir, identity, resume=resume)
+    for line in store.rejected:
+        if on_warning is not None:
+            on_warning(line)
     final = out_dir / _results.IMPACTS
     missing = store.missing_ids()
     n_workers = max(1, _n_workers(jobs))
@@ -501,67 +655,51 @@ def run_campaign(
                 )
             )
 
-    report()
-    if missing:
-        context = (
-            _dask_context(scheduler, n_workers)
-            if backend == "dask"
-            # Workers ignore Ctrl-C: the terminal sends it to the whole process group, and
-            # the parent alone should stop the campaign (cleanly, without worker tracebacks).
-            else joblib.parallel_config(backend="loky", initializer=_ignore_sigint)
-        )
-        tasks = (
-            joblib.delayed(_run_chunk)(scenario, root_seed, chunk)
-            for chunk in _chunks(missing, size)
-        )
-        try:
-            with _CtrlC() as ctrl_c, context:
-                parallel = joblib.Parallel(
-                    n_jobs=-1 if backend == "dask" else jobs,
-                    return_as="generator_unordered",
-                    batch_size=1,
-                    pre_dispatch="2*n_jobs",
-                    max_nbytes=None,  # chunks are small: no memory-mapping, no temp folder
+    def save(rows: list[dict[str, Any]]) -> None:
+        nonlocal n_run, n_failed_run
+        store.write_part(rows)
+        n_run += len(rows)
+        n_failed_run += sum(1 for r in rows if r["status"] != "landed")
+        report()
+
+    ctrl_c = _CtrlC()
+    try:
+        with ctrl_c:
+            report()
+            if missing:
+                context = (
+                    _dask_context(scheduler, n_workers)
+                    if backend == "dask"
+                    # Workers ignore Ctrl-C: the terminal sends it to the whole process
+                    # group, and the parent alone should stop the campaign (cleanly, without
+                    # worker tracebacks); they exit when the parent dies.
+                    else joblib.parallel_config(
+                        backend="loky", initializer=_init_loky_worker, initargs=(os.getpid(),)
+                    )
                 )
-                outputs = parallel(tasks)
-                try:
-                    for rows in outputs:
-                        store.write_part(rows)
-                        n_run += len(rows)
-                        n_failed_run += sum(1 for r in rows if r["status"] != "landed")
-                        report()
-                        ctrl_c.check()
-                finally:
-                    # Stopping early cancels the chunks in flight; joblib warns about that,
-                    # but here it is the point (the saved chunks are what resume needs).
-                    with warnings.catch_warnings():
-                        warnings.simplefilter("ignore", UserWarning)
-                        outputs.close()
-            ctrl_c.check()  # a press lost while the workers shut down still stops here
-        except KeyboardInterrupt:
-            raise _interrupted("interrupted", store, out_dir) from None
-        except CampaignError:
-            raise
-        except Exception as exc:
-            raise _interrupted(f"stopped by {_one_line(exc)}", store, out_dir) from None
-    if missing or not final.exists():
-        # The column layout is fixed here, so that it does not depend on the chunking.
-        column_order = [
-            *HEAD_COLUMNS,
-            *RESULT_COLUMNS,
-            *(c for c in _input_columns(scenario, root_seed) if c not in HEAD_COLUMNS),
-        ]
-        metadata = _results.ImpactsMetadata(
-            scenario_text=text,
-            root_seed=root_seed,
-            n_drops=n_drops,
-            dropsim_version=dropsim.__version__,
-            schema_version=_results.SCHEMA_VERSION,
+                with context:
+                    _fly(scenario, root_seed, missing, size, jobs, backend, save, ctrl_c)
+                ctrl_c.check()  # a press lost while the workers shut down still stops here
+            if missing or not final.exists():
+                store.finalize(
+                    _metadata(text, root_seed, n_drops), _column_order(scenario, root_seed)
+                )
+            ctrl_c.check()  # a press lost during the final write is not lost
+    except KeyboardInterrupt:
+        how = (
+            f"stopped by {ctrl_c.signal_name}"
+            if ctrl_c.signal_name not in ("", "SIGINT")
+            else "interrupted"
         )
-        try:
-            store.finalize(metadata, column_order)
-        except KeyboardInterrupt:
-            raise _interrupted("interrupted writing the final table", store, out_dir) from None
+        raise _interrupted(how, store, out_dir) from None
+    except _results.OutputError as exc:
+        raise _interrupted(str(exc), store, out_dir, CampaignOutputError) from None
+    except _WorkersKeepDying as exc:
+        raise _interrupted(f"stopped: {exc}", store, out_dir) from None
+    except CampaignError:
+        raise
+    except Exception as exc:
+        raise _interrupted(f"stopped by {_one_line(exc)}", store, out_dir) from None
     df, _ = _results.read_impacts(final)
     summary_stats = _stats.campaign_stats(df, root_seed)
     return CampaignSummary(
@@ -572,16 +710,161 @@ def run_campaign(
         n_failed=summary_stats.n_failed,
         root_seed=root_seed,
         backend=backend,
-        wall_time_s=time.perf_counter() - t_start,
+        wall_time_s=0.0,
         stats=summary_stats,
     )
 
 
-def _interrupted(what: str, store: _results.PartStore, out_dir: Path) -> CampaignInterrupted:
+def _metadata(text: str, root_seed: int, n_drops: int) -> _results.ImpactsMetadata:
+    return _results.ImpactsMetadata(
+        scenario_text=text,
+        root_seed=root_seed,
+        n_drops=n_drops,
+        dropsim_version=dropsim.__version__,
+        schema_version=_results.SCHEMA_VERSION,
+        **_results.environment_versions(),
+    )
+
+
+def _column_order(scenario: Scenario, root_seed: int) -> list[str]:
+    """The column layout, fixed here so that it does not depend on the chunking."""
+    return [
+        *HEAD_COLUMNS,
+        *RESULT_COLUMNS,
+        *(c for c in _input_columns(scenario, root_seed) if c not in HEAD_COLUMNS),
+    ]
+
+
+def _fly(
+    scenario: Scenario,
+    root_seed: int,
+    missing: Sequence[int],
+    size: int,
+    jobs: int,
+    backend: str,
+    save: Callable[[list[dict[str, Any]]], None],
+    ctrl_c: _CtrlC,
+) -> None:
+    """Fly ``missing`` in chunks of ``size`` on the current joblib backend, saving each chunk.
+
+    When a worker process dies, the drops it may have been flying (those handed out and not
+    yet saved) are flown again one a task; those in flight when a worker dies again are
+    flown alone, one at a time, until each lands a row or has killed its worker
+    :data:`CRASH_ATTEMPTS` times (then :func:`crash_row`). The rows do not depend on how
+    often this happened: a drop is a pure function of its id.
+    """
+    pending = list(missing)  # flown in chunks of `size`
+    retry: list[int] = []  # suspects after a worker death: one drop a task
+    alone: list[int] = []  # suspects after a death among the retries: one task at a time
+    deaths: dict[int, int] = {}
+    fruitless = 0
+    n_jobs = -1 if backend == "dask" else jobs
+    while pending or retry or alone:
+        ctrl_c.check()
+        if alone:
+            ids, chunk = alone[:1], 1
+        elif retry:
+            ids, chunk = retry, 1
+        else:
+            ids, chunk = pending, size
+        death, saved, in_flight = _fly_round(scenario, root_seed, ids, chunk, n_jobs, save, ctrl_c)
+        done = saved | set(in_flight)
+        if alone:
+            drop_id = alone[0]
+            if death is not None:
+                deaths[drop_id] = deaths.get(drop_id, 0) + 1
+                if deaths[drop_id] >= CRASH_ATTEMPTS:
+                    save([crash_row(scenario, root_seed, drop_id, _how_it_died(death))])
+                    saved = {drop_id}
+            if drop_id in saved:
+                alone.pop(0)
+        elif retry:
+            retry = [i for i in retry if i not in done]
+            alone.extend(sorted(in_flight))
+        else:
+            pending = [i for i in pending if i not in done]
+            # with one drop a task already, the suspects are flown alone at once
+            (alone if chunk == 1 else retry).extend(sorted(in_flight))
+        if death is None:
+            fruitless = 0
+        elif saved or in_flight:
+            fruitless = 0
+        else:
+            fruitless += 1
+            if fruitless >= MAX_FRUITLESS_CRASHES:
+                raise _WorkersKeepDying(
+                    f"worker processes keep dying without flying a drop ({_one_line(death)})"
+                )
+
+
+def _fly_round(
+    scenario: Scenario,
+    root_seed: int,
+    ids: Sequence[int],
+    chunk: int,
+    n_jobs: int,
+    save: Callable[[list[dict[str, Any]]], None],
+    ctrl_c: _CtrlC,
+) -> tuple[BaseException | None, set[int], list[int]]:
+    """One joblib run over ``ids``: (the worker death that ended it or None, the ids saved,
+    the ids handed out to workers and not saved)."""
+    handed_out: list[list[int]] = []  # appended to by joblib's dispatching thread
+
+    def tasks() -> Iterator[Any]:
+        for c in _chunks(ids, chunk):
+            handed_out.append(c)
+            yield joblib.delayed(_run_chunk)(scenario, root_seed, c)
+
+    saved: set[int] = set()
+    death: BaseException | None = None
+    parallel = joblib.Parallel(
+        n_jobs=n_jobs,
+        return_as="generator_unordered",
+        batch_size=1,
+        pre_dispatch="2*n_jobs",
+        max_nbytes=None,  # chunks are small: no memory-mapping, no temp folder
+    )
+    outputs = parallel(tasks())
+    try:
+        for rows in outputs:
+            save(rows)
+            saved.update(int(r["drop_id"]) for r in rows)
+            ctrl_c.check()
+    except Exception as exc:
+        if not _is_worker_death(exc):
+            raise
+        death = exc
+    finally:
+        # Stopping early cancels the chunks in flight; joblib warns about that, but here it
+        # is the point (the saved chunks are what resume needs).
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            outputs.close()
+    in_flight = [i for c in list(handed_out) for i in c if i not in saved]
+    return death, saved, in_flight
+
+
+def _interrupted(
+    what: str,
+    store: _results.PartStore,
+    out_dir: Path,
+    kind: type[CampaignInterrupted] = CampaignInterrupted,
+) -> CampaignInterrupted:
+    """The error of a stopped campaign; its count is what the manifest on disk lists."""
     n_done = len(store.completed_ids())
     n_drops = store.identity.n_drops
-    return CampaignInterrupted(
-        f"{what}: {n_done} of {n_drops} drops saved in {out_dir}; run the same command "
+    final = out_dir / _results.IMPACTS
+    if n_done == n_drops and _results.is_complete_table(final, store.identity):
+        # finished after all: the stop came during or after the final write
+        return kind(
+            f"{what} after the campaign finished: {final} is complete",
+            n_done=n_done,
+            n_drops=n_drops,
+            out_dir=out_dir,
+        )
+    then = "once the output can be written, " if kind is CampaignOutputError else ""
+    return kind(
+        f"{what}: {n_done} of {n_drops} drops saved in {out_dir}; {then}run the same command "
         "with --resume to finish",
         n_done=n_done,
         n_drops=n_drops,

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from dropsim.cli._common import EXIT_INTERRUPTED, fail
+from dropsim.cli._common import EXIT_INTERRUPTED, EXIT_OUTPUT_ERROR, fail
 
 if TYPE_CHECKING:
     from dropsim.campaign.budget import BudgetRow
@@ -68,8 +68,8 @@ def budget(
         fail("--jobs: expected a non-zero integer (-1: every core)")
 
     from dropsim.campaign.budget import run_budget
-    from dropsim.campaign.runner import CampaignError, CampaignInterrupted
-    from dropsim.io.results import ResultsError
+    from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
+    from dropsim.io.results import OutputError, ResultsError
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:
@@ -87,6 +87,8 @@ def budget(
             resume=resume,
             on_variant=_report_variant,
         )
+    except (CampaignOutputError, OutputError) as exc:
+        fail(str(exc), EXIT_OUTPUT_ERROR)
     except CampaignInterrupted as exc:
         print(f"dropsim: {exc}", file=sys.stderr)
         raise typer.Exit(EXIT_INTERRUPTED) from None

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
 
 
 def fly(
@@ -61,7 +61,7 @@ def fly(
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        fail(f"--out: cannot create {out_dir}: {exc.strerror}")
+        fail(f"--out: cannot create {out_dir}: {exc.strerror}", EXIT_OUTPUT_ERROR)
 
     result = simulate_drop(sampled.config, sampled.rng, record=True)
     what = "nominal drop" if nominal else f"drop {drop} of root seed {root}"
@@ -93,7 +93,11 @@ def fly(
     if result.trajectory is None or len(result.trajectory.get("time_s", ())) == 0:
         print("  no trajectory recorded")
         raise typer.Exit(1)
-    table = write_trajectory(out_dir / "trajectory.parquet", result, description=description)
+    table = out_dir / "trajectory.parquet"
+    try:
+        write_trajectory(table, result, description=description)
+    except OSError as exc:
+        fail(f"{table}: cannot write ({exc.strerror or exc})", EXIT_OUTPUT_ERROR)
     g = sampled.config.guidance
     fig = trajectory_plot(
         result.trajectory,
@@ -106,7 +110,10 @@ def fly(
         title=f"{sc.name}: {what}, miss {result.miss_m:.1f} m",
     )
     png = out_dir / "trajectory.png"
-    fig.savefig(png, dpi=110)
+    try:
+        fig.savefig(png, dpi=110)
+    except OSError as exc:
+        fail(f"{png}: cannot write ({exc.strerror or exc})", EXIT_OUTPUT_ERROR)
     print(f"  wrote {table} and {png}")
     if result.status != "landed":
         raise typer.Exit(1)

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, TextIO
 
 import typer
 
-from dropsim.cli._common import EXIT_INTERRUPTED, fail
+from dropsim.cli._common import EXIT_INTERRUPTED, EXIT_OUTPUT_ERROR, fail, warn
 
 if TYPE_CHECKING:
     from dropsim.campaign.runner import CampaignSummary, Progress
@@ -126,8 +126,13 @@ def run(
     if scheduler is not None and backend != "dask":
         fail("--scheduler: only used with --backend dask")
 
-    from dropsim.campaign.runner import CampaignError, CampaignInterrupted, run_campaign
-    from dropsim.io.results import ResultsError
+    from dropsim.campaign.runner import (
+        CampaignError,
+        CampaignInterrupted,
+        CampaignOutputError,
+        run_campaign,
+    )
+    from dropsim.io.results import OutputError, ResultsError
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:
@@ -150,9 +155,12 @@ def run(
                 scheduler=scheduler,
                 resume=resume,
                 progress=bar,
+                on_warning=warn,
             )
         finally:
             bar.close()  # before any message, so it starts on a line of its own
+    except (CampaignOutputError, OutputError) as exc:
+        fail(str(exc), EXIT_OUTPUT_ERROR)
     except CampaignInterrupted as exc:
         print(f"dropsim: {exc}", file=sys.stderr)
         raise typer.Exit(EXIT_INTERRUPTED) from None

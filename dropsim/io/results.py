@@ -3,8 +3,10 @@
 Layout of a campaign's output directory::
 
     out_dir/
+      .dropsim.lock                     held (flock) by the one process writing the folder
       parts/
-        manifest.json                   campaign identity + completed drop ids per part
+        manifest.json                   campaign identity; per part its drop ids, row count
+                                        and SHA-256
         part-00000000-00000099.parquet  rows of one chunk of drops (first-last drop id)
       impacts.parquet                   every drop, sorted by drop_id, self-describing
 
@@ -13,21 +15,32 @@ Every file is written atomically: to a temporary file in the same directory (nam
 :func:`os.replace`, and the directory fsynced. A campaign killed at any instant therefore
 leaves only complete parts, a manifest that names a subset of them, and perhaps orphan
 temporary files, which are ignored (and removed on resume). The manifest is the only source
-of truth about what is done: a part file it does not list is ignored and recomputed.
+of truth about what is done: a part file it does not list is ignored and recomputed, and a
+listed part is trusted only when it verifies (a plain file name inside ``parts/``, the
+SHA-256, row count and drop ids the manifest gives); one that does not is flown again.
+
+Only one process writes a campaign folder at a time: :func:`lock_folder` takes an exclusive
+``flock`` on ``.dropsim.lock`` for the whole campaign (the kernel releases it when the holder
+dies, even by ``kill -9``). Readers take no lock.
 
 The final ``impacts.parquet`` carries in its file key-value metadata the scenario text, the
-root seed, the number of drops, the dropsim version and :data:`SCHEMA_VERSION`.
+root seed, the number of drops, the dropsim version, :data:`SCHEMA_VERSION` and the versions
+of Python, numpy, scipy and numba that computed it.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import json
 import os
+import platform
+import re
 import secrets
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass
+from importlib import metadata as _metadata
 from pathlib import Path
 from typing import IO, Any
 
@@ -43,6 +56,7 @@ SCHEMA_VERSION = 1
 PARTS_DIR = "parts"
 MANIFEST = "manifest.json"
 IMPACTS = "impacts.parquet"
+LOCK_FILE = ".dropsim.lock"
 #: Key prefix of dropsim's entries in the Parquet file metadata.
 META_PREFIX = "dropsim."
 _MANIFEST_FORMAT = "dropsim-campaign-manifest/1"
@@ -54,6 +68,25 @@ class ResultsError(Exception):
 
 class CampaignMismatchError(ResultsError):
     """The output directory holds a different campaign than the one asked for."""
+
+
+class OutputError(ResultsError):
+    """A file or folder of the output cannot be written (full disk, file-size limit,
+    read-only folder, a folder in use by another campaign); the message names the path and
+    the reason on one line."""
+
+
+class FolderLockedError(OutputError):
+    """Another process holds the output folder's lock."""
+
+
+def _cannot_write(path: Path, exc: OSError) -> OutputError:
+    reason = exc.strerror or _one_line_text(exc)
+    return OutputError(f"{path}: cannot write ({reason})")
+
+
+def _one_line_text(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def scenario_sha256(scenario_text: str) -> str:
@@ -120,6 +153,10 @@ class ImpactsMetadata:
     n_drops : int
     dropsim_version : str
     schema_version : int
+    python_version, numpy_version, scipy_version, numba_version : str
+        The environment that computed the table (:func:`environment_versions`); their last
+        bits can move a table's values, so a table says what made it. Empty when read from
+        a table written before they were recorded.
     """
 
     scenario_text: str
@@ -127,6 +164,10 @@ class ImpactsMetadata:
     n_drops: int
     dropsim_version: str
     schema_version: int
+    python_version: str = ""
+    numpy_version: str = ""
+    scipy_version: str = ""
+    numba_version: str = ""
 
     def to_parquet_metadata(self) -> dict[bytes, bytes]:
         """Key-value pairs for the Parquet footer."""
@@ -147,11 +188,98 @@ class ImpactsMetadata:
                 n_drops=int(values["n_drops"]),
                 dropsim_version=values["dropsim_version"],
                 schema_version=int(values["schema_version"]),
+                **{k: values.get(k, "") for k in _VERSION_KEYS},
             )
         except (KeyError, ValueError) as exc:
             raise ResultsError(
                 f"{source}: not a dropsim impacts table (metadata {exc} missing or malformed)"
             ) from None
+
+
+_VERSION_KEYS = ("python_version", "numpy_version", "scipy_version", "numba_version")
+
+
+def environment_versions() -> dict[str, str]:
+    """Versions of Python and of the numerical libraries in this environment.
+
+    Returns
+    -------
+    dict
+        ``python_version``, ``numpy_version``, ``scipy_version`` and ``numba_version``, as
+        :class:`ImpactsMetadata` takes them (read from the installed distributions, without
+        importing them).
+    """
+    out = {"python_version": platform.python_version()}
+    for dist in ("numpy", "scipy", "numba"):
+        try:
+            out[f"{dist}_version"] = _metadata.version(dist)
+        except _metadata.PackageNotFoundError:  # pragma: no cover - all are dependencies
+            out[f"{dist}_version"] = "not installed"
+    return out
+
+
+# -- the folder lock --------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def lock_folder(folder: Path) -> Iterator[Path]:
+    """Hold the exclusive write lock of a campaign folder for the duration.
+
+    The folder is created if absent. The lock is an ``flock`` on ``folder/.dropsim.lock``,
+    which holds the holder's pid; the kernel releases it when the holder exits or is
+    killed, so a campaign killed with ``kill -9`` can be resumed at once. Where ``fcntl`` is
+    not available (Windows) no lock is taken.
+
+    Parameters
+    ----------
+    folder : Path
+        The campaign's output folder.
+
+    Yields
+    ------
+    Path
+        The folder.
+
+    Raises
+    ------
+    FolderLockedError
+        Another process holds the lock (the message names its pid).
+    OutputError
+        The folder or its lock file cannot be created.
+    """
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _cannot_write(folder, exc) from None
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield folder
+        return
+    path = folder / LOCK_FILE
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as exc:
+        raise _cannot_write(path, exc) from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise _cannot_write(path, exc) from None
+            holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
+            who = f"pid {holder}" if holder.isdigit() else "a process that is starting"
+            raise FolderLockedError(
+                f"{folder}: in use by another dropsim campaign ({who}); wait for it to end "
+                "or choose another --out"
+            ) from None
+        with contextlib.suppress(OSError):  # the pid is for messages only
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        yield folder
+    finally:
+        os.close(fd)  # releases the lock
 
 
 # -- atomic files -----------------------------------------------------------------------------
@@ -236,6 +364,20 @@ def _from_runs(runs: Sequence[Sequence[int]]) -> list[int]:
 class _Part:
     file: str
     drop_ids: tuple[int, ...]
+    sha256: str = ""
+    n_rows: int = -1  # as listed; -1: the length of drop_ids
+
+
+#: The only part file names that are followed (no separators, no ``..``, no links out).
+_PART_NAME = re.compile(r"part-\d{8}-\d{8}\.parquet")
+
+
+def _file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 class PartStore:
@@ -257,6 +399,15 @@ class PartStore:
         ``resume`` and the directory holds a campaign with another identity.
     ResultsError
         The directory holds a campaign and ``resume`` is false, or the manifest is unreadable.
+    OutputError
+        The folder or the manifest cannot be written.
+
+    Notes
+    -----
+    The caller holds the folder's lock (:func:`lock_folder`). On resume a complete final
+    table of this campaign (every drop id once) is the campaign done, with or without
+    ``parts/``; otherwise every listed part is verified and :attr:`rejected` says why a part
+    was not trusted (its drops are missing again and get flown).
     """
 
     def __init__(self, out_dir: Path, identity: CampaignIdentity, *, resume: bool) -> None:
@@ -264,6 +415,10 @@ class PartStore:
         self.parts_dir = self.out_dir / PARTS_DIR
         self.identity = identity
         self._parts: list[_Part] = []
+        #: One line per listed part that did not verify and will be flown again.
+        self.rejected: list[str] = []
+        #: Whether the folder already holds this campaign's complete final table.
+        self.final_complete = False
         manifest = self.parts_dir / MANIFEST
         final = self.out_dir / IMPACTS
         existing = manifest.exists() or final.exists()
@@ -272,10 +427,13 @@ class PartStore:
                 f"{self.out_dir} already holds a campaign; pass --resume to continue it, "
                 "or choose another --out"
             )
+        if final.exists() and self._final_verifies(final):
+            self.final_complete = True  # done: nothing to fly, nothing to write
+            return
         try:
             self.parts_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise ResultsError(f"{self.parts_dir}: cannot create ({exc.strerror})") from None
+            raise _cannot_write(self.parts_dir, exc) from None
         if manifest.exists():
             on_disk, parts = self._read_manifest(manifest)
             diff = identity.differences(on_disk)
@@ -284,28 +442,86 @@ class PartStore:
                     f"{self.out_dir} holds a different campaign ({'; '.join(diff)}); "
                     "use another --out or delete it"
                 )
-            # A listed part that has vanished is recomputed rather than trusted.
-            self._parts = [p for p in parts if (self.parts_dir / p.file).is_file()]
-        elif final.exists():
-            _, meta = read_impacts(final)
-            on_disk = CampaignIdentity(
-                scenario_sha256=scenario_sha256(meta.scenario_text),
-                root_seed=meta.root_seed,
-                n_drops=meta.n_drops,
-                dropsim_version=meta.dropsim_version,
-                schema_version=meta.schema_version,
-            )
-            diff = identity.differences(on_disk)
-            if diff:
-                raise CampaignMismatchError(
-                    f"{final} is a different campaign ({'; '.join(diff)}); "
-                    "use another --out or delete it"
-                )
+            self._parts = self._verified(parts)
         for tmp in [*self.parts_dir.iterdir(), *self.out_dir.iterdir()]:
             if is_temp_file(tmp):
                 with contextlib.suppress(OSError):
                     tmp.unlink()
-        self._write_manifest()
+        self._write_manifest(self._parts)
+
+    def _final_verifies(self, final: Path) -> bool:
+        """Whether ``final`` is this campaign's complete table; raises when it is readable
+        but another campaign's, or unreadable with no manifest to rebuild it from."""
+        manifest_exists = (self.parts_dir / MANIFEST).exists()
+        try:
+            df, meta = read_impacts(final)
+        except ResultsError:
+            if manifest_exists:
+                return False  # rebuilt from the verified parts
+            raise
+        on_disk = CampaignIdentity(
+            scenario_sha256=scenario_sha256(meta.scenario_text),
+            root_seed=meta.root_seed,
+            n_drops=meta.n_drops,
+            dropsim_version=meta.dropsim_version,
+            schema_version=meta.schema_version,
+        )
+        diff = self.identity.differences(on_disk)
+        if diff:
+            raise CampaignMismatchError(
+                f"{final} is a different campaign ({'; '.join(diff)}); "
+                "use another --out or delete it"
+            )
+        ids = df["drop_id"].tolist() if "drop_id" in df.columns else []
+        if ids == list(range(self.identity.n_drops)):
+            return True
+        if manifest_exists:
+            return False
+        raise ResultsError(
+            f"{final}: holds {len(ids)} rows, not drops 0-{self.identity.n_drops - 1} once "
+            "each, and there is no parts/ manifest to rebuild it from; delete it or choose "
+            "another --out"
+        )
+
+    def _verified(self, parts: Sequence[_Part]) -> list[_Part]:
+        """The listed parts that verify against the manifest; the others in :attr:`rejected`."""
+        kept: list[_Part] = []
+        seen: set[int] = set()
+        for p in parts:
+            why = self._why_not(p, seen)
+            if why:
+                self.rejected.append(
+                    f"{self.parts_dir / p.file}: {why}; its {len(p.drop_ids)} drops are flown again"
+                )
+            else:
+                kept.append(p)
+                seen.update(p.drop_ids)
+        return kept
+
+    def _why_not(self, part: _Part, seen: set[int]) -> str:
+        if not _PART_NAME.fullmatch(part.file):
+            return "not a part file name (a manifest entry may only name a file in parts/)"
+        path = self.parts_dir / part.file
+        if path.is_symlink() or not path.is_file():
+            return "missing (or not a regular file)"
+        ids = part.drop_ids
+        if not ids or any(not 0 <= i < self.identity.n_drops for i in ids):
+            return "drop ids outside the campaign"
+        if len(set(ids)) != len(ids) or seen.intersection(ids):
+            return "drop ids listed twice"
+        if part.n_rows not in (-1, len(ids)):
+            return "row count differs from its drop ids in the manifest"
+        if not part.sha256:
+            return "no checksum in the manifest"
+        try:
+            if _file_sha256(path) != part.sha256:
+                return "checksum differs from the manifest"
+            table = pq.read_table(path, columns=["drop_id"])
+        except (OSError, pa.ArrowException, KeyError) as exc:
+            return f"unreadable ({_one_line_text(exc)[:200]})"
+        if table.num_rows != len(ids) or table.column("drop_id").to_pylist() != list(ids):
+            return "rows differ from the manifest"
+        return ""
 
     # manifest ---------------------------------------------------------------------------
 
@@ -315,37 +531,70 @@ class PartStore:
             if doc.get("format") != _MANIFEST_FORMAT:
                 raise ValueError(f"format {doc.get('format')!r}")
             identity = CampaignIdentity(**doc["identity"])
-            parts = [
-                _Part(file=str(p["file"]), drop_ids=tuple(_from_runs(p["drop_ids"])))
-                for p in doc["parts"]
-            ]
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ResultsError(f"{path}: unreadable campaign manifest ({exc})") from None
+            parts = []
+            for p in doc["parts"]:
+                ids = self._listed_ids(p["drop_ids"])
+                part = _Part(
+                    file=str(p["file"]),
+                    drop_ids=tuple(ids),
+                    sha256=str(p.get("sha256", "")),
+                    n_rows=int(p["n_rows"]),
+                )
+                parts.append(part)
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+            raise ResultsError(
+                f"{path}: unreadable campaign manifest ({_one_line_text(exc)[:200]})"
+            ) from None
         return identity, parts
 
-    def _write_manifest(self) -> None:
+    def _listed_ids(self, runs: Sequence[Sequence[int]]) -> list[int]:
+        """Ids of a manifest entry; none (so the part will not verify) when a run is not
+        inside the campaign, which is checked before any run is expanded."""
+        n = self.identity.n_drops
+        for start, stop in runs:
+            if not (isinstance(start, int) and isinstance(stop, int) and 0 <= start < stop <= n):
+                return []
+        return _from_runs(runs)
+
+    def _write_manifest(self, parts: Sequence[_Part]) -> None:
+        """Write the manifest listing ``parts``; only then are they what is on disk."""
         doc = {
             "format": _MANIFEST_FORMAT,
             "identity": asdict(self.identity),
             "parts": [
-                {"file": p.file, "n_rows": len(p.drop_ids), "drop_ids": _to_runs(p.drop_ids)}
-                for p in self._parts
+                {
+                    "file": p.file,
+                    "n_rows": len(p.drop_ids),
+                    "sha256": p.sha256,
+                    "drop_ids": _to_runs(p.drop_ids),
+                }
+                for p in parts
             ],
         }
         # One line per part keeps the file readable and diffable at thousands of parts.
         head = json.dumps({k: v for k, v in doc.items() if k != "parts"}, indent=1)[:-2]
         lines = [json.dumps(p, separators=(", ", ": ")) for p in doc["parts"]]
         text = head + ',\n "parts": [\n  ' + ",\n  ".join(lines) + "\n ]\n}\n"
-        atomic_write(self.parts_dir / MANIFEST, lambda f: f.write(text.encode("utf-8")))
+        path = self.parts_dir / MANIFEST
+        try:
+            atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+        except OSError as exc:
+            raise _cannot_write(path, exc) from None
+        self._parts = list(parts)
 
     # queries ----------------------------------------------------------------------------
 
     def completed_ids(self) -> set[int]:
-        """Drop ids written in listed parts."""
+        """Drop ids on disk: in the parts the manifest on disk lists (or every drop when the
+        final table is complete)."""
+        if self.final_complete:
+            return set(range(self.identity.n_drops))
         return {i for p in self._parts for i in p.drop_ids}
 
     def missing_ids(self) -> list[int]:
         """Drop ids of the campaign not yet written, ascending."""
+        if self.final_complete:
+            return []
         done = self.completed_ids()
         return [i for i in range(self.identity.n_drops) if i not in done]
 
@@ -368,6 +617,11 @@ class PartStore:
         -------
         Path
             The part file.
+
+        Raises
+        ------
+        OutputError
+            The part or the manifest cannot be written; the drops on disk are unchanged.
         """
         if not rows:
             raise ValueError("rows: expected at least one row")
@@ -378,10 +632,14 @@ class PartStore:
             raise ValueError(f"rows: drop ids written twice: {clash or ids}")
         name = f"part-{min(ids):08d}-{max(ids):08d}.parquet"
         df = pd.DataFrame.from_records(list(rows))
-        _write_table(self.parts_dir / name, _frame_to_table(df))
-        self._parts.append(_Part(file=name, drop_ids=tuple(ids)))
-        self._write_manifest()
-        return self.parts_dir / name
+        path = self.parts_dir / name
+        try:
+            _write_table(path, _frame_to_table(df))
+        except OSError as exc:
+            raise _cannot_write(path, exc) from None
+        part = _Part(file=name, drop_ids=tuple(ids), sha256=_file_sha256(path))
+        self._write_manifest([*self._parts, part])
+        return path
 
     def finalize(self, metadata: ImpactsMetadata, column_order: Sequence[str] = ()) -> Path:
         """Assemble every listed part into ``out_dir/impacts.parquet``, atomically.
@@ -403,7 +661,11 @@ class PartStore:
         ------
         ResultsError
             Drops are missing (the campaign is not complete).
+        OutputError
+            The table cannot be written (the parts stay as they are).
         """
+        if self.final_complete:
+            return self.out_dir / IMPACTS
         missing = self.missing_ids()
         if missing:
             raise ResultsError(
@@ -422,8 +684,37 @@ class PartStore:
         meta.update(metadata.to_parquet_metadata())
         table = table.replace_schema_metadata(meta)
         path = self.out_dir / IMPACTS
-        _write_table(path, table)
+        try:
+            _write_table(path, table)
+        except OSError as exc:
+            raise _cannot_write(path, exc) from None
         return path
+
+
+def is_complete_table(path: Path, identity: CampaignIdentity) -> bool:
+    """Whether ``path`` is a readable final table of this campaign holding every drop once.
+
+    Parameters
+    ----------
+    path : Path
+        An ``impacts.parquet``.
+    identity : CampaignIdentity
+        The campaign it should hold.
+    """
+    try:
+        df, meta = read_impacts(path)
+    except ResultsError:
+        return False
+    on_disk = CampaignIdentity(
+        scenario_sha256=scenario_sha256(meta.scenario_text),
+        root_seed=meta.root_seed,
+        n_drops=meta.n_drops,
+        dropsim_version=meta.dropsim_version,
+        schema_version=meta.schema_version,
+    )
+    if identity.differences(on_disk) or "drop_id" not in df.columns:
+        return False
+    return bool(df["drop_id"].tolist() == list(range(identity.n_drops)))
 
 
 # -- reading and exporting ------------------------------------------------------------------

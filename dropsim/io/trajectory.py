@@ -13,7 +13,7 @@ import pyarrow.parquet as pq
 
 import dropsim
 from dropsim.gnc.phases import PHASES
-from dropsim.io.results import atomic_write
+from dropsim.io.results import atomic_write, environment_versions
 from dropsim.sim import DropResult
 
 #: Schema version of the trajectory table.
@@ -63,13 +63,16 @@ def trajectory_frame(result: DropResult) -> pd.DataFrame:
 
 
 def write_trajectory(path: Path, result: DropResult, *, description: Mapping[str, object]) -> Path:
-    """Write the trajectory table atomically, with ``description`` (JSON) in its metadata."""
+    """Write the trajectory table atomically, with ``description`` (JSON) and the versions
+    of Python, numpy, scipy and numba (:func:`~dropsim.io.results.environment_versions`) in
+    its metadata."""
     table = pa.Table.from_pandas(trajectory_frame(result), preserve_index=False)
     meta = {
         b"dropsim_version": dropsim.__version__.encode(),
         b"trajectory_schema_version": str(TRAJECTORY_SCHEMA_VERSION).encode(),
         b"drop": json.dumps(dict(description), default=str).encode(),
         b"events": json.dumps([ev.__dict__ for ev in result.events]).encode(),
+        **{k.encode(): v.encode() for k, v in environment_versions().items()},
     }
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
     path = Path(path)
