@@ -29,7 +29,6 @@ Ctrl-C does, with its finished drops saved.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 import re
@@ -500,6 +499,24 @@ def _identity_text(scenario: Scenario) -> str:
     return (scenario.source_text or repr(scenario)) + "\n" + scenario_to_text(scenario)
 
 
+def campaign_identity(
+    scenario: Scenario, *, root_seed: int, n_drops: int
+) -> tuple[_results.CampaignIdentity, str]:
+    """What a resumed campaign must share with the one on disk, and the resolved text.
+
+    The scenario is compared resolved (every default explicit, the ``campaign`` defaults
+    left out), not as the file's text: editing a comment or the layout changes no drop and
+    resumes; changing a value that a drop depends on is refused, naming the key. More drops
+    than on disk extends the campaign with the next drop ids (a drop depends on its index,
+    not on the campaign's size).
+    """
+    from dropsim.io.scenario_yaml import drop_identity_text
+
+    identity_text = drop_identity_text(scenario)
+    identity = _results.CampaignIdentity.of(identity_text, root_seed=root_seed, n_drops=n_drops)
+    return identity, identity_text
+
+
 def _input_columns(scenario: Scenario, root_seed: int) -> list[str]:
     """Input names in the scenario's own order (from drop 0; it is pure, so this is cheap)."""
     try:
@@ -546,7 +563,9 @@ def run_campaign(
     resume : bool
         Continue the campaign in ``out_dir``, running exactly the drops not yet written.
         Refused (:class:`~dropsim.io.results.CampaignMismatchError`) when ``out_dir`` holds
-        another campaign (scenario text, root seed, number of drops or dropsim version).
+        another campaign (resolved scenario, root seed, fewer drops or dropsim version; see
+        :func:`campaign_identity`). With more drops than on disk, a finished campaign is
+        extended by the next drop ids and its table equals a run of that many drops.
     progress : callable or None
         Called with a :class:`Progress` at the start and after each chunk is written.
     chunk_size : int or None
@@ -610,8 +629,9 @@ def run_campaign(
             progress=progress,
             chunk_size=chunk_size,
             on_warning=on_warning,
+            t_start=t_start,
         )
-    return dataclasses.replace(summary, wall_time_s=time.perf_counter() - t_start)
+    return summary
 
 
 def _run_locked(
@@ -627,11 +647,14 @@ def _run_locked(
     progress: Callable[[Progress], None] | None,
     chunk_size: int | None,
     on_warning: Callable[[str], None] | None,
+    t_start: float,
 ) -> CampaignSummary:
     """:func:`run_campaign` once the output folder's lock is held."""
     text = _identity_text(scenario)
-    identity = _results.CampaignIdentity.of(text, root_seed=root_seed, n_drops=n_drops)
-    store = _results.PartStore(out_dir, identity, resume=resume)
+    identity, identity_text = campaign_identity(scenario, root_seed=root_seed, n_drops=n_drops)
+    store = _results.PartStore(
+        out_dir, identity, resume=resume, scenario_identity_text=identity_text
+    )
     for line in store.rejected:
         if on_warning is not None:
             on_warning(line)
@@ -700,6 +723,11 @@ def _run_locked(
         raise
     except Exception as exc:
         raise _interrupted(f"stopped by {_one_line(exc)}", store, out_dir) from None
+    wall_time_s = time.perf_counter() - t_start
+    if n_run:
+        _log_run(
+            out_dir, n_run=n_run, n_drops=n_drops, backend=backend, jobs=jobs, wall=wall_time_s
+        )
     df, _ = _results.read_impacts(final)
     summary_stats = _stats.campaign_stats(df, root_seed)
     return CampaignSummary(
@@ -710,7 +738,7 @@ def _run_locked(
         n_failed=summary_stats.n_failed,
         root_seed=root_seed,
         backend=backend,
-        wall_time_s=0.0,
+        wall_time_s=wall_time_s,
         stats=summary_stats,
     )
 
@@ -842,6 +870,28 @@ def _fly_round(
             outputs.close()
     in_flight = [i for c in list(handed_out) for i in c if i not in saved]
     return death, saved, in_flight
+
+
+def _log_run(
+    out_dir: Path, *, n_run: int, n_drops: int, backend: str, jobs: int, wall: float
+) -> None:
+    """Record this invocation's wall time beside the table (for reports); best effort: the
+    drops are saved whatever happens here."""
+    import datetime
+
+    entry = {
+        "finished_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "dropsim_version": dropsim.__version__,
+        "n_run": n_run,
+        "n_drops": n_drops,
+        "backend": backend,
+        "jobs": jobs,
+        "wall_time_s": round(wall, 3),
+    }
+    try:
+        _results.append_run_log(out_dir, entry)
+    except OSError:
+        pass
 
 
 def _interrupted(

@@ -14,6 +14,8 @@ COMMANDS = (
     ("dropsim.cli.validate", "validate"),
     ("dropsim.cli.trim", "trim"),
     ("dropsim.cli.budget", "budget"),
+    ("dropsim.cli.export", "export"),
+    ("dropsim.cli.report", "report"),
 )
 
 
