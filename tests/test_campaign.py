@@ -227,7 +227,7 @@ def test_dask_backend_equals_loky(scenario: Scenario, reference: Path, tmp_path:
     )
     same_table(summary.impacts_path, reference)
     with LocalCluster(
-        n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None
+        n_workers=1, threads_per_worker=2, processes=True, dashboard_address=":0"
     ) as cluster:
         summary = run_campaign(
             scenario,

@@ -473,7 +473,10 @@ def _dask_context(scheduler: str | None, n_workers: int) -> AbstractContextManag
                         n_workers=n_workers,
                         threads_per_worker=1,
                         processes=True,
-                        dashboard_address=None,
+                        # The scheduler serves HTTP whatever this says, on 8787 when it
+                        # is None; port 0 takes a free port, so that another cluster on
+                        # the machine is no conflict (and no "port in use" warning).
+                        dashboard_address=":0",
                         # Teardown after Ctrl-C makes workers log lost connections; a
                         # failed drop is a row and a lost worker stops the run, so the
                         # private cluster's own logs add nothing.
