@@ -497,7 +497,7 @@ def test_budget_of_a_sensor_only_scenario_flies_only_sensor_variants(tmp_path: P
         *(f"without_{p}" for p in parts),
         "all",
     ]
-    assert sorted(d.name for d in (tmp_path / "b").iterdir()) == sorted(names)
+    assert sorted(d.name for d in (tmp_path / "b").iterdir() if d.is_dir()) == sorted(names)
     # Nothing but the sensors differs between variants: the release and wind are the nominal.
     for r in result.rows:
         df, _ = results.read_impacts(r.impacts_path)
