@@ -19,11 +19,12 @@ QUICK_START = (
     "results/quickstart/impacts.parquet --plot results/quickstart/cep.png"
 )
 DOCS_COMMAND = (
-    ".venv/bin/pip install -e '.[docs]' && .venv/bin/sphinx-build -W --keep-going -b html docs "
-    "docs/_build/html"
+    ".venv/bin/pip install -c constraints.txt -e '.[docs]' && "
+    ".venv/bin/sphinx-build -W --keep-going -b html docs docs/_build/html"
 )
 TEST_COMMAND = (
-    "python3 -m venv .venv && .venv/bin/pip install -e '.[test]' && .venv/bin/python -m pytest"
+    "python3 -m venv .venv && .venv/bin/pip install -c constraints.txt -e '.[test]' && "
+    ".venv/bin/python -m pytest"
 )
 
 
