@@ -473,9 +473,9 @@ def _dask_context(scheduler: str | None, n_workers: int) -> AbstractContextManag
                         n_workers=n_workers,
                         threads_per_worker=1,
                         processes=True,
-                        # The scheduler serves HTTP whatever this says, on 8787 when it
-                        # is None; port 0 takes a free port, so that another cluster on
-                        # the machine is no conflict (and no "port in use" warning).
+                        # None means distributed's default port 8787, which warns (an
+                        # error under -W error) when another cluster on the host holds it;
+                        # ":0" takes any free port.
                         dashboard_address=":0",
                         # Teardown after Ctrl-C makes workers log lost connections; a
                         # failed drop is a row and a lost worker stops the run, so the
