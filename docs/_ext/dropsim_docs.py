@@ -138,7 +138,7 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
     ("", "parafoil"): (
         "variant, file or mapping",
         "`slegers2011`",
-        "The vehicle: a variant name, a parafoil file (relative to this file, ending in `.yaml`), or a mapping of [vehicle keys](vehicle-keys.md) with `variant` or `file` to start from.",
+        "The vehicle: a variant name, a parafoil file (relative to this file, ending in `.yaml`), or a mapping of [vehicle keys](vehicle-keys.md) with `base` or `file` to start from.",
     ),
     ("", "target"): ("mapping", "required", "The target point, NED metres."),
     ("", "release"): ("mapping", "required", "The nominal release point and heading."),
@@ -176,6 +176,11 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
     ),
     ("", "campaign"): ("mapping", "see below", "How many drops, from which root seed."),
     ("", "simulation"): ("mapping", "see below", "Numerical settings of the closed loop."),
+    ("", "actuator"): (
+        "mapping",
+        "none (the brake follows the command at once)",
+        "The brake servo between the flight software's command and the canopy, truth side only ([vehicle files](vehicle.md#actuator)).",
+    ),
     ("target", "north_m"): ("float", "required", "North coordinate of the target [m]."),
     ("target", "east_m"): ("float", "required", "East coordinate of the target [m]."),
     ("release", "north_m"): ("float", "required", "North coordinate of the release point [m]."),
@@ -323,15 +328,15 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
     ("dist:normal", "std"): ("float", "required", "Standard deviation, >= 0."),
     ("dist:uniform", "low"): ("float", "required", "Lower bound."),
     ("dist:uniform", "high"): ("float", "required", "Upper bound, >= low."),
-    ("parafoil", "variant"): (
-        "choice",
-        "`slegers2011`",
-        "The named parameter set the listed keys change.",
+    ("parafoil", "base"): (
+        "variant or file",
+        "none (every required key given)",
+        "The parameter set the listed keys change: a variant name or a parafoil file (relative to the scenario, ending in `.yaml`). The old name `variant` is refused.",
     ),
     ("parafoil", "file"): (
         "path",
         "none",
-        "A parafoil file to start from (relative to the scenario), instead of `variant`.",
+        "A parafoil file to start from (relative to the scenario), instead of `base`.",
     ),
     ("vehicle", "schema_version"): (
         "int",
@@ -340,10 +345,15 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
     ),
     ("vehicle", "name"): ("str", "none", "Name of the vehicle."),
     ("vehicle", "description"): ("str", "none", "Free text."),
-    ("vehicle", "variant"): (
-        "choice",
-        "`slegers2011`",
-        "The named parameter set the listed keys change.",
+    ("vehicle", "parts"): (
+        "mapping",
+        "none",
+        "Instead of `mass_kg` and the inertia keys: `payload` and `canopy`, each with `mass_kg` [kg], its centre `x_m`, `z_m` [m] from a reference point of your choice, and `box_m` (solid cuboid edges [m]), `Ixx_kgm2`..`Ixz_kgm2` [kg m²] about its own centre, or neither (a point mass). Every position in the file is then measured from that point ([parts](vehicle.md#parts)).",
+    ),
+    ("vehicle", "base"): (
+        "variant or file",
+        "none (every required key given)",
+        "The parameter set the listed keys change: a variant name or another parafoil file (relative to this one, ending in `.yaml`). The old name `variant` is refused.",
     ),
 }
 
@@ -358,6 +368,7 @@ DATACLASS_SECTIONS: dict[str, tuple[str, str, dict[str, str]]] = {
     "wind.gusts": ("dropsim.truth.wind", "DrydenGusts", {}),
     "campaign": ("dropsim.scenario", "CampaignSettings", {"drops": "n_drops", "seed": "root_seed"}),
     "simulation": ("dropsim.sim", "SimSettings", {}),
+    "actuator": ("dropsim.truth.actuator", "ServoSettings", {}),
     "parafoil": ("dropsim.truth.parafoil", "ParafoilParams", {}),
     "vehicle": ("dropsim.truth.parafoil", "ParafoilParams", {}),
 }
@@ -386,6 +397,7 @@ SCENARIO_SECTIONS: dict[str, str] = {
     "dist:uniform": "Distribution uniform",
     "campaign": "campaign",
     "simulation": "simulation",
+    "actuator": "actuator",
     "parafoil": "parafoil (inline)",
 }
 
@@ -467,7 +479,7 @@ def compact_example() -> dict[str, Any]:
 def coverage_variants(base: dict[str, Any]) -> list[dict[str, Any]]:
     """The compact example and variants of it that reach every branch of the reader."""
     a = copy.deepcopy(base)
-    a["parafoil"] = {"variant": "slegers2011"}
+    a["parafoil"] = {"base": "slegers2011"}
     a["sensors"] = {"preset": "table1"}
     a["navigation"] = {}
     a["start"] = "tip"
@@ -526,7 +538,7 @@ def discover_vehicle_keys(tmp: Path) -> tuple[list[str], dict[str, list[str]]]:
     from dropsim.io import scenario_yaml as sy
 
     path = tmp / "coverage-vehicle.yaml"
-    path.write_text("schema_version: 1\nname: coverage\nvariant: slegers2011\n", "utf-8")
+    path.write_text("schema_version: 1\nname: coverage\nbase: slegers2011\n", "utf-8")
     with _recording(sy._Reader) as (sections, choices):
         sy.load_parafoil(path)
     path.unlink()
@@ -725,10 +737,10 @@ def scenario_reference() -> tuple[str, list[str]]:
         lines += [f"### {title}", ""]
         if section == "parafoil":
             lines += [
-                "Besides `variant` and `file`, every [vehicle key](vehicle-keys.md).",
+                "Besides `base` and `file`, every [vehicle key](vehicle-keys.md).",
                 "",
             ]
-            keys = [k for k in sections[section] if k in ("variant", "file")]
+            keys = [k for k in sections[section] if k in ("base", "file")]
         else:
             keys = sections[section]
         lines += [*_table(_section_rows(section, keys, choices, problems)), ""]
@@ -743,9 +755,15 @@ def vehicle_reference(tmp: Path) -> tuple[str, list[str]]:
     problems: list[str] = []
     rows = _section_rows("vehicle", keys, {}, problems)
     names = sorted(PARAFOIL_VARIANTS)
+    from dropsim.io.scenario_yaml import _yaml_name
+    from dropsim.truth.parafoil import REQUIRED_FIELDS
+
+    required = {_yaml_name(f)[0] for f in REQUIRED_FIELDS}
     for r in rows:
-        if r.key == "variant":
-            r.allowed = ", ".join(f"`{n}`" for n in names)
+        if r.key == "base":
+            r.allowed = ", ".join(f"`{n}`" for n in names) + ", or a `.yaml` file"
+        elif r.key in required:  # the default column shows slegers2011's value
+            r.default = f"required, or from `base` (slegers2011: {r.default})"
     _stale({"vehicle": keys}, problems, {"vehicle"})
     lines = ["## Keys", "", *_table(rows), "", "## Variants", ""]
     base = PARAFOIL_VARIANTS.get("slegers2011")

@@ -2,7 +2,7 @@
 schema_version: 1
 name: my_foil
 description: Appendix 2 canopy with a 2.6 kg system
-variant: slegers2011
+base: slegers2011
 mass_kg: 2.6
 Ixx_kgm2: 0.478
 Iyy_kgm2: 0.453

@@ -29,7 +29,8 @@ class ParafoilParams:
     ----------
     mass_kg : system mass m [kg]
     canopy_area_m2, span_m, chord_m : S_p, b, c [m^2, m, m]
-    incidence_rad : canopy incidence Gamma [rad]; orients the apparent-mass tensors only
+    incidence_rad : canopy incidence (rigging) Gamma [rad], positive nose up; orients the
+        apparent-mass tensors, and the aerodynamic coefficients with ``aero_axes = "canopy"``
     Ixx_kgm2, Iyy_kgm2, Izz_kgm2, Ixz_kgm2 : inertia about the mass centre, body axes
         [kg m^2]; ``Ixz_kgm2`` is the (1, 3) entry of the tensor as written
         (docs/model/readings.md#the-plant)
