@@ -166,7 +166,8 @@ def test_trim_prints_the_turns_asked_for() -> None:
     assert result.exit_code == 0, result.output
     rows = [line.split() for line in result.output.splitlines() if line.startswith("       0.")]
     assert [r[0] for r in rows] == ["0.20", "0.42"]
-    assert "28.41" in result.output  # docs/model/plant.md#steady-turns full-brake rate, the row for 1.00
+    # docs/model/plant.md#steady-turns: the full-brake rate, the row for 1.00
+    assert "28.41" in result.output
     bad = runner.invoke(app, ["trim", "--brake", "0.2,x"])
     assert bad.exit_code == 2 and "--brake" in bad.output
 

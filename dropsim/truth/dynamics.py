@@ -397,7 +397,8 @@ def _rhs_kernel(
         e3 -= vmy * hz - vmz * hy
         e4 -= vmz * hx - vmx * hz
         e5 -= vmx * hy - vmy * hx
-    if P[_P_EXACT] != 0.0:  # docs/model/plant.md#exact-wind-apparent-mass: -I_AM (omega x W_body) and its moment
+    # docs/model/plant.md#exact-wind-apparent-mass: -I_AM (omega x W_body) and its moment
+    if P[_P_EXACT] != 0.0:
         cx = q * wbz - r * wby
         cy_ = r * wbx - p * wbz
         cz = p * wby - q * wbx
