@@ -41,7 +41,7 @@ def main() -> None:
 
     t0 = time.perf_counter()
     for _ in range(reps):
-        dynamics._rhs_kernel(x0, 0.1, 4.75, 0.0, plant._packed, out)
+        dynamics._rhs_kernel(x0, 0.1, 4.75, 0.0, 1.225, plant._packed, out)
     per_kernel = (time.perf_counter() - t0) / reps
     buf = np.empty((n_steps + 1, N_STATES))
     times = []

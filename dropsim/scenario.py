@@ -35,7 +35,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from dropsim.frames import wrap_angle
+from dropsim.frames import Site, wrap_angle
 from dropsim.sim import DropConfig
 from dropsim.truth.dynamics import trim
 from dropsim.truth.parafoil import ParafoilParams
@@ -77,6 +77,7 @@ STREAMS: Mapping[str, int] = {
     "sensor_noise": 3,
     "gusts": 4,
     "vehicle": 5,
+    "forecast": 6,
 }
 #: Largest root seed accepted: seeds are stored in a signed 64-bit column of the results.
 MAX_ROOT_SEED = 2**63 - 1
@@ -221,11 +222,98 @@ class Fixed:
         return (self.value, self.value)
 
 
-Distribution = Normal | Uniform | Fixed
+@dataclass(frozen=True, kw_only=True)
+class GaussMarkov:
+    """A random error profile in altitude: a first-order Gauss-Markov process.
+
+    Each horizontal component (north, east) of the error is an independent stationary
+    process of standard deviation ``std`` whose correlation between two altitudes ``dz``
+    apart is ``exp(-|dz| / correlation_length_m)``; it is drawn on nodes
+    ``altitude_step_m`` apart from the ground up (:meth:`realise`) and is linear between
+    them. Not a scalar distribution: the quantity that uses it draws a whole profile from
+    its own generator. See ``docs/model/atmosphere-and-site.md#forecast-uncertainty``.
+
+    Attributes
+    ----------
+    std : float
+        Standard deviation of each component [m/s] (>= 0).
+    correlation_length_m : float
+        Correlation length in altitude [m] (> 0).
+    altitude_step_m : float
+        Spacing of the nodes [m] (> 0, at most a quarter of the correlation length).
+    """
+
+    std: float
+    correlation_length_m: float
+    altitude_step_m: float = 10.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "std", _finite("std", self.std))
+        for name in ("correlation_length_m", "altitude_step_m"):
+            object.__setattr__(self, name, _finite(name, getattr(self, name)))
+        if self.std < 0.0:
+            raise ValueError(f"std: expected a standard deviation >= 0, got {self.std!r}")
+        if not self.correlation_length_m > 0.0:
+            raise ValueError(
+                f"correlation_length_m: expected > 0 m, got {self.correlation_length_m!r}"
+            )
+        if not 0.0 < self.altitude_step_m <= 0.25 * self.correlation_length_m:
+            raise ValueError(
+                "altitude_step_m: expected 0 < step <= a quarter of the correlation length "
+                f"({0.25 * self.correlation_length_m:g} m), got {self.altitude_step_m!r}"
+            )
+
+    def sample(self, rng: np.random.Generator) -> float:
+        """Not a scalar: raises (use :meth:`realise`)."""
+        raise TypeError("a GaussMarkov error profile is drawn with realise(), not sample()")
+
+    def realise(
+        self, rng: np.random.Generator, top_altitude_m: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One realisation ``(altitude_m, north_mps, east_mps)`` from 0 to at least
+        ``top_altitude_m``: two standard normals per node, node by node from the ground up
+        (so the error at an altitude does not depend on how high the profile goes)."""
+        n = max(1, math.ceil(max(top_altitude_m, 0.0) / self.altitude_step_m)) + 1
+        alt = np.arange(n, dtype=np.float64) * self.altitude_step_m
+        a = math.exp(-self.altitude_step_m / self.correlation_length_m)
+        gain = math.sqrt(1.0 - a * a)
+        xi = rng.standard_normal((n, 2))
+        out = np.empty((n, 2))
+        out[0] = xi[0]
+        for k in range(1, n):
+            out[k] = a * out[k - 1] + gain * xi[k]
+        return alt, self.std * out[:, 0], self.std * out[:, 1]
+
+    def scaled(self, factor: float) -> GaussMarkov:
+        """The same process with its standard deviation in another unit."""
+        return replace(self, std=self.std * factor)
+
+    def shifted(self, offset: float) -> GaussMarkov:
+        """Not defined for a zero-mean error profile."""
+        raise TypeError("a GaussMarkov error profile has zero mean: it cannot be shifted")
+
+    @property
+    def expected_mean(self) -> float:
+        """Zero (a zero-mean error)."""
+        return 0.0
+
+    @property
+    def expected_std(self) -> float:
+        """The standard deviation of each component [m/s]."""
+        return self.std
+
+    @property
+    def support(self) -> tuple[float, float]:
+        """Unbounded (a point when ``std`` is 0)."""
+        return (0.0, 0.0) if self.std == 0.0 else (-math.inf, math.inf)
+
+
+Distribution = Normal | Uniform | Fixed | GaussMarkov
 
 #: Registry of the distributions by name, with their parameter names in order.
-DISTRIBUTIONS: Mapping[str, tuple[type[Normal] | type[Uniform] | type[Fixed], tuple[str, ...]]] = {
+DISTRIBUTIONS: Mapping[str, tuple[type[Distribution], tuple[str, ...]]] = {
     "fixed": (Fixed, ("value",)),
+    "gauss_markov": (GaussMarkov, ("std", "correlation_length_m")),
     "normal": (Normal, ("mean", "std")),
     "uniform": (Uniform, ("low", "high")),
 }
@@ -269,6 +357,10 @@ def distribution_by_name(name: str, parameters: Mapping[str, float]) -> Distribu
         return Normal(mean=parameters["mean"], std=parameters["std"])
     if cls is Uniform:
         return Uniform(low=parameters["low"], high=parameters["high"])
+    if cls is GaussMarkov:
+        return GaussMarkov(
+            std=parameters["std"], correlation_length_m=parameters["correlation_length_m"]
+        )
     return Fixed(value=parameters["value"])
 
 
@@ -290,6 +382,10 @@ class DropDraft:
         The true wind.
     truth_parafoil : ParafoilParams
         The vehicle the truth flies (the flight software keeps the nominal one).
+    ensemble : tuple of ProfileWind
+        The members of a forecast ensemble (empty without one).
+    drawn : dict of str to float
+        The value recorded for a quantity whose ``record`` is ``None``, by field.
     """
 
     release_north_m: float
@@ -297,6 +393,8 @@ class DropDraft:
     release_altitude_m: float
     wind: RampWind | ProfileWind
     truth_parafoil: ParafoilParams
+    ensemble: tuple[ProfileWind, ...] = ()
+    drawn: dict[str, float] = dataclasses.field(default_factory=dict)
 
 
 def _ramp(draft: DropDraft) -> RampWind:
@@ -333,6 +431,59 @@ def _set_parafoil_mass(d: DropDraft, v: float) -> None:
     d.truth_parafoil = replace(d.truth_parafoil, mass_kg=v)
 
 
+def _profile(draft: DropDraft) -> ProfileWind:
+    wind = draft.wind
+    assert isinstance(wind, ProfileWind)  # Scenario checks the wind model of each quantity
+    return wind
+
+
+def _draw_member(d: DropDraft, dist: Distribution, rng: np.random.Generator) -> None:
+    """An ensemble member, each with probability 1/n (a ``Fixed``: the forecast kept)."""
+    if isinstance(dist, Fixed) or not d.ensemble:
+        d.drawn["forecast_member"] = -1.0
+        return
+    n = len(d.ensemble)
+    k = min(n - 1, int(rng.integers(n)))
+    d.wind = d.ensemble[k]
+    d.drawn["forecast_member"] = float(k)
+
+
+def _draw_speed_scale(d: DropDraft, dist: Distribution, rng: np.random.Generator) -> None:
+    v = max(0.0, dist.sample(rng))
+    wind = _profile(d)
+    d.wind = replace(wind, speed_mps=wind.speed_mps * v)
+    d.drawn["forecast_speed_scale"] = v
+
+
+def _draw_rotation(d: DropDraft, dist: Distribution, rng: np.random.Generator) -> None:
+    v = dist.sample(rng)
+    wind = _profile(d)
+    d.wind = replace(wind, from_direction_rad=wind.from_direction_rad + v)
+    d.drawn["forecast_rotation_rad"] = v
+
+
+def _draw_error_profile(d: DropDraft, dist: Distribution, rng: np.random.Generator) -> None:
+    """Add a Gauss-Markov error profile to the wind, in north/east components, on the
+    union of the table's and the error's nodes (both linear between their nodes)."""
+    if not isinstance(dist, GaussMarkov) or dist.std == 0.0:
+        d.drawn["forecast_error_rms_mps"] = 0.0  # a Fixed (budget at its mean): no error
+        return
+    wind = _profile(d)
+    top = max(float(wind.altitude_m[-1]), d.release_altitude_m)
+    err_alt, err_n, err_e = dist.realise(rng, top)
+    alt, north, east = wind.arrays(None)
+    grid = np.union1d(alt, err_alt[err_alt >= alt[0]])
+    n = np.interp(grid, alt, north) + np.interp(grid, err_alt, err_n)
+    e = np.interp(grid, alt, east) + np.interp(grid, err_alt, err_e)
+    d.wind = ProfileWind(
+        altitude_m=grid,
+        speed_mps=np.hypot(n, e),
+        from_direction_rad=np.arctan2(-e, -n),  # from = towards + 180 deg
+    )
+    keep = err_alt <= d.release_altitude_m
+    d.drawn["forecast_error_rms_mps"] = float(np.sqrt(np.mean(err_n[keep] ** 2 + err_e[keep] ** 2)))
+
+
 def _wind_summary(wind: RampWind | ProfileWind) -> tuple[float, float, float]:
     """(speed aloft, direction towards, ground increment) of a wind, for the inputs record.
 
@@ -347,7 +498,15 @@ def _wind_summary(wind: RampWind | ProfileWind) -> tuple[float, float, float]:
 
 
 #: Factor from the unit of a YAML key to the SI unit of its field.
-UNIT_FACTORS: Mapping[str, float] = {"m": 1.0, "m/s": 1.0, "kg": 1.0, "deg": math.pi / 180.0}
+UNIT_FACTORS: Mapping[str, float] = {
+    "m": 1.0,
+    "m/s": 1.0,
+    "kg": 1.0,
+    "deg": math.pi / 180.0,
+    "1": 1.0,
+}
+#: The scalar distributions (a row's ``accepts`` by default).
+SCALAR_DISTRIBUTIONS: tuple[type, ...] = (Normal, Uniform, Fixed)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -382,10 +541,19 @@ class DispersedQuantity:
         True: the draw is an offset added to the nominal, and an undispersed quantity is
         ``Fixed(0)``. False: the draw is the value itself, replacing the nominal; an
         undispersed quantity is ``None`` (the nominal is kept).
-    apply : callable
+    apply : callable or None
         ``apply(draft, value)`` puts one draw (SI) into the :class:`DropDraft`.
-    record : callable
-        ``record(config)`` is the value written in ``column`` for a drop's configuration.
+    record : callable or None
+        ``record(config)`` is the value written in ``column`` for a drop's configuration;
+        ``None``: the value ``draw`` put in ``draft.drawn[field]``.
+    draw : callable or None
+        For a quantity that is more than one number (an error profile, an ensemble
+        member): ``draw(draft, distribution, rng)`` gets the quantity's own generator and
+        draws from it whatever it needs; used instead of ``apply``.
+    accepts : tuple of type
+        The distributions the quantity may be given (default the scalar ones).
+    from_wind_section : bool
+        True: set by the scenario's wind section (an ensemble), not under ``dispersions``.
     always_recorded : bool
         True: the column is in every impacts table; False: only when the scenario
         disperses the quantity (so that adding a row leaves older tables' columns alone).
@@ -411,8 +579,17 @@ class DispersedQuantity:
     source: str
     label: str
     offset: bool
-    apply: Callable[[DropDraft, float], None] = dataclasses.field(compare=False, repr=False)
-    record: Callable[[DropConfig], float] = dataclasses.field(compare=False, repr=False)
+    apply: Callable[[DropDraft, float], None] | None = dataclasses.field(
+        default=None, compare=False, repr=False
+    )
+    record: Callable[[DropConfig], float] | None = dataclasses.field(
+        default=None, compare=False, repr=False
+    )
+    draw: Callable[[DropDraft, Distribution, np.random.Generator], None] | None = dataclasses.field(
+        default=None, compare=False, repr=False
+    )
+    accepts: tuple[type, ...] = SCALAR_DISTRIBUTIONS
+    from_wind_section: bool = False
     always_recorded: bool = True
     winds: tuple[type, ...] = ()
     from_key: str = ""
@@ -424,6 +601,8 @@ class DispersedQuantity:
             raise ValueError(f"stream: unknown stream {self.stream!r}")
         if self.unit not in UNIT_FACTORS:
             raise ValueError(f"unit: expected one of {', '.join(UNIT_FACTORS)}")
+        if (self.apply is None) == (self.draw is None):
+            raise ValueError(f"{self.field}: expected exactly one of apply or draw")
 
     @property
     def factor(self) -> float:
@@ -481,7 +660,36 @@ DISPERSED: tuple[DispersedQuantity, ...] = (
         label="parafoil mass", offset=False, apply=_set_parafoil_mass,
         record=lambda c: c.flown_parafoil.mass_kg, always_recorded=False, truth_only=True,
     ),
+    # Forecast uncertainty of a profile (a sounding), applied in this order to the forecast:
+    # the ensemble member, the speed scale, the direction rotation, the error profile.
+    DispersedQuantity(
+        field="forecast_member", group="forecast", yaml_key="member", unit="1",
+        stream="forecast", index=0, column="forecast_member", source="forecast_member",
+        label="forecast ensemble member", offset=False, draw=_draw_member,
+        always_recorded=False, winds=(ProfileWind,), from_wind_section=True,
+    ),
+    DispersedQuantity(
+        field="forecast_speed_scale", group="forecast", yaml_key="speed_scale", unit="1",
+        stream="forecast", index=1, column="forecast_speed_scale", source="forecast_speed",
+        label="forecast speed scale", offset=False, draw=_draw_speed_scale,
+        always_recorded=False, winds=(ProfileWind,),
+    ),
+    DispersedQuantity(
+        field="forecast_rotation_rad", group="forecast", yaml_key="rotation_deg", unit="deg",
+        stream="forecast", index=2, column="forecast_rotation_rad",
+        source="forecast_direction", label="forecast direction rotation (clockwise)",
+        offset=False, draw=_draw_rotation, always_recorded=False, winds=(ProfileWind,),
+    ),
+    DispersedQuantity(
+        field="forecast_error_rms_mps", group="forecast", yaml_key="error_profile",
+        unit="m/s", stream="forecast", index=3, column="forecast_error_rms_mps",
+        source="forecast_error_profile", label="forecast error profile (Gauss-Markov)",
+        offset=False, draw=_draw_error_profile, accepts=(GaussMarkov, Fixed),
+        always_recorded=False, winds=(ProfileWind,),
+    ),
 )  # fmt: skip
+#: The value recorded for a drawn quantity that a drop does not draw (the nominal drop).
+_UNDRAWN: Mapping[str, float] = {"forecast_member": -1.0, "forecast_speed_scale": 1.0}
 #: The registry by field name.
 DISPERSED_BY_FIELD: Mapping[str, DispersedQuantity] = {q.field: q for q in DISPERSED}
 #: The YAML groups under ``dispersions``, in file order.
@@ -528,8 +736,9 @@ class Dispersions:
             dist = distributions.get(q.field, q.default())
             if dist is None and q.offset:
                 dist = q.default()
-            if dist is not None and not isinstance(dist, Normal | Uniform | Fixed):
-                raise ValueError(f"{q.field}: expected a Normal, Uniform or Fixed distribution")
+            if dist is not None and not isinstance(dist, q.accepts):
+                names = " or ".join(t.__name__ for t in q.accepts)
+                raise ValueError(f"{q.field}: expected a {names} distribution")
             values[q.field] = dist
         object.__setattr__(self, "_values", values)
 
@@ -678,7 +887,12 @@ def _apply(
     for q, dist in d.items():
         if dist is None or (group is not None and q.group != group):
             continue
-        q.apply(draft, dist.sample(_quantity_rng(seed, index, q.stream, q.index)))
+        rng = _quantity_rng(seed, index, q.stream, q.index)
+        if q.draw is not None:
+            q.draw(draft, dist, rng)
+        else:
+            assert q.apply is not None  # DispersedQuantity checks one of the two is set
+            q.apply(draft, dist.sample(rng))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -776,6 +990,13 @@ class Scenario:
         ``gusts`` stream (``None``: the mean wind only). With ``w20_mps=None`` its intensity
         is set by the drop's own (dispersed) surface wind. The nominal drop has none: it is
         the drop without dispersion, and turbulence is a zero-mean dispersion of the wind.
+    site : Site or None
+        The geodetic position of the NED origin (``None``: a drop zone placed nowhere); with
+        it the impacts table gains the impact latitude and longitude.
+    wind_ensemble : tuple of ProfileWind
+        A forecast ensemble: each drop's true wind (before the other forecast quantities)
+        is one member, drawn by the ``forecast_member`` quantity (set automatically); the
+        nominal wind, the forecast the flight software is told, is then their mean.
     gust_intensity_dispersions : Dispersions or None
         The dispersions whose wind sets a surface-wind gust intensity (``None``: this
         scenario's own). An error budget's variants keep the full scenario's here, so that
@@ -799,6 +1020,8 @@ class Scenario:
     prior_wind_from_truth: bool = False
     gusts: DrydenGusts | None = None
     gust_intensity_dispersions: Dispersions | None = None
+    site: Site | None = None
+    wind_ensemble: tuple[ProfileWind, ...] = ()
     source_text: str = field(default="", compare=False, repr=False)
     trim_Vh_mps: float = field(init=False, compare=False)
     trim_Vv_mps: float = field(init=False, compare=False)
@@ -807,6 +1030,14 @@ class Scenario:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"name: expected a non-empty string, got {self.name!r}")
         d = self.dispersions
+        if self.wind_ensemble:
+            if not isinstance(self.nominal.wind, ProfileWind):
+                raise ValueError("wind_ensemble: expected a profile nominal wind (their mean)")
+            if d.forecast_member is None:
+                d = d.replace(forecast_member=Uniform(low=0.0, high=len(self.wind_ensemble)))
+                object.__setattr__(self, "dispersions", d)
+        elif isinstance(d.forecast_member, Uniform):
+            raise ValueError("forecast_member: dispersed without a forecast ensemble")
         for q, dist in d.items():
             if dist is not None and q.winds and not isinstance(self.nominal.wind, q.winds):
                 words = {RampWind: "the ramp wind", ProfileWind: "a profile table"}
@@ -901,6 +1132,7 @@ class Scenario:
             release_altitude_m=nom.release_altitude_m,
             wind=nom.wind,
             truth_parafoil=nom.flown_parafoil,
+            ensemble=self.wind_ensemble,
         )
 
     def nominal_drop(
@@ -959,7 +1191,11 @@ class Scenario:
             gusts=gusts,
         )
         inputs: dict[str, float | int | str] = {
-            q.column: q.record(config)
+            q.column: (
+                q.record(config)
+                if q.record is not None
+                else draft.drawn.get(q.field, _UNDRAWN.get(q.field, 0.0))
+            )
             for q, dist in self.dispersions.items()
             if q.always_recorded or dist is not None
         }

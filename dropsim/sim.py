@@ -22,6 +22,7 @@ from dropsim.gnc.guidance import GuidanceContext, GuidanceOutput, GuidanceParams
 from dropsim.gnc.mpc import MpcController, MpcSettings, RollYawModel
 from dropsim.gnc.navigation import NavigationSettings, Navigator
 from dropsim.truth import dynamics
+from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorBiases, SensorErrors, measure
 from dropsim.truth.wind import GustProfile, ProfileWind, RampWind, with_gusts
@@ -116,6 +117,12 @@ class DropConfig:
         glide, standing for a calibration from earlier flights; navigation refines them.
     gusts : GustProfile or None
         Turbulence realisation added to ``wind`` (``None``: the mean wind only).
+    atmosphere : Atmosphere or None
+        The air density the truth flies in, read by the plant at every RK4 stage (``None``:
+        the truth vehicle's constant ``air_density_kgpm3``, the paper's 1.225 kg/m^3).
+    ground_elevation_m : float
+        Elevation of the ground (the target's) above mean sea level [m]: the ISA is taken at
+        ``ground_elevation_m + altitude``. See ``docs/model/atmosphere-and-site.md``.
     sim : SimSettings
     """
 
@@ -143,6 +150,8 @@ class DropConfig:
     prior_airspeed_h_mps: float | None = None
     prior_sink_rate_mps: float | None = None
     gusts: GustProfile | None = None
+    atmosphere: Atmosphere | None = None
+    ground_elevation_m: float = 0.0
     sim: SimSettings = field(default_factory=SimSettings)
 
     def __post_init__(self) -> None:
@@ -155,6 +164,12 @@ class DropConfig:
             raise ValueError(
                 f"guidance: expected the parameters of the {self.guidance_law!r} law "
                 f"({law.Params.__name__}), got {type(self.guidance).__name__}"
+            )
+        if not (
+            math.isfinite(self.ground_elevation_m) and -500.0 <= self.ground_elevation_m <= 9000.0
+        ):
+            raise ValueError(
+                f"ground_elevation_m: expected -500 to 9000 m, got {self.ground_elevation_m!r}"
             )
         if not math.isfinite(self.assumed_wind_heading_rad):
             raise ValueError("assumed_wind_heading_rad: expected a finite number")
@@ -273,6 +288,19 @@ class DropResult:
         return cls(status, message, nan, nan, nan, nan, nan, nan, nan, nan, nan, ())
 
 
+def density_table(config: DropConfig) -> dynamics.DensityTable | None:
+    """The plant's density against altitude for a drop (``None``: the vehicle's constant),
+    up to 100 m above its release (held constant above)."""
+    if config.atmosphere is None:
+        return None
+    return dynamics.DensityTable(
+        *config.atmosphere.table(
+            ground_elevation_m=config.ground_elevation_m,
+            top_altitude_m=config.release_altitude_m + 100.0,
+        )
+    )
+
+
 @functools.lru_cache(maxsize=32)
 def _trim(params: ParafoilParams) -> dynamics.Trim:
     return dynamics.trim(params)
@@ -338,6 +366,7 @@ def simulate_drop(
     trim = _trim(cfg.parafoil)  # the flight software's calibration: the vehicle it knows
     controller = _controller(cfg.parafoil, cfg.control_model, st.control_period_s, cfg.control)
     wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(None), cfg.gusts))
+    density = density_table(cfg)
     w0n, w0e = wind_table.at(cfg.release_altitude_m)
     state = release_state(cfg, w0n, w0e)
     biases = cfg.sensor_biases if cfg.sensor_biases is not None else SensorBiases.zero()
@@ -380,7 +409,9 @@ def simulate_drop(
                 wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(tip_alt), cfg.gusts))
         if record:
             _record(rec, t, state, fsw, brake, out, wind_table)
-        states, n_done = plant.propagate(state, brake, n_sub, st.dt_s, wind_table, out=buf)
+        states, n_done = plant.propagate(
+            state, brake, n_sub, st.dt_s, wind_table, out=buf, density=density
+        )
         new = states[n_done]
         if not np.all(np.isfinite(new)) or (
             abs(new[dynamics.IX_PHI]) > _MAX_ATTITUDE_RAD

@@ -69,7 +69,8 @@ simulation: {max_time_s: 300.0}
 N_DROPS = 4
 SEED = 11
 #: Every source but the parafoil mass, which this scenario does not disperse.
-ON = tuple(s for s in SOURCES if s != "parafoil_mass")
+# the ramp scenario here cannot disperse the forecast quantities of a profile (issue 11)
+ON = tuple(s for s in SOURCES if s != "parafoil_mass" and not s.startswith("forecast_"))
 NAMES = (
     "none",
     *(f"alone_{s}" for s in ON),

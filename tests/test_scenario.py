@@ -478,7 +478,7 @@ def test_distribution_registry() -> None:
     assert distribution_by_name("normal", {"mean": 1.0, "std": 2.0}) == Normal(mean=1.0, std=2.0)
     assert distribution_by_name("uniform", {"low": 0, "high": 1}) == Uniform(low=0, high=1)
     assert distribution_by_name("fixed", {"value": 3.0}) == Fixed(value=3.0)
-    with pytest.raises(ValueError, match="expected one of: fixed, normal, uniform"):
+    with pytest.raises(ValueError, match="expected one of: fixed, gauss_markov, normal, uniform"):
         distribution_by_name("gauss", {})
     with pytest.raises(ValueError, match="std"):
         Normal(mean=0.0, std=-1.0)

@@ -68,6 +68,10 @@ _REGISTRY_LABELS: Mapping[str, str] = {
     "wind_direction": "wind direction",
     "wind_increment": "ground-wind increment WF",
     "parafoil_mass": "parafoil mass",
+    "forecast_member": "forecast ensemble member",
+    "forecast_speed": "forecast speed scale",
+    "forecast_direction": "forecast direction rotation",
+    "forecast_error_profile": "forecast error profile",
 }
 #: The parts of the Table 1 sensor errors: the :class:`~dropsim.truth.sensors.SensorErrors`
 #: sigmas each keeps (``heading`` is the yaw channel, ``attitude`` roll and pitch) and words.

@@ -35,7 +35,9 @@ import joblib
 
 import dropsim
 from dropsim.campaign import stats as _stats
+from dropsim.frames import Site
 from dropsim.io import results as _results
+from dropsim.io.geodesy import ned_to_geodetic
 from dropsim.scenario import MAX_ROOT_SEED, Scenario, seed_text
 from dropsim.sim import DropResult, simulate_drop
 
@@ -198,7 +200,26 @@ def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]
             failed = DropResult.failure("diverged", "landed with a non-finite impact point")
             result_row = failed.as_row()
     row.update(result_row)
+    if scenario.site is not None:
+        down = scenario.site.height_m - scenario.nominal.ground_elevation_m  # the ground plane
+        row.update(
+            impact_geodetic(scenario.site, row["impact_north_m"], row["impact_east_m"], down)
+        )
     return row
+
+
+def impact_geodetic(
+    site: Site, north_m: float, east_m: float, down_m: float = 0.0
+) -> dict[str, float]:
+    """``impact_latitude_deg`` and ``impact_longitude_deg`` (WGS84) of an impact on the
+    ground plane of the site's NED frame (NaN for a drop that did not land)."""
+    if not (math.isfinite(north_m) and math.isfinite(east_m)):
+        return {"impact_latitude_deg": math.nan, "impact_longitude_deg": math.nan}
+    lat, lon, _ = ned_to_geodetic(north_m, east_m, down_m, site)
+    return {
+        "impact_latitude_deg": math.degrees(float(lat)),
+        "impact_longitude_deg": math.degrees(float(lon)),
+    }
 
 
 def _run_chunk(scenario: Scenario, root_seed: int, drop_ids: Sequence[int]) -> list[dict[str, Any]]:

@@ -16,77 +16,15 @@ Interface: numpy arrays in SI units and radians; heights are above the WGS84 ell
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import numpy as np
 import pymap3d
 from numpy.typing import ArrayLike, NDArray
 
+from dropsim.frames import Site
+
+__all__ = ["Site", "geodetic_to_ned", "ned_to_geodetic"]
+
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True, kw_only=True)
-class Site:
-    """The geodetic position of the NED origin (on the ground).
-
-    Attributes
-    ----------
-    latitude_rad : float
-        WGS84 geodetic latitude, in [-pi/2, pi/2] [rad].
-    longitude_rad : float
-        WGS84 longitude, east positive, in [-pi, pi] [rad].
-    height_m : float
-        Height of the ground at the origin above the WGS84 ellipsoid [m].
-    """
-
-    latitude_rad: float
-    longitude_rad: float
-    height_m: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("latitude_rad", "longitude_rad", "height_m"):
-            if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"{name}: expected a finite number, got {getattr(self, name)}")
-        if abs(self.latitude_rad) > math.pi / 2:
-            raise ValueError(
-                f"latitude: expected -90 to 90 deg, got {math.degrees(self.latitude_rad):g} deg"
-            )
-        if abs(self.longitude_rad) > math.pi:
-            raise ValueError(
-                f"longitude: expected -180 to 180 deg, got {math.degrees(self.longitude_rad):g} deg"
-            )
-        if not -11_000.0 <= self.height_m <= 9_000.0:
-            raise ValueError(f"elevation: expected -11000 to 9000 m, got {self.height_m:g} m")
-
-    @classmethod
-    def from_degrees(cls, latitude_deg: float, longitude_deg: float, height_m: float = 0.0) -> Site:
-        """A site from degrees (the boundary unit of maps and of the ``--site`` option)."""
-        return cls(
-            latitude_rad=math.radians(latitude_deg),
-            longitude_rad=math.radians(longitude_deg),
-            height_m=float(height_m),
-        )
-
-    @classmethod
-    def parse(cls, text: str) -> Site:
-        """``"LAT,LON[,ELEV]"`` (degrees, degrees, metres) as a site.
-
-        Raises
-        ------
-        ValueError
-            One line naming what was expected.
-        """
-        parts = [p.strip() for p in str(text).split(",")]
-        if len(parts) not in (2, 3):
-            raise ValueError(f"expected LAT,LON[,ELEV] (degrees, degrees, metres), got {text!r}")
-        try:
-            values = [float(p) for p in parts]
-        except ValueError:
-            raise ValueError(
-                f"expected LAT,LON[,ELEV] as numbers (degrees, degrees, metres), got {text!r}"
-            ) from None
-        return cls.from_degrees(*values)
 
 
 def ned_to_geodetic(

@@ -21,7 +21,9 @@ The checks:
   smallest radius the vehicle flies at full asymmetric brake (its steady turn at
   ``control.brake_limit``);
 * a dispersion of zero width (a normal with ``std: 0``, a uniform with ``low == high``):
-  it draws nothing; a number or ``{distribution: fixed}`` says so.
+  it draws nothing; a number or ``{distribution: fixed}`` says so;
+* a scenario ``atmosphere`` with a vehicle whose ``air_density_kgpm3`` is not 1.225: the
+  plant flies the atmosphere (the vehicle's density is only that of ``dropsim trim``).
 """
 
 from __future__ import annotations
@@ -143,6 +145,17 @@ def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
                     ),
                 )
             )
+    vehicle_rho = nom.flown_parafoil.air_density_kgpm3
+    if nom.atmosphere is not None and vehicle_rho != 1.225:
+        out.append(
+            ScenarioWarning(
+                key="atmosphere",
+                message=(
+                    f"the plant flies this atmosphere, not the vehicle's air_density_kgpm3 "
+                    f"({vehicle_rho:g} kg/m^3, only the density dropsim trim reports at)"
+                ),
+            )
+        )
     return out
 
 

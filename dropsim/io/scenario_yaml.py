@@ -54,10 +54,11 @@ from typing import Any, Literal, TypeVar
 import numpy as np
 import yaml
 
-from dropsim.frames import wrap_angle
+from dropsim.frames import Site, wrap_angle
 from dropsim.gnc.guidance import entry_point_laws, guidance_law
 from dropsim.gnc.mpc import MpcSettings
 from dropsim.gnc.navigation import NavigationSettings
+from dropsim.io.geodesy import geodetic_to_ned
 from dropsim.scenario import (
     DISPERSED,
     DISPERSION_GROUPS,
@@ -66,6 +67,7 @@ from dropsim.scenario import (
     Dispersions,
     Distribution,
     Fixed,
+    GaussMarkov,
     Normal,
     Scenario,
     Uniform,
@@ -73,6 +75,7 @@ from dropsim.scenario import (
     forecast_wind_ned_mps,
 )
 from dropsim.sim import DropConfig, SimSettings
+from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.parafoil import PARAFOIL_VARIANTS, ParafoilParams
 from dropsim.truth.sensors import SensorErrors
 from dropsim.truth.wind import (
@@ -103,6 +106,8 @@ _TOP_KEYS = (
     "name",
     "description",
     "parafoil",
+    "site",
+    "atmosphere",
     "target",
     "release",
     "start",
@@ -118,7 +123,7 @@ _TOP_KEYS = (
 )
 _REQUIRED_TOP_KEYS = ("target", "release", "wind")
 _SENSOR_PRESETS = ("table1", "none")
-_WIND_MODELS = ("ramp", "profile")
+_WIND_MODELS = ("ramp", "profile", "ensemble")
 _GUST_MODELS = ("dryden",)
 _PROFILE_COLUMNS = ("altitude_m", "speed_mps", "from_deg")
 
@@ -555,6 +560,178 @@ def _point(
     return {k: r.number(v, _join(key, k)) for k, v in m.items()}
 
 
+@dataclasses.dataclass(frozen=True)
+class _Placement:
+    site: Site | None
+    ground_elevation_m: float | None
+    target_north_m: float
+    target_east_m: float
+    release_north_m: float
+    release_east_m: float
+    release_altitude_m: float
+    release_heading_rad: float
+
+
+def _site_section(r: _Reader, node: Any, key: str) -> Site:
+    m = r.mapping(node, key)
+    names = ("latitude_deg", "longitude_deg", "elevation_m")
+    r.check_keys(m, key, names, names)
+    v = {k: r.number(m[k], _join(key, k)) for k in names}
+    return r.build(
+        key,
+        lambda: Site.from_degrees(v["latitude_deg"], v["longitude_deg"], v["elevation_m"]),
+        {"latitude": _join(key, "latitude_deg"), "longitude": _join(key, "longitude_deg"),
+         "elevation": _join(key, "elevation_m")},
+    )  # fmt: skip
+
+
+def _horizontal(
+    r: _Reader, m: Mapping[str, Any], key: str, site: Site | None, height_m: float
+) -> tuple[float, float] | None:
+    """North/east from ``north_m``/``east_m`` or ``latitude_deg``/``longitude_deg`` (with a
+    site); ``None`` when neither pair is given."""
+    has_ne = "north_m" in m or "east_m" in m
+    has_ll = "latitude_deg" in m or "longitude_deg" in m
+    if has_ne and has_ll:
+        raise r.error(key, "give either north_m/east_m or latitude_deg/longitude_deg, not both")
+    if has_ne:
+        for k in ("north_m", "east_m"):
+            if k not in m:
+                raise r.error(_join(key, k), "missing required key")
+        return r.number(m["north_m"], _join(key, "north_m")), r.number(
+            m["east_m"], _join(key, "east_m")
+        )
+    if has_ll:
+        for k in ("latitude_deg", "longitude_deg"):
+            if k not in m:
+                raise r.error(_join(key, k), "missing required key")
+        if site is None:
+            raise r.error(
+                _join(key, "latitude_deg"),
+                "a geodetic position needs a site (site: latitude_deg, longitude_deg, elevation_m)",
+            )
+        lat = r.number(m["latitude_deg"], _join(key, "latitude_deg"))
+        lon = r.number(m["longitude_deg"], _join(key, "longitude_deg"))
+        if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+            raise r.error(
+                key,
+                f"expected latitude -90 to 90 and longitude -180 to 180 deg, got {lat!r}, {lon!r}",
+            )
+        n, e, _ = geodetic_to_ned(math.radians(lat), math.radians(lon), height_m, site)
+        if math.hypot(float(n), float(e)) > MAX_SITE_DISTANCE_M:
+            raise r.error(
+                key,
+                f"{math.hypot(float(n), float(e)) / 1000:.1f} km from the site (expected within "
+                f"{MAX_SITE_DISTANCE_M / 1000:g} km: the frame is a flat-Earth NED at the site)",
+            )
+        return float(n), float(e)
+    return None
+
+
+#: Farthest a geodetic target or release may lie from the site [m].
+MAX_SITE_DISTANCE_M = 50_000.0
+
+
+def _placement(r: _Reader, top: Mapping[str, Any]) -> _Placement:
+    """Site, target and release: NED offsets (the paper's), geodetic positions about a
+    site, or the release as a bearing and range from the target; altitudes above the
+    ground (``altitude_m`` = ``altitude_agl_m``) or above sea level."""
+    site = _site_section(r, top["site"], "site") if "site" in top else None
+    tm = r.mapping(top["target"], "target")
+    r.check_keys(
+        tm, "target", ("north_m", "east_m", "latitude_deg", "longitude_deg", "elevation_m"), ()
+    )
+    elevation: float | None = site.height_m if site is not None else None
+    if "elevation_m" in tm:
+        elevation = r.number(tm["elevation_m"], "target.elevation_m")
+        if not -500.0 <= elevation <= 9000.0:
+            raise r.error("target.elevation_m", f"expected -500 to 9000 m, got {elevation!r}")
+    height = elevation if elevation is not None else 0.0
+    target = _horizontal(r, tm, "target", site, height)
+    if target is None:
+        raise r.error("target.north_m", "missing required key (or latitude_deg/longitude_deg)")
+    rm = r.mapping(top["release"], "release")
+    r.check_keys(
+        rm,
+        "release",
+        ("north_m", "east_m", "latitude_deg", "longitude_deg", "bearing_deg", "range_m",
+         "altitude_m", "altitude_agl_m", "altitude_msl_m", "heading_deg"),
+        (),
+    )  # fmt: skip
+    alt_keys = [k for k in ("altitude_m", "altitude_agl_m", "altitude_msl_m") if k in rm]
+    if not alt_keys:
+        raise r.error(
+            "release.altitude_m",
+            "missing required key (altitude_m or altitude_agl_m above the target's ground, "
+            "or altitude_msl_m above sea level)",
+        )
+    if len(alt_keys) > 1:
+        raise r.error(
+            _join("release", alt_keys[1]), f"give only one release altitude ({alt_keys[0]} given)"
+        )
+    altitude = r.number(rm[alt_keys[0]], _join("release", alt_keys[0]))
+    if alt_keys[0] == "altitude_msl_m":
+        if elevation is None:
+            raise r.error(
+                "release.altitude_msl_m",
+                "an altitude above sea level needs the ground's elevation (site or "
+                "target.elevation_m)",
+            )
+        altitude -= elevation
+    if not altitude > 0.0:
+        raise r.error(
+            _join("release", alt_keys[0]),
+            "expected > 0 m above the target's ground level (release below ground), "
+            f"got {altitude!r} m above it",
+        )
+    polar = "bearing_deg" in rm or "range_m" in rm
+    release = _horizontal(r, rm, "release", site, height + altitude)
+    if polar:
+        if release is not None:
+            raise r.error("release.bearing_deg", "give a position or bearing_deg/range_m, not both")
+        for k in ("bearing_deg", "range_m"):
+            if k not in rm:
+                raise r.error(_join("release", k), "missing required key")
+        bearing = r.number(rm["bearing_deg"], "release.bearing_deg") * _DEG
+        rng = r.number(rm["range_m"], "release.range_m")
+        if not 0.0 <= rng <= MAX_SITE_DISTANCE_M:
+            raise r.error(
+                "release.range_m", f"expected 0 to {MAX_SITE_DISTANCE_M:g} m, got {rng!r}"
+            )
+        release = (target[0] + rng * math.cos(bearing), target[1] + rng * math.sin(bearing))
+    if release is None:
+        raise r.error(
+            "release.north_m",
+            "missing required key (or latitude_deg/longitude_deg, or bearing_deg/range_m)",
+        )
+    return _Placement(
+        site=site,
+        ground_elevation_m=elevation,
+        target_north_m=target[0],
+        target_east_m=target[1],
+        release_north_m=release[0],
+        release_east_m=release[1],
+        release_altitude_m=altitude,
+        release_heading_rad=r.number(rm.get("heading_deg", 0.0), "release.heading_deg") * _DEG,
+    )
+
+
+def _atmosphere_section(r: _Reader, node: Any, key: str) -> Atmosphere:
+    m = r.mapping(node, key)
+    if "model" not in m:
+        raise r.error(_join(key, "model"), "missing required key (one of: constant, isa)")
+    model = r.choice(m["model"], _join(key, "model"), ("constant", "isa"))
+    if model == "constant":
+        r.check_keys(m, key, ("model", "density_kgpm3"), ("density_kgpm3",))
+        rho = r.number(m["density_kgpm3"], _join(key, "density_kgpm3"))
+        return r.build(key, lambda: Atmosphere(model="constant", density_kgpm3=rho),
+                       {"density_kgpm3": _join(key, "density_kgpm3")})  # fmt: skip
+    r.check_keys(m, key, ("model", "temperature_offset_K"), ())
+    dt = r.number(m.get("temperature_offset_K", 0.0), _join(key, "temperature_offset_K"))
+    return r.build(key, lambda: Atmosphere(model="isa", temperature_offset_K=dt),
+                   {"temperature_offset_K": _join(key, "temperature_offset_K")})  # fmt: skip
+
+
 def _sensor_preset(r: _Reader, name: Any, key: str) -> SensorErrors:
     preset = r.choice(name, key, _SENSOR_PRESETS)
     return SensorErrors() if preset == "table1" else SensorErrors.none()
@@ -620,6 +797,203 @@ def _profile_table(r: _Reader, node: Any, key: str) -> ProfileWind:
     )
 
 
+#: Header spellings of a sounding file's columns: factor to SI and whether above sea level.
+_SOUNDING_ALTITUDES: Mapping[str, tuple[float, bool]] = {
+    "altitude_agl_m": (1.0, False),
+    "altitude_msl_m": (1.0, True),
+    "altitude_agl_ft": (0.3048, False),
+    "altitude_msl_ft": (0.3048, True),
+}
+_SOUNDING_SPEEDS: Mapping[str, float] = {
+    "speed_mps": 1.0,
+    "speed_kt": 1852.0 / 3600.0,
+    "speed_kmh": 1.0 / 3.6,
+}
+#: Largest wind speed of a sounding row accepted [m/s] (about 190 kt, a jet-stream core).
+MAX_SOUNDING_SPEED_MPS = 100.0
+#: Largest sounding file read [bytes].
+MAX_SOUNDING_BYTES = 1_000_000
+
+
+def _sounding_file(
+    r: _Reader, node: Any, key: str, ground_elevation_m: float | None
+) -> ProfileWind:
+    """A sounding from a CSV file: ``#`` comment lines, a header naming an altitude column
+    (``altitude_agl_m``/``altitude_msl_m``, or ``_ft``), a speed column (``speed_mps``,
+    ``speed_kt`` or ``speed_kmh``) and ``from_deg`` (meteorological, clockwise from
+    north), one row per level, strictly increasing altitude."""
+    name = r.string(node, key)
+    path = Path(name) if Path(name).is_absolute() else r.base_dir / name
+    where = f"{key} ({path})"
+    if not path.is_file():
+        raise r.error(key, f"no such sounding file {str(path)!r} (expected a CSV file)")
+    if path.stat().st_size > MAX_SOUNDING_BYTES:
+        raise r.error(key, f"sounding file {str(path)!r} larger than {MAX_SOUNDING_BYTES} bytes")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise r.error(key, f"cannot read sounding file {str(path)!r}: {exc}") from None
+    lines = [
+        (i + 1, ln.strip())
+        for i, ln in enumerate(text.splitlines())
+        if ln.strip() and not ln.lstrip().startswith("#")
+    ]
+    if not lines:
+        raise r.error(key, f"{path}: empty sounding (expected a header and rows)")
+    header = [h.strip() for h in lines[0][1].split(",")]
+    alt_cols = [h for h in header if h in _SOUNDING_ALTITUDES]
+    speed_cols = [h for h in header if h in _SOUNDING_SPEEDS]
+    expected = (
+        f"a header with one of {', '.join(_SOUNDING_ALTITUDES)}, one of "
+        f"{', '.join(_SOUNDING_SPEEDS)} and from_deg"
+    )
+    unknown = [h for h in header if h not in (*_SOUNDING_ALTITUDES, *_SOUNDING_SPEEDS, "from_deg")]
+    if unknown or len(alt_cols) != 1 or len(speed_cols) != 1 or header.count("from_deg") != 1:
+        what = f"unknown column {unknown[0]!r}" if unknown else "missing or repeated columns"
+        raise r.error(key, f"{path}: line {lines[0][0]}: {what} (expected {expected})")
+    alt_factor, msl = _SOUNDING_ALTITUDES[alt_cols[0]]
+    if msl and ground_elevation_m is None:
+        raise r.error(
+            key,
+            f"{path}: altitudes above sea level need the ground's elevation "
+            "(give site.elevation_m or target.elevation_m, or use altitude_agl_m)",
+        )
+    offset = ground_elevation_m if msl and ground_elevation_m is not None else 0.0
+    i_alt, i_speed, i_dir = (
+        header.index(alt_cols[0]),
+        header.index(speed_cols[0]),
+        header.index("from_deg"),
+    )
+    alt: list[float] = []
+    speed: list[float] = []
+    from_rad: list[float] = []
+    for lineno, ln in lines[1:]:
+        cells = [c.strip() for c in ln.split(",")]
+        if len(cells) != len(header):
+            raise r.error(
+                key, f"{path}: line {lineno}: expected {len(header)} values, got {len(cells)}"
+            )
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            raise r.error(key, f"{path}: line {lineno}: expected numbers, got {ln!r}") from None
+        if not all(math.isfinite(v) for v in values):
+            raise r.error(key, f"{path}: line {lineno}: expected finite numbers, got {ln!r}")
+        a = values[i_alt] * alt_factor - offset
+        v = values[i_speed] * _SOUNDING_SPEEDS[speed_cols[0]]
+        d = values[i_dir]
+        if alt and not a > alt[-1]:
+            word = "duplicate" if a == alt[-1] else "unsorted"
+            raise r.error(
+                key,
+                f"{path}: line {lineno}: {word} altitude {values[i_alt]!r} (expected strictly "
+                "increasing altitudes)",
+            )
+        if not 0.0 <= v <= MAX_SOUNDING_SPEED_MPS:
+            raise r.error(
+                key,
+                f"{path}: line {lineno}: speed {values[i_speed]!r} not physical (expected 0 to "
+                f"{MAX_SOUNDING_SPEED_MPS:g} m/s)",
+            )
+        if not 0.0 <= d <= 360.0:
+            raise r.error(
+                key, f"{path}: line {lineno}: from_deg {d!r} (expected 0 to 360 deg, from north)"
+            )
+        alt.append(a)
+        speed.append(v)
+        from_rad.append(d * _DEG)
+    if not alt:
+        raise r.error(key, f"{path}: no rows after the header")
+    del where
+    wind = ProfileWind(
+        altitude_m=np.array(alt), speed_mps=np.array(speed), from_direction_rad=np.array(from_rad)
+    )
+    if alt[0] < 0.0 and alt[-1] > 0.0:
+        # Rows below the ground (a sounding from a lower station): replaced by one row at
+        # the ground, interpolated in components like every other altitude.
+        tab, tn, te = wind.arrays(None)
+        n0, e0 = float(np.interp(0.0, tab, tn)), float(np.interp(0.0, tab, te))
+        above = wind.altitude_m > 0.0
+        wind = ProfileWind(
+            altitude_m=np.concatenate(([0.0], wind.altitude_m[above])),
+            speed_mps=np.concatenate(([math.hypot(n0, e0)], wind.speed_mps[above])),
+            from_direction_rad=np.concatenate(
+                ([math.atan2(-e0, -n0) % (2.0 * math.pi)], wind.from_direction_rad[above])
+            ),
+        )
+    return wind
+
+
+def _check_covers(r: _Reader, wind: ProfileWind, key: str, release_altitude_m: float) -> None:
+    """A profile must reach the release altitude (and start at or below the ground)."""
+    top = float(wind.altitude_m[-1])
+    if top < release_altitude_m:
+        raise r.error(
+            key,
+            f"the profile stops at {top:g} m above the ground, below the release at "
+            f"{release_altitude_m:g} m (expected it to cover the release altitude)",
+        )
+    if float(wind.altitude_m[0]) > 0.0:
+        raise r.error(
+            key,
+            f"the profile starts at {float(wind.altitude_m[0]):g} m above the ground "
+            "(expected a row at or below the ground)",
+        )
+
+
+def _profile_source(
+    r: _Reader, m: Mapping[str, Any], key: str, ground_elevation_m: float | None
+) -> ProfileWind:
+    """``table: [...]`` or ``file: sounding.csv`` (exactly one)."""
+    if ("table" in m) == ("file" in m):
+        raise r.error(key, "expected exactly one of table (inline rows) or file (a CSV sounding)")
+    if "table" in m:
+        return _profile_table(r, m["table"], _join(key, "table"))
+    return _sounding_file(r, m["file"], _join(key, "file"), ground_elevation_m)
+
+
+def ensemble_mean(members: Sequence[ProfileWind]) -> ProfileWind:
+    """The component mean of profiles on the union of their altitudes (the forecast the
+    flight software is told when each drop flies one member)."""
+    arrays = [w.arrays(None) for w in members]
+    grid = np.unique(np.concatenate([a[0] for a in arrays]))
+    north = np.mean([np.interp(grid, a, n) for a, n, _ in arrays], axis=0)
+    east = np.mean([np.interp(grid, a, e) for a, _, e in arrays], axis=0)
+    return ProfileWind(
+        altitude_m=grid,
+        speed_mps=np.hypot(north, east),
+        from_direction_rad=np.arctan2(-east, -north),
+    )
+
+
+def _ensemble_members(
+    r: _Reader, node: Any, key: str, ground_elevation_m: float | None
+) -> tuple[ProfileWind, ...]:
+    """``members``: a list of files or ``{table: [...]}`` mappings, or a folder of CSV files."""
+    if isinstance(node, str):
+        folder = Path(node) if Path(node).is_absolute() else r.base_dir / node
+        if not folder.is_dir():
+            raise r.error(key, f"no such folder {str(folder)!r} (expected a list or a folder)")
+        files = sorted(folder.glob("*.csv"))
+        if len(files) < 2:
+            raise r.error(key, f"{folder}: expected at least 2 CSV soundings, found {len(files)}")
+        return tuple(_sounding_file(r, str(f), key, ground_elevation_m) for f in files)
+    if not isinstance(node, list) or len(node) < 2:
+        raise r.error(
+            key, f"expected a list of at least 2 members or a folder, got {_describe(node)}"
+        )
+    out = []
+    for i, item in enumerate(node):
+        ik = f"{key}[{i}]"
+        if isinstance(item, str):
+            out.append(_sounding_file(r, item, ik, ground_elevation_m))
+        else:
+            mm = r.mapping(item, ik)
+            r.check_keys(mm, ik, ("table", "file"), ())
+            out.append(_profile_source(r, mm, ik, ground_elevation_m))
+    return tuple(out)
+
+
 def _gusts_section(r: _Reader, node: Any, key: str) -> DrydenGusts | None:
     """``gusts: none`` or ``{model: dryden, intensity: light|moderate|severe|surface_wind}``
     or ``{model: dryden, w20_mps: 7.7}`` (with an optional ``altitude_step_m``)."""
@@ -652,8 +1026,12 @@ def _gusts_section(r: _Reader, node: Any, key: str) -> DrydenGusts | None:
 
 
 def _wind_section(
-    r: _Reader, node: Any, key: str
-) -> tuple[RampWind | ProfileWind, DrydenGusts | None]:
+    r: _Reader,
+    node: Any,
+    key: str,
+    ground_elevation_m: float | None = None,
+    release_altitude_m: float | None = None,
+) -> tuple[RampWind | ProfileWind, DrydenGusts | None, tuple[ProfileWind, ...]]:
     m = r.mapping(node, key)
     if "model" not in m:
         raise r.error(
@@ -662,9 +1040,15 @@ def _wind_section(
     model = r.choice(m["model"], _join(key, "model"), _WIND_MODELS)
     gusts = _gusts_section(r, m["gusts"], _join(key, "gusts")) if "gusts" in m else None
     if model == "ramp":
-        return _dataclass_section(r, RampWind, m, key, extra=("model", "gusts")), gusts
-    r.check_keys(m, key, ("model", "table", "gusts"), ("table",))
-    return _profile_table(r, m["table"], _join(key, "table")), gusts
+        return _dataclass_section(r, RampWind, m, key, extra=("model", "gusts")), gusts, ()
+    if model == "ensemble":
+        r.check_keys(m, key, ("model", "members", "gusts"), ("members",))
+        mkey = _join(key, "members")
+        members = _ensemble_members(r, m["members"], mkey, ground_elevation_m)
+        return ensemble_mean(members), gusts, members
+    r.check_keys(m, key, ("model", "table", "file", "gusts"), ())
+    wind = _profile_source(r, m, key, ground_elevation_m)
+    return wind, gusts, ()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -774,7 +1158,7 @@ def _dispersions_section(r: _Reader, node: Any, key: str) -> Dispersions:
     for group in DISPERSION_GROUPS:
         gkey = _join(key, group)
         g = r.mapping(m.get(group), gkey, optional=True)
-        rows = [q for q in DISPERSED if q.group == group]
+        rows = [q for q in DISPERSED if q.group == group and not q.from_wind_section]
         for q in rows:
             for old in q.refused_keys:
                 if old in g:
@@ -787,9 +1171,16 @@ def _dispersions_section(r: _Reader, node: Any, key: str) -> Dispersions:
         r.check_keys(g, gkey, allowed, ())
         for q in rows:
             if q.yaml_key in g:
-                values[q.field] = _distribution(r, g[q.yaml_key], _join(gkey, q.yaml_key), q.factor)
+                qkey = _join(gkey, q.yaml_key)
+                dist = _distribution(r, g[q.yaml_key], qkey, q.factor)
+                if not isinstance(dist, q.accepts):
+                    names = ", ".join(n for n, (c, _) in DISTRIBUTIONS.items() if c in q.accepts)
+                    raise r.error(qkey, f"expected a distribution of: {names}")
+                values[q.field] = dist
             elif q.from_key and q.from_key in g:
                 dist = _distribution(r, g[q.from_key], _join(gkey, q.from_key), q.factor)
+                if not isinstance(dist, q.accepts):
+                    raise r.error(_join(gkey, q.from_key), "expected a scalar distribution")
                 values[q.field] = dist.shifted(math.pi)  # towards = from + 180 deg
     return Dispersions(**values)
 
@@ -893,16 +1284,16 @@ def parse_scenario(
         r.string(top["description"], "description")
 
     parafoil = _parafoil_section(r, top.get("parafoil"), "parafoil")
-    target = _point(r, top["target"], "target", ("north_m", "east_m"), ())
-    release = _point(
-        r, top["release"], "release", ("north_m", "east_m", "altitude_m"), ("heading_deg",)
+    place = _placement(r, top)
+    target = {"north_m": place.target_north_m, "east_m": place.target_east_m}
+    release = {
+        "north_m": place.release_north_m,
+        "east_m": place.release_east_m,
+        "altitude_m": place.release_altitude_m,
+    }
+    atmosphere = (
+        _atmosphere_section(r, top["atmosphere"], "atmosphere") if "atmosphere" in top else None
     )
-    if not release["altitude_m"] > 0.0:
-        raise r.error(
-            "release.altitude_m",
-            "expected > 0 m above the target's ground level (release below ground), "
-            f"got {release['altitude_m']!r}",
-        )
     start = "release"
     if "start" in top:
         start = r.choice(top["start"], "start", ("release", "tip"))
@@ -910,7 +1301,9 @@ def parse_scenario(
     control, control_model = _control_section(r, top.get("control"), "control")
     navigation = _dataclass_section(r, NavigationSettings, top.get("navigation"), "navigation")
     sensors = _sensors_section(r, top.get("sensors"), "sensors")
-    wind, gusts = _wind_section(r, top["wind"], "wind")
+    wind, gusts, ensemble = _wind_section(
+        r, top["wind"], "wind", place.ground_elevation_m, release["altitude_m"]
+    )
     prior = _prior_section(r, top.get("prior"), "prior")
     # The flight software starts from the forecast (the scenario's wind at the release)
     # unless the file says otherwise: never from calm and north by default.
@@ -931,7 +1324,7 @@ def parse_scenario(
             release_north_m=release["north_m"],
             release_east_m=release["east_m"],
             release_altitude_m=release["altitude_m"],
-            release_heading_rad=release.get("heading_deg", 0.0) * _DEG,
+            release_heading_rad=place.release_heading_rad,
             wind=wind,
             guidance_law=law,
             guidance=guidance,
@@ -944,6 +1337,8 @@ def parse_scenario(
             prior_wind_ned_mps=prior_wind,
             prior_airspeed_h_mps=prior.airspeed_h_mps,
             prior_sink_rate_mps=prior.sink_rate_mps,
+            atmosphere=atmosphere,
+            ground_elevation_m=place.ground_elevation_m or 0.0,
             sim=sim,
         ),
         {
@@ -955,7 +1350,7 @@ def parse_scenario(
         },
     )
     try:
-        return r.build(
+        scenario = r.build(
             "",
             lambda: Scenario(
                 name=name,
@@ -964,6 +1359,8 @@ def parse_scenario(
                 campaign=campaign,
                 prior_wind_from_truth=prior.wind_from_truth,
                 gusts=gusts,
+                site=place.site,
+                wind_ensemble=ensemble,
                 source_text=text,
             ),
             {
@@ -974,6 +1371,14 @@ def parse_scenario(
         )
     except RuntimeError as exc:  # the parafoil has no trim glide
         raise r.error("parafoil", f"no steady glide ({exc})") from None
+    wm = top["wind"]
+    if ensemble:
+        for i, w in enumerate(ensemble):
+            _check_covers(r, w, f"wind.members[{i}]", release["altitude_m"])
+    elif isinstance(wind, ProfileWind):
+        where = "wind.file" if isinstance(wm, Mapping) and "file" in wm else "wind.table"
+        _check_covers(r, wind, where, release["altitude_m"])
+    return scenario
 
 
 def load_scenario(path: str | Path, *, plugins: Sequence[str] = ()) -> Scenario:
@@ -1057,7 +1462,20 @@ def _distribution_to_yaml(dist: Distribution, factor: float) -> dict[str, Any]:
             low=_out_float(dist.low, factor),
             high=_out_float(dist.high, factor),
         )
+    if isinstance(dist, GaussMarkov):
+        return _Flow(
+            distribution="gauss_markov",
+            std=_out_float(dist.std, factor),
+            correlation_length_m=dist.correlation_length_m,
+        )
     return _Flow(distribution="fixed", value=_out_float(dist.value, factor))
+
+
+def _profile_rows(wind: ProfileWind) -> list[_Flow]:
+    return [
+        _Flow(altitude_m=float(a), speed_mps=float(s), from_deg=_out_float(d, _DEG))
+        for a, s, d in zip(wind.altitude_m, wind.speed_mps, wind.from_direction_rad, strict=True)
+    ]
 
 
 def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
@@ -1065,7 +1483,25 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
     out: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "name": scenario.name}
     variant = [k for k, v in sorted(PARAFOIL_VARIANTS.items()) if v == nom.parafoil]
     out["parafoil"] = variant[0] if variant else _dataclass_to_yaml(nom.parafoil)
+    site = scenario.site
+    if site is not None:
+        out["site"] = _Flow(
+            latitude_deg=math.degrees(site.latitude_rad),
+            longitude_deg=math.degrees(site.longitude_rad),
+            elevation_m=site.height_m,
+        )
+    if nom.atmosphere is not None:
+        a = nom.atmosphere
+        out["atmosphere"] = (
+            _Flow(model="isa", temperature_offset_K=a.temperature_offset_K)
+            if a.model == "isa"
+            else _Flow(model="constant", density_kgpm3=a.density_kgpm3)
+        )
     out["target"] = _Flow(north_m=nom.target_north_m, east_m=nom.target_east_m)
+    if (site is not None and nom.ground_elevation_m != site.height_m) or (
+        site is None and nom.ground_elevation_m != 0.0
+    ):
+        out["target"]["elevation_m"] = nom.ground_elevation_m
     out["release"] = _Flow(
         north_m=nom.release_north_m,
         east_m=nom.release_east_m,
@@ -1089,14 +1525,11 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
     wind = nom.wind
     if isinstance(wind, RampWind):
         out["wind"] = {"model": "ramp", **_dataclass_to_yaml(wind)}
+    elif scenario.wind_ensemble:
+        members = [{"table": _profile_rows(w)} for w in scenario.wind_ensemble]
+        out["wind"] = {"model": "ensemble", "members": members}
     else:
-        rows = [
-            _Flow(altitude_m=float(a), speed_mps=float(s), from_deg=_out_float(d, _DEG))
-            for a, s, d in zip(
-                wind.altitude_m, wind.speed_mps, wind.from_direction_rad, strict=True
-            )
-        ]
-        out["wind"] = {"model": "profile", "table": rows}
+        out["wind"] = {"model": "profile", "table": _profile_rows(wind)}
     g = scenario.gusts
     if g is not None:
         level = {"intensity": "surface_wind"} if g.w20_mps is None else {"w20_mps": g.w20_mps}
@@ -1117,7 +1550,7 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
     out["prior"] = prior
     disp: dict[str, Any] = {}
     for q, dist in scenario.dispersions.items():
-        if dist is not None:  # a value quantity not dispersed is not written
+        if dist is not None and not q.from_wind_section:  # not dispersed: not written
             disp.setdefault(q.group, {})[q.yaml_key] = _distribution_to_yaml(dist, q.factor)
     out["dispersions"] = disp
     out["campaign"] = _Flow(drops=scenario.campaign.n_drops, seed=scenario.campaign.root_seed)

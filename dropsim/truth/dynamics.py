@@ -95,6 +95,45 @@ class WindTable:
         )
 
 
+@dataclass(frozen=True)
+class DensityTable:
+    """Piecewise-linear air density against altitude above the ground (held constant outside
+    the table), the plant's per-step density input.
+
+    Parameters
+    ----------
+    altitude_m : ndarray, shape (n,)
+        Strictly increasing altitudes above the ground [m].
+    density_kgpm3 : ndarray, shape (n,)
+        Air density [kg/m^3] (> 0).
+    """
+
+    altitude_m: FloatArray
+    density_kgpm3: FloatArray
+
+    def __post_init__(self) -> None:
+        for name in ("altitude_m", "density_kgpm3"):
+            arr = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
+            if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
+                raise ValueError(f"{name}: expected a non-empty 1-D array of finite values")
+            object.__setattr__(self, name, arr)
+        if self.altitude_m.size != self.density_kgpm3.size:
+            raise ValueError("altitude_m, density_kgpm3: expected arrays of equal length")
+        if np.any(np.diff(self.altitude_m) <= 0.0):
+            raise ValueError("altitude_m: expected strictly increasing altitudes")
+        if np.any(self.density_kgpm3 <= 0.0):
+            raise ValueError("density_kgpm3: expected > 0 kg/m^3")
+
+    @classmethod
+    def constant(cls, density_kgpm3: float) -> DensityTable:
+        """The same density at every altitude [kg/m^3] (the paper's 1.225)."""
+        return cls(np.array([0.0]), np.array([float(density_kgpm3)]))
+
+    def at(self, altitude_m: float) -> float:
+        """Density at an altitude above the ground [kg/m^3]."""
+        return float(np.interp(altitude_m, self.altitude_m, self.density_kgpm3))
+
+
 def pack_params(params: ParafoilParams) -> FloatArray:
     """Flatten the parameters and the inverted mass matrix for the compiled kernels."""
     p = params
@@ -126,7 +165,11 @@ def aero_angles(v_air_body_mps: FloatArray) -> tuple[float, float, float]:
 
 
 def rhs_reference(
-    state: FloatArray, delta_a: float, wind_ned_mps: FloatArray, params: ParafoilParams
+    state: FloatArray,
+    delta_a: float,
+    wind_ned_mps: FloatArray,
+    params: ParafoilParams,
+    air_density_kgpm3: float | None = None,
 ) -> FloatArray:
     """Time derivative of the state, written in the matrix form of MODEL.md section 3.
 
@@ -161,7 +204,8 @@ def rhs_reference(
     wind_body = t_ib @ np.asarray(wind_ned_mps, dtype=float)
     v_air = vel - wind_body  # MODEL 3.2
     va, alpha, beta = aero_angles(v_air)
-    qbar = 0.5 * p.air_density_kgpm3 * va**2
+    rho = p.air_density_kgpm3 if air_density_kgpm3 is None else air_density_kgpm3
+    qbar = 0.5 * rho * va**2
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
     cl = p.CL0 + p.CLa * alpha  # MODEL 3.3
     cd = p.CD0 + p.CDa2 * alpha**2
@@ -228,9 +272,9 @@ def rhs_reference(
 
 @numba.njit(cache=True, fastmath=False)
 def _rhs_kernel(
-    x: FloatArray, da: float, wn: float, we: float, P: FloatArray, out: FloatArray
+    x: FloatArray, da: float, wn: float, we: float, rho: float, P: FloatArray, out: FloatArray
 ) -> None:
-    m, S, b, c, rho, g = P[0], P[1], P[2], P[3], P[4], P[5]
+    m, S, b, c, g = P[0], P[1], P[2], P[3], P[5]  # P[4]: the vehicle's density, unused here
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
     if da > 1.0:
@@ -340,6 +384,8 @@ def _propagate_kernel(
     alt: FloatArray,
     wnt: FloatArray,
     wet: FloatArray,
+    ralt: FloatArray,
+    rhot: FloatArray,
     P: FloatArray,
     out: FloatArray,
 ) -> int:
@@ -353,19 +399,23 @@ def _propagate_kernel(
     out[0, :] = x
     for step in range(n_steps):
         h = -x[2]
-        _rhs_kernel(x, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k1)
+        rho = np.interp(h, ralt, rhot)
+        _rhs_kernel(x, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), rho, P, k1)
         for i in range(n):
             xs[i] = x[i] + 0.5 * dt * k1[i]
         h = -xs[2]
-        _rhs_kernel(xs, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k2)
+        rho = np.interp(h, ralt, rhot)
+        _rhs_kernel(xs, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), rho, P, k2)
         for i in range(n):
             xs[i] = x[i] + 0.5 * dt * k2[i]
         h = -xs[2]
-        _rhs_kernel(xs, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k3)
+        rho = np.interp(h, ralt, rhot)
+        _rhs_kernel(xs, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), rho, P, k3)
         for i in range(n):
             xs[i] = x[i] + dt * k3[i]
         h = -xs[2]
-        _rhs_kernel(xs, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), P, k4)
+        rho = np.interp(h, ralt, rhot)
+        _rhs_kernel(xs, da, np.interp(h, alt, wnt), np.interp(h, alt, wet), rho, P, k4)
         for i in range(n):
             x[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         out[step + 1, :] = x
@@ -407,13 +457,25 @@ class Plant:
     def __init__(self, params: ParafoilParams) -> None:
         self.params = params
         self._packed = pack_params(params)
+        self._density = DensityTable.constant(params.air_density_kgpm3)
 
-    def rhs(self, state: FloatArray, delta_a: float, wind_ned_mps: FloatArray) -> FloatArray:
-        """State derivative from the compiled kernel (same as :func:`rhs_reference`)."""
+    def rhs(
+        self,
+        state: FloatArray,
+        delta_a: float,
+        wind_ned_mps: FloatArray,
+        air_density_kgpm3: float | None = None,
+    ) -> FloatArray:
+        """State derivative from the compiled kernel (same as :func:`rhs_reference`).
+
+        ``air_density_kgpm3`` (``None``: the vehicle's ``air_density_kgpm3``) is the density
+        at the state's altitude [kg/m^3].
+        """
         out = np.empty(N_STATES)
         x = np.ascontiguousarray(state, dtype=np.float64)
+        rho = self.params.air_density_kgpm3 if air_density_kgpm3 is None else air_density_kgpm3
         _rhs_kernel(x, float(delta_a), float(wind_ned_mps[0]), float(wind_ned_mps[1]),
-                    self._packed, out)  # fmt: skip
+                    float(rho), self._packed, out)  # fmt: skip
         return out
 
     def propagate(
@@ -424,6 +486,7 @@ class Plant:
         dt_s: float,
         wind: WindTable,
         out: FloatArray | None = None,
+        density: DensityTable | None = None,
     ) -> tuple[FloatArray, int]:
         """Advance with fixed-step RK4 under a constant brake command.
 
@@ -442,6 +505,9 @@ class Plant:
             Wind as a function of altitude, evaluated at each RK4 stage.
         out : ndarray, shape (>= n_steps + 1, 12), optional
             Buffer to write into (avoids an allocation per call).
+        density : DensityTable, optional
+            Air density as a function of altitude, evaluated at each RK4 stage like the
+            wind (``None``: the vehicle's constant ``air_density_kgpm3``).
 
         Returns
         -------
@@ -452,9 +518,11 @@ class Plant:
         """
         if out is None:
             out = np.empty((n_steps + 1, N_STATES))
+        rho = self._density if density is None else density
         n_done = _propagate_kernel(
             np.ascontiguousarray(state, dtype=np.float64), float(delta_a), int(n_steps),
-            float(dt_s), wind.altitude_m, wind.north_mps, wind.east_mps, self._packed, out,
+            float(dt_s), wind.altitude_m, wind.north_mps, wind.east_mps, rho.altitude_m,
+            rho.density_kgpm3, self._packed, out,
         )  # fmt: skip
         return out, int(n_done)
 

@@ -86,7 +86,7 @@ class RampWind:
         return max(0.0, self.speed_mps + self.ground_increment_mps)
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class ProfileWind:
     """A tabulated wind, e.g. a measured sounding.
 
@@ -119,6 +119,16 @@ class ProfileWind:
             raise ValueError("altitude_m: expected strictly increasing altitudes")
         if np.any(self.speed_mps < 0.0):
             raise ValueError("speed_mps: expected >= 0 m/s")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, ProfileWind):
+            return NotImplemented
+        return all(
+            np.array_equal(getattr(self, k), getattr(other, k))
+            for k in ("altitude_m", "speed_mps", "from_direction_rad")
+        )
+
+    __hash__ = None  # type: ignore[assignment]  # arrays: mutable, not hashable
 
     def arrays(self, tip_altitude_m: float | None) -> WindArrays:
         """Wind table (independent of the phase of flight)."""

@@ -1,0 +1,135 @@
+"""Air density truth: a constant density (the paper's) or the 1976 standard atmosphere.
+
+The plant reads the density at every RK4 stage from a piecewise-linear table against
+altitude above the ground (``dynamics.DensityTable``), built here for one drop by
+:meth:`Atmosphere.table` from the ground's elevation above mean sea level. The ISA is
+evaluated at the geometric altitude above sea level, ``elevation + altitude above ground``,
+through the geopotential altitude ``H = r0 z / (r0 + z)``, ``r0 = 6 356 766 m``.
+
+See ``docs/model/atmosphere-and-site.md#standard-atmosphere``.
+
+References
+----------
+U.S. Standard Atmosphere, 1976 (NOAA/NASA/USAF): sea-level values, the gas constant, the
+effective Earth radius and the lapse rates of the two lowest layers (to 20 km geopotential).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: Sea-level temperature [K], pressure [Pa] of the 1976 standard atmosphere.
+ISA_T0_K = 288.15
+ISA_P0_PA = 101_325.0
+#: Specific gas constant of dry air, R* / M0 = 8.31432 / 0.0289644 [J/(kg K)].
+ISA_R_JPKGK = 8.31432 / 0.0289644
+#: Standard gravity [m/s^2] and the effective Earth radius of the geopotential [m].
+ISA_G0_MPS2 = 9.80665
+ISA_R0_M = 6_356_766.0
+#: Lapse rate of the troposphere [K/m] and the geopotential tropopause and top [m].
+ISA_LAPSE_KPM = -0.0065
+ISA_TROPOPAUSE_M = 11_000.0
+ISA_TOP_M = 20_000.0
+#: Spacing of the per-drop density table [m]: linear interpolation of the ISA between nodes
+#: 10 m apart is off by dz^2 rho'' / 8, about 1e-7 relative (density scale height ~ 9 km).
+TABLE_STEP_M = 10.0
+
+
+def isa_density_kgpm3(
+    altitude_msl_m: float | FloatArray, temperature_offset_K: float = 0.0
+) -> float | FloatArray:
+    """ISA 1976 density at a geometric altitude above mean sea level [kg/m^3].
+
+    Parameters
+    ----------
+    altitude_msl_m : float or ndarray
+        Geometric altitude above mean sea level [m], -5000 to 20 000 geopotential.
+    temperature_offset_K : float
+        ISA deviation: the temperature is the standard one plus this [K] and the pressure
+        the standard one at the same altitude (the usual "ISA + dT" day), so the density
+        is ``p_ISA / (R (T_ISA + dT))``.
+    """
+    z = np.asarray(altitude_msl_m, dtype=np.float64)
+    h = ISA_R0_M * z / (ISA_R0_M + z)  # geopotential altitude
+    if np.any(h > ISA_TOP_M) or np.any(h < -5000.0):
+        raise ValueError("altitude_msl_m: the ISA is tabulated here from -5 km to 20 km")
+    t11 = ISA_T0_K + ISA_LAPSE_KPM * ISA_TROPOPAUSE_M
+    expo = -ISA_G0_MPS2 / (ISA_R_JPKGK * ISA_LAPSE_KPM)
+    p11 = ISA_P0_PA * (t11 / ISA_T0_K) ** expo
+    low = h <= ISA_TROPOPAUSE_M
+    t = np.where(low, ISA_T0_K + ISA_LAPSE_KPM * h, t11)
+    p = np.where(
+        low,
+        ISA_P0_PA * (np.maximum(t, 1.0) / ISA_T0_K) ** expo,
+        p11 * np.exp(-ISA_G0_MPS2 * (h - ISA_TROPOPAUSE_M) / (ISA_R_JPKGK * t11)),
+    )
+    rho = p / (ISA_R_JPKGK * (t + temperature_offset_K))
+    return float(rho) if rho.ndim == 0 else rho
+
+
+@dataclass(frozen=True, kw_only=True)
+class Atmosphere:
+    """The air density a drop flies in.
+
+    Attributes
+    ----------
+    model : {"constant", "isa"}
+        ``constant``: ``density_kgpm3`` at every altitude (the paper's 1.225 kg/m^3).
+        ``isa``: the 1976 standard atmosphere at the geometric altitude above sea level.
+    density_kgpm3 : float
+        The constant density [kg/m^3] (``constant`` only).
+    temperature_offset_K : float
+        ISA deviation [K] (``isa`` only), -60 to 60.
+    """
+
+    model: Literal["constant", "isa"] = "constant"
+    density_kgpm3: float = 1.225
+    temperature_offset_K: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.model not in ("constant", "isa"):
+            raise ValueError(f"model: expected one of: constant, isa, got {self.model!r}")
+        rho = self.density_kgpm3
+        if not (math.isfinite(rho) and 0.01 <= rho <= 2.0):
+            raise ValueError(f"density_kgpm3: expected 0.01 to 2 kg/m^3, got {rho!r}")
+        dt = self.temperature_offset_K
+        if not (math.isfinite(dt) and -60.0 <= dt <= 60.0):
+            raise ValueError(f"temperature_offset_K: expected -60 to 60 K, got {dt!r}")
+
+    def density_at_kgpm3(self, altitude_msl_m: float) -> float:
+        """Density at a geometric altitude above mean sea level [kg/m^3]."""
+        if self.model == "constant":
+            return self.density_kgpm3
+        return float(isa_density_kgpm3(altitude_msl_m, self.temperature_offset_K))
+
+    def table(
+        self, *, ground_elevation_m: float, top_altitude_m: float
+    ) -> tuple[FloatArray, FloatArray]:
+        """The density against altitude above the ground, for the plant.
+
+        Parameters
+        ----------
+        ground_elevation_m : float
+            Elevation of the ground above mean sea level [m].
+        top_altitude_m : float
+            Highest altitude above the ground needed [m]; above it the top value holds.
+
+        Returns
+        -------
+        (altitude_m, density_kgpm3) : tuple of ndarray
+            One node for ``constant`` (exactly ``density_kgpm3``); nodes every
+            :data:`TABLE_STEP_M` from 0 to at least ``top_altitude_m`` for ``isa``.
+        """
+        if self.model == "constant":
+            return np.array([0.0]), np.array([self.density_kgpm3])
+        n = max(1, math.ceil(max(top_altitude_m, 0.0) / TABLE_STEP_M)) + 1
+        alt = np.arange(n, dtype=np.float64) * TABLE_STEP_M
+        rho = np.asarray(isa_density_kgpm3(alt + ground_elevation_m, self.temperature_offset_K))
+        return alt, rho
