@@ -28,13 +28,16 @@ Slegers & Yakimenko (2011), section 6 (the Monte Carlo case); Scientific Python 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
 from dropsim.frames import wrap_angle
+from dropsim.gnc.guidance import guidance_law
 from dropsim.sim import DropConfig
 from dropsim.truth.dynamics import trim
 from dropsim.truth.sensors import (
@@ -529,6 +532,54 @@ class Scenario:
                     "of its shortest gust correlation length in altitude), got "
                     f"{self.gusts.altitude_step_m!r}"
                 )
+
+    def with_guidance_law(self, law: str, params: Any | None = None) -> Scenario:
+        """The same scenario flown by another guidance law (every drop keeps its sampled
+        inputs: the law draws no random numbers).
+
+        Parameters
+        ----------
+        law : str
+            A law's name (see :func:`dropsim.gnc.guidance.guidance_law`).
+        params : object or None
+            Its parameters (an instance of its ``Params``). ``None``: the law's defaults,
+            except that fields it shares by name with the current law's parameters (the
+            pattern's box, turn radius, options, ...) keep their current values.
+        """
+        cls = guidance_law(law)
+        if params is None:
+            current = self.nominal.guidance
+            shared = {
+                f.name: getattr(current, f.name)
+                for f in dataclasses.fields(cls.Params)
+                if f.init and hasattr(current, f.name)
+            }
+            params = cls.Params(**shared)
+        return replace(self, nominal=replace(self.nominal, guidance_law=law, guidance=params))
+
+    def truth_law_dependence(self) -> str:
+        """Why the truth of this scenario's drops depends on the guidance law ('' when it
+        does not): a comparison of laws, a sweep or a plan must refuse such a scenario."""
+        wind = self.nominal.wind
+        wf = self.dispersions.wind_ground_increment_mps
+        ramp = isinstance(wind, RampWind) and (
+            wind.ground_increment_mps != 0.0
+            or (wf is not None and not (isinstance(wf, Fixed) and wf.value == 0.0))
+        )
+        if ramp and wind.follows_guidance_tip:
+            return (
+                "wind.ramp_top: guidance_tip (the paper's reading) starts the ground-wind "
+                "ramp where each drop's guidance reports its TIP, so two laws would meet "
+                "different winds; set wind.ramp_top_altitude_m instead (as in "
+                "scenarios/slegers2011_sweep.yaml)"
+            )
+        return ""
+
+    @property
+    def truth_depends_on_law(self) -> bool:
+        """True when the drops' truth depends on the guidance law (see
+        :meth:`truth_law_dependence`)."""
+        return bool(self.truth_law_dependence())
 
     @property
     def trim_airspeed_mps(self) -> float:

@@ -363,7 +363,7 @@ def simulate_drop(
         assert out is not None
         for ev in out.events:
             events.append(_event(ev.name, ev.time_s, state))
-            if ev.name == "tip" and not tip_seen:
+            if ev.name == "tip" and not tip_seen and cfg.wind.follows_guidance_tip:
                 tip_seen = True
                 tip_alt = -float(state[dynamics.IX_D])
                 wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(tip_alt), cfg.gusts))

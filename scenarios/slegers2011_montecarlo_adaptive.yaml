@@ -65,7 +65,8 @@ wind:
   speed_mps: 4.75
   heading_deg: 0.0          # direction the air moves TOWARDS (0 = blowing north, down range)
   ground_increment_mps: 0.0
-  ramp_top_altitude_m: null # null: the ramp starts where the parafoil reaches its TIP
+  ramp_top: guidance_tip    # the paper's reading: the ramp starts at this drop's TIP, so the
+  ramp_top_altitude_m: null # truth depends on the law (scenarios/slegers2011_sweep.yaml: fixed)
 
 # What the flight software believes at release, before navigation has estimated anything.
 prior:

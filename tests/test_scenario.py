@@ -430,7 +430,7 @@ def test_unknown_key_lists_the_valid_ones(tmp_path: Path) -> None:
         load_scenario(write(tmp_path, edited({"wind.sped_mps": 5.0})))
     assert str(info.value).endswith(
         "wind.sped_mps: unknown key (expected one of: model, gusts, speed_mps, heading_deg, "
-        "ground_increment_mps, ramp_top_altitude_m); did you mean speed_mps?"
+        "ground_increment_mps, ramp_top_altitude_m, ramp_top); did you mean speed_mps?"
     )
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sys
-from typing import NoReturn
+from typing import Annotated, NoReturn
 
 import typer
 
@@ -11,6 +11,18 @@ import typer
 EXIT_BAD_INPUT = 2
 #: Exit code after Ctrl-C (128 + SIGINT), with the finished drops saved.
 EXIT_INTERRUPTED = 130
+
+
+#: ``--plugin MODULE`` (repeatable): a module from which the scenario's ``guidance.law`` may
+#: load a law outside dropsim (docs/model/guidance-laws.md#your-own-law).
+PluginOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--plugin",
+        help="Allow the scenario's guidance.law to load a law from this module (repeatable).",
+        show_default=False,
+    ),
+]
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT) -> NoReturn:

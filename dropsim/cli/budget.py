@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from dropsim.cli._common import EXIT_INTERRUPTED, fail
+from dropsim.cli._common import EXIT_INTERRUPTED, PluginOption, fail
 
 if TYPE_CHECKING:
     from dropsim.campaign.budget import BudgetRow
@@ -51,6 +51,7 @@ def budget(
     resume: Annotated[
         bool, typer.Option("--resume", help="Continue an interrupted budget in the directory.")
     ] = False,
+    plugin: PluginOption = None,
 ) -> None:
     """Error budget: the CEP with all error sources, each source alone, each removed, none.
 
@@ -73,7 +74,7 @@ def budget(
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, plugins=plugin or ())
     except ScenarioError as exc:
         fail(str(exc))
     out_dir = Path("results") / sc.name / "budget" if out is None else out

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import PluginOption, fail
 
 
 def fly(
@@ -29,6 +29,7 @@ def fly(
         Path | None,
         typer.Option(help="Output directory (default: results/<scenario>/fly_<drop>/)."),
     ] = None,
+    plugin: PluginOption = None,
 ) -> None:
     """Fly one drop and print its events; write trajectory.parquet and trajectory.png.
 
@@ -48,7 +49,7 @@ def fly(
     from dropsim.sim import simulate_drop
 
     try:
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, plugins=plugin or ())
         root = sc.campaign.root_seed if seed is None else seed
         if nominal:
             sampled = sc.nominal_drop(sensor_errors=not perfect_sensors, root_seed=root)

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, TextIO
 
 import typer
 
-from dropsim.cli._common import EXIT_INTERRUPTED, fail
+from dropsim.cli._common import EXIT_INTERRUPTED, PluginOption, fail
 
 if TYPE_CHECKING:
     from dropsim.campaign.runner import CampaignSummary, Progress
@@ -111,6 +111,7 @@ def run(
         bool,
         typer.Option("--resume", help="Continue an interrupted campaign in the output directory."),
     ] = False,
+    plugin: PluginOption = None,
 ) -> None:
     """Fly the scenario's Monte Carlo campaign and write OUT/impacts.parquet.
 
@@ -131,7 +132,7 @@ def run(
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, plugins=plugin or ())
     except ScenarioError as exc:
         fail(str(exc))
     n_drops = sc.campaign.n_drops if drops is None else drops

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import PluginOption, fail
 
 
 def validate(
@@ -15,6 +15,7 @@ def validate(
         Path,
         typer.Argument(help="Scenario YAML file to check.", show_default=False),
     ],
+    plugin: PluginOption = None,
 ) -> None:
     """Check a scenario file and print every resolved value (YAML units, angles in degrees).
 
@@ -23,7 +24,7 @@ def validate(
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario, resolved_summary
 
     try:
-        scenario = load_scenario(path)
+        scenario = load_scenario(path, plugins=plugin or ())
     except ScenarioError as exc:
         fail(str(exc))
     print(resolved_summary(scenario))

@@ -10,18 +10,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 WindArrays = tuple[FloatArray, FloatArray, FloatArray]
+#: Where the ramp wind's ground ramp starts (see :class:`RampWind`).
+RampTop = Literal["altitude", "guidance_tip"]
 
 
 @dataclass(frozen=True, kw_only=True)
 class RampWind:
-    """Section 6 wind: constant magnitude W until the turn initiation point, then linear to
-    W + WF at the ground, along one fixed heading.
+    """Section 6 wind: constant magnitude W down to the ramp's top, then linear to W + WF at
+    the ground, along one fixed heading.
 
     Attributes
     ----------
@@ -33,9 +36,15 @@ class RampWind:
         WF, added linearly between the ramp top and the ground [m/s] (may be negative; the
         ground wind speed W + WF is clipped at zero).
     ramp_top_altitude_m : float or None
-        Fixed altitude where the ramp starts [m]. ``None`` (the paper's reading) starts it at
-        the altitude at which the parafoil reaches its turn initiation point, known only in
-        flight: see :meth:`arrays`.
+        Altitude where the ramp starts [m] (``ramp_top="altitude"``).
+    ramp_top : {"altitude", "guidance_tip"} or None
+        ``"altitude"``: the ramp starts at ``ramp_top_altitude_m``, a property of the
+        scenario, so every guidance law meets the same wind. ``"guidance_tip"``: the paper's
+        reading of section 6 ("magnitude W until the TIP"), kept for the reproduction: the
+        ramp starts at the altitude where this drop's guidance reports its turn initiation
+        point, known only in flight (see :meth:`arrays`), so the truth depends on the law
+        (:attr:`follows_guidance_tip`). ``None`` (default): ``"altitude"`` when
+        ``ramp_top_altitude_m`` is given, else ``"guidance_tip"``.
 
     References
     ----------
@@ -46,6 +55,7 @@ class RampWind:
     heading_rad: float
     ground_increment_mps: float = 0.0
     ramp_top_altitude_m: float | None = None
+    ramp_top: RampTop | None = None
 
     def __post_init__(self) -> None:
         for name in ("speed_mps", "heading_rad", "ground_increment_mps"):
@@ -57,6 +67,29 @@ class RampWind:
             raise ValueError(
                 f"ramp_top_altitude_m: expected > 0 m or None, got {self.ramp_top_altitude_m!r}"
             )
+        if self.ramp_top is None:
+            fixed = self.ramp_top_altitude_m is not None
+            object.__setattr__(self, "ramp_top", "altitude" if fixed else "guidance_tip")
+        elif self.ramp_top not in ("altitude", "guidance_tip"):
+            raise ValueError(
+                f"ramp_top: expected 'altitude' or 'guidance_tip', got {self.ramp_top!r}"
+            )
+        elif self.ramp_top == "altitude" and self.ramp_top_altitude_m is None:
+            raise ValueError(
+                "ramp_top_altitude_m: expected the altitude where the ramp starts [m] with "
+                "ramp_top 'altitude'"
+            )
+        elif self.ramp_top == "guidance_tip" and self.ramp_top_altitude_m is not None:
+            raise ValueError(
+                "ramp_top_altitude_m: expected null with ramp_top 'guidance_tip' (the ramp "
+                f"then starts at the guidance's TIP), got {self.ramp_top_altitude_m!r}"
+            )
+
+    @property
+    def follows_guidance_tip(self) -> bool:
+        """True when the ramp starts at the guidance's TIP: the truth then depends on the
+        guidance law (``ramp_top="guidance_tip"``)."""
+        return self.ramp_top == "guidance_tip"
 
     def arrays(self, tip_altitude_m: float | None) -> WindArrays:
         """Wind table for the current phase of flight.
@@ -64,10 +97,10 @@ class RampWind:
         Parameters
         ----------
         tip_altitude_m : float or None
-            Altitude at which the turn initiation point was reached [m], or ``None`` before it.
-            Ignored when ``ramp_top_altitude_m`` is set.
+            Altitude at which the guidance reported its turn initiation point [m], or ``None``
+            before it. Used only with ``ramp_top="guidance_tip"``.
         """
-        top = self.ramp_top_altitude_m if self.ramp_top_altitude_m is not None else tip_altitude_m
+        top = self.ramp_top_altitude_m if self.ramp_top == "altitude" else tip_altitude_m
         c, s = math.cos(self.heading_rad), math.sin(self.heading_rad)
         w = self.speed_mps
         if top is None or top <= 0.0:
@@ -119,6 +152,9 @@ class ProfileWind:
             raise ValueError("altitude_m: expected strictly increasing altitudes")
         if np.any(self.speed_mps < 0.0):
             raise ValueError("speed_mps: expected >= 0 m/s")
+
+    #: A table does not depend on the guidance.
+    follows_guidance_tip = False
 
     def arrays(self, tip_altitude_m: float | None) -> WindArrays:
         """Wind table (independent of the phase of flight)."""

@@ -17,6 +17,7 @@ from dropsim.gnc.guidance.base import (
     TurnPlan,
     target_state,
 )
+from dropsim.gnc.guidance.constant_rate_turn import ConstantRateTurn, ConstantRateTurnParams
 from dropsim.gnc.guidance.params import GuidanceParams, PatternParams
 from dropsim.gnc.guidance.pattern import TRANSITIONS, PatternLaw, Transition
 from dropsim.gnc.guidance.registry import (
@@ -26,12 +27,15 @@ from dropsim.gnc.guidance.registry import (
     guidance_law,
 )
 from dropsim.gnc.guidance.slegers2011 import Slegers2011
+from dropsim.gnc.guidance.spiral import Spiral, SpiralParams
 
 __all__ = [
     "ENTRY_POINT_GROUP",
     "GUIDANCE_LAWS",
     "PHASES",
     "TRANSITIONS",
+    "ConstantRateTurn",
+    "ConstantRateTurnParams",
     "GuidanceContext",
     "GuidanceEvent",
     "GuidanceLaw",
@@ -41,6 +45,8 @@ __all__ = [
     "PatternParams",
     "Phase",
     "Slegers2011",
+    "Spiral",
+    "SpiralParams",
     "TargetFrameState",
     "Transition",
     "TurnPlan",

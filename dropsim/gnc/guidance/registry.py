@@ -13,7 +13,9 @@ import importlib
 import importlib.metadata
 from typing import Any
 
+from dropsim.gnc.guidance.constant_rate_turn import ConstantRateTurn
 from dropsim.gnc.guidance.slegers2011 import Slegers2011
+from dropsim.gnc.guidance.spiral import Spiral
 
 #: Entry-point group under which installed packages register guidance laws.
 ENTRY_POINT_GROUP = "dropsim.guidance_laws"
@@ -21,6 +23,8 @@ ENTRY_POINT_GROUP = "dropsim.guidance_laws"
 #: The built-in guidance laws.
 GUIDANCE_LAWS: dict[str, type[Any]] = {
     "slegers2011": Slegers2011,
+    "constant_rate_turn": ConstantRateTurn,
+    "spiral": Spiral,
 }
 
 
