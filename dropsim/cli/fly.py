@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import PluginOption, fail
+from dropsim.cli._common import STRICT_HELP, PluginOption, fail, report_warnings
 
 
 def fly(
@@ -29,6 +29,7 @@ def fly(
         Path | None,
         typer.Option(help="Output directory (default: results/<scenario>/fly_<drop>/)."),
     ] = None,
+    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     plugin: PluginOption = None,
 ) -> None:
     """Fly one drop and print its events; write trajectory.parquet and trajectory.png.
@@ -50,6 +51,10 @@ def fly(
 
     try:
         sc = load_scenario(scenario, plugins=plugin or ())
+    except ValueError as exc:
+        fail(str(exc))
+    report_warnings(scenario, sc, strict=strict)
+    try:
         root = sc.campaign.root_seed if seed is None else seed
         if nominal:
             sampled = sc.nominal_drop(sensor_errors=not perfect_sensors, root_seed=root)
@@ -89,6 +94,8 @@ def fly(
         "drop": drop,
         "nominal": nominal,
         "perfect_sensors": perfect_sensors,
+        "target_north_m": sampled.config.target_north_m,
+        "target_east_m": sampled.config.target_east_m,
         **result.as_row(),
     }
     if result.trajectory is None or len(result.trajectory.get("time_s", ())) == 0:
