@@ -30,12 +30,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
 from dropsim.frames import Site, wrap_angle
+from dropsim.gnc.guidance import guidance_law
 from dropsim.sim import DropConfig
 from dropsim.truth.dynamics import trim
 from dropsim.truth.parafoil import ParafoilParams
@@ -68,6 +71,9 @@ __all__ = [
     "seed_text",
     "stream_seed",
 ]
+
+#: What a scenario name may be: a plain file name, since it names the default output folder.
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
 
 #: Fixed stream index of every named per-drop random stream (the second spawn-key entry).
 STREAMS: Mapping[str, int] = {
@@ -1029,6 +1035,13 @@ class Scenario:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"name: expected a non-empty string, got {self.name!r}")
+        if not _SAFE_NAME.fullmatch(self.name):
+            # the name is the default output folder results/<name>/: never a path
+            raise ValueError(
+                "name: expected a safe file name (letters, digits and '_', then also '-' and '.'; "
+                f"at most 100 characters; it names the folder results/<name>/), got "
+                f"{self.name[:60]!r}"
+            )
         d = self.dispersions
         if self.wind_ensemble:
             if not isinstance(self.nominal.wind, ProfileWind):
@@ -1074,6 +1087,54 @@ class Scenario:
                     "of its shortest gust correlation length in altitude), got "
                     f"{self.gusts.altitude_step_m!r}"
                 )
+
+    def with_guidance_law(self, law: str, params: Any | None = None) -> Scenario:
+        """The same scenario flown by another guidance law (every drop keeps its sampled
+        inputs: the law draws no random numbers).
+
+        Parameters
+        ----------
+        law : str
+            A law's name (see :func:`dropsim.gnc.guidance.guidance_law`).
+        params : object or None
+            Its parameters (an instance of its ``Params``). ``None``: the law's defaults,
+            except that fields it shares by name with the current law's parameters (the
+            pattern's box, turn radius, options, ...) keep their current values.
+        """
+        cls = guidance_law(law)
+        if params is None:
+            current = self.nominal.guidance
+            shared = {
+                f.name: getattr(current, f.name)
+                for f in dataclasses.fields(cls.Params)
+                if f.init and hasattr(current, f.name)
+            }
+            params = cls.Params(**shared)
+        return replace(self, nominal=replace(self.nominal, guidance_law=law, guidance=params))
+
+    def truth_law_dependence(self) -> str:
+        """Why the truth of this scenario's drops depends on the guidance law ('' when it
+        does not): a comparison of laws, a sweep or a plan must refuse such a scenario."""
+        wind = self.nominal.wind
+        wf = self.dispersions.wind_ground_increment_mps
+        ramp = isinstance(wind, RampWind) and (
+            wind.ground_increment_mps != 0.0
+            or (wf is not None and not (isinstance(wf, Fixed) and wf.value == 0.0))
+        )
+        if ramp and wind.follows_guidance_tip:
+            return (
+                "wind.ramp_top: guidance_tip (the paper's reading) starts the ground-wind "
+                "ramp where each drop's guidance reports its TIP, so two laws would meet "
+                "different winds; set wind.ramp_top_altitude_m instead (as in "
+                "scenarios/slegers2011_sweep.yaml)"
+            )
+        return ""
+
+    @property
+    def truth_depends_on_law(self) -> bool:
+        """True when the drops' truth depends on the guidance law (see
+        :meth:`truth_law_dependence`)."""
+        return bool(self.truth_law_dependence())
 
     @property
     def trim_airspeed_mps(self) -> float:

@@ -101,7 +101,8 @@ class DropConfig:
     control : MpcSettings
     control_model : {"plant", "paper_eq35"}
         The MPC's discrete roll/yaw model: linearised from this parafoil's own plant at the
-        control period (default), or the paper's eq. (35) A with B / 0.221 (MODEL.md 5.5).
+        control period (default), or the paper's eq. (35) A with B / 0.221
+        (docs/model/mpc.md#roll-yaw-model).
     navigation : NavigationSettings
     sensors : SensorErrors
     sensor_biases : SensorBiases
@@ -403,7 +404,7 @@ def simulate_drop(
         assert out is not None
         for ev in out.events:
             events.append(_event(ev.name, ev.time_s, state))
-            if ev.name == "tip" and not tip_seen:
+            if ev.name == "tip" and not tip_seen and cfg.wind.follows_guidance_tip:
                 tip_seen = True
                 tip_alt = -float(state[dynamics.IX_D])
                 wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(tip_alt), cfg.gusts))

@@ -10,7 +10,8 @@ name: slegers2011_montecarlo
 description: Section 6 Monte Carlo of the complete precision-placement strategy (Fig. 9)
 
 # Appendix 2 as printed (trims at Vh = 6.63 m/s, Vv = 3.49 m/s, not the quoted 6.82 / 3.05;
-# MODEL.md 5.2 recommends keeping it and letting navigation estimate Vh and Vv in flight).
+# docs/model/plant.md#recalibrated-variant explains keeping it and letting navigation estimate
+# Vh and Vv in flight).
 parafoil: slegers2011
 
 target: {north_m: 0.0, east_m: 0.0}
@@ -55,7 +56,8 @@ wind:
   speed_mps: 4.75
   towards_deg: 0.0          # direction the air moves TOWARDS (0 = blowing north, down range)
   ground_increment_mps: 0.0
-  ramp_top_altitude_m: null # null: the ramp starts where the parafoil reaches its TIP
+  ramp_top: guidance_tip    # the paper's reading: the ramp starts at this drop's TIP, so the
+  ramp_top_altitude_m: null # truth depends on the law (scenarios/slegers2011_sweep.yaml: fixed)
 
 # What the flight software believes at release, before navigation has estimated anything.
 prior:

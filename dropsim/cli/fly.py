@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import STRICT_HELP, fail, report_warnings
+from dropsim.cli._common import EXIT_OUTPUT_ERROR, STRICT_HELP, PluginOption, fail, report_warnings
 
 
 def fly(
@@ -30,6 +30,7 @@ def fly(
         typer.Option(help="Output directory (default: results/<scenario>/fly_<drop>/)."),
     ] = None,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    plugin: PluginOption = None,
 ) -> None:
     """Fly one drop and print its events; write trajectory.parquet and trajectory.png.
 
@@ -49,7 +50,7 @@ def fly(
     from dropsim.sim import simulate_drop
 
     try:
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, plugins=plugin or ())
     except ValueError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
@@ -66,7 +67,7 @@ def fly(
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        fail(f"--out: cannot create {out_dir}: {exc.strerror}")
+        fail(f"--out: cannot create {out_dir}: {exc.strerror}", EXIT_OUTPUT_ERROR)
 
     result = simulate_drop(sampled.config, sampled.rng, record=True)
     what = "nominal drop" if nominal else f"drop {drop} of root seed {root}"
@@ -100,7 +101,11 @@ def fly(
     if result.trajectory is None or len(result.trajectory.get("time_s", ())) == 0:
         print("  no trajectory recorded")
         raise typer.Exit(1)
-    table = write_trajectory(out_dir / "trajectory.parquet", result, description=description)
+    table = out_dir / "trajectory.parquet"
+    try:
+        write_trajectory(table, result, description=description)
+    except OSError as exc:
+        fail(f"{table}: cannot write ({exc.strerror or exc})", EXIT_OUTPUT_ERROR)
     g = sampled.config.guidance
     box = {  # the energy-management box of the paper's pattern, if the law flies one
         k: getattr(g, k, None) for k in ("away_distance_m", "cycle_distance_m", "turn_radius_m")
@@ -114,7 +119,10 @@ def fly(
         title=f"{sc.name}: {what}, miss {result.miss_m:.1f} m",
     )
     png = out_dir / "trajectory.png"
-    fig.savefig(png, dpi=110)
+    try:
+        fig.savefig(png, dpi=110)
+    except OSError as exc:
+        fail(f"{png}: cannot write ({exc.strerror or exc})", EXIT_OUTPUT_ERROR)
     print(f"  wrote {table} and {png}")
     if result.status != "landed":
         raise typer.Exit(1)
