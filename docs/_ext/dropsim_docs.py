@@ -292,6 +292,78 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
         "none",
         "Offset of the release altitude.",
     ),
+    ("", "site"): (
+        "mapping",
+        "none",
+        "Geodetic NED origin: latitude_deg, longitude_deg (WGS84), elevation_m (above sea level).",
+    ),
+    ("", "atmosphere"): (
+        "mapping",
+        "vehicle's density",
+        "{model: constant, density_kgpm3} or {model: isa, temperature_offset_K}.",
+    ),
+    ("target", "latitude_deg"): (
+        "float [deg]",
+        "none",
+        "WGS84 latitude of the target (needs a site).",
+    ),
+    ("target", "longitude_deg"): (
+        "float [deg]",
+        "none",
+        "WGS84 longitude of the target (needs a site).",
+    ),
+    ("target", "elevation_m"): (
+        "float [m]",
+        "site's",
+        "Elevation of the ground plane above sea level.",
+    ),
+    ("release", "latitude_deg"): (
+        "float [deg]",
+        "none",
+        "WGS84 latitude of the release (needs a site).",
+    ),
+    ("release", "longitude_deg"): (
+        "float [deg]",
+        "none",
+        "WGS84 longitude of the release (needs a site).",
+    ),
+    ("release", "bearing_deg"): (
+        "float [deg]",
+        "none",
+        "Bearing from the target to the release, clockwise from north.",
+    ),
+    ("release", "range_m"): ("float [m]", "none", "Distance from the target to the release."),
+    ("release", "altitude_agl_m"): (
+        "float [m]",
+        "none",
+        "Release altitude above the target's ground (= altitude_m).",
+    ),
+    ("release", "altitude_msl_m"): ("float [m]", "none", "Release altitude above mean sea level."),
+    ("wind", "file"): (
+        "path",
+        "none",
+        "CSV sounding, units in the header (docs/model/atmosphere-and-site.md).",
+    ),
+    ("dispersions", "forecast"): (
+        "mapping",
+        "none",
+        "Uncertainty of a profile forecast (docs/model/atmosphere-and-site.md).",
+    ),
+    ("dispersions.forecast", "speed_scale"): (
+        "distribution [1]",
+        "none",
+        "Factor on every speed of the profile, per drop.",
+    ),
+    ("dispersions.forecast", "rotation_deg"): (
+        "distribution [deg]",
+        "none",
+        "Clockwise rotation of every direction, per drop.",
+    ),
+    ("dispersions.forecast", "error_profile"): (
+        "gauss_markov [m/s]",
+        "none",
+        "Gauss-Markov error profile in altitude (std, correlation_length_m).",
+    ),
     ("dispersions.wind", "speed_mps"): ("distribution [m/s]", "none", "W, the wind speed aloft."),
     ("dispersions.wind", "towards_deg"): (
         "distribution [deg]",
@@ -489,7 +561,7 @@ def coverage_variants(base: dict[str, Any]) -> list[dict[str, Any]]:
     b["dispersions"] = {}
     rows = yaml.safe_load(
         "[{altitude_m: 0.0, speed_mps: 4.9, from_deg: 310.0},"
-        " {altitude_m: 600.0, speed_mps: 6.7, from_deg: 310.0}]"
+        " {altitude_m: 800.0, speed_mps: 6.7, from_deg: 310.0}]"
     )
     b["wind"] = {"model": "profile", "table": rows}
     b["prior"] = {"wind": {"speed_mps": 4.0, "towards_deg": 0.0}}
