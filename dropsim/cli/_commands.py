@@ -16,6 +16,7 @@ COMMANDS = (
     ("dropsim.cli.budget", "budget"),
     ("dropsim.cli.export", "export"),
     ("dropsim.cli.report", "report"),
+    ("dropsim.cli.compare", "compare"),
 )
 
 

@@ -1,0 +1,401 @@
+"""Comparison of two campaigns' impacts: paired statistics when the drops are the same drops.
+
+Two impacts tables are *paired* when they share the root seed and, for every drop id the two
+have in common, every sampled input column (release point, wind, sensor biases, parafoil mass:
+:func:`input_columns`) holds the same value. Then drop ``i`` of A and drop ``i`` of B met the
+same release, wind and sensor errors, and only the design differs (guidance options, law,
+control settings), so the per-drop difference of the miss, B - A, isolates the design's effect
+from the sampling noise (common random numbers). See ``docs/guide/comparing-campaigns.md``.
+
+Paired statistics use the drops that landed in both tables. Their bootstrap resamples drop ids
+jointly (the same indices for A and B), so the CEP difference's interval carries the pairing.
+Unpaired tables are compared as two distributions: each CEP with its own bootstrap interval and
+the two-sided Mann-Whitney U test of the landed misses.
+
+Every interval is a percentile bootstrap seeded from the root seed of A with
+:func:`dropsim.campaign.stats.bootstrap_rng`, so a comparison is reproducible.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dropsim.campaign.stats import (
+    STATUS_COLUMN,
+    X_COLUMN,
+    Y_COLUMN,
+    bootstrap_cep_ci,
+    bootstrap_rng,
+    cep,
+    landed_mask,
+)
+from dropsim.scenario import DISPERSED
+
+#: Columns every compared table must hold.
+REQUIRED_COLUMNS = ("drop_id", STATUS_COLUMN, X_COLUMN, Y_COLUMN)
+#: Prefix of the sampled sensor-bias columns.
+SENSOR_BIAS_PREFIX = "sensor_bias_"
+#: How many of the most changed drops are listed.
+N_TOP_CHANGES = 5
+
+
+def input_columns(columns: Sequence[str]) -> tuple[str, ...]:
+    """The sampled-input columns among a table's columns, in table order.
+
+    These are the columns of the registry of dispersed quantities
+    (:data:`dropsim.scenario.DISPERSED`) and the sensor biases (``sensor_bias_*``): what a drop
+    draws from its seed before it flies. Derived columns (``wind_to_airspeed_ratio`` depends on
+    the vehicle) and outcomes are not inputs.
+    """
+    registry = {q.column for q in DISPERSED}
+    return tuple(c for c in columns if c in registry or c.startswith(SENSOR_BIAS_PREFIX))
+
+
+@dataclass(frozen=True, kw_only=True)
+class DropChange:
+    """One drop's miss in both campaigns.
+
+    Attributes
+    ----------
+    drop_id : int
+        The drop id (the same drop in both, since the tables are paired).
+    miss_a_m, miss_b_m : float
+        Radial miss about the target in A and in B [m].
+    """
+
+    drop_id: int
+    miss_a_m: float
+    miss_b_m: float
+
+    @property
+    def difference_m(self) -> float:
+        """Miss in B minus miss in A [m]; negative when B lands closer."""
+        return self.miss_b_m - self.miss_a_m
+
+
+@dataclass(frozen=True, kw_only=True)
+class Comparison:
+    """Result of :func:`compare_tables` (B against A).
+
+    Attributes
+    ----------
+    paired : bool
+        Whether the tables are paired (same root seed, identical sampled inputs per common
+        drop id). The paired statistics below are NaN / empty when not.
+    unpaired_reason : str
+        Why they are not paired, one clause (empty when paired).
+    differing_inputs : tuple of str
+        Sampled input columns whose values differ for some common drop id.
+    root_seed_a, root_seed_b : int
+        The tables' root seeds.
+    n_drops_a, n_drops_b : int
+        Rows of each table.
+    n_landed_a, n_landed_b : int
+        Landed drops of each table.
+    n_common : int
+        Drop ids present in both tables.
+    n_landed_both : int
+        Drop ids landed in both (the paired sample).
+    cep_a_m, cep_b_m : float
+        CEP about the target [m] of the compared drops: the drops landed in both when paired,
+        every landed drop of each table otherwise.
+    cep_a_ci_m, cep_b_ci_m : (float, float)
+        Percentile-bootstrap intervals of those CEPs [m].
+    ci_level : float
+        Level of every interval [-].
+    n_bootstrap : int
+        Resamples behind every interval.
+    mean_difference_m, median_difference_m : float
+        Mean and median of the per-drop miss difference B - A [m] (paired).
+    mean_difference_ci_m, median_difference_ci_m : (float, float)
+        Their bootstrap intervals [m].
+    share_closer : float
+        Fraction of the paired drops that land strictly closer in B [-].
+    share_farther : float
+        Fraction that land strictly farther in B [-] (the rest are ties).
+    cep_difference_m : float
+        CEP of B minus CEP of A on the paired drops [m].
+    cep_difference_ci_m : (float, float)
+        Its paired bootstrap interval (drop ids resampled jointly) [m].
+    top_changes : tuple of DropChange
+        The paired drops with the largest nonzero ``|B - A|`` (at most
+        :data:`N_TOP_CHANGES`), largest first, ties by drop id; empty when none changed.
+    mannwhitney_u : float
+        Mann-Whitney U statistic of B's landed misses against A's (unpaired), NaN when paired.
+    mannwhitney_p : float
+        Its two-sided p-value, NaN when paired.
+    """
+
+    paired: bool
+    unpaired_reason: str
+    differing_inputs: tuple[str, ...]
+    root_seed_a: int
+    root_seed_b: int
+    n_drops_a: int
+    n_drops_b: int
+    n_landed_a: int
+    n_landed_b: int
+    n_common: int
+    n_landed_both: int
+    cep_a_m: float
+    cep_b_m: float
+    cep_a_ci_m: tuple[float, float]
+    cep_b_ci_m: tuple[float, float]
+    ci_level: float
+    n_bootstrap: int
+    mean_difference_m: float = math.nan
+    mean_difference_ci_m: tuple[float, float] = (math.nan, math.nan)
+    median_difference_m: float = math.nan
+    median_difference_ci_m: tuple[float, float] = (math.nan, math.nan)
+    share_closer: float = math.nan
+    share_farther: float = math.nan
+    cep_difference_m: float = math.nan
+    cep_difference_ci_m: tuple[float, float] = (math.nan, math.nan)
+    top_changes: tuple[DropChange, ...] = ()
+    mannwhitney_u: float = math.nan
+    mannwhitney_p: float = math.nan
+
+    def __post_init__(self) -> None:
+        if self.paired == bool(self.unpaired_reason):
+            raise ValueError("unpaired_reason: expected a reason exactly when not paired")
+        if not 0.0 < self.ci_level < 1.0:
+            raise ValueError(f"ci_level: expected 0 < level < 1, got {self.ci_level!r}")
+
+    def lines(self) -> list[str]:
+        """Human-readable summary, one statistic a line (B - A throughout)."""
+        pct = f"{100 * self.ci_level:g} %"
+
+        def ci(v: tuple[float, float]) -> str:
+            return f"{pct} CI [{v[0]:+.2f}, {v[1]:+.2f}] m"
+
+        def ci_abs(v: tuple[float, float]) -> str:
+            return f"{pct} CI {v[0]:.2f}-{v[1]:.2f} m"
+
+        out = [
+            f"drops: A {self.n_drops_a} ({self.n_drops_a - self.n_landed_a} failed), "
+            f"B {self.n_drops_b} ({self.n_drops_b - self.n_landed_b} failed); "
+            f"{self.n_common} drop ids in both, {self.n_landed_both} landed in both",
+        ]
+        if self.paired:
+            out += [
+                f"paired: root seed {self.root_seed_a}, identical sampled inputs per drop id; "
+                f"statistics of the {self.n_landed_both} drops landed in both",
+                f"CEP about target: A {self.cep_a_m:.2f} m ({ci_abs(self.cep_a_ci_m)}), "
+                f"B {self.cep_b_m:.2f} m ({ci_abs(self.cep_b_ci_m)})",
+                f"CEP difference B - A: {self.cep_difference_m:+.2f} m "
+                f"({ci(self.cep_difference_ci_m)}, paired bootstrap of {self.n_bootstrap})",
+                f"miss difference B - A: mean {self.mean_difference_m:+.2f} m "
+                f"({ci(self.mean_difference_ci_m)}), median {self.median_difference_m:+.2f} m "
+                f"({ci(self.median_difference_ci_m)})",
+                f"closer in B: {100 * self.share_closer:.1f} % of drops, farther: "
+                f"{100 * self.share_farther:.1f} %, "
+                f"unchanged: {100 * (1 - self.share_closer - self.share_farther):.1f} %",
+                f"largest changes (top {len(self.top_changes)} by |B - A|):"
+                if self.top_changes
+                else "largest changes: none, every paired drop lands where it did",
+            ]
+            out += [
+                f"  drop {c.drop_id}: A {c.miss_a_m:.2f} m, B {c.miss_b_m:.2f} m, "
+                f"B - A {c.difference_m:+.2f} m"
+                for c in self.top_changes
+            ]
+        else:
+            out += [
+                f"not paired: {self.unpaired_reason}; comparing the distributions of the "
+                f"landed misses instead",
+                f"CEP about target: A {self.cep_a_m:.2f} m ({ci_abs(self.cep_a_ci_m)}, "
+                f"n={self.n_landed_a}), B {self.cep_b_m:.2f} m ({ci_abs(self.cep_b_ci_m)}, "
+                f"n={self.n_landed_b})",
+                f"Mann-Whitney U (two-sided) of the misses: U = {self.mannwhitney_u:.1f}, "
+                f"p = {self.mannwhitney_p:.3g}",
+            ]
+        return out
+
+
+def _columns(df: Any, name: str) -> dict[str, NDArray[Any]]:
+    missing = [c for c in REQUIRED_COLUMNS if c not in df.columns]
+    if missing:
+        raise ValueError(f"{name}: not an impacts table (lacks column(s) {', '.join(missing)})")
+    cols = {str(c): df[c].to_numpy() for c in df.columns}
+    ids = cols["drop_id"]
+    if np.unique(ids).size != ids.size:
+        raise ValueError(f"{name}: drop_id: expected unique drop ids, found duplicates")
+    return cols
+
+
+def _same_values(a: NDArray[Any], b: NDArray[Any]) -> bool:
+    """Exactly equal, NaN equal to NaN (a failed drop's input may be NaN in both)."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype.kind in "fc" and b.dtype.kind in "fc":
+        return bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
+    return bool(np.array_equal(a, b))
+
+
+def compare_tables(
+    df_a: Any,
+    root_seed_a: int,
+    df_b: Any,
+    root_seed_b: int,
+    *,
+    n_bootstrap: int = 2000,
+    ci_level: float = 0.95,
+    name_a: str = "A",
+    name_b: str = "B",
+) -> Comparison:
+    """Compare campaign B with campaign A (differences are B - A).
+
+    Parameters
+    ----------
+    df_a, df_b : pandas.DataFrame
+        Impacts tables (:func:`dropsim.io.results.read_impacts`); they need ``drop_id``,
+        ``status``, ``miss_downwind_m`` and ``miss_crosswind_m``.
+    root_seed_a, root_seed_b : int
+        Their root seeds (file metadata).
+    n_bootstrap : int
+        Bootstrap resamples of every interval.
+    ci_level : float
+        Two-sided level of every interval [-].
+    name_a, name_b : str
+        How error messages name the tables (e.g. their paths).
+
+    Returns
+    -------
+    Comparison
+
+    Raises
+    ------
+    ValueError
+        A table is not an impacts table (a required column is missing) or repeats a drop id.
+    """
+    if n_bootstrap < 1:
+        raise ValueError(f"n_bootstrap: expected >= 1, got {n_bootstrap!r}")
+    a, b = _columns(df_a, name_a), _columns(df_b, name_b)
+    ok_a = landed_mask(a[STATUS_COLUMN], a[X_COLUMN], a[Y_COLUMN])
+    ok_b = landed_mask(b[STATUS_COLUMN], b[X_COLUMN], b[Y_COLUMN])
+    miss_a = np.hypot(a[X_COLUMN].astype(float), a[Y_COLUMN].astype(float))
+    miss_b = np.hypot(b[X_COLUMN].astype(float), b[Y_COLUMN].astype(float))
+    common, ia, ib = np.intersect1d(a["drop_id"], b["drop_id"], return_indices=True)
+
+    inputs_a, inputs_b = input_columns(list(a)), input_columns(list(b))
+    differing = tuple(c for c in inputs_a if c in inputs_b and not _same_values(a[c][ia], b[c][ib]))
+    only_one = tuple(sorted(set(inputs_a) ^ set(inputs_b)))
+    reasons = []
+    if int(root_seed_a) != int(root_seed_b):
+        reasons.append(f"root seeds differ ({root_seed_a} and {root_seed_b})")
+    if common.size == 0:
+        reasons.append("no drop id in common")
+    if differing:
+        reasons.append(f"sampled inputs differ in {', '.join(differing)}")
+    if only_one:
+        reasons.append(f"sampled inputs recorded in one table only: {', '.join(only_one)}")
+    if not inputs_a or not inputs_b:
+        reasons.append("no sampled input columns to check the pairing")
+    paired = not reasons
+    base: dict[str, Any] = {
+        "paired": paired,
+        "unpaired_reason": "; ".join(reasons),
+        "differing_inputs": differing,
+        "root_seed_a": int(root_seed_a),
+        "root_seed_b": int(root_seed_b),
+        "n_drops_a": int(ok_a.size),
+        "n_drops_b": int(ok_b.size),
+        "n_landed_a": int(np.count_nonzero(ok_a)),
+        "n_landed_b": int(np.count_nonzero(ok_b)),
+        "n_common": int(common.size),
+        "ci_level": ci_level,
+        "n_bootstrap": n_bootstrap,
+    }
+    both = ok_a[ia] & ok_b[ib]
+    n_both = int(np.count_nonzero(both))
+    if not paired:
+        from scipy.stats import mannwhitneyu
+
+        ra, rb = miss_a[ok_a], miss_b[ok_b]
+        if ra.size and rb.size:
+            test = mannwhitneyu(rb, ra, alternative="two-sided")
+            u, p = float(test.statistic), float(test.pvalue)
+        else:
+            u = p = math.nan
+        return Comparison(
+            **base,
+            n_landed_both=n_both,
+            cep_a_m=cep(ra),
+            cep_b_m=cep(rb),
+            cep_a_ci_m=bootstrap_cep_ci(
+                ra, bootstrap_rng(root_seed_a), n_bootstrap=n_bootstrap, level=ci_level
+            ),
+            cep_b_ci_m=bootstrap_cep_ci(
+                rb, bootstrap_rng(root_seed_b), n_bootstrap=n_bootstrap, level=ci_level
+            ),
+            mannwhitney_u=u,
+            mannwhitney_p=p,
+        )
+
+    ids = common[both]
+    ra, rb = miss_a[ia][both], miss_b[ib][both]
+    d = rb - ra
+    n = d.size
+    nan2 = (math.nan, math.nan)
+    mean_ci = median_ci = cep_diff_ci = cep_a_ci = cep_b_ci = nan2
+    if n >= 2:
+        # One index matrix for every paired statistic: the same drop ids for A and B.
+        rng = bootstrap_rng(root_seed_a)
+        block = max(1, 500_000 // n)
+        boot = np.empty((5, n_bootstrap))
+        for start in range(0, n_bootstrap, block):
+            stop = min(n_bootstrap, start + block)
+            idx = rng.integers(0, n, size=(stop - start, n))
+            ca = np.quantile(ra[idx], 0.5, axis=1, method="linear")
+            cb = np.quantile(rb[idx], 0.5, axis=1, method="linear")
+            boot[0, start:stop] = np.mean(d[idx], axis=1)
+            boot[1, start:stop] = np.quantile(d[idx], 0.5, axis=1, method="linear")
+            boot[2, start:stop] = cb - ca
+            boot[3, start:stop] = ca
+            boot[4, start:stop] = cb
+        alpha = 1.0 - ci_level
+        q = np.quantile(boot, [alpha / 2.0, 1.0 - alpha / 2.0], axis=1, method="linear")
+        mean_ci, median_ci, cep_diff_ci, cep_a_ci, cep_b_ci = (
+            (float(q[0, k]), float(q[1, k])) for k in range(5)
+        )
+    changed = [k for k in range(n) if d[k] != 0.0]
+    order = sorted(changed, key=lambda k: (-abs(float(d[k])), int(ids[k])))
+    top = tuple(
+        DropChange(drop_id=int(ids[k]), miss_a_m=float(ra[k]), miss_b_m=float(rb[k]))
+        for k in order[:N_TOP_CHANGES]
+    )
+    return Comparison(
+        **base,
+        n_landed_both=n_both,
+        cep_a_m=cep(ra),
+        cep_b_m=cep(rb),
+        cep_a_ci_m=cep_a_ci,
+        cep_b_ci_m=cep_b_ci,
+        mean_difference_m=float(np.mean(d)) if n else math.nan,
+        mean_difference_ci_m=mean_ci,
+        median_difference_m=float(np.median(d)) if n else math.nan,
+        median_difference_ci_m=median_ci,
+        share_closer=float(np.mean(d < 0.0)) if n else math.nan,
+        share_farther=float(np.mean(d > 0.0)) if n else math.nan,
+        cep_difference_m=cep(rb) - cep(ra) if n else math.nan,
+        cep_difference_ci_m=cep_diff_ci,
+        top_changes=top,
+    )
+
+
+def compared_rows(df_a: Any, df_b: Any, *, paired: bool) -> tuple[NDArray[np.bool_], ...]:
+    """Row masks of the drops a comparison uses: landed in both tables when ``paired``,
+    every landed drop of each table otherwise."""
+    a, b = _columns(df_a, "A"), _columns(df_b, "B")
+    ok_a = landed_mask(a[STATUS_COLUMN], a[X_COLUMN], a[Y_COLUMN])
+    ok_b = landed_mask(b[STATUS_COLUMN], b[X_COLUMN], b[Y_COLUMN])
+    if paired:
+        both = np.intersect1d(a["drop_id"][ok_a], b["drop_id"][ok_b])
+        ok_a = ok_a & np.isin(a["drop_id"], both)
+        ok_b = ok_b & np.isin(b["drop_id"], both)
+    return ok_a, ok_b

@@ -1,0 +1,97 @@
+"""``dropsim compare``: campaign B against campaign A, paired drop by drop when possible."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from dropsim.cli._common import fail
+
+#: Exit code when an output cannot be written.
+EXIT_OUTPUT = 3
+
+
+def compare(
+    a: Annotated[
+        Path,
+        typer.Argument(help="Campaign A: impacts.parquet (or its directory).", show_default=False),
+    ],
+    b: Annotated[
+        Path,
+        typer.Argument(help="Campaign B: impacts.parquet (or its directory).", show_default=False),
+    ],
+    plot: Annotated[
+        Path | None,
+        typer.Option("--plot", help="Write the overlaid dispersion plot here (PNG, PDF, SVG)."),
+    ] = None,
+) -> None:
+    """Compare campaign B with campaign A (differences are B - A).
+
+    Paired tables (same root seed, identical sampled inputs per drop id) get paired
+    statistics of the drops landed in both: the mean and median miss difference, the share
+    of drops closer in B, the CEP difference, each with a bootstrap interval, and the drops
+    that change most. Other tables are compared as distributions (each CEP, Mann-Whitney U).
+    """
+    from dropsim.campaign.compare import compare_tables, compared_rows
+    from dropsim.io.results import ResultsError, read_impacts
+
+    try:
+        df_a, meta_a = read_impacts(a)
+        df_b, meta_b = read_impacts(b)
+    except ResultsError as exc:
+        fail(str(exc))
+    try:
+        result = compare_tables(
+            df_a, meta_a.root_seed, df_b, meta_b.root_seed, name_a=str(a), name_b=str(b)
+        )
+    except ValueError as exc:
+        fail(str(exc))
+    print(f"A: {a}  (root seed {meta_a.root_seed}, {meta_a.n_drops} drops)")
+    print(f"B: {b}  (root seed {meta_b.root_seed}, {meta_b.n_drops} drops)")
+    for line in result.lines():
+        print(line)
+    if plot is not None:
+        import math
+
+        import numpy as np
+
+        from dropsim.io.scenario_yaml import name_and_wind_heading
+        from dropsim.plots import comparison_plot
+
+        name_a, heading_a = name_and_wind_heading(meta_a.scenario_text)
+        name_b, heading_b = name_and_wind_heading(meta_b.scenario_text)
+        name_a, name_b = name_a or "A", name_b or "B"
+        if name_a == name_b:
+            name_a, name_b = f"A ({name_a})", f"B ({name_b})"
+        rows_a, rows_b = compared_rows(df_a, df_b, paired=result.paired)
+        what = "drops landed in both" if result.paired else "landed drops, unpaired"
+        xb = df_b["miss_downwind_m"].to_numpy(dtype=float)[rows_b]
+        yb = df_b["miss_crosswind_m"].to_numpy(dtype=float)[rows_b]
+        if heading_a is not None and heading_b is not None and heading_a != heading_b:
+            # Each table's misses are in its own assumed-wind frame: draw B in A's.
+            from dropsim.frames import ned_to_target, target_to_ned
+
+            north, east = target_to_ned(xb, yb, 0.0, 0.0, heading_b)
+            xb, yb = (np.asarray(v) for v in ned_to_target(north, east, 0.0, 0.0, heading_a))
+            print(
+                f"plot: B's impacts redrawn in A's frame (assumed wind towards "
+                f"{math.degrees(heading_a):g} deg, B's towards {math.degrees(heading_b):g} deg)"
+            )
+        fig = comparison_plot(
+            df_a["miss_downwind_m"].to_numpy(dtype=float)[rows_a],
+            df_a["miss_crosswind_m"].to_numpy(dtype=float)[rows_a],
+            xb,
+            yb,
+            cep_a_m=result.cep_a_m,
+            cep_b_m=result.cep_b_m,
+            label_a=name_a,
+            label_b=name_b,
+            title=f"impact dispersion ({what})",
+        )
+        try:
+            fig.savefig(plot, dpi=150)
+        except (OSError, ValueError) as exc:
+            fail(f"{plot}: cannot write the plot ({exc})", code=EXIT_OUTPUT)
+        print(f"plot: {plot}")
