@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sys
-from typing import TYPE_CHECKING, NoReturn
+from typing import TYPE_CHECKING, Annotated, NoReturn
 
 import typer
 
@@ -12,8 +12,29 @@ if TYPE_CHECKING:
 
 #: Exit code for bad input (a malformed file, a bad argument).
 EXIT_BAD_INPUT = 2
-#: Exit code after Ctrl-C (128 + SIGINT), with the finished drops saved.
+#: Exit code when an output cannot be written (full disk, file-size limit, read-only or
+#: locked folder), with the finished drops saved.
+EXIT_OUTPUT_ERROR = 3
+#: Exit code after Ctrl-C (128 + SIGINT), SIGTERM or SIGHUP, with the finished drops saved.
 EXIT_INTERRUPTED = 130
+
+
+#: ``--plugin MODULE`` (repeatable): a module from which the scenario's ``guidance.law`` may
+#: load a law outside dropsim (docs/model/guidance-laws.md#your-own-law).
+PluginOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--plugin",
+        help="Allow the scenario's guidance.law to load a law from this module (repeatable).",
+        show_default=False,
+    ),
+]
+
+
+def warn(message: str) -> None:
+    """Print ``dropsim: warning: <message>`` on one line to stderr."""
+    text = " ".join(str(message).split())
+    print(f"dropsim: warning: {text}", file=sys.stderr)
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT) -> NoReturn:
