@@ -435,7 +435,7 @@ def test_unknown_key_lists_the_valid_ones(tmp_path: Path) -> None:
         load_scenario(write(tmp_path, edited({"wind.sped_mps": 5.0})))
     assert str(info.value).endswith(
         "wind.sped_mps: unknown key (expected one of: model, gusts, speed_mps, towards_deg, "
-        "from_deg, ground_increment_mps, ramp_top_altitude_m); did you mean speed_mps?"
+        "from_deg, ground_increment_mps, ramp_top_altitude_m, ramp_top); did you mean speed_mps?"
     )
 
 
@@ -483,7 +483,7 @@ def test_distribution_registry() -> None:
     assert distribution_by_name("normal", {"mean": 1.0, "std": 2.0}) == Normal(mean=1.0, std=2.0)
     assert distribution_by_name("uniform", {"low": 0, "high": 1}) == Uniform(low=0, high=1)
     assert distribution_by_name("fixed", {"value": 3.0}) == Fixed(value=3.0)
-    with pytest.raises(ValueError, match="expected one of: fixed, normal, uniform"):
+    with pytest.raises(ValueError, match="expected one of: fixed, gauss_markov, normal, uniform"):
         distribution_by_name("gauss", {})
     with pytest.raises(ValueError, match="std"):
         Normal(mean=0.0, std=-1.0)

@@ -12,6 +12,7 @@ from dropsim.cli._common import (
     EXIT_INTERRUPTED,
     EXIT_OUTPUT_ERROR,
     STRICT_HELP,
+    PluginOption,
     fail,
     report_warnings,
 )
@@ -58,6 +59,7 @@ def budget(
         bool, typer.Option("--resume", help="Continue an interrupted budget in the directory.")
     ] = False,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    plugin: PluginOption = None,
 ) -> None:
     """Error budget: the guidance residual (no error), each source alone, each removed, all.
 
@@ -82,7 +84,7 @@ def budget(
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, plugins=plugin or ())
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import EXIT_OUTPUT_ERROR, STRICT_HELP, fail, report_warnings
+from dropsim.cli._common import EXIT_OUTPUT_ERROR, STRICT_HELP, PluginOption, fail, report_warnings
 
 
 def fly(
@@ -30,6 +30,7 @@ def fly(
         typer.Option(help="Output directory (default: results/<scenario>/fly_<drop>/)."),
     ] = None,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    plugin: PluginOption = None,
 ) -> None:
     """Fly one drop and print its events; write trajectory.parquet and trajectory.png.
 
@@ -49,7 +50,7 @@ def fly(
     from dropsim.sim import simulate_drop
 
     try:
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, plugins=plugin or ())
     except ValueError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
