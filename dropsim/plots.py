@@ -19,6 +19,7 @@ from matplotlib.patches import Ellipse as EllipsePatch
 from numpy.typing import ArrayLike
 
 from dropsim.frames import ned_to_target, target_to_ned
+from dropsim.trajectory import Trajectory
 
 
 def _axes(ax: Axes | None, figsize: tuple[float, float]) -> tuple[Figure, Axes]:
@@ -268,13 +269,24 @@ def miss_histogram(
 # Drawn in the frame guidance flew its terminal phase in (x along the wind it believed,
 # origin at the target), with the wind blowing up the page like the dispersion plot.
 
-#: Phase names in the order of the trajectory's integer ``phase`` channel.
-PHASE_LABELS = ("energy management", "homing", "final turn", "final approach")
-_PHASE_COLOURS = ("#4C72B0", "#55A868", "#C44E52", "#8172B2")
+#: Legend label and colour of each guidance phase, in flight order; a phase not listed is
+#: drawn in grey under its own name.
+PHASE_STYLES: dict[str, tuple[str, str]] = {
+    "energy_management": ("energy management", "#4C72B0"),
+    "homing": ("homing", "#55A868"),
+    "final_turn": ("final turn", "#C44E52"),
+    "final_approach": ("final approach", "#8172B2"),
+}
+#: The legend labels of :data:`PHASE_STYLES`.
+PHASE_LABELS = tuple(label for label, _ in PHASE_STYLES.values())
+
+
+def _phase_style(name: str) -> tuple[str, str]:
+    return PHASE_STYLES.get(name, (name.replace("_", " "), "0.5"))
 
 
 def trajectory_plot(
-    trajectory: dict[str, np.ndarray],
+    trajectory: Trajectory,
     events: Sequence[tuple[str, float, float, float, float]],
     *,
     away_distance_m: float,
@@ -288,9 +300,9 @@ def trajectory_plot(
 
     Parameters
     ----------
-    trajectory : dict of str to ndarray
-        ``DropResult.trajectory`` (time_s, state (n, 12), brake, heading_ref_rad, phase,
-        frame_heading_rad, and plan_north_m / plan_east_m (k, N) when the turn was planned).
+    trajectory : Trajectory
+        ``DropResult.trajectory``: its time, true state, phase, the signals ``brake``,
+        ``heading_ref_rad`` and ``frame_heading_rad``, and its final-turn plans.
     events : sequence of (name, time_s, north_m, east_m, altitude_m)
     away_distance_m, cycle_distance_m, turn_radius_m : float
         Guidance geometry, for the energy-management box [m].
@@ -305,10 +317,11 @@ def trajectory_plot(
         target, the EM box, the TIP, the FA start and the trajectory updates. Right:
         altitude, heading (with its command) and brake against time, shaded by phase.
     """
-    t = np.asarray(trajectory["time_s"], dtype=float)
-    state = np.asarray(trajectory["state"], dtype=float)
-    phase = np.asarray(trajectory["phase"], dtype=float).astype(int)
-    chi = float(np.asarray(trajectory["frame_heading_rad"], dtype=float)[-1])
+    t = trajectory.time_s
+    state = trajectory.state
+    phase = trajectory.phase
+    frame_heading = trajectory.signal("frame_heading_rad")
+    chi = float(frame_heading[-1])
     tn, te = target_north_m, target_east_m
 
     def to_frame(north_m: ArrayLike, east_m: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -321,32 +334,31 @@ def trajectory_plot(
     fig = Figure(figsize=(13.0, 7.0), layout="constrained")
     grid = fig.add_gridspec(3, 2, width_ratios=(1.15, 1.0))
     ax = fig.add_subplot(grid[:, 0])
-    for k, label in enumerate(PHASE_LABELS):
-        mask = phase == k
+    flown = [*PHASE_STYLES, *sorted(set(phase.tolist()) - set(PHASE_STYLES))]
+    for name in flown:
+        mask = phase == name
         if np.any(mask):
             # break the line where the phase is absent so segments do not join across phases
             xs = np.where(mask, x, np.nan)
             ys = np.where(mask, y, np.nan)
-            ax.plot(ys, xs, color=_PHASE_COLOURS[k], lw=1.6, label=label)
+            label, colour = _phase_style(name)
+            ax.plot(ys, xs, color=colour, lw=1.6, label=label)
     # the box as it was laid out when energy management ended (its frame follows the wind
     # estimate), drawn in the final frame; not at all for runs that start at the TIP
-    em = np.flatnonzero(phase == 0)
+    em = np.flatnonzero(phase == "energy_management")
     if em.size:
         R = turn_radius_m
-        chi_box = float(np.asarray(trajectory["frame_heading_rad"])[em[-1]])
+        chi_box = float(frame_heading[em[-1]])
         near, far = -away_distance_m, -away_distance_m - cycle_distance_m
         bx = np.array([near, near, far, far])
         by = np.array([-R, R, R, -R])
         box_x, box_y = to_frame(*target_to_ned(bx, by, tn, te, chi_box))
         ax.fill(box_y, box_x, facecolor="0.85", edgecolor="0.5", lw=0.8, zorder=0, label="EM box")
-    if "plan_north_m" in trajectory:
-        plans_n = np.atleast_2d(np.asarray(trajectory["plan_north_m"], dtype=float))
-        plans_e = np.atleast_2d(np.asarray(trajectory["plan_east_m"], dtype=float))
-        for i in range(plans_n.shape[0]):
-            px, py = to_frame(plans_n[i], plans_e[i])
-            ax.plot(py, px, "k--", lw=0.9, label="planned turn" if i == 0 else None)
-            if i > 0:
-                ax.plot(py[0], px[0], "kd", ms=6, label="trajectory update" if i == 1 else None)
+    for i, plan in enumerate(trajectory.plans):
+        px, py = to_frame(plan.north_m, plan.east_m)
+        ax.plot(py, px, "k--", lw=0.9, label="planned turn" if i == 0 else None)
+        if i > 0:
+            ax.plot(py[0], px[0], "kd", ms=6, label="trajectory update" if i == 1 else None)
     marks = (("release", "k^", "release"), ("em_exit", "bs", "EM exit"), ("tip", "ro", "TIP"),
              ("fa_start", "mD", "FA start"), ("impact", "kx", "impact"))  # fmt: skip
     for name, style, label in marks:
@@ -364,24 +376,24 @@ def trajectory_plot(
     altitude = -state[:, 2]
     axes = [fig.add_subplot(grid[i, 1]) for i in range(3)]
     # phase spans, each reaching to the start of the next so that they tile the time axis
-    change = np.flatnonzero(np.diff(phase)) + 1
+    change = np.flatnonzero(phase[1:] != phase[:-1]) + 1
     starts = np.concatenate([[0], change])
     ends = np.concatenate([change, [len(t) - 1]])
     for a in axes:
         for i0, i1 in zip(starts, ends, strict=True):
-            a.axvspan(t[i0], t[i1], color=_PHASE_COLOURS[phase[i0]], alpha=0.08, lw=0)
+            a.axvspan(t[i0], t[i1], color=_phase_style(phase[i0])[1], alpha=0.08, lw=0)
         a.grid(True, alpha=0.3)
     axes[0].plot(t, altitude, "k", lw=1.2)
     axes[0].set_ylabel("altitude [m]")
     psi = np.degrees(np.unwrap(state[:, 5]))
-    ref = np.asarray(trajectory["heading_ref_rad"], dtype=float)
+    ref = trajectory.signal("heading_ref_rad")
     ref_deg = np.degrees(ref + 2 * np.pi * np.round((state[:, 5] - ref) / (2 * np.pi)))
     ref_deg = ref_deg + (psi - np.degrees(state[:, 5]))
     axes[1].plot(t, psi, "k", lw=1.2, label="heading")
     axes[1].plot(t, ref_deg, "r--", lw=1.0, label="command")
     axes[1].set_ylabel("heading [deg]")
     axes[1].legend(loc="best", fontsize=8)
-    axes[2].step(t, np.asarray(trajectory["brake"], dtype=float), "k", where="post", lw=1.0)
+    axes[2].step(t, trajectory.signal("brake"), "k", where="post", lw=1.0)
     axes[2].set_ylabel("brake δa/d [-]")
     axes[2].set_ylim(-1.1, 1.1)
     axes[2].set_xlabel("time since release [s]")

@@ -20,7 +20,8 @@ from dropsim.frames import dcm_ned_to_body, ned_to_target, target_to_ned, wrap_a
 from dropsim.gnc.flight_software import FlightSoftware
 from dropsim.gnc.mpc import MpcController, MpcSettings, RollYawModel
 from dropsim.gnc.navigation import NavigationSettings, Navigator
-from dropsim.gnc.phases import PHASES, Guidance, GuidanceParams
+from dropsim.gnc.phases import Guidance, GuidanceParams
+from dropsim.trajectory import Trajectory, TrajectoryRecorder
 from dropsim.truth import dynamics
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorBiases, SensorErrors, measure
@@ -188,8 +189,8 @@ class DropResult:
     impact_ground_speed_mps, impact_track_rad, impact_heading_rad : float
         Ground speed, ground-track direction and heading at impact.
     events : tuple of PhaseEvent
-    trajectory : dict of str to ndarray, or None
-        Time histories (``record=True`` only).
+    trajectory : Trajectory or None
+        Time histories (``record=True`` and landed only).
     """
 
     status: str
@@ -204,7 +205,7 @@ class DropResult:
     impact_track_rad: float
     impact_heading_rad: float
     events: tuple[PhaseEvent, ...]
-    trajectory: dict[str, FloatArray] | None = None
+    trajectory: Trajectory | None = None
 
     def event(self, name: str) -> PhaseEvent | None:
         """The first event of that name, or None."""
@@ -294,7 +295,8 @@ def simulate_drop(
     rng : numpy.random.Generator
         Source of the per-sample sensor noise (the drop's ``sensors`` stream).
     record : bool
-        Keep time histories (at the control period) in ``DropResult.trajectory``.
+        Keep time histories (at the control period) in ``DropResult.trajectory``, a
+        :class:`~dropsim.trajectory.Trajectory`.
 
     Returns
     -------
@@ -332,7 +334,7 @@ def simulate_drop(
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
     n_events_seen = 0
     tip_seen = False
-    rec: dict[str, list[FloatArray | float]] = {}
+    rec = TrajectoryRecorder()
     t = 0.0
     n_periods = 0
     while True:
@@ -397,7 +399,7 @@ def _impact(
     t_prev: float,
     dt: float,
     events: list[PhaseEvent],
-    rec: dict[str, list[FloatArray | float]] | None,
+    rec: TrajectoryRecorder | None,
 ) -> DropResult:
     z0, z1 = prev[dynamics.IX_D], new[dynamics.IX_D]
     f = -z0 / (z1 - z0) if z1 != z0 else 1.0
@@ -415,9 +417,7 @@ def _impact(
         cfg.guidance.assumed_wind_heading_rad,
     )
     events = [*events, _event("impact", t_imp, point)]
-    trajectory = None
-    if rec is not None:
-        trajectory = {k: np.asarray(v, dtype=float) for k, v in rec.items()}
+    trajectory = rec.result() if rec is not None else None
     return DropResult(
         status="landed",
         message="",
@@ -435,7 +435,7 @@ def _impact(
     )
 
 
-def _record_plans(rec: dict[str, list[FloatArray | float]], guidance: Guidance) -> None:
+def _record_plans(rec: TrajectoryRecorder, guidance: Guidance) -> None:
     """The final-turn plans (initial solution and updates), converted to NED."""
     for t_solve, turn in guidance.solves:
         north, east = target_to_ned(
@@ -445,13 +445,11 @@ def _record_plans(rec: dict[str, list[FloatArray | float]], guidance: Guidance) 
             guidance.target_east_m,
             guidance.frame_heading_rad,
         )
-        rec.setdefault("plan_time_s", []).append(t_solve)
-        rec.setdefault("plan_north_m", []).append(np.asarray(north))
-        rec.setdefault("plan_east_m", []).append(np.asarray(east))
+        rec.add_plan(t_solve, north, east)
 
 
 def _record(
-    rec: dict[str, list[FloatArray | float]],
+    rec: TrajectoryRecorder,
     t: float,
     state: FloatArray,
     fsw: FlightSoftware,
@@ -459,22 +457,29 @@ def _record(
     phase: str,
     wind_table: dynamics.WindTable,
 ) -> None:
+    """One sample of the trajectory; a new signal is one keyword here (and its meaning in
+    ``dropsim.trajectory.SIGNALS``)."""
     est = fsw.last_estimate
     assert est is not None and fsw.last_reference is not None
     wn, we = wind_table.at(-float(state[dynamics.IX_D]))
-    values: dict[str, FloatArray | float] = {
-        "time_s": t,
-        "state": state.copy(),
-        "est_position_ned_m": est.position_ned_m,
-        "est_euler_rad": est.euler_rad,
-        "est_wind_ned_mps": est.wind_ned_mps,
-        "est_airspeed_h_mps": est.airspeed_h_mps,
-        "est_sink_rate_mps": est.sink_rate_mps,
-        "wind_ned_mps": np.array([wn, we]),
-        "brake": brake,
-        "heading_ref_rad": float(fsw.last_reference[0]),
-        "phase": float(PHASES.index(phase)),
-        "frame_heading_rad": fsw.guidance.frame_heading_rad,
-    }
-    for k, v in values.items():
-        rec.setdefault(k, []).append(v)
+    pos, euler, wind_est = est.position_ned_m, est.euler_rad, est.wind_ned_mps
+    rec.add(
+        t,
+        state,
+        phase,
+        est_north_m=pos[0],
+        est_east_m=pos[1],
+        est_down_m=pos[2],
+        est_phi_rad=euler[0],
+        est_theta_rad=euler[1],
+        est_psi_rad=euler[2],
+        est_wind_north_mps=wind_est[0],
+        est_wind_east_mps=wind_est[1],
+        est_airspeed_h_mps=est.airspeed_h_mps,
+        est_sink_rate_mps=est.sink_rate_mps,
+        wind_north_mps=wn,
+        wind_east_mps=we,
+        brake=brake,
+        heading_ref_rad=float(fsw.last_reference[0]),
+        frame_heading_rad=fsw.guidance.frame_heading_rad,
+    )

@@ -44,8 +44,8 @@ def test_nominal_noise_free_drop_flies_every_phase(paper: Scenario) -> None:
     assert result.miss_m < 3.0
     tr = result.trajectory
     assert tr is not None
-    assert np.all(np.isfinite(tr["state"]))
-    assert np.all(np.abs(tr["brake"]) <= 1.0)
+    assert np.all(np.isfinite(tr.state))
+    assert np.all(np.abs(tr.signal("brake")) <= 1.0)
 
 
 def test_table1_sensor_errors_stay_inside_paper_spread(paper: Scenario) -> None:
@@ -70,12 +70,12 @@ def test_zero_sigma_sensors_give_true_attitude(paper: Scenario) -> None:
     result = simulate_drop(sampled.config, sampled.rng, record=True)
     tr = result.trajectory
     assert tr is not None
-    state = np.asarray(tr["state"])
-    euler = np.asarray(tr["est_euler_rad"])
-    np.testing.assert_allclose(euler[:, :2], state[:, 3:5], atol=1e-12)
-    dpsi = np.angle(np.exp(1j * (euler[:, 2] - state[:, 5])))
+    for label in ("phi_rad", "theta_rad"):
+        np.testing.assert_allclose(tr.signal(f"est_{label}"), tr.true(label), atol=1e-12)
+    dpsi = np.angle(np.exp(1j * (tr.signal("est_psi_rad") - tr.true("psi_rad"))))
     assert np.max(np.abs(dpsi)) < 1e-12
-    np.testing.assert_allclose(np.asarray(tr["est_position_ned_m"]), state[:, :3], atol=0.1)
+    for label in ("north_m", "east_m", "down_m"):
+        np.testing.assert_allclose(tr.signal(f"est_{label}"), tr.true(label), atol=0.1)
 
 
 def test_wind_above_airspeed_still_lands_near_target(paper: Scenario) -> None:
@@ -94,10 +94,11 @@ def test_wind_above_airspeed_still_lands_near_target(paper: Scenario) -> None:
     assert math.cos(result.impact_heading_rad) < -0.9  # facing the wind (it blows north)
     tr = result.trajectory
     assert tr is not None
-    final = np.asarray(tr["phase"]) == 3
-    psi = np.unwrap(np.asarray(tr["state"])[final, 5])
+    final = tr.phase == "final_approach"
+    assert np.any(final)
+    psi = np.unwrap(tr.true("psi_rad")[final])
     assert np.ptp(psi) < math.radians(90.0)  # no loop during the final approach
-    theta = np.asarray(tr["state"])[:, 4]
+    theta = tr.true("theta_rad")
     assert np.max(np.abs(theta)) < math.radians(30.0)  # no stall-like pitch excursion
 
 

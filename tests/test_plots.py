@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -30,11 +31,16 @@ def test_ground_track_is_drawn_about_the_target() -> None:
         out[..., 1] += 500.0
         return out
 
-    shifted = dict(result.trajectory)
-    shifted["state"] = moved(result.trajectory["state"])
-    for key, offset in (("plan_north_m", 1000.0), ("plan_east_m", 500.0)):
-        if key in shifted:
-            shifted[key] = np.asarray(shifted[key]) + offset
+    tr = result.trajectory
+    assert tr.plans  # the Fig. 7 run plans its final turn
+    shifted = dataclasses.replace(
+        tr,
+        state=moved(tr.state),
+        plans=tuple(
+            dataclasses.replace(p, north_m=p.north_m + 1000.0, east_m=p.east_m + 500.0)
+            for p in tr.plans
+        ),
+    )
     shifted_events = [(n, t, north + 1000.0, east + 500.0, h) for n, t, north, east, h in events]
 
     here = trajectory_plot(result.trajectory, events, **geometry)

@@ -84,8 +84,8 @@ def test_terminal_run_is_deterministic() -> None:
     b = simulate_drop(terminal_config(3.7, -33.0), np.random.default_rng(0), record=True)
     assert a.as_row() == b.as_row()
     assert a.trajectory is not None and b.trajectory is not None
-    np.testing.assert_array_equal(a.trajectory["state"], b.trajectory["state"])
-    assert np.all(np.isfinite(a.trajectory["state"]))
+    np.testing.assert_array_equal(a.trajectory.state, b.trajectory.state)
+    assert np.all(np.isfinite(a.trajectory.state))
 
 
 @pytest.mark.parametrize(("wind_mps", "tip_x_m"), [(3.7, -33.0), (7.7, -137.0)])

@@ -90,7 +90,7 @@ def fly(
         "perfect_sensors": perfect_sensors,
         **result.as_row(),
     }
-    if result.trajectory is None or len(result.trajectory.get("time_s", ())) == 0:
+    if result.trajectory is None or len(result.trajectory) == 0:
         print("  no trajectory recorded")
         raise typer.Exit(1)
     table = write_trajectory(out_dir / "trajectory.parquet", result, description=description)

@@ -6,60 +6,40 @@ import json
 from collections.abc import Mapping
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 import dropsim
-from dropsim.gnc.phases import PHASES
 from dropsim.io.results import atomic_write
 from dropsim.sim import DropResult
+from dropsim.trajectory import Trajectory
 
 #: Schema version of the trajectory table.
 TRAJECTORY_SCHEMA_VERSION = 1
-_STATE_COLUMNS = (
-    "north_m", "east_m", "down_m", "phi_rad", "theta_rad", "psi_rad",
-    "u_mps", "v_mps", "w_mps", "p_radps", "q_radps", "r_radps",
-)  # fmt: skip
 
 
-def trajectory_frame(result: DropResult) -> pd.DataFrame:
+def trajectory_frame(result: DropResult | Trajectory) -> pd.DataFrame:
     """The recorded time histories as a table, one row per control period.
 
-    Columns: ``time_s``; the true state ``true_<name>`` (NED position, Euler angles, body
-    velocity and rates); the estimates ``est_north_m``, ``est_east_m``, ``est_down_m``,
-    ``est_phi_rad``, ``est_theta_rad``, ``est_psi_rad``, ``est_wind_north_mps``,
-    ``est_wind_east_mps``, ``est_airspeed_h_mps``, ``est_sink_rate_mps``; the true wind
-    ``wind_north_mps``, ``wind_east_mps``; ``brake`` (delta_a/d), ``heading_ref_rad`` and
-    ``phase`` (name).
+    Parameters
+    ----------
+    result : DropResult or Trajectory
+        A drop flown with ``record=True``, or its trajectory.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :meth:`Trajectory.columns <dropsim.trajectory.Trajectory.columns>`: ``time_s`` [s];
+        the true state ``true_<label>`` for :data:`~dropsim.trajectory.STATE_LABELS` (NED
+        position [m], Euler angles [rad], body velocity [m/s] and rates [rad/s]); every
+        signal of :data:`~dropsim.trajectory.SIGNALS` (navigation estimates, true wind,
+        brake, heading command, target-frame heading); and ``phase`` (its name).
     """
-    tr = result.trajectory
+    tr = result.trajectory if isinstance(result, DropResult) else result
     if tr is None:
         raise ValueError("result: expected a drop flown with record=True")
-    state = np.asarray(tr["state"])
-    cols: dict[str, object] = {"time_s": np.asarray(tr["time_s"])}
-    for i, name in enumerate(_STATE_COLUMNS):
-        cols[f"true_{name}"] = state[:, i]
-    pos = np.asarray(tr["est_position_ned_m"])
-    eul = np.asarray(tr["est_euler_rad"])
-    for i, name in enumerate(("north_m", "east_m", "down_m")):
-        cols[f"est_{name}"] = pos[:, i]
-    for i, name in enumerate(("phi_rad", "theta_rad", "psi_rad")):
-        cols[f"est_{name}"] = eul[:, i]
-    wind_est = np.asarray(tr["est_wind_ned_mps"])
-    wind = np.asarray(tr["wind_ned_mps"])
-    cols["est_wind_north_mps"] = wind_est[:, 0]
-    cols["est_wind_east_mps"] = wind_est[:, 1]
-    cols["est_airspeed_h_mps"] = np.asarray(tr["est_airspeed_h_mps"])
-    cols["est_sink_rate_mps"] = np.asarray(tr["est_sink_rate_mps"])
-    cols["wind_north_mps"] = wind[:, 0]
-    cols["wind_east_mps"] = wind[:, 1]
-    cols["brake"] = np.asarray(tr["brake"])
-    cols["heading_ref_rad"] = np.asarray(tr["heading_ref_rad"])
-    cols["frame_heading_rad"] = np.asarray(tr["frame_heading_rad"])
-    cols["phase"] = [PHASES[int(k)] for k in np.asarray(tr["phase"])]
-    return pd.DataFrame(cols)
+    return pd.DataFrame(tr.columns())
 
 
 def write_trajectory(path: Path, result: DropResult, *, description: Mapping[str, object]) -> Path:
