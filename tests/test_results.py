@@ -18,6 +18,7 @@ import pytest
 
 import dropsim
 from dropsim.io import results
+from dropsim.io.impacts_schema import impacts_schema
 from dropsim.io.results import (
     CampaignIdentity,
     CampaignMismatchError,
@@ -27,6 +28,7 @@ from dropsim.io.results import (
 )
 
 TEXT = "name: test\ncampaign: {n_drops: 6, root_seed: 3}\n"
+SCHEMA = impacts_schema(None)
 
 
 def identity(n_drops: int = 6, root_seed: int = 3, text: str = TEXT) -> CampaignIdentity:
@@ -86,7 +88,7 @@ def test_atomic_write_replaces_and_names_temp_files(tmp_path: Path) -> None:
 
 
 def test_manifest_lists_parts_and_ids(tmp_path: Path) -> None:
-    store = PartStore(tmp_path, identity(), resume=False)
+    store = PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     assert store.missing_ids() == [0, 1, 2, 3, 4, 5]
     store.write_part([row(4), row(5)])
     store.write_part([row(0), row(2)])
@@ -103,7 +105,7 @@ def test_manifest_lists_parts_and_ids(tmp_path: Path) -> None:
 
 
 def test_resume_fills_exactly_the_missing_drops(tmp_path: Path) -> None:
-    first = PartStore(tmp_path, identity(), resume=False)
+    first = PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     first.write_part([row(0), row(1)])
     first.write_part([row(3)])
     # Debris of a killed run: an orphan temp file and a complete part the manifest never
@@ -115,31 +117,31 @@ def test_resume_fills_exactly_the_missing_drops(tmp_path: Path) -> None:
     )
     (tmp_path / ".impacts.parquet.0123456789ab.tmp").write_bytes(b"junk")
 
-    again = PartStore(tmp_path, identity(), resume=True)
+    again = PartStore(tmp_path, identity(), resume=True, schema=SCHEMA)
     assert again.missing_ids() == [2, 4, 5]
     assert not any(results.is_temp_file(p) for p in [*parts.iterdir(), *tmp_path.iterdir()])
     again.write_part([row(5), row(2), row(4)])
-    path = again.finalize(meta(), column_order=["drop_id", "status"])
+    path = again.finalize(meta())
     df, m = results.read_impacts(path)
     assert df["drop_id"].tolist() == [0, 1, 2, 3, 4, 5]  # each exactly once, sorted
     assert df["status"].tolist() == ["landed"] * 6  # the unlisted 'bogus' part is ignored
-    assert list(df.columns) == ["drop_id", "status", "miss_m", "wind_speed_mps"]
+    assert list(df.columns) == SCHEMA.names  # the declared columns, in their order
     assert df["miss_m"].tolist() == [0.5 * i for i in range(6)]
     assert m == meta()
 
 
 def test_vanished_part_is_recomputed(tmp_path: Path) -> None:
-    store = PartStore(tmp_path, identity(), resume=False)
+    store = PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     store.write_part([row(0), row(1)])
     p = store.write_part([row(2)])
     p.unlink()
-    assert PartStore(tmp_path, identity(), resume=True).missing_ids() == [2, 3, 4, 5]
+    assert PartStore(tmp_path, identity(), resume=True, schema=SCHEMA).missing_ids() == [2, 3, 4, 5]
 
 
 def test_existing_campaign_needs_resume(tmp_path: Path) -> None:
-    PartStore(tmp_path, identity(), resume=False)
+    PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     with pytest.raises(ResultsError, match="--resume") as err:
-        PartStore(tmp_path, identity(), resume=False)
+        PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     assert one_line(err.value)
 
 
@@ -161,26 +163,26 @@ def test_existing_campaign_needs_resume(tmp_path: Path) -> None:
     ],
 )
 def test_mismatched_campaign_is_refused(tmp_path: Path, other: CampaignIdentity, word: str) -> None:
-    store = PartStore(tmp_path, identity(), resume=False)
+    store = PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     store.write_part([row(0)])
     with pytest.raises(CampaignMismatchError, match=word) as err:
-        PartStore(tmp_path, other, resume=True)
+        PartStore(tmp_path, other, resume=True, schema=SCHEMA)
     assert one_line(err.value)
     assert "different campaign" in str(err.value)
 
 
 def test_mismatch_checked_against_final_table_without_manifest(tmp_path: Path) -> None:
-    store = PartStore(tmp_path, identity(), resume=False)
+    store = PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     store.write_part([row(i) for i in range(6)])
     store.finalize(meta())
     (tmp_path / "parts" / "manifest.json").unlink()
     with pytest.raises(CampaignMismatchError, match="root_seed"):
-        PartStore(tmp_path, identity(root_seed=9), resume=True)
-    PartStore(tmp_path, identity(), resume=True)  # the same campaign is accepted
+        PartStore(tmp_path, identity(root_seed=9), resume=True, schema=SCHEMA)
+    PartStore(tmp_path, identity(), resume=True, schema=SCHEMA)  # the same campaign is accepted
 
 
 def test_finalize_refuses_incomplete_campaign(tmp_path: Path) -> None:
-    store = PartStore(tmp_path, identity(), resume=False)
+    store = PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     store.write_part([row(0)])
     with pytest.raises(ResultsError, match="5 of 6 drops missing"):
         store.finalize(meta())
@@ -188,16 +190,16 @@ def test_finalize_refuses_incomplete_campaign(tmp_path: Path) -> None:
 
 
 def test_unreadable_manifest(tmp_path: Path) -> None:
-    PartStore(tmp_path, identity(), resume=False)
+    PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     (tmp_path / "parts" / "manifest.json").write_text("{not json")
     with pytest.raises(ResultsError, match="unreadable campaign manifest") as err:
-        PartStore(tmp_path, identity(), resume=True)
+        PartStore(tmp_path, identity(), resume=True, schema=SCHEMA)
     assert one_line(err.value)
 
 
 def test_failure_rows_missing_inputs_get_nan(tmp_path: Path) -> None:
     """A row of a drop whose sampling failed has no inputs; the column is NaN there."""
-    store = PartStore(tmp_path, identity(n_drops=2), resume=False)
+    store = PartStore(tmp_path, identity(n_drops=2), resume=False, schema=SCHEMA)
     store.write_part([{"drop_id": 1, "status": "error", "miss_m": math.nan}])
     store.write_part([row(0)])
     df, _ = results.read_impacts(store.finalize(meta(n_drops=2)))
@@ -209,7 +211,7 @@ def test_failure_rows_missing_inputs_get_nan(tmp_path: Path) -> None:
 
 
 def test_metadata_round_trip_and_directory_argument(tmp_path: Path) -> None:
-    store = PartStore(tmp_path, identity(), resume=False)
+    store = PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     store.write_part([row(i) for i in range(6)])
     store.finalize(meta())
     raw = pq.read_schema(tmp_path / "impacts.parquet").metadata
@@ -237,7 +239,7 @@ def test_read_corrupt_file(tmp_path: Path, content: bytes) -> None:
 
 
 def test_read_truncated_file(tmp_path: Path) -> None:
-    store = PartStore(tmp_path, identity(), resume=False)
+    store = PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     store.write_part([row(i) for i in range(6)])
     path = store.finalize(meta())
     path.write_bytes(path.read_bytes()[:-100])

@@ -165,7 +165,7 @@ def test_stats_from_columns_and_empty_table() -> None:
         "miss_downwind_m": np.array([3.0, 4.0, math.nan]),
         "miss_crosswind_m": np.array([4.0, 3.0, math.nan]),
         "status": np.array(["landed", "landed", "error"]),
-        "wind_to_airspeed": np.array([0.3, 0.9, 0.9]),
+        "wind_to_airspeed_ratio": np.array([0.3, 0.9, 0.9]),
     }
     s = stats.stats_from_columns(cols, np.random.default_rng(0), n_bootstrap=10)
     assert s.cep_m == 5.0

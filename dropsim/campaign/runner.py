@@ -36,6 +36,7 @@ import joblib
 import dropsim
 from dropsim.campaign import stats as _stats
 from dropsim.io import results as _results
+from dropsim.io.impacts_schema import impacts_schema
 from dropsim.scenario import MAX_ROOT_SEED, Scenario, seed_text
 from dropsim.sim import DropResult, simulate_drop
 
@@ -43,9 +44,6 @@ from dropsim.sim import DropResult, simulate_drop
 BACKENDS = ("loky", "dask")
 #: Largest number of drops in one chunk (one task, one part file).
 MAX_CHUNK = 200
-#: Columns that lead the impacts table, in this order; sampled inputs follow the results.
-HEAD_COLUMNS = ("drop_id", "seed", "root_seed", "drop_index")
-RESULT_COLUMNS = tuple(DropResult.failure("error", "").as_row())
 
 
 class CampaignError(Exception):
@@ -393,14 +391,6 @@ def _identity_text(scenario: Scenario) -> str:
     return (scenario.source_text or repr(scenario)) + "\n" + scenario_to_text(scenario)
 
 
-def _input_columns(scenario: Scenario, root_seed: int) -> list[str]:
-    """Input names in the scenario's own order (from drop 0; it is pure, so this is cheap)."""
-    try:
-        return list(scenario.sample(root_seed, 0).inputs)
-    except Exception:
-        return []
-
-
 def run_campaign(
     scenario: Scenario,
     *,
@@ -480,7 +470,7 @@ def run_campaign(
     out_dir = Path(out_dir)
     text = _identity_text(scenario)
     identity = _results.CampaignIdentity.of(text, root_seed=root_seed, n_drops=n_drops)
-    store = _results.PartStore(out_dir, identity, resume=resume)
+    store = _results.PartStore(out_dir, identity, resume=resume, schema=impacts_schema(scenario))
     final = out_dir / _results.IMPACTS
     missing = store.missing_ids()
     n_workers = max(1, _n_workers(jobs))
@@ -545,12 +535,6 @@ def run_campaign(
         except Exception as exc:
             raise _interrupted(f"stopped by {_one_line(exc)}", store, out_dir) from None
     if missing or not final.exists():
-        # The column layout is fixed here, so that it does not depend on the chunking.
-        column_order = [
-            *HEAD_COLUMNS,
-            *RESULT_COLUMNS,
-            *(c for c in _input_columns(scenario, root_seed) if c not in HEAD_COLUMNS),
-        ]
         metadata = _results.ImpactsMetadata(
             scenario_text=text,
             root_seed=root_seed,
@@ -559,7 +543,7 @@ def run_campaign(
             schema_version=_results.SCHEMA_VERSION,
         )
         try:
-            store.finalize(metadata, column_order)
+            store.finalize(metadata)
         except KeyboardInterrupt:
             raise _interrupted("interrupted writing the final table", store, out_dir) from None
     df, _ = _results.read_impacts(final)

@@ -520,8 +520,8 @@ def dispersion_stats(
 X_COLUMN = "miss_downwind_m"
 Y_COLUMN = "miss_crosswind_m"
 STATUS_COLUMN = "status"
-#: Candidate names of a per-drop wind-to-airspeed ratio column, first match wins.
-WIND_RATIO_COLUMNS = ("wind_to_airspeed", "wind_to_airspeed_ratio", "wind_ratio")
+#: The per-drop wind-to-airspeed ratio, for the ratio bins (when the table has it).
+WIND_RATIO_COLUMN = "wind_to_airspeed_ratio"
 
 
 def stats_from_columns(
@@ -536,8 +536,8 @@ def stats_from_columns(
     Parameters
     ----------
     columns : mapping of str to array_like
-        Must hold ``miss_downwind_m``, ``miss_crosswind_m`` and ``status``; the first of
-        :data:`WIND_RATIO_COLUMNS` present is used for the ratio bins.
+        Must hold ``miss_downwind_m``, ``miss_crosswind_m`` and ``status``;
+        ``wind_to_airspeed_ratio``, if present, gives the ratio bins.
     rng : numpy.random.Generator
         Generator for the bootstrap.
     n_bootstrap, ci_level
@@ -546,13 +546,12 @@ def stats_from_columns(
     missing = [c for c in (X_COLUMN, Y_COLUMN, STATUS_COLUMN) if c not in columns]
     if missing:
         raise KeyError(f"impacts table lacks column(s) {', '.join(missing)}")
-    ratio_name = next((c for c in WIND_RATIO_COLUMNS if c in columns), None)
     return dispersion_stats(
         columns[X_COLUMN],
         columns[Y_COLUMN],
         columns[STATUS_COLUMN],
         rng,
-        wind_ratio=None if ratio_name is None else columns[ratio_name],
+        wind_ratio=columns.get(WIND_RATIO_COLUMN),
         n_bootstrap=n_bootstrap,
         ci_level=ci_level,
     )

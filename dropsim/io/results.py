@@ -16,7 +16,9 @@ temporary files, which are ignored (and removed on resume). The manifest is the 
 of truth about what is done: a part file it does not list is ignored and recomputed.
 
 The final ``impacts.parquet`` carries in its file key-value metadata the scenario text, the
-root seed, the number of drops, the dropsim version and :data:`SCHEMA_VERSION`.
+root seed, the number of drops, the dropsim version and :data:`SCHEMA_VERSION`; its columns
+are declared in :mod:`dropsim.io.impacts_schema` (type, unit and meaning of each, stored in the
+file too), and :func:`read_impacts` checks a file against that declaration.
 """
 
 from __future__ import annotations
@@ -36,9 +38,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 import dropsim
+from dropsim.io.impacts_schema import DECLARED_IN, SCHEMA_VERSION, validate_impacts_schema
 
-#: Version of the impacts-table layout; bump when columns change meaning.
-SCHEMA_VERSION = 1
+# SCHEMA_VERSION is declared with the columns; results.SCHEMA_VERSION is the same number.
+
 #: File names inside a campaign directory.
 PARTS_DIR = "parts"
 MANIFEST = "manifest.json"
@@ -207,8 +210,33 @@ def _write_table(path: Path, table: pa.Table) -> None:
     atomic_write(path, lambda f: pq.write_table(table, f))
 
 
-def _frame_to_table(df: pd.DataFrame) -> pa.Table:
-    return pa.Table.from_pandas(df, preserve_index=False)
+def rows_to_table(rows: Sequence[Mapping[str, Any]], schema: pa.Schema) -> pa.Table:
+    """Rows (one mapping per drop) as a table of exactly ``schema``'s columns, in its order.
+
+    A key missing from a row is null there (the inputs of a drop whose sampling failed).
+
+    Raises
+    ------
+    ValueError
+        A row has a key that is not a column of ``schema``, or a value of the wrong type
+        (one line naming the column).
+    """
+    names = set(schema.names)
+    for r in rows:
+        extra = sorted(set(r) - names)
+        if extra:
+            raise ValueError(
+                f"row of drop {r.get('drop_id')!r}: column {extra[0]!r} is not declared in the "
+                f"impacts schema ({DECLARED_IN})"
+            )
+    arrays = []
+    for f in schema:
+        try:
+            arrays.append(pa.array([r.get(f.name) for r in rows], type=f.type))
+        except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, OverflowError) as exc:
+            first = " ".join(str(exc).split())
+            raise ValueError(f"column {f.name!r}: expected {f.type} values ({first})") from None
+    return pa.Table.from_arrays(arrays, schema=schema)
 
 
 # -- id runs ----------------------------------------------------------------------------------
@@ -250,6 +278,9 @@ class PartStore:
     resume : bool
         Continue the campaign found in ``out_dir``. Without it, a directory that already
         holds a campaign (a manifest or an ``impacts.parquet``) is refused.
+    schema : pyarrow.Schema
+        The columns of every part and of the final table, in order
+        (:func:`dropsim.io.impacts_schema.impacts_schema`).
 
     Raises
     ------
@@ -259,8 +290,11 @@ class PartStore:
         The directory holds a campaign and ``resume`` is false, or the manifest is unreadable.
     """
 
-    def __init__(self, out_dir: Path, identity: CampaignIdentity, *, resume: bool) -> None:
+    def __init__(
+        self, out_dir: Path, identity: CampaignIdentity, *, resume: bool, schema: pa.Schema
+    ) -> None:
         self.out_dir = Path(out_dir)
+        self.schema = schema
         self.parts_dir = self.out_dir / PARTS_DIR
         self.identity = identity
         self._parts: list[_Part] = []
@@ -362,7 +396,8 @@ class PartStore:
         Parameters
         ----------
         rows : sequence of mapping
-            One record per drop, each with an integer ``drop_id`` not already written.
+            One record per drop, each with an integer ``drop_id`` not already written, and
+            only columns of the store's schema (see :func:`rows_to_table`).
 
         Returns
         -------
@@ -377,22 +412,22 @@ class PartStore:
         if clash or len(set(ids)) != len(ids):
             raise ValueError(f"rows: drop ids written twice: {clash or ids}")
         name = f"part-{min(ids):08d}-{max(ids):08d}.parquet"
-        df = pd.DataFrame.from_records(list(rows))
-        _write_table(self.parts_dir / name, _frame_to_table(df))
+        _write_table(self.parts_dir / name, rows_to_table(rows, self.schema))
         self._parts.append(_Part(file=name, drop_ids=tuple(ids)))
         self._write_manifest()
         return self.parts_dir / name
 
-    def finalize(self, metadata: ImpactsMetadata, column_order: Sequence[str] = ()) -> Path:
+    def finalize(self, metadata: ImpactsMetadata) -> Path:
         """Assemble every listed part into ``out_dir/impacts.parquet``, atomically.
+
+        The columns are the store's schema, in its order (so the layout does not depend on
+        how drops were chunked), with the schema's metadata (every column's unit and
+        meaning) and ``metadata``.
 
         Parameters
         ----------
         metadata : ImpactsMetadata
             Written into the file footer.
-        column_order : sequence of str
-            Columns to put first, in this order; any others follow in sorted order, so the
-            layout does not depend on how drops were chunked.
 
         Returns
         -------
@@ -410,15 +445,19 @@ class PartStore:
                 f"{self.out_dir}: {len(missing)} of {self.identity.n_drops} drops missing; "
                 "resume the campaign to complete it"
             )
-        frames = [pq.read_table(f).to_pandas() for f in sorted(self.part_files)]
-        df = pd.concat(frames, ignore_index=True, sort=False) if frames else pd.DataFrame()
-        if len(df):
-            df = df.sort_values("drop_id", kind="stable", ignore_index=True)
-        first = [c for c in column_order if c in df.columns]
-        rest = sorted(c for c in df.columns if c not in set(first))
-        df = df[first + rest]
-        table = _frame_to_table(df)
-        meta = dict(table.schema.metadata or {})
+        tables = []
+        for f in sorted(self.part_files):
+            try:
+                tables.append(pq.read_table(f, schema=self.schema))
+            except (OSError, pa.ArrowException) as exc:
+                first = " ".join(str(exc).split())
+                raise ResultsError(
+                    f"{f}: not a part of this campaign's schema ({first}); delete it and "
+                    "resume to recompute it"
+                ) from None
+        table = pa.concat_tables(tables) if tables else self.schema.empty_table()
+        table = table.sort_by("drop_id")
+        meta = dict(self.schema.metadata or {})
         meta.update(metadata.to_parquet_metadata())
         table = table.replace_schema_metadata(meta)
         path = self.out_dir / IMPACTS
@@ -444,7 +483,9 @@ def read_impacts(path: Path) -> tuple[pd.DataFrame, ImpactsMetadata]:
     Raises
     ------
     ResultsError
-        One line: the file is missing, not Parquet, or lacks dropsim's metadata.
+        One line: the file is missing, not Parquet, lacks dropsim's metadata, or its columns
+        are not those of :data:`dropsim.io.impacts_schema.IMPACT_COLUMNS` (a missing or
+        unknown column, or one of the wrong type; the message names the file and column).
     """
     path = Path(path)
     if path.is_dir():
@@ -462,6 +503,10 @@ def read_impacts(path: Path) -> tuple[pd.DataFrame, ImpactsMetadata]:
             f"{path}: schema version {meta.schema_version} is newer than this dropsim "
             f"({dropsim.__version__}) reads ({SCHEMA_VERSION}); upgrade dropsim"
         )
+    problems = validate_impacts_schema(table.schema, str(path))
+    if problems:
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise ResultsError(problems[0] + more)
     return table.to_pandas(), meta
 
 
