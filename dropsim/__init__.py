@@ -4,7 +4,134 @@ Implements the terminal guidance system of Slegers and Yakimenko, "Terminal guid
 autonomous parafoils in high wind-to-airspeed ratios", Proc. IMechE G 225 (2011) 336-346,
 closed on a 6-DoF parafoil-and-payload model with apparent mass.
 
-``import dropsim`` is deliberately light: the numerical modules are imported where used.
+The public Python API is what this package exports (:data:`__all__`): load a scenario, fly a
+drop, run a campaign, read its impacts table, compute its dispersion statistics and error
+budget. It is **provisional** while the version is 0.x: the scenario schema and the commands
+are still growing, and names may change between minor versions. Every other module
+(``dropsim.sim``, ``dropsim.campaign.runner``, ...) is internal and may change without notice.
+
+Units are SI throughout (metres, seconds, radians, m/s), and every name that carries a
+quantity says its unit (``miss_m``, ``impact_time_s``, ``wind_heading_rad``).
+
+``import dropsim`` is deliberately light: it imports neither numpy nor pandas, matplotlib,
+numba or scipy. Each public name is loaded on first use (PEP 562).
+
+Examples
+--------
+>>> import dropsim
+>>> result = dropsim.fly("scenarios/slegers2011_fig7.yaml", nominal=True)
+>>> result.status
+'landed'
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 __version__ = "0.1.0"
+
+#: Public name -> the module that defines it (loaded on first access).
+_PUBLIC: dict[str, str] = {
+    # functions
+    "load_scenario": "dropsim._api",
+    "fly": "dropsim._api",
+    "run_campaign": "dropsim._api",
+    "read_impacts": "dropsim._api",
+    "dispersion_stats": "dropsim._api",
+    "error_budget": "dropsim._api",
+    "trajectory_frame": "dropsim._api",
+    "impact_columns": "dropsim._api",
+    "plot_impacts": "dropsim._api",
+    # results and inputs
+    "Impacts": "dropsim._api",
+    "Scenario": "dropsim.scenario",
+    "DropResult": "dropsim.sim",
+    "PhaseEvent": "dropsim.sim",
+    "Trajectory": "dropsim.trajectory",
+    "TurnPlan": "dropsim.trajectory",
+    "CampaignSummary": "dropsim.campaign.runner",
+    "Progress": "dropsim.campaign.runner",
+    "DispersionStats": "dropsim.campaign.stats",
+    "Ellipse": "dropsim.campaign.stats",
+    "RatioBin": "dropsim.campaign.stats",
+    "ErrorBudget": "dropsim.campaign.budget",
+    "BudgetRow": "dropsim.campaign.budget",
+    "ImpactsMetadata": "dropsim.io.results",
+    # errors
+    "ScenarioError": "dropsim.io.scenario_yaml",
+    "ResultsError": "dropsim.io.results",
+    "CampaignError": "dropsim.campaign.runner",
+    "CampaignInterrupted": "dropsim.campaign.runner",
+}
+
+__all__ = [
+    "BudgetRow",
+    "CampaignError",
+    "CampaignInterrupted",
+    "CampaignSummary",
+    "DispersionStats",
+    "DropResult",
+    "Ellipse",
+    "ErrorBudget",
+    "Impacts",
+    "ImpactsMetadata",
+    "PhaseEvent",
+    "Progress",
+    "RatioBin",
+    "ResultsError",
+    "Scenario",
+    "ScenarioError",
+    "Trajectory",
+    "TurnPlan",
+    "__version__",
+    "dispersion_stats",
+    "error_budget",
+    "fly",
+    "impact_columns",
+    "load_scenario",
+    "plot_impacts",
+    "read_impacts",
+    "run_campaign",
+    "trajectory_frame",
+]
+
+if TYPE_CHECKING:  # for type checkers and IDEs; at run time the names load lazily
+    from dropsim._api import (
+        Impacts,
+        dispersion_stats,
+        error_budget,
+        fly,
+        impact_columns,
+        load_scenario,
+        plot_impacts,
+        read_impacts,
+        run_campaign,
+        trajectory_frame,
+    )
+    from dropsim.campaign.budget import BudgetRow, ErrorBudget
+    from dropsim.campaign.runner import (
+        CampaignError,
+        CampaignInterrupted,
+        CampaignSummary,
+        Progress,
+    )
+    from dropsim.campaign.stats import DispersionStats, Ellipse, RatioBin
+    from dropsim.io.results import ImpactsMetadata, ResultsError
+    from dropsim.io.scenario_yaml import ScenarioError
+    from dropsim.scenario import Scenario
+    from dropsim.sim import DropResult, PhaseEvent
+    from dropsim.trajectory import Trajectory, TurnPlan
+
+
+def __getattr__(name: str) -> Any:
+    module = _PUBLIC.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dropsim' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # later accesses skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_PUBLIC})

@@ -159,7 +159,19 @@ class DropConfig:
 
 @dataclass(frozen=True)
 class PhaseEvent:
-    """A guidance transition: its name, time since release [s] and true position [m]."""
+    """A guidance transition: its name, time since release and true position.
+
+    Attributes
+    ----------
+    name : str
+        One of :data:`EVENT_NAMES`.
+    time_s : float
+        Time since release [s].
+    north_m, east_m : float
+        True position, NED [m].
+    altitude_m : float
+        True altitude above the target's ground level [m].
+    """
 
     name: str
     time_s: float

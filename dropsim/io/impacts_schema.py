@@ -170,7 +170,7 @@ IMPACT_COLUMNS: tuple[Column, ...] = (
     Column("drop_index", "int64", "1", "index of the drop in its seed sequence", "drop"),
     # -- the outcome (DropResult.as_row) -------------------------------------------------
     Column("status", "string", "", "landed, timeout, diverged or error", "outcome"),
-    Column("message", "string", "", "why a drop did not land ('' when landed)", "outcome"),
+    Column("message", "string", "", "why a drop did not land (empty when landed)", "outcome"),
     Column("impact_north_m", "float64", "m", f"impact point, NED north{_NAN}", "outcome"),
     Column("impact_east_m", "float64", "m", f"impact point, NED east{_NAN}", "outcome"),
     Column("impact_time_s", "float64", "s", f"time of impact since release{_NAN}", "outcome"),
