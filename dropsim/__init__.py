@@ -49,7 +49,7 @@ _PUBLIC: dict[str, str] = {
     "DropResult": "dropsim.sim",
     "PhaseEvent": "dropsim.sim",
     "Trajectory": "dropsim.trajectory",
-    "TurnPlan": "dropsim.trajectory",
+    "PlanRecord": "dropsim.trajectory",
     "CampaignSummary": "dropsim.campaign.runner",
     "Progress": "dropsim.campaign.runner",
     "DispersionStats": "dropsim.campaign.stats",
@@ -77,13 +77,13 @@ __all__ = [
     "Impacts",
     "ImpactsMetadata",
     "PhaseEvent",
+    "PlanRecord",
     "Progress",
     "RatioBin",
     "ResultsError",
     "Scenario",
     "ScenarioError",
     "Trajectory",
-    "TurnPlan",
     "__version__",
     "dispersion_stats",
     "error_budget",
@@ -121,7 +121,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs; at run time the names load lazi
     from dropsim.io.scenario_yaml import ScenarioError
     from dropsim.scenario import Scenario
     from dropsim.sim import DropResult, PhaseEvent
-    from dropsim.trajectory import Trajectory, TurnPlan
+    from dropsim.trajectory import PlanRecord, Trajectory
 
 
 def __getattr__(name: str) -> Any:

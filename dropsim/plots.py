@@ -276,6 +276,8 @@ PHASE_STYLES: dict[str, tuple[str, str]] = {
     "homing": ("homing", "#55A868"),
     "final_turn": ("final turn", "#C44E52"),
     "final_approach": ("final approach", "#8172B2"),
+    "backing_approach": ("backing approach", "#CCB974"),
+    "min_miss": ("min-miss", "#64B5CD"),
 }
 #: The legend labels of :data:`PHASE_STYLES`.
 PHASE_LABELS = tuple(label for label, _ in PHASE_STYLES.values())
@@ -289,9 +291,9 @@ def trajectory_plot(
     trajectory: Trajectory,
     events: Sequence[tuple[str, float, float, float, float]],
     *,
-    away_distance_m: float,
-    cycle_distance_m: float,
-    turn_radius_m: float,
+    away_distance_m: float | None = None,
+    cycle_distance_m: float | None = None,
+    turn_radius_m: float | None = None,
     target_north_m: float = 0.0,
     target_east_m: float = 0.0,
     title: str = "",
@@ -305,7 +307,8 @@ def trajectory_plot(
         ``heading_ref_rad`` and ``frame_heading_rad``, and its final-turn plans.
     events : sequence of (name, time_s, north_m, east_m, altitude_m)
     away_distance_m, cycle_distance_m, turn_radius_m : float
-        Guidance geometry, for the energy-management box [m].
+        Guidance geometry, for the energy-management box [m] (``None``: no box, e.g. a law
+        without one).
     target_north_m, target_east_m : float
         The target, NED [m]: the origin of the ground track.
     title : str
@@ -346,7 +349,9 @@ def trajectory_plot(
     # the box as it was laid out when energy management ended (its frame follows the wind
     # estimate), drawn in the final frame; not at all for runs that start at the TIP
     em = np.flatnonzero(phase == "energy_management")
-    if em.size:
+    if em.size and None not in (away_distance_m, cycle_distance_m, turn_radius_m):
+        assert away_distance_m is not None and cycle_distance_m is not None
+        assert turn_radius_m is not None
         R = turn_radius_m
         chi_box = float(frame_heading[em[-1]])
         near, far = -away_distance_m, -away_distance_m - cycle_distance_m

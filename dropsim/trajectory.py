@@ -72,8 +72,9 @@ def _frozen(values: ArrayLike, dtype: type) -> NDArray[Any]:
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
-class TurnPlan:
-    """A final-turn plan made by guidance (the initial solution or a trajectory update).
+class PlanRecord:
+    """A final-turn plan made by guidance (the initial solution or a trajectory update), as
+    recorded in a :class:`Trajectory` (a read-only copy of the guidance's ``TurnPlan``).
 
     Attributes
     ----------
@@ -115,7 +116,7 @@ class Trajectory:
         ``"final_turn"``, ``"final_approach"``).
     signals : mapping of str to ndarray, shape (n,)
         Named signals, :data:`SIGNALS` (navigation estimates, true wind, commands).
-    plans : tuple of TurnPlan
+    plans : tuple of PlanRecord
         Final-turn plans in the order they were made (empty if no turn was planned).
 
     Examples
@@ -131,7 +132,7 @@ class Trajectory:
     state: FloatArray
     phase: NDArray[np.str_]
     signals: Mapping[str, FloatArray] = field(default_factory=dict)
-    plans: tuple[TurnPlan, ...] = ()
+    plans: tuple[PlanRecord, ...] = ()
 
     def __post_init__(self) -> None:
         t = _frozen(self.time_s, np.float64)
@@ -197,7 +198,7 @@ class TrajectoryRecorder:
         self._state: list[FloatArray] = []
         self._phase: list[str] = []
         self._signals: dict[str, list[float]] = {}
-        self._plans: list[TurnPlan] = []
+        self._plans: list[PlanRecord] = []
 
     def add(self, time_s: float, state: FloatArray, phase: str, **signals: float) -> None:
         """Record one sample; every sample must name the same signals."""
@@ -212,7 +213,7 @@ class TrajectoryRecorder:
     def add_plan(self, time_s: float, north_m: ArrayLike, east_m: ArrayLike) -> None:
         """Record a final-turn plan, NED [m]."""
         self._plans.append(
-            TurnPlan(time_s=time_s, north_m=np.asarray(north_m), east_m=np.asarray(east_m))
+            PlanRecord(time_s=time_s, north_m=np.asarray(north_m), east_m=np.asarray(east_m))
         )
 
     def result(self) -> Trajectory:
