@@ -11,7 +11,7 @@ are still growing, and names may change between minor versions. Every other modu
 (``dropsim.sim``, ``dropsim.campaign.runner``, ...) is internal and may change without notice.
 
 Units are SI throughout (metres, seconds, radians, m/s), and every name that carries a
-quantity says its unit (``miss_m``, ``impact_time_s``, ``wind_heading_rad``).
+quantity says its unit (``miss_m``, ``impact_time_s``, ``wind_towards_rad``).
 
 ``import dropsim`` is deliberately light: it imports neither numpy nor pandas, matplotlib,
 numba or scipy. Each public name is loaded on first use (PEP 562).

@@ -230,7 +230,7 @@ class Impacts:
         The ``impacts.parquet`` file.
     frame : pandas.DataFrame
         One row per drop, sorted by ``drop_id``; the columns (SI units, in their names:
-        ``miss_m`` [m], ``impact_time_s`` [s], ``wind_heading_rad`` [rad], ...) are those
+        ``miss_m`` [m], ``impact_time_s`` [s], ``wind_towards_rad`` [rad], ...) are those
         of :func:`impact_columns`.
     metadata : ImpactsMetadata
         The campaign: ``scenario_text``, ``root_seed``, ``n_drops``, ``dropsim_version``,
@@ -435,7 +435,7 @@ def impact_columns() -> pd.DataFrame:
     --------
     >>> import dropsim
     >>> cols = dropsim.impact_columns().set_index("name")
-    >>> cols.loc["miss_m", "unit"], cols.loc["wind_heading_rad", "unit"]  # metres, radians
+    >>> cols.loc["miss_m", "unit"], cols.loc["wind_towards_rad", "unit"]  # metres, radians
     ('m', 'rad')
     """
     import pandas as pd

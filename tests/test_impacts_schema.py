@@ -28,7 +28,9 @@ GUSTY = ROOT / "scenarios" / "slegers2011_montecarlo_gusts.yaml"
 REFERENCE = ROOT / "results" / "slegers2011_montecarlo" / "impacts.parquet"
 DOCS_PAGE = ROOT / "docs" / "reference" / "impacts-table.md"
 
-_SUFFIX_UNITS = {"_m": "m", "_s": "s", "_rad": "rad", "_mps": "m/s", "_radps": "rad/s"}
+_SUFFIX_UNITS = {
+    "_m": "m", "_s": "s", "_rad": "rad", "_mps": "m/s", "_radps": "rad/s", "_kg": "kg",
+}  # fmt: skip
 
 
 def test_every_column_is_declared_once_with_a_unit_matching_its_name() -> None:
@@ -55,6 +57,23 @@ def test_rows_of_a_campaign_have_exactly_the_declared_columns(path: Path) -> Non
     declared = schema.impacts_schema(sc).names
     assert sorted(row) == sorted(declared)
     assert ("gust_rms_mps" in declared) == (sc.gusts is not None)
+
+
+def test_a_dispersed_parafoil_mass_adds_its_column() -> None:
+    """The mass column is declared conditional: present exactly when the mass is dispersed
+    (here N(nominal, 0.1 kg)), and the row then has it."""
+    import dataclasses
+
+    from dropsim.scenario import Dispersions, Normal
+
+    sc = load_scenario(PAPER)
+    assert "parafoil_mass_kg" not in schema.impacts_schema(sc).names
+    values = {q.field: d for q, d in sc.dispersions.items()}
+    values["parafoil_mass_kg"] = Normal(mean=sc.nominal.parafoil.mass_kg, std=0.1)
+    heavy = dataclasses.replace(sc, dispersions=Dispersions(**values))
+    row = runner.run_drop(heavy, 1, 0)
+    assert sorted(row) == sorted(schema.impacts_schema(heavy).names)
+    assert abs(float(row["parafoil_mass_kg"]) - sc.nominal.parafoil.mass_kg) < 1.0
 
 
 def test_failed_rows_lack_only_inputs(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -89,8 +108,8 @@ def test_undeclared_or_mistyped_row_values_are_refused() -> None:
     from dropsim.io.results import rows_to_table
 
     s = schema.impacts_schema(None)
-    with pytest.raises(ValueError, match=r"'wind_towards_rad' is not declared.*impacts_schema"):
-        rows_to_table([{"drop_id": 0, "wind_towards_rad": 1.0}], s)
+    with pytest.raises(ValueError, match=r"'wind_heading_deg' is not declared.*impacts_schema"):
+        rows_to_table([{"drop_id": 0, "wind_heading_deg": 1.0}], s)
     with pytest.raises(ValueError, match="column 'miss_m': expected double"):
         rows_to_table([{"drop_id": 0, "miss_m": "far"}], s)
 

@@ -30,7 +30,8 @@ if TYPE_CHECKING:  # not at run time: reading a table must not import the numeri
     from dropsim.scenario import Scenario
 
 #: Version of the impacts-table layout; bump when columns are renamed or change meaning.
-SCHEMA_VERSION = 1
+#: 2: ``wind_heading_rad`` renamed ``wind_towards_rad``.
+SCHEMA_VERSION = 2
 #: Key of the column list (JSON) in the Parquet file's key-value metadata.
 COLUMNS_METADATA_KEY = "dropsim.columns"
 #: Where the declaration lives, for error messages.
@@ -59,6 +60,10 @@ CONDITIONS: Mapping[str, tuple[str, Callable[[Scenario], bool]]] = MappingProxyT
             "the scenario has turbulence (wind.gusts)",
             lambda scenario: scenario.gusts is not None,
         ),
+        "parafoil_mass": (
+            "the scenario disperses the parafoil mass (dispersions.parafoil.mass_kg)",
+            lambda scenario: getattr(scenario.dispersions, "parafoil_mass_kg", None) is not None,
+        ),
     }
 )
 
@@ -70,11 +75,12 @@ class Column:
     Attributes
     ----------
     name : str
-        Column name; its suffix is its unit (``_m``, ``_s``, ``_rad``, ``_mps``, ``_radps``).
+        Column name; its suffix is its unit (``_m``, ``_s``, ``_rad``, ``_mps``, ``_radps``,
+        ``_kg``).
     dtype : {"int64", "float64", "string"}
         Arrow type of the column.
     unit : str
-        SI unit (``"m"``, ``"s"``, ``"rad"``, ``"m/s"``, ``"rad/s"``), ``"1"`` for a
+        SI unit (``"m"``, ``"s"``, ``"rad"``, ``"m/s"``, ``"rad/s"``, ``"kg"``), ``"1"`` for a
         dimensionless number or a count, ``""`` for text.
     meaning : str
         What the value is, with its direction convention where it has one.
@@ -237,7 +243,7 @@ IMPACT_COLUMNS: tuple[Column, ...] = (
         "input",
     ),
     Column(
-        "wind_heading_rad",
+        "wind_towards_rad",
         "float64",
         "rad",
         "direction the wind aloft blows towards, clockwise from north",
@@ -258,6 +264,14 @@ IMPACT_COLUMNS: tuple[Column, ...] = (
         "release altitude (0 for the nominal drop)",
         "input",
         present_when="gusts",
+    ),
+    Column(
+        "parafoil_mass_kg",
+        "float64",
+        "kg",
+        "mass of the parafoil-and-payload system flown by the truth model",
+        "input",
+        present_when="parafoil_mass",
     ),
     *(
         Column(
