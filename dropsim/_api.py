@@ -368,8 +368,8 @@ def error_budget(
     >>> import tempfile, dropsim
     >>> budget = dropsim.error_budget("scenarios/slegers2011_montecarlo.yaml",
     ...                               tempfile.mkdtemp(), n_drops=2, jobs=1)
-    >>> [r.name for r in budget.rows][:3], budget.row("none").cep_m < 5  # CEP [m]
-    (['all', 'alone_release', 'alone_wind_speed'], True)
+    >>> budget.row("all").n_drops, budget.row("none").cep_m < 5  # CEP [m]
+    (2, True)
     """
     from dropsim.campaign.budget import run_budget
 
