@@ -194,7 +194,7 @@ class PhaseEvent:
     Attributes
     ----------
     name : str
-        One of :data:`EVENT_NAMES`.
+        One of ``dropsim.sim.EVENT_NAMES``.
     time_s : float
         Time since release [s].
     north_m, east_m : float
@@ -217,7 +217,7 @@ class DropResult:
     Attributes
     ----------
     status : str
-        One of :data:`STATUSES`.
+        One of ``dropsim.sim.STATUSES``.
     message : str
         Human-readable reason for a failure ('' when landed).
     impact_north_m, impact_east_m : float

@@ -7,7 +7,7 @@ the plot in :mod:`dropsim.plots`, a notebook) reads the same named fields instea
 a dictionary of arrays.
 
 Adding a signal is one line in ``dropsim.sim._record`` (a keyword of
-:meth:`TrajectoryRecorder.add`, its unit in its name) and one entry in :data:`SIGNALS` (its
+:meth:`TrajectoryRecorder.add`, its unit in its name) and one entry in ``SIGNALS`` (its
 meaning); ``tests/test_trajectory.py`` fails until both agree. The trajectory table and the
 documentation follow from them.
 
@@ -110,12 +110,12 @@ class Trajectory:
     time_s : ndarray, shape (n,)
         Time since release [s].
     state : ndarray, shape (n, 12)
-        True plant state; column ``k`` is :data:`STATE_LABELS` ``[k]`` (use :meth:`true`).
+        True plant state; column ``k`` is ``STATE_LABELS`` ``[k]`` (use :meth:`true`).
     phase : ndarray of str, shape (n,)
         Guidance phase flown during the period (``"energy_management"``, ``"homing"``,
         ``"final_turn"``, ``"final_approach"``).
     signals : mapping of str to ndarray, shape (n,)
-        Named signals, :data:`SIGNALS` (navigation estimates, true wind, commands).
+        Named signals, ``SIGNALS`` (navigation estimates, true wind, commands).
     plans : tuple of PlanRecord
         Final-turn plans in the order they were made (empty if no turn was planned).
 
@@ -161,7 +161,7 @@ class Trajectory:
         return int(self.time_s.shape[0])
 
     def true(self, label: str) -> FloatArray:
-        """One true state by label (:data:`STATE_LABELS`, e.g. ``"psi_rad"``), shape (n,)."""
+        """One true state by label (``STATE_LABELS``, e.g. ``"psi_rad"``), shape (n,)."""
         try:
             k = STATE_LABELS.index(label)
         except ValueError:
@@ -171,7 +171,7 @@ class Trajectory:
         return self.state[:, k]
 
     def signal(self, name: str) -> FloatArray:
-        """One recorded signal by name (:data:`SIGNALS`), shape (n,)."""
+        """One recorded signal by name (``SIGNALS``), shape (n,)."""
         try:
             return self.signals[name]
         except KeyError:

@@ -19,7 +19,7 @@ R90, R95
 Failed drops
     Rows whose status is not ``"landed"`` or whose impact is not finite (timeout, diverged,
     error) are excluded from every statistic and reported as a count by status
-    (:data:`FAILURE_POLICY`). The CEP is therefore conditional on landing.
+    (``dropsim.campaign.stats.FAILURE_POLICY``). The CEP is therefore conditional on landing.
 
 References
 ----------
@@ -321,9 +321,9 @@ class DispersionStats:
     failures : tuple of (str, int)
         Count of excluded drops by status, sorted by status.
     failure_policy : str
-        How failed drops are treated (:data:`FAILURE_POLICY`).
+        How failed drops are treated (``dropsim.campaign.stats.FAILURE_POLICY``).
     interpolation : str
-        Quantile rule of every radius (:data:`INTERPOLATION`).
+        Quantile rule of every radius (``dropsim.campaign.stats.INTERPOLATION``).
     cep_m : float
         CEP about the target [m].
     cep_ci_low_m, cep_ci_high_m : float
@@ -346,7 +346,7 @@ class DispersionStats:
     r90_mpi_m, r95_mpi_m : float
         Radii about the mean point of impact holding 90 % and 95 % of the impacts [m].
     ellipses : tuple of Ellipse
-        Containment ellipses for :data:`ELLIPSE_CONTAINMENTS` (50 % and 95 %).
+        Containment ellipses for ``dropsim.campaign.stats.ELLIPSE_CONTAINMENTS`` (50 % and 95 %).
     by_wind_ratio : tuple of RatioBin
         CEP by wind-to-airspeed ratio bin; empty when no ratio was given.
     """

@@ -9,7 +9,14 @@ from typing import TYPE_CHECKING, Annotated, Any, TextIO
 
 import typer
 
-from dropsim.cli._common import EXIT_INTERRUPTED, STRICT_HELP, fail, report_warnings
+from dropsim.cli._common import (
+    EXIT_INTERRUPTED,
+    EXIT_OUTPUT_ERROR,
+    STRICT_HELP,
+    fail,
+    report_warnings,
+    warn,
+)
 
 if TYPE_CHECKING:
     from dropsim.campaign.runner import CampaignSummary, Progress
@@ -176,8 +183,13 @@ def run(
     if force and resume:
         fail("--force and --resume: choose one (--force deletes what --resume would continue)")
 
-    from dropsim.campaign.runner import CampaignError, CampaignInterrupted, run_campaign
-    from dropsim.io.results import ResultsError, clear_campaign
+    from dropsim.campaign.runner import (
+        CampaignError,
+        CampaignInterrupted,
+        CampaignOutputError,
+        run_campaign,
+    )
+    from dropsim.io.results import OutputError, ResultsError, clear_campaign, lock_folder
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:
@@ -190,9 +202,10 @@ def run(
     out_dir = Path("results") / sc.name if out is None else out
     if force:
         try:
-            clear_campaign(out_dir)
+            with lock_folder(out_dir):  # not under a running campaign's feet
+                clear_campaign(out_dir)
         except ResultsError as exc:
-            fail(str(exc), code=3)
+            fail(str(exc), EXIT_OUTPUT_ERROR)
     bar = ProgressBar(sys.stderr)
     if quiet:
         bar.enabled = False
@@ -210,9 +223,12 @@ def run(
                 scheduler=scheduler,
                 resume=resume,
                 progress=bar,
+                on_warning=warn,
             )
         finally:
             bar.close()  # before any message, so it starts on a line of its own
+    except (CampaignOutputError, OutputError) as exc:
+        fail(str(exc), EXIT_OUTPUT_ERROR)
     except CampaignInterrupted as exc:
         print(f"dropsim: {exc}", file=sys.stderr)
         raise typer.Exit(EXIT_INTERRUPTED) from None
