@@ -13,6 +13,7 @@ from dropsim.cli._common import (
     EXIT_INTERRUPTED,
     EXIT_OUTPUT_ERROR,
     STRICT_HELP,
+    PluginOption,
     fail,
     report_warnings,
     warn,
@@ -166,6 +167,7 @@ def run(
         typer.Option("--quiet", "-q", help="No progress bar, notices or summary; errors only."),
     ] = False,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    plugin: PluginOption = None,
 ) -> None:
     """Fly the scenario's Monte Carlo campaign and write OUT/impacts.parquet.
 
@@ -193,7 +195,7 @@ def run(
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, plugins=plugin or ())
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)

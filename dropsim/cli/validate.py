@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import STRICT_HELP, fail, report_warnings
+from dropsim.cli._common import STRICT_HELP, PluginOption, fail, report_warnings
 
 
 def validate(
@@ -16,6 +16,7 @@ def validate(
         typer.Argument(help="Scenario YAML file to check.", show_default=False),
     ],
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    plugin: PluginOption = None,
 ) -> None:
     """Check a scenario file and print every resolved value (YAML units, angles in degrees).
 
@@ -26,7 +27,7 @@ def validate(
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario, resolved_summary
 
     try:
-        scenario = load_scenario(path)
+        scenario = load_scenario(path, plugins=plugin or ())
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(path, scenario, strict=strict)
