@@ -80,7 +80,7 @@ def test_constant_rate_turn_lands_within_a_few_metres(wind_mps: float) -> None:
     fa = result.event("fa_start")
     t_turn = math.pi * 37.5 / trim.Vh_mps  # eq. (4): the turn's duration at Vh / R
     assert fa is not None and fa.time_s == pytest.approx(t_turn, abs=0.5)  # within a sample
-    assert result.trajectory is not None and len(result.trajectory["plan_time_s"]) == 1
+    assert result.trajectory is not None and len(result.trajectory.plans) == 1
 
 
 def test_spiral_in_calm_air_lands_within_its_radius_plus_the_approach_error() -> None:
@@ -105,11 +105,11 @@ def test_spiral_in_calm_air_lands_within_its_radius_plus_the_approach_error() ->
     assert tr is not None
     r = 2.0 * dynamics.trim(cfg.parafoil).Vh_mps / math.radians(20.0)  # the default radius
     assert r == pytest.approx(38.0, abs=0.2)
-    phase = np.asarray(tr["phase"]).astype(int)
-    state = np.asarray(tr["state"])
-    t = np.asarray(tr["time_s"])
-    spiral = phase == Phase.ENERGY_MANAGEMENT.code
-    assert spiral.any() and (phase == Phase.FINAL_APPROACH.code).any()
+    phase = tr.phase
+    state = tr.state
+    t = tr.time_s
+    spiral = phase == Phase.ENERGY_MANAGEMENT.value
+    assert spiral.any() and (phase == Phase.FINAL_APPROACH.value).any()
     last_circle = spiral & (t >= t[spiral][-1] - 2.0 * math.pi * r / 6.6)
     d = np.hypot(state[last_circle, 0], state[last_circle, 1])
     e = float(np.max(np.abs(d - r)))
@@ -160,8 +160,8 @@ def test_a_law_from_outside_dropsim_flies_a_drop(
     assert result.status == "landed"
     tr = result.trajectory
     assert tr is not None
-    phases = np.asarray(tr["phase"]).astype(int)
-    assert phases[0] == Phase.HOMING.code and phases[-1] == Phase.FINAL_APPROACH.code
+    phases = tr.phase
+    assert phases[0] == Phase.HOMING.value and phases[-1] == Phase.FINAL_APPROACH.value
     assert result.miss_m < 100.0
 
 
@@ -187,7 +187,8 @@ def _flown_winds(cfg: DropConfig, law: str, params: object) -> tuple[np.ndarray,
     result = simulate_drop(flown, np.random.default_rng(7), record=True)
     assert result.status == "landed" and result.trajectory is not None
     tr = result.trajectory
-    return -np.asarray(tr["state"])[:, 2], np.asarray(tr["wind_ned_mps"])
+    winds = np.column_stack([tr.signal("wind_north_mps"), tr.signal("wind_east_mps")])
+    return -tr.state[:, 2], winds
 
 
 @pytest.mark.slow

@@ -180,7 +180,8 @@ def test_cli_errors_are_one_line(table_a: Path, tmp_path: Path) -> None:
     result = cli.invoke(app, ["compare", str(table_a), str(bad)])
     assert result.exit_code == 2
     lines = result.output.strip().splitlines()
-    assert len(lines) == 1 and f"{bad}: not an impacts table" in lines[0]
+    # read_impacts checks the declared schema first, so the missing column is named there
+    assert len(lines) == 1 and f"{bad}: column 'miss_downwind_m'" in lines[0]
     assert "miss_downwind_m" in lines[0]
     plain = tmp_path / "plain.parquet"
     pd.DataFrame({"x": [1.0]}).to_parquet(plain)
