@@ -25,11 +25,13 @@ from dropsim.truth.sensors import MEASUREMENT_NAMES
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "slegers2011_montecarlo.yaml"
 GUSTY = ROOT / "scenarios" / "slegers2011_montecarlo_gusts.yaml"
+SITE = ROOT / "scenarios" / "example_site.yaml"
 REFERENCE = ROOT / "results" / "slegers2011_montecarlo" / "impacts.parquet"
 DOCS_PAGE = ROOT / "docs" / "reference" / "impacts-table.md"
 
 _SUFFIX_UNITS = {
     "_m": "m", "_s": "s", "_rad": "rad", "_mps": "m/s", "_radps": "rad/s", "_kg": "kg",
+    "_deg": "deg",  # geodetic latitude/longitude, the one boundary kept in degrees
 }  # fmt: skip
 
 
@@ -47,7 +49,7 @@ def test_every_column_is_declared_once_with_a_unit_matching_its_name() -> None:
     assert biases == [f"sensor_bias_{m}" for m in MEASUREMENT_NAMES]
 
 
-@pytest.mark.parametrize("path", [PAPER, GUSTY], ids=["paper", "gusts"])
+@pytest.mark.parametrize("path", [PAPER, GUSTY, SITE], ids=["paper", "gusts", "site"])
 def test_rows_of_a_campaign_have_exactly_the_declared_columns(path: Path) -> None:
     """A landed drop's row has every column the scenario's schema declares, nothing more;
     the conditional gust column is there exactly when the scenario has gusts."""

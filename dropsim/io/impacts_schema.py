@@ -53,6 +53,16 @@ _ACCEPTED: Mapping[str, tuple[pa.DataType, ...]] = MappingProxyType(
     }
 )
 
+
+def _disperses(field: str) -> Callable[[Scenario], bool]:
+    """A condition: the scenario disperses the registry quantity ``field``."""
+
+    def test(scenario: Scenario) -> bool:
+        return getattr(scenario.dispersions, field, None) is not None
+
+    return test
+
+
 #: Conditions under which a conditional column is present: name -> (description, test).
 CONDITIONS: Mapping[str, tuple[str, Callable[[Scenario], bool]]] = MappingProxyType(
     {
@@ -64,6 +74,22 @@ CONDITIONS: Mapping[str, tuple[str, Callable[[Scenario], bool]]] = MappingProxyT
             "the scenario disperses the parafoil mass (dispersions.parafoil.mass_kg)",
             lambda scenario: getattr(scenario.dispersions, "parafoil_mass_kg", None) is not None,
         ),
+        "site": (
+            "the scenario places its drop zone on the Earth (site:)",
+            lambda scenario: scenario.site is not None,
+        ),
+        **{
+            f"forecast_{name}": (
+                f"the scenario disperses its forecast's {what} (dispersions.forecast)",
+                _disperses(field),
+            )
+            for name, field, what in (
+                ("member", "forecast_member", "ensemble member"),
+                ("speed_scale", "forecast_speed_scale", "speed scale"),
+                ("rotation", "forecast_rotation_rad", "direction rotation"),
+                ("error_profile", "forecast_error_rms_mps", "error profile"),
+            )
+        },
     }
 )
 
@@ -289,6 +315,54 @@ IMPACT_COLUMNS: tuple[Column, ...] = (
         "1",
         "wind speed at release over the parafoil's trim horizontal airspeed Vh",
         "input",
+    ),
+    Column(
+        "forecast_member",
+        "float64",
+        "1",
+        "index of the forecast ensemble member the drop's truth wind was drawn from",
+        "input",
+        present_when="forecast_member",
+    ),
+    Column(
+        "forecast_speed_scale",
+        "float64",
+        "1",
+        "factor applied to the forecast profile's wind speed for the drop's truth",
+        "input",
+        present_when="forecast_speed_scale",
+    ),
+    Column(
+        "forecast_rotation_rad",
+        "float64",
+        "rad",
+        "clockwise rotation of the forecast profile's wind direction for the drop's truth",
+        "input",
+        present_when="forecast_rotation",
+    ),
+    Column(
+        "forecast_error_rms_mps",
+        "float64",
+        "m/s",
+        "RMS over altitude of the Gauss-Markov wind error profile drawn for the drop's truth",
+        "input",
+        present_when="forecast_error_profile",
+    ),
+    Column(
+        "impact_latitude_deg",
+        "float64",
+        "deg",
+        "geodetic latitude (WGS84) of the impact point; NaN unless landed",
+        "outcome",
+        present_when="site",
+    ),
+    Column(
+        "impact_longitude_deg",
+        "float64",
+        "deg",
+        "geodetic longitude (WGS84, positive east) of the impact point; NaN unless landed",
+        "outcome",
+        present_when="site",
     ),
 )
 
