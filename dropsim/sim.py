@@ -21,6 +21,7 @@ from dropsim.gnc.flight_software import FlightSoftware
 from dropsim.gnc.guidance import GuidanceContext, GuidanceOutput, GuidanceParams, guidance_law
 from dropsim.gnc.mpc import MpcController, MpcSettings, RollYawModel
 from dropsim.gnc.navigation import NavigationSettings, Navigator
+from dropsim.trajectory import Trajectory, TrajectoryRecorder
 from dropsim.truth import dynamics
 from dropsim.truth.actuator import Servo, ServoSettings
 from dropsim.truth.atmosphere import Atmosphere
@@ -208,7 +209,19 @@ class DropConfig:
 
 @dataclass(frozen=True)
 class PhaseEvent:
-    """A guidance transition: its name, time since release [s] and true position [m]."""
+    """A guidance transition: its name, time since release and true position.
+
+    Attributes
+    ----------
+    name : str
+        One of ``dropsim.sim.EVENT_NAMES``.
+    time_s : float
+        Time since release [s].
+    north_m, east_m : float
+        True position, NED [m].
+    altitude_m : float
+        True altitude above the target's ground level [m].
+    """
 
     name: str
     time_s: float
@@ -224,7 +237,7 @@ class DropResult:
     Attributes
     ----------
     status : str
-        One of :data:`STATUSES`.
+        One of ``dropsim.sim.STATUSES``.
     message : str
         Human-readable reason for a failure ('' when landed).
     impact_north_m, impact_east_m : float
@@ -238,8 +251,8 @@ class DropResult:
     impact_ground_speed_mps, impact_track_rad, impact_heading_rad : float
         Ground speed, ground-track direction and heading at impact.
     events : tuple of PhaseEvent
-    trajectory : dict of str to ndarray, or None
-        Time histories (``record=True`` only).
+    trajectory : Trajectory or None
+        Time histories (``record=True`` and landed only).
     """
 
     status: str
@@ -254,7 +267,7 @@ class DropResult:
     impact_track_rad: float
     impact_heading_rad: float
     events: tuple[PhaseEvent, ...]
-    trajectory: dict[str, FloatArray] | None = None
+    trajectory: Trajectory | None = None
 
     def event(self, name: str) -> PhaseEvent | None:
         """The first event of that name, or None."""
@@ -357,7 +370,8 @@ def simulate_drop(
     rng : numpy.random.Generator
         Source of the per-sample sensor noise (the drop's ``sensors`` stream).
     record : bool
-        Keep time histories (at the control period) in ``DropResult.trajectory``.
+        Keep time histories (at the control period) in ``DropResult.trajectory``, a
+        :class:`~dropsim.trajectory.Trajectory`.
 
     Returns
     -------
@@ -397,7 +411,7 @@ def simulate_drop(
     buf = np.empty((n_sub + 1, dynamics.N_STATES))
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
     tip_seen = False
-    rec: dict[str, list[FloatArray | float]] = {}
+    rec = TrajectoryRecorder()
     t = 0.0
     n_periods = 0
     while True:
@@ -464,7 +478,7 @@ def _impact(
     t_prev: float,
     dt: float,
     events: list[PhaseEvent],
-    rec: dict[str, list[FloatArray | float]] | None,
+    rec: TrajectoryRecorder | None,
 ) -> DropResult:
     z0, z1 = prev[dynamics.IX_D], new[dynamics.IX_D]
     f = -z0 / (z1 - z0) if z1 != z0 else 1.0
@@ -482,9 +496,7 @@ def _impact(
         cfg.assumed_wind_heading_rad,
     )
     events = [*events, _event("impact", t_imp, point)]
-    trajectory = None
-    if rec is not None:
-        trajectory = {k: np.asarray(v, dtype=float) for k, v in rec.items()}
+    trajectory = rec.result() if rec is not None else None
     return DropResult(
         status="landed",
         message="",
@@ -503,7 +515,7 @@ def _impact(
 
 
 def _record(
-    rec: dict[str, list[FloatArray | float]],
+    rec: TrajectoryRecorder,
     t: float,
     state: FloatArray,
     fsw: FlightSoftware,
@@ -511,26 +523,31 @@ def _record(
     out: GuidanceOutput,
     wind_table: dynamics.WindTable,
 ) -> None:
+    """One sample of the trajectory; a new signal is one keyword here (and its meaning in
+    ``dropsim.trajectory.SIGNALS``)."""
     est = fsw.last_estimate
     assert est is not None
     wn, we = wind_table.at(-float(state[dynamics.IX_D]))
-    values: dict[str, FloatArray | float] = {
-        "time_s": t,
-        "state": state.copy(),
-        "est_position_ned_m": est.position_ned_m,
-        "est_euler_rad": est.euler_rad,
-        "est_wind_ned_mps": est.wind_ned_mps,
-        "est_airspeed_h_mps": est.airspeed_h_mps,
-        "est_sink_rate_mps": est.sink_rate_mps,
-        "wind_ned_mps": np.array([wn, we]),
-        "brake": brake,
-        "heading_ref_rad": float(out.heading_refs_rad[0]),
-        "phase": float(out.phase.code),
-        "frame_heading_rad": out.frame_heading_rad,
-    }
-    for k, v in values.items():
-        rec.setdefault(k, []).append(v)
+    pos, euler, wind_est = est.position_ned_m, est.euler_rad, est.wind_ned_mps
+    rec.add(
+        t,
+        state,
+        out.phase.value,
+        est_north_m=pos[0],
+        est_east_m=pos[1],
+        est_down_m=pos[2],
+        est_phi_rad=euler[0],
+        est_theta_rad=euler[1],
+        est_psi_rad=euler[2],
+        est_wind_north_mps=wind_est[0],
+        est_wind_east_mps=wind_est[1],
+        est_airspeed_h_mps=est.airspeed_h_mps,
+        est_sink_rate_mps=est.sink_rate_mps,
+        wind_north_mps=wn,
+        wind_east_mps=we,
+        brake=brake,
+        heading_ref_rad=float(out.heading_refs_rad[0]),
+        frame_heading_rad=out.frame_heading_rad,
+    )
     if out.plan is not None:  # a final turn planned at this sample, NED
-        rec.setdefault("plan_time_s", []).append(out.plan.time_s)
-        rec.setdefault("plan_north_m", []).append(out.plan.north_m)
-        rec.setdefault("plan_east_m", []).append(out.plan.east_m)
+        rec.add_plan(out.plan.time_s, out.plan.north_m, out.plan.east_m)

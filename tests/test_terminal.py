@@ -70,7 +70,7 @@ def test_two_updates_are_made() -> None:
     published in the guidance output and recorded as a plan)."""
     result = simulate_drop(terminal_config(3.7, -33.0), np.random.default_rng(0), record=True)
     assert result.trajectory is not None
-    plan_times = result.trajectory["plan_time_s"]
+    plan_times = np.array([p.time_s for p in result.trajectory.plans])
     assert len(plan_times) == 3
     tip, fa = result.event("tip"), result.event("fa_start")
     assert tip is not None and fa is not None
@@ -83,8 +83,8 @@ def test_terminal_run_is_deterministic() -> None:
     b = simulate_drop(terminal_config(3.7, -33.0), np.random.default_rng(0), record=True)
     assert a.as_row() == b.as_row()
     assert a.trajectory is not None and b.trajectory is not None
-    np.testing.assert_array_equal(a.trajectory["state"], b.trajectory["state"])
-    assert np.all(np.isfinite(a.trajectory["state"]))
+    np.testing.assert_array_equal(a.trajectory.state, b.trajectory.state)
+    assert np.all(np.isfinite(a.trajectory.state))
 
 
 @pytest.mark.parametrize(("wind_mps", "tip_x_m"), [(3.7, -33.0), (7.7, -137.0)])

@@ -100,7 +100,7 @@ def fly(
         "target_east_m": sampled.config.target_east_m,
         **result.as_row(),
     }
-    if result.trajectory is None or len(result.trajectory.get("time_s", ())) == 0:
+    if result.trajectory is None or len(result.trajectory) == 0:
         print("  no trajectory recorded")
         raise typer.Exit(1)
     table = out_dir / "trajectory.parquet"
