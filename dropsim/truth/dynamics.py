@@ -270,13 +270,7 @@ def rhs_reference(
         v_pay = v_air + np.cross(omega, r_pay)
         alpha_pay = math.atan2(v_pay[2], v_pay[0])
         cd_pay = p.payload_CD0 + p.payload_CDa2 * alpha_pay**2
-        f_pay = (
-            -0.5
-            * rho
-            * p.payload_drag_area_m2
-            * cd_pay
-            * (np.linalg.norm(v_pay) * v_pay)
-        )
+        f_pay = -0.5 * rho * p.payload_drag_area_m2 * cd_pay * (np.linalg.norm(v_pay) * v_pay)
         f_aero = f_aero + f_pay
         m_aero = m_aero + np.cross(r_pay, f_pay)
     f_weight = p.mass_kg * p.gravity_mps2 * np.array([-st, sf * ct, cf * ct])  # MODEL 3.5
