@@ -115,6 +115,10 @@ def test_every_cited_docs_section_exists() -> None:
             page, _, anchor = match.group(0).partition("#")
             target = ROOT / page
             where = f"{path.relative_to(ROOT)}: {match.group(0)}"
+            if page.startswith("docs/_generated/"):
+                # Written by the docs build itself (docs/_ext), which fails if it cannot
+                # write them; on a clean checkout they do not exist before the build.
+                continue
             if not target.is_file():
                 missing.append(f"{where} (no such page)")
             elif anchor and anchor not in _anchors(target):
