@@ -7,6 +7,7 @@ need no GUI backend and leave no global state behind; ``fig.savefig(path)`` writ
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from typing import Protocol
@@ -603,4 +604,198 @@ def comparison_plot(
     ax.set_title(title or f"impact dispersion: {label_a} vs {label_b}")
     # Below the axes, so that it never hides impacts.
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=1, fontsize="small")
+    return fig
+
+
+# =============================================================================================
+# Release planning (dropsim plan)
+# =============================================================================================
+
+
+def _wind_bands(
+    altitude_m: np.ndarray, north_mps: np.ndarray, east_mps: np.ndarray, top_m: float, n: int
+) -> list[tuple[float, float, float, float]]:
+    """(bottom, top, mean north, mean east) of ``n`` equal altitude bands up to ``top_m``."""
+    out = []
+    edges = np.linspace(0.0, top_m, n + 1)
+    for lo, hi in itertools.pairwise(edges):
+        z = np.linspace(lo, hi, 21)
+        out.append(
+            (
+                float(lo),
+                float(hi),
+                float(np.mean(np.interp(z, altitude_m, north_mps))),
+                float(np.mean(np.interp(z, altitude_m, east_mps))),
+            )
+        )
+    return out
+
+
+def plan_plot(
+    points: dict[str, dict[str, np.ndarray]],
+    regions: dict[str, dict[str, object]],
+    *,
+    target_north_m: float,
+    target_east_m: float,
+    radius_m: float,
+    probability: float,
+    drops_per_point: int,
+    wind_altitude_m: ArrayLike,
+    wind_north_mps: ArrayLike,
+    wind_east_mps: ArrayLike,
+    release_altitude_m: float,
+    title: str = "",
+    ax: Axes | None = None,
+) -> Figure:
+    """The launch acceptability region on a map: p as a colour field, the LAR contours, the
+    target, the CARP and the wind by altitude band.
+
+    Parameters
+    ----------
+    points : dict
+        By mode (``"guided"``, ``"unguided"``): arrays ``north_m``, ``east_m`` and ``p`` of the
+        release points flown.
+    regions : dict
+        By mode: ``boundary_north_m``, ``boundary_east_m`` (the LAR polygon, NED [m]; empty
+        for an empty LAR), ``carp`` (a mapping with ``north_m``, ``east_m``, ``p``,
+        ``p_ci_low``, ``p_ci_high``, or ``None``), ``best`` (the same, the best point flown)
+        and ``area_m2``.
+    target_north_m, target_east_m : float
+        Target, NED [m].
+    radius_m, probability : float
+        The required radius [m] and probability.
+    drops_per_point : int
+    wind_altitude_m, wind_north_mps, wind_east_mps : array_like
+        The forecast wind's table (altitude [m], NED components [m/s]).
+    release_altitude_m : float
+        Top of the wind bands [m].
+    title : str
+    ax : Axes or None
+
+    Returns
+    -------
+    Figure
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.tri import Triangulation
+
+    fig, ax = _axes(ax, (8.2, 7.4))
+    handles: list[object] = []
+    guided = points.get("guided")
+    field_drawn = None
+    if guided is not None and len(guided["p"]) >= 3:
+        tri = Triangulation(guided["east_m"], guided["north_m"])
+        levels = np.linspace(0.0, 1.0, 11)
+        field_drawn = ax.tricontourf(tri, guided["p"], levels=levels, cmap="viridis", alpha=0.85)
+        half = ax.tricontour(
+            tri, guided["p"], levels=[0.5], colors="white", linewidths=1.0, linestyles=":"
+        )
+        del half
+        handles.append(
+            Line2D([], [], color="white", ls=":", lw=1.0, label="guided p = 0.5 (interpolated)")
+        )
+        ax.plot(guided["east_m"], guided["north_m"], ".", color="k", ms=2.5, alpha=0.5)
+        handles.append(Line2D([], [], color="k", marker=".", ls="", ms=4, label="points flown"))
+    styles = {"guided": ("#d62728", "-"), "unguided": ("#ff7f0e", "--")}
+    for mode, reg in regions.items():
+        color, ls = styles.get(mode, ("k", "-"))
+        bn = np.asarray(reg["boundary_north_m"], dtype=float)
+        be = np.asarray(reg["boundary_east_m"], dtype=float)
+        area = float(reg["area_m2"])  # type: ignore[arg-type]
+        if bn.size >= 3:
+            ax.plot(np.append(be, be[0]), np.append(bn, bn[0]), color=color, ls=ls, lw=2.2)
+            label = f"{mode} LAR (p >= {probability:g}): {area / 1e6:.3f} km²"
+        else:
+            label = f"{mode} LAR (p >= {probability:g}): empty"
+        handles.append(Line2D([], [], color=color, ls=ls, lw=2.2, label=label))
+        carp = reg.get("carp")
+        best = reg.get("best")
+        if isinstance(carp, dict):
+            ax.plot(carp["east_m"], carp["north_m"], marker="P", ms=13, color=color, mec="k")
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    marker="P",
+                    ms=10,
+                    color=color,
+                    mec="k",
+                    ls="",
+                    label=f"{mode} CARP: p = {carp['p']:.2f} "
+                    f"({carp['p_ci_low']:.2f}-{carp['p_ci_high']:.2f})",
+                )
+            )
+        elif isinstance(best, dict):
+            ax.plot(best["east_m"], best["north_m"], marker="X", ms=11, color=color, mec="k")
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    marker="X",
+                    ms=9,
+                    color=color,
+                    mec="k",
+                    ls="",
+                    label=f"{mode} best point: p = {best['p']:.2f} "
+                    f"({best['p_ci_low']:.2f}-{best['p_ci_high']:.2f})",
+                )
+            )
+    ax.plot(target_east_m, target_north_m, marker="*", ms=18, color="gold", mec="k", zorder=5)
+    ax.add_patch(
+        Circle((target_east_m, target_north_m), radius_m, fill=False, color="k", lw=1.0, zorder=5)
+    )
+    handles.append(
+        Line2D(
+            [],
+            [],
+            marker="*",
+            ms=13,
+            color="gold",
+            mec="k",
+            ls="",
+            label=f"target, R = {radius_m:g} m",
+        )
+    )
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.grid(True, lw=0.4, alpha=0.5)
+    if field_drawn is not None:
+        cbar = fig.colorbar(field_drawn, ax=ax, shrink=0.8, pad=0.02)
+        cbar.set_label(f"guided p(miss <= {radius_m:g} m), {drops_per_point} drops a point")
+    # the wind by altitude band, as arrows in the upper left corner (towards where it blows)
+    bands = _wind_bands(
+        np.asarray(wind_altitude_m, float),
+        np.asarray(wind_north_mps, float),
+        np.asarray(wind_east_mps, float),
+        release_altitude_m,
+        3,
+    )
+    top = max(math.hypot(b[2], b[3]) for b in bands) or 1.0
+    for k, (lo, hi, wn, we) in enumerate(reversed(bands)):
+        y = 0.93 - 0.075 * k
+        speed = math.hypot(wn, we)
+        if speed > 0:
+            dx, dy = 0.04 * we / top, 0.03 * wn / top
+            ax.annotate(
+                "",
+                xy=(0.09 + dx, y + dy),
+                xytext=(0.09 - dx, y - dy),
+                xycoords="axes fraction",
+                arrowprops={"arrowstyle": "-|>", "color": "k", "lw": 1.5},
+            )
+        ax.text(
+            0.16,
+            y,
+            f"{speed:.1f} m/s at {lo:.0f}-{hi:.0f} m",
+            transform=ax.transAxes,
+            va="center",
+            fontsize=8,
+            bbox={"facecolor": "white", "alpha": 0.7, "lw": 0, "pad": 1.0},
+        )
+    ax.text(0.02, 0.99, "wind (towards)", transform=ax.transAxes, va="top", fontsize=8)
+    ax.legend(handles=handles, loc="lower right", fontsize=8, framealpha=0.85)
+    ax.set_title(
+        title or f"Launch acceptability region: p(miss <= {radius_m:g} m) >= {probability:g}"
+    )
     return fig

@@ -25,6 +25,7 @@ from dropsim.trajectory import Trajectory, TrajectoryRecorder
 from dropsim.truth import dynamics
 from dropsim.truth.actuator import Servo, ServoSettings
 from dropsim.truth.atmosphere import Atmosphere
+from dropsim.truth.deployment import Deployment
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorBiases, SensorErrors, measure
 from dropsim.truth.wind import GustProfile, ProfileWind, RampWind, with_gusts
@@ -130,6 +131,10 @@ class DropConfig:
     actuator : ServoSettings or None
         The brake servo between the flight software's command and the canopy (truth side;
         ``None``: the command is applied at once).
+    deployment : Deployment or None
+        The canopy's opening between the aircraft's release (the ``release_*`` point) and
+        guided flight (truth side; ``None``: guided flight starts at the release point, at
+        trim, as the paper's runs do).
     """
 
     parafoil: ParafoilParams = field(default_factory=ParafoilParams)
@@ -160,6 +165,7 @@ class DropConfig:
     ground_elevation_m: float = 0.0
     sim: SimSettings = field(default_factory=SimSettings)
     actuator: ServoSettings | None = None
+    deployment: Deployment | None = None
 
     def __post_init__(self) -> None:
         if self.release_altitude_m <= 0.0 or not math.isfinite(self.release_altitude_m):
@@ -345,11 +351,24 @@ def _controller(
 
 def release_state(config: DropConfig, wind_north_mps: float, wind_east_mps: float) -> FloatArray:
     """Plant state at release: the trim glide (air-relative) at the release point and heading,
-    carried by the local wind."""
+    carried by the local wind; with a deployment, at the point where the canopy has opened
+    (:meth:`~dropsim.truth.deployment.Deployment.displacement`, with the wind given)."""
     x = _trim(config.flown_parafoil).state.copy()
-    x[dynamics.IX_N] = config.release_north_m
-    x[dynamics.IX_E] = config.release_east_m
-    x[dynamics.IX_D] = -config.release_altitude_m
+    north, east, altitude = config.release_north_m, config.release_east_m, config.release_altitude_m
+    if config.deployment is not None:  # guided flight starts where the canopy has opened
+        vh = _trim(config.flown_parafoil).Vh_mps
+        dn, de, dh = config.deployment.displacement(
+            config.release_heading_rad, wind_north_mps, wind_east_mps, vh
+        )
+        north, east, altitude = north + dn, east + de, altitude - dh
+        if not altitude > 0.0:
+            raise ValueError(
+                f"deployment: the canopy opens {dh:g} m below a release at "
+                f"{config.release_altitude_m:g} m, at or below the ground"
+            )
+    x[dynamics.IX_N] = north
+    x[dynamics.IX_E] = east
+    x[dynamics.IX_D] = -altitude
     x[dynamics.IX_PSI] = config.release_heading_rad
     t_ib = dcm_ned_to_body(x[dynamics.IX_PHI], x[dynamics.IX_THETA], x[dynamics.IX_PSI])
     x[dynamics.IX_U : dynamics.IX_W + 1] += t_ib @ np.array([wind_north_mps, wind_east_mps, 0.0])

@@ -441,6 +441,7 @@ DATACLASS_SECTIONS: dict[str, tuple[str, str, dict[str, str]]] = {
     "campaign": ("dropsim.scenario", "CampaignSettings", {"drops": "n_drops", "seed": "root_seed"}),
     "simulation": ("dropsim.sim", "SimSettings", {}),
     "actuator": ("dropsim.truth.actuator", "ServoSettings", {}),
+    "deployment": ("dropsim.truth.deployment", "Deployment", {}),
     "parafoil": ("dropsim.truth.parafoil", "ParafoilParams", {}),
     "vehicle": ("dropsim.truth.parafoil", "ParafoilParams", {}),
 }
@@ -470,6 +471,7 @@ SCENARIO_SECTIONS: dict[str, str] = {
     "campaign": "campaign",
     "simulation": "simulation",
     "actuator": "actuator",
+    "deployment": "deployment",
     "parafoil": "parafoil (inline)",
 }
 

@@ -168,6 +168,18 @@ def run(
     ] = False,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     plugin: PluginOption = None,
+    release_at: Annotated[
+        str | None,
+        typer.Option(
+            "--release-at",
+            help="carp: release at the guided CARP of the plan in --plan (its point and "
+            "heading; the release dispersion kept).",
+        ),
+    ] = None,
+    plan_dir: Annotated[
+        Path | None,
+        typer.Option("--plan", help="The folder of a finished dropsim plan (with --release-at)."),
+    ] = None,
 ) -> None:
     """Fly the scenario's Monte Carlo campaign and write OUT/impacts.parquet.
 
@@ -184,6 +196,10 @@ def run(
         fail("--scheduler: only used with --backend dask")
     if force and resume:
         fail("--force and --resume: choose one (--force deletes what --resume would continue)")
+    if release_at is not None and release_at != "carp":
+        fail(f"--release-at: expected carp, got {release_at!r}")
+    if (release_at is None) != (plan_dir is None):
+        fail("--release-at carp and --plan DIR: give both (the CARP of that plan) or neither")
 
     from dropsim.campaign.runner import (
         CampaignError,
@@ -205,6 +221,16 @@ def run(
     n_drops = sc.campaign.n_drops if drops is None else drops
     root_seed = sc.campaign.root_seed if seed is None else seed
     out_dir = Path("results") / sc.name if out is None else out
+    if plan_dir is not None:
+        from dropsim.campaign.plan import PlanError, carp_scenario
+
+        try:
+            sc, carp_line = carp_scenario(sc, plan_dir)
+        except PlanError as exc:
+            fail(f"--plan: {exc}")
+        out_dir = Path("results") / f"{sc.name}_carp" if out is None else out
+        if not quiet:
+            print(carp_line)
     if force:
         try:
             with lock_folder(out_dir):  # not under a running campaign's feet

@@ -56,4 +56,6 @@ class FlightSoftware:
         x4[3] = est.rate_body_radps[2]
         self.last_estimate = est
         self.last_output = out
+        if out.brake_command is not None:  # a law without control (``unguided``)
+            return float(out.brake_command)
         return self.controller.brake_command(x4, out.heading_refs_rad)

@@ -36,6 +36,7 @@ A scenario, in brief (see ``scenarios/*.yaml`` for complete, commented files)::
     campaign: {drops: 100, seed: 20110301}
     simulation: {dt_s: 0.05, control_period_s: 0.5, max_time_s: 1200.0}
     actuator: {time_constant_s: 0.2, rate_limit_per_s: null}  # optional brake servo
+    deployment: {aircraft_speed_mps: 40.0, opening_time_s: 3.0, altitude_loss_m: 30.0}  # optional
 """
 
 from __future__ import annotations
@@ -78,6 +79,7 @@ from dropsim.scenario import (
 from dropsim.sim import DropConfig, SimSettings
 from dropsim.truth.actuator import ServoSettings
 from dropsim.truth.atmosphere import Atmosphere
+from dropsim.truth.deployment import Deployment
 from dropsim.truth.parafoil import (
     PARAFOIL_VARIANTS,
     POSITION_FIELDS,
@@ -133,6 +135,7 @@ _TOP_KEYS = (
     "campaign",
     "simulation",
     "actuator",
+    "deployment",
 )
 _REQUIRED_TOP_KEYS = ("target", "release", "wind")
 _SENSOR_PRESETS = ("table1", "none")
@@ -1537,6 +1540,9 @@ def parse_scenario(
     actuator = None
     if top.get("actuator") is not None:  # truth-side brake servo; absent: instant
         actuator = _dataclass_section(r, ServoSettings, top["actuator"], "actuator")
+    deployment = None
+    if top.get("deployment") is not None:  # the canopy's opening; absent: guided from release
+        deployment = _dataclass_section(r, Deployment, top["deployment"], "deployment")
 
     nominal = r.build(
         "",
@@ -1564,6 +1570,7 @@ def parse_scenario(
             ground_elevation_m=place.ground_elevation_m or 0.0,
             sim=sim,
             actuator=actuator,
+            deployment=deployment,
         ),
         {
             "release_altitude_m": "release.altitude_m",
@@ -1782,6 +1789,8 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
     out["simulation"] = _dataclass_to_yaml(nom.sim)
     if nom.actuator is not None:
         out["actuator"] = _Flow(_dataclass_to_yaml(nom.actuator))
+    if nom.deployment is not None:
+        out["deployment"] = _Flow(_dataclass_to_yaml(nom.deployment))
     return out
 
 

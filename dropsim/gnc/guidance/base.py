@@ -38,6 +38,7 @@ class Phase(enum.Enum):
     FINAL_APPROACH = "final_approach"
     BACKING_APPROACH = "backing_approach"
     MIN_MISS = "min_miss"
+    UNGUIDED = "unguided"
 
     @property
     def code(self) -> int:
@@ -187,6 +188,9 @@ class GuidanceOutput:
     freeze_air_data : bool
         True when the law wants navigation to hold its wind, Vh and Vv estimates from now on
         (the paper plans the final turn with "the last known wind").
+    brake_command : float or None
+        A brake command the flight software applies as it is, without the MPC (``None``:
+        the MPC tracks ``heading_refs_rad``). The ``unguided`` law gives 0.
     """
 
     heading_refs_rad: FloatArray
@@ -195,6 +199,7 @@ class GuidanceOutput:
     events: tuple[GuidanceEvent, ...] = ()
     plan: TurnPlan | None = None
     freeze_air_data: bool = False
+    brake_command: float | None = None
 
 
 @runtime_checkable

@@ -16,6 +16,7 @@ from typing import Any
 from dropsim.gnc.guidance.constant_rate_turn import ConstantRateTurn
 from dropsim.gnc.guidance.slegers2011 import Slegers2011
 from dropsim.gnc.guidance.spiral import Spiral
+from dropsim.gnc.guidance.unguided import Unguided
 
 #: Entry-point group under which installed packages register guidance laws.
 ENTRY_POINT_GROUP = "dropsim.guidance_laws"
@@ -25,6 +26,7 @@ GUIDANCE_LAWS: dict[str, type[Any]] = {
     "slegers2011": Slegers2011,
     "constant_rate_turn": ConstantRateTurn,
     "spiral": Spiral,
+    "unguided": Unguided,
 }
 
 

@@ -1,0 +1,415 @@
+"""``dropsim plan``: the launch acceptability region (LAR) and the computed air release point.
+
+The cases are short (120 m releases, 34 s flights) so that a plan is a few dozen drops; the
+properties checked are those docs/guide/plan.md states: the kinematic reach bounds the guided
+LAR in calm air, a uniform wind moves it upwind by the drift, p at a point is the fraction of a
+plain campaign there, the refinement agrees with a dense grid, and a killed plan resumes to the
+identical table.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from dropsim.campaign.plan import (
+    PlanError,
+    PlanSettings,
+    isotonic_decreasing,
+    kinematic_estimate,
+    plan_release,
+    scenario_at,
+    wilson_interval,
+)
+from dropsim.campaign.runner import run_campaign
+from dropsim.cli import app
+from dropsim.io.scenario_yaml import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+CALM_YAML = """\
+schema_version: 1
+name: plan_calm
+parafoil: slegers2011
+target: {north_m: 0.0, east_m: 0.0}
+release: {north_m: -150.0, east_m: 0.0, altitude_m: 120.0, heading_deg: 0.0}
+start: release
+guidance: {away_distance_m: 100.0, cycle_distance_m: 50.0, turn_radius_m: 37.5,
+           assumed_wind_towards_deg: 0.0}
+sensors: none
+wind: {model: ramp, speed_mps: WIND, towards_deg: 0.0, ground_increment_mps: 0.0,
+       ramp_top: altitude, ramp_top_altitude_m: 30.0}
+campaign: {drops: 1, seed: 3}
+simulation: {max_time_s: 300.0}
+"""
+
+DISPERSED_YAML = """\
+schema_version: 1
+name: plan_small
+parafoil: slegers2011
+target: {north_m: 0.0, east_m: 0.0}
+release: {north_m: RN, east_m: RE, altitude_m: 120.0, heading_deg: 0.0}
+start: release
+guidance: {away_distance_m: 100.0, cycle_distance_m: 50.0, turn_radius_m: 37.5,
+           assumed_wind_towards_deg: 0.0}
+sensors: table1
+wind: {model: ramp, speed_mps: 2.0, towards_deg: 0.0, ground_increment_mps: 0.0,
+       ramp_top: altitude, ramp_top_altitude_m: 30.0}
+dispersions:
+  release:
+    north_offset_m: {distribution: normal, mean: 0.0, std: 10.0}
+    east_offset_m: {distribution: normal, mean: 0.0, std: 10.0}
+  wind:
+    speed_mps: {distribution: normal, mean: 2.0, std: 0.5}
+    ground_increment_mps: {distribution: normal, mean: 0.0, std: 0.5}
+campaign: {drops: 10, seed: 3}
+simulation: {max_time_s: 300.0}
+"""
+
+
+def write(tmp_path: Path, name: str, text: str) -> Path:
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(text)
+    return path
+
+
+def centroid(north: Any, east: Any) -> tuple[float, float]:
+    """Area centroid of a polygon (north, east) [m]."""
+    y, x = np.asarray(north, float), np.asarray(east, float)
+    a = x * np.roll(y, -1) - np.roll(x, -1) * y
+    area = a.sum() / 2.0
+    return (
+        float(((y + np.roll(y, -1)) * a).sum() / (6 * area)),
+        float(((x + np.roll(x, -1)) * a).sum() / (6 * area)),
+    )
+
+
+def inside_polygon(n: float, e: float, bn: Any, be: Any) -> bool:
+    """Ray casting, north/east polygon."""
+    inside = False
+    m = len(bn)
+    for i in range(m):
+        n1, e1, n2, e2 = bn[i], be[i], bn[(i + 1) % m], be[(i + 1) % m]
+        if (n1 > n) != (n2 > n):
+            e_cross = e1 + (n - n1) * (e2 - e1) / (n2 - n1)
+            if e < e_cross:
+                inside = not inside
+    return inside
+
+
+# -- statistics ---------------------------------------------------------------------------------
+
+
+def test_wilson_interval_matches_scipy() -> None:
+    """The Wilson score interval (Wilson 1927) against scipy's implementation, to 1e-12."""
+    from scipy.stats import binomtest
+
+    for k, n in ((45, 50), (50, 50), (0, 50), (3, 7), (1, 1)):
+        ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+        lo, hi = wilson_interval(k, n)
+        assert lo == pytest.approx(ci.low, abs=1e-12)
+        assert hi == pytest.approx(ci.high, abs=1e-12)
+
+
+def test_isotonic_smoothing_pools_an_unlucky_interior_point() -> None:
+    # 0.8 then 0.9 violates "non-increasing outward": pooled to their weighted mean
+    assert isotonic_decreasing([1.0, 0.8, 0.9, 0.2], [1, 1, 1, 1]) == pytest.approx(
+        [1.0, 0.85, 0.85, 0.2]
+    )
+    assert isotonic_decreasing([1.0, 0.8, 0.9], [1, 1, 3]) == pytest.approx([1.0, 0.875, 0.875])
+    out = isotonic_decreasing([0.2, 0.5, 0.1, 0.9], [2, 1, 1, 1])
+    assert all(a >= b for a, b in itertools.pairwise(out))
+
+
+def test_settings_are_checked() -> None:
+    for bad in ({"radius_m": 0.0}, {"probability": 1.0}, {"drops_per_point": 0}, {"rays": 2}):
+        with pytest.raises(PlanError):
+            PlanSettings(**bad)  # type: ignore[arg-type]
+    with pytest.raises(PlanError, match="heading: expected one of into_wind"):
+        PlanSettings(heading="upwind")
+
+
+# -- refusals -----------------------------------------------------------------------------------
+
+
+def test_a_ramp_at_each_drops_tip_is_refused_in_one_line(tmp_path: Path) -> None:
+    res = CliRunner().invoke(
+        app,
+        ["plan", str(ROOT / "scenarios/slegers2011_montecarlo.yaml"), "--out", str(tmp_path)],
+    )
+    assert res.exit_code == 2, res.output
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1
+    assert "wind.ramp_top: guidance_tip" in lines[0]
+    assert "wind.ramp_top: altitude" in lines[0]
+    assert not any(tmp_path.iterdir())
+
+
+def test_bad_options_are_one_line_errors(tmp_path: Path) -> None:
+    path = write(tmp_path, "calm", CALM_YAML.replace("WIND", "0.0"))
+    res = CliRunner().invoke(app, ["plan", str(path), "--probability", "1.5"])
+    assert res.exit_code == 2
+    assert res.stderr.strip().splitlines() == [
+        "dropsim: error: --probability: expected 0 < P < 1, got 1.5"
+    ]
+
+
+# -- physics ------------------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_calm_guided_lar_is_a_near_disc_within_the_glide_reach_and_wind_moves_it_upwind(
+    tmp_path: Path,
+) -> None:
+    """Calm air, no dispersion, perfect sensors, one drop a point (p is 0 or 1).
+
+    The straight-glide reach from 120 m is Vh h / Vv = 6.625 * 120 / 3.489 = 227.8 m; the
+    maneuver margin (a half turn at R = 37.5 m) is 117.8 m. Every ray's boundary lies between
+    reach - margin (110.0 m) and reach + R (267.8 m: landing anywhere within R of the target
+    counts), and the rays differ by less than the margin (a near-disc: the law's turns cost
+    less than a half turn more in one direction than in another). In a uniform 2 m/s wind the
+    LAR's centroid moves upwind by W h / Vv = 68.8 m; each vertex is located to within half a
+    bracket (10 m), so the centroid shift is checked to one bracket, 20 m.
+    """
+    settings = PlanSettings(
+        radius_m=40.0,
+        probability=0.8,
+        drops_per_point=1,
+        rays=6,
+        resolution_m=20.0,
+        heading="towards_target",
+        unguided=False,
+        root_seed=3,
+    )
+    regions = {}
+    for wind in ("0.0", "2.0"):
+        sc = load_scenario(write(tmp_path, f"w{wind}", CALM_YAML.replace("WIND", wind)))
+        result = plan_release(sc, settings, out_dir=tmp_path / f"plan{wind}", jobs=1)
+        regions[wind] = result.regions["guided"]
+    calm, windy = regions["0.0"], regions["2.0"]
+    est = calm.estimate
+    assert est.glide_reach_m == pytest.approx(227.8, abs=0.1)
+    assert est.margin_m == pytest.approx(117.8, abs=0.1)
+    ranges = np.array(calm.boundary_ranges_m)
+    assert ranges.min() >= est.glide_reach_m - est.margin_m
+    assert ranges.max() <= est.glide_reach_m + settings.radius_m
+    assert ranges.max() - ranges.min() < est.margin_m
+    cn, ce = centroid(calm.boundary_north_m, calm.boundary_east_m)
+    assert math.hypot(cn, ce) < est.margin_m / 2.0
+    wn, we = centroid(windy.boundary_north_m, windy.boundary_east_m)
+    drift = 2.0 * est.descent_time_s
+    assert drift == pytest.approx(68.8, abs=0.1)
+    assert (wn - cn) == pytest.approx(-drift, abs=settings.resolution_m)
+    assert abs(we - ce) < settings.resolution_m
+    # the CARP is inside, flown with p = 1
+    assert calm.carp is not None and calm.carp.p == 1.0
+    assert inside_polygon(
+        calm.carp.north_m, calm.carp.east_m, calm.boundary_north_m, calm.boundary_east_m
+    )
+
+
+@pytest.mark.slow
+def test_refinement_finds_the_dense_grids_boundary_with_fewer_drops(tmp_path: Path) -> None:
+    """The unguided footprint in calm air without dispersion (a disc of radius R about the
+    kinematic point: the canopy glides straight on the scenario's heading). Every point of a
+    40 m grid farther than one grid step from the refined LAR's polygon gets the same
+    inside/outside decision from both."""
+    sc = load_scenario(write(tmp_path, "calm", CALM_YAML.replace("WIND", "0.0")))
+    common: dict[str, Any] = {
+        "radius_m": 40.0,
+        "probability": 0.5,
+        "drops_per_point": 1,
+        "heading": "scenario",
+        "root_seed": 3,
+    }
+    rays = plan_release(
+        sc, PlanSettings(rays=6, resolution_m=20.0, **common), out_dir=tmp_path / "r", jobs=1
+    ).regions["unguided"]
+    grid = plan_release(
+        sc, PlanSettings(grid_step_m=40.0, **common), out_dir=tmp_path / "g", jobs=1
+    ).regions["unguided"]
+    bn, be = rays.boundary_north_m, rays.boundary_east_m
+    assert len(bn) == 6
+    checked = 0
+    for q, inside in zip(grid.points, grid.inside, strict=True):
+        pts = np.column_stack([bn, be])
+        dist = min(
+            float(np.hypot(*(np.array([q.north_m, q.east_m]) - (a + t * (b - a)))))
+            for a, b in zip(pts, np.roll(pts, -1, axis=0), strict=True)
+            for t in np.linspace(0.0, 1.0, 41)
+        )
+        if dist > 40.0:
+            assert inside == inside_polygon(q.north_m, q.east_m, bn, be), q
+            checked += 1
+    assert checked >= 30
+    assert sum(grid.inside) >= 1
+    assert rays.n_drops < grid.n_drops
+    # the refined disc's radius is R about the straight-glide point, to a bracket
+    assert np.array(rays.boundary_ranges_m) == pytest.approx(40.0, abs=20.0)
+
+
+@pytest.mark.slow
+def test_p_at_a_point_is_the_fraction_of_a_plain_campaign_there(tmp_path: Path) -> None:
+    """Same seeds, the release moved in the file: the same drops, so the same fraction."""
+    sc = load_scenario(
+        write(tmp_path, "d", DISPERSED_YAML.replace("RN", "0.0").replace("RE", "0.0"))
+    )
+    settings = PlanSettings(
+        radius_m=30.0,
+        probability=0.8,
+        drops_per_point=6,
+        rays=3,
+        resolution_m=80.0,
+        heading="scenario",
+        unguided=False,
+        root_seed=17,
+    )
+    result = plan_release(sc, settings, out_dir=tmp_path / "plan", jobs=1)
+    table = pd.read_parquet(tmp_path / "plan" / "plan.parquet")
+    row = table.iloc[2]
+    moved = DISPERSED_YAML.replace("RN", repr(float(row["release_north_m"]))).replace(
+        "RE", repr(float(row["release_east_m"]))
+    )
+    path = write(tmp_path, "moved", moved)
+    res = CliRunner().invoke(
+        app,
+        ["run", str(path), "--drops", "6", "--seed", "17", "-j", "1", "--out", str(tmp_path / "c")],
+    )
+    assert res.exit_code == 0, res.output
+    df = pd.read_parquet(tmp_path / "c" / "impacts.parquet")
+    within = int(((df["status"] == "landed") & (df["miss_m"] <= 30.0)).sum())
+    assert row["p"] == within / 6
+    assert row["median_miss_m"] == float(np.median(df["miss_m"]))
+    assert result.n_drops == 6 * len(table)
+    # and run_campaign on the moved scenario (what the plan flies) equals that file's campaign
+    again = run_campaign(
+        scenario_at(sc, row["release_north_m"], row["release_east_m"], 0.0),
+        n_drops=6,
+        root_seed=17,
+        jobs=1,
+        out_dir=tmp_path / "again",
+    )
+    a = pd.read_parquet(again.impacts_path)
+    pd.testing.assert_series_equal(a["miss_m"], df["miss_m"], check_exact=True)
+
+
+@pytest.mark.slow
+def test_resume_after_a_kill_gives_the_identical_table(tmp_path: Path) -> None:
+    path = write(tmp_path, "d", DISPERSED_YAML.replace("RN", "0.0").replace("RE", "0.0"))
+    args = [
+        "plan", str(path), "--radius-m", "30", "--probability", "0.8", "--drops-per-point", "3",
+        "--rays", "3", "--resolution-m", "100", "--no-unguided", "-j", "1", "-q",
+    ]  # fmt: skip
+    ref = CliRunner().invoke(app, [*args, "--out", str(tmp_path / "ref")])
+    assert ref.exit_code == 0, ref.output
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-c", "from dropsim.cli import main; main()", *args, "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120.0
+        while time.monotonic() < deadline:
+            done = list((out / "points").glob("*/impacts.parquet")) if out.exists() else []
+            if len(done) >= 3:
+                break
+            time.sleep(0.05)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    assert not (out / "plan.parquet").exists()
+    res = CliRunner().invoke(app, [*args, "--out", str(out), "--resume"])
+    assert res.exit_code == 0, res.output
+    assert "found on disk" in res.output
+    a = pd.read_parquet(tmp_path / "ref" / "plan.parquet")
+    b = pd.read_parquet(out / "plan.parquet")
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    # a plan is not overwritten without --resume
+    again = CliRunner().invoke(app, [*args, "--out", str(out)])
+    assert again.exit_code == 2
+    assert "--resume continues it" in again.stderr
+    # dropsim run from the plan's CARP: the very drops the plan flew there (same seeds)
+    carp = a[a["carp"]]
+    assert len(carp) == 1
+    run = CliRunner().invoke(
+        app,
+        ["run", str(path), "--release-at", "carp", "--plan", str(out), "--drops", "3", "-j", "1",
+         "--out", str(tmp_path / "carp")],
+    )  # fmt: skip
+    assert run.exit_code == 0, run.output
+    assert "release at the CARP of" in run.output
+    flown = pd.read_parquet(tmp_path / "carp" / "impacts.parquet")
+    there = pd.read_parquet(out / "points" / carp["point"].iloc[0] / "impacts.parquet")
+    for column in ("release_north_m", "release_east_m", "miss_m"):
+        pd.testing.assert_series_equal(flown[column], there[column], check_exact=True)
+    other = write(tmp_path, "other", DISPERSED_YAML.replace("RN", "5.0").replace("RE", "0.0"))
+    bad = CliRunner().invoke(app, ["run", str(other), "--release-at", "carp", "--plan", str(out)])
+    assert bad.exit_code == 2
+    assert "plan of another scenario" in bad.stderr
+
+
+# -- deployment ---------------------------------------------------------------------------------
+
+
+DEPLOYED_YAML = """schema_version: 1
+name: deployed
+parafoil: slegers2011
+target: {north_m: 0.0, east_m: 0.0}
+release: {north_m: -150.0, east_m: 0.0, altitude_m: 120.0, heading_deg: 90.0}
+start: release
+guidance: {law: unguided, assumed_wind_towards_deg: 0.0}
+sensors: none
+wind: {model: ramp, speed_mps: 2.0, towards_deg: 0.0, ground_increment_mps: 0.0,
+       ramp_top: altitude, ramp_top_altitude_m: 30.0}
+DEPLOYMENT
+campaign: {drops: 1, seed: 3}
+simulation: {max_time_s: 300.0}
+"""
+
+
+def test_deployment_moves_the_start_of_flight_by_the_throw_drift_and_height_loss(
+    tmp_path: Path,
+) -> None:
+    """Opening 3 s after a release at 40 m/s heading east, in a 2 m/s wind towards north:
+    the throw is (40 + Vh) / 2 * 3 s east (Vh = 6.625 m/s, the trim glide), the drift 6 m
+    north, and guided flight starts 30 m lower. Without the section nothing changes."""
+    from dropsim.io.scenario_yaml import scenario_to_text
+    from dropsim.sim import simulate_drop
+
+    text = DEPLOYED_YAML.replace(
+        "DEPLOYMENT",
+        "deployment: {aircraft_speed_mps: 40.0, opening_time_s: 3.0, altitude_loss_m: 30.0}",
+    )
+    sc = load_scenario(write(tmp_path, "dep", text))
+    plain = load_scenario(write(tmp_path, "plain", DEPLOYED_YAML.replace("DEPLOYMENT", "")))
+    assert plain.nominal.deployment is None
+    assert "deployment" not in scenario_to_text(plain)
+    again = load_scenario(write(tmp_path, "again", scenario_to_text(sc)))
+    assert again.nominal.deployment == sc.nominal.deployment
+    drop = sc.nominal_drop(sensor_errors=False)
+    result = simulate_drop(drop.config, drop.rng)
+    start = result.event("release")
+    assert start is not None
+    vh = sc.trim_Vh_mps
+    assert start.north_m == pytest.approx(-150.0 + 6.0, abs=1e-9)
+    assert start.east_m == pytest.approx(0.5 * (40.0 + vh) * 3.0, abs=1e-9)
+    assert start.altitude_m == pytest.approx(90.0, abs=1e-9)
+    # the unguided canopy then glides straight at trim on its heading, carried by the wind:
+    # Vh * 90 m / Vv east and 2 m/s * 90 m / Vv north of the opened canopy (0.5 m: the
+    # impact is interpolated within a 0.05 s step)
+    t = 90.0 / sc.trim_Vv_mps
+    assert result.impact_east_m == pytest.approx(start.east_m + vh * t, abs=0.5)
+    assert result.impact_north_m == pytest.approx(start.north_m + 2.0 * t, abs=0.5)
+    # the plan's kinematic estimate knows the opening too: 30 m less glide
+    est = kinematic_estimate(sc, PlanSettings(heading="scenario"), "unguided")
+    assert est.descent_time_s == pytest.approx(90.0 / sc.trim_Vv_mps)
