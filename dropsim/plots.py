@@ -687,15 +687,27 @@ def plan_plot(
         tri = Triangulation(guided["east_m"], guided["north_m"])
         levels = np.linspace(0.0, 1.0, 11)
         field_drawn = ax.tricontourf(tri, guided["p"], levels=levels, cmap="viridis", alpha=0.85)
-        half = ax.tricontour(
-            tri, guided["p"], levels=[0.5], colors="white", linewidths=1.0, linestyles=":"
-        )
-        del half
-        handles.append(
-            Line2D([], [], color="white", ls=":", lw=1.0, label="guided p = 0.5 (interpolated)")
-        )
-        ax.plot(guided["east_m"], guided["north_m"], ".", color="k", ms=2.5, alpha=0.5)
-        handles.append(Line2D([], [], color="k", marker=".", ls="", ms=4, label="points flown"))
+        p = np.asarray(guided["p"], dtype=float)
+        if p.min() < 0.5 < p.max():
+            ax.tricontour(tri, p, levels=[0.5], colors="white", linewidths=1.2, linestyles=":")
+            handles.append(
+                Line2D([], [], color="grey", ls=":", lw=1.2, label="guided p = 0.5 (interpolated)")
+            )
+    for mode, marker_color in (("guided", "k"), ("unguided", "#ff7f0e")):
+        flown = points.get(mode)
+        if flown is not None and len(flown["p"]):
+            ax.plot(flown["east_m"], flown["north_m"], ".", color=marker_color, ms=3, alpha=0.6)
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    color=marker_color,
+                    marker=".",
+                    ls="",
+                    ms=5,
+                    label=f"{mode} points flown ({len(flown['p'])})",
+                )
+            )
     styles = {"guided": ("#d62728", "-"), "unguided": ("#ff7f0e", "--")}
     for mode, reg in regions.items():
         color, ls = styles.get(mode, ("k", "-"))

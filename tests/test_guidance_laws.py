@@ -268,7 +268,9 @@ def test_transition_table_rows_are_phases_and_reachable() -> None:
     assert PHASES == tuple(p.value for p in Phase)
     targets = {row.target for row in TRANSITIONS}
     sources = {row.source for row in TRANSITIONS}
-    assert targets | {Phase.ENERGY_MANAGEMENT} == set(Phase)
+    # every phase but the first is entered by a row; UNGUIDED is the unguided law's only
+    # phase, outside the pattern
+    assert targets | {Phase.ENERGY_MANAGEMENT, Phase.UNGUIDED} == set(Phase)
     assert Phase.FINAL_APPROACH not in sources  # the final approach is flown to the ground
     for row in TRANSITIONS:
         assert row.source is not row.target

@@ -181,6 +181,11 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
         "none (the brake follows the command at once)",
         "The brake servo between the flight software's command and the canopy, truth side only ([vehicle files](vehicle.md#actuator)).",
     ),
+    ("", "deployment"): (
+        "mapping",
+        "none (guided flight starts at the release point)",
+        "The canopy's opening between the aircraft's release and guided flight: forward throw, drift and height loss, truth side only ([planning the release](../guide/plan.md#release-and-deployment)).",
+    ),
     ("target", "north_m"): ("float", "required", "North coordinate of the target [m]."),
     ("target", "east_m"): ("float", "required", "East coordinate of the target [m]."),
     ("release", "north_m"): ("float", "required", "North coordinate of the release point [m]."),

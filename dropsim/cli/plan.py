@@ -32,6 +32,14 @@ def _deg(rad: float) -> float:
     return math.degrees(rad) % 360.0
 
 
+def _along(x_m: float) -> str:
+    return f"{abs(x_m):.0f} m {'upwind' if x_m < 0 else 'downwind'}"
+
+
+def _across(y_m: float) -> str:
+    return f"{abs(y_m):.0f} m {'left' if y_m < 0 else 'right'}"
+
+
 def region_lines(region: Region, probability: float) -> list[str]:
     """What the command prints about one region."""
     mode = region.mode
@@ -48,9 +56,9 @@ def region_lines(region: Region, probability: float) -> list[str]:
     assert c is not None
     lo, hi = c.ci
     return [
-        f"{mode} LAR: area {region.area_m2 / 1e6:.3f} km^2; from the target along the wind: "
-        f"upwind to {-x['upwind_m']:.0f} m, downwind to {x['downwind_m']:.0f} m; crosswind "
-        f"{-x['crosswind_left_m']:.0f} m left to {x['crosswind_right_m']:.0f} m right",
+        f"{mode} LAR: area {region.area_m2 / 1e6:.3f} km^2; along the wind from "
+        f"{_along(x['upwind_m'])} to {_along(x['downwind_m'])} of the target; across it from "
+        f"{_across(x['crosswind_left_m'])} to {_across(x['crosswind_right_m'])}",
         f"{mode} CARP: N {c.north_m:.0f} m E {c.east_m:.0f} m, heading {_deg(c.heading_rad):.0f} "
         f"deg; p = {c.p:.2f} (95 % CI {lo:.2f}-{hi:.2f}, {c.drops} drops), median miss "
         f"{c.median_miss_m:.1f} m",
