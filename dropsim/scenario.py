@@ -35,7 +35,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from dropsim.frames import wrap_angle
-from dropsim.sim import DropConfig
+from dropsim.sim import MAX_RELEASE_ALTITUDE_M, DropConfig
 from dropsim.truth.dynamics import trim
 from dropsim.truth.sensors import (
     MEASUREMENT_NAMES,
@@ -47,6 +47,7 @@ from dropsim.truth.wind import DrydenGusts, GustProfile, ProfileWind, RampWind
 
 __all__ = [
     "DISTRIBUTIONS",
+    "MAX_DROPS",
     "MAX_ROOT_SEED",
     "RELEASE_QUANTITIES",
     "STREAMS",
@@ -75,6 +76,8 @@ STREAMS: Mapping[str, int] = {
 RELEASE_QUANTITIES = ("north", "east", "altitude")
 #: Quantities of the ``wind`` stream, in grandchild order (third spawn-key entry).
 WIND_QUANTITIES = ("speed", "heading", "ground_increment")
+#: Most drops in one campaign (documented in docs/reference/exit-codes.md#input-limits).
+MAX_DROPS = 10**8
 #: Largest root seed accepted: seeds are stored in a signed 64-bit column of the results.
 MAX_ROOT_SEED = 2**63 - 1
 #: A dispersed release altitude must stay above ground at this many standard deviations.
@@ -325,7 +328,7 @@ class CampaignSettings:
     Attributes
     ----------
     n_drops : int
-        Number of drops (>= 1). Paper, section 6: 100.
+        Number of drops, 1 to :data:`MAX_DROPS`. Paper, section 6: 100.
     root_seed : int
         Root entropy of every drop's ``SeedSequence``, 0 <= root_seed <= 2**63 - 1.
     """
@@ -335,17 +338,26 @@ class CampaignSettings:
 
     def __post_init__(self) -> None:
         n = self.n_drops
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-            raise ValueError(f"n_drops: expected an integer >= 1, got {n!r}")
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= MAX_DROPS:
+            raise ValueError(
+                f"n_drops: expected an integer 1 to {MAX_DROPS} (10^8), got {_short_int(n)}"
+            )
         object.__setattr__(self, "n_drops", int(n))
         object.__setattr__(self, "root_seed", _check_root_seed(self.root_seed))
+
+
+def _short_int(n: object) -> str:
+    """An integer for a message: in full up to 20 digits, else its digit count."""
+    if isinstance(n, int | np.integer) and not isinstance(n, bool) and abs(int(n)) >= 10**20:
+        return f"an integer of about {int(int(n).bit_length() * math.log10(2)) + 1} digits"
+    return repr(n)
 
 
 def _check_root_seed(seed: int) -> int:
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
         raise ValueError(f"root_seed: expected an integer, got {seed!r}")
     if not 0 <= seed <= MAX_ROOT_SEED:
-        raise ValueError(f"root_seed: expected 0 <= seed <= 2**63 - 1, got {seed!r}")
+        raise ValueError(f"root_seed: expected 0 <= seed <= 2**63 - 1, got {_short_int(seed)}")
     return int(seed)
 
 
@@ -353,7 +365,7 @@ def _check_drop_index(drop_index: int) -> int:
     if isinstance(drop_index, bool) or not isinstance(drop_index, int | np.integer):
         raise ValueError(f"drop_index: expected an integer, got {drop_index!r}")
     if drop_index < 0:
-        raise ValueError(f"drop_index: expected >= 0, got {drop_index!r}")
+        raise ValueError(f"drop_index: expected >= 0, got {_short_int(drop_index)}")
     return int(drop_index)
 
 
@@ -509,6 +521,16 @@ class Scenario:
         if isinstance(d.release_altitude_m, Normal):
             floor = self.nominal.release_altitude_m + (
                 d.release_altitude_m.mean - RELEASE_ALTITUDE_SIGMAS * d.release_altitude_m.std
+            )
+        high = d.release_altitude_m.support[1]
+        if isinstance(d.release_altitude_m, Normal):
+            high = d.release_altitude_m.mean + RELEASE_ALTITUDE_SIGMAS * d.release_altitude_m.std
+        ceiling = self.nominal.release_altitude_m + high
+        if not ceiling <= MAX_RELEASE_ALTITUDE_M:
+            raise ValueError(
+                "release_altitude_m: the dispersed release can rise above "
+                f"{MAX_RELEASE_ALTITUDE_M:g} m (highest release {ceiling:.6g} m, counting "
+                f"{RELEASE_ALTITUDE_SIGMAS:g} sigma for a normal)"
             )
         if not floor > 0.0:
             raise ValueError(

@@ -33,6 +33,17 @@ STATUSES = ("landed", "timeout", "diverged", "error")
 #: Names of the guidance events, in flight order; ``unreachable`` (guidance option
 #: ``unreachable_target="min_miss"``) may come anywhere before the impact.
 EVENT_NAMES = ("release", "em_skipped", "unreachable", "em_exit", "tip", "fa_start", "impact")
+#: Smallest RK4 step [s]: a fiftieth of the paper's 0.05 s and far below the plant's fastest
+#: time constant (the roll mode, about 0.3 s); a 1200 s drop is then 1.2 million steps.
+MIN_DT_S = 1e-3
+#: Longest control period [s]: twenty times the paper's 0.5 s MPC sample time. The plant
+#: integrates a whole period in one buffer of ``control_period_s / dt_s`` states.
+MAX_CONTROL_PERIOD_S = 10.0
+#: Longest simulated flight [s]: a day, far beyond any descent (30 km at 1 m/s is 8.3 h).
+MAX_TIME_S = 86_400.0
+#: Highest release [m above the target's ground]: above any parafoil deployment (HALO drops
+#: open below 10 km); it bounds every altitude grid of a drop (gusts, wind tables).
+MAX_RELEASE_ALTITUDE_M = 30_000.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -42,11 +53,13 @@ class SimSettings:
     Attributes
     ----------
     dt_s : float
-        RK4 step of the plant [s] (paper: 0.05 s).
+        RK4 step of the plant [s] (paper: 0.05 s), :data:`MIN_DT_S` to 0.1 s.
     control_period_s : float
-        Guidance, navigation and control period [s] (paper: 0.5 s, the MPC sample time).
+        Guidance, navigation and control period [s] (paper: 0.5 s, the MPC sample time): a
+        whole multiple of ``dt_s``, at most :data:`MAX_CONTROL_PERIOD_S`.
     max_time_s : float
-        A drop still airborne after this long ends with status ``timeout`` [s].
+        A drop still airborne after this long ends with status ``timeout`` [s], at most
+        :data:`MAX_TIME_S`.
     """
 
     dt_s: float = 0.05
@@ -54,18 +67,30 @@ class SimSettings:
     max_time_s: float = 1200.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.dt_s) and 0.0 < self.dt_s <= 0.1):
-            raise ValueError(f"dt_s: expected 0 < dt <= 0.1 s (RK4 stability), got {self.dt_s!r}")
-        if not (math.isfinite(self.control_period_s) and self.control_period_s > 0.0):
-            raise ValueError(f"control_period_s: expected > 0 s, got {self.control_period_s!r}")
+        # Range checks first, so that the ratio below is computed from bounded values only.
+        if not (math.isfinite(self.dt_s) and MIN_DT_S <= self.dt_s <= 0.1):
+            raise ValueError(
+                f"dt_s: expected {MIN_DT_S:g} <= dt <= 0.1 s (the lower bound keeps a drop's "
+                f"cost bounded, the upper one RK4 stable), got {self.dt_s!r}"
+            )
+        if not (
+            math.isfinite(self.control_period_s)
+            and self.dt_s <= self.control_period_s <= MAX_CONTROL_PERIOD_S
+        ):
+            raise ValueError(
+                f"control_period_s: expected dt_s = {self.dt_s} s to "
+                f"{MAX_CONTROL_PERIOD_S:g} s, got {self.control_period_s!r}"
+            )
         ratio = self.control_period_s / self.dt_s
         if abs(ratio - round(ratio)) > 1e-9:
             raise ValueError(
                 f"control_period_s: expected a whole multiple of dt_s = {self.dt_s} s, "
                 f"got {self.control_period_s!r}"
             )
-        if not (math.isfinite(self.max_time_s) and self.max_time_s > 0.0):
-            raise ValueError(f"max_time_s: expected > 0 s, got {self.max_time_s!r}")
+        if not (math.isfinite(self.max_time_s) and 0.0 < self.max_time_s <= MAX_TIME_S):
+            raise ValueError(
+                f"max_time_s: expected 0 < max_time <= {MAX_TIME_S:g} s, got {self.max_time_s!r}"
+            )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -130,9 +155,13 @@ class DropConfig:
     sim: SimSettings = field(default_factory=SimSettings)
 
     def __post_init__(self) -> None:
-        if self.release_altitude_m <= 0.0 or not math.isfinite(self.release_altitude_m):
+        if not (
+            math.isfinite(self.release_altitude_m)
+            and 0.0 < self.release_altitude_m <= MAX_RELEASE_ALTITUDE_M
+        ):
             raise ValueError(
-                f"release_altitude_m: expected > 0 m above ground, got {self.release_altitude_m!r}"
+                f"release_altitude_m: expected 0 < altitude <= {MAX_RELEASE_ALTITUDE_M:g} m "
+                f"above ground, got {self.release_altitude_m!r}"
             )
         if self.control_model not in ("plant", "paper_eq35"):
             raise ValueError(

@@ -292,7 +292,7 @@ MALFORMED: list[tuple[str, dict[str, Any] | str, str, str]] = [
     ),
     (
         "gusts: implausible w20",
-        {"wind.gusts": {"model": "dryden", "w20_mps": 1e300}},
+        {"wind.gusts": {"model": "dryden", "w20_mps": 1e3}},
         "wind.gusts.w20_mps",
         "expected 0 to 50 m/s",
     ),
@@ -378,7 +378,7 @@ MALFORMED: list[tuple[str, dict[str, Any] | str, str, str]] = [
     ("dt too large", {"simulation": {"dt_s": 0.2}}, "simulation.dt_s", "0.1"),
     ("control model", {"control": {"model": "pid"}}, "control.model", "paper_eq35"),
     ("negative seed", {"campaign.seed": -1}, "campaign.seed", "seed"),
-    ("zero drops", {"campaign.drops": 0}, "campaign.drops", ">= 1"),
+    ("zero drops", {"campaign.drops": 0}, "campaign.drops", "1 to 100000000"),
     ("start", {"start": "midair"}, "start", "tip"),
     ("wind model", {"wind.model": "gusty"}, "wind.model", "ramp"),
     ("section not a mapping", {"guidance": [1, 2]}, "guidance", "mapping"),

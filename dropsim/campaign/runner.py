@@ -36,7 +36,7 @@ import joblib
 import dropsim
 from dropsim.campaign import stats as _stats
 from dropsim.io import results as _results
-from dropsim.scenario import MAX_ROOT_SEED, Scenario, seed_text
+from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, Scenario, seed_text
 from dropsim.sim import DropResult, simulate_drop
 
 #: Backends of :func:`run_campaign`.
@@ -460,8 +460,8 @@ def run_campaign(
         ``out_dir`` already holds a campaign and ``resume`` is false, or holds another one.
     """
     t_start = time.perf_counter()
-    if isinstance(n_drops, bool) or not isinstance(n_drops, int) or n_drops < 1:
-        raise CampaignError(f"n_drops: expected an integer >= 1, got {n_drops!r}")
+    if isinstance(n_drops, bool) or not isinstance(n_drops, int) or not 1 <= n_drops <= MAX_DROPS:
+        raise CampaignError(f"n_drops: expected an integer 1 to {MAX_DROPS} (10^8), got {n_drops}")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs == 0:
         raise CampaignError(f"jobs: expected a non-zero integer (-1: all cores), got {jobs!r}")
     if backend not in BACKENDS:

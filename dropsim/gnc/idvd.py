@@ -63,6 +63,10 @@ _TWO_PI = 2.0 * math.pi
 # nodes); they only ever make such candidates expensive, never attractive.
 _MIN_GROUND_SPEED_SQ = 1.0e-18  # [m^2/s^2]
 _MIN_DT_S = 1.0e-12  # [s]
+#: Most IDVD nodes: forty times the paper's N = 25 (each cost evaluation marches them all).
+MAX_NODES = 1000
+#: Most iterations of the final-time minimiser (the default 100 converges in about 20).
+MAX_ITERATIONS = 10_000
 
 
 # ---------------------------------------------------------------------------------------------
@@ -77,7 +81,8 @@ class IdvdSettings:
     Attributes
     ----------
     n_nodes : int
-        N, number of nodes evenly spaced along the virtual arc, eq. (25)-(26) [-]; >= 3.
+        N, number of nodes evenly spaced along the virtual arc, eq. (25)-(26) [-]; 3 to
+        :data:`MAX_NODES`.
     psidot_max_radps : float
         Yaw-rate limit of eq. (32) [rad/s]; the paper's section 6 uses 20 deg/s.
     k_psi : float
@@ -99,7 +104,7 @@ class IdvdSettings:
         Absolute tolerance on ``tau_f`` at which the minimiser stops [s]. The total time grows
         with ``tau_f`` at a slope close to 1, so this is also roughly the timing resolution.
     max_iterations : int
-        Cap on the cost evaluations of the minimiser [-].
+        Cap on the cost evaluations of the minimiser [-], at most :data:`MAX_ITERATIONS`.
     psidot_margin_radps : float
         Allowance above ``psidot_max_radps`` within which a solution still counts as
         feasible [rad/s]. The penalty (32) is soft: at the optimum the peak rate sits slightly
@@ -125,8 +130,9 @@ class IdvdSettings:
     time_tol_s: float = 0.05
 
     def __post_init__(self) -> None:
-        if isinstance(self.n_nodes, bool) or not isinstance(self.n_nodes, int) or self.n_nodes < 3:
-            raise ValueError(f"n_nodes: expected an integer >= 3 [-], got {self.n_nodes!r}")
+        n = self.n_nodes
+        if isinstance(n, bool) or not isinstance(n, int) or not 3 <= n <= MAX_NODES:
+            raise ValueError(f"n_nodes: expected an integer 3-{MAX_NODES} [-], got {n!r}")
         _require_positive("psidot_max_radps", self.psidot_max_radps, "rad/s")
         _require_nonnegative("k_psi", self.k_psi, "s^4/rad^2")
         _require_positive("bracket_lo", self.bracket_lo, "multiple of the required time")
@@ -140,10 +146,11 @@ class IdvdSettings:
         if (
             isinstance(self.max_iterations, bool)
             or not isinstance(self.max_iterations, int)
-            or self.max_iterations < 1
+            or not 1 <= self.max_iterations <= MAX_ITERATIONS
         ):
             raise ValueError(
-                f"max_iterations: expected an integer >= 1 [-], got {self.max_iterations!r}"
+                f"max_iterations: expected an integer 1-{MAX_ITERATIONS} [-], "
+                f"got {self.max_iterations!r}"
             )
         _require_nonnegative("psidot_margin_radps", self.psidot_margin_radps, "rad/s")
         _require_positive("time_tol_s", self.time_tol_s, "s")

@@ -21,12 +21,14 @@ root seed, the number of drops, the dropsim version and :data:`SCHEMA_VERSION`.
 
 from __future__ import annotations
 
+import bisect
 import contextlib
 import hashlib
 import json
+import operator
 import os
 import secrets
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -54,6 +56,11 @@ class ResultsError(Exception):
 
 class CampaignMismatchError(ResultsError):
     """The output directory holds a different campaign than the one asked for."""
+
+
+def _cut(text: str, limit: int = 80) -> str:
+    one = " ".join(text.split())
+    return one if len(one) <= limit else one[: limit - 3] + "..."
 
 
 def scenario_sha256(scenario_text: str) -> str:
@@ -135,11 +142,17 @@ class ImpactsMetadata:
     @classmethod
     def from_parquet_metadata(cls, meta: Mapping[bytes, bytes], source: str) -> ImpactsMetadata:
         """Parse the footer written by :meth:`to_parquet_metadata`."""
-        values = {
-            k.decode()[len(META_PREFIX) :]: v.decode("utf-8")
-            for k, v in meta.items()
-            if k.startswith(META_PREFIX.encode())
-        }
+        try:
+            values = {
+                k.decode("utf-8")[len(META_PREFIX) :]: v.decode("utf-8")
+                for k, v in meta.items()
+                if k.startswith(META_PREFIX.encode())
+            }
+        except UnicodeDecodeError as exc:
+            raise ResultsError(
+                f"{source}: not a dropsim impacts table (metadata is not UTF-8 text: byte "
+                f"{exc.start})"
+            ) from None
         try:
             return cls(
                 scenario_text=values["scenario_text"],
@@ -150,7 +163,8 @@ class ImpactsMetadata:
             )
         except (KeyError, ValueError) as exc:
             raise ResultsError(
-                f"{source}: not a dropsim impacts table (metadata {exc} missing or malformed)"
+                f"{source}: not a dropsim impacts table (metadata {_cut(str(exc))} missing or "
+                "malformed)"
             ) from None
 
 
@@ -227,6 +241,52 @@ def _to_runs(ids: Iterable[int]) -> list[list[int]]:
 
 def _from_runs(runs: Sequence[Sequence[int]]) -> list[int]:
     return [i for start, stop in runs for i in range(int(start), int(stop))]
+
+
+class IdRanges(Sequence[int]):
+    """Ascending drop ids held as ``range`` runs: a campaign of 10^8 drops not yet started is
+    one range, not a list of 10^8 integers. Indexing and slicing give ints and lists."""
+
+    def __init__(self, runs: Iterable[range]) -> None:
+        self._runs = [r for r in runs if len(r)]
+        self._starts: list[int] = []
+        n = 0
+        for r in self._runs:
+            self._starts.append(n)
+            n += len(r)
+        self._len = n
+
+    def __len__(self) -> int:
+        return self._len
+
+    def __iter__(self) -> Iterator[int]:
+        for r in self._runs:
+            yield from r
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, IdRanges | list | tuple | range):
+            return NotImplemented
+        return len(self) == len(other) and all(a == b for a, b in zip(self, other, strict=False))
+
+    __hash__ = None  # type: ignore[assignment]  # mutable-looking, like a list
+
+    def __repr__(self) -> str:
+        runs = ", ".join(f"{r.start}-{r.stop - 1}" for r in self._runs)
+        return f"IdRanges({runs})"
+
+    def _at(self, i: int) -> int:
+        k = bisect.bisect_right(self._starts, i) - 1
+        return self._runs[k][i - self._starts[k]]
+
+    def __getitem__(self, index: Any) -> Any:
+        if isinstance(index, slice):
+            return [self._at(i) for i in range(*index.indices(self._len))]
+        i = operator.index(index)
+        if i < 0:
+            i += self._len
+        if not 0 <= i < self._len:
+            raise IndexError("drop id index out of range")
+        return self._at(i)
 
 
 # -- the parts store --------------------------------------------------------------------------
@@ -344,10 +404,16 @@ class PartStore:
         """Drop ids written in listed parts."""
         return {i for p in self._parts for i in p.drop_ids}
 
-    def missing_ids(self) -> list[int]:
-        """Drop ids of the campaign not yet written, ascending."""
-        done = self.completed_ids()
-        return [i for i in range(self.identity.n_drops) if i not in done]
+    def missing_ids(self) -> IdRanges:
+        """Drop ids of the campaign not yet written, ascending (as runs, never a list the
+        size of the campaign)."""
+        runs = []
+        start = 0
+        for first, stop in _to_runs(self.completed_ids()):
+            runs.append(range(start, min(first, self.identity.n_drops)))
+            start = stop
+        runs.append(range(start, self.identity.n_drops))
+        return IdRanges(runs)
 
     @property
     def part_files(self) -> list[Path]:
@@ -462,7 +528,29 @@ def read_impacts(path: Path) -> tuple[pd.DataFrame, ImpactsMetadata]:
             f"{path}: schema version {meta.schema_version} is newer than this dropsim "
             f"({dropsim.__version__}) reads ({SCHEMA_VERSION}); upgrade dropsim"
         )
-    return table.to_pandas(), meta
+    df = table.to_pandas()
+    _check_rows(df, meta, path)
+    return df, meta
+
+
+def _check_rows(df: pd.DataFrame, meta: ImpactsMetadata, path: Path) -> None:
+    """A complete table has one row per drop: no row, a repeated drop id or a row count other
+    than the campaign's is a damaged or crafted file, refused rather than summarised."""
+    if "drop_id" not in df.columns:
+        raise ResultsError(f"{path}: not a dropsim impacts table (no drop_id column)")
+    if len(df) == 0:
+        raise ResultsError(f"{path}: the table has no rows (expected {meta.n_drops} drops)")
+    repeated = df["drop_id"][df["drop_id"].duplicated()]
+    if len(repeated):
+        raise ResultsError(
+            f"{path}: drop ids appear more than once ({len(repeated)} repeats, first "
+            f"{_cut(str(repeated.iloc[0]))}); the table is damaged or was edited"
+        )
+    if len(df) != meta.n_drops:
+        raise ResultsError(
+            f"{path}: {len(df)} rows for a campaign of {meta.n_drops} drops (metadata); the "
+            "table is incomplete or was edited"
+        )
 
 
 def write_csv(df: pd.DataFrame, path: Path) -> Path:

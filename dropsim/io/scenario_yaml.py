@@ -39,7 +39,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
-import re
+import reprlib
 import types
 import typing
 from collections.abc import Callable, Mapping, Sequence
@@ -52,6 +52,7 @@ import yaml
 from dropsim.gnc.mpc import MpcSettings
 from dropsim.gnc.navigation import NavigationSettings
 from dropsim.gnc.phases import GuidanceParams
+from dropsim.io.safe_yaml import YamlFileError, cut, read_yaml_file
 from dropsim.scenario import (
     DISTRIBUTIONS,
     CampaignSettings,
@@ -112,6 +113,16 @@ _SENSOR_PRESETS = ("table1", "none")
 _WIND_MODELS = ("ramp", "profile")
 _GUST_MODELS = ("dryden",)
 _PROFILE_COLUMNS = ("altitude_m", "speed_mps", "from_deg")
+#: Largest magnitude of a number in a scenario or parafoil file: no SI quantity of an airdrop
+#: comes near it, and below it every sum and product stays far from overflow.
+MAX_MAGNITUDE = 1e9
+#: Smallest non-zero magnitude of a number: below it a value is indistinguishable from 0 at
+#: any resolution a drop is simulated with (and subnormal floats overflow when divided).
+MIN_MAGNITUDE = 1e-12
+#: Integers (counts, seeds) are signed 64-bit.
+_MAX_INTEGER = 2**63 - 1
+_MAX_KEY_ECHO = 120
+_MAX_REASON = 1000
 _RELEASE_DISPERSIONS = {
     "north_offset_m": "release_north_m",
     "east_offset_m": "release_east_m",
@@ -142,8 +153,8 @@ class ScenarioError(ValueError):
 
     def __init__(self, path: str, key: str, reason: str) -> None:
         self.path = path
-        self.key = key
-        self.reason = " ".join(reason.split())
+        self.key = cut(key, _MAX_KEY_ECHO)
+        self.reason = cut(reason, _MAX_REASON)
         parts = [p for p in (path, key, self.reason) if p]
         super().__init__(": ".join(parts))
 
@@ -151,58 +162,29 @@ class ScenarioError(ValueError):
 # -- YAML reading ---------------------------------------------------------------------------------
 
 
-class _Loader(yaml.SafeLoader):
-    """Safe loader that rejects duplicate keys and reads ``1e3`` as a float (YAML 1.2)."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: set[Any] = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            try:
-                duplicate = key in seen
-            except TypeError:
-                continue  # an unhashable key: reported by the base constructor
-            if duplicate:
-                raise yaml.constructor.ConstructorError(
-                    "while reading a mapping",
-                    node.start_mark,
-                    f"duplicate key {key!r}",
-                    key_node.start_mark,
-                )
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
-
-
 def _read_yaml(path: Path) -> tuple[Any, str]:
-    display = str(path)
+    """Every YAML file goes through the bounded safe loader of :mod:`dropsim.io.safe_yaml`."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(display, "", "file not found") from None
-    except IsADirectoryError:
-        raise ScenarioError(display, "", "is a directory, expected a YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(display, "", f"cannot read the file ({exc})") from None
-    try:
-        data = yaml.load(text, Loader=_Loader)  # a SafeLoader subclass: no arbitrary objects
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = exc.problem or exc.context or "malformed YAML"
-        raise ScenarioError(display, where, f"invalid YAML: {problem}") from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(display, "", f"invalid YAML: {exc}") from None
-    return data, text
+        return read_yaml_file(path)
+    except YamlFileError as exc:
+        raise ScenarioError(str(path), exc.where, exc.reason) from None
 
 
 # -- small typed readers --------------------------------------------------------------------------
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxset = 2, 4, 4, 4
+_SHORT.maxstring, _SHORT.maxlong, _SHORT.maxother = 40, 40, 40
+
+
+def _shown(value: Any) -> str:
+    """A short repr of any parsed value: never longer than a line, and computed without
+    walking all of a large (or alias-shared) structure."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 128:
+        digits = int(value.bit_length() * math.log10(2)) + 1  # repr() may refuse to print it
+        return f"an integer of about {digits} digits"
+    return cut(_SHORT.repr(value))
 
 
 def _describe(value: Any) -> str:
@@ -211,13 +193,12 @@ def _describe(value: Any) -> str:
     if isinstance(value, bool):
         return f"{value!r} (a boolean)"
     if isinstance(value, str):
-        shown = value if len(value) <= 40 else value[:37] + "..."
-        return f"{shown!r} (a string)"
+        return f"{_shown(value)} (a string)"
     if isinstance(value, Mapping):
         return "a mapping"
     if isinstance(value, list):
         return "a list"
-    return repr(value)
+    return _shown(value)
 
 
 def _join(key: str, child: str) -> str:
@@ -241,7 +222,7 @@ class _Reader:
             raise self.error(key, f"expected a mapping of keys, got {_describe(value)}")
         for k in value:
             if not isinstance(k, str):
-                raise self.error(key, f"expected text keys, got the key {k!r}")
+                raise self.error(key, f"expected text keys, got the key {_shown(k)}")
         return dict(value)
 
     def check_keys(
@@ -249,25 +230,38 @@ class _Reader:
     ) -> None:
         for k in node:
             if k not in allowed:
-                hint = difflib.get_close_matches(k, allowed, n=1)
+                hint = difflib.get_close_matches(k, allowed, n=1) if len(k) <= 100 else []
                 guess = f"; did you mean {hint[0]}?" if hint else ""
                 raise self.error(
-                    _join(key, k), f"unknown key (expected one of: {', '.join(allowed)}){guess}"
+                    _join(key, cut(k)),
+                    f"unknown key (expected one of: {', '.join(allowed)}){guess}",
                 )
         for k in required:
             if k not in node:
                 raise self.error(_join(key, k), "missing required key")
 
     def number(self, value: Any, key: str) -> float:
+        """Every number of a file passes here: a finite int or float of magnitude 0 or
+        within [MIN_MAGNITUDE, MAX_MAGNITUDE], checked before any arithmetic."""
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.error(key, f"expected a number, got {_describe(value)}")
+        if isinstance(value, int) and abs(value) > MAX_MAGNITUDE:  # exact: no float overflow
+            raise self.error(key, f"expected a magnitude <= {MAX_MAGNITUDE:g}, got {_shown(value)}")
         if not math.isfinite(value):
             raise self.error(key, f"expected a finite number, got {value!r}")
+        if abs(value) > MAX_MAGNITUDE:
+            raise self.error(key, f"expected a magnitude <= {MAX_MAGNITUDE:g}, got {value!r}")
+        if value != 0 and abs(value) < MIN_MAGNITUDE:
+            raise self.error(key, f"expected 0 or a magnitude >= {MIN_MAGNITUDE:g}, got {value!r}")
         return float(value)
 
     def integer(self, value: Any, key: str) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, f"expected an integer, got {_describe(value)}")
+        if abs(value) > _MAX_INTEGER:
+            raise self.error(
+                key, f"expected an integer of magnitude <= 2**63 - 1, got {_shown(value)}"
+            )
         return value
 
     def boolean(self, value: Any, key: str) -> bool:
@@ -282,7 +276,7 @@ class _Reader:
 
     def choice(self, value: Any, key: str, options: Sequence[str]) -> str:
         if not isinstance(value, str) or value not in options:
-            got = repr(value) if isinstance(value, str) else _describe(value)
+            got = _shown(value) if isinstance(value, str) else _describe(value)
             raise self.error(key, f"expected one of: {', '.join(options)}; got {got}")
         return value
 
@@ -404,7 +398,7 @@ def _parafoil_variant(r: _Reader, name: Any, key: str) -> ParafoilParams:
     if isinstance(name, str) and name in PARAFOIL_VARIANTS:
         return PARAFOIL_VARIANTS[name]
     valid = ", ".join(sorted(PARAFOIL_VARIANTS))
-    raise r.error(key, f"unknown parafoil variant {name!r} (expected one of: {valid})")
+    raise r.error(key, f"unknown parafoil variant {_shown(name)} (expected one of: {valid})")
 
 
 def _parafoil_mapping(
@@ -421,7 +415,7 @@ def _parafoil_mapping(
         base = _parafoil_variant(r, node["variant"], _join(key, "variant"))
     elif "file" in node:
         rel = r.string(node["file"], _join(key, "file"))
-        base = load_parafoil(r.base_dir / rel)
+        base = _parafoil_file(r, rel, _join(key, "file"))
     for k in ("name", "description"):
         if k in node:
             r.string(node[k], _join(key, k))
@@ -432,6 +426,19 @@ def _parafoil_mapping(
     )
 
 
+def _parafoil_file(r: _Reader, rel: str, key: str) -> ParafoilParams:
+    """The parafoil file named at ``key``: a problem with the file as a whole (missing, not a
+    regular file, too large, not YAML) is reported by the scenario at that key."""
+    path = r.base_dir / rel
+    try:
+        return load_parafoil(path)
+    except ScenarioError as exc:
+        if exc.path != str(path) or (exc.key and not exc.key.startswith("line ")):
+            raise  # a key inside the parafoil file: that file names it
+        where = f" at {exc.key}" if exc.key else ""
+        raise r.error(key, f"parafoil file {cut(str(path), 200)}{where}: {exc.reason}") from None
+
+
 def _parafoil_section(r: _Reader, node: Any, key: str) -> ParafoilParams:
     if node is None:
         return PARAFOIL_VARIANTS["slegers2011"]
@@ -439,11 +446,11 @@ def _parafoil_section(r: _Reader, node: Any, key: str) -> ParafoilParams:
         if node in PARAFOIL_VARIANTS:
             return PARAFOIL_VARIANTS[node]
         if node.endswith((".yaml", ".yml")):
-            return load_parafoil(r.base_dir / node)
+            return _parafoil_file(r, node, key)
         valid = ", ".join(sorted(PARAFOIL_VARIANTS))
         raise r.error(
             key,
-            f"unknown parafoil variant {node!r} (expected one of: {valid}; "
+            f"unknown parafoil variant {_shown(node)} (expected one of: {valid}; "
             "or a file ending in .yaml)",
         )
     return _parafoil_mapping(r, r.mapping(node, key), key, allow_file=True)
@@ -675,7 +682,8 @@ def _distribution(r: _Reader, node: Any, key: str, factor: float) -> Distributio
     if not isinstance(name, str) or name not in DISTRIBUTIONS:
         raise r.error(
             _join(key, "distribution"),
-            f"unknown distribution {name!r} (expected one of: {', '.join(sorted(DISTRIBUTIONS))})",
+            f"unknown distribution {_shown(name)} "
+            f"(expected one of: {', '.join(sorted(DISTRIBUTIONS))})",
         )
     params = {k: v for k, v in m.items() if k != "distribution"}
     _, names = DISTRIBUTIONS[name]

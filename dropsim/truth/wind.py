@@ -161,6 +161,9 @@ DRYDEN_INTENSITIES_W20_MPS: dict[str, float] = {
 
 #: Largest W20 accepted [m/s]: about twice the handbook's severe 45 kt, beyond any airdrop.
 MAX_W20_MPS = 50.0
+#: Smallest node spacing of a gust realisation [m]: a tenth of the default, where the linear
+#: interpolation loses 0.02 % of sigma; a 30 km release is then 300 000 nodes.
+MIN_GUST_STEP_M = 0.1
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -238,6 +241,7 @@ class DrydenGusts:
         loses variance midway: 2 % of sigma at the default 1 m against the shortest
         correlation length of the default parafoil (11 m in altitude, at 10 ft). A scenario
         refuses a step above a quarter of its parafoil's shortest correlation length
+        (at least :data:`MIN_GUST_STEP_M`)
         (:meth:`max_step_m`; 6 % lost there).
 
     References
@@ -256,9 +260,10 @@ class DrydenGusts:
             raise ValueError(
                 f"w20_mps: expected 0 to {MAX_W20_MPS:g} m/s (severe is 23.1), got {w20!r}"
             )
-        if not (math.isfinite(self.altitude_step_m) and 0.0 < self.altitude_step_m <= 10.0):
+        step = self.altitude_step_m
+        if not (math.isfinite(step) and MIN_GUST_STEP_M <= step <= 10.0):
             raise ValueError(
-                f"altitude_step_m: expected 0 < step <= 10 m, got {self.altitude_step_m!r}"
+                f"altitude_step_m: expected {MIN_GUST_STEP_M:g} <= step <= 10 m, got {step!r}"
             )
 
     @staticmethod
