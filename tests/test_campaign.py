@@ -602,7 +602,7 @@ def test_cli_cep_missing_corrupt_and_bad_about(reference: Path, tmp_path: Path) 
     line = error_line(invoke("cep", str(reference), "--about", "centroid"))
     assert "--about" in line
     line = error_line(invoke("cep", str(reference), "--plot", str(tmp_path / "p.unknown")))
-    assert "cannot write the plot" in line
+    assert "--plot: unknown image format" in line
 
 
 def test_progress_bar_only_on_a_terminal() -> None:

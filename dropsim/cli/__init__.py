@@ -3,7 +3,8 @@
 Each command lives in its own module, parses its arguments, calls one library function,
 prints a short summary and sets the exit code. Heavy imports happen inside the commands so
 that ``dropsim --help`` stays instant. Library errors about user input become one-line
-messages on stderr with exit code 2, never tracebacks.
+messages on stderr with exit code 2, never tracebacks; the exit codes of every outcome are
+in :mod:`dropsim.cli._common` (docs/reference/exit-codes.md).
 """
 
 from __future__ import annotations
@@ -11,9 +12,11 @@ from __future__ import annotations
 import typer
 
 from dropsim.cli import _commands
+from dropsim.cli._common import DropsimGroup
 
 app = typer.Typer(
     name="dropsim",
+    cls=DropsimGroup,
     help="Monte Carlo dispersion analysis of autonomous guided parafoil airdrops.",
     no_args_is_help=True,
     add_completion=False,

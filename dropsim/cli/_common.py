@@ -1,20 +1,151 @@
-"""Helpers shared by the commands: one-line errors and exit codes."""
+"""Helpers shared by the commands: one-line errors, warnings and the exit codes.
+
+The exit codes (docs/reference/exit-codes.md):
+
+====  ==========================================================================
+0     done (a drop that failed is a row of the results, not a failed command)
+1     internal error: a bug in dropsim (the traceback, and a line asking for a report)
+2     bad input: a malformed file or argument, including the parser's own errors
+3     output error: a result cannot be written
+130   interrupted (Ctrl-C), with what was finished saved
+====  ==========================================================================
+"""
 
 from __future__ import annotations
 
 import sys
-from typing import NoReturn
+import traceback
+import warnings
+from collections.abc import Sequence
+from typing import Any, NoReturn, TextIO
 
 import typer
+from typer.core import TyperGroup
 
+#: Exit code when the command did what was asked (failed drops are rows of the results).
+EXIT_OK = 0
+#: Exit code for an internal error: a bug in dropsim.
+EXIT_INTERNAL = 1
 #: Exit code for bad input (a malformed file, a bad argument).
 EXIT_BAD_INPUT = 2
+#: Exit code when an output cannot be written.
+EXIT_OUTPUT = 3
 #: Exit code after Ctrl-C (128 + SIGINT), with the finished drops saved.
 EXIT_INTERRUPTED = 130
 
 
+def _parser_error_types() -> tuple[type[Exception], ...]:
+    """The exception classes of the command-line parser: typer's own (it carries a copy of
+    click from 0.25 on) and click's, for the typer versions that use click itself."""
+    found: list[type[Exception]] = []
+    own = getattr(typer, "TyperException", None)
+    if isinstance(own, type) and issubclass(own, Exception):
+        found.append(own)
+    try:
+        import click
+    except ImportError:  # pragma: no cover - typer without click
+        pass
+    else:
+        found.append(click.ClickException)
+    return tuple(found)
+
+
+_PARSER_ERRORS = _parser_error_types()
+#: Most drops of a campaign (dropsim.scenario.MAX_DROPS, repeated here so that the parser's
+#: checks need not import the numerical core; tests/test_input_limits.py checks they agree).
+MAX_DROPS = 10**8
+#: Longest message printed [characters]; anything longer is cut (values are cut before).
+_MAX_MESSAGE = 2000
+
+
+def _one_line(message: object) -> str:
+    text = " ".join(str(message).split())
+    return text if len(text) <= _MAX_MESSAGE else text[: _MAX_MESSAGE - 3] + "..."
+
+
 def fail(message: str, code: int = EXIT_BAD_INPUT) -> NoReturn:
     """Print ``dropsim: error: <message>`` on one line to stderr and exit."""
-    text = " ".join(str(message).split())
-    print(f"dropsim: error: {text}", file=sys.stderr)
+    print(f"dropsim: error: {_one_line(message)}", file=sys.stderr)
     raise typer.Exit(code)
+
+
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """Every warning as one line ``dropsim: warning: ...`` (a NumPy floating-point warning
+    says what it is, without the source line and file of the library that raised it)."""
+    text = _one_line(message)
+    if issubclass(category, RuntimeWarning) and "encountered" in text:
+        text = f"numerical: {text} (in {filename.rsplit('/', 1)[-1]}:{lineno})"
+    print(f"dropsim: warning: {text}", file=file or sys.stderr)
+
+
+class DropsimGroup(TyperGroup):
+    """The command group with dropsim's exit codes for every outcome.
+
+    Parser errors (a bad option value, a missing argument, an unknown option) are one line
+    ``dropsim: error: ...`` with exit code 2 instead of a framed box; Ctrl-C is 130; an
+    unexpected exception is a bug: its traceback, one line asking for a report, exit 1.
+    """
+
+    def main(  # type: ignore[override]
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
+        if not standalone_mode:  # a caller that handles click's exceptions itself
+            return super().main(args, prog_name, complete_var, standalone_mode, **extra)
+        code = self._run(args, prog_name, complete_var, **extra)
+        sys.exit(code)
+
+    def _run(
+        self,
+        args: Sequence[str] | None,
+        prog_name: str | None,
+        complete_var: str | None,
+        **extra: Any,
+    ) -> int:
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            try:
+                rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+            except _PARSER_ERRORS as exc:  # the parser's errors: bad input
+                if type(exc).__name__ == "NoArgsIsHelpError":  # bare `dropsim`: the help
+                    print(_message_of(exc), file=sys.stderr)
+                else:
+                    print(f"dropsim: error: {_one_line(_usage_message(exc))}", file=sys.stderr)
+                return EXIT_BAD_INPUT
+            except (typer.Abort, KeyboardInterrupt):
+                print("dropsim: interrupted", file=sys.stderr)
+                return EXIT_INTERRUPTED
+            except BrokenPipeError:  # the reader of our output went away (`| head`)
+                return EXIT_OUTPUT
+            except Exception:
+                traceback.print_exc()
+                print(
+                    "dropsim: internal error: this is a bug in dropsim; please report it with "
+                    "the command, its input files and the traceback above",
+                    file=sys.stderr,
+                )
+                return EXIT_INTERNAL
+        return int(rv) if isinstance(rv, int) else EXIT_OK
+
+
+def _message_of(exc: Exception) -> str:
+    format_message = getattr(exc, "format_message", None)
+    return str(format_message() if callable(format_message) else exc)
+
+
+def _usage_message(exc: Exception) -> str:
+    """The parser's message, with the command that failed and where to look for help."""
+    message = _message_of(exc)
+    path = getattr(getattr(exc, "ctx", None), "command_path", None)
+    return f"{message.rstrip('.')} (see '{path} --help')" if path else message

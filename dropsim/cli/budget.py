@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from dropsim.cli._common import EXIT_INTERRUPTED, fail
+from dropsim.cli._common import EXIT_INTERRUPTED, MAX_DROPS, fail
 
 if TYPE_CHECKING:
     from dropsim.campaign.budget import BudgetRow
@@ -60,8 +60,8 @@ def budget(
     drops (same root seed): a source's draws are the same wherever it is on. A source that
     is off has its dispersion fixed at its mean (or perfect sensors).
     """
-    if drops is not None and drops < 1:
-        fail(f"--drops: expected an integer >= 1, got {drops}")
+    if drops is not None and not 1 <= drops <= MAX_DROPS:
+        fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
     if seed is not None and not 0 <= seed <= _MAX_SEED:
         fail(f"--seed: expected 0 <= seed <= 2**63 - 1, got {seed}")
     if jobs == 0:

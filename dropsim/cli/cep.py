@@ -7,12 +7,20 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import EXIT_OUTPUT, fail
+
+#: Format of a plot whose file name has no extension (written to exactly that name).
+DEFAULT_PLOT_FORMAT = "png"
 
 
 def histogram_path(plot: Path) -> Path:
     """Where the miss histogram goes beside a CEP plot: ``<stem>_hist<suffix>``."""
     return plot.with_name(f"{plot.stem}_hist{plot.suffix or '.png'}")
+
+
+def plot_format(plot: Path) -> str:
+    """The image format of a plot file: its extension, or PNG for a name without one."""
+    return plot.suffix[1:].lower() or DEFAULT_PLOT_FORMAT
 
 
 def cep(
@@ -46,6 +54,15 @@ def cep(
     """
     if about not in ("target", "mpi"):
         fail(f"--about: expected 'target' or 'mpi', got {about!r}")
+    if plot is not None:
+        from matplotlib.figure import Figure
+
+        formats = Figure().canvas.get_supported_filetypes()
+        if plot_format(plot) not in formats:
+            fail(
+                f"--plot: unknown image format {plot.suffix!r} (expected one of: "
+                f"{', '.join('.' + f for f in sorted(formats))}; no extension gives PNG)"
+            )
 
     from dropsim.campaign.stats import campaign_stats
     from dropsim.io.results import ResultsError, read_impacts, write_csv
@@ -68,21 +85,24 @@ def cep(
         from dropsim.plots import cep_plot, miss_histogram
 
         hist = histogram_path(plot)
+        fmt = plot_format(plot)  # explicit: a name without extension is written as it is
         try:
             cep_plot(
                 df["miss_downwind_m"].to_numpy(),
                 df["miss_crosswind_m"].to_numpy(),
                 stats,
                 about=about,
-            ).savefig(plot, dpi=150)
+            ).savefig(plot, dpi=150, format=fmt)
             landed = df["status"].to_numpy() == "landed"
-            miss_histogram(df["miss_m"].to_numpy()[landed], stats).savefig(hist, dpi=150)
-        except (OSError, ValueError) as exc:
-            fail(f"{plot}: cannot write the plot ({exc})")
+            miss_histogram(df["miss_m"].to_numpy()[landed], stats).savefig(
+                hist, dpi=150, format=fmt
+            )
+        except OSError as exc:
+            fail(f"{plot}: cannot write the plot ({exc.strerror or exc})", EXIT_OUTPUT)
         print(f"plot: {plot}  histogram: {hist}")
     if csv is not None:
         try:
             write_csv(df, csv)
         except ResultsError as exc:
-            fail(str(exc))
+            fail(str(exc), EXIT_OUTPUT)
         print(f"csv: {csv}")

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import EXIT_OUTPUT, MAX_DROPS, fail
 
 
 def fly(
@@ -35,8 +35,8 @@ def fly(
     Without --nominal this is drop DROP of the campaign with root seed SEED, bit for bit
     the row `dropsim run` writes for it.
     """
-    if drop < 0:
-        fail(f"--drop: expected an index >= 0, got {drop}")
+    if not 0 <= drop < MAX_DROPS:
+        fail(f"--drop: expected an index 0 to {MAX_DROPS - 1} (10^8 drops at most), got {drop}")
     if perfect_sensors and not nominal:
         fail("--perfect-sensors: only with --nominal (a campaign drop has its own sensors)")
 
@@ -61,7 +61,7 @@ def fly(
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        fail(f"--out: cannot create {out_dir}: {exc.strerror}")
+        fail(f"--out: cannot create {out_dir}: {exc.strerror}", EXIT_OUTPUT)
 
     result = simulate_drop(sampled.config, sampled.rng, record=True)
     what = "nominal drop" if nominal else f"drop {drop} of root seed {root}"
@@ -91,9 +91,12 @@ def fly(
         **result.as_row(),
     }
     if result.trajectory is None or len(result.trajectory.get("time_s", ())) == 0:
-        print("  no trajectory recorded")
-        raise typer.Exit(1)
-    table = write_trajectory(out_dir / "trajectory.parquet", result, description=description)
+        print("  no trajectory recorded")  # a drop that failed at once: done, nothing to write
+        return
+    try:
+        table = write_trajectory(out_dir / "trajectory.parquet", result, description=description)
+    except OSError as exc:
+        fail(f"{out_dir / 'trajectory.parquet'}: cannot write ({exc.strerror or exc})", EXIT_OUTPUT)
     g = sampled.config.guidance
     fig = trajectory_plot(
         result.trajectory,
@@ -106,7 +109,9 @@ def fly(
         title=f"{sc.name}: {what}, miss {result.miss_m:.1f} m",
     )
     png = out_dir / "trajectory.png"
-    fig.savefig(png, dpi=110)
+    try:
+        fig.savefig(png, dpi=110)
+    except OSError as exc:
+        fail(f"{png}: cannot write ({exc.strerror or exc})", EXIT_OUTPUT)
     print(f"  wrote {table} and {png}")
-    if result.status != "landed":
-        raise typer.Exit(1)
+    # A drop that did not land is a result (its status and reason are printed): exit 0.

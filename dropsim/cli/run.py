@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, TextIO
 
 import typer
 
-from dropsim.cli._common import EXIT_INTERRUPTED, fail
+from dropsim.cli._common import EXIT_INTERRUPTED, MAX_DROPS, fail
 
 if TYPE_CHECKING:
     from dropsim.campaign.runner import CampaignSummary, Progress
@@ -117,8 +117,8 @@ def run(
     Results do not depend on --jobs or --backend, and a campaign stopped by Ctrl-C (or a
     crash) continues with --resume, running exactly the drops that are missing.
     """
-    if drops is not None and drops < 1:
-        fail(f"--drops: expected an integer >= 1, got {drops}")
+    if drops is not None and not 1 <= drops <= MAX_DROPS:
+        fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
     if jobs == 0:
         fail("--jobs: expected a non-zero integer (-1: every core)")
     if backend not in ("loky", "dask"):

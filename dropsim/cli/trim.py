@@ -28,6 +28,7 @@ def trim(
 
     import numpy as np
 
+    from dropsim.sim import MAX_CONTROL_PERIOD_S
     from dropsim.truth import dynamics
     from dropsim.truth.parafoil import ParafoilParams, parafoil_by_name
 
@@ -39,12 +40,22 @@ def trim(
             params = load_parafoil(parafoil)
         else:
             params = parafoil_by_name(variant)
-        if not sample_time > 0.0:
-            raise ValueError(f"--sample-time: expected > 0 s, got {sample_time!r}")
+        if not 0.0 < sample_time <= MAX_CONTROL_PERIOD_S:
+            raise ValueError(
+                f"--sample-time: expected 0 < T <= {MAX_CONTROL_PERIOD_S:g} s, got {sample_time!r}"
+            )
+        t = dynamics.trim(params)
     except ValueError as exc:
         fail(str(exc))
-    t = dynamics.trim(params)
+    except RuntimeError as exc:  # no steady glide: bad input, as `validate` reports it
+        source = str(parafoil) if parafoil is not None else f"variant {variant}"
+        fail(f"{source}: no steady glide ({exc})")
     source = str(parafoil) if parafoil is not None else variant
+    try:
+        turns = [(da, dynamics.steady_turn(params, da)) for da in (0.25, 0.5, 1.0)]
+        ad, bd = dynamics.linearize_roll_yaw(params, sample_time)
+    except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        fail(f"{source}: the steady turns or the roll/yaw model cannot be computed ({exc})")
     print(f"Parafoil: {source} (m = {params.mass_kg:g} kg, S = {params.canopy_area_m2:g} m^2)")
     print(f"Trim glide (delta_a = 0, still air, rho = {params.air_density_kgpm3:.3f} kg/m^3)")
     print(f"  Vh            {t.Vh_mps:8.3f} m/s")
@@ -56,15 +67,13 @@ def trim(
     print()
     print("Steady turns (60 s from trim, averaged over the last 10 s)")
     print("  delta_a/d  rate[deg/s]  radius[m]  Vh[m/s]  sink[m/s]  bank[deg]  beta[deg]")
-    for da in (0.25, 0.5, 1.0):
-        s = dynamics.steady_turn(params, da)
+    for da, s in turns:
         print(
             f"  {da:9.2f}  {math.degrees(s.turn_rate_radps):11.2f}  {s.radius_m:9.1f}  "
             f"{s.Vh_mps:7.2f}  {s.sink_rate_mps:9.2f}  {math.degrees(s.bank_rad):9.2f}  "
             f"{math.degrees(s.sideslip_rad):9.2f}"
         )
     print()
-    ad, bd = dynamics.linearize_roll_yaw(params, sample_time)
     print(f"Discrete roll/yaw model x = [phi, psi, p, r], T = {sample_time:g} s (cf. eq. 35)")
     print("  input: normalised brake delta_a/d (the paper's eq. 35 B is about 0.221 x this B)")
     with np.printoptions(precision=4, suppress=True, floatmode="fixed", sign=" "):
