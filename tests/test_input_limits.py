@@ -151,7 +151,8 @@ def test_alias_bombs_nesting_and_special_files_are_one_line_under_a_memory_limit
 
 def test_loader_bounds_alias_expansion_and_depth() -> None:
     """The bounded loader itself: a small anchor reused is fine, the bomb is refused at
-    composition (before anything is built), a recursive alias and 33 levels are refused."""
+    composition (before anything is built); a recursive alias, 33 levels and 20,001 values
+    are refused."""
     ok = "d: &d {distribution: normal, mean: 0.0, std: 1.0}\na: *d\nb: *d\n"
     assert safe_yaml.parse_yaml(ok)["b"] == {"distribution": "normal", "mean": 0.0, "std": 1.0}
     with pytest.raises(safe_yaml.YamlFileError, match="aliases expand to more than 10000"):
@@ -163,6 +164,8 @@ def test_loader_bounds_alias_expansion_and_depth() -> None:
         safe_yaml.parse_yaml("[" * 33 + "]" * 33)
     with pytest.raises(safe_yaml.YamlFileError, match="nested deeper than 32"):
         safe_yaml.parse_yaml("a:\n" + "".join("  " * i + f"k{i}:\n" for i in range(1, 40)))
+    with pytest.raises(safe_yaml.YamlFileError, match="more than 20000 values"):
+        safe_yaml.parse_yaml("[" + "1, " * 20_000 + "]")
 
 
 def test_echoed_values_are_cut(tmp_path: Path) -> None:
@@ -288,7 +291,7 @@ def test_only_regular_files_of_bounded_size(tmp_path: Path) -> None:
         (fifo, "is a FIFO, not a regular file"),
         (Path("/dev/zero"), "is a device or socket, not a regular file"),
         (tmp_path, "is a directory"),
-        (big, "larger than the 1024 KiB (1048576 bytes) limit"),
+        (big, "larger than the 256 KiB (262144 bytes) limit"),
     ):
         with pytest.raises(ScenarioError) as info:
             load_scenario(path)
@@ -345,19 +348,27 @@ def test_trim_without_a_trim_glide_is_one_line(tmp_path: Path) -> None:
     assert "no steady glide" in _one_error_line(res.output)
 
 
-@pytest.mark.filterwarnings("always::RuntimeWarning")  # shown (as outside pytest), not raised
+@pytest.mark.slow  # a process of its own: pytest records warnings rather than showing them
 def test_numerical_warnings_do_not_leak_raw(tmp_path: Path) -> None:
     """A NumPy floating-point warning reaches the user as one ``dropsim: warning:`` line,
     not as NumPy's two-line report with its source. Cmq = 100 divides by zero in the steady
     turns."""
     foil = tmp_path / "foil.yaml"
     foil.write_text("schema_version: 1\nCmq: 100.0\n")
-    res = runner.invoke(app, ["trim", "--parafoil", str(foil)])
-    assert res.exit_code == 2
-    lines = [line for line in res.output.splitlines() if line.strip()]
-    assert all(line.startswith("dropsim: ") for line in lines), res.output
-    assert "RuntimeWarning" not in res.output
-    assert any(line.startswith("dropsim: warning: numerical:") for line in lines)
+    code = "from dropsim.cli import main; main()"
+    proc = subprocess.run(
+        [sys.executable, "-c", code, "trim", "--parafoil", str(foil)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert proc.returncode == 2
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert all(line.startswith("dropsim: ") for line in lines), proc.stderr
+    assert "RuntimeWarning" not in proc.stderr
+    assert any(line.startswith("dropsim: warning: numerical:") for line in lines), proc.stderr
+    assert lines[-1].startswith("dropsim: error: ")
 
 
 def _crafted(tmp_path: Path, name: str, table: pa.Table) -> Path:
@@ -446,7 +457,7 @@ def test_exit_code_table_is_documented() -> None:
         _common.EXIT_INTERRUPTED,
     )
     assert codes == (0, 1, 2, 3, 130)
-    for limit in ("10^8", "1 MiB", "32", "10,000"):
+    for limit in ("10^8", "256 KiB", "20,000", "32", "10,000"):
         assert limit in text
 
 

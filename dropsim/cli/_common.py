@@ -17,7 +17,7 @@ import sys
 import traceback
 import warnings
 from collections.abc import Sequence
-from typing import Any, NoReturn, TextIO
+from typing import Any, NoReturn
 
 import typer
 from typer.core import TyperGroup
@@ -69,20 +69,19 @@ def fail(message: str, code: int = EXIT_BAD_INPUT) -> NoReturn:
     raise typer.Exit(code)
 
 
-def _show_warning(
+def _format_warning(
     message: Warning | str,
     category: type[Warning],
     filename: str,
     lineno: int,
-    file: TextIO | None = None,
     line: str | None = None,
-) -> None:
+) -> str:
     """Every warning as one line ``dropsim: warning: ...`` (a NumPy floating-point warning
     says what it is, without the source line and file of the library that raised it)."""
     text = _one_line(message)
     if issubclass(category, RuntimeWarning) and "encountered" in text:
         text = f"numerical: {text} (in {filename.rsplit('/', 1)[-1]}:{lineno})"
-    print(f"dropsim: warning: {text}", file=file or sys.stderr)
+    return f"dropsim: warning: {text}\n"
 
 
 class DropsimGroup(TyperGroup):
@@ -113,29 +112,31 @@ class DropsimGroup(TyperGroup):
         complete_var: str | None,
         **extra: Any,
     ) -> int:
-        with warnings.catch_warnings():
-            warnings.showwarning = _show_warning
-            try:
-                rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
-            except _PARSER_ERRORS as exc:  # the parser's errors: bad input
-                if type(exc).__name__ == "NoArgsIsHelpError":  # bare `dropsim`: the help
-                    print(_message_of(exc), file=sys.stderr)
-                else:
-                    print(f"dropsim: error: {_one_line(_usage_message(exc))}", file=sys.stderr)
-                return EXIT_BAD_INPUT
-            except (typer.Abort, KeyboardInterrupt):
-                print("dropsim: interrupted", file=sys.stderr)
-                return EXIT_INTERRUPTED
-            except BrokenPipeError:  # the reader of our output went away (`| head`)
-                return EXIT_OUTPUT
-            except Exception:
-                traceback.print_exc()
-                print(
-                    "dropsim: internal error: this is a bug in dropsim; please report it with "
-                    "the command, its input files and the traceback above",
-                    file=sys.stderr,
-                )
-                return EXIT_INTERNAL
+        previous_format = warnings.formatwarning
+        warnings.formatwarning = _format_warning  # shown where Python shows warnings
+        try:
+            rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except _PARSER_ERRORS as exc:  # the parser's errors: bad input
+            if type(exc).__name__ == "NoArgsIsHelpError":  # bare `dropsim`: the help
+                print(_message_of(exc), file=sys.stderr)
+            else:
+                print(f"dropsim: error: {_one_line(_usage_message(exc))}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        except (typer.Abort, KeyboardInterrupt):
+            print("dropsim: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        except BrokenPipeError:  # the reader of our output went away (`| head`)
+            return EXIT_OUTPUT
+        except Exception:
+            traceback.print_exc()
+            print(
+                "dropsim: internal error: this is a bug in dropsim; please report it with "
+                "the command, its input files and the traceback above",
+                file=sys.stderr,
+            )
+            return EXIT_INTERNAL
+        finally:
+            warnings.formatwarning = previous_format
         return int(rv) if isinstance(rv, int) else EXIT_OK
 
 

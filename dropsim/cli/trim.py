@@ -56,6 +56,12 @@ def trim(
         ad, bd = dynamics.linearize_roll_yaw(params, sample_time)
     except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
         fail(f"{source}: the steady turns or the roll/yaw model cannot be computed ({exc})")
+    for da, s in turns:
+        figures = (s.turn_rate_radps, s.radius_m, s.Vh_mps, s.sink_rate_mps, s.sideslip_rad)
+        if not all(math.isfinite(v) for v in figures):
+            fail(f"{source}: no steady turn at delta_a/d = {da:g} (the turn is not finite)")
+    if not (np.all(np.isfinite(ad)) and np.all(np.isfinite(bd))):
+        fail(f"{source}: the roll/yaw model is not finite")
     print(f"Parafoil: {source} (m = {params.mass_kg:g} kg, S = {params.canopy_area_m2:g} m^2)")
     print(f"Trim glide (delta_a = 0, still air, rho = {params.air_density_kgpm3:.3f} kg/m^3)")
     print(f"  Vh            {t.Vh_mps:8.3f} m/s")

@@ -7,9 +7,10 @@ Every scenario, parafoil or other input file goes through :func:`read_yaml_file`
   :data:`MAX_FILE_BYTES`;
 * parses with a safe loader (no arbitrary Python objects) that refuses duplicate keys,
   reads ``1e3`` as a float (as YAML 1.2 does), supports merge keys (``<<: *anchor``, the
-  explicit keys of the mapping win), bounds the nesting depth at :data:`MAX_DEPTH` and the
-  nodes that aliases add at :data:`MAX_ALIAS_NODES` (an "alias bomb" of nested anchors is
-  refused before anything is built), and refuses an alias of an anchor inside itself.
+  explicit keys of the mapping win), bounds the nesting depth at :data:`MAX_DEPTH`, the
+  nodes at :data:`MAX_NODES` and the nodes that aliases add at :data:`MAX_ALIAS_NODES` (an
+  "alias bomb" of nested anchors is refused before anything is built), and refuses an alias
+  of an anchor inside itself.
 
 Problems are a :class:`YamlFileError` with a location (``line 3, column 5``, or '') and a
 reason of one short line; :mod:`dropsim.io.scenario_yaml` turns it into its
@@ -31,14 +32,19 @@ __all__ = [
     "MAX_ALIAS_NODES",
     "MAX_DEPTH",
     "MAX_FILE_BYTES",
+    "MAX_NODES",
     "YamlFileError",
     "cut",
     "read_text_file",
     "read_yaml_file",
 ]
 
-#: Largest input file read [bytes]: 1 MiB, some 250 times the largest shipped scenario.
-MAX_FILE_BYTES = 1 << 20
+#: Largest input file read [bytes]: 256 KiB, some 60 times the largest shipped scenario
+#: (PyYAML's pure-Python parser takes seconds for the densest file of that size).
+MAX_FILE_BYTES = 256 << 10
+#: Most nodes (scalars, lists, mappings) in a document, counted as they are parsed so that
+#: the parser stops early (at about 2 s of CPU): a wind table of 2,500 rows fits.
+MAX_NODES = 20_000
 #: Deepest nesting of mappings and lists (a scenario uses 5 levels).
 MAX_DEPTH = 32
 #: Most nodes that aliases may add to a document when expanded (each use of ``*name``
@@ -135,6 +141,10 @@ def _too_large(max_bytes: int) -> str:
     )
 
 
+def _too_deep() -> str:
+    return f"nested deeper than {MAX_DEPTH} levels (dropsim.io.safe_yaml.MAX_DEPTH)"
+
+
 class _Loader(yaml.SafeLoader):
     """Safe loader with duplicate-key refusal, YAML 1.2 floats, merge keys, and bounds on
     nesting and alias expansion."""
@@ -144,6 +154,14 @@ class _Loader(yaml.SafeLoader):
         self._depth = 0
         self._sizes: dict[int, int] = {}  # id(node) -> its node count, aliases expanded
         self._alias_nodes = 0
+        self._nodes = 0
+
+    def fetch_flow_collection_start(self, TokenClass: Any) -> None:
+        # Bounded already while scanning: the scanner's work per token grows with the depth
+        # of open brackets, so 1,400 of them cost seconds before the composer saw one.
+        if self.flow_level >= MAX_DEPTH:
+            raise yaml.scanner.ScannerError(None, None, _too_deep(), self.get_mark())
+        super().fetch_flow_collection_start(TokenClass)
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         mark = self.peek_event().start_mark
@@ -164,14 +182,17 @@ class _Loader(yaml.SafeLoader):
                     mark,
                 )
             return node
-        self._depth += 1
-        if self._depth > MAX_DEPTH:
+        self._nodes += 1
+        if self._nodes > MAX_NODES:
             raise yaml.composer.ComposerError(
                 None,
                 None,
-                f"nested deeper than {MAX_DEPTH} levels (dropsim.io.safe_yaml.MAX_DEPTH)",
+                f"more than {MAX_NODES} values (dropsim.io.safe_yaml.MAX_NODES)",
                 mark,
             )
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            raise yaml.composer.ComposerError(None, None, _too_deep(), mark)
         try:
             node = super().compose_node(parent, index)
         finally:
