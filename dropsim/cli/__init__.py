@@ -9,6 +9,8 @@ in :mod:`dropsim.cli._common` (docs/reference/exit-codes.md).
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import typer
 
 from dropsim.cli import _commands
@@ -24,8 +26,26 @@ app = typer.Typer(
 )
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        import dropsim
+
+        print(f"dropsim {dropsim.__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            help="Print dropsim's version and exit.",
+            callback=_print_version,
+            is_eager=True,
+        ),
+    ] = False,
+) -> None:
     """Monte Carlo dispersion analysis of autonomous guided parafoil airdrops."""
 
 

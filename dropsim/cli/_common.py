@@ -17,10 +17,13 @@ import sys
 import traceback
 import warnings
 from collections.abc import Sequence
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import typer
 from typer.core import TyperGroup
+
+if TYPE_CHECKING:
+    from dropsim.scenario import Scenario
 
 #: Exit code when the command did what was asked (failed drops are rows of the results).
 EXIT_OK = 0
@@ -150,3 +153,21 @@ def _usage_message(exc: Exception) -> str:
     message = _message_of(exc)
     path = getattr(getattr(exc, "ctx", None), "command_path", None)
     return f"{message.rstrip('.')} (see '{path} --help')" if path else message
+
+
+#: The ``--strict`` option of the commands that read a scenario.
+STRICT_HELP = "Treat the scenario's plausibility warnings as errors (exit 2)."
+
+
+def report_warnings(path: object, scenario: Scenario, *, strict: bool) -> None:
+    """Print the scenario's plausibility warnings on stderr, one line each, naming the file
+    and the key; with ``strict`` they are errors and the command exits with code 2."""
+    from dropsim.io.plausibility import check_scenario
+
+    found = check_scenario(scenario)
+    level = "error" if strict else "warning"
+    for w in found:
+        text = " ".join(f"{path}: {w}".split())
+        print(f"dropsim: {level}: {text}", file=sys.stderr)
+    if strict and found:
+        raise typer.Exit(EXIT_BAD_INPUT)

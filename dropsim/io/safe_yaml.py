@@ -243,8 +243,11 @@ def parse_yaml(text: str) -> Any:
     ------
     YamlFileError
         Malformed YAML, too deep, an alias bomb, a duplicate key or a value that cannot be
-        built (e.g. an integer of more than 4300 digits, a date that does not exist).
+        built (e.g. an integer of more than 4300 digits, a date that does not exist), or a
+        text longer than :data:`MAX_FILE_BYTES` (text stored in a results file, say).
     """
+    if len(text) > MAX_FILE_BYTES:
+        raise YamlFileError("", _too_large(MAX_FILE_BYTES))
     try:
         return yaml.load(text, Loader=_Loader)  # a SafeLoader subclass: no arbitrary objects
     except yaml.MarkedYAMLError as exc:
