@@ -621,7 +621,7 @@ class CampaignSettings:
 def _short_int(n: object) -> str:
     """An integer for a message: in full up to 20 digits, else its digit count."""
     if isinstance(n, int | np.integer) and not isinstance(n, bool) and abs(int(n)) >= 10**20:
-        return f"an integer of about {int(int(n).bit_length() * math.log10(2)) + 1} digits"
+        return f"an integer of about {int((int(n).bit_length() - 1) * math.log10(2)) + 1} digits"
     return repr(n)
 
 

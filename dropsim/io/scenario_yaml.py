@@ -181,7 +181,7 @@ def _shown(value: Any) -> str:
     """A short repr of any parsed value: never longer than a line, and computed without
     walking all of a large (or alias-shared) structure."""
     if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 128:
-        digits = int(value.bit_length() * math.log10(2)) + 1  # repr() may refuse to print it
+        digits = int((value.bit_length() - 1) * math.log10(2)) + 1  # repr() may refuse to print it
         return f"an integer of about {digits} digits"
     return cut(_SHORT.repr(value))
 
