@@ -453,7 +453,7 @@ def test_exit_code_table_is_documented() -> None:
         _common.EXIT_OK,
         _common.EXIT_INTERNAL,
         _common.EXIT_BAD_INPUT,
-        _common.EXIT_OUTPUT,
+        _common.EXIT_OUTPUT_ERROR,
         _common.EXIT_INTERRUPTED,
     )
     assert codes == (0, 1, 2, 3, 130)

@@ -17,7 +17,7 @@ import sys
 import traceback
 import warnings
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any, NoReturn
+from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
 from typer.core import TyperGroup
@@ -31,9 +31,10 @@ EXIT_OK = 0
 EXIT_INTERNAL = 1
 #: Exit code for bad input (a malformed file, a bad argument).
 EXIT_BAD_INPUT = 2
-#: Exit code when an output cannot be written.
-EXIT_OUTPUT = 3
-#: Exit code after Ctrl-C (128 + SIGINT), with the finished drops saved.
+#: Exit code when an output cannot be written (full disk, file-size limit, read-only or
+#: locked folder), with the finished drops saved.
+EXIT_OUTPUT_ERROR = 3
+#: Exit code after Ctrl-C (128 + SIGINT), SIGTERM or SIGHUP, with the finished drops saved.
 EXIT_INTERRUPTED = 130
 
 
@@ -64,6 +65,23 @@ _MAX_MESSAGE = 2000
 def _one_line(message: object) -> str:
     text = " ".join(str(message).split())
     return text if len(text) <= _MAX_MESSAGE else text[: _MAX_MESSAGE - 3] + "..."
+
+
+#: ``--plugin MODULE`` (repeatable): a module from which the scenario's ``guidance.law`` may
+#: load a law outside dropsim (docs/model/guidance-laws.md#your-own-law).
+PluginOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--plugin",
+        help="Allow the scenario's guidance.law to load a law from this module (repeatable).",
+        show_default=False,
+    ),
+]
+
+
+def warn(message: str) -> None:
+    """Print ``dropsim: warning: <message>`` on one line to stderr."""
+    print(f"dropsim: warning: {_one_line(message)}", file=sys.stderr)
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT) -> NoReturn:
@@ -129,7 +147,7 @@ class DropsimGroup(TyperGroup):
             print("dropsim: interrupted", file=sys.stderr)
             return EXIT_INTERRUPTED
         except BrokenPipeError:  # the reader of our output went away (`| head`)
-            return EXIT_OUTPUT
+            return EXIT_OUTPUT_ERROR
         except Exception:
             traceback.print_exc()
             print(

@@ -10,8 +10,10 @@ import typer
 
 from dropsim.cli._common import (
     EXIT_INTERRUPTED,
+    EXIT_OUTPUT_ERROR,
     MAX_DROPS,
     STRICT_HELP,
+    PluginOption,
     fail,
     report_warnings,
 )
@@ -58,6 +60,7 @@ def budget(
         bool, typer.Option("--resume", help="Continue an interrupted budget in the directory.")
     ] = False,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    plugin: PluginOption = None,
 ) -> None:
     """Error budget: the guidance residual (no error), each source alone, each removed, all.
 
@@ -77,12 +80,12 @@ def budget(
         fail("--jobs: expected a non-zero integer (-1: every core)")
 
     from dropsim.campaign.budget import run_budget
-    from dropsim.campaign.runner import CampaignError, CampaignInterrupted
-    from dropsim.io.results import ResultsError
+    from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
+    from dropsim.io.results import OutputError, ResultsError
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, plugins=plugin or ())
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
@@ -97,6 +100,8 @@ def budget(
             resume=resume,
             on_variant=_report_variant,
         )
+    except (CampaignOutputError, OutputError) as exc:
+        fail(str(exc), EXIT_OUTPUT_ERROR)
     except CampaignInterrupted as exc:
         print(f"dropsim: {exc}", file=sys.stderr)
         raise typer.Exit(EXIT_INTERRUPTED) from None

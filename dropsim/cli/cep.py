@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import EXIT_OUTPUT, fail
+from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
 
 #: Format of a plot whose file name has no extension (written to exactly that name).
 DEFAULT_PLOT_FORMAT = "png"
@@ -142,11 +142,11 @@ def cep(
                 crossrange_m=y[landed],
             ).savefig(hist, dpi=150, format=fmt)
         except OSError as exc:
-            fail(f"{plot}: cannot write the plot ({exc.strerror or exc})", EXIT_OUTPUT)
+            fail(f"{plot}: cannot write the plot ({exc.strerror or exc})", EXIT_OUTPUT_ERROR)
         print(f"plot: {plot}  histogram: {hist}")
     if csv is not None:
         try:
             write_csv(df, csv)
         except ResultsError as exc:
-            fail(str(exc), EXIT_OUTPUT)
+            fail(str(exc), EXIT_OUTPUT_ERROR)
         print(f"csv: {csv}")

@@ -203,7 +203,7 @@ class GuidanceLaw(Protocol):
 
     A law is a class with a ``Params`` class attribute (a frozen, keyword-only dataclass of
     its parameters: the scenario's ``guidance`` keys other than ``law`` and
-    ``assumed_wind_heading_deg``), constructed as ``Law(params, context)``, whose
+    ``assumed_wind_towards_deg`` / ``_from_deg``), constructed as ``Law(params, context)``, whose
     :meth:`update` is called once per control period with the navigation estimate.
     """
 
