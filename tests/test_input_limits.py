@@ -433,7 +433,7 @@ def test_internal_error_shows_traceback_and_asks_for_a_report(
     """An unexpected exception is a bug: its traceback, one line asking for a report, exit 1."""
     import dropsim.io.scenario_yaml as scenario_yaml
 
-    def broken(path: object) -> None:
+    def broken(path: object, **kwargs: object) -> None:
         raise ZeroDivisionError("a deliberate bug")
 
     monkeypatch.setattr(scenario_yaml, "load_scenario", broken)

@@ -889,7 +889,7 @@ def _check_rows(df: pd.DataFrame, meta: ImpactsMetadata, path: Path) -> None:
         )
     if len(df) != meta.n_drops:
         raise ResultsError(
-            f"{path}: {len(df)} rows for a campaign of {meta.n_drops} drops (metadata); the "
+            f"{path}: holds {len(df)} rows for a campaign of {meta.n_drops} drops (metadata); the "
             "table is incomplete or was edited"
         )
 
