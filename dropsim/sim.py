@@ -21,7 +21,9 @@ from dropsim.gnc.flight_software import FlightSoftware
 from dropsim.gnc.guidance import GuidanceContext, GuidanceOutput, GuidanceParams, guidance_law
 from dropsim.gnc.mpc import MpcController, MpcSettings, RollYawModel
 from dropsim.gnc.navigation import NavigationSettings, Navigator
+from dropsim.trajectory import Trajectory, TrajectoryRecorder
 from dropsim.truth import dynamics
+from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorBiases, SensorErrors, measure
 from dropsim.truth.wind import GustProfile, ProfileWind, RampWind, with_gusts
@@ -142,6 +144,12 @@ class DropConfig:
         glide, standing for a calibration from earlier flights; navigation refines them.
     gusts : GustProfile or None
         Turbulence realisation added to ``wind`` (``None``: the mean wind only).
+    atmosphere : Atmosphere or None
+        The air density the truth flies in, read by the plant at every RK4 stage (``None``:
+        the truth vehicle's constant ``air_density_kgpm3``, the paper's 1.225 kg/m^3).
+    ground_elevation_m : float
+        Elevation of the ground (the target's) above mean sea level [m]: the ISA is taken at
+        ``ground_elevation_m + altitude``. See ``docs/model/atmosphere-and-site.md``.
     sim : SimSettings
     """
 
@@ -169,6 +177,8 @@ class DropConfig:
     prior_airspeed_h_mps: float | None = None
     prior_sink_rate_mps: float | None = None
     gusts: GustProfile | None = None
+    atmosphere: Atmosphere | None = None
+    ground_elevation_m: float = 0.0
     sim: SimSettings = field(default_factory=SimSettings)
 
     def __post_init__(self) -> None:
@@ -185,6 +195,12 @@ class DropConfig:
             raise ValueError(
                 f"guidance: expected the parameters of the {self.guidance_law!r} law "
                 f"({law.Params.__name__}), got {type(self.guidance).__name__}"
+            )
+        if not (
+            math.isfinite(self.ground_elevation_m) and -500.0 <= self.ground_elevation_m <= 9000.0
+        ):
+            raise ValueError(
+                f"ground_elevation_m: expected -500 to 9000 m, got {self.ground_elevation_m!r}"
             )
         if not math.isfinite(self.assumed_wind_heading_rad):
             raise ValueError("assumed_wind_heading_rad: expected a finite number")
@@ -217,7 +233,19 @@ class DropConfig:
 
 @dataclass(frozen=True)
 class PhaseEvent:
-    """A guidance transition: its name, time since release [s] and true position [m]."""
+    """A guidance transition: its name, time since release and true position.
+
+    Attributes
+    ----------
+    name : str
+        One of ``dropsim.sim.EVENT_NAMES``.
+    time_s : float
+        Time since release [s].
+    north_m, east_m : float
+        True position, NED [m].
+    altitude_m : float
+        True altitude above the target's ground level [m].
+    """
 
     name: str
     time_s: float
@@ -233,7 +261,7 @@ class DropResult:
     Attributes
     ----------
     status : str
-        One of :data:`STATUSES`.
+        One of ``dropsim.sim.STATUSES``.
     message : str
         Human-readable reason for a failure ('' when landed).
     impact_north_m, impact_east_m : float
@@ -247,8 +275,8 @@ class DropResult:
     impact_ground_speed_mps, impact_track_rad, impact_heading_rad : float
         Ground speed, ground-track direction and heading at impact.
     events : tuple of PhaseEvent
-    trajectory : dict of str to ndarray, or None
-        Time histories (``record=True`` only).
+    trajectory : Trajectory or None
+        Time histories (``record=True`` and landed only).
     """
 
     status: str
@@ -263,7 +291,7 @@ class DropResult:
     impact_track_rad: float
     impact_heading_rad: float
     events: tuple[PhaseEvent, ...]
-    trajectory: dict[str, FloatArray] | None = None
+    trajectory: Trajectory | None = None
 
     def event(self, name: str) -> PhaseEvent | None:
         """The first event of that name, or None."""
@@ -301,6 +329,19 @@ class DropResult:
         """A result for a drop that did not land."""
         nan = math.nan
         return cls(status, message, nan, nan, nan, nan, nan, nan, nan, nan, nan, ())
+
+
+def density_table(config: DropConfig) -> dynamics.DensityTable | None:
+    """The plant's density against altitude for a drop (``None``: the vehicle's constant),
+    up to 100 m above its release (held constant above)."""
+    if config.atmosphere is None:
+        return None
+    return dynamics.DensityTable(
+        *config.atmosphere.table(
+            ground_elevation_m=config.ground_elevation_m,
+            top_altitude_m=config.release_altitude_m + 100.0,
+        )
+    )
 
 
 @functools.lru_cache(maxsize=32)
@@ -353,7 +394,8 @@ def simulate_drop(
     rng : numpy.random.Generator
         Source of the per-sample sensor noise (the drop's ``sensors`` stream).
     record : bool
-        Keep time histories (at the control period) in ``DropResult.trajectory``.
+        Keep time histories (at the control period) in ``DropResult.trajectory``, a
+        :class:`~dropsim.trajectory.Trajectory`.
 
     Returns
     -------
@@ -368,6 +410,7 @@ def simulate_drop(
     trim = _trim(cfg.parafoil)  # the flight software's calibration: the vehicle it knows
     controller = _controller(cfg.parafoil, cfg.control_model, st.control_period_s, cfg.control)
     wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(None), cfg.gusts))
+    density = density_table(cfg)
     w0n, w0e = wind_table.at(cfg.release_altitude_m)
     state = release_state(cfg, w0n, w0e)
     biases = cfg.sensor_biases if cfg.sensor_biases is not None else SensorBiases.zero()
@@ -391,7 +434,7 @@ def simulate_drop(
     buf = np.empty((n_sub + 1, dynamics.N_STATES))
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
     tip_seen = False
-    rec: dict[str, list[FloatArray | float]] = {}
+    rec = TrajectoryRecorder()
     t = 0.0
     n_periods = 0
     while True:
@@ -410,7 +453,9 @@ def simulate_drop(
                 wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(tip_alt), cfg.gusts))
         if record:
             _record(rec, t, state, fsw, brake, out, wind_table)
-        states, n_done = plant.propagate(state, brake, n_sub, st.dt_s, wind_table, out=buf)
+        states, n_done = plant.propagate(
+            state, brake, n_sub, st.dt_s, wind_table, out=buf, density=density
+        )
         new = states[n_done]
         if not np.all(np.isfinite(new)) or (
             abs(new[dynamics.IX_PHI]) > _MAX_ATTITUDE_RAD
@@ -455,7 +500,7 @@ def _impact(
     t_prev: float,
     dt: float,
     events: list[PhaseEvent],
-    rec: dict[str, list[FloatArray | float]] | None,
+    rec: TrajectoryRecorder | None,
 ) -> DropResult:
     z0, z1 = prev[dynamics.IX_D], new[dynamics.IX_D]
     f = -z0 / (z1 - z0) if z1 != z0 else 1.0
@@ -473,9 +518,7 @@ def _impact(
         cfg.assumed_wind_heading_rad,
     )
     events = [*events, _event("impact", t_imp, point)]
-    trajectory = None
-    if rec is not None:
-        trajectory = {k: np.asarray(v, dtype=float) for k, v in rec.items()}
+    trajectory = rec.result() if rec is not None else None
     return DropResult(
         status="landed",
         message="",
@@ -494,7 +537,7 @@ def _impact(
 
 
 def _record(
-    rec: dict[str, list[FloatArray | float]],
+    rec: TrajectoryRecorder,
     t: float,
     state: FloatArray,
     fsw: FlightSoftware,
@@ -502,26 +545,31 @@ def _record(
     out: GuidanceOutput,
     wind_table: dynamics.WindTable,
 ) -> None:
+    """One sample of the trajectory; a new signal is one keyword here (and its meaning in
+    ``dropsim.trajectory.SIGNALS``)."""
     est = fsw.last_estimate
     assert est is not None
     wn, we = wind_table.at(-float(state[dynamics.IX_D]))
-    values: dict[str, FloatArray | float] = {
-        "time_s": t,
-        "state": state.copy(),
-        "est_position_ned_m": est.position_ned_m,
-        "est_euler_rad": est.euler_rad,
-        "est_wind_ned_mps": est.wind_ned_mps,
-        "est_airspeed_h_mps": est.airspeed_h_mps,
-        "est_sink_rate_mps": est.sink_rate_mps,
-        "wind_ned_mps": np.array([wn, we]),
-        "brake": brake,
-        "heading_ref_rad": float(out.heading_refs_rad[0]),
-        "phase": float(out.phase.code),
-        "frame_heading_rad": out.frame_heading_rad,
-    }
-    for k, v in values.items():
-        rec.setdefault(k, []).append(v)
+    pos, euler, wind_est = est.position_ned_m, est.euler_rad, est.wind_ned_mps
+    rec.add(
+        t,
+        state,
+        out.phase.value,
+        est_north_m=pos[0],
+        est_east_m=pos[1],
+        est_down_m=pos[2],
+        est_phi_rad=euler[0],
+        est_theta_rad=euler[1],
+        est_psi_rad=euler[2],
+        est_wind_north_mps=wind_est[0],
+        est_wind_east_mps=wind_est[1],
+        est_airspeed_h_mps=est.airspeed_h_mps,
+        est_sink_rate_mps=est.sink_rate_mps,
+        wind_north_mps=wn,
+        wind_east_mps=we,
+        brake=brake,
+        heading_ref_rad=float(out.heading_refs_rad[0]),
+        frame_heading_rad=out.frame_heading_rad,
+    )
     if out.plan is not None:  # a final turn planned at this sample, NED
-        rec.setdefault("plan_time_s", []).append(out.plan.time_s)
-        rec.setdefault("plan_north_m", []).append(out.plan.north_m)
-        rec.setdefault("plan_east_m", []).append(out.plan.east_m)
+        rec.add_plan(out.plan.time_s, out.plan.north_m, out.plan.east_m)

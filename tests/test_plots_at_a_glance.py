@@ -107,7 +107,7 @@ def test_trajectory_plot_zoom_and_wrapped_heading() -> None:
     # the heading is wrapped: within +-180 deg, while unwrapped it turns through > 360 deg
     psi = heading.get_lines()[0].get_ydata()
     assert np.nanmax(np.abs(psi)) <= 180.0
-    turned = np.degrees(np.ptp(np.unwrap(np.asarray(result.trajectory["state"])[:, 5])))
+    turned = np.degrees(np.ptp(np.unwrap(result.trajectory.true("psi_rad"))))
     assert turned > 360.0
 
 

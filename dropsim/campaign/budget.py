@@ -69,6 +69,10 @@ _REGISTRY_LABELS: Mapping[str, str] = {
     "wind_direction": "wind direction",
     "wind_increment": "ground-wind increment WF",
     "parafoil_mass": "parafoil mass",
+    "forecast_member": "forecast ensemble member",
+    "forecast_speed": "forecast speed scale",
+    "forecast_direction": "forecast direction rotation",
+    "forecast_error_profile": "forecast error profile",
 }
 #: The parts of the Table 1 sensor errors: the :class:`~dropsim.truth.sensors.SensorErrors`
 #: sigmas each keeps (``heading`` is the yaw channel, ``attitude`` roll and pitch) and words.
@@ -322,7 +326,7 @@ class BudgetRow:
     Attributes
     ----------
     name, kind, source, label : str or None
-        As in :class:`Variant`.
+        As in ``dropsim.campaign.budget.Variant``.
     out_dir : Path
         The variant's campaign directory.
     impacts_path : Path
@@ -344,7 +348,7 @@ class BudgetRow:
     wall_time_s : float
         Wall time of the variant's campaign [s].
     stats : DispersionStats
-        Every statistic of the campaign (:func:`dropsim.campaign.stats.campaign_stats`).
+        Every statistic of the campaign (``dropsim.campaign.stats.campaign_stats``).
     """
 
     name: str
@@ -369,7 +373,7 @@ class BudgetRow:
 
 @dataclass(frozen=True, kw_only=True)
 class ErrorBudget:
-    """Outcome of :func:`run_budget`: one row per variant.
+    """Outcome of ``dropsim.campaign.budget.run_budget``: one row per variant.
 
     Attributes
     ----------
@@ -381,7 +385,7 @@ class ErrorBudget:
     out_dir : Path
         Parent of the variants' directories.
     rows : tuple of BudgetRow
-        In :func:`budget_variants` order.
+        In ``dropsim.campaign.budget.budget_variants`` order.
     wall_time_s : float
         Wall time of the whole budget [s].
     """

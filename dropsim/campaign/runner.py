@@ -48,7 +48,10 @@ import joblib
 
 import dropsim
 from dropsim.campaign import stats as _stats
+from dropsim.frames import Site
 from dropsim.io import results as _results
+from dropsim.io.geodesy import ned_to_geodetic
+from dropsim.io.impacts_schema import impacts_schema
 from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, Scenario, seed_text
 from dropsim.sim import DropResult, simulate_drop
 
@@ -56,9 +59,6 @@ from dropsim.sim import DropResult, simulate_drop
 BACKENDS = ("loky", "dask")
 #: Largest number of drops in one chunk (one task, one part file).
 MAX_CHUNK = 200
-#: Columns that lead the impacts table, in this order; sampled inputs follow the results.
-HEAD_COLUMNS = ("drop_id", "seed", "root_seed", "drop_index")
-RESULT_COLUMNS = tuple(DropResult.failure("error", "").as_row())
 #: Times a drop that kills its worker process is flown alone before it becomes a failure row.
 CRASH_ATTEMPTS = 2
 #: Worker deaths in a row that neither write a drop nor point at one before the campaign stops.
@@ -228,7 +228,26 @@ def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]
             failed = DropResult.failure("diverged", "landed with a non-finite impact point")
             result_row = failed.as_row()
     row.update(result_row)
+    if scenario.site is not None:
+        down = scenario.site.height_m - scenario.nominal.ground_elevation_m  # the ground plane
+        row.update(
+            impact_geodetic(scenario.site, row["impact_north_m"], row["impact_east_m"], down)
+        )
     return row
+
+
+def impact_geodetic(
+    site: Site, north_m: float, east_m: float, down_m: float = 0.0
+) -> dict[str, float]:
+    """``impact_latitude_deg`` and ``impact_longitude_deg`` (WGS84) of an impact on the
+    ground plane of the site's NED frame (NaN for a drop that did not land)."""
+    if not (math.isfinite(north_m) and math.isfinite(east_m)):
+        return {"impact_latitude_deg": math.nan, "impact_longitude_deg": math.nan}
+    lat, lon, _ = ned_to_geodetic(north_m, east_m, down_m, site)
+    return {
+        "impact_latitude_deg": math.degrees(float(lat)),
+        "impact_longitude_deg": math.degrees(float(lon)),
+    }
 
 
 def _run_chunk(scenario: Scenario, root_seed: int, drop_ids: Sequence[int]) -> list[dict[str, Any]]:
@@ -520,14 +539,6 @@ def campaign_identity(
     return identity, identity_text
 
 
-def _input_columns(scenario: Scenario, root_seed: int) -> list[str]:
-    """Input names in the scenario's own order (from drop 0; it is pure, so this is cheap)."""
-    try:
-        return list(scenario.sample(root_seed, 0).inputs)
-    except Exception:
-        return []
-
-
 def run_campaign(
     scenario: Scenario,
     *,
@@ -656,7 +667,11 @@ def _run_locked(
     text = _identity_text(scenario)
     identity, identity_text = campaign_identity(scenario, root_seed=root_seed, n_drops=n_drops)
     store = _results.PartStore(
-        out_dir, identity, resume=resume, scenario_identity_text=identity_text
+        out_dir,
+        identity,
+        resume=resume,
+        scenario_identity_text=identity_text,
+        schema=impacts_schema(scenario),
     )
     for line in store.rejected:
         if on_warning is not None:
@@ -707,9 +722,7 @@ def _run_locked(
                     _fly(scenario, root_seed, missing, size, jobs, backend, save, ctrl_c)
                 ctrl_c.check()  # a press lost while the workers shut down still stops here
             if missing or not final.exists():
-                store.finalize(
-                    _metadata(text, root_seed, n_drops), _column_order(scenario, root_seed)
-                )
+                store.finalize(_metadata(text, root_seed, n_drops))
             ctrl_c.check()  # a press lost during the final write is not lost
     except KeyboardInterrupt:
         how = (
@@ -755,15 +768,6 @@ def _metadata(text: str, root_seed: int, n_drops: int) -> _results.ImpactsMetada
         schema_version=_results.SCHEMA_VERSION,
         **_results.environment_versions(),
     )
-
-
-def _column_order(scenario: Scenario, root_seed: int) -> list[str]:
-    """The column layout, fixed here so that it does not depend on the chunking."""
-    return [
-        *HEAD_COLUMNS,
-        *RESULT_COLUMNS,
-        *(c for c in _input_columns(scenario, root_seed) if c not in HEAD_COLUMNS),
-    ]
 
 
 def _fly(

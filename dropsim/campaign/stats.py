@@ -19,7 +19,7 @@ R90, R95
 Failed drops
     Rows whose status is not ``"landed"`` or whose impact is not finite (timeout, diverged,
     error) are excluded from every statistic and reported as a count by status
-    (:data:`FAILURE_POLICY`). The CEP is therefore conditional on landing.
+    (``dropsim.campaign.stats.FAILURE_POLICY``). The CEP is therefore conditional on landing.
 
 References
 ----------
@@ -321,9 +321,9 @@ class DispersionStats:
     failures : tuple of (str, int)
         Count of excluded drops by status, sorted by status.
     failure_policy : str
-        How failed drops are treated (:data:`FAILURE_POLICY`).
+        How failed drops are treated (``dropsim.campaign.stats.FAILURE_POLICY``).
     interpolation : str
-        Quantile rule of every radius (:data:`INTERPOLATION`).
+        Quantile rule of every radius (``dropsim.campaign.stats.INTERPOLATION``).
     cep_m : float
         CEP about the target [m].
     cep_ci_low_m, cep_ci_high_m : float
@@ -346,7 +346,7 @@ class DispersionStats:
     r90_mpi_m, r95_mpi_m : float
         Radii about the mean point of impact holding 90 % and 95 % of the impacts [m].
     ellipses : tuple of Ellipse
-        Containment ellipses for :data:`ELLIPSE_CONTAINMENTS` (50 % and 95 %).
+        Containment ellipses for ``dropsim.campaign.stats.ELLIPSE_CONTAINMENTS`` (50 % and 95 %).
     by_wind_ratio : tuple of RatioBin
         CEP by wind-to-airspeed ratio bin; empty when no ratio was given.
     """
@@ -529,8 +529,8 @@ def dispersion_stats(
 X_COLUMN = "miss_downwind_m"
 Y_COLUMN = "miss_crosswind_m"
 STATUS_COLUMN = "status"
-#: Candidate names of a per-drop wind-to-airspeed ratio column, first match wins.
-WIND_RATIO_COLUMNS = ("wind_to_airspeed", "wind_to_airspeed_ratio", "wind_ratio")
+#: The per-drop wind-to-airspeed ratio, for the ratio bins (when the table has it).
+WIND_RATIO_COLUMN = "wind_to_airspeed_ratio"
 
 
 def stats_from_columns(
@@ -545,8 +545,8 @@ def stats_from_columns(
     Parameters
     ----------
     columns : mapping of str to array_like
-        Must hold ``miss_downwind_m``, ``miss_crosswind_m`` and ``status``; the first of
-        :data:`WIND_RATIO_COLUMNS` present is used for the ratio bins.
+        Must hold ``miss_downwind_m``, ``miss_crosswind_m`` and ``status``;
+        ``wind_to_airspeed_ratio``, if present, gives the ratio bins.
     rng : numpy.random.Generator
         Generator for the bootstrap.
     n_bootstrap, ci_level
@@ -555,13 +555,12 @@ def stats_from_columns(
     missing = [c for c in (X_COLUMN, Y_COLUMN, STATUS_COLUMN) if c not in columns]
     if missing:
         raise KeyError(f"impacts table lacks column(s) {', '.join(missing)}")
-    ratio_name = next((c for c in WIND_RATIO_COLUMNS if c in columns), None)
     return dispersion_stats(
         columns[X_COLUMN],
         columns[Y_COLUMN],
         columns[STATUS_COLUMN],
         rng,
-        wind_ratio=None if ratio_name is None else columns[ratio_name],
+        wind_ratio=columns.get(WIND_RATIO_COLUMN),
         n_bootstrap=n_bootstrap,
         ci_level=ci_level,
     )

@@ -68,7 +68,6 @@ def parse_drop_ids(text: str, df: pd.DataFrame) -> list[int]:
 
 def fly_lines(scenario: Scenario, root_seed: int, ids: list[int]) -> list[MapLine]:
     """Re-fly the chosen drops (a drop is a pure function of its seed) as 3-D lines."""
-    import numpy as np
 
     from dropsim.io.maps import trajectory_line
     from dropsim.sim import simulate_drop
@@ -77,7 +76,7 @@ def fly_lines(scenario: Scenario, root_seed: int, ids: list[int]) -> list[MapLin
     for i in ids:
         sampled = scenario.sample(root_seed, i)
         result = simulate_drop(sampled.config, sampled.rng, record=True)
-        state = np.asarray(result.trajectory["state"]) if result.trajectory else None
+        state = result.trajectory.state if result.trajectory else None
         if state is None or not len(state):
             continue
         lines.append(
