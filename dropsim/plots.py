@@ -224,10 +224,26 @@ def cep_plot(
                     zorder=2,
                 )
             )
+    _target_frame_axes(ax)
+    if wind_heading_rad is not None and math.isfinite(wind_heading_rad):
+        _north_arrow(ax, wind_heading_rad)
+    default = f"impact dispersion ({stats.n_landed} of {stats.n_drops} landed)"
+    ax.set_title(
+        title or (f"{scenario_name}: {default}" if scenario_name else default.capitalize())
+    )
+    # "best" placement costs O(points); past a few thousand impacts a fixed corner is used.
+    ax.legend(loc="best" if x.size <= 2000 else "upper left", fontsize="small", framealpha=0.9)
+    return fig
+
+
+def _target_frame_axes(ax: Axes) -> None:
+    """Equal-aspect target-frame axes (cross range right, down range up), grid, and the
+    arrow of the assumed wind blowing up the page."""
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
     ax.set_xlabel("Cross range [m]")
     ax.set_ylabel("Down range [m]")
+    ax.grid(True, alpha=0.3)
     ax.annotate(
         "assumed\nwind",
         xy=(0.96, 0.20),
@@ -239,16 +255,6 @@ def cep_plot(
         arrowprops={"arrowstyle": "-|>", "color": "0.3"},
         color="0.3",
     )
-    if wind_heading_rad is not None and math.isfinite(wind_heading_rad):
-        _north_arrow(ax, wind_heading_rad)
-    ax.grid(True, alpha=0.3)
-    default = f"impact dispersion ({stats.n_landed} of {stats.n_drops} landed)"
-    ax.set_title(
-        title or (f"{scenario_name}: {default}" if scenario_name else default.capitalize())
-    )
-    # "best" placement costs O(points); past a few thousand impacts a fixed corner is used.
-    ax.legend(loc="best" if x.size <= 2000 else "upper left", fontsize="small", framealpha=0.9)
-    return fig
 
 
 def _north_arrow(ax: Axes, wind_heading_rad: float) -> None:
@@ -584,22 +590,7 @@ def comparison_plot(
                 )
             )  # fmt: skip
     ax.plot(0.0, 0.0, marker="+", color="black", ms=14, mew=2, ls="", label="target", zorder=4)
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.autoscale_view()
-    ax.set_xlabel("Cross range [m]")
-    ax.set_ylabel("Down range [m]")
-    ax.grid(True, alpha=0.3)
-    ax.annotate(
-        "assumed\nwind",
-        xy=(0.96, 0.20),
-        xytext=(0.96, 0.04),
-        xycoords="axes fraction",
-        ha="center",
-        va="bottom",
-        fontsize="small",
-        arrowprops={"arrowstyle": "-|>", "color": "0.3"},
-        color="0.3",
-    )
+    _target_frame_axes(ax)
     ax.set_title(title or f"impact dispersion: {label_a} vs {label_b}")
     # Below the axes, so that it never hides impacts.
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=1, fontsize="small")
