@@ -20,6 +20,7 @@ from dropsim.campaign import runner
 from dropsim.io import impacts_schema as schema
 from dropsim.io.results import ResultsError, read_impacts
 from dropsim.io.scenario_yaml import load_scenario
+from dropsim.scenario import DISPERSED
 from dropsim.truth.sensors import MEASUREMENT_NAMES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -175,3 +176,11 @@ def test_docs_page_is_generated_from_the_declaration() -> None:
     assert DOCS_PAGE.read_text(encoding="utf-8") == schema.columns_markdown()
     for c in schema.IMPACT_COLUMNS:
         assert f"| `{c.name}` |" in schema.columns_markdown()
+
+
+def test_every_dispersed_quantity_has_its_column_declared() -> None:
+    """The schema names the registry's columns by hand (reading a table must not import the
+    numerical core), so a registry row without its declared column would only fail when a
+    scenario disperses it: catch that here for every row."""
+    declared = {c.name for c in schema.IMPACT_COLUMNS}
+    assert [q.column for q in DISPERSED if q.column not in declared] == []
