@@ -41,7 +41,8 @@ def main() -> None:
 
     t0 = time.perf_counter()
     for _ in range(reps):
-        dynamics._rhs_kernel(x0, 0.1, 4.75, 0.0, 1.225, plant._packed, out)
+        # brake 0.1, no symmetric brake, wind 4.75 m/s north, sea-level density
+        dynamics._rhs_kernel(x0, 0.1, 0.0, 4.75, 0.0, 1.225, plant._packed, out)
     per_kernel = (time.perf_counter() - t0) / reps
     buf = np.empty((n_steps + 1, N_STATES))
     times = []
