@@ -473,6 +473,30 @@ def _rhs_kernel(
 
 
 @numba.njit(cache=True)
+def _stage(
+    x: FloatArray,
+    da: float,
+    ds: float,
+    alt: FloatArray,
+    wnt: FloatArray,
+    wet: FloatArray,
+    ralt: FloatArray,
+    rhot: FloatArray,
+    P: FloatArray,
+    out: FloatArray,
+) -> None:
+    """One derivative of an RK4 step, with the wind and the density at the state's altitude.
+
+    A constant atmosphere is a one-point table, whose interpolation is its one value at any
+    altitude (numpy's rule): it is read directly, so the paper's scenarios pay nothing for
+    the atmosphere model.
+    """
+    h = -x[2]
+    rho = rhot[0] if rhot.size == 1 else np.interp(h, ralt, rhot)
+    _rhs_kernel(x, da, ds, np.interp(h, alt, wnt), np.interp(h, alt, wet), rho, P, out)
+
+
+@numba.njit(cache=True)
 def _propagate_kernel(
     x0: FloatArray,
     da_steps: FloatArray,
@@ -497,24 +521,16 @@ def _propagate_kernel(
     out[0, :] = x
     for step in range(n_steps):
         da = da_steps[step]
-        h = -x[2]
-        rho = np.interp(h, ralt, rhot)
-        _rhs_kernel(x, da, ds, np.interp(h, alt, wnt), np.interp(h, alt, wet), rho, P, k1)
+        _stage(x, da, ds, alt, wnt, wet, ralt, rhot, P, k1)
         for i in range(n):
             xs[i] = x[i] + 0.5 * dt * k1[i]
-        h = -xs[2]
-        rho = np.interp(h, ralt, rhot)
-        _rhs_kernel(xs, da, ds, np.interp(h, alt, wnt), np.interp(h, alt, wet), rho, P, k2)
+        _stage(xs, da, ds, alt, wnt, wet, ralt, rhot, P, k2)
         for i in range(n):
             xs[i] = x[i] + 0.5 * dt * k2[i]
-        h = -xs[2]
-        rho = np.interp(h, ralt, rhot)
-        _rhs_kernel(xs, da, ds, np.interp(h, alt, wnt), np.interp(h, alt, wet), rho, P, k3)
+        _stage(xs, da, ds, alt, wnt, wet, ralt, rhot, P, k3)
         for i in range(n):
             xs[i] = x[i] + dt * k3[i]
-        h = -xs[2]
-        rho = np.interp(h, ralt, rhot)
-        _rhs_kernel(xs, da, ds, np.interp(h, alt, wnt), np.interp(h, alt, wet), rho, P, k4)
+        _stage(xs, da, ds, alt, wnt, wet, ralt, rhot, P, k4)
         for i in range(n):
             x[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         out[step + 1, :] = x
@@ -944,7 +960,7 @@ def compiled_kernels_cached() -> bool:
     numba's cache index (not a public API): anything unexpected counts as cached, so that
     at worst a notice is missing.
     """
-    kernels: tuple[Any, ...] = (_rhs_kernel, _propagate_kernel)
+    kernels: tuple[Any, ...] = (_rhs_kernel, _stage, _propagate_kernel)
     for kernel in kernels:
         try:
             if not kernel._cache._cache_file._load_index():
