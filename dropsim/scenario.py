@@ -41,7 +41,7 @@ from dropsim.frames import Site, wrap_angle
 from dropsim.gnc.guidance import guidance_law
 from dropsim.sim import MAX_RELEASE_ALTITUDE_M, DropConfig
 from dropsim.truth.dynamics import trim
-from dropsim.truth.parafoil import ParafoilParams
+from dropsim.truth.parafoil import ParafoilParams, with_mass
 from dropsim.truth.sensors import (
     MEASUREMENT_NAMES,
     SensorBiases,
@@ -437,7 +437,8 @@ def _set_wind_increment(d: DropDraft, v: float) -> None:
 
 
 def _set_parafoil_mass(d: DropDraft, v: float) -> None:
-    d.truth_parafoil = replace(d.truth_parafoil, mass_kg=v)
+    # every part scaled alike: the inertia moves with the mass (docs/reference/vehicle.md#parts)
+    d.truth_parafoil = with_mass(d.truth_parafoil, v)
 
 
 def _profile(draft: DropDraft) -> ProfileWind:
@@ -1010,6 +1011,9 @@ class Scenario:
         estimate of energy management is taken as exact); otherwise the nominal's prior.
     source_text : str
         Text of the file the scenario was read from ('' when built in code); not compared.
+    notes : tuple of str
+        What the reader derived rather than read (e.g. guidance values from the vehicle),
+        one line each, for the commands to print; not compared.
     gusts : DrydenGusts or None
         Continuous turbulence added to each drop's wind, one realisation per drop from its
         ``gusts`` stream (``None``: the mean wind only). With ``w20_mps=None`` its intensity
@@ -1048,6 +1052,7 @@ class Scenario:
     site: Site | None = None
     wind_ensemble: tuple[ProfileWind, ...] = ()
     source_text: str = field(default="", compare=False, repr=False)
+    notes: tuple[str, ...] = field(default=(), compare=False, repr=False)
     trim_Vh_mps: float = field(init=False, compare=False)
     trim_Vv_mps: float = field(init=False, compare=False)
 

@@ -23,6 +23,7 @@ from dropsim.gnc.mpc import MpcController, MpcSettings, RollYawModel
 from dropsim.gnc.navigation import NavigationSettings, Navigator
 from dropsim.trajectory import Trajectory, TrajectoryRecorder
 from dropsim.truth import dynamics
+from dropsim.truth.actuator import Servo, ServoSettings
 from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorBiases, SensorErrors, measure
@@ -151,6 +152,9 @@ class DropConfig:
         Elevation of the ground (the target's) above mean sea level [m]: the ISA is taken at
         ``ground_elevation_m + altitude``. See ``docs/model/atmosphere-and-site.md``.
     sim : SimSettings
+    actuator : ServoSettings or None
+        The brake servo between the flight software's command and the canopy (truth side;
+        ``None``: the command is applied at once).
     """
 
     parafoil: ParafoilParams = field(default_factory=ParafoilParams)
@@ -180,6 +184,7 @@ class DropConfig:
     atmosphere: Atmosphere | None = None
     ground_elevation_m: float = 0.0
     sim: SimSettings = field(default_factory=SimSettings)
+    actuator: ServoSettings | None = None
 
     def __post_init__(self) -> None:
         if not (
@@ -430,6 +435,7 @@ def simulate_drop(
     )
     law = guidance_law(cfg.guidance_law)(cfg.guidance, context)
     fsw = FlightSoftware(navigator, law, controller)
+    servo = None if cfg.actuator is None else Servo(cfg.actuator)
     n_sub = round(st.control_period_s / st.dt_s)
     buf = np.empty((n_sub + 1, dynamics.N_STATES))
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
@@ -453,8 +459,9 @@ def simulate_drop(
                 wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(tip_alt), cfg.gusts))
         if record:
             _record(rec, t, state, fsw, brake, out, wind_table)
+        applied = brake if servo is None else servo.deliver(brake, n_sub, st.dt_s)
         states, n_done = plant.propagate(
-            state, brake, n_sub, st.dt_s, wind_table, out=buf, density=density
+            state, applied, n_sub, st.dt_s, wind_table, out=buf, density=density
         )
         new = states[n_done]
         if not np.all(np.isfinite(new)) or (

@@ -33,7 +33,7 @@ from dropsim.scenario import (
     forecast_wind_ned_mps,
     mean_wind_below_ned_mps,
 )
-from dropsim.truth.parafoil import PARAFOIL_VARIANTS
+from dropsim.truth.parafoil import PARAFOIL_VARIANTS, with_mass
 from dropsim.truth.wind import ProfileWind, RampWind
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -384,7 +384,9 @@ def test_dispersed_parafoil_mass_changes_only_the_truth(tmp_path: Path) -> None:
         assert b.config.parafoil == nominal
         truth = b.config.truth_parafoil
         assert truth is not None and truth.mass_kg == b.inputs["parafoil_mass_kg"]
-        assert dataclasses.replace(truth, mass_kg=nominal.mass_kg) == nominal
+        # the inertia scales with the mass (truth.parafoil.with_mass), nothing else moves
+        assert truth == with_mass(nominal, truth.mass_kg)
+        assert truth.Ixx_kgm2 == pytest.approx(nominal.Ixx_kgm2 * truth.mass_kg / 2.3)
         assert dataclasses.replace(b.config, truth_parafoil=None) == a.config
         masses.append(truth.mass_kg)
     assert len(set(masses)) == 4 and all(1.5 < m < 3.1 for m in masses)  # 4 sigma

@@ -180,8 +180,8 @@ def test_density_is_a_per_step_input_of_the_compiled_kernel() -> None:
     wind = np.array([2.0, -1.0, 0.0])
     for rho in (1.225, 1.0, 0.8):
         np.testing.assert_allclose(
-            plant.rhs(x, 0.2, wind, rho),
-            dynamics.rhs_reference(x, 0.2, wind, params, rho),
+            plant.rhs(x, 0.2, wind, air_density_kgpm3=rho),
+            dynamics.rhs_reference(x, 0.2, wind, params, air_density_kgpm3=rho),
             rtol=0,
             atol=1e-12,
         )

@@ -19,7 +19,7 @@ A scenario, in brief (see ``scenarios/*.yaml`` for complete, commented files)::
 
     schema_version: 1                      # required
     name: example                          # optional, default: the file's stem
-    parafoil: slegers2011                  # a variant, a file, or {variant|file: .., <fields>}
+    parafoil: slegers2011                  # a variant, a file, or {base|file: .., <fields>}
     target: {north_m: 0.0, east_m: 0.0}
     release: {north_m: -760.0, east_m: 0.0, altitude_m: 700.0, heading_deg: 0.0}
     start: release                         # or tip
@@ -35,6 +35,7 @@ A scenario, in brief (see ``scenarios/*.yaml`` for complete, commented files)::
       wind: {speed_mps: {distribution: normal, mean: 4.75, std: 2.0}}
     campaign: {drops: 100, seed: 20110301}
     simulation: {dt_s: 0.05, control_period_s: 0.5, max_time_s: 1200.0}
+    actuator: {time_constant_s: 0.2, rate_limit_per_s: null}  # optional brake servo
 """
 
 from __future__ import annotations
@@ -76,8 +77,16 @@ from dropsim.scenario import (
     forecast_wind_ned_mps,
 )
 from dropsim.sim import DropConfig, SimSettings
+from dropsim.truth.actuator import ServoSettings
 from dropsim.truth.atmosphere import Atmosphere
-from dropsim.truth.parafoil import PARAFOIL_VARIANTS, ParafoilParams
+from dropsim.truth.parafoil import (
+    PARAFOIL_VARIANTS,
+    POSITION_FIELDS,
+    REQUIRED_FIELDS,
+    MassPart,
+    ParafoilParams,
+    combine_parts,
+)
 from dropsim.truth.sensors import SensorErrors
 from dropsim.truth.wind import (
     DRYDEN_INTENSITIES_W20_MPS,
@@ -89,9 +98,12 @@ from dropsim.truth.wind import (
 __all__ = [
     "SCHEMA_VERSION",
     "ScenarioError",
+    "VehicleFile",
     "load_parafoil",
     "load_scenario",
+    "parafoil_provenance",
     "parse_scenario",
+    "read_parafoil",
     "resolved_summary",
     "scenario_to_text",
 ]
@@ -121,6 +133,7 @@ _TOP_KEYS = (
     "dispersions",
     "campaign",
     "simulation",
+    "actuator",
 )
 _REQUIRED_TOP_KEYS = ("target", "release", "wind")
 _SENSOR_PRESETS = ("table1", "none")
@@ -451,6 +464,33 @@ def _dataclass_section(
 # -- parafoil -------------------------------------------------------------------------------------
 
 
+@dataclasses.dataclass(frozen=True)
+class VehicleFile:
+    """A parafoil as read from a file or a scenario's ``parafoil`` section.
+
+    Attributes
+    ----------
+    params : ParafoilParams
+    base : str or None
+        The named variant or file it builds on (``None``: complete on its own).
+    inherited : tuple of str
+        The required keys it takes from its base (YAML names).
+    warnings : tuple of str
+        One line each, ``<key>: <why it is probably wrong>``.
+    """
+
+    params: ParafoilParams
+    base: str | None = None
+    inherited: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
+_PARTS = ("payload", "canopy")
+_INERTIA_KEYS = ("Ixx_kgm2", "Iyy_kgm2", "Izz_kgm2", "Ixz_kgm2")
+#: The share a base's mass may move by before keeping its inertia earns a warning.
+MASS_OVERRIDE_WARNING = 0.10
+
+
 def _parafoil_variant(r: _Reader, name: Any, key: str) -> ParafoilParams:
     if isinstance(name, str) and name in PARAFOIL_VARIANTS:
         return PARAFOIL_VARIANTS[name]
@@ -458,37 +498,124 @@ def _parafoil_variant(r: _Reader, name: Any, key: str) -> ParafoilParams:
     raise r.error(key, f"unknown parafoil variant {_shown(name)} (expected one of: {valid})")
 
 
+def _part(r: _Reader, node: Any, key: str) -> MassPart:
+    m = r.mapping(node, key)
+    allowed = ("mass_kg", "x_m", "z_m", "box_m", *_INERTIA_KEYS)
+    r.check_keys(m, key, allowed, ("mass_kg", "z_m"))
+    values = {k: r.number(v, _join(key, k)) for k, v in m.items() if k != "box_m"}
+    fields = {k: _join(key, k) for k in allowed}
+    if "box_m" in m:
+        if any(k in m for k in _INERTIA_KEYS):
+            raise r.error(_join(key, "box_m"), "give either box_m or the inertia keys, not both")
+        edges = m["box_m"]
+        if not isinstance(edges, list) or len(edges) != 3:
+            raise r.error(_join(key, "box_m"), f"expected [x, y, z] in m, got {_describe(edges)}")
+        size = tuple(r.number(e, _join(key, "box_m")) for e in edges)
+        return r.build(key, lambda: MassPart.box(size_m=size, **values), fields)
+    return r.build(key, lambda: MassPart(**values), fields)
+
+
+def _parts(r: _Reader, node: Any, key: str) -> tuple[float, float, float, Any]:
+    m = r.mapping(node, key)
+    r.check_keys(m, key, _PARTS, _PARTS)
+    return combine_parts(tuple(_part(r, m[k], _join(key, k)) for k in _PARTS))
+
+
 def _parafoil_mapping(
     r: _Reader, node: Mapping[str, Any], key: str, *, allow_file: bool
-) -> ParafoilParams:
-    extra = ["variant", "file"] if allow_file else ["name", "description", "variant"]
+) -> VehicleFile:
+    extra = ["base", "parts", "file"] if allow_file else ["name", "description", "base", "parts"]
     if not allow_file:
         extra.insert(0, "schema_version")
-    values = _dataclass_values(r, ParafoilParams, node, key, extra=extra, require_all=False)
-    if "variant" in node and "file" in node:
-        raise r.error(_join(key, "file"), "give either variant or file, not both")
-    base = PARAFOIL_VARIANTS["slegers2011"]
     if "variant" in node:
-        base = _parafoil_variant(r, node["variant"], _join(key, "variant"))
-    elif "file" in node:
-        rel = r.string(node["file"], _join(key, "file"))
-        base = _parafoil_file(r, rel, _join(key, "file"))
+        raise r.error(
+            _join(key, "variant"), "renamed: name the parameter set to start from with base:"
+        )
+    values = _dataclass_values(r, ParafoilParams, node, key, extra=extra, require_all=False)
+    if "base" in node and "file" in node:
+        raise r.error(_join(key, "file"), "give either base or file, not both")
+    base: ParafoilParams | None = None
+    base_name: str | None = None
+    for k in ("base", "file"):
+        if k in node:
+            name = r.string(node[k], _join(key, k))
+            if k == "base" and name in PARAFOIL_VARIANTS:
+                base = PARAFOIL_VARIANTS[name]
+            elif name.endswith((".yaml", ".yml")):
+                base = _parafoil_file(r, name, _join(key, k)).params
+            else:
+                base = _parafoil_variant(r, name, _join(key, k))
+            base_name = name
     for k in ("name", "description"):
         if k in node:
             r.string(node[k], _join(key, k))
-    return r.build(
+    given = {_yaml_name(f)[0] for f in values}
+    if "parts" in node:
+        clash = [k for k in ("mass_kg", *_INERTIA_KEYS) if k in node]
+        if clash:
+            raise r.error(
+                _join(key, clash[0]),
+                "give the mass and inertia either as parts or as mass_kg and I.._kgm2, not both",
+            )
+        unplaced = [k for k in ("xBM_m", "zBM_m") if k not in node]
+        if unplaced:
+            raise r.error(
+                _join(key, unplaced[0]),
+                "missing: with parts every position is from the parts' reference point, so "
+                "the apparent-mass centre must be given too",
+            )
+        mass, x_cg, z_cg, inertia = _parts(r, node["parts"], _join(key, "parts"))
+        values.update(
+            mass_kg=mass,
+            Ixx_kgm2=float(inertia[0, 0]),
+            Iyy_kgm2=float(inertia[1, 1]),
+            Izz_kgm2=float(inertia[2, 2]),
+            Ixz_kgm2=float(inertia[0, 2]),
+        )
+        for f in POSITION_FIELDS:  # from the reference point to the mass centre
+            if f in values:
+                values[f] -= x_cg if f.startswith("x") or "_x_" in f else z_cg
+        given |= {"mass_kg", *_INERTIA_KEYS}
+    required = [_yaml_name(f)[0] for f in REQUIRED_FIELDS]
+    missing = [k for k in required if k not in given]
+    if base is None and missing:
+        raise r.error(
+            key,
+            f"missing required keys: {', '.join(missing)} (give them, or name a parameter set "
+            "to start from, e.g. base: slegers2011)",
+        )
+    start = base if base is not None else ParafoilParams()
+    params = r.build(
         key,
-        lambda: dataclasses.replace(base, **values),
+        lambda: dataclasses.replace(start, **values),
         _field_keys(ParafoilParams, key),
+    )
+    warnings = []
+    if (
+        base is not None
+        and "mass_kg" in node
+        and not any(k in node for k in _INERTIA_KEYS)
+        and abs(params.mass_kg / base.mass_kg - 1.0) > MASS_OVERRIDE_WARNING
+    ):
+        change = params.mass_kg / base.mass_kg - 1.0
+        warnings.append(
+            f"{_join(key, 'mass_kg')}: {change:+.0%} from the base's {base.mass_kg:g} kg with "
+            "the base's inertia kept (give Ixx_kgm2 .. Ixz_kgm2, or the mass as parts)"
+        )
+    return VehicleFile(
+        params=params,
+        base=base_name,
+        inherited=tuple(missing) if base is not None else (),
+        warnings=tuple(warnings),
     )
 
 
-def _parafoil_file(r: _Reader, rel: str, key: str) -> ParafoilParams:
+def _parafoil_file(r: _Reader, rel: str, key: str) -> VehicleFile:
     """The parafoil file named at ``key``: a problem with the file as a whole (missing, not a
     regular file, too large, not YAML) is reported by the scenario at that key."""
     path = r.base_dir / rel
     try:
-        return load_parafoil(path)
+        return read_parafoil(path)
     except ScenarioError as exc:
         if exc.path != str(path) or (exc.key and not exc.key.startswith("line ")):
             raise  # a key inside the parafoil file: that file names it
@@ -496,12 +623,12 @@ def _parafoil_file(r: _Reader, rel: str, key: str) -> ParafoilParams:
         raise r.error(key, f"parafoil file {cut(str(path), 200)}{where}: {exc.reason}") from None
 
 
-def _parafoil_section(r: _Reader, node: Any, key: str) -> ParafoilParams:
+def _parafoil_section(r: _Reader, node: Any, key: str) -> VehicleFile:
     if node is None:
-        return PARAFOIL_VARIANTS["slegers2011"]
+        return VehicleFile(PARAFOIL_VARIANTS["slegers2011"], base="slegers2011")
     if isinstance(node, str):
         if node in PARAFOIL_VARIANTS:
-            return PARAFOIL_VARIANTS[node]
+            return VehicleFile(PARAFOIL_VARIANTS[node], base=node)
         if node.endswith((".yaml", ".yml")):
             return _parafoil_file(r, node, key)
         valid = ", ".join(sorted(PARAFOIL_VARIANTS))
@@ -513,13 +640,41 @@ def _parafoil_section(r: _Reader, node: Any, key: str) -> ParafoilParams:
     return _parafoil_mapping(r, r.mapping(node, key), key, allow_file=True)
 
 
-def load_parafoil(path: str | Path) -> ParafoilParams:
-    """Read a parafoil file.
+def read_parafoil(path: str | Path) -> VehicleFile:
+    """Read a vehicle (parafoil) file, with what it inherits and its warnings.
 
-    The file holds ``schema_version: 1``, optionally ``name``, ``description`` and
-    ``variant`` (the named parameter set to start from, default ``slegers2011``), and any
-    :class:`~dropsim.truth.parafoil.ParafoilParams` field, with ``incidence_deg`` for
-    ``incidence_rad``.
+    The file holds ``schema_version: 1``, optionally ``name`` and ``description``, and
+    either every required key (:data:`~dropsim.truth.parafoil.REQUIRED_FIELDS`, YAML names)
+    or ``base:`` (a named parameter set or another vehicle file) whose values it takes for
+    the keys it leaves out. ``parts: {payload: .., canopy: ..}`` may replace ``mass_kg`` and
+    the inertia. Every key is listed in ``docs/reference/vehicle.md``.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file and key; also when the vehicle has no plausible, stable trim glide.
+    """
+    p = Path(path)
+    data, _ = _read_yaml(p)
+    r = _Reader(str(p), p.parent)
+    top = r.mapping(data, "")
+    _check_schema_version(r, top)
+    vehicle = _parafoil_mapping(r, top, "", allow_file=False)
+    _check_glides(r, vehicle.params, "")
+    return vehicle
+
+
+def _check_glides(r: _Reader, params: ParafoilParams, key: str) -> None:
+    from dropsim.truth.dynamics import TrimError, trim
+
+    try:
+        trim(params)
+    except TrimError as exc:
+        raise r.error(key or "trim", str(exc)) from None
+
+
+def load_parafoil(path: str | Path) -> ParafoilParams:
+    """Read a parafoil file (see :func:`read_parafoil`).
 
     Parameters
     ----------
@@ -534,12 +689,55 @@ def load_parafoil(path: str | Path) -> ParafoilParams:
     ScenarioError
         Naming the file and key.
     """
+    return read_parafoil(path).params
+
+
+def parafoil_provenance(path: str | Path) -> VehicleFile:
+    """The vehicle of a scenario file with its base, inherited keys and warnings."""
     p = Path(path)
     data, _ = _read_yaml(p)
     r = _Reader(str(p), p.parent)
     top = r.mapping(data, "")
-    _check_schema_version(r, top)
-    return _parafoil_mapping(r, top, "", allow_file=False)
+    return _parafoil_section(r, top.get("parafoil"), "parafoil")
+
+
+# -- guidance geometry from the vehicle ---------------------------------------------------------
+
+#: The guidance values a scenario may leave to the vehicle, in the order they are derived.
+DERIVED_GUIDANCE = ("turn_radius_m", "approach_time_s", "away_distance_m", "cycle_distance_m")
+#: Brake fraction of the steady turn whose radius is the planned turn radius (the paper's
+#: 37.5 m is its system's turn at about 0.36 of full brake, docs/reference/vehicle.md).
+TURN_BRAKE_FRACTION = 0.36
+#: Final-approach length in turn radii (the paper: 7.5 s x 6.6 m/s = 1.33 x 37.5 m).
+APPROACH_TURN_RADII = 4.0 / 3.0
+#: Energy-management distance as a share of the still-air glide range from the release
+#: (the paper: 450 m of 700 m x 1.90), and the cycle distance as a share of it (125 / 450).
+AWAY_RANGE_SHARE = 1.0 / 3.0
+CYCLE_AWAY_SHARE = 125.0 / 450.0
+
+
+def derive_guidance(parafoil: ParafoilParams, release_altitude_m: float) -> dict[str, float]:
+    """The paper's guidance geometry scaled to a vehicle (docs/reference/vehicle.md).
+
+    Returns
+    -------
+    dict
+        ``turn_radius_m`` (its steady turn at :data:`TURN_BRAKE_FRACTION` of full brake),
+        ``approach_time_s`` (:data:`APPROACH_TURN_RADII` turn radii at its trim Vh),
+        ``away_distance_m`` (:data:`AWAY_RANGE_SHARE` of its still-air range from the
+        release altitude) and ``cycle_distance_m`` (:data:`CYCLE_AWAY_SHARE` of that).
+    """
+    from dropsim.truth.dynamics import steady_turn, trim
+
+    glide = trim(parafoil)
+    radius = float(steady_turn(parafoil, TURN_BRAKE_FRACTION).radius_m)
+    away = AWAY_RANGE_SHARE * release_altitude_m * float(glide.glide_ratio)
+    return {
+        "turn_radius_m": radius,
+        "approach_time_s": APPROACH_TURN_RADII * radius / float(glide.Vh_mps),
+        "away_distance_m": away,
+        "cycle_distance_m": CYCLE_AWAY_SHARE * away,
+    }
 
 
 # -- scenario sections ----------------------------------------------------------------------------
@@ -883,9 +1081,10 @@ def _sounding_file(
         try:
             values = [float(c) for c in cells]
         except ValueError:
-            raise r.error(key, f"{path}: line {lineno}: expected numbers, got {ln!r}") from None
+            shown = _shown(ln)
+            raise r.error(key, f"{path}: line {lineno}: expected numbers, got {shown}") from None
         if not all(math.isfinite(v) for v in values):
-            raise r.error(key, f"{path}: line {lineno}: expected finite numbers, got {ln!r}")
+            raise r.error(key, f"{path}: line {lineno}: expected finite numbers, got {_shown(ln)}")
         a = values[i_alt] * alt_factor - offset
         v = values[i_speed] * _SOUNDING_SPEEDS[speed_cols[0]]
         d = values[i_dir]
@@ -1291,7 +1490,7 @@ def parse_scenario(
     if "description" in top:
         r.string(top["description"], "description")
 
-    parafoil = _parafoil_section(r, top.get("parafoil"), "parafoil")
+    parafoil = _parafoil_section(r, top.get("parafoil"), "parafoil").params
     place = _placement(r, top)
     target = {"north_m": place.target_north_m, "east_m": place.target_east_m}
     release = {
@@ -1306,6 +1505,28 @@ def parse_scenario(
     if "start" in top:
         start = r.choice(top["start"], "start", ("release", "tip"))
     law, guidance, assumed_heading = _guidance_section(r, top.get("guidance"), "guidance", plugins)
+    notes: list[str] = []
+    given = r.mapping(top.get("guidance"), "guidance", optional=True)
+    law_fields = {f.name for f in _init_fields(type(guidance))}
+    absent = [k for k in DERIVED_GUIDANCE if k in law_fields and k not in given]
+    if absent:
+        from dropsim.truth.dynamics import TrimError
+
+        try:
+            derived = derive_guidance(parafoil, release["altitude_m"])
+        except TrimError as exc:
+            raise r.error("parafoil", str(exc)) from None
+        chosen: dict[str, Any] = {k: derived[k] for k in absent}
+        base_guidance = guidance
+        guidance = r.build(
+            "guidance",
+            lambda: dataclasses.replace(base_guidance, **chosen),
+            _field_keys(type(guidance), "guidance"),
+        )
+        notes.append(
+            "guidance derived from the vehicle (not set in the scenario): "
+            + ", ".join(f"{k} {v:.4g}" for k, v in chosen.items())
+        )
     control, control_model = _control_section(r, top.get("control"), "control")
     navigation = _dataclass_section(r, NavigationSettings, top.get("navigation"), "navigation")
     sensors = _sensors_section(r, top.get("sensors"), "sensors")
@@ -1322,6 +1543,9 @@ def parse_scenario(
     dispersions = _dispersions_section(r, top.get("dispersions"), "dispersions")
     campaign = _campaign_section(r, top.get("campaign"), "campaign")
     sim = _dataclass_section(r, SimSettings, top.get("simulation"), "simulation")
+    actuator = None
+    if top.get("actuator") is not None:  # truth-side brake servo; absent: instant
+        actuator = _dataclass_section(r, ServoSettings, top["actuator"], "actuator")
 
     nominal = r.build(
         "",
@@ -1348,6 +1572,7 @@ def parse_scenario(
             atmosphere=atmosphere,
             ground_elevation_m=place.ground_elevation_m or 0.0,
             sim=sim,
+            actuator=actuator,
         ),
         {
             "release_altitude_m": "release.altitude_m",
@@ -1370,6 +1595,7 @@ def parse_scenario(
                 site=place.site,
                 wind_ensemble=ensemble,
                 source_text=text,
+                notes=tuple(notes),
             ),
             {
                 **_dispersion_keys(),
@@ -1377,8 +1603,8 @@ def parse_scenario(
                 "altitude_step_m": "wind.gusts.altitude_step_m",
             },
         )
-    except RuntimeError as exc:  # the parafoil has no trim glide
-        raise r.error("parafoil", f"no steady glide ({exc})") from None
+    except RuntimeError as exc:  # the parafoil has no trim glide (TrimError)
+        raise r.error("parafoil", str(exc)) from None
     wm = top["wind"]
     if ensemble:
         for i, w in enumerate(ensemble):
@@ -1563,6 +1789,8 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
     out["dispersions"] = disp
     out["campaign"] = _Flow(drops=scenario.campaign.n_drops, seed=scenario.campaign.root_seed)
     out["simulation"] = _dataclass_to_yaml(nom.sim)
+    if nom.actuator is not None:
+        out["actuator"] = _Flow(_dataclass_to_yaml(nom.actuator))
     return out
 
 
@@ -1598,6 +1826,7 @@ def resolved_summary(scenario: Scenario) -> str:
         if dist is not None and not (isinstance(dist, Fixed) and dist.value == 0.0)
     ]
     lines.append("dispersed (mean +- std): " + ("; ".join(dispersed) if dispersed else "nothing"))
+    lines.extend(scenario.notes)
     g = scenario.gusts
     if g is not None:
         w20 = "each drop's surface wind" if g.w20_mps is None else f"{g.w20_mps:.3g} m/s"
