@@ -305,7 +305,8 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
     ("", "atmosphere"): (
         "mapping",
         "vehicle's density",
-        "{model: constant, density_kgpm3} or {model: isa, temperature_offset_K}.",
+        "{model: constant, density_kgpm3}, {model: isa, temperature_offset_K} or "
+        "{model: profile, file | table} (docs/model/atmosphere-and-site.md).",
     ),
     ("target", "latitude_deg"): (
         "float [deg]",

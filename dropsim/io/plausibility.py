@@ -23,7 +23,10 @@ The checks:
 * a dispersion of zero width (a normal with ``std: 0``, a uniform with ``low == high``):
   it draws nothing; a number or ``{distribution: fixed}`` says so;
 * a scenario ``atmosphere`` with a vehicle whose ``air_density_kgpm3`` is not 1.225: the
-  plant flies the atmosphere (the vehicle's density is only that of ``dropsim trim``).
+  plant flies the atmosphere (the vehicle's density is only that of ``dropsim trim``);
+* a ``profile`` atmosphere whose density differs from the standard atmosphere's at the same
+  altitude by more than :data:`MAX_DENSITY_DEVIATION` (a hot or cold day moves it by about
+  10 %; more is usually a wrong unit or column).
 """
 
 from __future__ import annotations
@@ -34,13 +37,17 @@ from dataclasses import dataclass
 
 from dropsim.frames import wrap_angle
 from dropsim.scenario import Fixed, Scenario, mean_wind_below_ned_mps
+from dropsim.truth.atmosphere import isa_density_kgpm3
 from dropsim.truth.dynamics import steady_turn
 from dropsim.truth.parafoil import ParafoilParams
 
-__all__ = ["MAX_DIRECTION_ERROR_DEG", "ScenarioWarning", "check_scenario"]
+__all__ = ["MAX_DENSITY_DEVIATION", "MAX_DIRECTION_ERROR_DEG", "ScenarioWarning", "check_scenario"]
 
 #: Largest angle between a prior or assumed wind direction and the mean wind [deg].
 MAX_DIRECTION_ERROR_DEG = 45.0
+#: Largest relative difference of a profile atmosphere's density from the ISA's at the same
+#: altitude before a warning: ISA + 30 K or - 30 K moves the density by about 10-12 %.
+MAX_DENSITY_DEVIATION = 0.15
 #: Below this mean wind speed its direction is not compared [m/s].
 _CALM_MPS = 1.0
 
@@ -156,7 +163,34 @@ def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
                 ),
             )
         )
+    out.extend(_density_warnings(scenario))
     return out
+
+
+def _density_warnings(scenario: Scenario) -> list[ScenarioWarning]:
+    """A measured density far from the standard atmosphere's at the same altitude."""
+    atm = scenario.nominal.atmosphere
+    if atm is None or atm.model != "profile":
+        return []
+    ground = scenario.nominal.ground_elevation_m
+    for z, rho in zip(atm.profile_altitude_m, atm.profile_density_kgpm3, strict=True):
+        try:
+            isa = float(isa_density_kgpm3(z + ground))
+        except ValueError:  # outside the ISA's tabulated range: nothing to compare with
+            continue
+        if abs(rho / isa - 1.0) > MAX_DENSITY_DEVIATION:
+            return [
+                ScenarioWarning(
+                    key="atmosphere",
+                    message=(
+                        f"density {rho:.3f} kg/m^3 at {z:g} m above the ground is "
+                        f"{100.0 * (rho / isa - 1.0):+.0f} % from the standard atmosphere's "
+                        f"{isa:.3f} (more than {100.0 * MAX_DENSITY_DEVIATION:g} %: check the "
+                        "sounding's units and the ground elevation)"
+                    ),
+                )
+            ]
+    return []
 
 
 def _pattern_warnings(scenario: Scenario, cycle_m: float, radius_m: float) -> list[ScenarioWarning]:

@@ -78,7 +78,11 @@ from dropsim.scenario import (
 )
 from dropsim.sim import DropConfig, SimSettings
 from dropsim.truth.actuator import ServoSettings
-from dropsim.truth.atmosphere import Atmosphere
+from dropsim.truth.atmosphere import (
+    PROFILE_DENSITY_RANGE_KGPM3,
+    Atmosphere,
+    density_from_temperature_pressure_kgpm3,
+)
 from dropsim.truth.parafoil import (
     PARAFOIL_VARIANTS,
     POSITION_FIELDS,
@@ -921,20 +925,157 @@ def _placement(r: _Reader, top: Mapping[str, Any]) -> _Placement:
     )
 
 
-def _atmosphere_section(r: _Reader, node: Any, key: str) -> Atmosphere:
+def _atmosphere_section(
+    r: _Reader, node: Any, key: str, ground_elevation_m: float | None, release_altitude_m: float
+) -> Atmosphere:
     m = r.mapping(node, key)
     if "model" not in m:
-        raise r.error(_join(key, "model"), "missing required key (one of: constant, isa)")
-    model = r.choice(m["model"], _join(key, "model"), ("constant", "isa"))
+        raise r.error(_join(key, "model"), "missing required key (one of: constant, isa, profile)")
+    model = r.choice(m["model"], _join(key, "model"), ("constant", "isa", "profile"))
     if model == "constant":
         r.check_keys(m, key, ("model", "density_kgpm3"), ("density_kgpm3",))
         rho = r.number(m["density_kgpm3"], _join(key, "density_kgpm3"))
         return r.build(key, lambda: Atmosphere(model="constant", density_kgpm3=rho),
                        {"density_kgpm3": _join(key, "density_kgpm3")})  # fmt: skip
+    if model == "profile":
+        r.check_keys(m, key, ("model", "table", "file"), ())
+        if ("table" in m) == ("file" in m):
+            raise r.error(
+                key, "expected exactly one of table (inline rows) or file (a CSV sounding)"
+            )
+        if "table" in m:
+            where, label = _join(key, "table"), ""
+            alt, rho_rows = _density_table(r, m["table"], where)
+        else:
+            where, label = _join(key, "file"), f"{_shown(m['file'])}: "
+            alt, rho_rows = _density_sounding(r, m["file"], where, ground_elevation_m)
+        if alt[0] > 0.0:
+            raise r.error(
+                where,
+                f"{label}the profile starts {alt[0]:g} m above the ground (expected a row at or "
+                "below the ground)",
+            )
+        if alt[-1] < release_altitude_m:
+            raise r.error(
+                where,
+                f"{label}the profile stops at {alt[-1]:g} m above the ground, below the release at "
+                f"{release_altitude_m:g} m (expected it to cover the release altitude)",
+            )
+        if alt[0] < 0.0:  # rows below the ground: one row at the ground, interpolated
+            rho0 = float(np.interp(0.0, alt, rho_rows))
+            keep = [i for i, a in enumerate(alt) if a > 0.0]
+            alt = [0.0, *(alt[i] for i in keep)]
+            rho_rows = [rho0, *(rho_rows[i] for i in keep)]
+        return r.build(
+            key,
+            lambda: Atmosphere(
+                model="profile",
+                profile_altitude_m=tuple(alt),
+                profile_density_kgpm3=tuple(rho_rows),
+            ),
+            {"profile_density_kgpm3": where, "profile_altitude_m": where},
+        )
     r.check_keys(m, key, ("model", "temperature_offset_K"), ())
     dt = r.number(m.get("temperature_offset_K", 0.0), _join(key, "temperature_offset_K"))
     return r.build(key, lambda: Atmosphere(model="isa", temperature_offset_K=dt),
                    {"temperature_offset_K": _join(key, "temperature_offset_K")})  # fmt: skip
+
+
+def _density_table(r: _Reader, node: Any, key: str) -> tuple[list[float], list[float]]:
+    """Inline density rows: ``altitude_m`` (above the ground) with either ``density_kgpm3``
+    or ``temperature_K`` and ``pressure_Pa``."""
+    if not isinstance(node, list) or not node:
+        raise r.error(
+            key,
+            "expected a non-empty list of rows {altitude_m, density_kgpm3} or "
+            f"{{altitude_m, temperature_K, pressure_Pa}}, got {_describe(node)}",
+        )
+    alt: list[float] = []
+    rho: list[float] = []
+    for i, row in enumerate(node):
+        rk = f"{key}[{i}]"
+        given = r.mapping(row, rk)
+        if "density_kgpm3" in given:
+            values = _point(r, row, rk, ("altitude_m", "density_kgpm3"), ())
+            density = values["density_kgpm3"]
+        else:
+            values = _point(r, row, rk, ("altitude_m", "temperature_K", "pressure_Pa"), ())
+            density = _density_of(r, rk, values["temperature_K"], values["pressure_Pa"])
+        if alt and not values["altitude_m"] > alt[-1]:
+            raise r.error(
+                f"{rk}.altitude_m",
+                "expected strictly increasing altitudes, got "
+                f"{values['altitude_m']!r} after {alt[-1]!r}",
+            )
+        alt.append(values["altitude_m"])
+        rho.append(_checked_density(r, rk, density))
+    return alt, rho
+
+
+#: Accepted temperature [K] and pressure [Pa] of a sounding row (about -100 to +60 C; the
+#: pressure at 30 km to above a deep valley's).
+_SOUNDING_T_RANGE_K = (170.0, 335.0)
+_SOUNDING_P_RANGE_PA = (1_000.0, 110_000.0)
+
+
+def _density_of(r: _Reader, where: str, temperature_K: float, pressure_Pa: float) -> float:
+    lo, hi = _SOUNDING_T_RANGE_K
+    if not lo <= temperature_K <= hi:
+        raise r.error(
+            where, f"temperature {temperature_K:g} K not physical (expected {lo:g} to {hi:g} K)"
+        )
+    plo, phi = _SOUNDING_P_RANGE_PA
+    if not plo <= pressure_Pa <= phi:
+        raise r.error(
+            where, f"pressure {pressure_Pa:g} Pa not physical (expected {plo:g} to {phi:g} Pa)"
+        )
+    return float(density_from_temperature_pressure_kgpm3(temperature_K, pressure_Pa))
+
+
+def _checked_density(r: _Reader, where: str, density: float) -> float:
+    lo, hi = PROFILE_DENSITY_RANGE_KGPM3
+    if not lo <= density <= hi:
+        raise r.error(
+            where, f"density {density:g} kg/m^3 not physical (expected {lo:g} to {hi:g} kg/m^3)"
+        )
+    return density
+
+
+def _density_sounding(
+    r: _Reader, node: Any, key: str, ground_elevation_m: float | None
+) -> tuple[list[float], list[float]]:
+    """The density of a CSV sounding: its altitude column with ``density_kgpm3`` or with a
+    temperature (``temperature_K``/``temperature_C``) and a pressure (``pressure_Pa``/
+    ``pressure_hPa``) column, by the ideal-gas law of dry air. Wind columns are ignored."""
+    expected = (
+        f"a header with one of {', '.join(_SOUNDING_ALTITUDES)} and either density_kgpm3 or "
+        f"one of {', '.join(_SOUNDING_TEMPERATURES)} and one of {', '.join(_SOUNDING_PRESSURES)}"
+    )
+    known = (*_SOUNDING_ALTITUDES, *_SOUNDING_SPEEDS, "from_deg", *_SOUNDING_THERMO)
+    csv = _read_csv(r, node, key, known, expected)
+    alt = _csv_altitudes_agl(r, csv, key, ground_elevation_m, expected)
+    t_col = csv.column(tuple(_SOUNDING_TEMPERATURES))
+    p_col = csv.column(tuple(_SOUNDING_PRESSURES))
+    has_rho = _SOUNDING_DENSITY in csv.header
+    if has_rho == (t_col is not None and p_col is not None) or (has_rho and (t_col or p_col)):
+        raise r.error(
+            key,
+            f"{csv.path}: line {csv.header_line}: no density, or more than one way to it "
+            f"(expected {expected})",
+        )
+    rho: list[float] = []
+    for lineno, values in csv.rows:
+        where = f"{key} ({csv.path}: line {lineno})"
+        if has_rho:
+            density = values[csv.header.index(_SOUNDING_DENSITY)]
+        else:
+            assert t_col is not None and p_col is not None
+            a, b = _SOUNDING_TEMPERATURES[t_col]
+            t_k = values[csv.header.index(t_col)] * a + b
+            p_pa = values[csv.header.index(p_col)] * _SOUNDING_PRESSURES[p_col]
+            density = _density_of(r, where, t_k, p_pa)
+        rho.append(_checked_density(r, where, density))
+    return alt, rho
 
 
 def _sensor_preset(r: _Reader, name: Any, key: str) -> SensorErrors:
@@ -1020,16 +1161,36 @@ MAX_SOUNDING_SPEED_MPS = 100.0
 MAX_SOUNDING_BYTES = 1_000_000
 
 
-def _sounding_file(
-    r: _Reader, node: Any, key: str, ground_elevation_m: float | None
-) -> ProfileWind:
-    """A sounding from a CSV file: ``#`` comment lines, a header naming an altitude column
-    (``altitude_agl_m``/``altitude_msl_m``, or ``_ft``), a speed column (``speed_mps``,
-    ``speed_kt`` or ``speed_kmh``) and ``from_deg`` (meteorological, clockwise from
-    north), one row per level, strictly increasing altitude."""
+#: Temperature and pressure columns of a sounding (the atmosphere's ``profile``): to SI.
+_SOUNDING_TEMPERATURES: Mapping[str, tuple[float, float]] = {  # K = value * a + b
+    "temperature_K": (1.0, 0.0),
+    "temperature_C": (1.0, 273.15),
+}
+_SOUNDING_PRESSURES: Mapping[str, float] = {"pressure_Pa": 1.0, "pressure_hPa": 100.0}
+_SOUNDING_DENSITY = "density_kgpm3"
+_SOUNDING_THERMO = (*_SOUNDING_TEMPERATURES, *_SOUNDING_PRESSURES, _SOUNDING_DENSITY)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Csv:
+    """A sounding file's numeric rows: ``rows`` are ``(line number, values)``."""
+
+    path: Path
+    header_line: int
+    header: list[str]
+    rows: list[tuple[int, list[float]]]
+
+    def column(self, names: Sequence[str]) -> str | None:
+        """The one header column among ``names`` (``None`` if none)."""
+        found = [h for h in self.header if h in names]
+        return found[0] if len(found) == 1 else None
+
+
+def _read_csv(r: _Reader, node: Any, key: str, known: Sequence[str], expected: str) -> _Csv:
+    """The numeric table of a sounding file: ``#`` comment lines, a header of ``known``
+    columns (each at most once), then one row of finite numbers per line."""
     name = r.string(node, key)
     path = Path(name) if Path(name).is_absolute() else r.base_dir / name
-    where = f"{key} ({path})"
     if not path.is_file():
         raise r.error(key, f"no such sounding file {str(path)!r} (expected a CSV file)")
     if path.stat().st_size > MAX_SOUNDING_BYTES:
@@ -1046,32 +1207,11 @@ def _sounding_file(
     if not lines:
         raise r.error(key, f"{path}: empty sounding (expected a header and rows)")
     header = [h.strip() for h in lines[0][1].split(",")]
-    alt_cols = [h for h in header if h in _SOUNDING_ALTITUDES]
-    speed_cols = [h for h in header if h in _SOUNDING_SPEEDS]
-    expected = (
-        f"a header with one of {', '.join(_SOUNDING_ALTITUDES)}, one of "
-        f"{', '.join(_SOUNDING_SPEEDS)} and from_deg"
-    )
-    unknown = [h for h in header if h not in (*_SOUNDING_ALTITUDES, *_SOUNDING_SPEEDS, "from_deg")]
-    if unknown or len(alt_cols) != 1 or len(speed_cols) != 1 or header.count("from_deg") != 1:
-        what = f"unknown column {unknown[0]!r}" if unknown else "missing or repeated columns"
+    unknown = [h for h in header if h not in known]
+    if unknown or len(set(header)) != len(header):
+        what = f"unknown column {_shown(unknown[0])}" if unknown else "repeated columns"
         raise r.error(key, f"{path}: line {lines[0][0]}: {what} (expected {expected})")
-    alt_factor, msl = _SOUNDING_ALTITUDES[alt_cols[0]]
-    if msl and ground_elevation_m is None:
-        raise r.error(
-            key,
-            f"{path}: altitudes above sea level need the ground's elevation "
-            "(give site.elevation_m or target.elevation_m, or use altitude_agl_m)",
-        )
-    offset = ground_elevation_m if msl and ground_elevation_m is not None else 0.0
-    i_alt, i_speed, i_dir = (
-        header.index(alt_cols[0]),
-        header.index(speed_cols[0]),
-        header.index("from_deg"),
-    )
-    alt: list[float] = []
-    speed: list[float] = []
-    from_rad: list[float] = []
+    rows: list[tuple[int, list[float]]] = []
     for lineno, ln in lines[1:]:
         cells = [c.strip() for c in ln.split(",")]
         if len(cells) != len(header):
@@ -1085,16 +1225,74 @@ def _sounding_file(
             raise r.error(key, f"{path}: line {lineno}: expected numbers, got {shown}") from None
         if not all(math.isfinite(v) for v in values):
             raise r.error(key, f"{path}: line {lineno}: expected finite numbers, got {_shown(ln)}")
-        a = values[i_alt] * alt_factor - offset
-        v = values[i_speed] * _SOUNDING_SPEEDS[speed_cols[0]]
-        d = values[i_dir]
+        rows.append((lineno, values))
+    if not rows:
+        raise r.error(key, f"{path}: no rows after the header")
+    return _Csv(path, lines[0][0], header, rows)
+
+
+def _csv_altitudes_agl(
+    r: _Reader, csv: _Csv, key: str, ground_elevation_m: float | None, expected: str
+) -> list[float]:
+    """The altitude column of a sounding, above the ground [m], strictly increasing."""
+    col = csv.column(tuple(_SOUNDING_ALTITUDES))
+    if col is None:
+        raise r.error(
+            key,
+            f"{csv.path}: line {csv.header_line}: missing or repeated columns "
+            f"(expected {expected})",
+        )
+    factor, msl = _SOUNDING_ALTITUDES[col]
+    if msl and ground_elevation_m is None:
+        raise r.error(
+            key,
+            f"{csv.path}: altitudes above sea level need the ground's elevation "
+            "(give site.elevation_m or target.elevation_m, or use altitude_agl_m)",
+        )
+    offset = ground_elevation_m if msl and ground_elevation_m is not None else 0.0
+    i = csv.header.index(col)
+    alt: list[float] = []
+    for lineno, values in csv.rows:
+        a = values[i] * factor - offset
         if alt and not a > alt[-1]:
             word = "duplicate" if a == alt[-1] else "unsorted"
             raise r.error(
                 key,
-                f"{path}: line {lineno}: {word} altitude {values[i_alt]!r} (expected strictly "
+                f"{csv.path}: line {lineno}: {word} altitude {values[i]!r} (expected strictly "
                 "increasing altitudes)",
             )
+        alt.append(a)
+    return alt
+
+
+def _sounding_file(
+    r: _Reader, node: Any, key: str, ground_elevation_m: float | None
+) -> ProfileWind:
+    """A sounding from a CSV file: ``#`` comment lines, a header naming an altitude column
+    (``altitude_agl_m``/``altitude_msl_m``, or ``_ft``), a speed column (``speed_mps``,
+    ``speed_kt`` or ``speed_kmh``) and ``from_deg`` (meteorological, clockwise from
+    north), one row per level, strictly increasing altitude. Temperature, pressure and
+    density columns (the atmosphere's) may be present; the wind does not read them."""
+    expected = (
+        f"a header with one of {', '.join(_SOUNDING_ALTITUDES)}, one of "
+        f"{', '.join(_SOUNDING_SPEEDS)} and from_deg"
+    )
+    known = (*_SOUNDING_ALTITUDES, *_SOUNDING_SPEEDS, "from_deg", *_SOUNDING_THERMO)
+    csv = _read_csv(r, node, key, known, expected)
+    path = csv.path
+    alt = _csv_altitudes_agl(r, csv, key, ground_elevation_m, expected)
+    speed_col = csv.column(tuple(_SOUNDING_SPEEDS))
+    if speed_col is None or "from_deg" not in csv.header:
+        raise r.error(
+            key,
+            f"{path}: line {csv.header_line}: missing or repeated columns (expected {expected})",
+        )
+    i_speed, i_dir = csv.header.index(speed_col), csv.header.index("from_deg")
+    speed: list[float] = []
+    from_rad: list[float] = []
+    for lineno, values in csv.rows:
+        v = values[i_speed] * _SOUNDING_SPEEDS[speed_col]
+        d = values[i_dir]
         if not 0.0 <= v <= MAX_SOUNDING_SPEED_MPS:
             raise r.error(
                 key,
@@ -1105,12 +1303,8 @@ def _sounding_file(
             raise r.error(
                 key, f"{path}: line {lineno}: from_deg {d!r} (expected 0 to 360 deg, from north)"
             )
-        alt.append(a)
         speed.append(v)
         from_rad.append(d * _DEG)
-    if not alt:
-        raise r.error(key, f"{path}: no rows after the header")
-    del where
     wind = ProfileWind(
         altitude_m=np.array(alt), speed_mps=np.array(speed), from_direction_rad=np.array(from_rad)
     )
@@ -1499,7 +1693,11 @@ def parse_scenario(
         "altitude_m": place.release_altitude_m,
     }
     atmosphere = (
-        _atmosphere_section(r, top["atmosphere"], "atmosphere") if "atmosphere" in top else None
+        _atmosphere_section(
+            r, top["atmosphere"], "atmosphere", place.ground_elevation_m, release["altitude_m"]
+        )
+        if "atmosphere" in top
+        else None
     )
     start = "release"
     if "start" in top:
@@ -1726,11 +1924,16 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
         )
     if nom.atmosphere is not None:
         a = nom.atmosphere
-        out["atmosphere"] = (
-            _Flow(model="isa", temperature_offset_K=a.temperature_offset_K)
-            if a.model == "isa"
-            else _Flow(model="constant", density_kgpm3=a.density_kgpm3)
-        )
+        if a.model == "isa":
+            out["atmosphere"] = _Flow(model="isa", temperature_offset_K=a.temperature_offset_K)
+        elif a.model == "profile":
+            rows = zip(a.profile_altitude_m, a.profile_density_kgpm3, strict=True)
+            out["atmosphere"] = _Flow(
+                model="profile",
+                table=[_Flow(altitude_m=z, density_kgpm3=rho) for z, rho in rows],
+            )
+        else:
+            out["atmosphere"] = _Flow(model="constant", density_kgpm3=a.density_kgpm3)
     out["target"] = _Flow(north_m=nom.target_north_m, east_m=nom.target_east_m)
     if (site is not None and nom.ground_elevation_m != site.height_m) or (
         site is None and nom.ground_elevation_m != 0.0

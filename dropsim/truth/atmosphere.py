@@ -1,4 +1,5 @@
-"""Air density truth: a constant density (the paper's) or the 1976 standard atmosphere.
+"""Air density truth: a constant density (the paper's), the 1976 standard atmosphere, or a
+measured profile (a sounding's temperature and pressure, or its density).
 
 The plant reads the density at every RK4 stage from a piecewise-linear table against
 altitude above the ground (``dynamics.DensityTable``), built here for one drop by
@@ -16,6 +17,7 @@ effective Earth radius and the lapse rates of the two lowest layers (to 20 km ge
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Literal
@@ -74,28 +76,58 @@ def isa_density_kgpm3(
     return float(rho) if rho.ndim == 0 else rho
 
 
+#: Accepted density of a profile row [kg/m^3]: the ISA gives 1.35 at -1 km and 0.09 at 20 km.
+PROFILE_DENSITY_RANGE_KGPM3 = (0.05, 1.6)
+
+
+def density_from_temperature_pressure_kgpm3(
+    temperature_K: float | FloatArray, pressure_Pa: float | FloatArray
+) -> float | FloatArray:
+    """Density of dry air from the ideal-gas law, ``rho = p / (R T)`` [kg/m^3].
+
+    ``R`` is the 1976 standard's :data:`ISA_R_JPKGK` (287.05 J/(kg K)). Moisture is not
+    modelled: humid air is lighter by about ``0.378 e / p`` (``e`` the vapour pressure), at
+    most about 1 % in temperate air and 2 % in hot, saturated air near the ground.
+    """
+    t = np.asarray(temperature_K, dtype=np.float64)
+    p = np.asarray(pressure_Pa, dtype=np.float64)
+    rho = p / (ISA_R_JPKGK * t)
+    return float(rho) if rho.ndim == 0 else rho
+
+
 @dataclass(frozen=True, kw_only=True)
 class Atmosphere:
     """The air density a drop flies in.
 
     Attributes
     ----------
-    model : {"constant", "isa"}
+    model : {"constant", "isa", "profile"}
         ``constant``: ``density_kgpm3`` at every altitude (the paper's 1.225 kg/m^3).
         ``isa``: the 1976 standard atmosphere at the geometric altitude above sea level.
+        ``profile``: a measured density against altitude above the ground (a sounding),
+        linear between rows, the top row's value above it.
     density_kgpm3 : float
         The constant density [kg/m^3] (``constant`` only).
     temperature_offset_K : float
         ISA deviation [K] (``isa`` only), -60 to 60.
+    profile_altitude_m : tuple of float
+        Altitudes above the ground of the profile's rows [m] (``profile`` only), strictly
+        increasing, the first at the ground (0).
+    profile_density_kgpm3 : tuple of float
+        Density at those rows [kg/m^3] (``profile`` only), each in
+        :data:`PROFILE_DENSITY_RANGE_KGPM3`.
     """
 
-    model: Literal["constant", "isa"] = "constant"
+    model: Literal["constant", "isa", "profile"] = "constant"
     density_kgpm3: float = 1.225
     temperature_offset_K: float = 0.0
+    profile_altitude_m: tuple[float, ...] = ()
+    profile_density_kgpm3: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
-        if self.model not in ("constant", "isa"):
-            raise ValueError(f"model: expected one of: constant, isa, got {self.model!r}")
+        if self.model not in ("constant", "isa", "profile"):
+            raise ValueError(f"model: expected one of: constant, isa, profile, got {self.model!r}")
+        self._check_profile()
         rho = self.density_kgpm3
         if not (math.isfinite(rho) and 0.01 <= rho <= 2.0):
             raise ValueError(f"density_kgpm3: expected 0.01 to 2 kg/m^3, got {rho!r}")
@@ -103,10 +135,43 @@ class Atmosphere:
         if not (math.isfinite(dt) and -60.0 <= dt <= 60.0):
             raise ValueError(f"temperature_offset_K: expected -60 to 60 K, got {dt!r}")
 
-    def density_at_kgpm3(self, altitude_msl_m: float) -> float:
-        """Density at a geometric altitude above mean sea level [kg/m^3]."""
+    def _check_profile(self) -> None:
+        alt, rho = self.profile_altitude_m, self.profile_density_kgpm3
+        if self.model != "profile":
+            if alt or rho:
+                raise ValueError("profile_altitude_m: only a profile atmosphere has rows")
+            return
+        if not alt or len(alt) != len(rho):
+            raise ValueError(
+                "profile_altitude_m: expected one or more rows, as many as profile_density_kgpm3"
+            )
+        if not all(math.isfinite(a) for a in alt) or alt[0] != 0.0:
+            raise ValueError(
+                f"profile_altitude_m: expected finite altitudes from the ground (0 m), got "
+                f"{alt[0]!r} first"
+            )
+        if any(not b > a for a, b in itertools.pairwise(alt)):
+            raise ValueError("profile_altitude_m: expected strictly increasing altitudes")
+        lo, hi = PROFILE_DENSITY_RANGE_KGPM3
+        for a, r in zip(alt, rho, strict=True):
+            if not (math.isfinite(r) and lo <= r <= hi):
+                raise ValueError(
+                    f"profile_density_kgpm3: expected {lo:g} to {hi:g} kg/m^3, got {r!r} at {a:g} m"
+                )
+
+    def density_at_kgpm3(self, altitude_msl_m: float, *, ground_elevation_m: float = 0.0) -> float:
+        """Density at a geometric altitude above mean sea level [kg/m^3] (a profile is
+        read at ``altitude_msl_m - ground_elevation_m`` above the ground)."""
         if self.model == "constant":
             return self.density_kgpm3
+        if self.model == "profile":
+            return float(
+                np.interp(
+                    altitude_msl_m - ground_elevation_m,
+                    self.profile_altitude_m,
+                    self.profile_density_kgpm3,
+                )
+            )
         return float(isa_density_kgpm3(altitude_msl_m, self.temperature_offset_K))
 
     def table(
@@ -125,10 +190,16 @@ class Atmosphere:
         -------
         (altitude_m, density_kgpm3) : tuple of ndarray
             One node for ``constant`` (exactly ``density_kgpm3``); nodes every
-            :data:`TABLE_STEP_M` from 0 to at least ``top_altitude_m`` for ``isa``.
+            :data:`TABLE_STEP_M` from 0 to at least ``top_altitude_m`` for ``isa``; the
+            profile's own rows for ``profile`` (the plant holds the top row's value above it).
         """
         if self.model == "constant":
             return np.array([0.0]), np.array([self.density_kgpm3])
+        if self.model == "profile":
+            return (
+                np.array(self.profile_altitude_m, dtype=np.float64),
+                np.array(self.profile_density_kgpm3, dtype=np.float64),
+            )
         n = max(1, math.ceil(max(top_altitude_m, 0.0) / TABLE_STEP_M)) + 1
         alt = np.arange(n, dtype=np.float64) * TABLE_STEP_M
         rho = np.asarray(isa_density_kgpm3(alt + ground_elevation_m, self.temperature_offset_K))
