@@ -27,6 +27,7 @@ from typer.testing import CliRunner
 
 from dropsim.cli import _common, app
 from dropsim.io import safe_yaml
+from dropsim.io.impacts_schema import impacts_schema
 from dropsim.io.results import CampaignIdentity, PartStore
 from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 from dropsim.scenario import MAX_DROPS
@@ -266,7 +267,7 @@ def test_drop_count_is_bounded_and_no_campaign_size_list(tmp_path: Path) -> None
     identity = CampaignIdentity.of("text", root_seed=1, n_drops=MAX_DROPS)
     tracemalloc.start()
     try:
-        store = PartStore(tmp_path / "big", identity, resume=False)
+        store = PartStore(tmp_path / "big", identity, resume=False, schema=impacts_schema(None))
         missing = store.missing_ids()
         n_missing = len(missing)
         first = missing[:3]
@@ -342,33 +343,40 @@ def test_trim_without_a_trim_glide_is_one_line(tmp_path: Path) -> None:
     """``dropsim trim`` on a vehicle with no steady glide: one line, exit 2, as ``validate``
     (a RuntimeError traceback before). Cm0 = 30 leaves no pitch equilibrium."""
     foil = tmp_path / "foil.yaml"
-    foil.write_text("schema_version: 1\nCm0: 30.0\n")
+    foil.write_text("schema_version: 1\nbase: slegers2011\nCm0: 30.0\n")
     res = runner.invoke(app, ["trim", "--parafoil", str(foil)])
     assert res.exit_code == 2
     assert "no steady glide" in _one_error_line(res.output)
 
 
 @pytest.mark.slow  # a process of its own: pytest records warnings rather than showing them
-def test_numerical_warnings_do_not_leak_raw(tmp_path: Path) -> None:
+def test_numerical_warnings_do_not_leak_raw() -> None:
     """A NumPy floating-point warning reaches the user as one ``dropsim: warning:`` line,
-    not as NumPy's two-line report with its source. Cmq = 100 divides by zero in the steady
-    turns."""
-    foil = tmp_path / "foil.yaml"
-    foil.write_text("schema_version: 1\nCmq: 100.0\n")
-    code = "from dropsim.cli import main; main()"
+    not as NumPy's two-line report with its source. The shipped vehicles raise none, so the
+    trim computation is made to divide by zero first (the command goes on, exit 0)."""
+    code = (
+        "import numpy as np\n"
+        "from dropsim.truth import dynamics\n"
+        "original = dynamics.trim\n"
+        "def trim(*args, **kwargs):\n"
+        "    np.float64(1.0) / np.float64(0.0)\n"
+        "    return original(*args, **kwargs)\n"
+        "dynamics.trim = trim\n"
+        "from dropsim.cli import main\n"
+        "main()\n"
+    )
     proc = subprocess.run(
-        [sys.executable, "-c", code, "trim", "--parafoil", str(foil)],
+        [sys.executable, "-c", code, "trim"],
         capture_output=True,
         text=True,
         timeout=300,
         check=False,
     )
-    assert proc.returncode == 2
+    assert proc.returncode == 0, proc.stderr
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert all(line.startswith("dropsim: ") for line in lines), proc.stderr
+    assert lines and all(line.startswith("dropsim: ") for line in lines), proc.stderr
     assert "RuntimeWarning" not in proc.stderr
     assert any(line.startswith("dropsim: warning: numerical:") for line in lines), proc.stderr
-    assert lines[-1].startswith("dropsim: error: ")
 
 
 def _crafted(tmp_path: Path, name: str, table: pa.Table) -> Path:
