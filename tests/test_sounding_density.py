@@ -1,5 +1,6 @@
 """Issue 11: a sounding's temperature and pressure (or density) set the density profile the
-plant flies (``atmosphere: {model: profile, ...}``, docs/model/atmosphere-and-site.md#a-measured-density-profile)."""
+plant flies (``atmosphere: {model: profile, ...}``,
+docs/model/atmosphere-and-site.md#a-measured-density-profile)."""
 
 from __future__ import annotations
 
@@ -157,8 +158,10 @@ def test_a_wind_sounding_may_carry_temperature_and_pressure(tmp_path: Path) -> N
     [
         ("altitude_agl_m,temperature_C\n0,12\n400,9\n", "no density"),
         ("altitude_agl_m,pressure_hPa\n0,845\n400,805\n", "no density"),
-        ("altitude_agl_m,temperature_C,pressure_hPa,density_kgpm3\n0,12,845,1\n400,9,805,1\n",
-         "more than one way"),
+        (
+            "altitude_agl_m,temperature_C,pressure_hPa,density_kgpm3\n0,12,845,1\n400,9,805,1\n",
+            "more than one way",
+        ),
         ("altitude_agl_m,temperature_K,pressure_hPa\n0,12,845\n400,9,805\n", "not physical"),
         ("altitude_agl_m,temperature_C,pressure_Pa\n0,12,845\n400,9,805\n", "not physical"),
         ("altitude_agl_m,density_kgpm3\n0,12\n400,9\n", "not physical"),
@@ -187,12 +190,10 @@ def test_a_density_far_from_the_standard_day_warns(tmp_path: Path) -> None:
     """At 1500 m MSL the ISA gives 1.058 kg/m^3: a sounding of 1.225 there (the sea-level
     value, as if the ground elevation were forgotten) is 16 % off and warns; 1.10 (4 %)
     does not."""
-    far = load_scenario(write(tmp_path, "atmosphere: {model: profile, table: ["
-                              "{altitude_m: 0, density_kgpm3: 1.225}, "
-                              "{altitude_m: 400, density_kgpm3: 1.18}]}", name="f.yaml"))  # fmt: skip
-    near = load_scenario(write(tmp_path, "atmosphere: {model: profile, table: ["
-                               "{altitude_m: 0, density_kgpm3: 1.10}, "
-                               "{altitude_m: 400, density_kgpm3: 1.06}]}", name="n.yaml"))  # fmt: skip
+    rows = "atmosphere: {{model: profile, table: [{{altitude_m: 0, density_kgpm3: {}}}, " \
+        "{{altitude_m: 400, density_kgpm3: {}}}]}}"  # fmt: skip
+    far = load_scenario(write(tmp_path, rows.format(1.225, 1.18), name="f.yaml"))
+    near = load_scenario(write(tmp_path, rows.format(1.10, 1.06), name="n.yaml"))
     warned = [w for w in check_scenario(far) if w.key == "atmosphere"]
     assert len(warned) == 1 and "+16 %" in warned[0].message
     assert not [w for w in check_scenario(near) if w.key == "atmosphere"]
