@@ -11,6 +11,7 @@ import typer
 from dropsim.cli._common import (
     EXIT_INTERRUPTED,
     EXIT_OUTPUT_ERROR,
+    MAX_DROPS,
     STRICT_HELP,
     PluginOption,
     fail,
@@ -71,8 +72,8 @@ def budget(
     same wherever it is on. A source that is off has its dispersion fixed at its mean (or
     zero sensor errors).
     """
-    if drops is not None and drops < 1:
-        fail(f"--drops: expected an integer >= 1, got {drops}")
+    if drops is not None and not 1 <= drops <= MAX_DROPS:
+        fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
     if seed is not None and not 0 <= seed <= _MAX_SEED:
         fail(f"--seed: expected 0 <= seed <= 2**63 - 1, got {seed}")
     if jobs == 0:

@@ -46,7 +46,7 @@ import difflib
 import hashlib
 import json
 import math
-import re
+import reprlib
 import types
 import typing
 from collections.abc import Callable, Mapping, Sequence
@@ -61,6 +61,7 @@ from dropsim.gnc.guidance import entry_point_laws, guidance_law
 from dropsim.gnc.mpc import MpcSettings
 from dropsim.gnc.navigation import NavigationSettings
 from dropsim.io.geodesy import geodetic_to_ned
+from dropsim.io.safe_yaml import YamlFileError, cut, parse_yaml, read_yaml_file
 from dropsim.scenario import (
     DISPERSED,
     DISPERSION_GROUPS,
@@ -78,7 +79,11 @@ from dropsim.scenario import (
 )
 from dropsim.sim import DropConfig, SimSettings
 from dropsim.truth.actuator import ServoSettings
-from dropsim.truth.atmosphere import Atmosphere
+from dropsim.truth.atmosphere import (
+    PROFILE_DENSITY_RANGE_KGPM3,
+    Atmosphere,
+    density_from_temperature_pressure_kgpm3,
+)
 from dropsim.truth.deployment import Deployment
 from dropsim.truth.parafoil import (
     PARAFOIL_VARIANTS,
@@ -142,6 +147,16 @@ _SENSOR_PRESETS = ("table1", "none")
 _WIND_MODELS = ("ramp", "profile", "ensemble")
 _GUST_MODELS = ("dryden",)
 _PROFILE_COLUMNS = ("altitude_m", "speed_mps", "from_deg")
+#: Largest magnitude of a number in a scenario or parafoil file: no SI quantity of an airdrop
+#: comes near it, and below it every sum and product stays far from overflow.
+MAX_MAGNITUDE = 1e9
+#: Smallest non-zero magnitude of a number: below it a value is indistinguishable from 0 at
+#: any resolution a drop is simulated with (and subnormal floats overflow when divided).
+MIN_MAGNITUDE = 1e-12
+#: Integers (counts, seeds) are signed 64-bit.
+_MAX_INTEGER = 2**63 - 1
+_MAX_KEY_ECHO = 120
+_MAX_REASON = 1000
 
 
 class ScenarioError(ValueError):
@@ -162,8 +177,8 @@ class ScenarioError(ValueError):
 
     def __init__(self, path: str, key: str, reason: str) -> None:
         self.path = path
-        self.key = key
-        self.reason = " ".join(reason.split())
+        self.key = cut(key, _MAX_KEY_ECHO)
+        self.reason = cut(reason, _MAX_REASON)
         parts = [p for p in (path, key, self.reason) if p]
         super().__init__(": ".join(parts))
 
@@ -171,58 +186,29 @@ class ScenarioError(ValueError):
 # -- YAML reading ---------------------------------------------------------------------------------
 
 
-class _Loader(yaml.SafeLoader):
-    """Safe loader that rejects duplicate keys and reads ``1e3`` as a float (YAML 1.2)."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: set[Any] = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            try:
-                duplicate = key in seen
-            except TypeError:
-                continue  # an unhashable key: reported by the base constructor
-            if duplicate:
-                raise yaml.constructor.ConstructorError(
-                    "while reading a mapping",
-                    node.start_mark,
-                    f"duplicate key {key!r}",
-                    key_node.start_mark,
-                )
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
-
-
 def _read_yaml(path: Path) -> tuple[Any, str]:
-    display = str(path)
+    """Every YAML file goes through the bounded safe loader of :mod:`dropsim.io.safe_yaml`."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(display, "", "file not found") from None
-    except IsADirectoryError:
-        raise ScenarioError(display, "", "is a directory, expected a YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(display, "", f"cannot read the file ({exc})") from None
-    try:
-        data = yaml.load(text, Loader=_Loader)  # a SafeLoader subclass: no arbitrary objects
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = exc.problem or exc.context or "malformed YAML"
-        raise ScenarioError(display, where, f"invalid YAML: {problem}") from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(display, "", f"invalid YAML: {exc}") from None
-    return data, text
+        return read_yaml_file(path)
+    except YamlFileError as exc:
+        raise ScenarioError(str(path), exc.where, exc.reason) from None
 
 
 # -- small typed readers --------------------------------------------------------------------------
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxset = 2, 4, 4, 4
+_SHORT.maxstring, _SHORT.maxlong, _SHORT.maxother = 40, 40, 40
+
+
+def _shown(value: Any) -> str:
+    """A short repr of any parsed value: never longer than a line, and computed without
+    walking all of a large (or alias-shared) structure."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 128:
+        digits = int((value.bit_length() - 1) * math.log10(2)) + 1  # repr() may refuse to print it
+        return f"an integer of about {digits} digits"
+    return cut(_SHORT.repr(value))
 
 
 def _describe(value: Any) -> str:
@@ -231,13 +217,12 @@ def _describe(value: Any) -> str:
     if isinstance(value, bool):
         return f"{value!r} (a boolean)"
     if isinstance(value, str):
-        shown = value if len(value) <= 40 else value[:37] + "..."
-        return f"{shown!r} (a string)"
+        return f"{_shown(value)} (a string)"
     if isinstance(value, Mapping):
         return "a mapping"
     if isinstance(value, list):
         return "a list"
-    return repr(value)
+    return _shown(value)
 
 
 def _join(key: str, child: str) -> str:
@@ -261,7 +246,7 @@ class _Reader:
             raise self.error(key, f"expected a mapping of keys, got {_describe(value)}")
         for k in value:
             if not isinstance(k, str):
-                raise self.error(key, f"expected text keys, got the key {k!r}")
+                raise self.error(key, f"expected text keys, got the key {_shown(k)}")
         return dict(value)
 
     def check_keys(
@@ -269,25 +254,38 @@ class _Reader:
     ) -> None:
         for k in node:
             if k not in allowed:
-                hint = difflib.get_close_matches(k, allowed, n=1)
+                hint = difflib.get_close_matches(k, allowed, n=1) if len(k) <= 100 else []
                 guess = f"; did you mean {hint[0]}?" if hint else ""
                 raise self.error(
-                    _join(key, k), f"unknown key (expected one of: {', '.join(allowed)}){guess}"
+                    _join(key, cut(k)),
+                    f"unknown key (expected one of: {', '.join(allowed)}){guess}",
                 )
         for k in required:
             if k not in node:
                 raise self.error(_join(key, k), "missing required key")
 
     def number(self, value: Any, key: str) -> float:
+        """Every number of a file passes here: a finite int or float of magnitude 0 or
+        within [MIN_MAGNITUDE, MAX_MAGNITUDE], checked before any arithmetic."""
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.error(key, f"expected a number, got {_describe(value)}")
+        if isinstance(value, int) and abs(value) > MAX_MAGNITUDE:  # exact: no float overflow
+            raise self.error(key, f"expected a magnitude <= {MAX_MAGNITUDE:g}, got {_shown(value)}")
         if not math.isfinite(value):
             raise self.error(key, f"expected a finite number, got {value!r}")
+        if abs(value) > MAX_MAGNITUDE:
+            raise self.error(key, f"expected a magnitude <= {MAX_MAGNITUDE:g}, got {value!r}")
+        if value != 0 and abs(value) < MIN_MAGNITUDE:
+            raise self.error(key, f"expected 0 or a magnitude >= {MIN_MAGNITUDE:g}, got {value!r}")
         return float(value)
 
     def integer(self, value: Any, key: str) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, f"expected an integer, got {_describe(value)}")
+        if abs(value) > _MAX_INTEGER:
+            raise self.error(
+                key, f"expected an integer of magnitude <= 2**63 - 1, got {_shown(value)}"
+            )
         return value
 
     def boolean(self, value: Any, key: str) -> bool:
@@ -302,7 +300,7 @@ class _Reader:
 
     def choice(self, value: Any, key: str, options: Sequence[str]) -> str:
         if not isinstance(value, str) or value not in options:
-            got = repr(value) if isinstance(value, str) else _describe(value)
+            got = _shown(value) if isinstance(value, str) else _describe(value)
             raise self.error(key, f"expected one of: {', '.join(options)}; got {got}")
         return value
 
@@ -504,7 +502,7 @@ def _parafoil_variant(r: _Reader, name: Any, key: str) -> ParafoilParams:
     if isinstance(name, str) and name in PARAFOIL_VARIANTS:
         return PARAFOIL_VARIANTS[name]
     valid = ", ".join(sorted(PARAFOIL_VARIANTS))
-    raise r.error(key, f"unknown parafoil variant {name!r} (expected one of: {valid})")
+    raise r.error(key, f"unknown parafoil variant {_shown(name)} (expected one of: {valid})")
 
 
 def _part(r: _Reader, node: Any, key: str) -> MassPart:
@@ -551,7 +549,7 @@ def _parafoil_mapping(
             if k == "base" and name in PARAFOIL_VARIANTS:
                 base = PARAFOIL_VARIANTS[name]
             elif name.endswith((".yaml", ".yml")):
-                base = load_parafoil(r.base_dir / name)
+                base = _parafoil_file(r, name, _join(key, k)).params
             else:
                 base = _parafoil_variant(r, name, _join(key, k))
             base_name = name
@@ -619,6 +617,19 @@ def _parafoil_mapping(
     )
 
 
+def _parafoil_file(r: _Reader, rel: str, key: str) -> VehicleFile:
+    """The parafoil file named at ``key``: a problem with the file as a whole (missing, not a
+    regular file, too large, not YAML) is reported by the scenario at that key."""
+    path = r.base_dir / rel
+    try:
+        return read_parafoil(path)
+    except ScenarioError as exc:
+        if exc.path != str(path) or (exc.key and not exc.key.startswith("line ")):
+            raise  # a key inside the parafoil file: that file names it
+        where = f" at {exc.key}" if exc.key else ""
+        raise r.error(key, f"parafoil file {cut(str(path), 200)}{where}: {exc.reason}") from None
+
+
 def _parafoil_section(r: _Reader, node: Any, key: str) -> VehicleFile:
     if node is None:
         return VehicleFile(PARAFOIL_VARIANTS["slegers2011"], base="slegers2011")
@@ -626,11 +637,11 @@ def _parafoil_section(r: _Reader, node: Any, key: str) -> VehicleFile:
         if node in PARAFOIL_VARIANTS:
             return VehicleFile(PARAFOIL_VARIANTS[node], base=node)
         if node.endswith((".yaml", ".yml")):
-            return read_parafoil(r.base_dir / node)
+            return _parafoil_file(r, node, key)
         valid = ", ".join(sorted(PARAFOIL_VARIANTS))
         raise r.error(
             key,
-            f"unknown parafoil variant {node!r} (expected one of: {valid}; "
+            f"unknown parafoil variant {_shown(node)} (expected one of: {valid}; "
             "or a file ending in .yaml)",
         )
     return _parafoil_mapping(r, r.mapping(node, key), key, allow_file=True)
@@ -917,20 +928,157 @@ def _placement(r: _Reader, top: Mapping[str, Any]) -> _Placement:
     )
 
 
-def _atmosphere_section(r: _Reader, node: Any, key: str) -> Atmosphere:
+def _atmosphere_section(
+    r: _Reader, node: Any, key: str, ground_elevation_m: float | None, release_altitude_m: float
+) -> Atmosphere:
     m = r.mapping(node, key)
     if "model" not in m:
-        raise r.error(_join(key, "model"), "missing required key (one of: constant, isa)")
-    model = r.choice(m["model"], _join(key, "model"), ("constant", "isa"))
+        raise r.error(_join(key, "model"), "missing required key (one of: constant, isa, profile)")
+    model = r.choice(m["model"], _join(key, "model"), ("constant", "isa", "profile"))
     if model == "constant":
         r.check_keys(m, key, ("model", "density_kgpm3"), ("density_kgpm3",))
         rho = r.number(m["density_kgpm3"], _join(key, "density_kgpm3"))
         return r.build(key, lambda: Atmosphere(model="constant", density_kgpm3=rho),
                        {"density_kgpm3": _join(key, "density_kgpm3")})  # fmt: skip
+    if model == "profile":
+        r.check_keys(m, key, ("model", "table", "file"), ())
+        if ("table" in m) == ("file" in m):
+            raise r.error(
+                key, "expected exactly one of table (inline rows) or file (a CSV sounding)"
+            )
+        if "table" in m:
+            where, label = _join(key, "table"), ""
+            alt, rho_rows = _density_table(r, m["table"], where)
+        else:
+            where, label = _join(key, "file"), f"{_shown(m['file'])}: "
+            alt, rho_rows = _density_sounding(r, m["file"], where, ground_elevation_m)
+        if alt[0] > 0.0:
+            raise r.error(
+                where,
+                f"{label}the profile starts {alt[0]:g} m above the ground (expected a row at or "
+                "below the ground)",
+            )
+        if alt[-1] < release_altitude_m:
+            raise r.error(
+                where,
+                f"{label}the profile stops at {alt[-1]:g} m above the ground, below the release at "
+                f"{release_altitude_m:g} m (expected it to cover the release altitude)",
+            )
+        if alt[0] < 0.0:  # rows below the ground: one row at the ground, interpolated
+            rho0 = float(np.interp(0.0, alt, rho_rows))
+            keep = [i for i, a in enumerate(alt) if a > 0.0]
+            alt = [0.0, *(alt[i] for i in keep)]
+            rho_rows = [rho0, *(rho_rows[i] for i in keep)]
+        return r.build(
+            key,
+            lambda: Atmosphere(
+                model="profile",
+                profile_altitude_m=tuple(alt),
+                profile_density_kgpm3=tuple(rho_rows),
+            ),
+            {"profile_density_kgpm3": where, "profile_altitude_m": where},
+        )
     r.check_keys(m, key, ("model", "temperature_offset_K"), ())
     dt = r.number(m.get("temperature_offset_K", 0.0), _join(key, "temperature_offset_K"))
     return r.build(key, lambda: Atmosphere(model="isa", temperature_offset_K=dt),
                    {"temperature_offset_K": _join(key, "temperature_offset_K")})  # fmt: skip
+
+
+def _density_table(r: _Reader, node: Any, key: str) -> tuple[list[float], list[float]]:
+    """Inline density rows: ``altitude_m`` (above the ground) with either ``density_kgpm3``
+    or ``temperature_K`` and ``pressure_Pa``."""
+    if not isinstance(node, list) or not node:
+        raise r.error(
+            key,
+            "expected a non-empty list of rows {altitude_m, density_kgpm3} or "
+            f"{{altitude_m, temperature_K, pressure_Pa}}, got {_describe(node)}",
+        )
+    alt: list[float] = []
+    rho: list[float] = []
+    for i, row in enumerate(node):
+        rk = f"{key}[{i}]"
+        given = r.mapping(row, rk)
+        if "density_kgpm3" in given:
+            values = _point(r, row, rk, ("altitude_m", "density_kgpm3"), ())
+            density = values["density_kgpm3"]
+        else:
+            values = _point(r, row, rk, ("altitude_m", "temperature_K", "pressure_Pa"), ())
+            density = _density_of(r, rk, values["temperature_K"], values["pressure_Pa"])
+        if alt and not values["altitude_m"] > alt[-1]:
+            raise r.error(
+                f"{rk}.altitude_m",
+                "expected strictly increasing altitudes, got "
+                f"{values['altitude_m']!r} after {alt[-1]!r}",
+            )
+        alt.append(values["altitude_m"])
+        rho.append(_checked_density(r, rk, density))
+    return alt, rho
+
+
+#: Accepted temperature [K] and pressure [Pa] of a sounding row (about -100 to +60 C; the
+#: pressure at 30 km to above a deep valley's).
+_SOUNDING_T_RANGE_K = (170.0, 335.0)
+_SOUNDING_P_RANGE_PA = (1_000.0, 110_000.0)
+
+
+def _density_of(r: _Reader, where: str, temperature_K: float, pressure_Pa: float) -> float:
+    lo, hi = _SOUNDING_T_RANGE_K
+    if not lo <= temperature_K <= hi:
+        raise r.error(
+            where, f"temperature {temperature_K:g} K not physical (expected {lo:g} to {hi:g} K)"
+        )
+    plo, phi = _SOUNDING_P_RANGE_PA
+    if not plo <= pressure_Pa <= phi:
+        raise r.error(
+            where, f"pressure {pressure_Pa:g} Pa not physical (expected {plo:g} to {phi:g} Pa)"
+        )
+    return float(density_from_temperature_pressure_kgpm3(temperature_K, pressure_Pa))
+
+
+def _checked_density(r: _Reader, where: str, density: float) -> float:
+    lo, hi = PROFILE_DENSITY_RANGE_KGPM3
+    if not lo <= density <= hi:
+        raise r.error(
+            where, f"density {density:g} kg/m^3 not physical (expected {lo:g} to {hi:g} kg/m^3)"
+        )
+    return density
+
+
+def _density_sounding(
+    r: _Reader, node: Any, key: str, ground_elevation_m: float | None
+) -> tuple[list[float], list[float]]:
+    """The density of a CSV sounding: its altitude column with ``density_kgpm3`` or with a
+    temperature (``temperature_K``/``temperature_C``) and a pressure (``pressure_Pa``/
+    ``pressure_hPa``) column, by the ideal-gas law of dry air. Wind columns are ignored."""
+    expected = (
+        f"a header with one of {', '.join(_SOUNDING_ALTITUDES)} and either density_kgpm3 or "
+        f"one of {', '.join(_SOUNDING_TEMPERATURES)} and one of {', '.join(_SOUNDING_PRESSURES)}"
+    )
+    known = (*_SOUNDING_ALTITUDES, *_SOUNDING_SPEEDS, "from_deg", *_SOUNDING_THERMO)
+    csv = _read_csv(r, node, key, known, expected)
+    alt = _csv_altitudes_agl(r, csv, key, ground_elevation_m, expected)
+    t_col = csv.column(tuple(_SOUNDING_TEMPERATURES))
+    p_col = csv.column(tuple(_SOUNDING_PRESSURES))
+    has_rho = _SOUNDING_DENSITY in csv.header
+    if has_rho == (t_col is not None and p_col is not None) or (has_rho and (t_col or p_col)):
+        raise r.error(
+            key,
+            f"{csv.path}: line {csv.header_line}: no density, or more than one way to it "
+            f"(expected {expected})",
+        )
+    rho: list[float] = []
+    for lineno, values in csv.rows:
+        where = f"{key} ({csv.path}: line {lineno})"
+        if has_rho:
+            density = values[csv.header.index(_SOUNDING_DENSITY)]
+        else:
+            assert t_col is not None and p_col is not None
+            a, b = _SOUNDING_TEMPERATURES[t_col]
+            t_k = values[csv.header.index(t_col)] * a + b
+            p_pa = values[csv.header.index(p_col)] * _SOUNDING_PRESSURES[p_col]
+            density = _density_of(r, where, t_k, p_pa)
+        rho.append(_checked_density(r, where, density))
+    return alt, rho
 
 
 def _sensor_preset(r: _Reader, name: Any, key: str) -> SensorErrors:
@@ -1016,16 +1164,36 @@ MAX_SOUNDING_SPEED_MPS = 100.0
 MAX_SOUNDING_BYTES = 1_000_000
 
 
-def _sounding_file(
-    r: _Reader, node: Any, key: str, ground_elevation_m: float | None
-) -> ProfileWind:
-    """A sounding from a CSV file: ``#`` comment lines, a header naming an altitude column
-    (``altitude_agl_m``/``altitude_msl_m``, or ``_ft``), a speed column (``speed_mps``,
-    ``speed_kt`` or ``speed_kmh``) and ``from_deg`` (meteorological, clockwise from
-    north), one row per level, strictly increasing altitude."""
+#: Temperature and pressure columns of a sounding (the atmosphere's ``profile``): to SI.
+_SOUNDING_TEMPERATURES: Mapping[str, tuple[float, float]] = {  # K = value * a + b
+    "temperature_K": (1.0, 0.0),
+    "temperature_C": (1.0, 273.15),
+}
+_SOUNDING_PRESSURES: Mapping[str, float] = {"pressure_Pa": 1.0, "pressure_hPa": 100.0}
+_SOUNDING_DENSITY = "density_kgpm3"
+_SOUNDING_THERMO = (*_SOUNDING_TEMPERATURES, *_SOUNDING_PRESSURES, _SOUNDING_DENSITY)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Csv:
+    """A sounding file's numeric rows: ``rows`` are ``(line number, values)``."""
+
+    path: Path
+    header_line: int
+    header: list[str]
+    rows: list[tuple[int, list[float]]]
+
+    def column(self, names: Sequence[str]) -> str | None:
+        """The one header column among ``names`` (``None`` if none)."""
+        found = [h for h in self.header if h in names]
+        return found[0] if len(found) == 1 else None
+
+
+def _read_csv(r: _Reader, node: Any, key: str, known: Sequence[str], expected: str) -> _Csv:
+    """The numeric table of a sounding file: ``#`` comment lines, a header of ``known``
+    columns (each at most once), then one row of finite numbers per line."""
     name = r.string(node, key)
     path = Path(name) if Path(name).is_absolute() else r.base_dir / name
-    where = f"{key} ({path})"
     if not path.is_file():
         raise r.error(key, f"no such sounding file {str(path)!r} (expected a CSV file)")
     if path.stat().st_size > MAX_SOUNDING_BYTES:
@@ -1042,32 +1210,11 @@ def _sounding_file(
     if not lines:
         raise r.error(key, f"{path}: empty sounding (expected a header and rows)")
     header = [h.strip() for h in lines[0][1].split(",")]
-    alt_cols = [h for h in header if h in _SOUNDING_ALTITUDES]
-    speed_cols = [h for h in header if h in _SOUNDING_SPEEDS]
-    expected = (
-        f"a header with one of {', '.join(_SOUNDING_ALTITUDES)}, one of "
-        f"{', '.join(_SOUNDING_SPEEDS)} and from_deg"
-    )
-    unknown = [h for h in header if h not in (*_SOUNDING_ALTITUDES, *_SOUNDING_SPEEDS, "from_deg")]
-    if unknown or len(alt_cols) != 1 or len(speed_cols) != 1 or header.count("from_deg") != 1:
-        what = f"unknown column {unknown[0]!r}" if unknown else "missing or repeated columns"
+    unknown = [h for h in header if h not in known]
+    if unknown or len(set(header)) != len(header):
+        what = f"unknown column {_shown(unknown[0])}" if unknown else "repeated columns"
         raise r.error(key, f"{path}: line {lines[0][0]}: {what} (expected {expected})")
-    alt_factor, msl = _SOUNDING_ALTITUDES[alt_cols[0]]
-    if msl and ground_elevation_m is None:
-        raise r.error(
-            key,
-            f"{path}: altitudes above sea level need the ground's elevation "
-            "(give site.elevation_m or target.elevation_m, or use altitude_agl_m)",
-        )
-    offset = ground_elevation_m if msl and ground_elevation_m is not None else 0.0
-    i_alt, i_speed, i_dir = (
-        header.index(alt_cols[0]),
-        header.index(speed_cols[0]),
-        header.index("from_deg"),
-    )
-    alt: list[float] = []
-    speed: list[float] = []
-    from_rad: list[float] = []
+    rows: list[tuple[int, list[float]]] = []
     for lineno, ln in lines[1:]:
         cells = [c.strip() for c in ln.split(",")]
         if len(cells) != len(header):
@@ -1077,19 +1224,78 @@ def _sounding_file(
         try:
             values = [float(c) for c in cells]
         except ValueError:
-            raise r.error(key, f"{path}: line {lineno}: expected numbers, got {ln!r}") from None
+            shown = _shown(ln)
+            raise r.error(key, f"{path}: line {lineno}: expected numbers, got {shown}") from None
         if not all(math.isfinite(v) for v in values):
-            raise r.error(key, f"{path}: line {lineno}: expected finite numbers, got {ln!r}")
-        a = values[i_alt] * alt_factor - offset
-        v = values[i_speed] * _SOUNDING_SPEEDS[speed_cols[0]]
-        d = values[i_dir]
+            raise r.error(key, f"{path}: line {lineno}: expected finite numbers, got {_shown(ln)}")
+        rows.append((lineno, values))
+    if not rows:
+        raise r.error(key, f"{path}: no rows after the header")
+    return _Csv(path, lines[0][0], header, rows)
+
+
+def _csv_altitudes_agl(
+    r: _Reader, csv: _Csv, key: str, ground_elevation_m: float | None, expected: str
+) -> list[float]:
+    """The altitude column of a sounding, above the ground [m], strictly increasing."""
+    col = csv.column(tuple(_SOUNDING_ALTITUDES))
+    if col is None:
+        raise r.error(
+            key,
+            f"{csv.path}: line {csv.header_line}: missing or repeated columns "
+            f"(expected {expected})",
+        )
+    factor, msl = _SOUNDING_ALTITUDES[col]
+    if msl and ground_elevation_m is None:
+        raise r.error(
+            key,
+            f"{csv.path}: altitudes above sea level need the ground's elevation "
+            "(give site.elevation_m or target.elevation_m, or use altitude_agl_m)",
+        )
+    offset = ground_elevation_m if msl and ground_elevation_m is not None else 0.0
+    i = csv.header.index(col)
+    alt: list[float] = []
+    for lineno, values in csv.rows:
+        a = values[i] * factor - offset
         if alt and not a > alt[-1]:
             word = "duplicate" if a == alt[-1] else "unsorted"
             raise r.error(
                 key,
-                f"{path}: line {lineno}: {word} altitude {values[i_alt]!r} (expected strictly "
+                f"{csv.path}: line {lineno}: {word} altitude {values[i]!r} (expected strictly "
                 "increasing altitudes)",
             )
+        alt.append(a)
+    return alt
+
+
+def _sounding_file(
+    r: _Reader, node: Any, key: str, ground_elevation_m: float | None
+) -> ProfileWind:
+    """A sounding from a CSV file: ``#`` comment lines, a header naming an altitude column
+    (``altitude_agl_m``/``altitude_msl_m``, or ``_ft``), a speed column (``speed_mps``,
+    ``speed_kt`` or ``speed_kmh``) and ``from_deg`` (meteorological, clockwise from
+    north), one row per level, strictly increasing altitude. Temperature, pressure and
+    density columns (the atmosphere's) may be present; the wind does not read them."""
+    expected = (
+        f"a header with one of {', '.join(_SOUNDING_ALTITUDES)}, one of "
+        f"{', '.join(_SOUNDING_SPEEDS)} and from_deg"
+    )
+    known = (*_SOUNDING_ALTITUDES, *_SOUNDING_SPEEDS, "from_deg", *_SOUNDING_THERMO)
+    csv = _read_csv(r, node, key, known, expected)
+    path = csv.path
+    alt = _csv_altitudes_agl(r, csv, key, ground_elevation_m, expected)
+    speed_col = csv.column(tuple(_SOUNDING_SPEEDS))
+    if speed_col is None or "from_deg" not in csv.header:
+        raise r.error(
+            key,
+            f"{path}: line {csv.header_line}: missing or repeated columns (expected {expected})",
+        )
+    i_speed, i_dir = csv.header.index(speed_col), csv.header.index("from_deg")
+    speed: list[float] = []
+    from_rad: list[float] = []
+    for lineno, values in csv.rows:
+        v = values[i_speed] * _SOUNDING_SPEEDS[speed_col]
+        d = values[i_dir]
         if not 0.0 <= v <= MAX_SOUNDING_SPEED_MPS:
             raise r.error(
                 key,
@@ -1100,12 +1306,8 @@ def _sounding_file(
             raise r.error(
                 key, f"{path}: line {lineno}: from_deg {d!r} (expected 0 to 360 deg, from north)"
             )
-        alt.append(a)
         speed.append(v)
         from_rad.append(d * _DEG)
-    if not alt:
-        raise r.error(key, f"{path}: no rows after the header")
-    del where
     wind = ProfileWind(
         altitude_m=np.array(alt), speed_mps=np.array(speed), from_direction_rad=np.array(from_rad)
     )
@@ -1338,7 +1540,8 @@ def _distribution(r: _Reader, node: Any, key: str, factor: float) -> Distributio
     if not isinstance(name, str) or name not in DISTRIBUTIONS:
         raise r.error(
             _join(key, "distribution"),
-            f"unknown distribution {name!r} (expected one of: {', '.join(sorted(DISTRIBUTIONS))})",
+            f"unknown distribution {_shown(name)} "
+            f"(expected one of: {', '.join(sorted(DISTRIBUTIONS))})",
         )
     params = {k: v for k, v in m.items() if k != "distribution"}
     _, names = DISTRIBUTIONS[name]
@@ -1493,7 +1696,11 @@ def parse_scenario(
         "altitude_m": place.release_altitude_m,
     }
     atmosphere = (
-        _atmosphere_section(r, top["atmosphere"], "atmosphere") if "atmosphere" in top else None
+        _atmosphere_section(
+            r, top["atmosphere"], "atmosphere", place.ground_elevation_m, release["altitude_m"]
+        )
+        if "atmosphere" in top
+        else None
     )
     start = "release"
     if "start" in top:
@@ -1724,11 +1931,16 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
         )
     if nom.atmosphere is not None:
         a = nom.atmosphere
-        out["atmosphere"] = (
-            _Flow(model="isa", temperature_offset_K=a.temperature_offset_K)
-            if a.model == "isa"
-            else _Flow(model="constant", density_kgpm3=a.density_kgpm3)
-        )
+        if a.model == "isa":
+            out["atmosphere"] = _Flow(model="isa", temperature_offset_K=a.temperature_offset_K)
+        elif a.model == "profile":
+            rows = zip(a.profile_altitude_m, a.profile_density_kgpm3, strict=True)
+            out["atmosphere"] = _Flow(
+                model="profile",
+                table=[_Flow(altitude_m=z, density_kgpm3=rho) for z, rho in rows],
+            )
+        else:
+            out["atmosphere"] = _Flow(model="constant", density_kgpm3=a.density_kgpm3)
     out["target"] = _Flow(north_m=nom.target_north_m, east_m=nom.target_east_m)
     if (site is not None and nom.ground_elevation_m != site.height_m) or (
         site is None and nom.ground_elevation_m != 0.0
@@ -1874,8 +2086,8 @@ def scenario_from_stored_text(stored_text: str, source: str) -> Scenario:
     if part is None:
         raise ScenarioError(source, "scenario_text", "no resolved scenario in the metadata")
     try:
-        data = yaml.load(part, Loader=_Loader)
-    except yaml.YAMLError as exc:
+        data = parse_yaml(part)
+    except YamlFileError as exc:
         raise ScenarioError(source, "scenario_text", f"unreadable YAML ({exc})") from None
     return parse_scenario(data, path=source, text=stored_text)
 
@@ -1893,7 +2105,7 @@ def drop_identity_text(scenario: Scenario) -> str:
 
 
 def _identity_mapping(resolved_text: str) -> Any:
-    data = yaml.safe_load(resolved_text)
+    data = parse_yaml(resolved_text)
     if isinstance(data, dict):
         data = {k: v for k, v in data.items() if k not in _NOT_DROP_IDENTITY}
     return data
@@ -1907,7 +2119,7 @@ def drop_identity_digest(resolved_text: str) -> str:
     """
     try:
         data = _identity_mapping(resolved_text)
-    except yaml.YAMLError:
+    except YamlFileError:
         data = resolved_text
     canonical = json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
@@ -1925,7 +2137,7 @@ def changed_keys(old_text: str, new_text: str) -> list[str]:
     try:
         old = _identity_mapping(old_text)
         new = _identity_mapping(new_text)
-    except yaml.YAMLError:
+    except YamlFileError:
         return ["(unreadable scenario text)"]
     out: list[str] = []
 
@@ -1951,8 +2163,8 @@ def name_and_wind_heading(resolved_text: str) -> tuple[str | None, float | None]
     resolved scenario text, for labelling figures; (None, None) where absent or unreadable.
     """
     try:
-        doc = yaml.safe_load(resolved_part(resolved_text) or resolved_text)
-    except yaml.YAMLError:
+        doc = parse_yaml(resolved_part(resolved_text) or resolved_text)
+    except YamlFileError:
         return None, None
     if not isinstance(doc, dict):
         return None, None
