@@ -69,6 +69,10 @@ DEFAULT_RAYS = 12
 DEFAULT_RESOLUTION_M = 50.0
 #: Probes of one ray at most (the bracket's far end, its growth, the bisection).
 MAX_PROBES_PER_RAY = 16
+#: Most drops at one release point.
+MAX_DROPS_PER_POINT = 100_000
+#: Most points of a dense grid (``grid_step_m``).
+MAX_GRID_POINTS = 10_000
 #: Below this wind speed [m/s] "into the wind" has no direction: towards the target instead.
 CALM_MPS = 0.1
 #: The plan's own files in its folder.
@@ -129,19 +133,22 @@ class PlanSettings:
         if not (math.isfinite(self.probability) and 0.0 < self.probability < 1.0):
             raise PlanError(f"probability: expected 0 < P < 1, got {self.probability!r}")
         m = self.drops_per_point
-        if isinstance(m, bool) or not isinstance(m, int) or m < 1:
-            raise PlanError(f"drops_per_point: expected an integer >= 1, got {m!r}")
+        if isinstance(m, bool) or not isinstance(m, int) or not 1 <= m <= MAX_DROPS_PER_POINT:
+            raise PlanError(
+                f"drops_per_point: expected an integer from 1 to {MAX_DROPS_PER_POINT}, got {m!r}"
+            )
         if self.heading not in HEADING_RULES:
             raise PlanError(
                 f"heading: expected one of {', '.join(HEADING_RULES)}, got {self.heading!r}"
             )
-        if isinstance(self.rays, bool) or not isinstance(self.rays, int) or self.rays < 3:
-            raise PlanError(f"rays: expected an integer >= 3, got {self.rays!r}")
-        if not (math.isfinite(self.resolution_m) and self.resolution_m > 0.0):
-            raise PlanError(f"resolution_m: expected > 0 m, got {self.resolution_m!r}")
+        n = self.rays
+        if isinstance(n, bool) or not isinstance(n, int) or not 3 <= n <= 360:
+            raise PlanError(f"rays: expected an integer from 3 to 360, got {n!r}")
+        if not (math.isfinite(self.resolution_m) and 1.0 <= self.resolution_m <= 1e5):
+            raise PlanError(f"resolution_m: expected 1 m to 100 km, got {self.resolution_m!r}")
         g = self.grid_step_m
-        if g is not None and not (math.isfinite(g) and g > 0.0):
-            raise PlanError(f"grid_step_m: expected > 0 m, got {g!r}")
+        if g is not None and not (math.isfinite(g) and 1.0 <= g <= 1e5):
+            raise PlanError(f"grid_step_m: expected 1 m to 100 km, got {g!r}")
 
 
 # -- statistics of one point ------------------------------------------------------------------
@@ -723,6 +730,11 @@ def _plan_grid(
     assert step is not None
     half = 1.5 * est.radius_m + s.radius_m
     n = math.ceil(half / step)
+    if (2 * n + 1) ** 2 > MAX_GRID_POINTS:
+        raise PlanError(
+            f"grid_step_m: a {step:g} m grid over the {2 * half:.0f} m box has "
+            f"{(2 * n + 1) ** 2} points; expected at most {MAX_GRID_POINTS} (a coarser step)"
+        )
     offsets = np.arange(-n, n + 1) * step
     points: list[PointResult] = []
     for dn in offsets:
