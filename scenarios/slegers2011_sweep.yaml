@@ -68,8 +68,10 @@ wind:
 
 # What the flight software believes at release, before navigation has estimated anything.
 prior:
-  # The forecast: the mean wind blowing down range (the paper gives only the assumed heading).
-  wind: {speed_mps: 4.75, towards_deg: 0.0}
+  # The forecast: the nominal wind (4.75 m/s blowing down range; the paper gives only the
+  # assumed heading). "forecast" rather than the numbers, so that a sweep of the wind speed
+  # moves the forecast with it.
+  wind: forecast
   airspeed_h_mps: null      # null: the parafoil's trim glide (a calibration from earlier flights)
   sink_rate_mps: null
 
@@ -92,3 +94,22 @@ simulation:
   dt_s: 0.05
   control_period_s: 0.5
   max_time_s: 1200.0
+
+# `dropsim sweep scenarios/slegers2011_sweep.yaml` (docs/validation/wind-to-airspeed-sweep.md):
+# CEP against the wind-to-airspeed ratio W / Vh from 0 to 1.5 for the paper's law, the two
+# baselines it argues against, and the paper's law with dropsim's adaptive options. At each
+# point W is fixed (its N(4.75, 2) dispersion removed); WF, the direction, the release and the
+# sensors are dispersed as above, with the same draws for every point and law.
+sweep:
+  vary:
+    wind_to_airspeed_ratio: "0:1.5:11"
+  laws:
+    slegers2011: {}
+    spiral: {}
+    constant_rate_turn: {}
+    adaptive:                        # as scenarios/slegers2011_montecarlo_adaptive.yaml
+      frame: estimated_wind
+      air_data_after_tip: estimate
+      strong_wind_approach: backing
+      unreachable_target: min_miss
+  drops: 200

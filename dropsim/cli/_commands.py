@@ -17,6 +17,7 @@ COMMANDS = (
     ("dropsim.cli.export", "export"),
     ("dropsim.cli.report", "report"),
     ("dropsim.cli.compare", "compare"),
+    ("dropsim.cli.sweep", "sweep"),
 )
 
 

@@ -133,6 +133,7 @@ _TOP_KEYS = (
     "campaign",
     "simulation",
     "actuator",
+    "sweep",
 )
 _REQUIRED_TOP_KEYS = ("target", "release", "wind")
 _SENSOR_PRESETS = ("table1", "none")
@@ -1443,6 +1444,36 @@ def _guidance_section(
     return law, params, heading
 
 
+def guidance_keys(cls: type) -> list[str]:
+    """Every key of a ``guidance`` section flown by the law class ``cls``."""
+    return _section_keys(cls.Params, extra=_GUIDANCE_COMMON_KEYS)  # type: ignore[attr-defined]
+
+
+def _sweep_section(r: _Reader, top: Mapping[str, Any], plugins: Sequence[str]) -> None:
+    """Check ``sweep:`` (docs/guide/sweeps.md#the-sweep-section), each law's guidance keys
+    included, so that ``dropsim validate`` finds its mistakes before a sweep flies."""
+    from dropsim.io.sweep_yaml import SweepError, _guidance_mapping, _variant, sweep_section
+
+    m = r.mapping(top["sweep"], "sweep", optional=True)
+    r.check_keys(m, "sweep", ("laws", "vary", "vary_mean", "drops"), ())
+    try:
+        section = sweep_section(m, "sweep")
+        given = r.mapping(top.get("guidance"), "guidance", optional=True)
+        base_law = given.get("law", "slegers2011")
+        for label, entry in section.get("laws", {}).items():
+            merged = _guidance_mapping(given, _variant(label, entry, base_law), plugins)
+            _guidance_section(r, merged, f"sweep.laws.{label}", plugins)
+    except SweepError as exc:
+        head, sep, rest = str(exc).partition(": ")
+        raise r.error(head if sep else "sweep", rest if sep else str(exc)) from None
+
+
+def read_scenario_data(path: str | Path) -> tuple[Any, str]:
+    """The parsed document and the text of a scenario file, read as :func:`load_scenario`
+    reads it (for the sweep, which changes keys and reads the document again)."""
+    return _read_yaml(Path(path))
+
+
 def parse_scenario(
     data: Any, *, path: str | Path, text: str = "", plugins: Sequence[str] = ()
 ) -> Scenario:
@@ -1534,6 +1565,8 @@ def parse_scenario(
     dispersions = _dispersions_section(r, top.get("dispersions"), "dispersions")
     campaign = _campaign_section(r, top.get("campaign"), "campaign")
     sim = _dataclass_section(r, SimSettings, top.get("simulation"), "simulation")
+    if "sweep" in top:  # used by `dropsim sweep` only; checked here like every section
+        _sweep_section(r, top, plugins)
     actuator = None
     if top.get("actuator") is not None:  # truth-side brake servo; absent: instant
         actuator = _dataclass_section(r, ServoSettings, top["actuator"], "actuator")
