@@ -622,6 +622,7 @@ def sweep_plot(
     failed_share: ArrayLike | None = None,
     title: str | None = None,
     ci_level: float = 0.95,
+    log_y: bool | None = None,
     ax: Axes | None = None,
 ) -> Figure:
     """CEP against a swept value, a line per curve (law) with its bootstrap interval as a band.
@@ -643,6 +644,9 @@ def sweep_plot(
         Axes title; default "CEP against the swept value".
     ci_level : float
         Level of the intervals, for the legend [-].
+    log_y : bool or None
+        A logarithmic CEP axis; ``None``: when the largest CEP is over 20 times the smallest
+        (a law that fails at some points would flatten the others on a linear axis).
     ax : matplotlib.axes.Axes or None
         Axes to draw on; a new figure when None.
 
@@ -678,10 +682,20 @@ def sweep_plot(
             )  # fmt: skip
     if "ratio" in x_label:  # W = Vh: beyond it the parafoil cannot fly into the wind
         ax.axvline(1.0, color="0.5", lw=0.8, ls=":", zorder=1)
+        ax.annotate(
+            "W = Vh", xy=(1.0, 1.0), xycoords=("data", "axes fraction"), xytext=(3, -3),
+            textcoords="offset points", ha="left", va="top", fontsize="small", color="0.4",
+        )  # fmt: skip
     ax.set_xlabel(x_label)
     ax.set_ylabel("CEP about the target [m]")
-    ax.set_ylim(bottom=0.0)
-    ax.grid(True, alpha=0.3)
+    finite = c[np.isfinite(c) & (c > 0.0)]
+    if log_y is None:
+        log_y = bool(finite.size) and float(finite.max()) > 20.0 * float(finite.min())
+    if log_y:
+        ax.set_yscale("log")
+    else:
+        ax.set_ylim(bottom=0.0)
+    ax.grid(True, which="both" if log_y else "major", alpha=0.3)
     note = f"bands: {100 * ci_level:g} % bootstrap CI"
     if marked:
         note += "; circled: some drops did not land (excluded)"

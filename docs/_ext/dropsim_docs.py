@@ -135,6 +135,27 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
         "Name of the scenario; the default output directory is `results/<name>/`.",
     ),
     ("", "description"): ("str", "none", "Free text."),
+    ("", "sweep"): (
+        "mapping",
+        "none",
+        "What `dropsim sweep` flies by default: the grid and the laws ([sweeps](../guide/sweeps.md)); `dropsim run` ignores it.",
+    ),
+    ("sweep", "vary"): (
+        "mapping",
+        "none",
+        "Keys fixed at each grid value, as `KEY: START:STOP:N` (a string) or a list of values; a dispersed quantity's dispersion is removed. `wind_to_airspeed_ratio` is `wind.speed_mps` in units of the trim Vh. The command line's `--vary` replaces it.",
+    ),
+    ("sweep", "vary_mean"): (
+        "mapping",
+        "none",
+        "Dispersed quantities whose mean moves to each grid value, spread kept (same form as `vary`); the command line's `--vary-mean` replaces it.",
+    ),
+    ("sweep", "laws"): (
+        "mapping",
+        "the scenario's law",
+        "Label -> guidance keys that change the scenario's `guidance` (`{}`: as it is; `law:` another law, whose own keys only are kept; a label that is a law's name flies that law). The command line's `--law` picks labels or law names.",
+    ),
+    ("sweep", "drops"): ("int", "`campaign.drops`", "Drops per grid point and law; `--drops` overrides it."),
     ("", "parafoil"): (
         "variant, file or mapping",
         "`slegers2011`",
@@ -470,6 +491,7 @@ SCENARIO_SECTIONS: dict[str, str] = {
     "campaign": "campaign",
     "simulation": "simulation",
     "actuator": "actuator",
+    "sweep": "sweep",
     "parafoil": "parafoil (inline)",
 }
 

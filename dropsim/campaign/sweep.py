@@ -189,7 +189,7 @@ def x_label(design: SweepDesign) -> str:
     key = design.axes[0].key
     if key in (RATIO_KEY, "wind.speed_mps"):
         what = "mean " if design.axes[0].mean_only else ""
-        return f"{what}wind-to-airspeed ratio W / Vh [-] (Vh = {design.base.trim_Vh_mps:.2f} m/s)"
+        return f"{what}wind-to-airspeed ratio W / Vh [-] (Vh = {design.base.trim_Vh_mps:.3f} m/s)"
     return ("mean of " if design.axes[0].mean_only else "") + key
 
 

@@ -192,7 +192,7 @@ def sweep(
         list(s["law"]),
         x_label=x_label(design),
         failed_share=(1.0 - s["landed"] / s["drops"]).to_numpy(),
-        title=f"{base.name}: CEP of {n_drops} drops per point and law (common random numbers)",
+        title=f"{base.name}: {n_drops} drops per point and law, common random numbers",
     )
     plot_path = out_dir / "cep_sweep.png" if plot is None else plot
     try:
