@@ -242,3 +242,23 @@ def test_sweep_plot_draws_a_line_and_a_band_per_law() -> None:
     assert len(ax.collections) >= 2  # the bands (and the circle of a point with failures)
     with pytest.raises(ValueError, match="equal lengths"):
         sweep_plot([0.0], [1.0, 2.0], [1.0], [1.0], ["a"], x_label="x")
+
+
+@pytest.mark.slow
+def test_dask_backend_equals_one_process(small: Path, tmp_path: Path) -> None:
+    """The sweep runs each campaign through the campaign runner, so its table does not depend
+    on the backend or the number of workers (a drop is a pure function of its id)."""
+    axes = [parse_axis(f"{RATIO_KEY}=0.4:0.4:1")]
+    kw = {"n_drops": 2, "root_seed": SEED}
+    run_sweep(load_sweep(small, axes=axes, laws=["spiral"]), jobs=1, out_dir=tmp_path / "a", **kw)
+    run_sweep(
+        load_sweep(small, axes=axes, laws=["spiral"]),
+        jobs=2,
+        out_dir=tmp_path / "b",
+        backend="dask",
+        **kw,
+    )
+    one, _ = read_sweep(tmp_path / "a" / SWEEP_TABLE)
+    dask, _ = read_sweep(tmp_path / "b" / SWEEP_TABLE)
+    assert len(one) == 2
+    pd.testing.assert_frame_equal(dask, one, check_exact=True)
