@@ -7,12 +7,20 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
+
+#: Format of a plot whose file name has no extension (written to exactly that name).
+DEFAULT_PLOT_FORMAT = "png"
 
 
 def histogram_path(plot: Path) -> Path:
     """Where the miss histogram goes beside a CEP plot: ``<stem>_hist<suffix>``."""
     return plot.with_name(f"{plot.stem}_hist{plot.suffix or '.png'}")
+
+
+def plot_format(plot: Path) -> str:
+    """The image format of a plot file: its extension, or PNG for a name without one."""
+    return plot.suffix[1:].lower() or DEFAULT_PLOT_FORMAT
 
 
 def cep(
@@ -53,6 +61,15 @@ def cep(
     """
     if about not in ("target", "mpi"):
         fail(f"--about: expected 'target' or 'mpi', got {about!r}")
+    if plot is not None:
+        from matplotlib.figure import Figure
+
+        formats = Figure().canvas.get_supported_filetypes()
+        if plot_format(plot) not in formats:
+            fail(
+                f"--plot: unknown image format {plot.suffix!r} (expected one of: "
+                f"{', '.join('.' + f for f in sorted(formats))}; no extension gives PNG)"
+            )
 
     from dropsim.campaign.stats import campaign_stats
     from dropsim.io.results import (
@@ -103,6 +120,7 @@ def cep(
         if colour_by_ratio and ratio_column not in df.columns:
             fail(f"--colour-by-ratio: {results} has no {ratio_column} column")
         hist = histogram_path(plot)
+        fmt = plot_format(plot)  # explicit: a name without extension is written as it is
         x = df["miss_downwind_m"].to_numpy(dtype=float)
         y = df["miss_crosswind_m"].to_numpy(dtype=float)
         try:
@@ -114,7 +132,7 @@ def cep(
                 scenario_name=name,
                 wind_heading_rad=wind_heading,
                 colour_by=df[ratio_column].to_numpy(dtype=float) if colour_by_ratio else None,
-            ).savefig(plot, dpi=150)
+            ).savefig(plot, dpi=150, format=fmt)
             landed = df["status"].to_numpy() == "landed"
             miss_histogram(
                 df["miss_m"].to_numpy()[landed],
@@ -122,13 +140,13 @@ def cep(
                 about=about,
                 downrange_m=x[landed],
                 crossrange_m=y[landed],
-            ).savefig(hist, dpi=150)
-        except (OSError, ValueError) as exc:
-            fail(f"{plot}: cannot write the plot ({exc})")
+            ).savefig(hist, dpi=150, format=fmt)
+        except OSError as exc:
+            fail(f"{plot}: cannot write the plot ({exc.strerror or exc})", EXIT_OUTPUT_ERROR)
         print(f"plot: {plot}  histogram: {hist}")
     if csv is not None:
         try:
             write_csv(df, csv)
         except ResultsError as exc:
-            fail(str(exc))
+            fail(str(exc), EXIT_OUTPUT_ERROR)
         print(f"csv: {csv}")
