@@ -25,7 +25,6 @@ everywhere except in the swept key. See ``docs/guide/sweeps.md``.
 
 from __future__ import annotations
 
-import copy
 import itertools
 import math
 import re
@@ -203,6 +202,17 @@ class LawVariant:
 # -- the design --------------------------------------------------------------------------------
 
 
+def _unshared(node: Any) -> Any:
+    """A copy of a parsed document in which no two keys share a mapping or a list (YAML
+    aliases do), so that setting one key changes no other; the reader bounds what aliases
+    add, so the copy is bounded too."""
+    if isinstance(node, Mapping):
+        return {k: _unshared(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_unshared(v) for v in node]
+    return node
+
+
 def _describe_dist(node: Any) -> str:
     if isinstance(node, Mapping):
         return "{" + ", ".join(f"{k}: {v}" for k, v in node.items()) + "}"
@@ -337,7 +347,7 @@ class SweepDesign:
         from dropsim.io.scenario_yaml import ScenarioError, parse_scenario
 
         where = f"{self.path}: sweep point {point.label()}, law {law.label}"
-        data = copy.deepcopy(self.data)
+        data = _unshared(self.data)
         data.pop("sweep", None)
         data["guidance"] = _guidance_mapping(data.get("guidance"), law, self.plugins)
         for axis, (_, value) in zip(self.axes, point.values, strict=True):
