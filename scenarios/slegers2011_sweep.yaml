@@ -95,7 +95,7 @@ simulation:
   control_period_s: 0.5
   max_time_s: 1200.0
 
-# `dropsim sweep scenarios/slegers2011_sweep.yaml` (docs/guide/sweeps.md):
+# `dropsim sweep scenarios/slegers2011_sweep.yaml` (docs/validation/wind-to-airspeed-sweep.md):
 # CEP against the wind-to-airspeed ratio W / Vh from 0 to 1.5 for the paper's law, the two
 # baselines it argues against, and the paper's law with dropsim's adaptive options. At each
 # point W is fixed (its N(4.75, 2) dispersion removed); WF, the direction, the release and the
