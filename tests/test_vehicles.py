@@ -182,3 +182,37 @@ def test_scenario_flying_a_published_vehicle_derives_its_guidance() -> None:
     assert sc.notes and "turn_radius_m" in sc.notes[0]
     paper = load_scenario(ROOT / "scenarios" / "slegers2011_montecarlo.yaml")
     assert paper.notes == () and paper.nominal.guidance.turn_radius_m == 37.5
+
+
+def _scenario_with(tmp_path: Path, vehicle: str) -> Path:
+    (tmp_path / "foil.yaml").write_text("schema_version: 1\nbase: slegers2011\n" + vehicle)
+    text = (ROOT / "scenarios" / "slegers2011_fig7.yaml").read_text()
+    text = text.replace("parafoil: slegers2011", "parafoil: foil.yaml")
+    assert "parafoil: foil.yaml" in text
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("vehicle", "word"),
+    [
+        ("mass_kg: 3.0\n", "parafoil: mass_kg: +30%"),  # the vehicle file's own warning
+        ("CD0: 0.9\n", "parafoil: glide ratio 0.57 is outside the 1-6"),  # trim's warning
+        ("Clb: 0.05\n", "parafoil: the steady turn at delta_a/d = 0.25 diverges"),
+    ],
+)
+def test_vehicle_warnings_are_scenario_warnings_and_strict_refuses(
+    tmp_path: Path, vehicle: str, word: str
+) -> None:
+    """What ``dropsim trim`` warns about a vehicle, and the vehicle file's own warnings, are
+    plausibility warnings of every scenario that flies it: printed by validate (exit 0) and
+    errors with --strict (exit 2), as docs/reference/plausibility.md says."""
+    path = _scenario_with(tmp_path, vehicle)
+    res = runner.invoke(app, ["validate", str(path)])
+    assert res.exit_code == 0, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.startswith("dropsim: warning:")]
+    assert any(word in ln for ln in lines), res.output
+    res = runner.invoke(app, ["validate", str(path), "--strict"])
+    assert res.exit_code == 2
+    assert any(word in ln and ln.startswith("dropsim: error:") for ln in res.output.splitlines())

@@ -24,7 +24,6 @@ def validate(
     Legal but probably wrong values get a one-line warning each on stderr (errors with
     --strict).
     """
-    import sys
 
     from dropsim.io.scenario_yaml import (
         ScenarioError,
@@ -39,8 +38,6 @@ def validate(
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(path, scenario, strict=strict)
-    for w in vehicle.warnings:
-        print(f"dropsim: warning: {path}: {w}", file=sys.stderr)
     print(resolved_summary(scenario))
     if vehicle.base is not None:
         listed = ", ".join(vehicle.inherited) if vehicle.inherited else "none"

@@ -22,6 +22,8 @@ The checks:
   ``control.brake_limit``);
 * a dispersion of zero width (a normal with ``std: 0``, a uniform with ``low == high``):
   it draws nothing; a number or ``{distribution: fixed}`` says so;
+* the vehicle's own warnings, as ``dropsim trim`` prints them (neutral or unstable roll, a
+  glide ratio outside 1-6, a steady turn at delta_a/d 0.25, 0.5 or 1 pulling more than 1 g);
 * a scenario ``atmosphere`` with a vehicle whose ``air_density_kgpm3`` is not 1.225: the
   plant flies the atmosphere (the vehicle's density is only that of ``dropsim trim``);
 * a ``profile`` atmosphere whose density differs from the standard atmosphere's at the same
@@ -38,7 +40,7 @@ from dataclasses import dataclass
 from dropsim.frames import wrap_angle
 from dropsim.scenario import Fixed, Scenario, mean_wind_below_ned_mps
 from dropsim.truth.atmosphere import isa_density_kgpm3
-from dropsim.truth.dynamics import steady_turn
+from dropsim.truth.dynamics import TrimError, steady_turn, trim, vehicle_warnings
 from dropsim.truth.parafoil import ParafoilParams
 
 __all__ = ["MAX_DENSITY_DEVIATION", "MAX_DIRECTION_ERROR_DEG", "ScenarioWarning", "check_scenario"]
@@ -70,9 +72,25 @@ def _deg(rad: float) -> float:
     return math.degrees(float(wrap_angle(rad))) % 360.0
 
 
+#: The asymmetric deflections of the steady turns checked (those ``dropsim trim`` prints).
+VEHICLE_TURNS = (0.25, 0.5, 1.0)
+
+
+@functools.lru_cache(maxsize=8)
+def _vehicle_findings(parafoil: ParafoilParams) -> tuple[str, ...]:
+    try:
+        turns = tuple(steady_turn(parafoil, da) for da in VEHICLE_TURNS)
+    except TrimError as exc:  # a turn that diverges: the scenario may still fly straight
+        return (str(exc),)
+    return tuple(vehicle_warnings(parafoil, trim(parafoil), turns))
+
+
 @functools.lru_cache(maxsize=8)
 def _smallest_radius_m(parafoil: ParafoilParams, brake: float) -> float:
-    return steady_turn(parafoil, brake).radius_m
+    try:
+        return steady_turn(parafoil, brake).radius_m
+    except TrimError:  # no steady turn: reported with the vehicle's findings
+        return 0.0
 
 
 def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
@@ -164,6 +182,9 @@ def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
             )
         )
     out.extend(_density_warnings(scenario))
+    out.extend(
+        ScenarioWarning(key="parafoil", message=m) for m in _vehicle_findings(nom.flown_parafoil)
+    )
     return out
 
 
