@@ -551,6 +551,12 @@ class _Flyer:
         return result
 
 
+def _snap(x_m: float) -> float:
+    """A coordinate with the rounding error of a sine or cosine (below 1 nm) made 0, so that
+    a point on an axis is written as 0 (a scenario file refuses magnitudes below 1e-12)."""
+    return 0.0 if abs(x_m) < 1e-9 else float(x_m)
+
+
 def _ray_unit(k: int, n: int, axis_rad: float) -> tuple[float, float]:
     """Unit vector of ray k of n, ray 0 pointing upwind of the wind axis."""
     angle = axis_rad + math.pi + 2.0 * math.pi * k / n
@@ -590,7 +596,9 @@ def _search_ray(
 
     def probe(r: float) -> None:
         probes.append(
-            flyer.fly(mode, k, r, est.centre_north_m + r * un, est.centre_east_m + r * ue)
+            flyer.fly(
+                mode, k, r, _snap(est.centre_north_m + r * un), _snap(est.centre_east_m + r * ue)
+            )
         )
 
     step = 2.0 * s.resolution_m
@@ -676,7 +684,7 @@ def _plan_rays(
     flyer: _Flyer, scenario: Scenario, mode: str, est: KinematicEstimate, axis_rad: float
 ) -> Region:
     s = flyer.settings
-    centre = flyer.fly(mode, -1, 0.0, est.centre_north_m, est.centre_east_m)
+    centre = flyer.fly(mode, -1, 0.0, _snap(est.centre_north_m), _snap(est.centre_east_m))
     points: list[PointResult] = [centre]
     inside: list[bool] = [False]
     smoothed: list[float] = [centre.p]
@@ -699,8 +707,8 @@ def _plan_rays(
         bn, be = [], []
         for k, r in enumerate(ranges):
             un, ue = _ray_unit(k, s.rays, axis_rad)
-            bn.append(est.centre_north_m + r * un)
-            be.append(est.centre_east_m + r * ue)
+            bn.append(_snap(est.centre_north_m + r * un))
+            be.append(_snap(est.centre_east_m + r * ue))
         area = _polygon_area(bn, be)
     else:
         bn, be, area = [], [], 0.0
@@ -744,8 +752,8 @@ def _plan_grid(
                     mode,
                     -1,
                     math.hypot(dn, de),
-                    est.centre_north_m + float(dn),
-                    est.centre_east_m + float(de),
+                    _snap(est.centre_north_m + float(dn)),
+                    _snap(est.centre_east_m + float(de)),
                 )
             )
     inside = [q.p >= s.probability for q in points]
