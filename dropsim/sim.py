@@ -359,6 +359,19 @@ def release_state(config: DropConfig, wind_north_mps: float, wind_east_mps: floa
 _MAX_ATTITUDE_RAD = math.radians(80.0)
 
 
+def _state_ok(x: list[float]) -> bool:
+    """Every component finite and roll and pitch within 80 deg (else the drop diverged).
+
+    On a list of floats (``ndarray.tolist``): a twentieth of the cost of
+    ``np.all(np.isfinite(...))`` once per control period.
+    """
+    return (
+        all(map(math.isfinite, x))
+        and abs(x[dynamics.IX_PHI]) <= _MAX_ATTITUDE_RAD
+        and abs(x[dynamics.IX_THETA]) <= _MAX_ATTITUDE_RAD
+    )
+
+
 def simulate_drop(
     config: DropConfig, rng: np.random.Generator, *, record: bool = False
 ) -> DropResult:
@@ -409,6 +422,7 @@ def simulate_drop(
     servo = None if cfg.actuator is None else Servo(cfg.actuator)
     n_sub = round(st.control_period_s / st.dt_s)
     buf = np.empty((n_sub + 1, dynamics.N_STATES))
+    held = np.empty(n_sub)  # the brake held over the period, one value per RK4 step
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
     tip_seen = False
     rec = TrajectoryRecorder()
@@ -430,15 +444,16 @@ def simulate_drop(
                 wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(tip_alt), cfg.gusts))
         if record:
             _record(rec, t, state, fsw, brake, out, wind_table)
-        applied = brake if servo is None else servo.deliver(brake, n_sub, st.dt_s)
+        if servo is None:
+            held.fill(brake)
+            applied = held
+        else:
+            applied = servo.deliver(brake, n_sub, st.dt_s)
         states, n_done = plant.propagate(
             state, applied, n_sub, st.dt_s, wind_table, out=buf, density=density
         )
         new = states[n_done]
-        if not np.all(np.isfinite(new)) or (
-            abs(new[dynamics.IX_PHI]) > _MAX_ATTITUDE_RAD
-            or abs(new[dynamics.IX_THETA]) > _MAX_ATTITUDE_RAD
-        ):
+        if not _state_ok(new.tolist()):
             return _failed("diverged", f"plant state diverged at t = {t:.1f} s", events)
         if new[dynamics.IX_D] >= 0.0:  # the step that reached the ground is the last written
             prev = states[n_done - 1]

@@ -473,6 +473,48 @@ def _rhs_kernel(
 
 
 @numba.njit(cache=True)
+def _interp(x: float, xp: FloatArray, fp: FloatArray) -> float:
+    """``np.interp(x, xp, fp)`` for one point, without allocating.
+
+    The same arithmetic, branch for branch, as numba's ``np.interp`` (itself a facsimile of
+    NumPy's ``arr_interp`` for a scalar, where the slope is formed on the fly): held at the
+    end values outside the table, a one-point table is its value everywhere, a NaN
+    altitude gives NaN, a node hit exactly gives its value, and a NaN from one side is
+    retried from the other. So a drop flies bit for bit as it did through ``np.interp``,
+    which allocated an array on every call (8 calls per RK4 step). Tested equal to
+    ``np.interp`` on edge cases and random points (tests/test_dynamics.py).
+    """
+    n = xp.shape[0]
+    if n == 1:
+        return fp[0]
+    if math.isnan(x):
+        return x
+    if x > xp[n - 1]:
+        return fp[n - 1]
+    if x < xp[0]:
+        return fp[0]
+    # the largest j with xp[j] <= x (xp strictly increasing): what numba's search returns
+    lo = 0
+    hi = n
+    while lo < hi:
+        mid = lo + ((hi - lo) >> 1)
+        if x >= xp[mid]:
+            lo = mid + 1
+        else:
+            hi = mid
+    j = lo - 1
+    if j == n - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    res = slope * (x - xp[j]) + fp[j]
+    if math.isnan(res):
+        res = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(res) and fp[j] == fp[j + 1]:
+            res = fp[j]
+    return res
+
+
+@numba.njit(cache=True)
 def _stage(
     x: FloatArray,
     da: float,
@@ -488,12 +530,12 @@ def _stage(
     """One derivative of an RK4 step, with the wind and the density at the state's altitude.
 
     A constant atmosphere is a one-point table, whose interpolation is its one value at any
-    altitude (numpy's rule): it is read directly, so the paper's scenarios pay nothing for
-    the atmosphere model.
+    altitude (numpy's rule): :func:`_interp` reads it directly, so the paper's scenarios pay
+    nothing for the atmosphere model.
     """
     h = -x[2]
-    rho = rhot[0] if rhot.size == 1 else np.interp(h, ralt, rhot)
-    _rhs_kernel(x, da, ds, np.interp(h, alt, wnt), np.interp(h, alt, wet), rho, P, out)
+    rho = _interp(h, ralt, rhot)
+    _rhs_kernel(x, da, ds, _interp(h, alt, wnt), _interp(h, alt, wet), rho, P, out)
 
 
 @numba.njit(cache=True)
@@ -640,7 +682,13 @@ class Plant:
         """
         if out is None:
             out = np.empty((n_steps + 1, N_STATES))
-        if np.ndim(delta_a) == 0:
+        if isinstance(delta_a, np.ndarray) and delta_a.ndim == 1:
+            da_steps = np.ascontiguousarray(delta_a, dtype=np.float64)
+            if da_steps.shape != (int(n_steps),):
+                raise ValueError(
+                    f"delta_a: expected one value per step ({n_steps}), got {da_steps.shape}"
+                )
+        elif np.ndim(delta_a) == 0:
             da_steps = np.full(int(n_steps), float(delta_a))
         else:
             da_steps = np.ascontiguousarray(delta_a, dtype=np.float64)
@@ -960,7 +1008,7 @@ def compiled_kernels_cached() -> bool:
     numba's cache index (not a public API): anything unexpected counts as cached, so that
     at worst a notice is missing.
     """
-    kernels: tuple[Any, ...] = (_rhs_kernel, _stage, _propagate_kernel)
+    kernels: tuple[Any, ...] = (_rhs_kernel, _interp, _stage, _propagate_kernel)
     for kernel in kernels:
         try:
             if not kernel._cache._cache_file._load_index():
