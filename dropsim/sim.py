@@ -26,7 +26,7 @@ from dropsim.truth import dynamics
 from dropsim.truth.actuator import Servo, ServoSettings
 from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.parafoil import ParafoilParams
-from dropsim.truth.sensors import SensorBiases, SensorErrors, measure
+from dropsim.truth.sensors import SensorBiases, SensorErrors, SensorSampler
 from dropsim.truth.wind import GustProfile, ProfileWind, RampWind, with_gusts
 
 FloatArray = NDArray[np.float64]
@@ -393,7 +393,16 @@ def simulate_drop(
         pitch beyond 80 deg), a timeout, or an exception inside the flight software become a
         status with its message.
     """
-    cfg = config
+    biases = config.sensor_biases if config.sensor_biases is not None else SensorBiases.zero()
+    sampler = SensorSampler(config.sensors, biases, rng)
+    try:
+        return _fly(config, sampler, record)
+    finally:
+        sampler.close()  # the stream ends where one draw per sample would leave it
+
+
+def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
+    """The loop of :func:`simulate_drop`."""
     st = cfg.sim
     plant = _plant(cfg.flown_parafoil)
     trim = _trim(cfg.parafoil)  # the flight software's calibration: the vehicle it knows
@@ -402,7 +411,6 @@ def simulate_drop(
     density = density_table(cfg)
     w0n, w0e = wind_table.at(cfg.release_altitude_m)
     state = release_state(cfg, w0n, w0e)
-    biases = cfg.sensor_biases if cfg.sensor_biases is not None else SensorBiases.zero()
     navigator = Navigator(
         cfg.navigation,
         prior_wind_ned_mps=cfg.prior_wind_ned_mps or (0.0, 0.0),
@@ -430,7 +438,7 @@ def simulate_drop(
     n_periods = 0
     while True:
         try:
-            meas = measure(state, biases, cfg.sensors, rng)
+            meas = sampler.measure(state)
             brake = fsw.step(t, meas)
         except (ValueError, ArithmeticError, RuntimeError) as exc:
             return _failed("error", f"flight software at t = {t:.1f} s: {exc}", events)

@@ -314,3 +314,47 @@ def test_a_release_starts_in_energy_management_or_skips_it_when_low() -> None:
 def test_the_law_refuses_parameters_of_another_law() -> None:
     with pytest.raises(TypeError, match="params: expected GuidanceParams"):
         Slegers2011(object(), GuidanceContext())  # type: ignore[arg-type]
+
+
+def test_records_built_without_init_equal_the_dataclass() -> None:
+    """target_state and the pattern law's output skip the frozen dataclass __init__
+    (base.frozen_record, for speed): the records must still be complete, equal to the ones
+    __init__ builds, frozen, and replaceable; which holds only for dataclasses without
+    __post_init__."""
+    from dropsim.gnc.guidance.base import frozen_record, target_state
+
+    for cls in (TargetFrameState, GuidanceOutput):
+        assert not hasattr(cls, "__post_init__")
+    est = Estimate(
+        12.5,
+        np.array([-300.0, 40.0, -500.0]),
+        np.array([6.0, 1.0, 3.4]),
+        np.array([0.05, 0.01, 2.9]),
+        np.array([0.01, 0.0, 0.2]),
+        np.array([4.0, -1.0]),
+        6.6,
+        3.5,
+        True,
+    )
+    s = target_state(est, target_north_m=10.0, target_east_m=-5.0, chi_rad=0.3)
+    names = {f.name for f in dataclasses.fields(TargetFrameState)}
+    assert set(vars(s)) == names
+    assert s == TargetFrameState(**{n: getattr(s, n) for n in names})  # type: ignore[arg-type]
+    assert s.x_m == math.cos(0.3) * (-310.0) + math.sin(0.3) * 45.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.x_m = 0.0  # type: ignore[misc]
+    assert dataclasses.replace(s, x_m=1.0).x_m == 1.0
+    refs = np.zeros(3)
+    out = frozen_record(
+        GuidanceOutput,
+        heading_refs_rad=refs,
+        phase=Phase.HOMING,
+        frame_heading_rad=0.3,
+        events=(),
+        plan=None,
+        freeze_air_data=False,
+    )
+    assert out == GuidanceOutput(heading_refs_rad=refs, phase=Phase.HOMING, frame_heading_rad=0.3)
+    law = guidance_law("slegers2011")(P, GuidanceContext(target_north_m=0.0, target_east_m=0.0))
+    got = law.update(est)
+    assert set(vars(got)) == {f.name for f in dataclasses.fields(GuidanceOutput)}

@@ -16,6 +16,7 @@ from dropsim.truth.sensors import (
     N_CHANNELS,
     SensorBiases,
     SensorErrors,
+    SensorSampler,
     draw_biases,
     measure,
 )
@@ -272,3 +273,22 @@ def test_biases_compare_by_value() -> None:
     b = draw_biases(SensorErrors(), np.random.default_rng(10))
     assert a == b and hash(a) == hash(b)
     assert a != SensorBiases.zero()
+
+
+@pytest.mark.parametrize("n_samples", [0, 1, 7, 64, 65, 200])
+def test_block_sampler_equals_one_draw_per_sample(n_samples: int) -> None:
+    """SensorSampler (the closed loop's noise drawn 64 samples at a time) gives exactly the
+    measurements of one measure() call per sample, and close() leaves the generator in the
+    state those calls would: the per-drop sensor stream is the same, bit for bit."""
+    errors = SensorErrors()
+    rng_a, rng_b = np.random.default_rng(7), np.random.default_rng(7)
+    biases = draw_biases(errors, rng_a)
+    assert draw_biases(errors, rng_b) == biases
+    sampler = SensorSampler(errors, biases, rng_b)
+    state = np.linspace(-3.0, 3.0, N_CHANNELS)
+    for k in range(n_samples):
+        state[5] = 0.4 * k  # psi passes the wrap at pi
+        assert np.array_equal(sampler.measure(state), measure(state, biases, errors, rng_a))
+    sampler.close()
+    assert rng_b.bit_generator.state == rng_a.bit_generator.state
+    assert rng_b.standard_normal() == rng_a.standard_normal()

@@ -300,6 +300,11 @@ def measure(
     """
     z = rng.standard_normal(N_CHANNELS)
     z *= errors._noise
+    return _add_truth(z, state, biases)
+
+
+def _add_truth(z: FloatArray, state: FloatArray, biases: SensorBiases) -> FloatArray:
+    """``z`` (the scaled noise of one sample, changed in place) + bias + truth, psi wrapped."""
     z += biases.values
     z += state * _STATE_SIGN
     psi = float(z[IM_PSI])
@@ -309,3 +314,62 @@ def measure(
         psi = math.remainder(psi, _TWO_PI)
         z[IM_PSI] = _PI if psi <= -_PI else psi
     return z
+
+
+class SensorSampler:
+    """:func:`measure` for one drop, with the noise drawn from its stream in blocks.
+
+    Sample ``k`` gets exactly the twelve normals that the ``k``-th call of :func:`measure`
+    would draw from ``rng`` (a block of ``n`` samples is ``rng.standard_normal((n, 12))``,
+    filled in the same order as ``n`` draws of 12), scaled and added in the same order, so the
+    measurements are identical; drawing 64 samples at a time costs a tenth of drawing each.
+    :meth:`close` leaves ``rng`` exactly where per-sample draws would have left it.
+
+    Parameters
+    ----------
+    errors : SensorErrors
+    biases : SensorBiases
+        This drop's biases.
+    rng : numpy.random.Generator
+        The drop's sensor stream (nothing else may draw from it until :meth:`close`).
+    block : int
+        Samples drawn at a time.
+    """
+
+    def __init__(
+        self,
+        errors: SensorErrors,
+        biases: SensorBiases,
+        rng: np.random.Generator,
+        *,
+        block: int = 64,
+    ) -> None:
+        if block < 1:
+            raise ValueError(f"block: expected >= 1 samples, got {block!r}")
+        self._errors = errors
+        self._biases = biases
+        self._rng = rng
+        self._block = block
+        self._rows: FloatArray = np.empty((0, N_CHANNELS))
+        self._next = 0  # next row of the current block
+        self._before: dict[str, object] | None = None  # the stream before the current block
+
+    def measure(self, state: FloatArray) -> FloatArray:
+        """One sample of every sensor (as :func:`measure`), a new array."""
+        if self._next == len(self._rows):
+            self._before = self._rng.bit_generator.state
+            self._rows = self._rng.standard_normal((self._block, N_CHANNELS))
+            self._rows *= self._errors._noise
+            self._next = 0
+        z = self._rows[self._next]
+        self._next += 1
+        return _add_truth(z, state, self._biases)
+
+    def close(self) -> None:
+        """Rewind the stream to just after the samples taken (drawn again, the same values)."""
+        if self._before is not None and self._next < len(self._rows):
+            self._rng.bit_generator.state = self._before
+            self._rng.standard_normal((self._next, N_CHANNELS))
+        self._before = None
+        self._rows = np.empty((0, N_CHANNELS))
+        self._next = 0

@@ -12,7 +12,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
+from typing import Any, ClassVar, Literal, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,6 +21,7 @@ from dropsim.frames import wrap_angle
 from dropsim.gnc.navigation import Estimate
 
 FloatArray = NDArray[np.float64]
+_R = TypeVar("_R")
 
 #: How a drop starts: from release (the whole strategy) or at the turn initiation point.
 Start = Literal["release", "tip"]
@@ -118,6 +119,22 @@ class TargetFrameState:
     wind_converged: bool = False
 
 
+def frozen_record(cls: type[_R], /, **fields: Any) -> _R:
+    """An instance of the frozen dataclass ``cls`` from all of its fields, made without
+    calling its generated ``__init__``.
+
+    That ``__init__`` sets each field through ``object.__setattr__`` (the price of
+    ``frozen=True``), six times the cost of filling the instance's ``__dict__`` at once; the
+    loop builds two such records every control period. The result is the same object
+    (equal, frozen, ``dataclasses.replace`` works). Only for dataclasses without
+    ``__post_init__`` and with every field given (tests/test_guidance_laws.py checks both
+    for the records built so).
+    """
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
 def target_state(
     est: Estimate, *, target_north_m: float, target_east_m: float, chi_rad: float
 ) -> TargetFrameState:
@@ -128,7 +145,8 @@ def target_state(
     wn, we = float(est.wind_ned_mps[0]), float(est.wind_ned_mps[1])
     phi, theta = float(est.euler_rad[0]), float(est.euler_rad[1])
     q, r = float(est.rate_body_radps[1]), float(est.rate_body_radps[2])
-    return TargetFrameState(
+    return frozen_record(
+        TargetFrameState,
         time_s=est.time_s,
         x_m=c * dn + s * de,
         y_m=-s * dn + c * de,

@@ -30,6 +30,7 @@ from dropsim.gnc.guidance.base import (
     Phase,
     TargetFrameState,
     TurnPlan,
+    frozen_record,
     target_state,
 )
 from dropsim.gnc.guidance.energy_management import EmLeg
@@ -227,8 +228,13 @@ class PatternLaw:
                 self._transition(row, s)
         psi = self._phase_law(s)
         chi = self._frame.heading_rad
-        refs = np.full(self._hp, psi + chi) if isinstance(psi, float) else psi + chi
-        return GuidanceOutput(
+        if isinstance(psi, float):
+            refs = np.empty(self._hp)
+            refs.fill(psi + chi)
+        else:
+            refs = psi + chi
+        return frozen_record(
+            GuidanceOutput,
             heading_refs_rad=refs,
             phase=self.phase,
             frame_heading_rad=chi,
