@@ -27,7 +27,9 @@ Slegers & Yakimenko (2011), section 6 and Table 1; ``docs/model/sensors.md#table
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -352,7 +354,7 @@ class SensorSampler:
         self._block = block
         self._rows: FloatArray = np.empty((0, N_CHANNELS))
         self._next = 0  # next row of the current block
-        self._before: dict[str, object] | None = None  # the stream before the current block
+        self._before: Mapping[str, Any] | None = None  # the stream before the current block
 
     def measure(self, state: FloatArray) -> FloatArray:
         """One sample of every sensor (as :func:`measure`), a new array."""
