@@ -320,8 +320,49 @@ def density_table(config: DropConfig) -> dynamics.DensityTable | None:
     )
 
 
-@functools.lru_cache(maxsize=32)
+@dataclass(frozen=True)
+class FlightSetup:
+    """What a process computes once per vehicle before its first drop: the trim glides and
+    the MPC's gains, made in one process and installed in others.
+
+    A campaign's workers get the nominal vehicle's set-up from the campaign's process
+    (:func:`flight_setup`, :func:`install_flight_setup`), so they do not solve the trim or
+    linearise the plant themselves, nor import ``scipy.optimize`` and ``scipy.linalg`` to do
+    it (docs/validation/performance.md#worker-start-up). The values are those the worker
+    would compute (same code, same inputs; pickling keeps every bit).
+    """
+
+    trims: tuple[tuple[ParafoilParams, dynamics.Trim], ...]
+    controllers: tuple[tuple[tuple[Any, ...], MpcController], ...]
+
+
+_INSTALLED_TRIMS: dict[ParafoilParams, dynamics.Trim] = {}
+_INSTALLED_CONTROLLERS: dict[tuple[Any, ...], MpcController] = {}
+
+
+def flight_setup(config: DropConfig) -> FlightSetup:
+    """The set-up of a drop's vehicles (computed here, or taken from this process's caches)."""
+    key = _controller_key(config)
+    vehicles = dict.fromkeys((config.parafoil, config.flown_parafoil))
+    return FlightSetup(
+        trims=tuple((p, _trim(p)) for p in vehicles),
+        controllers=((key, _controller(*key)),),
+    )
+
+
+def install_flight_setup(setup: FlightSetup) -> None:
+    """Use ``setup``'s trims and gains in this process from now on (see :class:`FlightSetup`)."""
+    _INSTALLED_TRIMS.update(setup.trims)
+    _INSTALLED_CONTROLLERS.update(setup.controllers)
+
+
 def _trim(params: ParafoilParams) -> dynamics.Trim:
+    installed = _INSTALLED_TRIMS.get(params)
+    return installed if installed is not None else _solve_trim(params)
+
+
+@functools.lru_cache(maxsize=32)
+def _solve_trim(params: ParafoilParams) -> dynamics.Trim:
     return dynamics.trim(params)
 
 
@@ -330,11 +371,24 @@ def _plant(params: ParafoilParams) -> dynamics.Plant:
     return dynamics.Plant(params)
 
 
-@functools.lru_cache(maxsize=32)
+def _controller_key(cfg: DropConfig) -> tuple[Any, ...]:
+    return (cfg.parafoil, cfg.control_model, cfg.sim.control_period_s, cfg.control)
+
+
 def _controller(
     params: ParafoilParams, model_name: str, sample_time_s: float, settings: MpcSettings
 ) -> MpcController:
     """The MPC with its constant gain, computed once per parafoil, model and settings."""
+    installed = _INSTALLED_CONTROLLERS.get((params, model_name, sample_time_s, settings))
+    if installed is not None:
+        return installed
+    return _make_controller(params, model_name, sample_time_s, settings)
+
+
+@functools.lru_cache(maxsize=32)
+def _make_controller(
+    params: ParafoilParams, model_name: str, sample_time_s: float, settings: MpcSettings
+) -> MpcController:
     if model_name == "paper_eq35":  # its sample time is checked by DropConfig
         model = RollYawModel.paper_eq35()
     else:
@@ -406,7 +460,7 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
     st = cfg.sim
     plant = _plant(cfg.flown_parafoil)
     trim = _trim(cfg.parafoil)  # the flight software's calibration: the vehicle it knows
-    controller = _controller(cfg.parafoil, cfg.control_model, st.control_period_s, cfg.control)
+    controller = _controller(*_controller_key(cfg))
     wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(None), cfg.gusts))
     density = density_table(cfg)
     w0n, w0e = wind_table.at(cfg.release_altitude_m)

@@ -29,7 +29,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from dropsim.campaign import runner
+from dropsim.campaign import drops, runner
 from dropsim.campaign.runner import CampaignInterrupted, Progress, run_campaign, run_drop
 from dropsim.cli import app
 from dropsim.io import results
@@ -423,7 +423,7 @@ def test_raising_and_nan_drops_become_failure_rows(
     """In-process (jobs=1, so the patch reaches the drops): drop 3's closed loop raises, drop 5
     'lands' at a NaN point. Both become rows, the campaign completes and the other drops are
     untouched."""
-    real = runner.simulate_drop
+    real = drops.simulate_drop
     east_3 = scenario.sample(SEED, 3).config.release_east_m
     east_5 = scenario.sample(SEED, 5).config.release_east_m
 
@@ -435,7 +435,7 @@ def test_raising_and_nan_drops_become_failure_rows(
             return dataclasses.replace(ok, impact_north_m=math.nan, miss_m=math.nan)
         return real(config, rng)
 
-    monkeypatch.setattr(runner, "simulate_drop", flaky)
+    monkeypatch.setattr(drops, "simulate_drop", flaky)
     summary = run_campaign(scenario, n_drops=N_DROPS, root_seed=SEED, jobs=1, out_dir=tmp_path)
     df, _ = results.read_impacts(summary.impacts_path)
     assert df.loc[3, "status"] == "error"
@@ -628,3 +628,33 @@ def test_progress_bar_only_on_a_terminal() -> None:
     quiet = io.StringIO()
     ProgressBar(quiet)(p)
     assert quiet.getvalue() == ""
+
+
+def test_worker_task_imports_no_table_plot_or_scipy_libraries(scenario: Scenario) -> None:
+    """A worker unpickles the task (runner's chunk function, the scenario and the campaign
+    process's trims and MPC gains) and flies it without importing pandas, pyarrow or
+    matplotlib (the campaign's own process writes the tables) or scipy's optimize and linalg
+    (given the set-up, it solves no trim; numba imports scipy's bare package itself): worker
+    start-up and memory, docs/validation/performance.md. In a fresh
+    interpreter, as a loky worker starts; the row it flies is the parent's row for that
+    drop."""
+    import pickle
+
+    setup = drops.campaign_setup(scenario, SEED, 2)
+    assert setup is not None
+    task = pickle.dumps((runner._run_chunk, scenario, SEED, [2], setup))
+    code = (
+        "import pickle, sys\n"
+        "fn, sc, seed, ids, setup = pickle.loads(sys.stdin.buffer.read())\n"
+        "rows = fn(sc, seed, ids, setup)\n"
+        "libs = ('pandas', 'pyarrow', 'matplotlib', 'scipy.optimize', 'scipy.linalg')\n"
+        "heavy = sorted(m for m in libs if m in sys.modules)\n"
+        "sys.stdout.buffer.write(pickle.dumps((heavy, rows)))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], input=task, capture_output=True, check=True, timeout=300
+    )
+    heavy, rows = pickle.loads(done.stdout)
+    assert heavy == []
+    assert runner._run_chunk.__module__ == "dropsim.campaign.drops"
+    assert rows_equal(rows[0], run_drop(scenario, SEED, 2))

@@ -525,3 +525,49 @@ def test_ground_speed_eq14_is_the_norm_of_eq11() -> None:
         psi = rng.uniform(-math.pi, math.pi)
         xdot, ydot, _ = an.ground_velocity_target_mps(VH, VV, W, psi)
         assert ground_speed_mps(VH, W, psi) == pytest.approx(math.hypot(xdot, ydot), rel=1e-12)
+
+
+def test_bounded_minimum_is_scipys_bounded_search_to_the_last_bit() -> None:
+    """The IDVD's own golden-section/parabolic search (Forsythe, Malcolm & Moler's fmin)
+    returns exactly what scipy.optimize.minimize_scalar(method="bounded"), which the IDVD
+    used before, returns: the same minimiser, value, status and number of evaluations, on
+    the IDVD's cost over random final-turn problems and on functions that hit the evaluation
+    budget, a flat stretch, a boundary minimum and NaN. Exact equality: the committed
+    campaign's tables are compared bit for bit."""
+    from scipy.optimize import minimize_scalar
+
+    from dropsim.gnc.idvd import _Problem, bounded_minimum
+
+    def check(f: Any, lo: float, hi: float, xatol: float, budget: int) -> None:
+        ours = bounded_minimum(f, lo, hi, xatol=xatol, max_evaluations=budget)
+        ref = minimize_scalar(
+            f, bounds=(lo, hi), method="bounded", options={"xatol": xatol, "maxiter": budget}
+        )
+        same_x = ours.x == float(ref.x) or (math.isnan(ours.x) and math.isnan(float(ref.x)))
+        same_f = ours.fun == float(ref.fun) or (math.isnan(ours.fun) and np.isnan(ref.fun))
+        assert same_x and same_f, (ours, ref)
+        assert (ours.status, ours.n_evaluations) == (ref.status, ref.nfev)
+
+    rng = np.random.default_rng(20110336)
+    settings = IdvdSettings()
+    for _ in range(60):
+        vh, w = rng.uniform(5.0, 8.0), rng.uniform(-9.0, 0.0)
+        psi0, rate0 = rng.uniform(-0.5, 0.5), rng.uniform(-0.3, 0.3)
+        c0, s0 = math.cos(psi0), math.sin(psi0)
+        problem = _Problem(
+            bc_x=(rng.uniform(-20, 60), -w + vh * c0, -rate0 * vh * s0, -30.0, -w - vh, 0.0),
+            bc_y=(rng.uniform(40, 90), vh * s0, rate0 * vh * c0, 0.0, 0.0, 0.0),
+            psi0=psi0,
+            W=w,
+            Vh=vh,
+            required_time=rng.uniform(8.0, 25.0),
+            settings=settings,
+        )
+        t_req = problem.required_time
+        check(problem.cost, settings.bracket_lo * t_req, settings.bracket_hi * t_req, 1e-3, 60)
+    check(lambda x: math.cos(3.0 * x) + 0.1 * x, -4.0, 6.0, 1e-9, 8)  # the budget runs out
+    check(lambda x: max(0.0, abs(x - 1.0) - 0.5), -3.0, 5.0, 1e-5, 500)  # flat bottom
+    check(lambda x: x, 2.0, 3.0, 1e-5, 500)  # minimum at the lower end
+    check(lambda x: (x - 0.3) ** 2 if x < 0.9 else math.nan, 0.0, 2.0, 1e-5, 500)
+    check(lambda x: math.nan, 0.0, 1.0, 1e-5, 500)
+    check(lambda x: (x - 0.5) ** 2, 0.5, 0.5, 1e-5, 500)  # a point

@@ -16,7 +16,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from dropsim.campaign import runner
+from dropsim.campaign import drops, runner
 from dropsim.io import impacts_schema as schema
 from dropsim.io.results import ResultsError, read_impacts
 from dropsim.io.scenario_yaml import load_scenario
@@ -89,7 +89,7 @@ def test_failed_rows_lack_only_inputs(monkeypatch: pytest.MonkeyPatch) -> None:
     def broken(*args: object, **kwargs: object) -> None:
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(runner, "simulate_drop", broken)
+    monkeypatch.setattr(drops, "simulate_drop", broken)
     flown = runner.run_drop(sc, 1, 0)
     assert flown["status"] == "error" and set(flown) == declared
     monkeypatch.setattr(type(sc), "sample", broken)

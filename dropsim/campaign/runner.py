@@ -48,12 +48,18 @@ import joblib
 
 import dropsim
 from dropsim.campaign import stats as _stats
-from dropsim.frames import Site
+from dropsim.campaign.drops import (
+    _one_line,
+    _run_chunk,
+    _seed_columns,
+    campaign_setup,
+)
+from dropsim.campaign.drops import impact_geodetic as impact_geodetic
+from dropsim.campaign.drops import run_drop as run_drop
 from dropsim.io import results as _results
-from dropsim.io.geodesy import ned_to_geodetic
 from dropsim.io.impacts_schema import impacts_schema
-from dropsim.scenario import MAX_ROOT_SEED, Scenario, seed_text
-from dropsim.sim import DropResult, simulate_drop
+from dropsim.scenario import MAX_ROOT_SEED, Scenario
+from dropsim.sim import DropResult, FlightSetup
 
 #: Backends of :func:`run_campaign`.
 BACKENDS = ("loky", "dask")
@@ -175,84 +181,6 @@ class CampaignSummary:
 
 
 # -- one drop -----------------------------------------------------------------------------------
-
-
-def _seed_columns(root_seed: int, drop_id: int) -> dict[str, Any]:
-    return {
-        "drop_id": drop_id,
-        "seed": seed_text(root_seed, drop_id),
-        "root_seed": root_seed,
-        "drop_index": drop_id,
-    }
-
-
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
-
-
-def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]:
-    """Sample and fly one drop; return its row of the impacts table. Never raises.
-
-    Parameters
-    ----------
-    scenario : Scenario
-    root_seed : int
-        Campaign root seed.
-    drop_id : int
-        Index of the drop (>= 0).
-
-    Returns
-    -------
-    dict
-        ``drop_id``, the seed description (``seed``, ``root_seed``, ``drop_index``), every
-        sampled input, and :meth:`DropResult.as_row`. An exception (while sampling or
-        flying) gives status ``"error"`` with ``"<Type>: <message>"``; a ``"landed"`` result
-        with a non-finite impact or miss gives status ``"diverged"``.
-    """
-    row = _seed_columns(root_seed, drop_id)
-    try:
-        sampled = scenario.sample(root_seed, drop_id)
-    except Exception as exc:
-        row.update(DropResult.failure("error", f"sampling: {_one_line(exc)}").as_row())
-        return row
-    row.update(sampled.inputs)
-    try:
-        result = simulate_drop(sampled.config, sampled.rng)
-        result_row = result.as_row()
-    except Exception as exc:
-        result_row = DropResult.failure("error", _one_line(exc)).as_row()
-    if result_row["status"] == "landed":
-        impact = [result_row[k] for k in ("impact_north_m", "impact_east_m", "miss_m")]
-        if not all(isinstance(v, float) and math.isfinite(v) for v in impact):
-            failed = DropResult.failure("diverged", "landed with a non-finite impact point")
-            result_row = failed.as_row()
-    row.update(result_row)
-    if scenario.site is not None:
-        down = scenario.site.height_m - scenario.nominal.ground_elevation_m  # the ground plane
-        row.update(
-            impact_geodetic(scenario.site, row["impact_north_m"], row["impact_east_m"], down)
-        )
-    return row
-
-
-def impact_geodetic(
-    site: Site, north_m: float, east_m: float, down_m: float = 0.0
-) -> dict[str, float]:
-    """``impact_latitude_deg`` and ``impact_longitude_deg`` (WGS84) of an impact on the
-    ground plane of the site's NED frame (NaN for a drop that did not land)."""
-    if not (math.isfinite(north_m) and math.isfinite(east_m)):
-        return {"impact_latitude_deg": math.nan, "impact_longitude_deg": math.nan}
-    lat, lon, _ = ned_to_geodetic(north_m, east_m, down_m, site)
-    return {
-        "impact_latitude_deg": math.degrees(float(lat)),
-        "impact_longitude_deg": math.degrees(float(lon)),
-    }
-
-
-def _run_chunk(scenario: Scenario, root_seed: int, drop_ids: Sequence[int]) -> list[dict[str, Any]]:
-    """Worker task: the rows of a chunk of drops, in the order given."""
-    return [run_drop(scenario, root_seed, int(i)) for i in drop_ids]
 
 
 def crash_row(scenario: Scenario, root_seed: int, drop_id: int, how: str) -> dict[str, Any]:
@@ -794,6 +722,7 @@ def _fly(
     deaths: dict[int, int] = {}
     fruitless = 0
     n_jobs = -1 if backend == "dask" else jobs
+    setup = campaign_setup(scenario, root_seed, missing[0]) if missing else None
     while pending or retry or alone:
         ctrl_c.check()
         if alone:
@@ -802,7 +731,9 @@ def _fly(
             ids, chunk = retry, 1
         else:
             ids, chunk = pending, size
-        death, saved, in_flight = _fly_round(scenario, root_seed, ids, chunk, n_jobs, save, ctrl_c)
+        death, saved, in_flight = _fly_round(
+            scenario, root_seed, ids, chunk, n_jobs, save, ctrl_c, setup
+        )
         done = saved | set(in_flight)
         if alone:
             drop_id = alone[0]
@@ -840,6 +771,7 @@ def _fly_round(
     n_jobs: int,
     save: Callable[[list[dict[str, Any]]], None],
     ctrl_c: _CtrlC,
+    setup: FlightSetup | None = None,
 ) -> tuple[BaseException | None, set[int], list[int]]:
     """One joblib run over ``ids``: (the worker death that ended it or None, the ids saved,
     the ids handed out to workers and not saved)."""
@@ -848,7 +780,7 @@ def _fly_round(
     def tasks() -> Iterator[Any]:
         for c in _chunks(ids, chunk):
             handed_out.append(c)
-            yield joblib.delayed(_run_chunk)(scenario, root_seed, c)
+            yield joblib.delayed(_run_chunk)(scenario, root_seed, c, setup)
 
     saved: set[int] = set()
     death: BaseException | None = None

@@ -21,19 +21,20 @@ References
    336-346, DOI 10.1243/09544100JAERO749, section 4, eq. (10)-(34).
 .. [2] G. E. Forsythe, M. A. Malcolm and C. B. Moler, "Computer Methods for Mathematical
    Computations", Prentice-Hall (1977), procedure ``fmin`` (golden-section search with
-   parabolic interpolation), which ``scipy.optimize.minimize_scalar(method="bounded")``
-   implements.
+   parabolic interpolation), which :func:`bounded_minimum` implements (the same arithmetic
+   as ``scipy.optimize.minimize_scalar(method="bounded")``, which dropsim used before).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import minimize_scalar
 
 from dropsim.gnc.analytic import (
     _require_finite,
@@ -546,6 +547,147 @@ class _Problem:
 
 
 # ---------------------------------------------------------------------------------------------
+# The one-parameter search
+# ---------------------------------------------------------------------------------------------
+
+_SQRT_EPS = math.sqrt(2.2e-16)
+_GOLDEN = 0.5 * (3.0 - math.sqrt(5.0))  # the golden section's smaller part, (3 - sqrt 5) / 2
+
+
+class BoundedMinimum(NamedTuple):
+    """Result of :func:`bounded_minimum`.
+
+    Attributes
+    ----------
+    x : float
+        The best point found.
+    fun : float
+        The function there.
+    status : int
+        0 converged, 1 evaluation budget spent, 2 a NaN met.
+    n_evaluations : int
+        Function evaluations made.
+    """
+
+    x: float
+    fun: float
+    status: int
+    n_evaluations: int
+
+
+def _direction(d: float) -> float:
+    """+1 for d >= 0 (either zero), -1 for d < 0, NaN for NaN."""
+    if d >= 0.0:
+        return 1.0
+    return -1.0 if d < 0.0 else math.nan
+
+
+def bounded_minimum(
+    f: Callable[[float], float],
+    lo: float,
+    hi: float,
+    *,
+    xatol: float,
+    max_evaluations: int,
+) -> BoundedMinimum:
+    """Minimise ``f`` on ``[lo, hi]``: golden sections with parabolic steps where they fit.
+
+    Forsythe, Malcolm & Moler's ``fmin`` (1977): ``x`` is the best point so far, ``w`` the
+    second best and ``v`` the previous ``w``; a parabola through the three is tried first and
+    accepted when its step is shorter than half the one before last and lands inside the
+    bracket, else the larger part of the bracket is cut at the golden section. No step is
+    shorter than ``tol1 = sqrt(eps) |x| + xatol / 3``, and the search stops when ``x`` is
+    within ``2 tol1`` of the middle of a bracket of width about ``4 tol1``.
+
+    The operations, their order and the tie rules are those of
+    ``scipy.optimize.minimize_scalar(method="bounded")``, so the optimum is the same to the
+    last bit (tests/test_idvd.py compares the two); without scipy's option handling and
+    numpy scalars it costs a seventh per iteration, and a worker need not import
+    ``scipy.optimize`` to plan a turn.
+
+    Parameters
+    ----------
+    f : callable
+        The function of one float.
+    lo, hi : float
+        The bracket, ``lo <= hi``, finite.
+    xatol : float
+        Absolute tolerance on ``x``, > 0.
+    max_evaluations : int
+        Budget of evaluations of ``f`` (status 1 when spent).
+    """
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise ValueError(f"bounds: expected finite lo <= hi, got ({lo!r}, {hi!r})")
+    a, b = lo, hi
+    x = w = v = a + _GOLDEN * (b - a)
+    d = e = 0.0  # the last step and the one before
+    fx = f(x)
+    n = 1
+    fw = fv = fx
+    fu = math.inf
+    xm = 0.5 * (a + b)
+    tol1 = _SQRT_EPS * abs(x) + xatol / 3.0
+    tol2 = 2.0 * tol1
+    status = 0
+    while abs(x - xm) > tol2 - 0.5 * (b - a):
+        golden = True
+        if abs(e) > tol1:  # try the parabola through (v, w, x)
+            golden = False
+            r = (x - w) * (fx - fv)
+            q = (x - v) * (fx - fw)
+            p = (x - v) * q - (x - w) * r
+            q = 2.0 * (q - r)
+            if q > 0.0:
+                p = -p
+            q = abs(q)
+            r = e
+            e = d
+            if abs(p) < abs(0.5 * q * r) and p > q * (a - x) and p < q * (b - x):
+                d = (p + 0.0) / q
+                u = x + d
+                if (u - a) < tol2 or (b - u) < tol2:  # not too close to either end
+                    d = tol1 * _direction(xm - x)
+            else:
+                golden = True
+        if golden:
+            e = a - x if x >= xm else b - x
+            d = _GOLDEN * e
+        step = abs(d)
+        if not (step >= tol1 or step != step):  # at least tol1 (NaN stays NaN)
+            step = tol1
+        u = x + _direction(d) * step
+        fu = f(u)
+        n += 1
+        if fu <= fx:
+            if u >= x:
+                a = x
+            else:
+                b = x
+            v, fv = w, fw
+            w, fw = x, fx
+            x, fx = u, fu
+        else:
+            if u < x:
+                a = u
+            else:
+                b = u
+            if fu <= fw or w == x:
+                v, fv = w, fw
+                w, fw = u, fu
+            elif fu <= fv or v == x or v == w:
+                v, fv = u, fu
+        xm = 0.5 * (a + b)
+        tol1 = _SQRT_EPS * abs(x) + xatol / 3.0
+        tol2 = 2.0 * tol1
+        if n >= max_evaluations:
+            status = 1
+            break
+    if math.isnan(x) or math.isnan(fx) or math.isnan(fu):
+        status = 2
+    return BoundedMinimum(x, fx, status, n)
+
+
+# ---------------------------------------------------------------------------------------------
 # Result and solver
 # ---------------------------------------------------------------------------------------------
 
@@ -685,7 +827,7 @@ def solve_final_turn(
     ``(-psidot0 Vh sin psi0, psidot0 Vh cos psi0)``; end at ``(xf, 0)`` with velocity
     ``(-W - Vh, 0)`` (flying upwind, ``psi = -pi``) and zero acceleration. ``tau_f`` is found
     by Brent's bounded minimisation (golden section with parabolic interpolation,
-    ``scipy.optimize.minimize_scalar(method="bounded")``) of the cost (31)-(32) over
+    :func:`bounded_minimum`) of the cost (31)-(32) over
     ``[bracket_lo, bracket_hi] * required_time_s``.
 
     Parameters
@@ -748,11 +890,12 @@ def solve_final_turn(
         required_time=required_time_s,
         settings=settings,
     )
-    res = minimize_scalar(
+    res = bounded_minimum(
         problem.cost,
-        bounds=(settings.bracket_lo * required_time_s, settings.bracket_hi * required_time_s),
-        method="bounded",
-        options={"xatol": settings.xtol_s, "maxiter": settings.max_iterations},
+        settings.bracket_lo * required_time_s,
+        settings.bracket_hi * required_time_s,
+        xatol=settings.xtol_s,
+        max_evaluations=settings.max_iterations,
     )
     tau_f = float(res.x)
 
@@ -777,8 +920,8 @@ def solve_final_turn(
         required_time_s=required_time_s,
         cost=float(res.fun),
         feasible=bool(feasible),
-        converged=bool(res.status == 0),
-        n_evaluations=int(res.nfev),
+        converged=res.status == 0,
+        n_evaluations=res.n_evaluations,
         coeffs_x=coeffs_x,
         coeffs_y=coeffs_y,
     )

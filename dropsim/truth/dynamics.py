@@ -29,8 +29,6 @@ from typing import Any
 
 import numba
 import numpy as np
-import scipy.linalg
-import scipy.optimize
 from numpy.typing import NDArray
 
 from dropsim.truth.parafoil import ParafoilParams, skew
@@ -763,6 +761,8 @@ def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
         glide, or a pitch trim that is unstable (a longitudinal eigenvalue with a positive
         real part).
     """
+    import scipy.optimize  # here, not at the top: a campaign worker is given its trims
+
     zero_wind = np.zeros(3)
 
     def residual(z: FloatArray) -> FloatArray:
@@ -932,6 +932,8 @@ def linearize_roll_yaw(
     ----------
     Slegers & Yakimenko (2011), eq. (35); docs/model/plant.md#linearisation.
     """
+    import scipy.linalg  # here, not at the top: a campaign worker is given its MPC gains
+
     if not sample_time_s > 0.0:
         raise ValueError(f"sample_time_s: expected > 0 s, got {sample_time_s!r}")
     x_trim = trim(params).state

@@ -1,0 +1,125 @@
+"""One drop of a campaign, as a worker process flies it: sampled, flown, made a row.
+
+The workers of :func:`dropsim.campaign.runner.run_campaign` unpickle their task function
+from here, so this module imports only what flying a drop needs: the scenario, the closed
+loop and their numpy and numba; not pandas, pyarrow or matplotlib, which only the
+campaign's own process uses, nor scipy, whose work (the trim glide and the MPC's gains) the
+campaign's process does once and hands to the workers (:func:`campaign_setup`;
+docs/validation/performance.md#worker-start-up). pymap3d is imported only for a scenario
+with a site.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+from dropsim.scenario import Scenario, seed_text
+from dropsim.sim import (
+    DropResult,
+    FlightSetup,
+    flight_setup,
+    install_flight_setup,
+    simulate_drop,
+)
+
+if TYPE_CHECKING:
+    from dropsim.frames import Site
+
+
+def _seed_columns(root_seed: int, drop_id: int) -> dict[str, Any]:
+    return {
+        "drop_id": drop_id,
+        "seed": seed_text(root_seed, drop_id),
+        "root_seed": root_seed,
+        "drop_index": drop_id,
+    }
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]:
+    """Sample and fly one drop; return its row of the impacts table. Never raises.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    root_seed : int
+        Campaign root seed.
+    drop_id : int
+        Index of the drop (>= 0).
+
+    Returns
+    -------
+    dict
+        ``drop_id``, the seed description (``seed``, ``root_seed``, ``drop_index``), every
+        sampled input, and :meth:`DropResult.as_row`. An exception (while sampling or
+        flying) gives status ``"error"`` with ``"<Type>: <message>"``; a ``"landed"`` result
+        with a non-finite impact or miss gives status ``"diverged"``.
+    """
+    row = _seed_columns(root_seed, drop_id)
+    try:
+        sampled = scenario.sample(root_seed, drop_id)
+    except Exception as exc:
+        row.update(DropResult.failure("error", f"sampling: {_one_line(exc)}").as_row())
+        return row
+    row.update(sampled.inputs)
+    try:
+        result = simulate_drop(sampled.config, sampled.rng)
+        result_row = result.as_row()
+    except Exception as exc:
+        result_row = DropResult.failure("error", _one_line(exc)).as_row()
+    if result_row["status"] == "landed":
+        impact = [result_row[k] for k in ("impact_north_m", "impact_east_m", "miss_m")]
+        if not all(isinstance(v, float) and math.isfinite(v) for v in impact):
+            failed = DropResult.failure("diverged", "landed with a non-finite impact point")
+            result_row = failed.as_row()
+    row.update(result_row)
+    if scenario.site is not None:
+        down = scenario.site.height_m - scenario.nominal.ground_elevation_m  # the ground plane
+        row.update(
+            impact_geodetic(scenario.site, row["impact_north_m"], row["impact_east_m"], down)
+        )
+    return row
+
+
+def impact_geodetic(
+    site: Site, north_m: float, east_m: float, down_m: float = 0.0
+) -> dict[str, float]:
+    """``impact_latitude_deg`` and ``impact_longitude_deg`` (WGS84) of an impact on the
+    ground plane of the site's NED frame (NaN for a drop that did not land)."""
+    if not (math.isfinite(north_m) and math.isfinite(east_m)):
+        return {"impact_latitude_deg": math.nan, "impact_longitude_deg": math.nan}
+    from dropsim.io.geodesy import ned_to_geodetic  # pymap3d: only scenarios with a site
+
+    lat, lon, _ = ned_to_geodetic(north_m, east_m, down_m, site)
+    return {
+        "impact_latitude_deg": math.degrees(float(lat)),
+        "impact_longitude_deg": math.degrees(float(lon)),
+    }
+
+
+def _run_chunk(
+    scenario: Scenario,
+    root_seed: int,
+    drop_ids: Sequence[int],
+    setup: FlightSetup | None = None,
+) -> list[dict[str, Any]]:
+    """Worker task: the rows of a chunk of drops, in the order given; ``setup`` (the
+    campaign process's trims and MPC gains, :func:`campaign_setup`) is installed first."""
+    if setup is not None:
+        install_flight_setup(setup)
+    return [run_drop(scenario, root_seed, int(i)) for i in drop_ids]
+
+
+def campaign_setup(scenario: Scenario, root_seed: int, drop_id: int) -> FlightSetup | None:
+    """The nominal vehicle's set-up, from one drop of the campaign, to hand to its workers
+    (``None`` when that drop cannot be sampled: each worker then computes its own)."""
+    try:
+        return flight_setup(scenario.sample(root_seed, drop_id).config)
+    except Exception:  # the drop's own row says why
+        return None
