@@ -658,3 +658,18 @@ def test_worker_task_imports_no_table_plot_or_scipy_libraries(scenario: Scenario
     assert heavy == []
     assert runner._run_chunk.__module__ == "dropsim.campaign.drops"
     assert rows_equal(rows[0], run_drop(scenario, SEED, 2))
+
+
+def test_small_campaigns_run_in_one_process_unless_told() -> None:
+    """jobs=-1 (the CLI's default) flies a campaign too small for workers to pay for their
+    start-up in the calling process (runner.MIN_DROPS_FOR_WORKERS, measured in
+    docs/validation/performance.md#how-many-workers); an explicit worker count, a large
+    campaign and the dask backend are left alone. Chunks: about CHUNKS_PER_WORKER a worker."""
+    small = runner.MIN_DROPS_FOR_WORKERS - 1
+    assert runner.effective_jobs(-1, small, "loky") == 1
+    assert runner.effective_jobs(-1, small + 1, "loky") == -1
+    assert runner.effective_jobs(2, 10, "loky") == 2
+    assert runner.effective_jobs(-1, 10, "dask") == -1
+    assert runner.default_chunk_size(10_000, 2) == runner.MAX_CHUNK
+    assert runner.default_chunk_size(1_000, 2) == math.ceil(1_000 / (2 * runner.CHUNKS_PER_WORKER))
+    assert runner.default_chunk_size(5, 2) == 1

@@ -65,6 +65,14 @@ from dropsim.sim import DropResult, FlightSetup
 BACKENDS = ("loky", "dask")
 #: Largest number of drops in one chunk (one task, one part file).
 MAX_CHUNK = 200
+#: Chunks per worker below :data:`MAX_CHUNK`: enough that the last ones are short and no core
+#: waits long for the other at the end, few enough that a part file is not written for every
+#: few drops.
+CHUNKS_PER_WORKER = 12
+#: With ``jobs=-1`` (every core), a campaign of fewer drops still to fly runs in the calling
+#: process: starting workers costs more than they win below about this many drops
+#: (docs/validation/performance.md#how-many-workers).
+MIN_DROPS_FOR_WORKERS = 150
 #: Times a drop that kills its worker process is flown alone before it becomes a failure row.
 CRASH_ATTEMPTS = 2
 #: Worker deaths in a row that neither write a drop nor point at one before the campaign stops.
@@ -266,7 +274,8 @@ def _n_workers(jobs: int) -> int:
 
 
 def default_chunk_size(n_missing: int, n_workers: int) -> int:
-    """Drops per chunk: about four chunks per worker, at most :data:`MAX_CHUNK`.
+    """Drops per chunk: about :data:`CHUNKS_PER_WORKER` chunks per worker, at most
+    :data:`MAX_CHUNK`.
 
     Parameters
     ----------
@@ -275,7 +284,17 @@ def default_chunk_size(n_missing: int, n_workers: int) -> int:
     n_workers : int
         Worker processes.
     """
-    return max(1, min(MAX_CHUNK, math.ceil(n_missing / (4 * max(1, n_workers)))))
+    per_chunk = math.ceil(n_missing / (CHUNKS_PER_WORKER * max(1, n_workers)))
+    return max(1, min(MAX_CHUNK, per_chunk))
+
+
+def effective_jobs(jobs: int, n_missing: int, backend: str) -> int:
+    """The worker processes a campaign uses: ``jobs``, except that ``-1`` (every core) on
+    the local backend flies fewer than :data:`MIN_DROPS_FOR_WORKERS` drops in this process
+    (``1``), where workers would not pay for their start-up. An explicit count is kept."""
+    if backend == "loky" and jobs == -1 and n_missing < MIN_DROPS_FOR_WORKERS:
+        return 1
+    return jobs
 
 
 @contextmanager
@@ -493,8 +512,10 @@ def run_campaign(
     root_seed : int
         Root seed of every drop's seed sequence.
     jobs : int
-        Worker processes; joblib's convention (-1: all cores, 1: in this process).
-        With ``backend="dask"`` and a ``scheduler``, the cluster decides.
+        Worker processes; joblib's convention (-1: all cores, 1: in this process). With
+        -1 and the loky backend, a campaign with fewer than :data:`MIN_DROPS_FOR_WORKERS`
+        drops to fly runs in this process (:func:`effective_jobs`). With
+        ``backend="dask"`` and a ``scheduler``, the cluster decides.
     out_dir : Path
         Output directory (parts, manifest, final table).
     backend : {"loky", "dask"}
@@ -606,6 +627,7 @@ def _run_locked(
             on_warning(line)
     final = out_dir / _results.IMPACTS
     missing = store.missing_ids()
+    jobs = effective_jobs(jobs, len(missing), backend)
     n_workers = max(1, _n_workers(jobs))
     size = chunk_size or default_chunk_size(len(missing), n_workers)
     n_run = 0

@@ -132,7 +132,12 @@ def run(
         typer.Option("--seed", help="Root seed (default: the scenario's campaign.seed)."),
     ] = None,
     jobs: Annotated[
-        int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
+        int,
+        typer.Option(
+            "--jobs",
+            "-j",
+            help="Worker processes; -1 uses every core (one process below 150 drops).",
+        ),
     ] = -1,
     out: Annotated[
         Path | None,

@@ -1,0 +1,158 @@
+"""Where the CPU time of one closed-loop paper drop goes, component by component.
+
+Flies the first drops of ``scenarios/slegers2011_montecarlo.yaml`` (or ``--scenario``) in
+this process and prints:
+
+- CPU milliseconds per drop (``time.process_time`` over the drops, sampling excluded), and
+  the control steps, RK4 steps and IDVD solves per drop;
+- the share of each component: the plant (compiled RK4 with the wind and density tables),
+  the sensors, navigation, guidance (of which: the target-frame state and the IDVD solves),
+  the MPC, and the loop's own bookkeeping (the rest).
+
+The shares come from a second pass in which each component is wrapped in a timer
+(``time.perf_counter``); the wrappers' own cost, measured on an empty function, is taken
+off each call, and the shares are scaled to the first pass's CPU time. On a shared machine
+the absolute figures move with the load (other processes contend for the caches and the
+cores); the shares and the counts do not.
+
+Run:  python benchmarks/profile_drop.py            (100 drops, about 2 s on an idle core)
+      python benchmarks/profile_drop.py --drops 300 --scenario scenarios/slegers2011_sweep.yaml
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from dropsim.gnc import idvd, mpc, navigation
+from dropsim.gnc.guidance import pattern
+from dropsim.io.scenario_yaml import load_scenario
+from dropsim.sim import simulate_drop
+from dropsim.truth import dynamics, sensors
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "scenarios" / "slegers2011_montecarlo.yaml"
+
+#: (label, owner, attribute, parent label or ""): the wrapped components. Guidance's
+#: children are inside its time; the others are disjoint.
+COMPONENTS = (
+    ("plant (compiled RK4, wind/density tables)", dynamics.Plant, "propagate", ""),
+    ("sensors", sensors.SensorSampler, "measure", ""),
+    ("navigation", navigation.Navigator, "update", ""),
+    ("guidance", pattern.PatternLaw, "update", ""),
+    ("  target-frame state", pattern, "target_state", "guidance"),
+    ("  IDVD solves", idvd, "solve_final_turn", "guidance"),
+    ("MPC", mpc.MpcController, "brake_command", ""),
+)
+
+
+class _Timer:
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.calls = 0
+
+
+@contextmanager
+def _timed(timers: dict[str, _Timer], overhead_s: float) -> Iterator[None]:
+    """Wrap every component in a timer for the duration."""
+    saved: list[tuple[Any, str, Any]] = []
+    for label, owner, name, _ in COMPONENTS:
+        real = getattr(owner, name)
+        timer = timers.setdefault(label, _Timer())
+        saved.append((owner, name, real))
+        setattr(owner, name, _wrap(real, timer, overhead_s))
+    try:
+        yield
+    finally:
+        for owner, name, real in saved:
+            setattr(owner, name, real)
+
+
+def _wrap(real: Callable[..., Any], timer: _Timer, overhead_s: float) -> Callable[..., Any]:
+    clock = time.perf_counter
+
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        t0 = clock()
+        try:
+            return real(*args, **kwargs)
+        finally:
+            timer.seconds += clock() - t0 - overhead_s
+            timer.calls += 1
+
+    return timed
+
+
+def _wrapper_overhead_s() -> float:
+    """The cost a wrapper adds to one call, measured on an empty function [s]."""
+
+    def empty() -> None:
+        return None
+
+    timer = _Timer()
+    wrapped = _wrap(empty, timer, 0.0)
+    n = 200_000
+    t0 = time.perf_counter()
+    for _ in range(n):
+        empty()
+    bare = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for _ in range(n):
+        wrapped()
+    return max(0.0, (time.perf_counter() - t0 - bare) / n)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--drops", type=int, default=100, help="drops to fly (default 100)")
+    parser.add_argument("--scenario", type=Path, default=SCENARIO, help="scenario YAML")
+    args = parser.parse_args()
+    scenario = load_scenario(args.scenario)
+    seed = scenario.campaign.root_seed
+
+    warm = scenario.sample(seed, 0)  # numba's cache, the trim and the MPC gains
+    simulate_drop(warm.config, warm.rng)
+
+    samples = [scenario.sample(seed, i) for i in range(args.drops)]
+    c0 = time.process_time()
+    results = [simulate_drop(s.config, s.rng) for s in samples]
+    cpu_s = (time.process_time() - c0) / args.drops
+    landed = sum(r.status == "landed" for r in results)
+
+    overhead_s = _wrapper_overhead_s()
+    timers: dict[str, _Timer] = {}
+    samples = [scenario.sample(seed, i) for i in range(args.drops)]
+    t0 = time.perf_counter()
+    with _timed(timers, overhead_s):
+        for s in samples:
+            simulate_drop(s.config, s.rng)
+    # the wrappers' cost is taken off the components and off the total alike
+    total_s = time.perf_counter() - t0 - overhead_s * sum(t.calls for t in timers.values())
+    scale = cpu_s * args.drops / total_s  # wall inside this process -> its CPU time
+
+    steps = timers[COMPONENTS[0][0]].calls / args.drops
+    print(f"scenario: {args.scenario.name}   drops: {args.drops} ({landed} landed)")
+    print(f"CPU per drop: {1e3 * cpu_s:.2f} ms   (time.process_time, sampling excluded)")
+    print(
+        f"per drop: {steps:.0f} control steps, about {10 * steps:.0f} RK4 steps, "
+        f"{timers['  IDVD solves'].calls / args.drops:.1f} IDVD solves   "
+        f"(timer overhead {1e9 * overhead_s:.0f} ns a call, taken off)"
+    )
+    print(f"\n{'component':45s} {'ms/drop':>8s} {'share':>7s} {'us/call':>8s}")
+    accounted = 0.0
+    for label, _, _, parent in COMPONENTS:
+        t = timers[label]
+        ms = 1e3 * t.seconds * scale / args.drops
+        if not parent:
+            accounted += ms
+        per_call = 1e6 * t.seconds * scale / max(1, t.calls)
+        print(f"{label:45s} {ms:8.2f} {ms / (1e3 * cpu_s):7.1%} {per_call:8.1f}")
+    rest = 1e3 * cpu_s - accounted
+    print(f"{'loop bookkeeping (the rest)':45s} {rest:8.2f} {rest / (1e3 * cpu_s):7.1%}")
+
+
+if __name__ == "__main__":
+    main()
