@@ -139,19 +139,21 @@ def target_state(
     est: Estimate, *, target_north_m: float, target_east_m: float, chi_rad: float
 ) -> TargetFrameState:
     """Express a navigation estimate in the target frame of heading ``chi_rad`` [rad]."""
-    dn = float(est.position_ned_m[0]) - target_north_m
-    de = float(est.position_ned_m[1]) - target_east_m
+    # tolist: the arrays' elements as Python floats, one call per array
+    north, east, down = est.position_ned_m.tolist()
+    phi, theta, psi = est.euler_rad.tolist()
+    _, q, r = est.rate_body_radps.tolist()
+    wn, we = est.wind_ned_mps.tolist()
+    dn = north - target_north_m
+    de = east - target_east_m
     c, s = math.cos(chi_rad), math.sin(chi_rad)
-    wn, we = float(est.wind_ned_mps[0]), float(est.wind_ned_mps[1])
-    phi, theta = float(est.euler_rad[0]), float(est.euler_rad[1])
-    q, r = float(est.rate_body_radps[1]), float(est.rate_body_radps[2])
     return frozen_record(
         TargetFrameState,
         time_s=est.time_s,
         x_m=c * dn + s * de,
         y_m=-s * dn + c * de,
-        z_m=float(est.position_ned_m[2]),
-        psi_rad=float(wrap_angle(float(est.euler_rad[2]) - chi_rad)),
+        z_m=down,
+        psi_rad=float(wrap_angle(psi - chi_rad)),
         psidot_radps=(q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta),
         W_mps=-(c * wn + s * we),
         W_cross_mps=-s * wn + c * we,
