@@ -28,6 +28,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from dropsim import sim as sim_module
 from dropsim.gnc import idvd, mpc, navigation
 from dropsim.gnc.guidance import pattern
 from dropsim.io.scenario_yaml import load_scenario
@@ -152,6 +155,33 @@ def main() -> None:
         print(f"{label:45s} {ms:8.2f} {ms / (1e3 * cpu_s):7.1%} {per_call:8.1f}")
     rest = 1e3 * cpu_s - accounted
     print(f"{'loop bookkeeping (the rest)':45s} {rest:8.2f} {rest / (1e3 * cpu_s):7.1%}")
+
+    # The compiled floor: the same descent's RK4 steps in one call of the compiled kernel
+    # (brake held at 0), against one call per control period as the loop makes them.
+    config = samples[0].config
+    plant = sim_module._plant(config.flown_parafoil)
+    wind = dynamics.WindTable(*config.wind.arrays(None))
+    x0 = sim_module.release_state(config, *wind.at(config.release_altitude_m))
+    n_sub = round(config.sim.control_period_s / config.sim.dt_s)
+    reps = 20
+    c0 = time.process_time()
+    for _ in range(reps):
+        _, n_one = plant.propagate(x0, 0.0, 100_000, config.sim.dt_s, wind)
+    one_call_ms = 1e3 * (time.process_time() - c0) / reps
+    buf = np.empty((n_sub + 1, dynamics.N_STATES))
+    c0 = time.process_time()
+    for _ in range(reps):
+        x = x0
+        while True:
+            states, n_done = plant.propagate(x, 0.0, n_sub, config.sim.dt_s, wind, out=buf)
+            if n_done < n_sub or states[n_done, dynamics.IX_D] >= 0.0:
+                break
+            x = states[n_done].copy()
+    per_period_ms = 1e3 * (time.process_time() - c0) / reps
+    print(
+        f"\nplant alone, open loop ({n_one} RK4 steps): {one_call_ms:.2f} ms in one call, "
+        f"{per_period_ms:.2f} ms in calls of {n_sub} steps"
+    )
 
 
 if __name__ == "__main__":

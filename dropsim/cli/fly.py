@@ -7,7 +7,14 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import EXIT_OUTPUT_ERROR, STRICT_HELP, PluginOption, fail, report_warnings
+from dropsim.cli._common import (
+    EXIT_OUTPUT_ERROR,
+    MAX_DROPS,
+    STRICT_HELP,
+    PluginOption,
+    fail,
+    report_warnings,
+)
 
 
 def fly(
@@ -37,8 +44,8 @@ def fly(
     Without --nominal this is drop DROP of the campaign with root seed SEED, bit for bit
     the row `dropsim run` writes for it.
     """
-    if drop < 0:
-        fail(f"--drop: expected an index >= 0, got {drop}")
+    if not 0 <= drop < MAX_DROPS:
+        fail(f"--drop: expected an index 0 to {MAX_DROPS - 1} (10^8 drops at most), got {drop}")
     if perfect_sensors and not nominal:
         fail("--perfect-sensors: only with --nominal (a campaign drop has its own sensors)")
 
@@ -101,8 +108,8 @@ def fly(
         **result.as_row(),
     }
     if result.trajectory is None or len(result.trajectory) == 0:
-        print("  no trajectory recorded")
-        raise typer.Exit(1)
+        print("  no trajectory recorded")  # a drop that failed at once: done, nothing to write
+        return
     table = out_dir / "trajectory.parquet"
     try:
         write_trajectory(table, result, description=description)
@@ -126,5 +133,4 @@ def fly(
     except OSError as exc:
         fail(f"{png}: cannot write ({exc.strerror or exc})", EXIT_OUTPUT_ERROR)
     print(f"  wrote {table} and {png}")
-    if result.status != "landed":
-        raise typer.Exit(1)
+    # A drop that did not land is a result (its status and reason are printed): exit 0.

@@ -46,6 +46,7 @@ def trim(
 
     import numpy as np
 
+    from dropsim.sim import MAX_CONTROL_PERIOD_S
     from dropsim.truth import dynamics
     from dropsim.truth.parafoil import ParafoilParams, parafoil_by_name
 
@@ -63,14 +64,29 @@ def trim(
             base, inherited = vehicle.base, vehicle.inherited
         else:
             params = parafoil_by_name(variant)
-        if not sample_time > 0.0:
-            raise ValueError(f"--sample-time: expected > 0 s, got {sample_time!r}")
+        if not 0.0 < sample_time <= MAX_CONTROL_PERIOD_S:
+            raise ValueError(
+                f"--sample-time: expected 0 < T <= {MAX_CONTROL_PERIOD_S:g} s, got {sample_time!r}"
+            )
         t = dynamics.trim(params)
         turns = tuple(dynamics.steady_turn(params, da) for da in deflections)
     except (ValueError, dynamics.TrimError) as exc:
         where = f"{parafoil}: " if parafoil is not None and str(parafoil) not in str(exc) else ""
         fail(f"{where}{exc}")
+    except RuntimeError as exc:  # no steady glide: bad input, as `validate` reports it
+        source = str(parafoil) if parafoil is not None else f"variant {variant}"
+        fail(f"{source}: no steady glide ({exc})")
     source = str(parafoil) if parafoil is not None else variant
+    try:
+        ad, bd = dynamics.linearize_roll_yaw(params, sample_time)
+    except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        fail(f"{source}: the roll/yaw model cannot be computed ({exc})")
+    for s in turns:
+        figures = (s.turn_rate_radps, s.radius_m, s.Vh_mps, s.sink_rate_mps, s.sideslip_rad)
+        if not all(math.isfinite(v) for v in figures):
+            fail(f"{source}: no steady turn at delta_a/d = {s.delta_a:g} (the turn is not finite)")
+    if not (np.all(np.isfinite(ad)) and np.all(np.isfinite(bd))):
+        fail(f"{source}: the roll/yaw model is not finite")
     for w in (*notes, *dynamics.vehicle_warnings(params, t, turns)):
         print(f"dropsim: warning: {source}: {w}", file=sys.stderr)
     print(f"Parafoil: {source} (m = {params.mass_kg:g} kg, S = {params.canopy_area_m2:g} m^2)")
@@ -94,7 +110,6 @@ def trim(
             f"{math.degrees(s.sideslip_rad):9.2f}"
         )
     print()
-    ad, bd = dynamics.linearize_roll_yaw(params, sample_time)
     print(f"Discrete roll/yaw model x = [phi, psi, p, r], T = {sample_time:g} s (cf. eq. 35)")
     print("  input: normalised brake delta_a/d (the paper's eq. 35 B is about 0.221 x this B)")
     with np.printoptions(precision=4, suppress=True, floatmode="fixed", sign=" "):
