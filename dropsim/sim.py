@@ -356,8 +356,8 @@ class FlightSetup:
 
     A campaign's workers get the nominal vehicle's set-up from the campaign's process
     (:func:`flight_setup`, :func:`install_flight_setup`), so they do not solve the trim or
-    linearise the plant themselves, nor import ``scipy.optimize`` and ``scipy.linalg`` to do
-    it (docs/validation/performance.md#worker-start-up). The values are those the worker
+    linearise the plant themselves, nor import ``scipy.optimize`` to do it
+    (docs/validation/performance.md#worker-start-up). The values are those the worker
     would compute (same code, same inputs; pickling keeps every bit).
     """
 

@@ -633,8 +633,8 @@ def test_progress_bar_only_on_a_terminal() -> None:
 def test_worker_task_imports_no_table_plot_or_scipy_libraries(scenario: Scenario) -> None:
     """A worker unpickles the task (runner's chunk function, the scenario and the campaign
     process's trims and MPC gains) and flies it without importing pandas, pyarrow or
-    matplotlib (the campaign's own process writes the tables) or scipy's optimize and linalg
-    (given the set-up, it solves no trim; numba imports scipy's bare package itself): worker
+    matplotlib (the campaign's own process writes the tables) or scipy.optimize (given the
+    set-up, it solves no trim; numba itself loads scipy.linalg's BLAS with its cache): worker
     start-up and memory, docs/validation/performance.md. In a fresh
     interpreter, as a loky worker starts; the row it flies is the parent's row for that
     drop."""
@@ -647,7 +647,7 @@ def test_worker_task_imports_no_table_plot_or_scipy_libraries(scenario: Scenario
         "import pickle, sys\n"
         "fn, sc, seed, ids, setup = pickle.loads(sys.stdin.buffer.read())\n"
         "rows = fn(sc, seed, ids, setup)\n"
-        "libs = ('pandas', 'pyarrow', 'matplotlib', 'scipy.optimize', 'scipy.linalg')\n"
+        "libs = ('pandas', 'pyarrow', 'matplotlib', 'scipy.optimize')\n"
         "heavy = sorted(m for m in libs if m in sys.modules)\n"
         "sys.stdout.buffer.write(pickle.dumps((heavy, rows)))\n"
     )

@@ -3,8 +3,8 @@
 The workers of :func:`dropsim.campaign.runner.run_campaign` unpickle their task function
 from here, so this module imports only what flying a drop needs: the scenario, the closed
 loop and their numpy and numba; not pandas, pyarrow or matplotlib, which only the
-campaign's own process uses, nor scipy, whose work (the trim glide and the MPC's gains) the
-campaign's process does once and hands to the workers (:func:`campaign_setup`;
+campaign's own process uses, nor scipy.optimize, whose work (the trim glide) the campaign's
+process does once, with the MPC's gains, and hands to the workers (:func:`campaign_setup`;
 docs/validation/performance.md#worker-start-up). pymap3d is imported only for a scenario
 with a site.
 """
