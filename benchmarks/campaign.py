@@ -17,9 +17,11 @@ Prints, for ``scenarios/slegers2011_montecarlo.yaml``:
 Each measurement runs in a fresh interpreter, because peak RSS (``getrusage``'s
 ``ru_maxrss``) is a high-water mark of a process's whole life. Worker CPU time and peak RSS
 come from ``RUSAGE_CHILDREN``, which counts workers once they have exited; the child shuts
-its loky workers down before reporting. On a machine shared with other work, wall times and
-even CPU times move with the load (contention for the cores and caches); say so when
-quoting them.
+its loky workers down before reporting. Linux keeps ``ru_maxrss`` across fork and exec, so
+that "largest worker" is at least the campaign process's size when it started its workers;
+the start-up part reads a worker's own peak (``VmHWM``) instead. On a machine shared with
+other work, wall times and even CPU times move with the load (contention for the cores and
+caches); say so when quoting them.
 
 Run:  python benchmarks/campaign.py            (about 5 minutes on two cores)
       python benchmarks/campaign.py --small    (1,000 drops only for the memory part)
@@ -104,11 +106,26 @@ def _startup_child(task_path: Path) -> None:
                 "startup_cpu_s": (c1 - c0) - (c2 - c1),
                 "startup_wall_s": (w1 - w0) - (w2 - w1),
                 "drop_cpu_s": c2 - c1,
-                "rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                "rss_mib": _own_peak_rss_mib(),
                 "heavy_imports": heavy,
             }
         )
     )
+
+
+def _own_peak_rss_mib() -> float:
+    """This process's own peak resident memory [MiB]: ``VmHWM``, which exec resets.
+
+    Not ``ru_maxrss``: on Linux that high-water mark survives fork and exec, so a process
+    started by a large one reports at least its parent's size.
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def _measure_startup(repeats: int) -> list[dict[str, Any]]:
