@@ -27,7 +27,7 @@ from dropsim.truth.actuator import Servo, ServoSettings
 from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.deployment import Deployment
 from dropsim.truth.parafoil import ParafoilParams
-from dropsim.truth.sensors import SensorBiases, SensorErrors, measure
+from dropsim.truth.sensors import SensorBiases, SensorErrors, SensorSampler
 from dropsim.truth.wind import GustProfile, ProfileWind, RampWind, with_gusts
 
 FloatArray = NDArray[np.float64]
@@ -355,8 +355,49 @@ def density_table(config: DropConfig) -> dynamics.DensityTable | None:
     )
 
 
-@functools.lru_cache(maxsize=32)
+@dataclass(frozen=True)
+class FlightSetup:
+    """What a process computes once per vehicle before its first drop: the trim glides and
+    the MPC's gains, made in one process and installed in others.
+
+    A campaign's workers get the nominal vehicle's set-up from the campaign's process
+    (:func:`flight_setup`, :func:`install_flight_setup`), so they do not solve the trim or
+    linearise the plant themselves, nor import ``scipy.optimize`` to do it
+    (docs/validation/performance.md#worker-start-up). The values are those the worker
+    would compute (same code, same inputs; pickling keeps every bit).
+    """
+
+    trims: tuple[tuple[ParafoilParams, dynamics.Trim], ...]
+    controllers: tuple[tuple[tuple[Any, ...], MpcController], ...]
+
+
+_INSTALLED_TRIMS: dict[ParafoilParams, dynamics.Trim] = {}
+_INSTALLED_CONTROLLERS: dict[tuple[Any, ...], MpcController] = {}
+
+
+def flight_setup(config: DropConfig) -> FlightSetup:
+    """The set-up of a drop's vehicles (computed here, or taken from this process's caches)."""
+    key = _controller_key(config)
+    vehicles = dict.fromkeys((config.parafoil, config.flown_parafoil))
+    return FlightSetup(
+        trims=tuple((p, _trim(p)) for p in vehicles),
+        controllers=((key, _controller(*key)),),
+    )
+
+
+def install_flight_setup(setup: FlightSetup) -> None:
+    """Use ``setup``'s trims and gains in this process from now on (see :class:`FlightSetup`)."""
+    _INSTALLED_TRIMS.update(setup.trims)
+    _INSTALLED_CONTROLLERS.update(setup.controllers)
+
+
 def _trim(params: ParafoilParams) -> dynamics.Trim:
+    installed = _INSTALLED_TRIMS.get(params)
+    return installed if installed is not None else _solve_trim(params)
+
+
+@functools.lru_cache(maxsize=32)
+def _solve_trim(params: ParafoilParams) -> dynamics.Trim:
     return dynamics.trim(params)
 
 
@@ -365,11 +406,24 @@ def _plant(params: ParafoilParams) -> dynamics.Plant:
     return dynamics.Plant(params)
 
 
-@functools.lru_cache(maxsize=32)
+def _controller_key(cfg: DropConfig) -> tuple[Any, ...]:
+    return (cfg.parafoil, cfg.control_model, cfg.sim.control_period_s, cfg.control)
+
+
 def _controller(
     params: ParafoilParams, model_name: str, sample_time_s: float, settings: MpcSettings
 ) -> MpcController:
     """The MPC with its constant gain, computed once per parafoil, model and settings."""
+    installed = _INSTALLED_CONTROLLERS.get((params, model_name, sample_time_s, settings))
+    if installed is not None:
+        return installed
+    return _make_controller(params, model_name, sample_time_s, settings)
+
+
+@functools.lru_cache(maxsize=32)
+def _make_controller(
+    params: ParafoilParams, model_name: str, sample_time_s: float, settings: MpcSettings
+) -> MpcController:
     if model_name == "paper_eq35":  # its sample time is checked by DropConfig
         model = RollYawModel.paper_eq35()
     else:
@@ -407,6 +461,19 @@ def release_state(config: DropConfig, wind_north_mps: float, wind_east_mps: floa
 _MAX_ATTITUDE_RAD = math.radians(80.0)
 
 
+def _state_ok(x: list[float]) -> bool:
+    """Every component finite and roll and pitch within 80 deg (else the drop diverged).
+
+    On a list of floats (``ndarray.tolist``): a twentieth of the cost of
+    ``np.all(np.isfinite(...))`` once per control period.
+    """
+    return (
+        all(map(math.isfinite, x))
+        and abs(x[dynamics.IX_PHI]) <= _MAX_ATTITUDE_RAD
+        and abs(x[dynamics.IX_THETA]) <= _MAX_ATTITUDE_RAD
+    )
+
+
 def simulate_drop(
     config: DropConfig, rng: np.random.Generator, *, record: bool = False
 ) -> DropResult:
@@ -428,16 +495,24 @@ def simulate_drop(
         pitch beyond 80 deg), a timeout, or an exception inside the flight software become a
         status with its message.
     """
-    cfg = config
+    biases = config.sensor_biases if config.sensor_biases is not None else SensorBiases.zero()
+    sampler = SensorSampler(config.sensors, biases, rng)
+    try:
+        return _fly(config, sampler, record)
+    finally:
+        sampler.close()  # the stream ends where one draw per sample would leave it
+
+
+def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
+    """The loop of :func:`simulate_drop`."""
     st = cfg.sim
     plant = _plant(cfg.flown_parafoil)
     trim = _trim(cfg.parafoil)  # the flight software's calibration: the vehicle it knows
-    controller = _controller(cfg.parafoil, cfg.control_model, st.control_period_s, cfg.control)
+    controller = _controller(*_controller_key(cfg))
     wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(None), cfg.gusts))
     density = density_table(cfg)
     w0n, w0e = wind_table.at(cfg.release_altitude_m)
     state = release_state(cfg, w0n, w0e)
-    biases = cfg.sensor_biases if cfg.sensor_biases is not None else SensorBiases.zero()
     navigator = Navigator(
         cfg.navigation,
         prior_wind_ned_mps=cfg.prior_wind_ned_mps or (0.0, 0.0),
@@ -457,6 +532,7 @@ def simulate_drop(
     servo = None if cfg.actuator is None else Servo(cfg.actuator)
     n_sub = round(st.control_period_s / st.dt_s)
     buf = np.empty((n_sub + 1, dynamics.N_STATES))
+    held = np.empty(n_sub)  # the brake held over the period, one value per RK4 step
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
     tip_seen = False
     rec = TrajectoryRecorder()
@@ -464,7 +540,7 @@ def simulate_drop(
     n_periods = 0
     while True:
         try:
-            meas = measure(state, biases, cfg.sensors, rng)
+            meas = sampler.measure(state)
             brake = fsw.step(t, meas)
         except (ValueError, ArithmeticError, RuntimeError) as exc:
             return _failed("error", f"flight software at t = {t:.1f} s: {exc}", events)
@@ -478,15 +554,16 @@ def simulate_drop(
                 wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(tip_alt), cfg.gusts))
         if record:
             _record(rec, t, state, fsw, brake, out, wind_table)
-        applied = brake if servo is None else servo.deliver(brake, n_sub, st.dt_s)
+        if servo is None:
+            held.fill(brake)
+            applied = held
+        else:
+            applied = servo.deliver(brake, n_sub, st.dt_s)
         states, n_done = plant.propagate(
             state, applied, n_sub, st.dt_s, wind_table, out=buf, density=density
         )
         new = states[n_done]
-        if not np.all(np.isfinite(new)) or (
-            abs(new[dynamics.IX_PHI]) > _MAX_ATTITUDE_RAD
-            or abs(new[dynamics.IX_THETA]) > _MAX_ATTITUDE_RAD
-        ):
+        if not _state_ok(new.tolist()):
             return _failed("diverged", f"plant state diverged at t = {t:.1f} s", events)
         if new[dynamics.IX_D] >= 0.0:  # the step that reached the ground is the last written
             prev = states[n_done - 1]

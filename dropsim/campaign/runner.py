@@ -48,17 +48,31 @@ import joblib
 
 import dropsim
 from dropsim.campaign import stats as _stats
-from dropsim.frames import Site
+from dropsim.campaign.drops import (
+    _one_line,
+    _run_chunk,
+    _seed_columns,
+    campaign_setup,
+)
+from dropsim.campaign.drops import impact_geodetic as impact_geodetic
+from dropsim.campaign.drops import run_drop as run_drop
 from dropsim.io import results as _results
-from dropsim.io.geodesy import ned_to_geodetic
 from dropsim.io.impacts_schema import impacts_schema
-from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, Scenario, seed_text
-from dropsim.sim import DropResult, simulate_drop
+from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, Scenario
+from dropsim.sim import DropResult, FlightSetup
 
 #: Backends of :func:`run_campaign`.
 BACKENDS = ("loky", "dask")
 #: Largest number of drops in one chunk (one task, one part file).
 MAX_CHUNK = 200
+#: Chunks per worker below :data:`MAX_CHUNK`: enough that the last ones are short and no core
+#: waits long for the other at the end, few enough that a part file is not written for every
+#: few drops.
+CHUNKS_PER_WORKER = 12
+#: With ``jobs=-1`` (every core), a campaign of fewer drops still to fly runs in the calling
+#: process: starting workers costs more than they win below about this many drops
+#: (docs/validation/performance.md#how-many-workers).
+MIN_DROPS_FOR_WORKERS = 150
 #: Times a drop that kills its worker process is flown alone before it becomes a failure row.
 CRASH_ATTEMPTS = 2
 #: Worker deaths in a row that neither write a drop nor point at one before the campaign stops.
@@ -177,84 +191,6 @@ class CampaignSummary:
 # -- one drop -----------------------------------------------------------------------------------
 
 
-def _seed_columns(root_seed: int, drop_id: int) -> dict[str, Any]:
-    return {
-        "drop_id": drop_id,
-        "seed": seed_text(root_seed, drop_id),
-        "root_seed": root_seed,
-        "drop_index": drop_id,
-    }
-
-
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
-
-
-def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]:
-    """Sample and fly one drop; return its row of the impacts table. Never raises.
-
-    Parameters
-    ----------
-    scenario : Scenario
-    root_seed : int
-        Campaign root seed.
-    drop_id : int
-        Index of the drop (>= 0).
-
-    Returns
-    -------
-    dict
-        ``drop_id``, the seed description (``seed``, ``root_seed``, ``drop_index``), every
-        sampled input, and :meth:`DropResult.as_row`. An exception (while sampling or
-        flying) gives status ``"error"`` with ``"<Type>: <message>"``; a ``"landed"`` result
-        with a non-finite impact or miss gives status ``"diverged"``.
-    """
-    row = _seed_columns(root_seed, drop_id)
-    try:
-        sampled = scenario.sample(root_seed, drop_id)
-    except Exception as exc:
-        row.update(DropResult.failure("error", f"sampling: {_one_line(exc)}").as_row())
-        return row
-    row.update(sampled.inputs)
-    try:
-        result = simulate_drop(sampled.config, sampled.rng)
-        result_row = result.as_row()
-    except Exception as exc:
-        result_row = DropResult.failure("error", _one_line(exc)).as_row()
-    if result_row["status"] == "landed":
-        impact = [result_row[k] for k in ("impact_north_m", "impact_east_m", "miss_m")]
-        if not all(isinstance(v, float) and math.isfinite(v) for v in impact):
-            failed = DropResult.failure("diverged", "landed with a non-finite impact point")
-            result_row = failed.as_row()
-    row.update(result_row)
-    if scenario.site is not None:
-        down = scenario.site.height_m - scenario.nominal.ground_elevation_m  # the ground plane
-        row.update(
-            impact_geodetic(scenario.site, row["impact_north_m"], row["impact_east_m"], down)
-        )
-    return row
-
-
-def impact_geodetic(
-    site: Site, north_m: float, east_m: float, down_m: float = 0.0
-) -> dict[str, float]:
-    """``impact_latitude_deg`` and ``impact_longitude_deg`` (WGS84) of an impact on the
-    ground plane of the site's NED frame (NaN for a drop that did not land)."""
-    if not (math.isfinite(north_m) and math.isfinite(east_m)):
-        return {"impact_latitude_deg": math.nan, "impact_longitude_deg": math.nan}
-    lat, lon, _ = ned_to_geodetic(north_m, east_m, down_m, site)
-    return {
-        "impact_latitude_deg": math.degrees(float(lat)),
-        "impact_longitude_deg": math.degrees(float(lon)),
-    }
-
-
-def _run_chunk(scenario: Scenario, root_seed: int, drop_ids: Sequence[int]) -> list[dict[str, Any]]:
-    """Worker task: the rows of a chunk of drops, in the order given."""
-    return [run_drop(scenario, root_seed, int(i)) for i in drop_ids]
-
-
 def crash_row(scenario: Scenario, root_seed: int, drop_id: int, how: str) -> dict[str, Any]:
     """The row of a drop that killed its worker process :data:`CRASH_ATTEMPTS` times.
 
@@ -338,7 +274,8 @@ def _n_workers(jobs: int) -> int:
 
 
 def default_chunk_size(n_missing: int, n_workers: int) -> int:
-    """Drops per chunk: about four chunks per worker, at most :data:`MAX_CHUNK`.
+    """Drops per chunk: about :data:`CHUNKS_PER_WORKER` chunks per worker, at most
+    :data:`MAX_CHUNK`.
 
     Parameters
     ----------
@@ -347,7 +284,17 @@ def default_chunk_size(n_missing: int, n_workers: int) -> int:
     n_workers : int
         Worker processes.
     """
-    return max(1, min(MAX_CHUNK, math.ceil(n_missing / (4 * max(1, n_workers)))))
+    per_chunk = math.ceil(n_missing / (CHUNKS_PER_WORKER * max(1, n_workers)))
+    return max(1, min(MAX_CHUNK, per_chunk))
+
+
+def effective_jobs(jobs: int, n_missing: int, backend: str) -> int:
+    """The worker processes a campaign uses: ``jobs``, except that ``-1`` (every core) on
+    the local backend flies fewer than :data:`MIN_DROPS_FOR_WORKERS` drops in this process
+    (``1``), where workers would not pay for their start-up. An explicit count is kept."""
+    if backend == "loky" and jobs == -1 and n_missing < MIN_DROPS_FOR_WORKERS:
+        return 1
+    return jobs
 
 
 @contextmanager
@@ -565,8 +512,10 @@ def run_campaign(
     root_seed : int
         Root seed of every drop's seed sequence.
     jobs : int
-        Worker processes; joblib's convention (-1: all cores, 1: in this process).
-        With ``backend="dask"`` and a ``scheduler``, the cluster decides.
+        Worker processes; joblib's convention (-1: all cores, 1: in this process). With
+        -1 and the loky backend, a campaign with fewer than :data:`MIN_DROPS_FOR_WORKERS`
+        drops to fly runs in this process (:func:`effective_jobs`). With
+        ``backend="dask"`` and a ``scheduler``, the cluster decides.
     out_dir : Path
         Output directory (parts, manifest, final table).
     backend : {"loky", "dask"}
@@ -678,6 +627,7 @@ def _run_locked(
             on_warning(line)
     final = out_dir / _results.IMPACTS
     missing = store.missing_ids()
+    jobs = effective_jobs(jobs, len(missing), backend)
     n_workers = max(1, _n_workers(jobs))
     size = chunk_size or default_chunk_size(len(missing), n_workers)
     n_run = 0
@@ -794,6 +744,7 @@ def _fly(
     deaths: dict[int, int] = {}
     fruitless = 0
     n_jobs = -1 if backend == "dask" else jobs
+    setup = campaign_setup(scenario, root_seed, missing[0]) if missing else None
     while pending or retry or alone:
         ctrl_c.check()
         if alone:
@@ -802,7 +753,9 @@ def _fly(
             ids, chunk = retry, 1
         else:
             ids, chunk = pending, size
-        death, saved, in_flight = _fly_round(scenario, root_seed, ids, chunk, n_jobs, save, ctrl_c)
+        death, saved, in_flight = _fly_round(
+            scenario, root_seed, ids, chunk, n_jobs, save, ctrl_c, setup
+        )
         done = saved | set(in_flight)
         if alone:
             drop_id = alone[0]
@@ -840,6 +793,7 @@ def _fly_round(
     n_jobs: int,
     save: Callable[[list[dict[str, Any]]], None],
     ctrl_c: _CtrlC,
+    setup: FlightSetup | None = None,
 ) -> tuple[BaseException | None, set[int], list[int]]:
     """One joblib run over ``ids``: (the worker death that ended it or None, the ids saved,
     the ids handed out to workers and not saved)."""
@@ -848,7 +802,7 @@ def _fly_round(
     def tasks() -> Iterator[Any]:
         for c in _chunks(ids, chunk):
             handed_out.append(c)
-            yield joblib.delayed(_run_chunk)(scenario, root_seed, c)
+            yield joblib.delayed(_run_chunk)(scenario, root_seed, c, setup)
 
     saved: set[int] = set()
     death: BaseException | None = None
