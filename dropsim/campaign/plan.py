@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -872,6 +873,10 @@ def plan_release(
         _results.atomic_write(out_dir / SETTINGS, lambda f: f.write(text.encode()))
     except OSError as exc:
         raise _results.OutputError(f"{out_dir / SETTINGS}: cannot write ({exc})") from None
+    if backend == "loky" and jobs == -1:
+        # every core: a plan's points are small campaigns (the runner would fly each in this
+        # process), but together thousands of drops, and the workers start once for all
+        jobs = os.cpu_count() or 1
     run_kwargs = {"jobs": jobs, "backend": backend, "scheduler": scheduler}
     flyer = _Flyer(scenario, settings, out_dir, run_kwargs, progress)
     axis = wind_axis_rad(scenario)
