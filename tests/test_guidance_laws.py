@@ -355,6 +355,7 @@ def test_records_built_without_init_equal_the_dataclass() -> None:
         events=(),
         plan=None,
         freeze_air_data=False,
+        brake_command=None,
     )
     assert out == GuidanceOutput(heading_refs_rad=refs, phase=Phase.HOMING, frame_heading_rad=0.3)
     law = guidance_law("slegers2011")(P, GuidanceContext(target_north_m=0.0, target_east_m=0.0))

@@ -241,6 +241,7 @@ class PatternLaw:
             events=tuple(self._events),
             plan=self._plan,
             freeze_air_data=self._freeze and self._after_tip(),
+            brake_command=None,
         )
 
     def _after_tip(self) -> bool:
