@@ -1031,13 +1031,13 @@ def read_plan(out_dir: Path) -> dict[str, Any]:
     return doc
 
 
-def carp_scenario(scenario: Scenario, plan_dir: Path) -> tuple[Scenario, str]:
-    """The scenario released at the guided CARP of a finished plan, and a line saying where.
+def read_plan_of(scenario: Scenario, plan_dir: Path) -> dict[str, Any]:
+    """The summary of a finished plan of ``scenario`` (:func:`read_plan`).
 
     Raises
     ------
     PlanError
-        No finished plan in ``plan_dir``, a plan of another scenario, or an empty LAR.
+        No finished plan in ``plan_dir``, or a plan of another scenario.
     """
     plan_dir = Path(plan_dir)
     doc = read_plan(plan_dir)
@@ -1053,6 +1053,19 @@ def carp_scenario(scenario: Scenario, plan_dir: Path) -> tuple[Scenario, str]:
         raise PlanError(
             f"{plan_dir}: is the plan of another scenario (or of another version of it)"
         )
+    return doc
+
+
+def carp_scenario(scenario: Scenario, plan_dir: Path) -> tuple[Scenario, str]:
+    """The scenario released at the guided CARP of a finished plan, and a line saying where.
+
+    Raises
+    ------
+    PlanError
+        No finished plan in ``plan_dir``, a plan of another scenario, or an empty LAR.
+    """
+    plan_dir = Path(plan_dir)
+    doc = read_plan_of(scenario, plan_dir)
     carp = doc.get("regions", {}).get("guided", {}).get("carp")
     if not isinstance(carp, dict):
         raise PlanError(f"{plan_dir}: the plan's guided LAR is empty: it has no CARP")

@@ -95,8 +95,8 @@ def export(
     results: Annotated[
         Path,
         typer.Argument(
-            help="impacts.parquet of 'dropsim run' (or its directory), or trajectory.parquet "
-            "of 'dropsim fly'.",
+            help="impacts.parquet of 'dropsim run' (or its directory), trajectory.parquet "
+            "of 'dropsim fly', or the folder of 'dropsim plan' (with --scenario).",
             show_default=False,
         ),
     ],
@@ -122,10 +122,15 @@ def export(
     about: Annotated[
         str, typer.Option("--about", help="Centre of the CEP circle: target or mpi.")
     ] = "target",
+    scenario: Annotated[
+        Path | None,
+        typer.Option("--scenario", help="The scenario a plan folder was made from."),
+    ] = None,
 ) -> None:
     """Put a campaign's impacts on a map: each drop's impact (coloured by miss, with its id,
     status and miss), the target, the CEP circle, the 50 % and 95 % ellipses and the mean
-    point of impact; or one drop's 3-D trajectory with its phase events.
+    point of impact; or one drop's 3-D trajectory with its phase events; or a release plan's
+    launch acceptability regions (polygons), its CARP and the target.
     """
     if kml is None and geojson is None:
         fail("expected --kml FILE and/or --geojson FILE")
@@ -135,7 +140,13 @@ def export(
     from dropsim.io.maps import MapError, write_geojson, write_kml
     from dropsim.io.trajectory import is_trajectory_file
 
-    if results.is_file() and is_trajectory_file(results):
+    if results.is_dir() and (results / "plan.json").is_file():
+        if trajectories is not None:
+            fail("--trajectories: only for an impacts table (this is a release plan)")
+        layers, where = _plan_layers(results, scenario, site)
+    elif scenario is not None:
+        fail("--scenario: only for the folder of a release plan (dropsim plan)")
+    elif results.is_file() and is_trajectory_file(results):
         if trajectories is not None:
             fail("--trajectories: only for an impacts table (this is one drop's trajectory)")
         layers, where = _trajectory_layers(results, site)
@@ -192,6 +203,36 @@ def _impact_layers(results: Path, site: str | None, trajectories: str | None, ab
         about=about,
         title=f"{sc.name}: {stats.n_landed} of {stats.n_drops} landed, CEP {stats.cep_m:.1f} m",
         trajectories=lines,
+    )
+    return layers, where
+
+
+def _plan_layers(folder: Path, scenario_path: Path | None, site: str | None) -> Any:
+    from dropsim.campaign.plan import PlanError, read_plan_of
+    from dropsim.io.maps import plan_layers
+    from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+
+    if scenario_path is None:
+        fail(f"{folder}: a release plan; pass --scenario FILE, the scenario it was made from")
+    try:
+        sc = load_scenario(scenario_path)
+    except ScenarioError as exc:
+        fail(str(exc))
+    try:
+        doc = read_plan_of(sc, folder)
+    except PlanError as exc:
+        fail(str(exc))
+    where = resolve_site(site, sc, folder)
+    settings = doc.get("settings", {})
+    title = (
+        f"{sc.name}: release plan, p(miss <= {settings.get('radius_m', 0):g} m) >= "
+        f"{settings.get('probability', 0):g}"
+    )
+    layers = plan_layers(
+        doc,
+        target_north_m=sc.nominal.target_north_m,
+        target_east_m=sc.nominal.target_east_m,
+        title=title,
     )
     return layers, where
 

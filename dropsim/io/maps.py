@@ -296,6 +296,98 @@ def impact_layers(
     return MapLayers(title=title or "dropsim impacts", folders=tuple(folders))
 
 
+def plan_layers(
+    doc: Mapping[str, Any],
+    *,
+    target_north_m: float,
+    target_east_m: float,
+    title: str,
+) -> MapLayers:
+    """The map of a release plan (``plan.json`` of ``dropsim plan``): each mode's launch
+    acceptability region as a polygon (release points, site NED frame), its CARP (guided) or
+    best point flown, and the target.
+
+    Parameters
+    ----------
+    doc : mapping
+        The plan's summary, as :func:`dropsim.campaign.plan.read_plan` returns it.
+    target_north_m, target_east_m : float
+        The target in the site's NED frame [m].
+    title : str
+        The map's title.
+    """
+    settings = doc.get("settings", {})
+    probability = settings.get("probability")
+    radius = settings.get("radius_m")
+    colours = {"guided": "#d62728", "unguided": "#ff7f0e"}
+    folders: list[tuple[str, tuple[MapPoint | MapRing | MapLine, ...]]] = []
+    for mode, region in sorted(doc.get("regions", {}).items()):
+        if not isinstance(region, Mapping):
+            continue
+        colour = colours.get(mode, "#1f77b4")
+        items: list[MapPoint | MapRing | MapLine] = []
+        north = np.asarray(region.get("boundary_north_m") or [], dtype=float)
+        east = np.asarray(region.get("boundary_east_m") or [], dtype=float)
+        area = region.get("area_m2")
+        if north.size >= 3 and north.size == east.size:
+            if (north[0], east[0]) != (north[-1], east[-1]):  # a closed ring
+                north, east = np.append(north, north[0]), np.append(east, east[0])
+            items.append(
+                MapRing(
+                    name=f"{mode} LAR (p >= {probability:g})",
+                    north_m=north,
+                    east_m=east,
+                    colour=colour,
+                    kind="ring",
+                    properties={
+                        "mode": mode,
+                        "probability": probability,
+                        "radius_m": radius,
+                        "area_m2": _json_value(area),
+                        **{k: _json_value(v) for k, v in region.get("extent", {}).items()},
+                    },
+                )
+            )
+        carp = region.get("carp")
+        point = carp if isinstance(carp, Mapping) else region.get("best")
+        if isinstance(point, Mapping):
+            label = "CARP" if isinstance(carp, Mapping) else "best point flown"
+            items.append(
+                MapPoint(
+                    name=f"{mode} {label}: p = {point['p']:.2f}",
+                    north_m=float(point["north_m"]),
+                    east_m=float(point["east_m"]),
+                    colour=colour,
+                    kind="release",
+                    properties={
+                        "p": point["p"],
+                        "p_ci_low": point["p_ci_low"],
+                        "p_ci_high": point["p_ci_high"],
+                        "drops": point["drops"],
+                        "median_miss_m": _json_value(point["median_miss_m"]),
+                        "release_heading_deg": math.degrees(point["heading_rad"]) % 360.0,
+                    },
+                )
+            )
+        if items:
+            folders.append((f"{mode} release region", tuple(items)))
+    folders.append(
+        (
+            "target",
+            (
+                MapPoint(
+                    name=f"target (R = {radius:g} m)" if radius is not None else "target",
+                    north_m=target_north_m,
+                    east_m=target_east_m,
+                    colour="#000000",
+                    kind="target",
+                ),
+            ),
+        )
+    )
+    return MapLayers(title=title, folders=tuple(folders))
+
+
 def trajectory_line(
     north_m: Any, east_m: Any, altitude_m: Any, *, name: str, properties: Mapping[str, Any]
 ) -> MapLine:
