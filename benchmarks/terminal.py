@@ -31,7 +31,7 @@ def main() -> None:
             release_north_m=tip_x,
             release_east_m=75.0,
             release_altitude_m=93.0,
-            wind=RampWind(speed_mps=wind, heading_rad=0.0),
+            wind=RampWind(speed_mps=wind, towards_rad=0.0),
             sensors=SensorErrors.none(),
             start="tip",
             prior_wind_ned_mps=(wind, 0.0),
@@ -41,7 +41,7 @@ def main() -> None:
         print(f"{label:43s}: {cpu * 1e3:6.1f} ms CPU (miss {miss:.2f} m)")
     errors = SensorErrors()
     full = DropConfig(
-        wind=RampWind(speed_mps=4.75, heading_rad=0.0),
+        wind=RampWind(speed_mps=4.75, towards_rad=0.0),
         sensors=errors,
         sensor_biases=draw_biases(errors, np.random.default_rng(1)),
     )

@@ -71,15 +71,15 @@ def ned_to_target(
     east_m: float | FloatArray,
     target_north_m: float,
     target_east_m: float,
-    wind_heading_rad: float,
+    wind_towards_rad: float,
 ) -> tuple[float | FloatArray, float | FloatArray]:
     """Horizontal NED position to target-frame (x along the wind, y to its right) [m].
 
-    ``wind_heading_rad`` is the direction the wind blows *towards*, clockwise from north.
+    ``wind_towards_rad`` is the direction the wind blows *towards*, clockwise from north.
     """
     dn = np.asarray(north_m) - target_north_m
     de = np.asarray(east_m) - target_east_m
-    c, s = np.cos(wind_heading_rad), np.sin(wind_heading_rad)
+    c, s = np.cos(wind_towards_rad), np.sin(wind_towards_rad)
     x = c * dn + s * de
     y = -s * dn + c * de
     if np.ndim(x) == 0:
@@ -92,10 +92,10 @@ def target_to_ned(
     y_m: float | FloatArray,
     target_north_m: float,
     target_east_m: float,
-    wind_heading_rad: float,
+    wind_towards_rad: float,
 ) -> tuple[float | FloatArray, float | FloatArray]:
     """Inverse of :func:`ned_to_target` [m]."""
-    c, s = np.cos(wind_heading_rad), np.sin(wind_heading_rad)
+    c, s = np.cos(wind_towards_rad), np.sin(wind_towards_rad)
     x = np.asarray(x_m)
     y = np.asarray(y_m)
     north = target_north_m + c * x - s * y

@@ -113,7 +113,7 @@ def cep_plot(
     ellipses: bool = True,
     title: str | None = None,
     scenario_name: str | None = None,
-    wind_heading_rad: float | None = None,
+    wind_towards_rad: float | None = None,
     colour_by: ArrayLike | None = None,
     colour_label: str = "wind-to-airspeed ratio W/Vh [-]",
     ax: Axes | None = None,
@@ -139,7 +139,7 @@ def cep_plot(
         Axes title; default "<scenario>: impact dispersion (n of m landed)".
     scenario_name : str or None
         Put in the default title.
-    wind_heading_rad : float or None
+    wind_towards_rad : float or None
         Heading the assumed wind blows towards (the down-range axis), clockwise from north
         [rad]; when given, a north arrow shows where north lies on the page.
     colour_by : array_like, shape (n,), or None
@@ -226,8 +226,8 @@ def cep_plot(
                 )
             )
     _target_frame_axes(ax)
-    if wind_heading_rad is not None and math.isfinite(wind_heading_rad):
-        _north_arrow(ax, wind_heading_rad)
+    if wind_towards_rad is not None and math.isfinite(wind_towards_rad):
+        _north_arrow(ax, wind_towards_rad)
     default = f"impact dispersion ({stats.n_landed} of {stats.n_drops} landed)"
     ax.set_title(
         title or (f"{scenario_name}: {default}" if scenario_name else default.capitalize())
@@ -258,12 +258,12 @@ def _target_frame_axes(ax: Axes) -> None:
     )
 
 
-def _north_arrow(ax: Axes, wind_heading_rad: float) -> None:
+def _north_arrow(ax: Axes, wind_towards_rad: float) -> None:
     """An arrow to north in the top-right corner of a plot whose vertical axis is down
-    range (the way the assumed wind blows, ``wind_heading_rad`` clockwise from north) and
+    range (the way the assumed wind blows, ``wind_towards_rad`` clockwise from north) and
     whose horizontal axis is cross range (to its right)."""
     # north in the target frame: x = cos(chi) down range, y = -sin(chi) cross range
-    dx, dy = -math.sin(wind_heading_rad), math.cos(wind_heading_rad)  # page: right, up
+    dx, dy = -math.sin(wind_towards_rad), math.cos(wind_towards_rad)  # page: right, up
     cx, cy, half = 0.92, 0.86, 0.06
     ax.annotate(
         "",

@@ -251,7 +251,7 @@ def build_report(
         stats,
         name or "campaign",
         out_dir,
-        wind_heading_rad=wind_heading,
+        wind_towards_rad=wind_heading,
         about=about,
         budget=budget,
         n_worst=n_worst,
@@ -265,7 +265,7 @@ def _page(
     name: str,
     out_dir: Path,
     *,
-    wind_heading_rad: float | None,
+    wind_towards_rad: float | None,
     about: str,
     budget: Sequence[BudgetEntry],
     n_worst: int,
@@ -286,7 +286,7 @@ def _page(
             stats,
             about=about,
             scenario_name=name,
-            wind_heading_rad=wind_heading_rad,
+            wind_towards_rad=wind_towards_rad,
             colour_by=ratio,
         )
     )

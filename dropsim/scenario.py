@@ -429,7 +429,7 @@ def _set_wind_speed(d: DropDraft, v: float) -> None:
 
 
 def _set_wind_towards(d: DropDraft, v: float) -> None:
-    d.wind = replace(_ramp(d), heading_rad=float(wrap_angle(v)))
+    d.wind = replace(_ramp(d), towards_rad=float(wrap_angle(v)))
 
 
 def _set_wind_increment(d: DropDraft, v: float) -> None:
@@ -501,7 +501,7 @@ def _wind_summary(wind: RampWind | ProfileWind) -> tuple[float, float, float]:
     direction towards which the top row blows, and the bottom-row minus top-row speed.
     """
     if isinstance(wind, RampWind):
-        return wind.speed_mps, wind.heading_rad, wind.ground_increment_mps
+        return wind.speed_mps, wind.towards_rad, wind.ground_increment_mps
     heading = float(wrap_angle(float(wind.from_direction_rad[-1]) + math.pi))
     increment = float(wind.speed_mps[0] - wind.speed_mps[-1])
     return wind.speed_at_release_mps(), heading, increment

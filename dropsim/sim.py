@@ -123,7 +123,7 @@ class DropConfig:
     guidance : object
         The law's parameters: an instance of its ``Params`` dataclass (for ``slegers2011``,
         :class:`~dropsim.gnc.guidance.GuidanceParams`).
-    assumed_wind_heading_rad : float
+    assumed_wind_towards_rad : float
         Heading the prevailing wind is assumed to blow towards, clockwise from north [rad]:
         the guidance's down-range axis, and that of the miss columns.
     control : MpcSettings
@@ -171,11 +171,11 @@ class DropConfig:
     release_altitude_m: float = 700.0
     release_heading_rad: float = 0.0
     wind: RampWind | ProfileWind = field(
-        default_factory=lambda: RampWind(speed_mps=4.75, heading_rad=0.0)
+        default_factory=lambda: RampWind(speed_mps=4.75, towards_rad=0.0)
     )
     guidance_law: str = "slegers2011"
     guidance: Any = field(default_factory=GuidanceParams)
-    assumed_wind_heading_rad: float = 0.0
+    assumed_wind_towards_rad: float = 0.0
     control: MpcSettings = field(default_factory=MpcSettings)
     control_model: Literal["plant", "paper_eq35"] = "plant"
     navigation: NavigationSettings = field(default_factory=NavigationSettings)
@@ -213,8 +213,8 @@ class DropConfig:
             raise ValueError(
                 f"ground_elevation_m: expected -500 to 9000 m, got {self.ground_elevation_m!r}"
             )
-        if not math.isfinite(self.assumed_wind_heading_rad):
-            raise ValueError("assumed_wind_heading_rad: expected a finite number")
+        if not math.isfinite(self.assumed_wind_towards_rad):
+            raise ValueError("assumed_wind_towards_rad: expected a finite number")
         if self.control_model not in ("plant", "paper_eq35"):
             raise ValueError(
                 f"control_model: expected 'plant' or 'paper_eq35', got {self.control_model!r}"
@@ -522,7 +522,7 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
     context = GuidanceContext(
         target_north_m=cfg.target_north_m,
         target_east_m=cfg.target_east_m,
-        assumed_wind_heading_rad=cfg.assumed_wind_heading_rad,
+        assumed_wind_towards_rad=cfg.assumed_wind_towards_rad,
         horizon_steps=controller.horizon_steps,
         control_period_s=st.control_period_s,
         start=cfg.start,
@@ -618,7 +618,7 @@ def _impact(
         float(point[dynamics.IX_E]),
         cfg.target_north_m,
         cfg.target_east_m,
-        cfg.assumed_wind_heading_rad,
+        cfg.assumed_wind_towards_rad,
     )
     events = [*events, _event("impact", t_imp, point)]
     trajectory = rec.result() if rec is not None else None

@@ -65,7 +65,7 @@ def test_constant_rate_turn_lands_within_a_few_metres(wind_mps: float) -> None:
         release_north_m=x_tip,
         release_east_m=75.0,
         release_altitude_m=93.0,
-        wind=RampWind(speed_mps=wind_mps, heading_rad=0.0),
+        wind=RampWind(speed_mps=wind_mps, towards_rad=0.0),
         sensors=SensorErrors.none(),
         start="tip",
         prior_wind_ned_mps=(wind_mps, 0.0),
@@ -94,7 +94,7 @@ def test_spiral_in_calm_air_lands_within_its_radius_plus_the_approach_error() ->
     nominal = sc.nominal_drop(sensor_errors=False).config
     cfg = dataclasses.replace(
         nominal,
-        wind=RampWind(speed_mps=0.0, heading_rad=0.0),
+        wind=RampWind(speed_mps=0.0, towards_rad=0.0),
         prior_wind_ned_mps=None,
         guidance_law="spiral",
         guidance=SpiralParams(),

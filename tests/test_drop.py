@@ -85,7 +85,7 @@ def test_wind_above_airspeed_still_lands_near_target(paper: Scenario) -> None:
     the forecast 4.75 m/s), so that a regression shows."""
     base = _perfect(paper)
     cfg = dataclasses.replace(
-        base, wind=RampWind(speed_mps=8.0, heading_rad=0.0), prior_wind_ned_mps=(8.0, 0.0)
+        base, wind=RampWind(speed_mps=8.0, towards_rad=0.0), prior_wind_ned_mps=(8.0, 0.0)
     )
     result = simulate_drop(cfg, np.random.default_rng(0), record=True)
     assert result.status == "landed"
@@ -201,7 +201,7 @@ def test_min_miss_when_the_target_is_out_of_reach(
         "release_north_m": release_north_m,
         "release_east_m": release_east_m,
         "release_heading_rad": wind_towards_rad,
-        "wind": RampWind(speed_mps=10.0, heading_rad=wind_towards_rad),
+        "wind": RampWind(speed_mps=10.0, towards_rad=wind_towards_rad),
         "prior_wind_ned_mps": (wn, we),
     }
     mm = _fly_min_miss("min_miss", **config)

@@ -155,7 +155,7 @@ def test_zero_intensity_is_calm() -> None:
 
 
 def test_with_gusts_adds_the_two_piecewise_linear_winds_exactly() -> None:
-    mean = RampWind(speed_mps=5.0, heading_rad=0.3, ground_increment_mps=-2.0).arrays(120.0)
+    mean = RampWind(speed_mps=5.0, towards_rad=0.3, ground_increment_mps=-2.0).arrays(120.0)
     gusts = GustProfile(
         altitude_m=np.array([0.0, 40.0, 90.0, 300.0]),
         north_mps=np.array([0.5, -1.0, 0.3, 0.0]),
@@ -318,7 +318,7 @@ def test_gusts_met_in_flight_have_the_dryden_time_scale() -> None:
     for _ in range(200):
         profile = g.realise(rng, top_altitude_m=700.0, airspeed_mps=V_MPS, sink_rate_mps=VV_MPS)
         table = dynamics.WindTable(
-            *with_gusts(RampWind(speed_mps=0.0, heading_rad=0.0).arrays(None), profile)
+            *with_gusts(RampWind(speed_mps=0.0, towards_rad=0.0).arrays(None), profile)
         )
         state = release_state(config, *table.at(700.0))
         states, _ = plant.propagate(state, 0.0, round(t2 / dt), dt, table)

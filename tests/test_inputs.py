@@ -175,8 +175,8 @@ def test_from_is_towards_plus_180(tmp_path: Path) -> None:
     for sc in (towards, from_):
         wind = sc.nominal.wind
         assert isinstance(wind, RampWind)
-        assert wind.heading_rad == pytest.approx(rad, abs=1e-12)
-        assert sc.nominal.assumed_wind_heading_rad == pytest.approx(rad, abs=1e-12)
+        assert wind.towards_rad == pytest.approx(rad, abs=1e-12)
+        assert sc.nominal.assumed_wind_towards_rad == pytest.approx(rad, abs=1e-12)
         assert sc.nominal.prior_wind_ned_mps == pytest.approx(
             (4.0 * math.cos(rad), 4.0 * math.sin(rad)), abs=1e-12
         )
@@ -210,7 +210,7 @@ def test_without_a_prior_the_flight_software_starts_from_the_forecast(tmp_path: 
     assert ramp.nominal.prior_wind_ned_mps == pytest.approx(
         (4.75 * math.cos(h), 4.75 * math.sin(h)), abs=1e-12
     )
-    assert ramp.nominal.assumed_wind_heading_rad == pytest.approx(h, abs=1e-12)
+    assert ramp.nominal.assumed_wind_towards_rad == pytest.approx(h, abs=1e-12)
     # A profile: the table at the release altitude, 1500 m, a quarter of the way from the
     # 1200 m row (6.0 m/s from 285 deg) to the 1600 m row (6.5 m/s from 290 deg), in
     # components, written out here independently of the code.
@@ -222,7 +222,7 @@ def test_without_a_prior_the_flight_software_starts_from_the_forecast(tmp_path: 
 
     expected = 0.25 * towards(6.0, 285.0) + 0.75 * towards(6.5, 290.0)
     assert prof.nominal.prior_wind_ned_mps == pytest.approx(tuple(expected), abs=1e-12)
-    assert prof.nominal.assumed_wind_heading_rad == pytest.approx(
+    assert prof.nominal.assumed_wind_towards_rad == pytest.approx(
         math.atan2(expected[1], expected[0]), abs=1e-12
     )
     assert isinstance(prof.nominal.wind, ProfileWind)
@@ -236,7 +236,7 @@ def test_without_a_prior_the_flight_software_starts_from_the_forecast(tmp_path: 
         )
     )
     assert calm.nominal.prior_wind_ned_mps is None
-    assert calm.nominal.assumed_wind_heading_rad == 0.0
+    assert calm.nominal.assumed_wind_towards_rad == 0.0
 
 
 def test_mean_wind_below_the_release() -> None:
@@ -418,7 +418,7 @@ def test_flight_software_never_sees_the_true_mass(monkeypatch: pytest.MonkeyPatc
         release_east_m=75.0,
         release_altitude_m=93.0,
         start="tip",
-        wind=RampWind(speed_mps=3.7, heading_rad=0.0),
+        wind=RampWind(speed_mps=3.7, towards_rad=0.0),
         prior_wind_ned_mps=(3.7, 0.0),
     )
     seen: list[Any] = []

@@ -44,7 +44,7 @@ def north_arrow(fig: object) -> tuple[float, float]:
 def test_dispersion_plot_names_scenario_north_and_ellipses(paper: tuple) -> None:
     df, stats = paper
     x, y = df["miss_downwind_m"], df["miss_crosswind_m"]
-    fig = cep_plot(x, y, stats, scenario_name="slegers2011_montecarlo", wind_heading_rad=0.0)
+    fig = cep_plot(x, y, stats, scenario_name="slegers2011_montecarlo", wind_towards_rad=0.0)
     ax = fig.axes[0]
     assert ax.get_title().startswith("slegers2011_montecarlo: impact dispersion (100 of 100")
     labels = ax.get_legend_handles_labels()[1]
@@ -52,7 +52,7 @@ def test_dispersion_plot_names_scenario_north_and_ellipses(paper: tuple) -> None
     assert [t.get_text() for t in ax.texts if t.get_text() == "N"] == ["N"]
     # wind towards north: north is up the page; towards east (90 deg): north is to the left
     assert north_arrow(fig) == pytest.approx((0.0, 1.0), abs=1e-12)
-    east = cep_plot(x, y, stats, wind_heading_rad=math.pi / 2)
+    east = cep_plot(x, y, stats, wind_towards_rad=math.pi / 2)
     assert north_arrow(east) == pytest.approx((-1.0, 0.0), abs=1e-12)
     assert not [t for t in cep_plot(x, y, stats).axes[0].texts if t.get_text() == "N"]
     # coloured by the wind-to-airspeed ratio: one colour per point, with a colour bar

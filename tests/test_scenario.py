@@ -135,7 +135,7 @@ def test_montecarlo_values_are_section_6() -> None:
     assert (g.away_distance_m, g.cycle_distance_m, g.turn_radius_m) == (450, 125, 37.5)
     assert (g.approach_time_s, g.fa_efficiency, g.exit_lead_s) == (7.5, 0.95, 3.0)
     assert (g.entry_lead_time_s, g.entry_lead_gain, g.n_updates) == (6.0, 1.0, 2)
-    assert nom.guidance_law == "slegers2011" and nom.assumed_wind_heading_rad == 0.0
+    assert nom.guidance_law == "slegers2011" and nom.assumed_wind_towards_rad == 0.0
     assert g.idvd.n_nodes == 25 and g.idvd.k_psi == 400.0
     assert g.idvd.psidot_max_radps == pytest.approx(math.radians(20.0), rel=1e-12)
     assert nom.sensors == SensorErrors()  # Table 1
@@ -160,7 +160,7 @@ def test_fig7_fig8_start_at_the_tip(stem: str, north: float, speed: float) -> No
     assert c.start == "tip"
     assert (c.release_north_m, c.release_east_m, c.release_altitude_m) == (north, 75.0, 93.0)
     assert c.release_heading_rad == 0.0
-    assert c.wind == RampWind(speed_mps=speed, heading_rad=0.0, ground_increment_mps=0.0)
+    assert c.wind == RampWind(speed_mps=speed, towards_rad=0.0, ground_increment_mps=0.0)
     assert c.sensors == SensorErrors.none()
     assert np.all(c.sensor_biases.values == 0.0)  # type: ignore[union-attr]
     assert c.prior_wind_ned_mps == pytest.approx((speed, 0.0))  # prior = the true wind
@@ -174,7 +174,7 @@ def test_flight_test_reading_of_the_range_axes() -> None:
     g = nom.guidance
     assert (g.away_distance_m, g.cycle_distance_m, g.turn_radius_m) == (200, 120, 30)
     assert (nom.release_north_m, nom.release_east_m, nom.release_altitude_m) == (330, -240, 610)
-    assert nom.assumed_wind_heading_rad == pytest.approx(math.radians(130.0), rel=1e-12)
+    assert nom.assumed_wind_towards_rad == pytest.approx(math.radians(130.0), rel=1e-12)
     assert isinstance(nom.wind, ProfileWind)
     assert nom.wind.speed_mps.min() == 4.9 and nom.wind.speed_mps.max() == 6.7
     # The chosen reading puts the release upwind of the target, within 15 deg of the wind line.
@@ -553,7 +553,7 @@ def test_inputs_record(montecarlo: Scenario) -> None:
     assert inputs["release_north_m"] == c.release_north_m
     assert isinstance(c.wind, RampWind)
     assert inputs["wind_speed_mps"] == c.wind.speed_mps
-    assert inputs["wind_towards_rad"] == c.wind.heading_rad
+    assert inputs["wind_towards_rad"] == c.wind.towards_rad
     assert inputs["wind_ground_increment_mps"] == c.wind.ground_increment_mps
     for i, name in enumerate(MEASUREMENT_NAMES):
         assert inputs[f"sensor_bias_{name}"] == c.sensor_biases.values[i]  # type: ignore[union-attr]
@@ -562,7 +562,7 @@ def test_inputs_record(montecarlo: Scenario) -> None:
     assert (inputs["root_seed"], inputs["drop_index"]) == (5, 2)
     assert inputs["seed"] == "SeedSequence(5, spawn_key=(2,))"
     # The guidance keeps the assumed wind heading whatever the true one.
-    assert c.assumed_wind_heading_rad == 0.0
+    assert c.assumed_wind_towards_rad == 0.0
 
 
 def test_nominal_drop(montecarlo: Scenario) -> None:

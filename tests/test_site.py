@@ -310,7 +310,7 @@ def test_dispersed_forecast_is_truth_only_with_its_own_stream(tmp_path: Path) ->
     for i in range(5):
         a, b = base.sample(11, i), disp.sample(11, i)
         assert a.config.prior_wind_ned_mps == b.config.prior_wind_ned_mps
-        assert a.config.assumed_wind_heading_rad == b.config.assumed_wind_heading_rad
+        assert a.config.assumed_wind_towards_rad == b.config.assumed_wind_towards_rad
         assert a.config.release_north_m == b.config.release_north_m
         assert a.config.sensor_biases == b.config.sensor_biases
         assert a.config.wind != b.config.wind

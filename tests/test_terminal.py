@@ -34,7 +34,7 @@ def terminal_config(wind_mps: float, tip_x_m: float, **guidance: object) -> Drop
         release_east_m=75.0,
         release_altitude_m=93.0,
         release_heading_rad=0.0,
-        wind=RampWind(speed_mps=wind_mps, heading_rad=0.0),
+        wind=RampWind(speed_mps=wind_mps, towards_rad=0.0),
         sensors=SensorErrors.none(),
         start="tip",
         prior_wind_ned_mps=(wind_mps, 0.0),

@@ -787,7 +787,7 @@ def wind_axis_rad(scenario: Scenario) -> float:
     nom = scenario.nominal
     wn, we = mean_wind_below_ned_mps(nom.wind, nom.release_altitude_m)
     if math.hypot(wn, we) < CALM_MPS:
-        return nom.assumed_wind_heading_rad
+        return nom.assumed_wind_towards_rad
     return math.atan2(we, wn)
 
 

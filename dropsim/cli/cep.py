@@ -130,7 +130,7 @@ def cep(
                 stats,
                 about=about,
                 scenario_name=name,
-                wind_heading_rad=wind_heading,
+                wind_towards_rad=wind_heading,
                 colour_by=df[ratio_column].to_numpy(dtype=float) if colour_by_ratio else None,
             ).savefig(plot, dpi=150, format=fmt)
             landed = df["status"].to_numpy() == "landed"

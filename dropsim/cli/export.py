@@ -199,7 +199,7 @@ def _impact_layers(results: Path, site: str | None, trajectories: str | None, ab
         stats,
         target_north_m=sc.nominal.target_north_m,
         target_east_m=sc.nominal.target_east_m,
-        wind_heading_rad=sc.nominal.assumed_wind_heading_rad,
+        wind_towards_rad=sc.nominal.assumed_wind_towards_rad,
         about=about,
         title=f"{sc.name}: {stats.n_landed} of {stats.n_drops} landed, CEP {stats.cep_m:.1f} m",
         trajectories=lines,

@@ -174,7 +174,7 @@ def impact_layers(
     *,
     target_north_m: float,
     target_east_m: float,
-    wind_heading_rad: float,
+    wind_towards_rad: float,
     about: str = "target",
     title: str = "",
     trajectories: Sequence[MapLine] = (),
@@ -189,7 +189,7 @@ def impact_layers(
         Its statistics (target frame).
     target_north_m, target_east_m : float
         The target in the NED frame of the site [m].
-    wind_heading_rad : float
+    wind_towards_rad : float
         Heading the assumed wind blows towards (the x axis of the target frame) [rad].
     about : {"target", "mpi"}
         Centre of the CEP circle, with the matching radius.
@@ -203,7 +203,7 @@ def impact_layers(
     tn, te = target_north_m, target_east_m
 
     def to_ned(x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
-        n, e = target_to_ned(np.asarray(x, float), np.asarray(y, float), tn, te, wind_heading_rad)
+        n, e = target_to_ned(np.asarray(x, float), np.asarray(y, float), tn, te, wind_towards_rad)
         return np.asarray(n, float), np.asarray(e, float)
 
     scale = stats.r95_m if math.isfinite(stats.r95_m) and stats.r95_m > 0 else 1.0

@@ -133,7 +133,7 @@ def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
     prior = nom.prior_wind_ned_mps
     if prior is not None and not scenario.prior_wind_from_truth and math.hypot(*prior) > 0.0:
         direction("prior.wind", math.atan2(prior[1], prior[0]), "the prior wind")
-    direction("guidance.assumed_wind_towards_deg", nom.assumed_wind_heading_rad, "the assumed wind")
+    direction("guidance.assumed_wind_towards_deg", nom.assumed_wind_towards_rad, "the assumed wind")
 
     t = h / vv
     cn = nom.release_north_m + wn * t

@@ -339,7 +339,7 @@ def _yaml_name(field_name: str) -> tuple[str, float]:
 #: and the stem of their YAML keys: the field is read from ``<stem>towards_deg`` or
 #: ``<stem>from_deg`` (180 deg apart); ``<stem>heading_deg`` is refused with a hint.
 _DIRECTION_FIELDS: Mapping[tuple[type, str], str] = {
-    (RampWind, "heading_rad"): "",
+    (RampWind, "towards_rad"): "",
 }
 
 
@@ -1797,7 +1797,7 @@ def parse_scenario(
             wind=wind,
             guidance_law=law,
             guidance=guidance,
-            assumed_wind_heading_rad=assumed_heading,
+            assumed_wind_towards_rad=assumed_heading,
             control=control,
             control_model=typing.cast(Literal["plant", "paper_eq35"], control_model),
             navigation=navigation,
@@ -1815,7 +1815,7 @@ def parse_scenario(
         {
             "release_altitude_m": "release.altitude_m",
             "release_heading_rad": "release.heading_deg",
-            "assumed_wind_heading_rad": "guidance.assumed_wind_towards_deg",
+            "assumed_wind_towards_rad": "guidance.assumed_wind_towards_deg",
             "control_model": "control.model",
             "start": "start",
         },
@@ -1988,7 +1988,7 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
     out["start"] = nom.start
     out["guidance"] = {
         "law": nom.guidance_law,
-        "assumed_wind_towards_deg": _out_float(nom.assumed_wind_heading_rad, _DEG),
+        "assumed_wind_towards_deg": _out_float(nom.assumed_wind_towards_rad, _DEG),
         **_dataclass_to_yaml(nom.guidance),
     }
     out["control"] = {"model": nom.control_model, **_dataclass_to_yaml(nom.control)}

@@ -24,14 +24,15 @@ RampTop = Literal["altitude", "guidance_tip"]
 @dataclass(frozen=True, kw_only=True)
 class RampWind:
     """Section 6 wind: constant magnitude W down to the ramp's top, then linear to W + WF at
-    the ground, along one fixed heading.
+    the ground, along one fixed direction.
 
     Attributes
     ----------
     speed_mps : float
         W, the wind speed aloft [m/s] (>= 0).
-    heading_rad : float
-        Direction the air moves towards, clockwise from north [rad].
+    towards_rad : float
+        Direction the air moves towards, clockwise from north [rad] (the meteorological
+        "from" direction is this plus pi).
     ground_increment_mps : float
         WF, added linearly between the ramp top and the ground [m/s] (may be negative; the
         ground wind speed W + WF is clipped at zero).
@@ -52,13 +53,13 @@ class RampWind:
     """
 
     speed_mps: float
-    heading_rad: float
+    towards_rad: float
     ground_increment_mps: float = 0.0
     ramp_top_altitude_m: float | None = None
     ramp_top: RampTop | None = None
 
     def __post_init__(self) -> None:
-        for name in ("speed_mps", "heading_rad", "ground_increment_mps"):
+        for name in ("speed_mps", "towards_rad", "ground_increment_mps"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name}: expected a finite number")
         if self.speed_mps < 0.0:
@@ -101,7 +102,7 @@ class RampWind:
             before it. Used only with ``ramp_top="guidance_tip"``.
         """
         top = self.ramp_top_altitude_m if self.ramp_top == "altitude" else tip_altitude_m
-        c, s = math.cos(self.heading_rad), math.sin(self.heading_rad)
+        c, s = math.cos(self.towards_rad), math.sin(self.towards_rad)
         w = self.speed_mps
         if top is None or top <= 0.0:
             return np.array([0.0]), np.array([w * c]), np.array([w * s])

@@ -61,7 +61,7 @@ class GuidanceContext:
     ----------
     target_north_m, target_east_m : float
         Target, NED [m].
-    assumed_wind_heading_rad : float
+    assumed_wind_towards_rad : float
         Heading the prevailing wind is assumed to blow towards, clockwise from north [rad]
         (section 6: "assumed by the system to travel down range at a heading of zero
         degrees"); the x axis of the target frame.
@@ -75,13 +75,13 @@ class GuidanceContext:
 
     target_north_m: float = 0.0
     target_east_m: float = 0.0
-    assumed_wind_heading_rad: float = 0.0
+    assumed_wind_towards_rad: float = 0.0
     horizon_steps: int = 10
     control_period_s: float = 0.5
     start: Start = "release"
 
     def __post_init__(self) -> None:
-        for name in ("target_north_m", "target_east_m", "assumed_wind_heading_rad"):
+        for name in ("target_north_m", "target_east_m", "assumed_wind_towards_rad"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name}: expected a finite number")
         if not isinstance(self.horizon_steps, int) or self.horizon_steps < 1:

@@ -157,7 +157,7 @@ class PatternLaw:
         # memory
         self.phase = FINAL_TURN if context.start == "tip" else EM
         self._first = True
-        self._frame = FrameMemory(context.assumed_wind_heading_rad)
+        self._frame = FrameMemory(context.assumed_wind_towards_rad)
         self.em_leg: EmLeg = ""
         self._em_exited = False
         self._reach = min_miss.ReachMemory()

@@ -122,7 +122,7 @@ class Spiral:
             raise TypeError(f"params: expected SpiralParams, got {type(params).__name__}")
         self.params = params
         self.context = context
-        self._chi = context.assumed_wind_heading_rad
+        self._chi = context.assumed_wind_towards_rad
         self._offsets = context.horizon_offsets_s
         self.phase = Phase.HOMING
         self._radius = params.spiral_radius_m

@@ -39,6 +39,6 @@ class Unguided:
         return GuidanceOutput(
             heading_refs_rad=refs,
             phase=Phase.UNGUIDED,
-            frame_heading_rad=self.context.assumed_wind_heading_rad,
+            frame_heading_rad=self.context.assumed_wind_towards_rad,
             brake_command=0.0,
         )
