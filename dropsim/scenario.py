@@ -1014,6 +1014,10 @@ class Scenario:
     notes : tuple of str
         What the reader derived rather than read (e.g. guidance values from the vehicle),
         one line each, for the commands to print; not compared.
+    vehicle_warnings : tuple of str
+        The vehicle file's own warnings (legal but probably wrong, e.g. a mass changed from
+        its base's with the base's inertia kept), one line each, named by the file's key;
+        reported with the plausibility warnings; not compared.
     gusts : DrydenGusts or None
         Continuous turbulence added to each drop's wind, one realisation per drop from its
         ``gusts`` stream (``None``: the mean wind only). With ``w20_mps=None`` its intensity
@@ -1053,6 +1057,7 @@ class Scenario:
     wind_ensemble: tuple[ProfileWind, ...] = ()
     source_text: str = field(default="", compare=False, repr=False)
     notes: tuple[str, ...] = field(default=(), compare=False, repr=False)
+    vehicle_warnings: tuple[str, ...] = field(default=(), compare=False, repr=False)
     trim_Vh_mps: float = field(init=False, compare=False)
     trim_Vv_mps: float = field(init=False, compare=False)
 

@@ -182,26 +182,10 @@ def report_warnings(path: object, scenario: Scenario, *, strict: bool) -> None:
     and the key; with ``strict`` they are errors and the command exits with code 2."""
     from dropsim.io.plausibility import check_scenario
 
-    found = [str(w) for w in check_scenario(scenario)]
-    found.extend(f"parafoil: {w}" for w in _vehicle_file_warnings(path))
+    found = check_scenario(scenario)
     level = "error" if strict else "warning"
     for w in found:
         text = " ".join(f"{path}: {w}".split())
         print(f"dropsim: {level}: {text}", file=sys.stderr)
     if strict and found:
         raise typer.Exit(EXIT_BAD_INPUT)
-
-
-def _vehicle_file_warnings(path: object) -> tuple[str, ...]:
-    """The warnings of the scenario's vehicle file (e.g. a mass changed from its base's with
-    the base's inertia kept); none for a path that is not a scenario file."""
-    from pathlib import Path
-
-    from dropsim.io.scenario_yaml import ScenarioError, parafoil_provenance
-
-    if not isinstance(path, (str, Path)):
-        return ()
-    try:
-        return parafoil_provenance(path).warnings
-    except (ScenarioError, OSError):  # the scenario was read already: nothing new to say
-        return ()

@@ -23,7 +23,8 @@ The checks:
 * a dispersion of zero width (a normal with ``std: 0``, a uniform with ``low == high``):
   it draws nothing; a number or ``{distribution: fixed}`` says so;
 * the vehicle's own warnings, as ``dropsim trim`` prints them (neutral or unstable roll, a
-  glide ratio outside 1-6, a steady turn at delta_a/d 0.25, 0.5 or 1 pulling more than 1 g);
+  glide ratio outside 1-6, a steady turn at delta_a/d 0.25, 0.5 or 1 pulling more than 1 g
+  or diverging), and those of its file (:attr:`Scenario.vehicle_warnings`);
 * a scenario ``atmosphere`` with a vehicle whose ``air_density_kgpm3`` is not 1.225: the
   plant flies the atmosphere (the vehicle's density is only that of ``dropsim trim``);
 * a ``profile`` atmosphere whose density differs from the standard atmosphere's at the same
@@ -40,7 +41,13 @@ from dataclasses import dataclass
 from dropsim.frames import wrap_angle
 from dropsim.scenario import Fixed, Scenario, mean_wind_below_ned_mps
 from dropsim.truth.atmosphere import isa_density_kgpm3
-from dropsim.truth.dynamics import TrimError, steady_turn, trim, vehicle_warnings
+from dropsim.truth.dynamics import (
+    SteadyTurn,
+    TrimError,
+    steady_turn,
+    trim,
+    vehicle_warnings,
+)
 from dropsim.truth.parafoil import ParafoilParams
 
 __all__ = ["MAX_DENSITY_DEVIATION", "MAX_DIRECTION_ERROR_DEG", "ScenarioWarning", "check_scenario"]
@@ -76,21 +83,29 @@ def _deg(rad: float) -> float:
 VEHICLE_TURNS = (0.25, 0.5, 1.0)
 
 
+@functools.lru_cache(maxsize=32)
+def _steady_turn(parafoil: ParafoilParams, brake: float) -> SteadyTurn | TrimError:
+    """The vehicle's steady turn at ``brake``, or why it has none (a turn that diverges)."""
+    try:
+        return steady_turn(parafoil, brake)
+    except TrimError as exc:
+        return exc
+
+
 @functools.lru_cache(maxsize=8)
 def _vehicle_findings(parafoil: ParafoilParams) -> tuple[str, ...]:
-    try:
-        turns = tuple(steady_turn(parafoil, da) for da in VEHICLE_TURNS)
-    except TrimError as exc:  # a turn that diverges: the scenario may still fly straight
-        return (str(exc),)
-    return tuple(vehicle_warnings(parafoil, trim(parafoil), turns))
+    turns = [_steady_turn(parafoil, da) for da in VEHICLE_TURNS]
+    for t in turns:
+        if isinstance(t, TrimError):  # a turn that diverges: the scenario may still fly straight
+            return (str(t),)
+    steady = tuple(t for t in turns if isinstance(t, SteadyTurn))
+    return tuple(vehicle_warnings(parafoil, trim(parafoil), steady))
 
 
-@functools.lru_cache(maxsize=8)
 def _smallest_radius_m(parafoil: ParafoilParams, brake: float) -> float:
-    try:
-        return steady_turn(parafoil, brake).radius_m
-    except TrimError:  # no steady turn: reported with the vehicle's findings
-        return 0.0
+    turn = _steady_turn(parafoil, brake)
+    # no steady turn: reported with the vehicle's findings
+    return turn.radius_m if isinstance(turn, SteadyTurn) else 0.0
 
 
 def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
@@ -182,9 +197,8 @@ def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
             )
         )
     out.extend(_density_warnings(scenario))
-    out.extend(
-        ScenarioWarning(key="parafoil", message=m) for m in _vehicle_findings(nom.flown_parafoil)
-    )
+    findings = (*scenario.vehicle_warnings, *_vehicle_findings(nom.flown_parafoil))
+    out.extend(ScenarioWarning(key="parafoil", message=m) for m in findings)
     return out
 
 

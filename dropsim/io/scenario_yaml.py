@@ -1718,7 +1718,8 @@ def parse_scenario(
     if "description" in top:
         r.string(top["description"], "description")
 
-    parafoil = _parafoil_section(r, top.get("parafoil"), "parafoil").params
+    vehicle = _parafoil_section(r, top.get("parafoil"), "parafoil")
+    parafoil = vehicle.params
     place = _placement(r, top)
     target = {"north_m": place.target_north_m, "east_m": place.target_east_m}
     release = {
@@ -1834,6 +1835,7 @@ def parse_scenario(
                 wind_ensemble=ensemble,
                 source_text=text,
                 notes=tuple(notes),
+                vehicle_warnings=vehicle.warnings,
             ),
             {
                 **_dispersion_keys(),
