@@ -69,6 +69,29 @@ def _one_line(message: object) -> str:
 
 #: ``--plugin MODULE`` (repeatable): a module from which the scenario's ``guidance.law`` may
 #: load a law outside dropsim (docs/model/guidance-laws.md#your-own-law).
+#: ``--backend`` and ``--scheduler`` of the commands that fly campaigns (run, plan, sweep).
+BackendOption = Annotated[
+    str, typer.Option("--backend", help="Parallel backend: loky (local) or dask.")
+]
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        help="Dask scheduler address (tcp://host:8786); without it, a local cluster.",
+    ),
+]
+
+
+def check_parallel(jobs: int, backend: str = "loky", scheduler: str | None = None) -> None:
+    """One-line errors (exit 2) for ``--jobs``, ``--backend`` and ``--scheduler``."""
+    if jobs == 0:
+        fail("--jobs: expected a non-zero integer (-1: every core)")
+    if backend not in ("loky", "dask"):
+        fail(f"--backend: expected 'loky' or 'dask', got {backend!r}")
+    if scheduler is not None and backend != "dask":
+        fail("--scheduler: only used with --backend dask")
+
+
 PluginOption = Annotated[
     list[str] | None,
     typer.Option(

@@ -14,6 +14,7 @@ from dropsim.cli._common import (
     MAX_DROPS,
     STRICT_HELP,
     PluginOption,
+    check_parallel,
     fail,
     report_warnings,
 )
@@ -76,8 +77,7 @@ def budget(
         fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
     if seed is not None and not 0 <= seed <= _MAX_SEED:
         fail(f"--seed: expected 0 <= seed <= 2**63 - 1, got {seed}")
-    if jobs == 0:
-        fail("--jobs: expected a non-zero integer (-1: every core)")
+    check_parallel(jobs)
 
     from dropsim.campaign.budget import run_budget
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError

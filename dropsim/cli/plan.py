@@ -15,7 +15,10 @@ from dropsim.cli._common import (
     EXIT_INTERRUPTED,
     EXIT_OUTPUT_ERROR,
     STRICT_HELP,
+    BackendOption,
     PluginOption,
+    SchedulerOption,
+    check_parallel,
     fail,
     report_warnings,
 )
@@ -153,13 +156,8 @@ def plan(
     jobs: Annotated[
         int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
     ] = -1,
-    backend: Annotated[
-        str, typer.Option("--backend", help="Parallel backend: loky (local) or dask.")
-    ] = "loky",
-    scheduler: Annotated[
-        str | None,
-        typer.Option("--scheduler", help="Dask scheduler address; without it, a local cluster."),
-    ] = None,
+    backend: BackendOption = "loky",
+    scheduler: SchedulerOption = None,
     resume: Annotated[
         bool, typer.Option("--resume", help="Continue the plan in the output directory.")
     ] = False,
@@ -175,12 +173,7 @@ def plan(
     Writes OUT/plan.parquet (one row per release point), OUT/plan.json (the regions) and
     OUT/lar.png; each point is a campaign in OUT/points/, so --resume continues a stopped plan.
     """
-    if jobs == 0:
-        fail("--jobs: expected a non-zero integer (-1: every core)")
-    if backend not in ("loky", "dask"):
-        fail(f"--backend: expected 'loky' or 'dask', got {backend!r}")
-    if scheduler is not None and backend != "dask":
-        fail("--scheduler: only used with --backend dask")
+    check_parallel(jobs, backend, scheduler)
 
     from dropsim.campaign.plan import PlanError, PlanSettings, plan_release
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError

@@ -14,7 +14,10 @@ from dropsim.cli._common import (
     EXIT_OUTPUT_ERROR,
     MAX_DROPS,
     STRICT_HELP,
+    BackendOption,
     PluginOption,
+    SchedulerOption,
+    check_parallel,
     fail,
     report_warnings,
     warn,
@@ -144,16 +147,8 @@ def run(
         Path | None,
         typer.Option("--out", help="Output directory (default: results/<scenario name>/)."),
     ] = None,
-    backend: Annotated[
-        str, typer.Option("--backend", help="Parallel backend: loky (local) or dask.")
-    ] = "loky",
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            "--scheduler",
-            help="Dask scheduler address (tcp://host:8786); without it, a local cluster.",
-        ),
-    ] = None,
+    backend: BackendOption = "loky",
+    scheduler: SchedulerOption = None,
     resume: Annotated[
         bool,
         typer.Option(
@@ -194,12 +189,7 @@ def run(
     """
     if drops is not None and not 1 <= drops <= MAX_DROPS:
         fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
-    if jobs == 0:
-        fail("--jobs: expected a non-zero integer (-1: every core)")
-    if backend not in ("loky", "dask"):
-        fail(f"--backend: expected 'loky' or 'dask', got {backend!r}")
-    if scheduler is not None and backend != "dask":
-        fail("--scheduler: only used with --backend dask")
+    check_parallel(jobs, backend, scheduler)
     if force and resume:
         fail("--force and --resume: choose one (--force deletes what --resume would continue)")
     if release_at is not None and release_at != "carp":

@@ -12,7 +12,10 @@ from dropsim.cli._common import (
     EXIT_INTERRUPTED,
     EXIT_OUTPUT_ERROR,
     STRICT_HELP,
+    BackendOption,
     PluginOption,
+    SchedulerOption,
+    check_parallel,
     fail,
     report_warnings,
     warn,
@@ -64,13 +67,8 @@ def sweep(
         Path | None,
         typer.Option("--out", help="Output directory (default: results/<scenario name>_sweep/)."),
     ] = None,
-    backend: Annotated[
-        str, typer.Option("--backend", help="Parallel backend: loky (local) or dask.")
-    ] = "loky",
-    scheduler: Annotated[
-        str | None,
-        typer.Option("--scheduler", help="Dask scheduler address; without it, a local cluster."),
-    ] = None,
+    backend: BackendOption = "loky",
+    scheduler: SchedulerOption = None,
     resume: Annotated[
         bool, typer.Option("--resume", help="Continue the sweep in the output directory.")
     ] = False,
@@ -94,12 +92,7 @@ def sweep(
     """
     if drops is not None and drops < 1:
         fail(f"--drops: expected an integer >= 1, got {drops}")
-    if jobs == 0:
-        fail("--jobs: expected a non-zero integer (-1: every core)")
-    if backend not in ("loky", "dask"):
-        fail(f"--backend: expected 'loky' or 'dask', got {backend!r}")
-    if scheduler is not None and backend != "dask":
-        fail("--scheduler: only used with --backend dask")
+    check_parallel(jobs, backend, scheduler)
 
     from dropsim.campaign.runner import (
         CampaignError,
