@@ -1,7 +1,8 @@
 """Benchmark of ``dropsim plan`` on the paper's scenario: the guided and unguided LAR together.
 
-Plans ``scenarios/slegers2011_sweep.yaml`` (the paper's section 6 scenario with the ground-wind
-ramp from a fixed 93 m, docs/guide/plan.md#the-papers-case) with the defaults, R = 50 m,
+Plans ``scenarios/slegers2011_montecarlo.yaml`` (the paper's section 6 scenario; its ground-wind
+ramp, which starts at each drop's TIP, is anchored at the median TIP of 50 drops at the paper's
+release, docs/guide/plan.md#the-papers-case) with the defaults, R = 50 m,
 P = 0.9, M = 50 drops a point, 12 rays, 50 m resolution, and prints the drops flown, the
 points, the wall time, and the CPU time split between the planning process (the plan's search,
 each point's campaign bookkeeping: its resolved-scenario identity, parts, manifest and table)
@@ -21,7 +22,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIO = ROOT / "scenarios" / "slegers2011_sweep.yaml"
+SCENARIO = ROOT / "scenarios" / "slegers2011_montecarlo.yaml"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,8 +63,15 @@ def main(argv: list[str] | None = None) -> int:
             f"{mode}: {region.n_drops} drops at {n_points} points; LAR area "
             f"{region.area_m2 / 1e6:.3f} km^2; {what} p = {best.p:.2f} ({lo:.2f}-{hi:.2f})"
         )
-    print(f"drops flown: {result.n_flown} (of {result.n_drops}); wall time {wall:.1f} s")
-    flown = max(result.n_flown, 1)
+    anchor = result.anchor
+    extra = 0 if anchor is None else anchor.drops
+    if anchor is not None:
+        print(f"wind ramp anchored at {anchor.altitude_m:.1f} m by {anchor.drops} drops")
+    print(
+        f"drops flown: {result.n_flown + extra} ({result.n_flown} at the plan's points); "
+        f"wall time {wall:.1f} s"
+    )
+    flown = max(result.n_flown + extra, 1)
     print(
         f"CPU: workers {workers:.1f} s ({1000 * workers / flown:.1f} ms a drop), planning "
         f"process {parent:.1f} s ({1000 * parent / flown:.1f} ms a drop)"

@@ -10,6 +10,7 @@ identical table.
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import os
 import signal
@@ -144,17 +145,67 @@ def test_settings_are_checked() -> None:
 # -- refusals -----------------------------------------------------------------------------------
 
 
-def test_a_ramp_at_each_drops_tip_is_refused_in_one_line(tmp_path: Path) -> None:
+def test_a_ramp_at_each_drops_tip_is_anchored_at_the_median_tip_of_the_scenarios_drops(
+    tmp_path: Path,
+) -> None:
+    """wind.ramp_top: guidance_tip would let each point's (and the unguided canopy's) own
+    TIP move the wind; the plan fixes the ramp's top at the median TIP altitude of M drops at
+    the scenario's own release, so it is the plan of the same scenario with that fixed top."""
+    tip_text = DISPERSED_YAML.replace("RN", "-150.0").replace("RE", "0.0")
+    tip_text = tip_text.replace(
+        "ramp_top: altitude, ramp_top_altitude_m: 30.0", "ramp_top: guidance_tip"
+    )
+    sc = load_scenario(write(tmp_path, "tip", tip_text))
+    assert sc.truth_depends_on_law
+    settings = PlanSettings(
+        radius_m=30.0,
+        probability=0.8,
+        drops_per_point=6,
+        rays=3,
+        resolution_m=80.0,
+        heading="scenario",
+        unguided=True,
+        root_seed=17,
+    )
+    lines: list[str] = []
+    result = plan_release(sc, settings, out_dir=tmp_path / "tip", jobs=1, progress=lines.append)
+    anchor = result.anchor
+    assert anchor is not None and anchor.drops == 6
+    pilot = pd.read_parquet(tmp_path / "tip" / "anchor" / "impacts.parquet")
+    tips = pilot["tip_altitude_m"].dropna()
+    assert anchor.tips == len(tips) > 0
+    assert anchor.altitude_m == round(float(np.median(tips)), 1)
+    assert lines[0].startswith("wind.ramp_top: guidance_tip starts the ground-wind ramp")
+    # the same plan as the scenario written with the ramp from that altitude
+    fixed_text = tip_text.replace(
+        "ramp_top: guidance_tip", f"ramp_top: altitude, ramp_top_altitude_m: {anchor.altitude_m!r}"
+    )
+    fixed = plan_release(
+        load_scenario(write(tmp_path, "fixed", fixed_text)),
+        settings,
+        out_dir=tmp_path / "fixed",
+        jobs=1,
+    )
+    assert fixed.anchor is None
+    a = pd.read_parquet(tmp_path / "tip" / "plan.parquet")
+    b = pd.read_parquet(tmp_path / "fixed" / "plan.parquet")
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    assert json.loads((tmp_path / "tip" / "plan.json").read_text())["ramp_anchor"] == {
+        "altitude_m": anchor.altitude_m,
+        "drops": 6,
+        "tips": anchor.tips,
+    }
+
+
+def test_a_drop_starting_at_the_tip_is_refused_in_one_line(tmp_path: Path) -> None:
     res = CliRunner().invoke(
         app,
-        ["plan", str(ROOT / "scenarios/slegers2011_montecarlo.yaml"), "--out", str(tmp_path)],
+        ["plan", str(ROOT / "scenarios/slegers2011_fig7.yaml"), "--out", str(tmp_path / "p")],
     )
     assert res.exit_code == 2, res.output
     lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1
-    assert "wind.ramp_top: guidance_tip" in lines[0]
-    assert "wind.ramp_top: altitude" in lines[0]
-    assert not any(tmp_path.iterdir())
+    assert len(lines) == 1 and "start: a plan moves the release" in lines[0]
+    assert not (tmp_path / "p").exists() or not any((tmp_path / "p").iterdir())
 
 
 def test_bad_options_are_one_line_errors(tmp_path: Path) -> None:

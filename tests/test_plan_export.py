@@ -1,6 +1,6 @@
 """Issue 14: a release plan's launch acceptability region as a polygon in the map exports
 (``dropsim export PLAN_DIR --scenario S``, docs/guide/plan.md#on-a-map). Uses the committed
-plan of ``results/slegers2011_plan`` (no drop is flown)."""
+plan of ``results/slegers2011_montecarlo_plan`` (no drop is flown)."""
 
 from __future__ import annotations
 
@@ -17,8 +17,8 @@ from dropsim.cli import app
 from dropsim.io.geodesy import Site, geodetic_to_ned
 
 ROOT = Path(__file__).resolve().parents[1]
-PLAN = ROOT / "results" / "slegers2011_plan"
-SCENARIO = ROOT / "scenarios" / "slegers2011_sweep.yaml"
+PLAN = ROOT / "results" / "slegers2011_montecarlo_plan"
+SCENARIO = ROOT / "scenarios" / "slegers2011_montecarlo.yaml"
 SITE = "33.8,-106.4,1300"
 runner = CliRunner()
 

@@ -54,6 +54,7 @@ from numpy.typing import NDArray
 from dropsim.campaign.runner import CampaignError, run_campaign
 from dropsim.io import results as _results
 from dropsim.scenario import Scenario, forecast_wind_ned_mps, mean_wind_below_ned_mps
+from dropsim.truth.wind import RampWind
 
 FloatArray = NDArray[np.float64]
 
@@ -81,6 +82,7 @@ TABLE = "plan.parquet"
 SUMMARY = "plan.json"
 SETTINGS = "plan_settings.json"
 POINTS = "points"
+ANCHOR = "anchor"
 #: Version of the plan folder's layout.
 PLAN_VERSION = 1
 
@@ -359,19 +361,89 @@ def kinematic_estimate(scenario: Scenario, settings: PlanSettings, mode: str) ->
 
 
 def check_plannable(scenario: Scenario) -> None:
-    """Refuse a scenario a plan cannot move: a truth that depends on the guidance law (the
-    unguided footprint and every release point must meet the same wind), or a drop that
-    starts at the turn initiation point."""
-    why = scenario.truth_law_dependence()
-    if why:
-        raise PlanError(
-            "wind.ramp_top: guidance_tip starts the ground-wind ramp at each drop's own TIP, "
-            "so moving the release (or flying unguided) would change the wind itself; set "
-            "wind.ramp_top: altitude with wind.ramp_top_altitude_m (as "
-            "scenarios/slegers2011_sweep.yaml does, at 93 m) to plan it"
-        )
+    """Refuse a scenario a plan cannot move: a drop that starts at the turn initiation point.
+
+    A truth that depends on the guidance law (the paper's ``wind.ramp_top: guidance_tip``) is
+    not refused but anchored first (:func:`anchor_ramp`)."""
     if scenario.nominal.start != "release":
         raise PlanError("start: a plan moves the release; expected start: release, got tip")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RampAnchor:
+    """Where a plan starts a ground-wind ramp that the scenario starts at each drop's TIP.
+
+    Attributes
+    ----------
+    altitude_m : float
+        The ramp's top for every point and mode of the plan: the median TIP altitude of the
+        scenario's own drops at its own release [m AGL], to 0.1 m.
+    drops : int
+        Drops of that campaign (``OUT/anchor/``), the plan's M with its root seed.
+    tips : int
+        Those of them that reported a TIP.
+    """
+
+    altitude_m: float
+    drops: int
+    tips: int
+
+    def line(self) -> str:
+        """One line saying what the plan did with the scenario's ramp."""
+        return (
+            f"wind.ramp_top: guidance_tip starts the ground-wind ramp at each drop's own TIP; "
+            f"the plan starts it at {self.altitude_m:.1f} m for every point and mode, the "
+            f"median TIP of {self.tips} of {self.drops} drops at the scenario's own release "
+            f"({ANCHOR}/; set wind.ramp_top_altitude_m to choose it)"
+        )
+
+
+def anchor_ramp(
+    scenario: Scenario,
+    settings: PlanSettings,
+    out_dir: Path,
+    run_kwargs: dict[str, Any],
+) -> tuple[Scenario, RampAnchor | None]:
+    """The scenario a plan flies, with a truth that does not depend on the guidance.
+
+    When the scenario starts its ground-wind ramp at each drop's own TIP (the paper's
+    reading, :meth:`Scenario.truth_law_dependence`), moving the release, or flying unguided,
+    would change the wind itself. The plan then fixes the ramp's top at one altitude for every
+    point and mode: the median TIP altitude of M drops of the scenario as written (its own
+    release, its law, the plan's root seed), flown through the campaign runner into
+    ``out_dir/anchor/`` (so a resumed plan reads them). Any other scenario is returned as is,
+    with ``None``.
+
+    Raises
+    ------
+    PlanError
+        None of those drops reported a TIP.
+    """
+    if not scenario.truth_law_dependence():
+        return scenario, None
+    summary = run_campaign(
+        scenario,
+        n_drops=settings.drops_per_point,
+        root_seed=settings.root_seed,
+        out_dir=out_dir / ANCHOR,
+        resume=True,
+        **run_kwargs,
+    )
+    df, _ = _results.read_impacts(summary.impacts_path)
+    tips = df["tip_altitude_m"].to_numpy(dtype=float)
+    tips = tips[np.isfinite(tips)]
+    if tips.size == 0:
+        raise PlanError(
+            f"wind.ramp_top: guidance_tip: none of {len(df)} drops at the scenario's own "
+            "release reported a TIP, so the plan has no altitude to start the ramp at; set "
+            "wind.ramp_top: altitude with wind.ramp_top_altitude_m"
+        )
+    altitude = round(float(np.median(tips)), 1)
+    nominal = scenario.nominal
+    assert isinstance(nominal.wind, RampWind)  # truth_law_dependence: only a ramp depends
+    wind = replace(nominal.wind, ramp_top="altitude", ramp_top_altitude_m=altitude)
+    anchored = replace(scenario, nominal=replace(nominal, wind=wind))
+    return anchored, RampAnchor(altitude_m=altitude, drops=len(df), tips=int(tips.size))
 
 
 def mode_scenario(scenario: Scenario, mode: str) -> Scenario:
@@ -471,8 +543,13 @@ class PlanResult:
     n_drops : int
         Drops of every point of the plan.
     n_flown : int
-        Drops flown by this invocation (the rest were on disk).
+        Drops flown by this invocation at the plan's points (the rest were on disk).
     out_dir : Path
+    scenario : Scenario or None
+        The scenario the points flew: the one given, or with its ramp anchored.
+    anchor : RampAnchor or None
+        Where the plan started a ramp the scenario starts at each drop's TIP
+        (:func:`anchor_ramp`); None when the scenario's truth does not depend on the law.
     """
 
     settings: PlanSettings
@@ -481,6 +558,8 @@ class PlanResult:
     n_drops: int
     n_flown: int
     out_dir: Path
+    scenario: Scenario | None = None
+    anchor: RampAnchor | None = None
 
 
 class _Flyer:
@@ -878,11 +957,14 @@ def plan_release(
         # process), but together thousands of drops, and the workers start once for all
         jobs = os.cpu_count() or 1
     run_kwargs = {"jobs": jobs, "backend": backend, "scheduler": scheduler}
-    flyer = _Flyer(scenario, settings, out_dir, run_kwargs, progress)
-    axis = wind_axis_rad(scenario)
     regions: dict[str, Region] = {}
     modes = MODES if settings.unguided else ("guided",)
     with _results.lock_folder(out_dir):
+        scenario, anchor = anchor_ramp(scenario, settings, out_dir, run_kwargs)
+        if anchor is not None and progress is not None:
+            progress(anchor.line())
+        flyer = _Flyer(scenario, settings, out_dir, run_kwargs, progress)
+        axis = wind_axis_rad(scenario)
         for mode in modes:
             est = kinematic_estimate(scenario, settings, mode)
             plan = _plan_grid if settings.grid_step_m is not None else _plan_rays
@@ -894,6 +976,8 @@ def plan_release(
             n_drops=sum(r.n_drops for r in regions.values()),
             n_flown=flyer.n_flown,
             out_dir=out_dir,
+            scenario=scenario,
+            anchor=anchor,
         )
         write_plan(result, scenario)
     return result
@@ -987,6 +1071,7 @@ def plan_summary(result: PlanResult) -> dict[str, Any]:
         "ci_level": CI_LEVEL,
         "wind_axis_rad": result.wind_axis_rad,
         "n_drops": result.n_drops,
+        "ramp_anchor": None if result.anchor is None else asdict(result.anchor),
         "regions": regions,
     }
 
@@ -1075,4 +1160,10 @@ def carp_scenario(scenario: Scenario, plan_dir: Path) -> tuple[Scenario, str]:
         f"heading {math.degrees(carp['heading_rad']) % 360.0:.0f} deg (plan: p = {carp['p']:.2f}, "
         f"95 % CI {carp['p_ci_low']:.2f}-{carp['p_ci_high']:.2f} from {carp['drops']} drops)"
     )
+    anchor = doc.get("ramp_anchor")
+    if isinstance(anchor, dict):
+        line += (
+            f"; the plan started the ground-wind ramp at {anchor['altitude_m']:.1f} m, this "
+            "campaign starts it at each drop's TIP, as the scenario says"
+        )
     return moved, line

@@ -230,7 +230,7 @@ def plan(
     except (CampaignError, ResultsError) as exc:
         fail(str(exc))
     try:
-        write_plot(result, sc, out_dir / PLOT)
+        write_plot(result, result.scenario or sc, out_dir / PLOT)
     except OSError as exc:
         fail(f"{out_dir / PLOT}: cannot write ({exc})", EXIT_OUTPUT_ERROR)
     wall = time.perf_counter() - t0
@@ -239,6 +239,13 @@ def plan(
         f"plan: {sc.name}  R = {s.radius_m:g} m  P = {s.probability:g}  M = {s.drops_per_point} "
         f"drops a point  heading {s.heading}  root seed {s.root_seed}"
     )
+    if result.anchor is not None:
+        a = result.anchor
+        print(
+            f"wind ramp from {a.altitude_m:.1f} m at every point (the scenario starts it at each "
+            f"drop's TIP): the median TIP of {a.tips} of {a.drops} drops at its own release, "
+            f"{out_dir / 'anchor'}/"
+        )
     for region in result.regions.values():
         for line in region_lines(region, s.probability):
             print(line)
