@@ -483,3 +483,73 @@ def test_skid_term_is_harmless_without_skid(pattern) -> None:
     times, states = pattern
     nav, _ = fly(times, states, SensorErrors.none(), np.random.default_rng(0))
     assert abs(nav.skid_gain_m) < 0.05
+
+
+# -- the compiled step ------------------------------------------------------------------------
+
+_REPLAY = """
+import json, math, sys
+import numpy as np
+from dropsim.gnc.navigation import NavigationSettings, Navigator
+
+def replay():
+    rng = np.random.default_rng(5)
+    out = []
+    for trial in range(6):
+        settings = NavigationSettings(
+            position_time_constant_s=(1.0, 0.0)[trial % 2],
+            prior_skid_gain_sigma_m=(5.0, 0.0)[trial % 3 == 0],
+        )
+        nav = Navigator(settings, prior_wind_ned_mps=(rng.normal(), rng.normal()),
+                        prior_airspeed_h_mps=6.8, prior_sink_rate_mps=3.05)
+        psi = n = e = 0.0
+        alt = 700.0
+        for k in range(300):
+            r = 0.3 * math.sin(0.05 * k + trial)
+            psi = (psi + 0.5 * r + math.pi) % (2.0 * math.pi) - math.pi
+            n += 0.5 * (6.6 * math.cos(psi) + 3.0) + rng.normal(0.0, 0.5)
+            e += 0.5 * 6.6 * math.sin(psi) + rng.normal(0.0, 0.5)
+            alt -= 1.5 + rng.normal(0.0, 0.1)
+            m = np.array([n, e, alt, rng.normal(0, 0.05), rng.normal(0, 0.05), psi, 6.6,
+                          rng.normal(0, 0.3), 3.0, 0.01, 0.02, r])
+            if k == 120:
+                nav.freeze_air_data()
+            if k == 170:
+                nav.unfreeze_air_data()
+            est = nav.update(0.5 * k, m)
+            out.append([est.time_s, *est.position_ned_m.tolist(), *est.velocity_ned_mps.tolist(),
+                        *est.euler_rad.tolist(), *est.rate_body_radps.tolist(),
+                        *est.wind_ned_mps.tolist(), est.airspeed_h_mps, est.sink_rate_mps,
+                        float(est.wind_converged)])
+        out.append(nav.fit_covariance.ravel().tolist() + [nav.skid_gain_m, nav.crab_angle_rad])
+    return out
+
+if __name__ == "__main__":
+    print(json.dumps([[repr(v) for v in row] for row in replay()]))
+"""
+
+
+def test_the_compiled_step_is_the_interpreted_one_to_the_last_bit(tmp_path) -> None:
+    """The navigator's step is compiled by numba (no fast-math); run by the interpreter
+    (NUMBA_DISABLE_JIT=1, the same source) it gives the same floats bit for bit, over
+    straight flight, turns, a frozen interval and both skid settings (1,800 updates)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    script = tmp_path / "replay.py"
+    script.write_text(_REPLAY)
+
+    def run(jit: bool) -> list[list[str]]:
+        env = dict(os.environ)
+        if not jit:
+            env["NUMBA_DISABLE_JIT"] = "1"
+        done = subprocess.run(
+            [sys.executable, str(script)], env=env, capture_output=True, text=True, check=True
+        )
+        return json.loads(done.stdout)
+
+    compiled, interpreted = run(True), run(False)
+    assert len(compiled) == 6 * 301
+    assert compiled == interpreted

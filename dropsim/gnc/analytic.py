@@ -76,6 +76,20 @@ def _require_penetration(Vh_mps: float, W_mps: float) -> float:
     return closing
 
 
+def _in_range(Vh_mps: float, Vv_mps: float, W_mps: float, R_m: float, a: float, b: float) -> bool:
+    """True when the arguments of eq. (7)-(9) are certainly valid (the guidance calls these
+    every control step): all finite, ``Vh``, ``Vv``, ``R`` and ``Vh - W`` > 0, and ``b`` >= 0
+    when it is a duration. On False the caller runs the detailed checks, which raise with the
+    message, or pass (a sum that overflows), so the outcome is that of the checks alone."""
+    return (
+        Vh_mps > 0.0
+        and Vv_mps > 0.0
+        and R_m > 0.0
+        and Vh_mps - W_mps > 0.0
+        and math.isfinite(Vh_mps + Vv_mps + W_mps + R_m + a + b)
+    )
+
+
 def touchdown_time_s(tstart_s: float, zstart_m: float, Vv_mps: float) -> float:
     """Touchdown time t2 at a constant descent rate, eq. (1).
 
@@ -220,11 +234,15 @@ def dswitch_m(
     ----------
     Slegers & Yakimenko (2011), eq. (5)-(7).
     """
-    closing = _require_penetration(Vh_mps, W_mps)
-    _require_positive("Vv_mps", Vv_mps, "m/s")
-    _require_finite("L_m", L_m, "m")
-    _require_finite("z_m", z_m, "m")
-    Tturn = final_turn_time_s(Vh_mps, R_m)
+    if _in_range(Vh_mps, Vv_mps, W_mps, R_m, L_m, z_m):
+        closing = Vh_mps - W_mps
+        Tturn = math.pi * R_m / Vh_mps
+    else:
+        closing = _require_penetration(Vh_mps, W_mps)
+        _require_positive("Vv_mps", Vv_mps, "m/s")
+        _require_finite("L_m", L_m, "m")
+        _require_finite("z_m", z_m, "m")
+        Tturn = final_turn_time_s(Vh_mps, R_m)
     # eq. (7)
     bracket = -z_m / Vv_mps - Tturn - (L_m + W_mps * Tturn) / closing
     return W_mps * Tturn + (Vh_mps**2 - W_mps**2) / (2.0 * Vh_mps) * bracket
@@ -266,11 +284,15 @@ def approach_time_s(
     ----------
     Slegers & Yakimenko (2011), eq. (5), (6) and (8).
     """
-    closing = _require_penetration(Vh_mps, W_mps)
-    _require_positive("Vv_mps", Vv_mps, "m/s")
-    _require_finite("L_m", L_m, "m")
-    _require_finite("z_m", z_m, "m")
-    Tturn = final_turn_time_s(Vh_mps, R_m)
+    if _in_range(Vh_mps, Vv_mps, W_mps, R_m, L_m, z_m):
+        closing = Vh_mps - W_mps
+        Tturn = math.pi * R_m / Vh_mps
+    else:
+        closing = _require_penetration(Vh_mps, W_mps)
+        _require_positive("Vv_mps", Vv_mps, "m/s")
+        _require_finite("L_m", L_m, "m")
+        _require_finite("z_m", z_m, "m")
+        Tturn = final_turn_time_s(Vh_mps, R_m)
     # eq. (8)
     return closing / (2.0 * Vh_mps) * (-z_m / Vv_mps - Tturn) - (L_m + W_mps * Tturn) / (
         2.0 * Vh_mps
@@ -312,11 +334,15 @@ def zstart_m(
     ----------
     Slegers & Yakimenko (2011), eq. (9), which is eq. (8) solved for z.
     """
-    closing = _require_penetration(Vh_mps, W_mps)
-    _require_positive("Vv_mps", Vv_mps, "m/s")
-    _require_finite("L_m", L_m, "m")
-    _require_nonnegative("Tapp_des_s", Tapp_des_s, "s")
-    Tturn = final_turn_time_s(Vh_mps, R_m)
+    if Tapp_des_s >= 0.0 and _in_range(Vh_mps, Vv_mps, W_mps, R_m, L_m, Tapp_des_s):
+        closing = Vh_mps - W_mps
+        Tturn = math.pi * R_m / Vh_mps
+    else:
+        closing = _require_penetration(Vh_mps, W_mps)
+        _require_positive("Vv_mps", Vv_mps, "m/s")
+        _require_finite("L_m", L_m, "m")
+        _require_nonnegative("Tapp_des_s", Tapp_des_s, "s")
+        Tturn = final_turn_time_s(Vh_mps, R_m)
     # eq. (9)
     return -Vv_mps * (Tturn + (L_m + W_mps * Tturn) / closing + 2.0 * Vh_mps / closing * Tapp_des_s)
 

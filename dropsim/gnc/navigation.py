@@ -123,6 +123,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -230,8 +231,213 @@ class NavigationSettings:
             object.__setattr__(self, f.name, float(value))
 
 
+# -- the compiled step ---------------------------------------------------------------------------
+#
+# The navigator's state is one float64 array (layout below) advanced by ``_nav_step``, a
+# transcription of the update as plain float arithmetic in the same order, compiled without
+# fast-math (no reassociation, no fused multiply-add) and with the same libm sin, cos and expm1
+# as Python's math module, so its results are those of the same code run by the interpreter to
+# the last bit (tests/test_navigation.py keeps a Python reference and compares them).
+
+_X_THETA = 0  # a, c, W_n, W_e, d
+_X_P = 5  # the 15 upper-triangle elements of the fit's covariance, row by row
+_X_POS = 20  # north, east, down estimate [m]
+_X_PREV = 23  # previous sample: gps north, gps east, altitude, psi, r
+_X_PREV_VEL = 28  # previous inertial velocity, NED
+_X_SINK = 31  # descent-rate estimate [m/s]
+_X_T = 32  # time of the previous sample [s]
+_X_FIT_T = 33  # time of the last fit step [s]
+_X_HAS_T = 34  # 1.0 once a sample has been processed
+_X_HAS_FIT_T = 35  # 1.0 once the fit has stepped
+_X_FROZEN = 36  # 1.0 while the air data are held
+_N_X = 37
+# Constants: q_airspeed, q_wind, q_skid, gps variance, psi variance, position and sink-rate
+# time constants.
+_N_C = 7
+# Output: position (3), velocity (3), euler (3), rates (3), wind (2), a, c, raw sink rate,
+# the wind variances p22 and p33.
+_N_OUT = 19
+_OK, _NOT_FINITE, _NOT_INCREASING = 0, 1, 2
+
+
+@numba.njit(cache=True, fastmath=False)
+def _nav_step(x, c, t, m, out):  # pragma: no cover - compiled
+    """One navigator update on state ``x`` with constants ``c``; writes ``out``; returns a
+    status (``_OK``, ``_NOT_FINITE``, ``_NOT_INCREASING``). Arithmetic of Navigator.update."""
+    gn = m[0]
+    ge = m[1]
+    alt = m[2]
+    phi = m[3]
+    theta = m[4]
+    psi = m[5]
+    u = m[6]
+    v = m[7]
+    w = m[8]
+    p = m[9]
+    q = m[10]
+    r = m[11]
+    finite = math.isfinite(gn + ge + alt + phi + theta + psi + u + v + w + p + q + r)
+    if not (math.isfinite(t) and finite):
+        return _NOT_FINITE
+
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    sfst, cfst = sf * st, cf * st
+    vn = ct * cp * u + (sfst * cp - cf * sp) * v + (cfst * cp + sf * sp) * w
+    ve = ct * sp * u + (sfst * sp + cf * cp) * v + (cfst * sp - sf * cp) * w
+    vd = -st * u + sf * ct * v + cf * ct * w
+
+    if x[_X_HAS_T] == 0.0:
+        x[_X_POS] = gn
+        x[_X_POS + 1] = ge
+        x[_X_POS + 2] = -alt
+    else:
+        dt = t - x[_X_T]
+        if not dt > 0.0:
+            return _NOT_INCREASING
+        pn = x[_X_POS] + 0.5 * (x[_X_PREV_VEL] + vn) * dt
+        pe = x[_X_POS + 1] + 0.5 * (x[_X_PREV_VEL + 1] + ve) * dt
+        pd = x[_X_POS + 2] + 0.5 * (x[_X_PREV_VEL + 2] + vd) * dt
+        tau = c[5]
+        k = 1.0 if tau == 0.0 else -math.expm1(-dt / tau)
+        x[_X_POS] = pn + k * (gn - pn)
+        x[_X_POS + 1] = pe + k * (ge - pe)
+        x[_X_POS + 2] = pd + k * (-alt - pd)
+        if x[_X_FROZEN] == 0.0:
+            _fit_step(x, c, t, dt, gn, ge, psi, 0.5 * (x[_X_PREV + 4] + r))
+            kv = -math.expm1(-dt / c[6])
+            x[_X_SINK] += kv * ((x[_X_PREV + 2] - alt) / dt - x[_X_SINK])
+
+    x[_X_T] = t
+    x[_X_HAS_T] = 1.0
+    x[_X_PREV] = gn
+    x[_X_PREV + 1] = ge
+    x[_X_PREV + 2] = alt
+    x[_X_PREV + 3] = psi
+    x[_X_PREV + 4] = r
+    x[_X_PREV_VEL] = vn
+    x[_X_PREV_VEL + 1] = ve
+    x[_X_PREV_VEL + 2] = vd
+
+    out[0] = x[_X_POS]
+    out[1] = x[_X_POS + 1]
+    out[2] = x[_X_POS + 2]
+    out[3] = vn
+    out[4] = ve
+    out[5] = vd
+    out[6] = phi
+    out[7] = theta
+    out[8] = psi
+    out[9] = p
+    out[10] = q
+    out[11] = r
+    out[12] = x[_X_THETA + 2]
+    out[13] = x[_X_THETA + 3]
+    out[14] = x[_X_THETA]
+    out[15] = x[_X_THETA + 1]
+    out[16] = x[_X_SINK]
+    out[17] = x[_X_P + 9]
+    out[18] = x[_X_P + 12]
+    return _OK
+
+
+@numba.njit(cache=True, fastmath=False)
+def _fit_step(x, c, t, dt, gn, ge, psi, r_mean):  # pragma: no cover - compiled
+    """One Kalman step of the circle fit (Navigator's module docstring), in place on ``x``."""
+    dpsi = psi - x[_X_PREV + 3]
+    if not -_PI < dpsi <= _PI:
+        dpsi -= _TWO_PI * math.ceil((dpsi - _PI) / _TWO_PI)
+    psi_mid = x[_X_PREV + 3] + 0.5 * dpsi
+    half = 0.5 * dpsi
+    chord = 1.0 if half == 0.0 else math.sin(half) / half
+    cm = chord * math.cos(psi_mid)
+    sm = chord * math.sin(psi_mid)
+    y0 = (gn - x[_X_PREV]) / dt
+    y1 = (ge - x[_X_PREV + 1]) / dt
+
+    elapsed = dt if x[_X_HAS_FIT_T] == 0.0 else t - x[_X_FIT_T]
+    x[_X_FIT_T] = t
+    x[_X_HAS_FIT_T] = 1.0
+    b = _X_P
+    p00, p01, p02, p03, p04 = x[b], x[b + 1], x[b + 2], x[b + 3], x[b + 4]
+    p11, p12, p13, p14 = x[b + 5], x[b + 6], x[b + 7], x[b + 8]
+    p22, p23, p24 = x[b + 9], x[b + 10], x[b + 11]
+    p33, p34 = x[b + 12], x[b + 13]
+    p44 = x[b + 14]
+    qa = c[0] * elapsed
+    qw = c[1] * elapsed
+    p00 += qa
+    p11 += qa
+    p22 += qw
+    p33 += qw
+    p44 += c[2] * elapsed
+
+    a, cc, wn, we, d = x[0], x[1], x[2], x[3], x[4]
+    rm = r_mean
+    lateral = cc + d * rm
+    r_meas = 2.0 * c[3] / (dt * dt) + (a * a + lateral * lateral) * c[4]
+    u0 = p01 + p04 * rm
+    u1 = p11 + p14 * rm
+    u2 = p12 + p24 * rm
+    u3 = p13 + p34 * rm
+    u4 = p14 + p44 * rm
+    f0 = p00 * cm - u0 * sm + p02
+    f1 = p01 * cm - u1 * sm + p12
+    f2 = p02 * cm - u2 * sm + p22
+    f3 = p03 * cm - u3 * sm + p23
+    f4 = p04 * cm - u4 * sm + p24
+    g0 = p00 * sm + u0 * cm + p03
+    g1 = p01 * sm + u1 * cm + p13
+    g2 = p02 * sm + u2 * cm + p23
+    g3 = p03 * sm + u3 * cm + p33
+    g4 = p04 * sm + u4 * cm + p34
+    fl = f1 + rm * f4
+    gl = g1 + rm * g4
+    s00 = cm * f0 - sm * fl + f2 + r_meas
+    s01 = sm * f0 + cm * fl + f3
+    s11 = sm * g0 + cm * gl + g3 + r_meas
+    det = s00 * s11 - s01 * s01
+    i00 = s11 / det
+    i01 = -s01 / det
+    i11 = s00 / det
+    k0 = f0 * i00 + g0 * i01
+    k1 = f1 * i00 + g1 * i01
+    k2 = f2 * i00 + g2 * i01
+    k3 = f3 * i00 + g3 * i01
+    k4 = f4 * i00 + g4 * i01
+    l0 = f0 * i01 + g0 * i11
+    l1 = f1 * i01 + g1 * i11
+    l2 = f2 * i01 + g2 * i11
+    l3 = f3 * i01 + g3 * i11
+    l4 = f4 * i01 + g4 * i11
+    e0 = y0 - (cm * a - sm * lateral + wn)
+    e1 = y1 - (sm * a + cm * lateral + we)
+    x[0] = a + k0 * e0 + l0 * e1
+    x[1] = cc + k1 * e0 + l1 * e1
+    x[2] = wn + k2 * e0 + l2 * e1
+    x[3] = we + k3 * e0 + l3 * e1
+    x[4] = d + k4 * e0 + l4 * e1
+    x[b] = p00 - k0 * f0 - l0 * g0
+    x[b + 1] = p01 - k0 * f1 - l0 * g1
+    x[b + 2] = p02 - k0 * f2 - l0 * g2
+    x[b + 3] = p03 - k0 * f3 - l0 * g3
+    x[b + 4] = p04 - k0 * f4 - l0 * g4
+    x[b + 5] = p11 - k1 * f1 - l1 * g1
+    x[b + 6] = p12 - k1 * f2 - l1 * g2
+    x[b + 7] = p13 - k1 * f3 - l1 * g3
+    x[b + 8] = p14 - k1 * f4 - l1 * g4
+    x[b + 9] = p22 - k2 * f2 - l2 * g2
+    x[b + 10] = p23 - k2 * f3 - l2 * g3
+    x[b + 11] = p24 - k2 * f4 - l2 * g4
+    x[b + 12] = p33 - k3 * f3 - l3 * g3
+    x[b + 13] = p34 - k3 * f4 - l3 * g4
+    x[b + 14] = p44 - k4 * f4 - l4 * g4
+
+
 class Estimate(NamedTuple):
-    """The navigator's output at one sample (arrays are fresh copies, safe to keep).
+    """The navigator's output at one sample (its arrays are views of a buffer made for this
+    sample alone, safe to keep).
 
     Attributes
     ----------
@@ -318,50 +524,57 @@ class Navigator:
             )
         s = settings
         self._settings = s
-        # Wind fit: theta = [a, c, W_n, W_e, d] and its covariance, kept as plain floats (the
-        # symmetric 5 x 5 as its upper triangle, row by row: p00 p01 p02 p03 p04 p11 p12 p13
-        # p14 p22 p23 p24 p33 p34 p44): several times cheaper than numpy on arrays this small.
-        self._theta = [float(prior_airspeed_h_mps), 0.0, float(wind[0]), float(wind[1]), 0.0]
-        self._p = [0.0] * 15
-        self._p[0] = s.prior_airspeed_sigma_mps**2
-        self._p[5] = s.prior_crab_sigma_mps**2
-        self._p[9] = s.prior_wind_sigma_mps**2
-        self._p[12] = s.prior_wind_sigma_mps**2
-        self._p[14] = s.prior_skid_gain_sigma_m**2
-        self._q_airspeed = s.airspeed_random_walk_mps_per_rts**2
-        self._q_wind = s.wind_random_walk_mps_per_rts**2
+        # The whole filter state is one array advanced by the compiled _nav_step (its layout
+        # above): the wind fit theta = [a, c, W_n, W_e, d] and its covariance (the symmetric
+        # 5 x 5 as its upper triangle, row by row: p00 p01 p02 p03 p04 p11 p12 p13 p14 p22 p23
+        # p24 p33 p34 p44), the position, the previous sample and the descent rate.
+        x = np.zeros(_N_X)
+        x[_X_THETA : _X_THETA + 5] = (float(prior_airspeed_h_mps), 0.0, wind[0], wind[1], 0.0)
+        x[_X_P + 0] = s.prior_airspeed_sigma_mps**2
+        x[_X_P + 5] = s.prior_crab_sigma_mps**2
+        x[_X_P + 9] = s.prior_wind_sigma_mps**2
+        x[_X_P + 12] = s.prior_wind_sigma_mps**2
+        x[_X_P + 14] = s.prior_skid_gain_sigma_m**2
+        x[_X_SINK] = float(prior_sink_rate_mps)
+        self._x = x
         # A zero prior sigma removes the skid term: d stays exactly 0 with zero variance.
-        self._q_skid = s.skid_gain_random_walk_m_per_rts**2 if s.prior_skid_gain_sigma_m else 0.0
+        q_skid = s.skid_gain_random_walk_m_per_rts**2 if s.prior_skid_gain_sigma_m else 0.0
+        self._c = np.array(
+            [
+                s.airspeed_random_walk_mps_per_rts**2,
+                s.wind_random_walk_mps_per_rts**2,
+                q_skid,
+                s.gps_noise_m**2,
+                s.heading_noise_rad**2,
+                s.position_time_constant_s,
+                s.sink_rate_time_constant_s,
+            ]
+        )
         self._converged_var = s.wind_converged_sigma_mps**2
-        self._gps_var = s.gps_noise_m**2
-        self._psi_var = s.heading_noise_rad**2
-        self._sink = float(prior_sink_rate_mps)
-        self._frozen = False
-        self._fit_time: float | None = None  # time of the last fit step
-        # Previous sample.
-        self._t: float | None = None
-        self._prev_n = 0.0
-        self._prev_e = 0.0
-        self._prev_alt = 0.0
-        self._prev_psi = 0.0
-        self._prev_r = 0.0
-        self._prev_vel = (0.0, 0.0, 0.0)
-        self._pos = (0.0, 0.0, 0.0)  # north, east, down estimate [m]
+        self._min_sink = s.min_sink_rate_mps
+
+    @property
+    def _theta(self) -> list[float]:
+        return self._x[_X_THETA : _X_THETA + 5].tolist()
+
+    @property
+    def _p(self) -> list[float]:
+        return self._x[_X_P : _X_P + 15].tolist()
 
     # -- control of the air-data estimation --------------------------------------------------
 
     def freeze_air_data(self) -> None:
         """Hold the wind, Vh and Vv estimates at their current values."""
-        self._frozen = True
+        self._x[_X_FROZEN] = 1.0
 
     def unfreeze_air_data(self) -> None:
         """Resume estimating wind, Vh and Vv."""
-        self._frozen = False
+        self._x[_X_FROZEN] = 0.0
 
     @property
     def air_data_frozen(self) -> bool:
         """True while the wind, Vh and Vv estimates are held."""
-        return self._frozen
+        return bool(self._x[_X_FROZEN])
 
     @property
     def settings(self) -> NavigationSettings:
@@ -435,157 +648,23 @@ class Navigator:
             raise ValueError(
                 f"measurement: expected shape ({N_MEASUREMENTS},), got {np.shape(measurement)}"
             )
-        gn, ge, alt, phi, theta, psi, u, v, w, p, q, r = measurement.tolist()
         t = float(time_s)
-        finite = math.isfinite(gn + ge + alt + phi + theta + psi + u + v + w + p + q + r)
-        if not (math.isfinite(t) and finite):
-            raise ValueError("update: non-finite time or measurement")
-
-        # Ground velocity, NED: T_IB^T [u, v, w] (frames.dcm_ned_to_body transposed).
-        cf, sf = math.cos(phi), math.sin(phi)
-        ct, st = math.cos(theta), math.sin(theta)
-        cp, sp = math.cos(psi), math.sin(psi)
-        sfst, cfst = sf * st, cf * st
-        vn = ct * cp * u + (sfst * cp - cf * sp) * v + (cfst * cp + sf * sp) * w
-        ve = ct * sp * u + (sfst * sp + cf * cp) * v + (cfst * sp - sf * cp) * w
-        vd = -st * u + sf * ct * v + cf * ct * w
-
-        s = self._settings
-        if self._t is None:
-            self._pos = (gn, ge, -alt)
-        else:
-            dt = t - self._t
-            if not dt > 0.0:
-                raise ValueError(f"time_s: expected > previous time {self._t!r} s, got {t!r}")
-            pvn, pve, pvd = self._prev_vel
-            pn, pe, pd = self._pos
-            pn += 0.5 * (pvn + vn) * dt
-            pe += 0.5 * (pve + ve) * dt
-            pd += 0.5 * (pvd + vd) * dt
-            tau = s.position_time_constant_s
-            k = 1.0 if tau == 0.0 else -math.expm1(-dt / tau)
-            self._pos = (pn + k * (gn - pn), pe + k * (ge - pe), pd + k * (-alt - pd))
-            if not self._frozen:
-                self._fit(t, dt, gn, ge, psi, 0.5 * (self._prev_r + r))
-                kv = -math.expm1(-dt / s.sink_rate_time_constant_s)
-                self._sink += kv * ((self._prev_alt - alt) / dt - self._sink)
-
-        self._t = t
-        self._prev_n, self._prev_e, self._prev_alt, self._prev_psi = gn, ge, alt, psi
-        self._prev_r = r
-        self._prev_vel = (vn, ve, vd)
-
-        a, c, wn, we, _ = self._theta
-        pw = self._p
+        m = np.asarray(measurement, dtype=np.float64)
+        out = np.empty(_N_OUT)
+        status = _nav_step(self._x, self._c, t, m, out)
+        if status != _OK:
+            if status == _NOT_FINITE:
+                raise ValueError("update: non-finite time or measurement")
+            raise ValueError(f"time_s: expected > previous time {self._x[_X_T]!r} s, got {t!r}")
+        a, c, sink, var_n, var_e = out[14:].tolist()
         return Estimate(
             t,
-            np.array(self._pos),
-            np.array((vn, ve, vd)),
-            np.array((phi, theta, psi)),
-            np.array((p, q, r)),
-            np.array((wn, we)),
+            out[0:3],
+            out[3:6],
+            out[6:9],
+            out[9:12],
+            out[12:14],
             math.hypot(a, c),
-            max(self._sink, s.min_sink_rate_mps),
-            max(pw[9], pw[12]) < self._converged_var,
+            max(sink, self._min_sink),
+            max(var_n, var_e) < self._converged_var,
         )
-
-    def _fit(self, t: float, dt: float, gn: float, ge: float, psi: float, r_mean: float) -> None:
-        """One Kalman step of the circle fit on the GPS velocity of the last interval.
-
-        ``r_mean`` is the mean measured body yaw rate over the interval [rad/s].
-        """
-        # Heading at mid-interval, and the chord factor of a constant-rate turn.
-        dpsi = psi - self._prev_psi
-        if not -_PI < dpsi <= _PI:
-            dpsi -= _TWO_PI * math.ceil((dpsi - _PI) / _TWO_PI)
-        psi_mid = self._prev_psi + 0.5 * dpsi
-        half = 0.5 * dpsi
-        chord = 1.0 if half == 0.0 else math.sin(half) / half
-        cm = chord * math.cos(psi_mid)
-        sm = chord * math.sin(psi_mid)
-        y0 = (gn - self._prev_n) / dt
-        y1 = (ge - self._prev_e) / dt
-
-        # Predict: random walk since the last fit step (covers a frozen interval too).
-        elapsed = dt if self._fit_time is None else t - self._fit_time
-        self._fit_time = t
-        p00, p01, p02, p03, p04, p11, p12, p13, p14, p22, p23, p24, p33, p34, p44 = self._p
-        qa = self._q_airspeed * elapsed
-        qw = self._q_wind * elapsed
-        p00 += qa
-        p11 += qa
-        p22 += qw
-        p33 += qw
-        p44 += self._q_skid * elapsed
-
-        # Measurement rows: h0 = [cm, -sm, 1, 0, -sm r] (north), h1 = [sm, cm, 0, 1, cm r]
-        # (east). The d column is r times the c column: the data see only the lateral air
-        # velocity c + d r, so P h is formed through the column u = P (e_c + r e_d).
-        a, c, wn, we, d = self._theta
-        rm = r_mean
-        lateral = c + d * rm
-        r_meas = 2.0 * self._gps_var / (dt * dt) + (a * a + lateral * lateral) * self._psi_var
-        u0 = p01 + p04 * rm
-        u1 = p11 + p14 * rm
-        u2 = p12 + p24 * rm
-        u3 = p13 + p34 * rm
-        u4 = p14 + p44 * rm
-        # P h0 and P h1.
-        f0 = p00 * cm - u0 * sm + p02
-        f1 = p01 * cm - u1 * sm + p12
-        f2 = p02 * cm - u2 * sm + p22
-        f3 = p03 * cm - u3 * sm + p23
-        f4 = p04 * cm - u4 * sm + p24
-        g0 = p00 * sm + u0 * cm + p03
-        g1 = p01 * sm + u1 * cm + p13
-        g2 = p02 * sm + u2 * cm + p23
-        g3 = p03 * sm + u3 * cm + p33
-        g4 = p04 * sm + u4 * cm + p34
-        # Innovation covariance S = H P H^T + R and its inverse.
-        fl = f1 + rm * f4
-        gl = g1 + rm * g4
-        s00 = cm * f0 - sm * fl + f2 + r_meas
-        s01 = sm * f0 + cm * fl + f3
-        s11 = sm * g0 + cm * gl + g3 + r_meas
-        det = s00 * s11 - s01 * s01
-        i00 = s11 / det
-        i01 = -s01 / det
-        i11 = s00 / det
-        # Gain K = P H^T S^-1, columns k (north) and l (east).
-        k0 = f0 * i00 + g0 * i01
-        k1 = f1 * i00 + g1 * i01
-        k2 = f2 * i00 + g2 * i01
-        k3 = f3 * i00 + g3 * i01
-        k4 = f4 * i00 + g4 * i01
-        l0 = f0 * i01 + g0 * i11
-        l1 = f1 * i01 + g1 * i11
-        l2 = f2 * i01 + g2 * i11
-        l3 = f3 * i01 + g3 * i11
-        l4 = f4 * i01 + g4 * i11
-        e0 = y0 - (cm * a - sm * lateral + wn)
-        e1 = y1 - (sm * a + cm * lateral + we)
-        self._theta = [
-            a + k0 * e0 + l0 * e1,
-            c + k1 * e0 + l1 * e1,
-            wn + k2 * e0 + l2 * e1,
-            we + k3 * e0 + l3 * e1,
-            d + k4 * e0 + l4 * e1,
-        ]
-        # P - K H P, with (K H P)_ij = k_i f_j + l_i g_j (symmetric; upper triangle only).
-        self._p = [
-            p00 - k0 * f0 - l0 * g0,
-            p01 - k0 * f1 - l0 * g1,
-            p02 - k0 * f2 - l0 * g2,
-            p03 - k0 * f3 - l0 * g3,
-            p04 - k0 * f4 - l0 * g4,
-            p11 - k1 * f1 - l1 * g1,
-            p12 - k1 * f2 - l1 * g2,
-            p13 - k1 * f3 - l1 * g3,
-            p14 - k1 * f4 - l1 * g4,
-            p22 - k2 * f2 - l2 * g2,
-            p23 - k2 * f3 - l2 * g3,
-            p24 - k2 * f4 - l2 * g4,
-            p33 - k3 * f3 - l3 * g3,
-            p34 - k3 * f4 - l3 * g4,
-            p44 - k4 * f4 - l4 * g4,
-        ]
