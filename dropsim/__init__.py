@@ -29,6 +29,10 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from dropsim import _numerics
+
+_numerics.pin()  # before numpy is imported: the same kernels on every x86-64 machine
+
 __version__ = "0.1.0"
 
 #: Public name -> the module that defines it (loaded on first access).

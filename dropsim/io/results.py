@@ -184,6 +184,9 @@ class ImpactsMetadata:
         The environment that computed the table (``environment_versions``); their last
         bits can move a table's values, so a table says what made it. Empty when read from
         a table written before they were recorded.
+    numerics_pin : str
+        The CPU kernels numpy and OpenBLAS were pinned to (:func:`dropsim._numerics.pin_state`),
+        or why none were; empty in a table written before it was recorded.
     """
 
     scenario_text: str
@@ -195,6 +198,7 @@ class ImpactsMetadata:
     numpy_version: str = ""
     scipy_version: str = ""
     numba_version: str = ""
+    numerics_pin: str = ""
 
     def to_parquet_metadata(self) -> dict[bytes, bytes]:
         """Key-value pairs for the Parquet footer."""
@@ -230,7 +234,13 @@ class ImpactsMetadata:
             ) from None
 
 
-_VERSION_KEYS = ("python_version", "numpy_version", "scipy_version", "numba_version")
+_VERSION_KEYS = (
+    "python_version",
+    "numpy_version",
+    "scipy_version",
+    "numba_version",
+    "numerics_pin",
+)
 
 
 def environment_versions() -> dict[str, str]:
@@ -241,14 +251,17 @@ def environment_versions() -> dict[str, str]:
     dict
         ``python_version``, ``numpy_version``, ``scipy_version`` and ``numba_version``, as
         :class:`ImpactsMetadata` takes them (read from the installed distributions, without
-        importing them).
+        importing them), and ``numerics_pin``, the CPU kernels they were pinned to.
     """
+    from dropsim import _numerics
+
     out = {"python_version": platform.python_version()}
     for dist in ("numpy", "scipy", "numba"):
         try:
             out[f"{dist}_version"] = _metadata.version(dist)
         except _metadata.PackageNotFoundError:  # pragma: no cover - all are dependencies
             out[f"{dist}_version"] = "not installed"
+    out["numerics_pin"] = _numerics.pin_state()
     return out
 
 
