@@ -41,9 +41,10 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios" / "slegers2011_montecarlo.yaml"
 
 #: (label, owner, attribute, parent label or ""): the wrapped components. Guidance's
-#: children are inside its time; the others are disjoint.
+#: children are inside its time; the others are disjoint. The plant's is the step function
+#: that ``Plant.stepper`` makes for the loop (its calls are timed, not the factory).
 COMPONENTS = (
-    ("plant (compiled RK4, wind/density tables)", dynamics.Plant, "propagate", ""),
+    ("plant (compiled RK4, wind/density tables)", dynamics.Plant, "stepper", ""),
     ("sensors", sensors.SensorSampler, "measure", ""),
     ("navigation", navigation.Navigator, "update", ""),
     ("guidance", pattern.PatternLaw, "update", ""),
@@ -67,7 +68,10 @@ def _timed(timers: dict[str, _Timer], overhead_s: float) -> Iterator[None]:
         real = getattr(owner, name)
         timer = timers.setdefault(label, _Timer())
         saved.append((owner, name, real))
-        setattr(owner, name, _wrap(real, timer, overhead_s))
+        if name == "stepper":
+            setattr(owner, name, _wrap_factory(real, timer, overhead_s))
+        else:
+            setattr(owner, name, _wrap(real, timer, overhead_s))
     try:
         yield
     finally:
@@ -87,6 +91,17 @@ def _wrap(real: Callable[..., Any], timer: _Timer, overhead_s: float) -> Callabl
             timer.calls += 1
 
     return timed
+
+
+def _wrap_factory(
+    factory: Callable[..., Any], timer: _Timer, overhead_s: float
+) -> Callable[..., Any]:
+    """A factory whose products are timed."""
+
+    def make(*args: Any, **kwargs: Any) -> Any:
+        return _wrap(factory(*args, **kwargs), timer, overhead_s)
+
+    return make
 
 
 def _wrapper_overhead_s() -> float:

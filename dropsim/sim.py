@@ -532,6 +532,7 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
     servo = None if cfg.actuator is None else Servo(cfg.actuator)
     n_sub = round(st.control_period_s / st.dt_s)
     buf = np.empty((n_sub + 1, dynamics.N_STATES))
+    step = plant.stepper(n_sub, st.dt_s, buf, density=density)
     held = np.empty(n_sub)  # the brake held over the period, one value per RK4 step
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
     tip_seen = False
@@ -559,9 +560,8 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
             applied = held
         else:
             applied = servo.deliver(brake, n_sub, st.dt_s)
-        states, n_done = plant.propagate(
-            state, applied, n_sub, st.dt_s, wind_table, out=buf, density=density
-        )
+        n_done = step(state, applied, wind_table)
+        states = buf
         new = states[n_done]
         if not _state_ok(new.tolist()):
             return _failed("diverged", f"plant state diverged at t = {t:.1f} s", events)

@@ -216,3 +216,32 @@ def test_parameter_validation_names_the_field(field: str, value: float, match: s
 def test_unknown_variant_lists_valid_names() -> None:
     with pytest.raises(ValueError, match="slegers2011_recalibrated"):
         parafoil_by_name("snowflake")
+
+
+def test_the_loops_stepper_is_propagate_with_its_checks_done_once() -> None:
+    """Plant.stepper (what a drop's loop calls every control period) writes the same states
+    as Plant.propagate, bit for bit, with a brake per step, a wind table and a density
+    table, through to the ground; and refuses a wrong buffer once, at setup."""
+    params = parafoil_by_name("slegers2011")
+    plant = Plant(params)
+    x0 = dynamics.trim(params).state.copy()
+    x0[IX_D] = -40.0
+    wind = WindTable(
+        np.array([0.0, 30.0, 100.0]), np.array([1.0, 2.0, 3.0]), np.array([0.5, -1.0, 0.0])
+    )
+    density = dynamics.DensityTable(np.array([0.0, 100.0]), np.array([1.2, 1.1]))
+    brake = np.linspace(-0.3, 0.4, 10)
+    buf = np.empty((11, dynamics.N_STATES))
+    step = plant.stepper(10, 0.05, buf, density=density)
+    x = x0
+    for _ in range(40):
+        want, n_want = plant.propagate(x, brake, 10, 0.05, wind, density=density)
+        n_done = step(x, brake, wind)
+        assert n_done == n_want
+        np.testing.assert_array_equal(buf[: n_done + 1], want[: n_done + 1])
+        if n_done < 10:
+            break
+        x = buf[n_done].copy()
+    assert n_done < 10  # the ground was reached
+    with pytest.raises(ValueError, match="out: expected"):
+        plant.stepper(10, 0.05, np.empty((10, dynamics.N_STATES)))

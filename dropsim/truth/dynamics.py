@@ -24,6 +24,7 @@ Slegers & Yakimenko (2011), section 5 and Appendix 2; Slegers, Beyer & Costello,
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -701,6 +702,46 @@ class Plant:
             rho.altitude_m, rho.density_kgpm3, self._packed, out,
         )  # fmt: skip
         return out, int(n_done)
+
+    def stepper(
+        self,
+        n_steps: int,
+        dt_s: float,
+        out: FloatArray,
+        *,
+        delta_s: float = 0.0,
+        density: DensityTable | None = None,
+    ) -> Callable[[FloatArray, FloatArray, WindTable], int]:
+        """:meth:`propagate` for a drop's loop, its fixed arguments checked once here.
+
+        Returns ``step(state, delta_a_steps, wind) -> n_done``, which writes ``out`` as
+        :meth:`propagate` does, with the same kernel and so the same values. ``state`` must
+        be a contiguous float64 array of 12 and ``delta_a_steps`` one of ``n_steps`` (the
+        brake of each step, as the loop holds it); they are not checked again.
+        """
+        n = int(n_steps)
+        if n < 1:
+            raise ValueError(f"n_steps: expected >= 1, got {n_steps!r}")
+        if out.dtype != np.float64 or out.ndim != 2 or out.shape[0] < n + 1:
+            raise ValueError(f"out: expected a float64 array of shape ({n + 1}, 12)")
+        if out.shape[1] != N_STATES or not out.flags.c_contiguous:
+            raise ValueError(f"out: expected a contiguous float64 array of shape ({n + 1}, 12)")
+        rho = self._density if density is None else density
+        ds, dt = float(delta_s), float(dt_s)
+        ralt, rhot, packed, kernel = (
+            rho.altitude_m,
+            rho.density_kgpm3,
+            self._packed,
+            _propagate_kernel,
+        )
+
+        def step(state: FloatArray, delta_a_steps: FloatArray, wind: WindTable) -> int:
+            return int(
+                kernel(state, delta_a_steps, ds, n, dt, wind.altitude_m, wind.north_mps,
+                       wind.east_mps, ralt, rhot, packed, out)
+            )  # fmt: skip
+
+        return step
 
 
 #: Airspeeds a trim glide must fall within to be taken as a plausible parafoil [m/s].

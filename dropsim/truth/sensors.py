@@ -362,10 +362,17 @@ class SensorSampler:
             self._before = self._rng.bit_generator.state
             self._rows = self._rng.standard_normal((self._block, N_CHANNELS))
             self._rows *= self._errors._noise
+            self._rows += self._biases.values  # as _add_truth adds it, element by element
             self._next = 0
         z = self._rows[self._next]
         self._next += 1
-        return _add_truth(z, state, self._biases)
+        # _add_truth with the bias already added: the same operations in the same order
+        z += state * _STATE_SIGN
+        psi = float(z[IM_PSI])
+        if not -_PI < psi <= _PI:
+            psi = math.remainder(psi, _TWO_PI)
+            z[IM_PSI] = _PI if psi <= -_PI else psi
+        return z
 
     def close(self) -> None:
         """Rewind the stream to just after the samples taken (drawn again, the same values)."""
