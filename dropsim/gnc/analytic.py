@@ -199,6 +199,19 @@ def final_turn_rate_radps(Vh_mps: float, R_m: float) -> float:
     return -Vh_mps / R_m
 
 
+def _closing_and_turn_time(
+    Vh_mps: float, Vv_mps: float, W_mps: float, R_m: float, L_m: float, z_m: float
+) -> tuple[float, float]:
+    """``Vh - W`` and eq. (4)'s ``Tturn`` for eq. (7) and (8), their arguments checked."""
+    if _in_range(Vh_mps, Vv_mps, W_mps, R_m, L_m, z_m):
+        return Vh_mps - W_mps, math.pi * R_m / Vh_mps
+    closing = _require_penetration(Vh_mps, W_mps)
+    _require_positive("Vv_mps", Vv_mps, "m/s")
+    _require_finite("L_m", L_m, "m")
+    _require_finite("z_m", z_m, "m")
+    return closing, final_turn_time_s(Vh_mps, R_m)
+
+
 def dswitch_m(
     Vh_mps: float, Vv_mps: float, W_mps: float, R_m: float, L_m: float, z_m: float
 ) -> float:
@@ -234,15 +247,7 @@ def dswitch_m(
     ----------
     Slegers & Yakimenko (2011), eq. (5)-(7).
     """
-    if _in_range(Vh_mps, Vv_mps, W_mps, R_m, L_m, z_m):
-        closing = Vh_mps - W_mps
-        Tturn = math.pi * R_m / Vh_mps
-    else:
-        closing = _require_penetration(Vh_mps, W_mps)
-        _require_positive("Vv_mps", Vv_mps, "m/s")
-        _require_finite("L_m", L_m, "m")
-        _require_finite("z_m", z_m, "m")
-        Tturn = final_turn_time_s(Vh_mps, R_m)
+    closing, Tturn = _closing_and_turn_time(Vh_mps, Vv_mps, W_mps, R_m, L_m, z_m)
     # eq. (7)
     bracket = -z_m / Vv_mps - Tturn - (L_m + W_mps * Tturn) / closing
     return W_mps * Tturn + (Vh_mps**2 - W_mps**2) / (2.0 * Vh_mps) * bracket
@@ -284,15 +289,7 @@ def approach_time_s(
     ----------
     Slegers & Yakimenko (2011), eq. (5), (6) and (8).
     """
-    if _in_range(Vh_mps, Vv_mps, W_mps, R_m, L_m, z_m):
-        closing = Vh_mps - W_mps
-        Tturn = math.pi * R_m / Vh_mps
-    else:
-        closing = _require_penetration(Vh_mps, W_mps)
-        _require_positive("Vv_mps", Vv_mps, "m/s")
-        _require_finite("L_m", L_m, "m")
-        _require_finite("z_m", z_m, "m")
-        Tturn = final_turn_time_s(Vh_mps, R_m)
+    closing, Tturn = _closing_and_turn_time(Vh_mps, Vv_mps, W_mps, R_m, L_m, z_m)
     # eq. (8)
     return closing / (2.0 * Vh_mps) * (-z_m / Vv_mps - Tturn) - (L_m + W_mps * Tturn) / (
         2.0 * Vh_mps

@@ -308,6 +308,11 @@ def measure(
 def _add_truth(z: FloatArray, state: FloatArray, biases: SensorBiases) -> FloatArray:
     """``z`` (the scaled noise of one sample, changed in place) + bias + truth, psi wrapped."""
     z += biases.values
+    return _add_state(z, state)
+
+
+def _add_state(z: FloatArray, state: FloatArray) -> FloatArray:
+    """``z`` (noise and bias, changed in place) + truth, psi wrapped."""
     z += state * _STATE_SIGN
     psi = float(z[IM_PSI])
     if not -_PI < psi <= _PI:
@@ -366,13 +371,7 @@ class SensorSampler:
             self._next = 0
         z = self._rows[self._next]
         self._next += 1
-        # _add_truth with the bias already added: the same operations in the same order
-        z += state * _STATE_SIGN
-        psi = float(z[IM_PSI])
-        if not -_PI < psi <= _PI:
-            psi = math.remainder(psi, _TWO_PI)
-            z[IM_PSI] = _PI if psi <= -_PI else psi
-        return z
+        return _add_state(z, state)  # the bias is in the block already
 
     def close(self) -> None:
         """Rewind the stream to just after the samples taken (drawn again, the same values)."""
