@@ -571,3 +571,39 @@ def test_bounded_minimum_is_scipys_bounded_search_to_the_last_bit() -> None:
     check(lambda x: (x - 0.3) ** 2 if x < 0.9 else math.nan, 0.0, 2.0, 1e-5, 500)
     check(lambda x: math.nan, 0.0, 1.0, 1e-5, 500)
     check(lambda x: (x - 0.5) ** 2, 0.5, 0.5, 1e-5, 500)  # a point
+
+
+def test_the_compiled_search_is_the_python_search_to_the_last_bit() -> None:
+    """The solver calls _Problem.minimize: the search and the cost compiled together
+    (numba, no fast-math). Over random final-turn problems, including winds beyond the
+    airspeed, brackets that run out of budget and tight tolerances, it returns what
+    bounded_minimum returns on the Python _Problem.cost (itself scipy's search to the last
+    bit, above), and its cost equals the Python cost at random candidates."""
+    from dropsim.gnc.idvd import _cost_kernel, _Problem, bounded_minimum
+
+    rng = np.random.default_rng(7)
+    settings = IdvdSettings()
+    for trial in range(300):
+        vh, w = rng.uniform(5.0, 8.0), rng.uniform(-12.0, 3.0)
+        psi0, rate0 = rng.uniform(-math.pi, math.pi), rng.normal(0.0, 0.2)
+        c0, s0 = math.cos(psi0), math.sin(psi0)
+        problem = _Problem(
+            bc_x=(rng.uniform(-200, 0), -w + vh * c0, -rate0 * vh * s0, -30.0, -w - vh, 0.0),
+            bc_y=(rng.uniform(0, 100), vh * s0, rate0 * vh * c0, 0.0, 0.0, 0.0),
+            psi0=psi0,
+            W=w,
+            Vh=vh,
+            required_time=rng.uniform(5.0, 40.0),
+            settings=settings,
+        )
+        p = problem
+        for tau in rng.uniform(0.1, 3.0, 4) * p.required_time:
+            compiled = _cost_kernel(p.c0, p.c1, p.c2, p.m, tau, p.psi0, p.gs_a, p.gs_b,
+                                    p.w_scaled, p.required_time, p.k_psi, p.psidot_max)  # fmt: skip
+            assert compiled == p.cost(tau)
+        lo, hi = settings.bracket_lo * p.required_time, settings.bracket_hi * p.required_time
+        xatol, budget = (1e-3, 60) if trial % 3 else (1e-9, 7)
+        want = bounded_minimum(p.cost, lo, hi, xatol=xatol, max_evaluations=budget)
+        assert tuple(p.minimize(lo, hi, xatol, budget)) == tuple(want)
+    with pytest.raises(ValueError, match="bounds"):
+        problem.minimize(2.0, 1.0, 1e-3, 10)

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -545,6 +546,19 @@ class _Problem:
         err = total - self.required_time
         return err * err + self.k_psi * penalty
 
+    def minimize(self, lo: float, hi: float, xatol: float, max_evaluations: int) -> BoundedMinimum:
+        """:func:`bounded_minimum` of :meth:`cost` on ``[lo, hi]``, compiled: the search and
+        the cost in one call of :func:`_minimize_kernel`, with the operations of the Python
+        versions in their order, so the same optimum to the last bit (tests/test_idvd.py)."""
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+            raise ValueError(f"bounds: expected finite lo <= hi, got ({lo!r}, {hi!r})")
+        x, fx, status, n = _minimize_kernel(
+            self.c0, self.c1, self.c2, self.m, self.psi0, self.gs_a, self.gs_b, self.w_scaled,
+            self.required_time, self.k_psi, self.psidot_max, float(lo), float(hi),
+            float(xatol), int(max_evaluations),
+        )  # fmt: skip
+        return BoundedMinimum(x, fx, int(status), int(n))
+
     def trace(self, tau_f: float) -> tuple[list[float], list[float], list[float], float]:
         """Time, heading and rate at nodes 2..N, and the peak |rate|, for one candidate."""
         seg, dxds, dyds = self._node_lists(tau_f)
@@ -692,6 +706,150 @@ def bounded_minimum(
     if math.isnan(x) or math.isnan(fx) or math.isnan(fu):
         status = 2
     return BoundedMinimum(x, fx, status, n)
+
+
+# ---------------------------------------------------------------------------------------------
+# The search and the cost, compiled
+# ---------------------------------------------------------------------------------------------
+#
+# numba without fast-math keeps the order of the float operations written here, which are
+# those of _Problem.cost (with _node_lists and _march) and of bounded_minimum, and calls the
+# C library's hypot, cos, sqrt and atan2 as numpy and Python do: the same bits, checked by
+# tests/test_idvd.py against the Python versions.
+
+
+@numba.njit(cache=True, fastmath=False)
+def _cost_kernel(
+    c0, c1, c2, m, tau_f, psi0, gs_a, gs_b, w_scaled, required_time, k_psi, psidot_max
+):  # pragma: no cover - compiled
+    psi = psi0
+    total = 0.0
+    peak = 0.0
+    for k in range(m):
+        vx = c0[k] + tau_f * (c1[k] + tau_f * c2[k])
+        vy = c0[m + k] + tau_f * (c1[m + k] + tau_f * c2[m + k])
+        seg = math.hypot(vx, vy)
+        dxds = c0[2 * m + k] + tau_f * (c1[2 * m + k] + tau_f * c2[2 * m + k])
+        dyds = c0[3 * m + k] + tau_f * (c1[3 * m + k] + tau_f * c2[3 * m + k])
+        gs_sq = gs_a - gs_b * math.cos(psi)
+        if gs_sq < _MIN_GROUND_SPEED_SQ:
+            gs_sq = _MIN_GROUND_SPEED_SQ
+        dt = seg / math.sqrt(gs_sq)
+        if dt < _MIN_DT_S:
+            dt = _MIN_DT_S
+        heading = math.atan2(dyds, dxds + w_scaled * dt)
+        dpsi = (heading - psi + _PI) % _TWO_PI - _PI
+        psi += dpsi
+        rate = dpsi / dt
+        total += dt
+        if abs(rate) > peak:
+            peak = abs(rate)
+    excess = peak - psidot_max
+    penalty = excess * excess if excess > 0.0 else 0.0
+    err = total - required_time
+    return err * err + k_psi * penalty
+
+
+@numba.njit(cache=True, fastmath=False)
+def _direction_kernel(d):  # pragma: no cover - compiled
+    if d >= 0.0:
+        return 1.0
+    return -1.0 if d < 0.0 else math.nan
+
+
+@numba.njit(cache=True, fastmath=False)
+def _minimize_kernel(
+    c0,
+    c1,
+    c2,
+    m,
+    psi0,
+    gs_a,
+    gs_b,
+    w_scaled,
+    required_time,
+    k_psi,
+    psidot_max,
+    lo,
+    hi,
+    xatol,
+    max_evaluations,
+):  # pragma: no cover - compiled
+    a, b = lo, hi
+    x = a + _GOLDEN * (b - a)
+    w = x
+    v = x
+    d = 0.0
+    e = 0.0
+    fx = _cost_kernel(
+        c0, c1, c2, m, x, psi0, gs_a, gs_b, w_scaled, required_time, k_psi, psidot_max
+    )
+    n = 1
+    fw = fx
+    fv = fx
+    fu = math.inf
+    xm = 0.5 * (a + b)
+    tol1 = _SQRT_EPS * abs(x) + xatol / 3.0
+    tol2 = 2.0 * tol1
+    status = 0
+    while abs(x - xm) > tol2 - 0.5 * (b - a):
+        golden = True
+        if abs(e) > tol1:
+            golden = False
+            r = (x - w) * (fx - fv)
+            q = (x - v) * (fx - fw)
+            p = (x - v) * q - (x - w) * r
+            q = 2.0 * (q - r)
+            if q > 0.0:
+                p = -p
+            q = abs(q)
+            r = e
+            e = d
+            if abs(p) < abs(0.5 * q * r) and p > q * (a - x) and p < q * (b - x):
+                d = (p + 0.0) / q
+                u = x + d
+                if (u - a) < tol2 or (b - u) < tol2:
+                    d = tol1 * _direction_kernel(xm - x)
+            else:
+                golden = True
+        if golden:
+            e = a - x if x >= xm else b - x
+            d = _GOLDEN * e
+        step = abs(d)
+        if not (step >= tol1 or step != step):
+            step = tol1
+        u = x + _direction_kernel(d) * step
+        fu = _cost_kernel(
+            c0, c1, c2, m, u, psi0, gs_a, gs_b, w_scaled, required_time, k_psi, psidot_max
+        )
+        n += 1
+        if fu <= fx:
+            if u >= x:
+                a = x
+            else:
+                b = x
+            v, fv = w, fw
+            w, fw = x, fx
+            x, fx = u, fu
+        else:
+            if u < x:
+                a = u
+            else:
+                b = u
+            if fu <= fw or w == x:
+                v, fv = w, fw
+                w, fw = u, fu
+            elif fu <= fv or v == x or v == w:
+                v, fv = u, fu
+        xm = 0.5 * (a + b)
+        tol1 = _SQRT_EPS * abs(x) + xatol / 3.0
+        tol2 = 2.0 * tol1
+        if n >= max_evaluations:
+            status = 1
+            break
+    if math.isnan(x) or math.isnan(fx) or math.isnan(fu):
+        status = 2
+    return x, fx, status, n
 
 
 # ---------------------------------------------------------------------------------------------
@@ -897,12 +1055,11 @@ def solve_final_turn(
         required_time=required_time_s,
         settings=settings,
     )
-    res = bounded_minimum(
-        problem.cost,
+    res = problem.minimize(
         settings.bracket_lo * required_time_s,
         settings.bracket_hi * required_time_s,
-        xatol=settings.xtol_s,
-        max_evaluations=settings.max_iterations,
+        settings.xtol_s,
+        settings.max_iterations,
     )
     tau_f = float(res.x)
 
