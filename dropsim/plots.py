@@ -670,7 +670,7 @@ def plan_plot(
     from matplotlib.lines import Line2D
     from matplotlib.tri import Triangulation
 
-    fig, ax = _axes(ax, (8.2, 7.4))
+    fig, ax = _axes(ax, (8.2, 8.6))
     handles: list[object] = []
     guided = points.get("guided")
     field_drawn = None
@@ -687,7 +687,11 @@ def plan_plot(
     for mode, marker_color in (("guided", "k"), ("unguided", "#ff7f0e")):
         flown = points.get(mode)
         if flown is not None and len(flown["p"]):
-            ax.plot(flown["east_m"], flown["north_m"], ".", color=marker_color, ms=3, alpha=0.6)
+            # above the markers of the CARP and the best point, which often sit among them
+            ax.plot(
+                flown["east_m"], flown["north_m"], ".", color=marker_color, ms=3, alpha=0.8,
+                mec="k" if mode == "unguided" else None, mew=0.3, zorder=7,
+            )  # fmt: skip
             handles.append(
                 Line2D(
                     [],
@@ -715,6 +719,27 @@ def plan_plot(
         best = reg.get("best")
         if isinstance(carp, dict):
             ax.plot(carp["east_m"], carp["north_m"], marker="P", ms=13, color=color, mec="k")
+            heading = carp.get("heading_rad")
+            if isinstance(heading, float) and math.isfinite(heading):
+                # the aircraft's heading at release, an arrow of a tenth of the map's span
+                span = 0.1 * max(np.ptp(bn) if bn.size else 0.0, np.ptp(be) if be.size else 0.0)
+                span = span or 100.0
+                ax.annotate(
+                    "",
+                    xy=(
+                        carp["east_m"] + span * math.sin(heading),
+                        carp["north_m"] + span * math.cos(heading),
+                    ),
+                    xytext=(carp["east_m"], carp["north_m"]),
+                    arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.8},
+                    zorder=6,
+                )
+                handles.append(
+                    Line2D(
+                        [], [], color=color, lw=1.8, marker=">", ms=5,
+                        label=f"release heading at the CARP, {math.degrees(heading) % 360:.0f} deg",
+                    )
+                )  # fmt: skip
             handles.append(
                 Line2D(
                     [],
@@ -729,13 +754,13 @@ def plan_plot(
                 )
             )
         elif isinstance(best, dict):
-            ax.plot(best["east_m"], best["north_m"], marker="X", ms=11, color=color, mec="k")
+            ax.plot(best["east_m"], best["north_m"], marker="D", ms=10, color=color, mec="k")
             handles.append(
                 Line2D(
                     [],
                     [],
-                    marker="X",
-                    ms=9,
+                    marker="D",
+                    ms=8,
                     color=color,
                     mec="k",
                     ls="",
@@ -765,7 +790,10 @@ def plan_plot(
     ax.grid(True, lw=0.4, alpha=0.5)
     if field_drawn is not None:
         cbar = fig.colorbar(field_drawn, ax=ax, shrink=0.8, pad=0.02)
-        cbar.set_label(f"guided p(miss <= {radius_m:g} m), {drops_per_point} drops a point")
+        cbar.set_label(
+            f"guided p(miss <= {radius_m:g} m) of each point flown ({drops_per_point} drops)\n"
+            "the LAR line: p smoothed along each ray, so it may cut the colours"
+        )
     # the wind by altitude band, as arrows in the upper left corner (towards where it blows)
     bands = _wind_bands(
         np.asarray(wind_altitude_m, float),
@@ -797,7 +825,15 @@ def plan_plot(
             bbox={"facecolor": "white", "alpha": 0.7, "lw": 0, "pad": 1.0},
         )
     ax.text(0.02, 0.99, "wind (towards)", transform=ax.transAxes, va="top", fontsize=8)
-    ax.legend(handles=handles, loc="lower right", fontsize=8, framealpha=0.85)
+    # below the map, so that it hides no point of the field
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.09),
+        ncol=2,
+        fontsize=8,
+        framealpha=0.9,
+    )
     ax.set_title(
         title or f"Launch acceptability region: p(miss <= {radius_m:g} m) >= {probability:g}"
     )

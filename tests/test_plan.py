@@ -403,6 +403,11 @@ def test_resume_after_a_kill_gives_the_identical_table(tmp_path: Path) -> None:
     there = pd.read_parquet(out / "points" / carp["point"].iloc[0] / "impacts.parquet")
     for column in ("release_north_m", "release_east_m", "miss_m"):
         pd.testing.assert_series_equal(flown[column], there[column], check_exact=True)
+    # and it says p there against the plan's (the first 3 of the plan's drops at the CARP)
+    radius = float(json.loads((out / "plan.json").read_text())["settings"]["radius_m"])
+    within = int(((flown["status"] == "landed") & (flown["miss_m"] <= radius)).sum())
+    assert f"p(miss <= {radius:g} m) at the CARP: {within / 3:.2f}" in run.output
+    assert f"{within} of 3 drops); the plan: {carp['p'].iloc[0]:.2f}" in run.output
     other = write(tmp_path, "other", DISPERSED_YAML.replace("RN", "5.0").replace("RE", "0.0"))
     bad = CliRunner().invoke(app, ["run", str(other), "--release-at", "carp", "--plan", str(out)])
     assert bad.exit_code == 2

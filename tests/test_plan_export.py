@@ -23,6 +23,10 @@ SITE = "33.8,-106.4,1300"
 runner = CliRunner()
 
 
+def _no_nan(constant: str) -> float:
+    raise AssertionError(f"plan.json holds {constant}, which strict JSON has not")
+
+
 def test_the_lar_is_a_closed_counter_clockwise_polygon_on_the_plans_boundary(
     tmp_path: Path,
 ) -> None:
@@ -37,7 +41,7 @@ def test_the_lar_is_a_closed_counter_clockwise_polygon_on_the_plans_boundary(
     assert res.exit_code == 0, res.output
     assert geojson.loads(out.read_text()).is_valid
     doc = json.loads(out.read_text())  # geojson's objects round coordinates to 6 decimals
-    plan = json.loads((PLAN / "plan.json").read_text())
+    plan = json.loads((PLAN / "plan.json").read_text(), parse_constant=_no_nan)  # strict JSON
     guided = plan["regions"]["guided"]
     polygons = [f for f in doc["features"] if f["geometry"]["type"] == "Polygon"]
     assert len(polygons) == 1  # the unguided LAR of this plan is empty
@@ -54,6 +58,10 @@ def test_the_lar_is_a_closed_counter_clockwise_polygon_on_the_plans_boundary(
     assert polygons[0]["properties"]["area_m2"] == guided["area_m2"]
     carp = [f for f in doc["features"] if f["properties"]["name"].startswith("guided CARP")]
     assert len(carp) == 1 and carp[0]["properties"]["p"] == guided["carp"]["p"]
+    # drawn on the ground under the release points, the release altitude said (700 m AGL)
+    assert carp[0]["properties"]["release_altitude_agl_m"] == 700.0
+    assert polygons[0]["properties"]["release_altitude_agl_m"] == 700.0
+    assert "release at 700 m AGL" in polygons[0]["properties"]["name"]
     cn, ce, _ = geodetic_to_ned(
         math.radians(carp[0]["geometry"]["coordinates"][1]),
         math.radians(carp[0]["geometry"]["coordinates"][0]),

@@ -1076,16 +1076,29 @@ def plan_summary(result: PlanResult) -> dict[str, Any]:
     }
 
 
+def _json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float (an empty LAR's extent, the median miss of a
+    point where nothing landed) made ``null``: strict JSON has no NaN."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    return value
+
+
 def write_plan(result: PlanResult, scenario: Scenario) -> None:
-    """Write ``plan.parquet`` and ``plan.json`` atomically."""
+    """Write ``plan.parquet`` and ``plan.json`` atomically (strict JSON: NaN as null)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     out = result.out_dir
     table = pa.Table.from_pylist(plan_rows(result, scenario))
-    meta = {b"dropsim_plan": json.dumps(plan_summary(result), sort_keys=True).encode()}
+    summary = _json_safe(plan_summary(result))
+    meta = {b"dropsim_plan": json.dumps(summary, sort_keys=True, allow_nan=False).encode()}
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
-    text = json.dumps(plan_summary(result), indent=1, sort_keys=True) + "\n"
+    text = json.dumps(summary, indent=1, sort_keys=True, allow_nan=False) + "\n"
     for path, write in (
         (out / TABLE, lambda f: pq.write_table(table, f)),
         (out / SUMMARY, lambda f: f.write(text.encode())),
@@ -1167,3 +1180,21 @@ def carp_scenario(scenario: Scenario, plan_dir: Path) -> tuple[Scenario, str]:
             "campaign starts it at each drop's TIP, as the scenario says"
         )
     return moved, line
+
+
+def carp_check_line(plan_dir: Path, impacts_path: Path) -> str:
+    """The campaign flown from a plan's CARP against the plan: p(miss <= R) with its
+    Wilson interval from the campaign's drops, beside the plan's p there (one line)."""
+    doc = read_plan(plan_dir)
+    radius = float(doc["settings"]["radius_m"])
+    carp = doc["regions"]["guided"]["carp"]
+    df, _ = _results.read_impacts(impacts_path)
+    landed = (df["status"] == "landed").to_numpy()
+    within = int(np.sum(landed & (df["miss_m"].to_numpy(dtype=float) <= radius)))
+    n = len(df)
+    lo, hi = wilson_interval(within, n)
+    return (
+        f"p(miss <= {radius:g} m) at the CARP: {within / n:.2f} (95 % CI {lo:.2f}-{hi:.2f}, "
+        f"{within} of {n} drops); the plan: {carp['p']:.2f} "
+        f"({carp['p_ci_low']:.2f}-{carp['p_ci_high']:.2f}, {carp['drops']} drops)"
+    )

@@ -224,15 +224,17 @@ def _plan_layers(folder: Path, scenario_path: Path | None, site: str | None) -> 
         fail(str(exc))
     where = resolve_site(site, sc, folder)
     settings = doc.get("settings", {})
+    release_m = sc.nominal.release_altitude_m
     title = (
-        f"{sc.name}: release plan, p(miss <= {settings.get('radius_m', 0):g} m) >= "
-        f"{settings.get('probability', 0):g}"
+        f"{sc.name}: release plan at {release_m:.0f} m above the target, "
+        f"p(miss <= {settings.get('radius_m', 0):g} m) >= {settings.get('probability', 0):g}"
     )
     layers = plan_layers(
         doc,
         target_north_m=sc.nominal.target_north_m,
         target_east_m=sc.nominal.target_east_m,
         title=title,
+        release_altitude_m=release_m,
     )
     return layers, where
 

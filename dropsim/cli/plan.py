@@ -105,13 +105,13 @@ def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
     )
     from dropsim.io.results import atomic_write
 
-    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110))
+    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
 
 
 def plan(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.", show_default=False)],
     radius_m: Annotated[
-        float, typer.Option("--radius-m", help="Required radius about the target [m].")
+        float, typer.Option("--radius-m", help="Required radius about the target, in metres.")
     ] = 50.0,
     probability: Annotated[
         float, typer.Option("--probability", help="Required probability of landing within it.")
@@ -131,13 +131,13 @@ def plan(
         int, typer.Option("--rays", help="Rays searched from the kinematic centre.")
     ] = 12,
     resolution_m: Annotated[
-        float, typer.Option("--resolution-m", help="Width of each ray's last bracket [m].")
+        float, typer.Option("--resolution-m", help="Width of each ray's last bracket, in metres.")
     ] = 50.0,
     grid: Annotated[
         float | None,
         typer.Option(
             "--grid",
-            help="Fly a dense square grid of this step [m] instead of the rays (a check; "
+            help="Fly a dense square grid of this step, in metres, instead of the rays (a check; "
             "many more drops).",
         ),
     ] = None,
@@ -221,7 +221,9 @@ def plan(
             progress=progress,
         )
     except PlanError as exc:
-        fail(f"{scenario}: {exc}")
+        # a folder's problem names the folder; a scenario's, the scenario file
+        text = str(exc)
+        fail(text if text.startswith(str(out_dir)) else f"{scenario}: {text}")
     except (CampaignOutputError, OutputError) as exc:
         fail(str(exc), EXIT_OUTPUT_ERROR)
     except CampaignInterrupted as exc:

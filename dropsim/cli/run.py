@@ -264,3 +264,7 @@ def run(
     if not quiet:
         for line in summary_lines(summary, sc.name):
             print(line)
+        if plan_dir is not None:
+            from dropsim.campaign.plan import carp_check_line
+
+            print(carp_check_line(plan_dir, summary.impacts_path))

@@ -302,10 +302,15 @@ def plan_layers(
     target_north_m: float,
     target_east_m: float,
     title: str,
+    release_altitude_m: float | None = None,
 ) -> MapLayers:
     """The map of a release plan (``plan.json`` of ``dropsim plan``): each mode's launch
     acceptability region as a polygon (release points, site NED frame), its CARP (guided) or
     best point flown, and the target.
+
+    The region and the points are drawn on the ground, under the release points (as a
+    footprint of where to release overhead); their release altitude above the target's
+    ground is in their name and in the property ``release_altitude_agl_m``.
 
     Parameters
     ----------
@@ -315,9 +320,13 @@ def plan_layers(
         The target in the site's NED frame [m].
     title : str
         The map's title.
+    release_altitude_m : float or None
+        The plan's release altitude above the target's ground [m].
     """
     settings = doc.get("settings", {})
     probability = settings.get("probability")
+    at = "" if release_altitude_m is None else f", release at {release_altitude_m:.0f} m AGL"
+    altitude = {} if release_altitude_m is None else {"release_altitude_agl_m": release_altitude_m}
     radius = settings.get("radius_m")
     colours = {"guided": "#d62728", "unguided": "#ff7f0e"}
     folders: list[tuple[str, tuple[MapPoint | MapRing | MapLine, ...]]] = []
@@ -334,7 +343,7 @@ def plan_layers(
                 north, east = np.append(north, north[0]), np.append(east, east[0])
             items.append(
                 MapRing(
-                    name=f"{mode} LAR (p >= {probability:g})",
+                    name=f"{mode} LAR (p >= {probability:g}){at}",
                     north_m=north,
                     east_m=east,
                     colour=colour,
@@ -343,6 +352,7 @@ def plan_layers(
                         "mode": mode,
                         "probability": probability,
                         "radius_m": radius,
+                        **altitude,
                         "area_m2": _json_value(area),
                         **{k: _json_value(v) for k, v in region.get("extent", {}).items()},
                     },
@@ -354,7 +364,7 @@ def plan_layers(
             label = "CARP" if isinstance(carp, Mapping) else "best point flown"
             items.append(
                 MapPoint(
-                    name=f"{mode} {label}: p = {point['p']:.2f}",
+                    name=f"{mode} {label}: p = {point['p']:.2f}{at}",
                     north_m=float(point["north_m"]),
                     east_m=float(point["east_m"]),
                     colour=colour,
@@ -366,6 +376,7 @@ def plan_layers(
                         "drops": point["drops"],
                         "median_miss_m": _json_value(point["median_miss_m"]),
                         "release_heading_deg": math.degrees(point["heading_rad"]) % 360.0,
+                        **altitude,
                     },
                 )
             )
