@@ -185,7 +185,7 @@ class ImpactsMetadata:
         bits can move a table's values, so a table says what made it. Empty when read from
         a table written before they were recorded.
     numerics_pin : str
-        The CPU kernels numpy and OpenBLAS were pinned to (:func:`dropsim._numerics.pin_state`),
+        The CPU kernels numpy and OpenBLAS were pinned to (``dropsim._numerics.pin_state()``),
         or why none were; empty in a table written before it was recorded.
     """
 
