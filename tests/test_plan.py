@@ -469,3 +469,42 @@ def test_deployment_moves_the_start_of_flight_by_the_throw_drift_and_height_loss
     # the plan's kinematic estimate knows the opening too: 30 m less glide
     est = kinematic_estimate(sc, PlanSettings(heading="scenario"), "unguided")
     assert est.descent_time_s == pytest.approx(90.0 / sc.trim_Vv_mps)
+
+
+@pytest.mark.slow
+def test_a_dask_plan_is_the_loky_plan_on_one_cluster(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """--backend dask flies the same drops (each point is a campaign of the runner), and the
+    plan's points, and its anchor campaign, share one local cluster instead of one each."""
+    from dropsim.campaign import runner
+
+    started: list[int] = []
+    real = runner._start_local_cluster
+
+    def counting(stack: Any, n_workers: int) -> Any:
+        started.append(n_workers)
+        return real(stack, n_workers)
+
+    monkeypatch.setattr(runner, "_start_local_cluster", counting)
+    text = DISPERSED_YAML.replace("RN", "-150.0").replace("RE", "0.0")
+    text = text.replace("ramp_top: altitude, ramp_top_altitude_m: 30.0", "ramp_top: guidance_tip")
+    sc = load_scenario(write(tmp_path, "tip", text))
+    settings = PlanSettings(
+        radius_m=30.0,
+        probability=0.8,
+        drops_per_point=3,
+        rays=3,
+        resolution_m=100.0,
+        heading="scenario",
+        unguided=False,
+        root_seed=17,
+    )
+    one = plan_release(sc, settings, out_dir=tmp_path / "loky", jobs=1)
+    dask = plan_release(sc, settings, out_dir=tmp_path / "dask", jobs=2, backend="dask")
+    assert started == [2]
+    assert dask.anchor == one.anchor
+    a = pd.read_parquet(tmp_path / "loky" / "plan.parquet")
+    b = pd.read_parquet(tmp_path / "dask" / "plan.parquet")
+    assert len(a) > 3
+    pd.testing.assert_frame_equal(a, b, check_exact=True)

@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dropsim.campaign.runner import CampaignError, run_campaign
+from dropsim.campaign.runner import CampaignError, run_campaign, shared_dask_scheduler
 from dropsim.io import results as _results
 from dropsim.scenario import Scenario, forecast_wind_ned_mps, mean_wind_below_ned_mps
 from dropsim.truth.wind import RampWind
@@ -956,10 +956,13 @@ def plan_release(
         # every core: a plan's points are small campaigns (the runner would fly each in this
         # process), but together thousands of drops, and the workers start once for all
         jobs = os.cpu_count() or 1
-    run_kwargs = {"jobs": jobs, "backend": backend, "scheduler": scheduler}
     regions: dict[str, Region] = {}
     modes = MODES if settings.unguided else ("guided",)
-    with _results.lock_folder(out_dir):
+    with (
+        _results.lock_folder(out_dir),
+        shared_dask_scheduler(backend, scheduler, jobs) as shared,
+    ):
+        run_kwargs = {"jobs": jobs, "backend": backend, "scheduler": shared}
         scenario, anchor = anchor_ramp(scenario, settings, out_dir, run_kwargs)
         if anchor is not None and progress is not None:
             progress(anchor.line())

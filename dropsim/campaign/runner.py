@@ -401,12 +401,71 @@ def _quiet_worker_plugin() -> Any:
     return QuietClientShutdown()
 
 
+def _start_local_cluster(stack: ExitStack, n_workers: int) -> Any:
+    """A private local dask cluster of ``n_workers`` single-threaded processes, closed with
+    ``stack``."""
+    import logging
+
+    from dask.distributed import LocalCluster
+
+    # Worker processes inherit an ignored SIGINT (and Python then installs no
+    # KeyboardInterrupt handler in them), so a terminal's Ctrl-C, sent to the whole process
+    # group, stops the campaign in this process only, without tracebacks from every worker.
+    # Ctrl-C is therefore ignored while the cluster starts.
+    with _sigint_ignored():
+        return stack.enter_context(
+            LocalCluster(
+                n_workers=n_workers,
+                threads_per_worker=1,
+                processes=True,
+                # None means distributed's default port 8787, which warns (an error under
+                # -W error) when another cluster on the host holds it; ":0" takes any port.
+                dashboard_address=":0",
+                # Teardown after Ctrl-C makes workers log lost connections; a failed drop is
+                # a row and a lost worker stops the run, so the private cluster's own logs
+                # add nothing.
+                silence_logs=logging.CRITICAL,
+            )
+        )
+
+
+@contextmanager
+def shared_dask_scheduler(backend: str, scheduler: str | None, jobs: int) -> Iterator[str | None]:
+    """The scheduler that a command flying many campaigns (a plan's points, a sweep's grid)
+    passes to each of them.
+
+    With the dask backend and no ``scheduler``, one local cluster is started here for all of
+    them (a cluster per campaign costs seconds each) and its address is yielded; otherwise
+    ``scheduler`` itself. The cluster is closed on leaving, Ctrl-C included.
+
+    Raises
+    ------
+    CampaignError
+        dask is not installed, or the cluster does not start.
+    """
+    if backend != "dask" or scheduler:
+        yield scheduler
+        return
+    try:
+        import dask.distributed  # noqa: F401
+    except ImportError as exc:  # pragma: no cover - dask is an optional dependency
+        raise CampaignError(
+            f"backend 'dask' needs dask[distributed] ({exc}); pip install 'dropsim[dask]'"
+        ) from None
+    with ExitStack() as stack:
+        try:
+            cluster = _start_local_cluster(stack, max(1, _n_workers(jobs)))
+        except Exception as exc:
+            raise CampaignError(f"cannot use a local dask cluster: {_one_line(exc)}") from None
+        yield str(cluster.scheduler_address)
+
+
 def _dask_context(scheduler: str | None, n_workers: int) -> AbstractContextManager[Any]:
     """Connect to ``scheduler`` (or start a local cluster) and make joblib use it."""
     import logging
 
     try:
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover - dask is an optional dependency
         raise CampaignError(
             f"backend 'dask' needs dask[distributed] ({exc}); pip install 'dropsim[dask]'"
@@ -429,26 +488,7 @@ def _dask_context(scheduler: str | None, n_workers: int) -> AbstractContextManag
             # The connect timeout is dask's own setting (distributed.comm.timeouts.connect).
             client = stack.enter_context(Client(scheduler))
         else:
-            # Worker processes inherit an ignored SIGINT (and Python then installs no
-            # KeyboardInterrupt handler in them), so a terminal's Ctrl-C, sent to the whole
-            # process group, stops the campaign in this process only, without tracebacks
-            # from every worker. Ctrl-C is therefore ignored while the cluster starts.
-            with _sigint_ignored():
-                cluster = stack.enter_context(
-                    LocalCluster(
-                        n_workers=n_workers,
-                        threads_per_worker=1,
-                        processes=True,
-                        # None means distributed's default port 8787, which warns (an
-                        # error under -W error) when another cluster on the host holds it;
-                        # ":0" takes any free port.
-                        dashboard_address=":0",
-                        # Teardown after Ctrl-C makes workers log lost connections; a
-                        # failed drop is a row and a lost worker stops the run, so the
-                        # private cluster's own logs add nothing.
-                        silence_logs=logging.CRITICAL,
-                    )
-                )
+            cluster = _start_local_cluster(stack, n_workers)
             client = stack.enter_context(Client(cluster))
             client.register_plugin(_quiet_worker_plugin(), name="dropsim-quiet-shutdown")
         stack.callback(set_levels, [logging.CRITICAL + 1] * len(noisy))

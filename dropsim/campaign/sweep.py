@@ -34,7 +34,7 @@ import pyarrow.parquet as pq
 import dropsim
 from dropsim.campaign import stats as _stats
 from dropsim.campaign.compare import compare_tables
-from dropsim.campaign.runner import CampaignSummary, Progress, run_campaign
+from dropsim.campaign.runner import CampaignSummary, Progress, run_campaign, shared_dask_scheduler
 from dropsim.io import results as _results
 from dropsim.io.sweep_yaml import RATIO_KEY, LawVariant, SweepDesign, SweepPoint
 from dropsim.sim import STATUSES
@@ -326,7 +326,10 @@ def run_sweep(
     out_dir = Path(out_dir)
     description = sweep_description(design, root_seed=root_seed)
     n_run = 0
-    with _results.lock_folder(out_dir):
+    with (
+        _results.lock_folder(out_dir),
+        shared_dask_scheduler(backend, scheduler, jobs) as scheduler,
+    ):
         _check_manifest(out_dir, description, resume=resume)
         _write_json(out_dir / SWEEP_MANIFEST, description)
         tables: list[tuple[SweepCampaign, pd.DataFrame]] = []
