@@ -1079,18 +1079,6 @@ def plan_summary(result: PlanResult) -> dict[str, Any]:
     }
 
 
-def _json_safe(value: Any) -> Any:
-    """``value`` with every non-finite float (an empty LAR's extent, the median miss of a
-    point where nothing landed) made ``null``: strict JSON has no NaN."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
-    return value
-
-
 def write_plan(result: PlanResult, scenario: Scenario) -> None:
     """Write ``plan.parquet`` and ``plan.json`` atomically (strict JSON: NaN as null)."""
     import pyarrow as pa
@@ -1098,7 +1086,7 @@ def write_plan(result: PlanResult, scenario: Scenario) -> None:
 
     out = result.out_dir
     table = pa.Table.from_pylist(plan_rows(result, scenario))
-    summary = _json_safe(plan_summary(result))
+    summary = _results.json_safe(plan_summary(result))
     meta = {b"dropsim_plan": json.dumps(summary, sort_keys=True, allow_nan=False).encode()}
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
     text = json.dumps(summary, indent=1, sort_keys=True, allow_nan=False) + "\n"

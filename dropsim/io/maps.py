@@ -29,6 +29,7 @@ import pandas as pd
 from dropsim.frames import target_to_ned
 from dropsim.io.geodesy import Site, ned_to_geodetic
 from dropsim.io.results import atomic_write
+from dropsim.io.results import json_safe as _json_value
 
 #: Decimal places of exported longitudes and latitudes: 1e-8 deg is about 1 mm.
 COORD_DECIMALS = 8
@@ -144,15 +145,6 @@ def miss_colour(miss_m: float, scale_m: float) -> str:
 
 
 # -- layers of a campaign and of one drop -----------------------------------------------------
-
-
-def _json_value(value: Any) -> Any:
-    """A table value as JSON (NaN -> null, numpy scalars -> Python)."""
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _circle(

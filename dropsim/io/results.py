@@ -37,6 +37,7 @@ import contextlib
 import errno
 import hashlib
 import json
+import math
 import operator
 import os
 import platform
@@ -241,6 +242,20 @@ _VERSION_KEYS = (
     "numba_version",
     "numerics_pin",
 )
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` as strict JSON takes it: numpy scalars as Python numbers, every non-finite
+    float ``null`` (JSON has no NaN), through dicts, lists and tuples."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    return value
 
 
 def environment_versions() -> dict[str, str]:
