@@ -79,6 +79,14 @@ campaign: {drops: 10, seed: 3}
 simulation: {max_time_s: 300.0}
 """
 
+#: The dispersed case released 150 m upwind, its ramp from each drop's own TIP (the paper's
+#: reading, which a plan anchors).
+TIP_YAML = (
+    DISPERSED_YAML.replace("RN", "-150.0")
+    .replace("RE", "0.0")
+    .replace("ramp_top: altitude, ramp_top_altitude_m: 30.0", "ramp_top: guidance_tip")
+)
+
 
 def write(tmp_path: Path, name: str, text: str) -> Path:
     path = tmp_path / f"{name}.yaml"
@@ -151,10 +159,7 @@ def test_a_ramp_at_each_drops_tip_is_anchored_at_the_median_tip_of_the_scenarios
     """wind.ramp_top: guidance_tip would let each point's (and the unguided canopy's) own
     TIP move the wind; the plan fixes the ramp's top at the median TIP altitude of M drops at
     the scenario's own release, so it is the plan of the same scenario with that fixed top."""
-    tip_text = DISPERSED_YAML.replace("RN", "-150.0").replace("RE", "0.0")
-    tip_text = tip_text.replace(
-        "ramp_top: altitude, ramp_top_altitude_m: 30.0", "ramp_top: guidance_tip"
-    )
+    tip_text = TIP_YAML
     sc = load_scenario(write(tmp_path, "tip", tip_text))
     assert sc.truth_depends_on_law
     settings = PlanSettings(
@@ -473,23 +478,12 @@ def test_deployment_moves_the_start_of_flight_by_the_throw_drift_and_height_loss
 
 @pytest.mark.slow
 def test_a_dask_plan_is_the_loky_plan_on_one_cluster(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, local_clusters_started: list[int]
 ) -> None:
     """--backend dask flies the same drops (each point is a campaign of the runner), and the
     plan's points, and its anchor campaign, share one local cluster instead of one each."""
-    from dropsim.campaign import runner
-
-    started: list[int] = []
-    real = runner._start_local_cluster
-
-    def counting(stack: Any, n_workers: int) -> Any:
-        started.append(n_workers)
-        return real(stack, n_workers)
-
-    monkeypatch.setattr(runner, "_start_local_cluster", counting)
-    text = DISPERSED_YAML.replace("RN", "-150.0").replace("RE", "0.0")
-    text = text.replace("ramp_top: altitude, ramp_top_altitude_m: 30.0", "ramp_top: guidance_tip")
-    sc = load_scenario(write(tmp_path, "tip", text))
+    started = local_clusters_started
+    sc = load_scenario(write(tmp_path, "tip", TIP_YAML))
     settings = PlanSettings(
         radius_m=30.0,
         probability=0.8,

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -247,21 +246,12 @@ def test_sweep_plot_draws_a_line_and_a_band_per_law() -> None:
 
 @pytest.mark.slow
 def test_dask_backend_equals_one_process(
-    small: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    small: Path, tmp_path: Path, local_clusters_started: list[int]
 ) -> None:
     """The sweep runs each campaign through the campaign runner, so its table does not depend
     on the backend or the number of workers (a drop is a pure function of its id); its
     campaigns share one local dask cluster instead of starting one each."""
-    from dropsim.campaign import runner
-
-    started: list[int] = []
-    real = runner._start_local_cluster
-
-    def counting(stack: Any, n_workers: int) -> Any:
-        started.append(n_workers)
-        return real(stack, n_workers)
-
-    monkeypatch.setattr(runner, "_start_local_cluster", counting)
+    started = local_clusters_started
     axes = [parse_axis(f"{RATIO_KEY}=0.4:0.8:2")]
     kw = {"n_drops": 2, "root_seed": SEED}
     run_sweep(load_sweep(small, axes=axes, laws=["spiral"]), jobs=1, out_dir=tmp_path / "a", **kw)
