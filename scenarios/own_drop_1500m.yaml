@@ -7,7 +7,10 @@ schema_version: 1
 name: own_drop_1500m
 description: Own drop, 1500 m AGL, 3 km upwind, sheared sounding, 2.99 kg canopy, derived guidance
 
-parafoil: {base: slegers2011, mass_kg: 2.99}
+# 1.3 times the paper's 2.3 kg, its inertia scaled with the mass (a heavier payload in the same
+# geometry: the base's 0.423, 0.401, 0.052, 0.027 kg m^2 times 1.3).
+parafoil: {base: slegers2011, mass_kg: 2.99, Ixx_kgm2: 0.5499, Iyy_kgm2: 0.5213, Izz_kgm2: 0.0676,
+           Ixz_kgm2: 0.0351}
 
 site: {latitude_deg: 47.0, longitude_deg: 8.0, elevation_m: 420.0}
 target: {north_m: 0.0, east_m: 0.0}
