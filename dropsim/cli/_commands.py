@@ -19,6 +19,7 @@ COMMANDS = (
     ("dropsim.cli.compare", "compare"),
     ("dropsim.cli.plan", "plan"),
     ("dropsim.cli.sweep", "sweep"),
+    ("dropsim.cli.tune", "tune"),
 )
 
 

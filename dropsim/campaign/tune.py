@@ -1,0 +1,1113 @@
+"""Tune guidance parameters by Monte Carlo with common random numbers (``dropsim tune``).
+
+A *trial* is one set of values of the tuned ``guidance`` keys, flown as an ordinary campaign
+(:func:`dropsim.campaign.runner.run_campaign`) of the same drops: every trial has the same root
+seed and drop ids, so drop ``i`` meets the same release, wind and sensor errors in every trial
+and only the guidance differs (common random numbers, as in ``dropsim sweep``). The trial's
+objective is the CEP of its drops or the share within a radius; a drop that did not land counts
+as a miss beyond any radius (unlike the dispersion statistics, which leave failures out: a
+tuner that left them out would be rewarded for values that make the hard drops fail).
+
+The search is Optuna's TPE sampler, seeded, asked and told one trial at a time. TPE is built
+for a small budget of expensive, noisy evaluations (tens of trials of hundreds of drops each),
+where a population method such as differential evolution would spend its whole budget on its
+first generation. Trial 0 is the scenario's own values (when inside the bounds), so the table
+holds the defaults' objective on the tuning drops.
+
+The folder ``OUT`` is locked while the search runs. ``OUT/tune.json`` records what the search
+is (the scenario file's text, the search space, the objective, the drops and the root seed,
+the sampler and its seed). Every finished trial is a row of ``OUT/trials.parquet``, rewritten
+atomically after each trial, and each trial's drops are the campaign ``OUT/trials/tNNNN/``.
+A search resumed in the folder must be the same search: the recorded trials are replayed into
+a new sampler with the same seed (which then asks for the very same values: the sampler is a
+pure function of its seed and the trials told to it), the trial that was running resumes its
+campaign, and the search goes on. So a search stopped at any point (Ctrl-C, ``kill -9``) and
+resumed writes the same table as one never stopped, and a finished search resumed with more
+trials equals a longer search.
+
+The best trial's values are then checked on *fresh* drops: the scenario's defaults and the
+tuned values each fly ``fresh_drops`` drops of another root seed (derived from the tuning
+seed, :func:`fresh_root_seed`), and the paired difference of the objective, with its paired
+bootstrap interval, says whether the improvement holds on drops the search never saw.
+See ``docs/guide/tune.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+import typing
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import yaml
+from numpy.typing import ArrayLike, NDArray
+
+import dropsim
+from dropsim.campaign.runner import (
+    CampaignSummary,
+    Progress,
+    run_campaign,
+    shared_dask_scheduler,
+)
+from dropsim.campaign.stats import STATUS_COLUMN, X_COLUMN, Y_COLUMN, bootstrap_rng, landed_mask
+from dropsim.io import results as _results
+from dropsim.scenario import MAX_ROOT_SEED, Scenario
+
+__all__ = [
+    "DEFAULT_DROPS",
+    "DEFAULT_FRESH_DROPS",
+    "DEFAULT_PARAMS",
+    "DEFAULT_TRIALS",
+    "FreshCheck",
+    "Objective",
+    "TrialRecord",
+    "TuneDesign",
+    "TuneError",
+    "TuneMismatchError",
+    "TuneResult",
+    "TunedParam",
+    "fresh_root_seed",
+    "load_tune",
+    "parse_objective",
+    "parse_params",
+    "read_trials",
+    "run_tune",
+]
+
+#: The keys tuned when ``--params`` is not given: the pattern's geometry.
+DEFAULT_PARAMS = ("away_distance_m", "cycle_distance_m", "turn_radius_m", "approach_time_s")
+#: Default drops per trial, trials, and drops of each fresh-seed campaign (the benchmark's
+#: settings, benchmarks/tune.py).
+DEFAULT_DROPS = 100
+DEFAULT_TRIALS = 40
+DEFAULT_FRESH_DROPS = 1000
+#: Default seed of the sampler.
+DEFAULT_SAMPLER_SEED = 0
+#: Trials drawn at random (uniformly in the box) before TPE models the results.
+N_STARTUP_TRIALS = 10
+#: Resamples and level of every bootstrap interval.
+N_BOOTSTRAP = 2000
+CI_LEVEL = 0.95
+#: Significant digits of a tried value, counted on its bound's width (a 1,400 m wide range
+#: is tried to the metre): the values tried are the values printed, exactly.
+RESOLUTION_DIGITS = 4
+
+#: Bounds of the pattern's keys, as shares of the still-air glide range from the release
+#: (release height above the target x trim glide ratio; the paper's 450 m and 125 m are 0.34
+#: and 0.094 of its 700 m x 1.9).
+AWAY_RANGE_SHARES = (0.05, 0.6)
+CYCLE_RANGE_SHARES = (0.02, 0.25)
+#: Brake fractions of the steady turns whose radii bound ``turn_radius_m`` (the tighter turn
+#: first: a planned turn tighter than the vehicle's turn at 0.8 brake cannot be flown).
+TURN_BRAKE_FRACTIONS = (0.8, 0.1)
+#: Bounds of ``approach_time_s`` in units of the time to fly one turn radius R / Vh at trim,
+#: R of the turn at :data:`APPROACH_BRAKE_FRACTION` (the paper: 7.5 s = 1.3 R / Vh).
+APPROACH_RADIUS_TIMES = (0.25, 4.0)
+APPROACH_BRAKE_FRACTION = 0.36
+#: Bounds of any other numeric key: these multiples of the scenario's value.
+OTHER_KEY_FACTORS = (0.5, 2.0)
+
+#: Files and folders of a tune folder.
+TRIALS_TABLE = "trials.parquet"
+TUNE_MANIFEST = "tune.json"
+TUNED_GUIDANCE = "guidance.yaml"
+TRIALS_DIR = "trials"
+FRESH_DIR = "fresh"
+#: Key of the search's description (JSON) in the trials table's metadata.
+TUNE_METADATA_KEY = "dropsim.tune"
+_FORMAT = "dropsim-tune/1"
+#: Entropy word of the fresh root seed ("FRSH"), apart from every drop's and the bootstrap's.
+_FRESH_WORD = 0x46525348
+_SAMPLER = "optuna.samplers.TPESampler"
+
+
+class TuneError(ValueError):
+    """A search that cannot be set up (bad key, bounds or objective); the message is one line."""
+
+
+class TuneMismatchError(_results.ResultsError):
+    """The output folder holds another search, or trials that do not replay."""
+
+
+# -- objective ---------------------------------------------------------------------------------
+
+
+def _median_counting_failures(miss: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The median of each row of ``miss`` (numpy's linear rule) where ``inf`` (a failed drop)
+    sorts last: infinite once the middle reaches a failure, exact otherwise."""
+    s = np.sort(miss, axis=-1)
+    n = s.shape[-1]
+    lo, hi = s[..., (n - 1) // 2], s[..., n // 2]
+    with np.errstate(invalid="ignore"):
+        return np.where(lo == hi, lo, 0.5 * (lo + hi))
+
+
+@dataclass(frozen=True, kw_only=True)
+class Objective:
+    """What a trial is scored by.
+
+    Attributes
+    ----------
+    kind : {"cep", "p_within"}
+        ``"cep"``: the median radial miss about the target [m], to minimise; ``"p_within"``:
+        the share of drops that land within ``radius_m`` of it [-], to maximise. A drop that
+        did not land is a miss beyond any radius in both.
+    radius_m : float
+        The radius of ``"p_within"`` [m] (NaN for ``"cep"``).
+    """
+
+    kind: Literal["cep", "p_within"]
+    radius_m: float = math.nan
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("cep", "p_within"):
+            raise TuneError(f"objective: expected cep or p_within:R, got {self.kind!r}")
+        if self.kind == "p_within" and not (math.isfinite(self.radius_m) and self.radius_m > 0):
+            raise TuneError(f"objective: p_within:R needs a radius R > 0 m, got {self.radius_m!r}")
+
+    @property
+    def name(self) -> str:
+        """As the command line spells it: ``cep`` or ``p_within:25``."""
+        return "cep" if self.kind == "cep" else f"p_within:{self.radius_m:g}"
+
+    @property
+    def label(self) -> str:
+        """For people: ``CEP`` or ``p(miss <= 25 m)``."""
+        return "CEP" if self.kind == "cep" else f"p(miss <= {self.radius_m:g} m)"
+
+    @property
+    def unit(self) -> str:
+        return " m" if self.kind == "cep" else ""
+
+    @property
+    def minimize(self) -> bool:
+        return self.kind == "cep"
+
+    def values(self, miss_m: ArrayLike) -> NDArray[np.float64]:
+        """The objective of each row of ``miss_m`` (shape (..., n) radial misses [m], ``inf``
+        for a drop that did not land)."""
+        m = np.asarray(miss_m, dtype=float)
+        if self.kind == "cep":
+            return _median_counting_failures(m)
+        return np.asarray(np.mean(m <= self.radius_m, axis=-1), dtype=float)
+
+    def value(self, miss_m: ArrayLike) -> float:
+        """The objective of one trial's drops (NaN for no drop)."""
+        m = np.asarray(miss_m, dtype=float)
+        return float(self.values(m)) if m.size else math.nan
+
+    def better(self, a: float, b: float) -> bool:
+        """Whether objective ``a`` is strictly better than ``b``."""
+        return a < b if self.minimize else a > b
+
+    def format(self, value: float) -> str:
+        return f"{value:.2f} m" if self.kind == "cep" else f"{value:.3f}"
+
+
+def parse_objective(text: str) -> Objective:
+    """``cep`` or ``p_within:R`` (R in metres).
+
+    Raises
+    ------
+    TuneError
+    """
+    t = str(text).strip()
+    if t == "cep":
+        return Objective(kind="cep")
+    head, sep, radius = t.partition(":")
+    if head == "p_within" and sep:
+        try:
+            r = float(radius)
+        except ValueError:
+            r = math.nan
+        if math.isfinite(r) and r > 0:
+            return Objective(kind="p_within", radius_m=r)
+    raise TuneError(f"--objective: expected cep or p_within:R (R > 0, in m), got {text!r}")
+
+
+def misses(df: pd.DataFrame) -> NDArray[np.float64]:
+    """Radial misses about the target [m] of an impacts table, by drop id, ``inf`` for a drop
+    that did not land."""
+    df = df.sort_values("drop_id")
+    x, y = df[X_COLUMN].to_numpy(dtype=float), df[Y_COLUMN].to_numpy(dtype=float)
+    ok = landed_mask(df[STATUS_COLUMN].to_numpy(), x, y)
+    return np.where(ok, np.hypot(np.where(ok, x, 0.0), np.where(ok, y, 0.0)), np.inf)
+
+
+def _bootstrap(
+    statistic: Callable[[NDArray[np.int64]], NDArray[np.float64]],
+    n: int,
+    rng: np.random.Generator,
+) -> tuple[float, float]:
+    """Percentile interval (:data:`CI_LEVEL`, :data:`N_BOOTSTRAP` resamples) of a statistic
+    of resampled drop indices (it gets an index matrix, one resample a row)."""
+    if n < 2:
+        return (math.nan, math.nan)
+    block = max(1, 500_000 // n)
+    boot = np.empty(N_BOOTSTRAP)
+    for start in range(0, N_BOOTSTRAP, block):
+        stop = min(N_BOOTSTRAP, start + block)
+        boot[start:stop] = statistic(rng.integers(0, n, size=(stop - start, n)))
+    alpha = 1.0 - CI_LEVEL
+    with np.errstate(invalid="ignore"):
+        low, high = np.quantile(boot, [alpha / 2.0, 1.0 - alpha / 2.0], method="linear")
+    return (float(low), float(high))
+
+
+def objective_ci(objective: Objective, miss_m: NDArray[np.float64], root_seed: int) -> tuple:
+    """Bootstrap interval of a trial's objective, resampling its drops (seeded from the root
+    seed, so every trial resamples the same drop ids)."""
+    return _bootstrap(
+        lambda idx: objective.values(miss_m[idx]), miss_m.size, bootstrap_rng(root_seed)
+    )
+
+
+# -- the search space ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class TunedParam:
+    """One tuned ``guidance`` key.
+
+    Attributes
+    ----------
+    key : str
+        Its key under ``guidance`` (``away_distance_m``; ``idvd.k_psi`` for a nested one), in
+        the key's own unit (degrees for a ``_deg`` key).
+    low, high : float
+        The bounds, low < high (integers for an integer key).
+    integer : bool
+        An integer key (``n_updates``).
+    default : float
+        The scenario's own value (set in the file or derived from the vehicle).
+    decimals : int
+        Decimals of a tried value (:data:`RESOLUTION_DIGITS` on the width).
+    bounds_from : str
+        Where the bounds come from: ``"--params"`` or the rule, with its numbers.
+    """
+
+    key: str
+    low: float
+    high: float
+    integer: bool
+    default: float
+    decimals: int
+    bounds_from: str
+
+    def round(self, value: float) -> float | int:
+        """A tried value as it is flown and printed."""
+        if self.integer:
+            return round(value)
+        return round(float(value), self.decimals) + 0.0  # no -0.0
+
+    def describe(self) -> dict[str, Any]:
+        return {"key": self.key, "low": self.low, "high": self.high, "integer": self.integer}
+
+
+def _numeric_keys(cls: type, prefix: str = "") -> dict[str, tuple[tuple[str, ...], float, bool]]:
+    """The numeric YAML keys of a guidance law's parameter dataclass: key -> (attribute path,
+    factor from the key's unit to the field's, integer)."""
+    from dropsim.io.scenario_yaml import _yaml_name
+
+    out: dict[str, tuple[tuple[str, ...], float, bool]] = {}
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        hint = hints[f.name]
+        name, factor = _yaml_name(f.name)
+        if hint is float or hint is int:
+            out[prefix + name] = ((f.name,), factor, hint is int)
+        elif isinstance(hint, type) and dataclasses.is_dataclass(hint):
+            for k, (path, fac, integer) in _numeric_keys(hint, f"{prefix}{name}.").items():
+                out[k] = ((f.name, *path), fac, integer)
+    return out
+
+
+def parse_params(text: str | None) -> list[tuple[str, tuple[float, float] | None]]:
+    """``KEY,KEY=LOW:HIGH,...`` (the command line's ``--params``) as (key, bounds or None).
+
+    Raises
+    ------
+    TuneError
+        An empty item, a repeated key, bounds that are not LOW:HIGH numbers.
+    """
+    if text is None:
+        return [(k, None) for k in DEFAULT_PARAMS]
+    out: list[tuple[str, tuple[float, float] | None]] = []
+    for item in str(text).split(","):
+        key, sep, spec = item.strip().partition("=")
+        key = key.strip().removeprefix("guidance.")
+        if not key:
+            raise TuneError(f"--params: expected KEY or KEY=LOW:HIGH items, got {text!r}")
+        if any(k == key for k, _ in out):
+            raise TuneError(f"--params: {key} is given twice")
+        bounds = None
+        if sep:
+            low, colon, high = spec.partition(":")
+            try:
+                lo, hi = float(low), float(high)
+            except ValueError:
+                lo = hi = math.nan
+            if not colon or not (math.isfinite(lo) and math.isfinite(hi)):
+                raise TuneError(
+                    f"--params: {key}: expected bounds LOW:HIGH (numbers), got {spec!r}"
+                )
+            if not lo < hi:
+                raise TuneError(f"--params: {key}: expected LOW < HIGH, got {spec!r}")
+            bounds = (lo, hi)
+        out.append((key, bounds))
+    return out
+
+
+def _decimals(width: float) -> int:
+    return max(0, RESOLUTION_DIGITS - 1 - math.floor(math.log10(width)))
+
+
+def _rule_bounds(key: str, default: float, base: Scenario) -> tuple[float, float, str]:
+    """The bounds of a key the user gave none for, and the rule that made them."""
+    from dropsim.truth.dynamics import steady_turn, trim
+
+    parafoil = base.nominal.parafoil
+    height_m = base.nominal.release_altitude_m
+    glide = trim(parafoil)
+    range_m = height_m * float(glide.glide_ratio)
+    if key in ("away_distance_m", "cycle_distance_m"):
+        shares = AWAY_RANGE_SHARES if key == "away_distance_m" else CYCLE_RANGE_SHARES
+        return (
+            shares[0] * range_m,
+            shares[1] * range_m,
+            f"{shares[0]:g}-{shares[1]:g} of the still-air glide range {range_m:.0f} m "
+            f"({height_m:.0f} m x glide ratio {glide.glide_ratio:.2f})",
+        )
+    if key == "turn_radius_m":
+        tight, wide = (float(steady_turn(parafoil, b).radius_m) for b in TURN_BRAKE_FRACTIONS)
+        return (
+            tight,
+            wide,
+            f"the vehicle's steady turns at {TURN_BRAKE_FRACTIONS[0]:g} and "
+            f"{TURN_BRAKE_FRACTIONS[1]:g} of full brake",
+        )
+    if key == "approach_time_s":
+        radius = float(steady_turn(parafoil, APPROACH_BRAKE_FRACTION).radius_m)
+        unit_s = radius / float(glide.Vh_mps)
+        a, b = APPROACH_RADIUS_TIMES
+        return (
+            a * unit_s,
+            b * unit_s,
+            f"{a:g}-{b:g} x R / Vh = {unit_s:.2f} s (R {radius:.1f} m, the turn at "
+            f"{APPROACH_BRAKE_FRACTION:g} brake; Vh {glide.Vh_mps:.2f} m/s)",
+        )
+    a, b = OTHER_KEY_FACTORS
+    if not (math.isfinite(default) and default > 0):
+        raise TuneError(
+            f"--params: {key}: the scenario's value is {default:g}, so no bounds follow from "
+            f"it; give them as {key}=LOW:HIGH"
+        )
+    return a * default, b * default, f"{a:g}-{b:g} x the scenario's value {default:g}"
+
+
+# -- the design ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TuneDesign:
+    """A scenario file, the guidance keys tuned and the objective.
+
+    Use :func:`load_tune`; :meth:`scenario` gives the scenario of one set of values.
+
+    Attributes
+    ----------
+    path : Path
+    text : str
+        The file's text.
+    data : dict
+        Its parsed document (never modified).
+    base : Scenario
+        The scenario as the file gives it (its guidance values are the *defaults*).
+    params : tuple of TunedParam
+    objective : Objective
+    plugins : tuple of str
+    """
+
+    path: Path
+    text: str
+    data: dict[str, Any]
+    base: Scenario
+    params: tuple[TunedParam, ...]
+    objective: Objective
+    plugins: tuple[str, ...] = ()
+    _built: dict[tuple[Any, ...], Scenario] = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def defaults(self) -> dict[str, float | int]:
+        """The scenario's own value of every tuned key."""
+        return {p.key: p.default for p in self.params}
+
+    def guidance_mapping(self, values: Mapping[str, float | int]) -> dict[str, Any]:
+        """The file's ``guidance`` section with ``values`` set (nested keys as mappings)."""
+        from dropsim.io.sweep_yaml import _set, _unshared
+
+        data = {"guidance": _unshared(self.data.get("guidance") or {})}
+        for key, value in values.items():
+            _set(data, f"guidance.{key}", value, str(self.path))
+        return data["guidance"]
+
+    def section_text(self, values: Mapping[str, float | int]) -> str:
+        """A ready ``guidance:`` section (YAML) with ``values`` set."""
+        return yaml.safe_dump(
+            {"guidance": self.guidance_mapping(values)}, sort_keys=False, width=96
+        )
+
+    def scenario(self, values: Mapping[str, float | int], label: str) -> Scenario:
+        """The scenario with the tuned keys at ``values`` (built once, then kept).
+
+        Raises
+        ------
+        TuneError
+            The values make no valid scenario (the message names the key).
+        """
+        ident = tuple(sorted(values.items()))
+        built = self._built.get(ident)
+        if built is not None:
+            return built
+        from dropsim.io.scenario_yaml import ScenarioError, parse_scenario
+        from dropsim.io.sweep_yaml import _unshared
+
+        data = _unshared(self.data)
+        data.pop("sweep", None)
+        data["guidance"] = self.guidance_mapping(values)
+        header = f"# dropsim tune of {self.path} ({self.base.name}): {label}\n"
+        text = header + yaml.safe_dump(data, sort_keys=False, width=96)
+        try:
+            sc = parse_scenario(data, path=self.path, text=text, plugins=self.plugins)
+        except ScenarioError as exc:
+            raise TuneError(f"{label}: {exc}") from None
+        self._built[ident] = sc
+        return sc
+
+
+def load_tune(
+    path: str | Path,
+    *,
+    params: Sequence[tuple[str, tuple[float, float] | None]] | None = None,
+    objective: Objective | None = None,
+    plugins: Sequence[str] = (),
+) -> TuneDesign:
+    """Read a scenario file and set up its search.
+
+    Parameters
+    ----------
+    path : str or Path
+        The scenario file.
+    params : sequence of (key, bounds or None), or None
+        The tuned keys (:func:`parse_params`); ``None``: :data:`DEFAULT_PARAMS` with the
+        rule's bounds. A key without bounds gets the rule's (``docs/guide/tune.md``).
+    objective : Objective or None
+        Default: the CEP.
+    plugins : sequence of str
+        As for the scenario reader.
+
+    Raises
+    ------
+    dropsim.io.scenario_yaml.ScenarioError
+        The file is not a valid scenario.
+    TuneError
+        A key that is not a numeric key of the scenario's guidance law, bounds that make no
+        valid scenario, a truth that depends on the guidance (``wind.ramp_top: guidance_tip``).
+    """
+    from dropsim.io.scenario_yaml import parse_scenario, read_scenario_data
+
+    p = Path(path)
+    data, text = read_scenario_data(p)
+    base = parse_scenario(data, path=p, text=text, plugins=plugins)
+    why = base.truth_law_dependence()
+    if why:
+        raise TuneError(f"{p}: tuning needs a truth that the guidance does not change: {why}")
+    law = base.nominal.guidance_law
+    keys = _numeric_keys(type(base.nominal.guidance))
+    chosen = parse_params(None) if params is None else list(params)
+    if not chosen:
+        raise TuneError("--params: expected at least one key")
+    tuned = []
+    for key, bounds in chosen:
+        if key not in keys:
+            raise TuneError(
+                f"--params: {key}: not a numeric guidance key of the law {law} (expected one "
+                f"of: {', '.join(keys)})"
+            )
+        attr, factor, integer = keys[key]
+        value: Any = base.nominal.guidance
+        for a in attr:
+            value = getattr(value, a)
+        default = value if integer else float(value) / factor
+        if bounds is None:
+            low, high, rule = _rule_bounds(key, default, base)
+            if integer:
+                low, high = math.floor(low), math.ceil(high)
+                if low == high:
+                    high += 1
+            else:  # outwards to the resolution of the values tried
+                n = _decimals(high - low)
+                low = round(math.floor(low * 10**n) / 10**n, n)
+                high = round(math.ceil(high * 10**n) / 10**n, n)
+        else:
+            (low, high), rule = bounds, "--params"
+            if integer and (low != int(low) or high != int(high)):
+                raise TuneError(f"--params: {key}: an integer key needs integer bounds")
+        decimals = 0 if integer else _decimals(high - low)
+        tuned.append(
+            TunedParam(
+                key=key,
+                low=float(low),
+                high=float(high),
+                integer=integer,
+                default=int(default) if integer else float(default),
+                decimals=decimals,
+                bounds_from=rule,
+            )
+        )
+    design = TuneDesign(
+        path=p,
+        text=text,
+        data=data,
+        base=base,
+        params=tuple(tuned),
+        objective=objective or Objective(kind="cep"),
+        plugins=tuple(plugins),
+    )
+    for corner in ("low", "high"):  # bounds that make no scenario fail now, not in trial 17
+        values = {t.key: t.round(getattr(t, corner)) for t in tuned}
+        try:
+            design.scenario(values, f"--params at every key's {corner} bound")
+        except TuneError as exc:
+            raise TuneError(str(exc)) from None
+    return design
+
+
+def fresh_root_seed(root_seed: int) -> int:
+    """The root seed of the fresh-seed check: drawn from ``[root_seed, "FRSH"]``, so it is
+    neither the tuning seed nor any drop's stream."""
+    word = np.random.SeedSequence([int(root_seed), _FRESH_WORD]).generate_state(1, np.uint64)[0]
+    return int(word) & MAX_ROOT_SEED
+
+
+# -- records ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrialRecord:
+    """One finished trial (a row of the trials table).
+
+    Attributes
+    ----------
+    trial : int
+    values : dict
+        The tuned keys' values flown.
+    is_defaults : bool
+        The scenario's own values (trial 0, when inside the bounds).
+    objective, objective_ci_low, objective_ci_high : float
+        The objective of its drops and its bootstrap interval.
+    cep_m : float
+        Median radial miss, failed drops counted beyond any radius [m].
+    n_landed, n_failed : int
+    """
+
+    trial: int
+    values: dict[str, float | int]
+    is_defaults: bool
+    objective: float
+    objective_ci_low: float
+    objective_ci_high: float
+    cep_m: float
+    n_landed: int
+    n_failed: int
+
+    def row(self) -> dict[str, Any]:
+        return {
+            "trial": self.trial,
+            **self.values,
+            "is_defaults": self.is_defaults,
+            "objective": self.objective,
+            "objective_ci_low": self.objective_ci_low,
+            "objective_ci_high": self.objective_ci_high,
+            "cep_m": self.cep_m,
+            "n_landed": self.n_landed,
+            "n_failed": self.n_failed,
+        }
+
+
+@dataclass(frozen=True, kw_only=True)
+class FreshCheck:
+    """The tuned values against the defaults on fresh drops (tuned minus defaults).
+
+    Attributes
+    ----------
+    root_seed : int
+        The fresh root seed.
+    n_drops : int
+        Drops of each campaign (the same drop ids: paired).
+    defaults, tuned : float
+        The objective of each on those drops.
+    defaults_ci, tuned_ci : (float, float)
+        Their bootstrap intervals.
+    difference, difference_ci : float, (float, float)
+        tuned - defaults and its paired bootstrap interval (drop ids resampled jointly).
+    ratio, ratio_ci : float, (float, float)
+        For the CEP: defaults / tuned (above 1: the tuned values are better) and its paired
+        interval; NaN for ``p_within``.
+    """
+
+    root_seed: int
+    n_drops: int
+    defaults: float
+    tuned: float
+    defaults_ci: tuple[float, float]
+    tuned_ci: tuple[float, float]
+    difference: float
+    difference_ci: tuple[float, float]
+    ratio: float = math.nan
+    ratio_ci: tuple[float, float] = (math.nan, math.nan)
+
+
+def fresh_check(
+    objective: Objective, miss_defaults: NDArray[np.float64], miss_tuned: NDArray[np.float64],
+    root_seed: int,
+) -> FreshCheck:  # fmt: skip
+    """Paired comparison of two campaigns of the same drops (misses by drop id)."""
+    n = miss_defaults.size
+    if miss_tuned.size != n:
+        raise ValueError("miss_tuned: expected the same drops as miss_defaults")
+    d, t = objective.value(miss_defaults), objective.value(miss_tuned)
+
+    def ci(f: Callable[[NDArray[np.int64]], NDArray[np.float64]]) -> tuple[float, float]:
+        return _bootstrap(f, n, bootstrap_rng(root_seed))  # the same resamples for every one
+
+    ov = objective.values
+    out = FreshCheck(
+        root_seed=root_seed,
+        n_drops=n,
+        defaults=d,
+        tuned=t,
+        defaults_ci=ci(lambda i: ov(miss_defaults[i])),
+        tuned_ci=ci(lambda i: ov(miss_tuned[i])),
+        difference=t - d,
+        difference_ci=ci(lambda i: ov(miss_tuned[i]) - ov(miss_defaults[i])),
+    )
+    if objective.kind == "cep":
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = dataclasses.replace(
+                out,
+                ratio=d / t if t > 0 else math.nan,
+                ratio_ci=ci(lambda i: ov(miss_defaults[i]) / ov(miss_tuned[i])),
+            )
+    return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrialProgress:
+    """What a running search reports: the campaign it is flying and that campaign's progress.
+
+    Attributes
+    ----------
+    what : str
+        ``"trial 3"``, ``"fresh defaults"`` or ``"fresh tuned"``.
+    n_trials : int
+    progress : Progress
+    """
+
+    what: str
+    n_trials: int
+    progress: Progress
+
+
+@dataclass(frozen=True, kw_only=True)
+class TuneResult:
+    """Outcome of :func:`run_tune`.
+
+    Attributes
+    ----------
+    out_dir, table_path, guidance_path : Path
+        The folder, the trials table and the tuned ``guidance:`` section (YAML).
+    trials : tuple of TrialRecord
+        Every trial, in order.
+    best : TrialRecord
+        The best trial on the tuning drops (the first of equals).
+    section : str
+        The best values as a ready ``guidance:`` section (YAML).
+    fresh : FreshCheck
+    n_run : int
+        Drops flown by this invocation.
+    wall_time_s : float
+    notes : tuple of str
+        What the search did that the user should know (defaults outside the bounds).
+    """
+
+    out_dir: Path
+    table_path: Path
+    guidance_path: Path
+    trials: tuple[TrialRecord, ...]
+    best: TrialRecord
+    section: str
+    fresh: FreshCheck
+    n_run: int
+    wall_time_s: float
+    notes: tuple[str, ...] = ()
+
+
+# -- the folder ---------------------------------------------------------------------------------
+
+
+def tune_description(
+    design: TuneDesign, *, n_drops: int, root_seed: int, sampler_seed: int
+) -> dict[str, Any]:
+    """What identifies a search (``OUT/tune.json`` and the trials table's metadata)."""
+    import optuna
+
+    return {
+        "format": _FORMAT,
+        "scenario_file": str(design.path),
+        "scenario_sha256": _results.scenario_sha256(design.text),
+        "params": [p.describe() for p in design.params],
+        "objective": design.objective.name,
+        "n_drops": int(n_drops),
+        "root_seed": int(root_seed),
+        "sampler": {
+            "name": _SAMPLER,
+            "seed": int(sampler_seed),
+            "n_startup_trials": N_STARTUP_TRIALS,
+            "multivariate": True,
+            "optuna_version": optuna.__version__,
+        },
+        "dropsim_version": dropsim.__version__,
+    }
+
+
+def _check_manifest(out_dir: Path, description: dict[str, Any], *, resume: bool) -> None:
+    path = out_dir / TUNE_MANIFEST
+    if not path.exists():
+        if not resume and (out_dir / TRIALS_DIR).exists():
+            raise _results.ResultsError(
+                f"{out_dir} already holds tuning trials; pass --resume to continue, or choose "
+                "another --out"
+            )
+        return
+    if not resume:
+        raise _results.ResultsError(
+            f"{out_dir} already holds a search; pass --resume to continue it, or choose "
+            "another --out"
+        )
+    try:
+        on_disk = json.loads(path.read_text("utf-8"))
+    except (OSError, ValueError) as exc:
+        raise _results.ResultsError(f"{path}: unreadable tune manifest ({exc})") from None
+    if not isinstance(on_disk, dict):
+        raise _results.ResultsError(f"{path}: unreadable tune manifest (not a mapping)")
+    differ = [k for k in description if on_disk.get(k) != description[k] and k != "scenario_file"]
+    if differ:
+        raise TuneMismatchError(
+            f"{out_dir} holds a different search ({', '.join(differ)} differ); use another "
+            "--out or delete it"
+        )
+
+
+def _write_text(path: Path, text: str) -> None:
+    data = text.encode("utf-8")
+    _results.atomic_write(path, lambda f: f.write(data))
+
+
+def _trials_frame(design: TuneDesign, trials: Sequence[TrialRecord]) -> pd.DataFrame:
+    columns = ["trial", *(p.key for p in design.params), "is_defaults", "objective",
+               "objective_ci_low", "objective_ci_high", "cep_m", "n_landed",
+               "n_failed"]  # fmt: skip
+    df = pd.DataFrame([t.row() for t in trials], columns=columns)
+    for p in design.params:
+        df[p.key] = df[p.key].astype("int64" if p.integer else "float64")
+    return df.astype({"trial": "int64", "is_defaults": "bool", "n_landed": "int64",
+                      "n_failed": "int64"})  # fmt: skip
+
+
+def _write_trials(path: Path, df: pd.DataFrame, description: dict[str, Any]) -> None:
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    meta = {
+        TUNE_METADATA_KEY.encode(): json.dumps(description).encode("utf-8"),
+        b"dropsim.dropsim_version": dropsim.__version__.encode(),
+    }
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
+    _results.atomic_write(path, lambda f: pq.write_table(table, f))
+
+
+def read_trials(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """A trials table and its search's description.
+
+    Raises
+    ------
+    dropsim.io.results.ResultsError
+        Not readable, or not a trials table.
+    """
+    try:
+        table = pq.read_table(path)
+    except (OSError, pa.ArrowException) as exc:
+        raise _results.ResultsError(f"{path}: cannot read the trials table ({exc})") from None
+    raw = (table.schema.metadata or {}).get(TUNE_METADATA_KEY.encode())
+    if raw is None:
+        raise _results.ResultsError(f"{path}: not a trials table (no {TUNE_METADATA_KEY} metadata)")
+    return table.to_pandas(), json.loads(raw)
+
+
+def _records(design: TuneDesign, df: pd.DataFrame) -> list[TrialRecord]:
+    out = []
+    for k, r in enumerate(df.to_dict("records")):
+        if int(r["trial"]) != k:
+            raise TuneMismatchError(
+                f"trials table: expected trial {k} in row {k}, got {r['trial']}"
+            )
+        out.append(
+            TrialRecord(
+                trial=k,
+                values={p.key: (int if p.integer else float)(r[p.key]) for p in design.params},
+                is_defaults=bool(r["is_defaults"]),
+                objective=float(r["objective"]),
+                objective_ci_low=float(r["objective_ci_low"]),
+                objective_ci_high=float(r["objective_ci_high"]),
+                cep_m=float(r["cep_m"]),
+                n_landed=int(r["n_landed"]),
+                n_failed=int(r["n_failed"]),
+            )
+        )
+    return out
+
+
+# -- the search -----------------------------------------------------------------------------------
+
+
+def _study(design: TuneDesign, sampler_seed: int) -> Any:
+    import optuna
+
+    sampler = optuna.samplers.TPESampler(
+        seed=sampler_seed, n_startup_trials=N_STARTUP_TRIALS, multivariate=True
+    )
+    return optuna.create_study(
+        sampler=sampler, direction="minimize" if design.objective.minimize else "maximize"
+    )
+
+
+def _distributions(design: TuneDesign) -> dict[str, Any]:
+    import optuna.distributions as od
+
+    return {
+        p.key: od.IntDistribution(int(p.low), int(p.high))
+        if p.integer
+        else od.FloatDistribution(p.low, p.high)
+        for p in design.params
+    }
+
+
+def _defaults_inside(design: TuneDesign) -> bool:
+    return all(p.low <= p.default <= p.high for p in design.params)
+
+
+def run_tune(
+    design: TuneDesign,
+    *,
+    n_drops: int = DEFAULT_DROPS,
+    n_trials: int = DEFAULT_TRIALS,
+    root_seed: int,
+    sampler_seed: int = DEFAULT_SAMPLER_SEED,
+    fresh_drops: int = DEFAULT_FRESH_DROPS,
+    jobs: int,
+    out_dir: Path,
+    backend: str = "loky",
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: Callable[[TrialProgress], None] | None = None,
+    on_trial: Callable[[TrialRecord, bool], None] | None = None,
+    on_warning: Callable[[str], None] | None = None,
+) -> TuneResult:
+    """Search the tuned keys, write ``OUT/trials.parquet``, check the best on fresh drops.
+
+    Parameters
+    ----------
+    design : TuneDesign
+        From :func:`load_tune`.
+    n_drops : int
+        Drops per trial (the same drop ids in every trial).
+    n_trials : int
+        Trials, trial 0 the scenario's own values when they are inside the bounds.
+    root_seed : int
+        Root seed of every trial's drops.
+    sampler_seed : int
+        Seed of the TPE sampler.
+    fresh_drops : int
+        Drops of each of the two fresh-seed campaigns (defaults, tuned).
+    jobs, backend, scheduler
+        As for :func:`dropsim.campaign.runner.run_campaign`, for every campaign.
+    out_dir : Path
+    resume : bool
+        Continue the search in ``out_dir`` (the same search: scenario text, search space,
+        objective, drops, root seed, sampler and its seed); more trials than on disk extend it.
+    progress : callable or None
+        Called with a :class:`TrialProgress` as each trial's drops are written.
+    on_trial : callable or None
+        Called with each trial's record and whether it was flown now (False: found on disk).
+    on_warning : callable or None
+        Receives one-line warnings of the campaigns.
+
+    Raises
+    ------
+    TuneError
+        Bad arguments.
+    TuneMismatchError
+        ``resume`` and ``out_dir`` holds another search, or its trials do not replay.
+    dropsim.campaign.runner.CampaignInterrupted, dropsim.campaign.runner.CampaignError,
+    dropsim.io.results.ResultsError
+        As :func:`~dropsim.campaign.runner.run_campaign`; the finished trials are kept.
+    """
+    t0 = time.perf_counter()
+    for name, v, least in (("n_drops", n_drops, 2), ("n_trials", n_trials, 1),
+                           ("fresh_drops", fresh_drops, 2)):  # fmt: skip
+        if isinstance(v, bool) or not isinstance(v, int) or v < least:
+            raise TuneError(f"{name}: expected an integer >= {least}, got {v!r}")
+    if isinstance(sampler_seed, bool) or not isinstance(sampler_seed, int) or sampler_seed < 0:
+        raise TuneError(f"sampler_seed: expected an integer >= 0, got {sampler_seed!r}")
+    import optuna
+
+    out_dir = Path(out_dir)
+    description = tune_description(
+        design, n_drops=n_drops, root_seed=root_seed, sampler_seed=sampler_seed
+    )
+    objective = design.objective
+    notes = []
+    enqueue = _defaults_inside(design)
+    if not enqueue:
+        notes.append("the scenario's own values are outside the bounds: no trial flies them")
+    table_path = out_dir / TRIALS_TABLE
+    n_run = 0
+
+    def fly(sc: Scenario, n: int, seed: int, folder: Path, what: str) -> NDArray[np.float64]:
+        nonlocal n_run
+
+        def report(p: Progress) -> None:
+            if progress is not None:
+                progress(TrialProgress(what=what, n_trials=n_trials, progress=p))
+
+        summary: CampaignSummary = run_campaign(
+            sc, n_drops=n, root_seed=seed, jobs=jobs, out_dir=folder, backend=backend,
+            scheduler=scheduler, resume=True, progress=report, on_warning=on_warning,
+        )  # fmt: skip
+        n_run += summary.n_run
+        df, _ = _results.read_impacts(summary.impacts_path)
+        return misses(df)
+
+    verbosity = optuna.logging.get_verbosity()
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    try:
+        with (
+            _results.lock_folder(out_dir),
+            shared_dask_scheduler(backend, scheduler, jobs) as scheduler,
+        ):
+            _check_manifest(out_dir, description, resume=resume)
+            _write_text(out_dir / TUNE_MANIFEST, json.dumps(description, indent=1) + "\n")
+            done: list[TrialRecord] = []
+            if table_path.exists():
+                df, meta = read_trials(table_path)
+                if {k: v for k, v in meta.items() if k != "scenario_file"} != {
+                    k: v for k, v in description.items() if k != "scenario_file"
+                }:
+                    raise TuneMismatchError(f"{table_path}: trials of another search")
+                done = _records(design, df)
+            study = _study(design, sampler_seed)
+            if enqueue:
+                study.enqueue_trial(design.defaults)
+            dists = _distributions(design)
+            trials: list[TrialRecord] = []
+            width = max(4, len(str(n_trials - 1)))
+            for k in range(n_trials):
+                ask = study.ask(dists)
+                is_defaults = enqueue and k == 0
+                values = (
+                    design.defaults
+                    if is_defaults
+                    else {p.key: p.round(ask.params[p.key]) for p in design.params}
+                )
+                if k < len(done):
+                    record = done[k]
+                    if record.values != values or record.is_defaults != is_defaults:
+                        raise TuneMismatchError(
+                            f"{table_path}: trial {k} does not replay (recorded "
+                            f"{record.values}, the sampler now asks {values}); the search "
+                            "cannot be continued in this folder"
+                        )
+                    fresh_now = False
+                else:
+                    sc = design.scenario(values, f"trial {k}")
+                    miss = fly(
+                        sc,
+                        n_drops,
+                        root_seed,
+                        out_dir / TRIALS_DIR / f"t{k:0{width}d}",
+                        f"trial {k}",
+                    )
+                    value = objective.value(miss)
+                    low, high = objective_ci(objective, miss, root_seed)
+                    landed = int(np.count_nonzero(np.isfinite(miss)))
+                    record = TrialRecord(
+                        trial=k, values=values, is_defaults=is_defaults, objective=value,
+                        objective_ci_low=low, objective_ci_high=high,
+                        cep_m=float(_median_counting_failures(miss)), n_landed=landed,
+                        n_failed=int(miss.size - landed),
+                    )  # fmt: skip
+                    done.append(record)
+                    _write_trials(table_path, _trials_frame(design, done), description)
+                    fresh_now = True
+                study.tell(ask, record.objective)  # inf (most drops failed) is allowed
+                trials.append(record)
+                if on_trial is not None:
+                    on_trial(record, fresh_now)
+            # the best of the first n_trials trials (a folder may hold more)
+            best = trials[0]
+            for t in trials[1:]:
+                if objective.better(t.objective, best.objective):
+                    best = t
+            seed = fresh_root_seed(root_seed)
+            fresh = out_dir / FRESH_DIR
+            miss_d = fly(design.base, fresh_drops, seed, fresh / "defaults", "fresh defaults")
+            tuned_sc = design.scenario(best.values, f"trial {best.trial}")
+            miss_t = (
+                miss_d
+                if best.is_defaults
+                else fly(
+                    tuned_sc, fresh_drops, seed, fresh / f"t{best.trial:0{width}d}", "fresh tuned"
+                )
+            )
+            check = fresh_check(objective, miss_d, miss_t, seed)
+            section = design.section_text(best.values)
+            guidance_path = out_dir / TUNED_GUIDANCE
+            _write_text(
+                guidance_path,
+                f"# dropsim tune of {design.path}: trial {best.trial}, {objective.label} "
+                f"{objective.format(best.objective)} on the tuning drops\n" + section,
+            )
+    finally:
+        optuna.logging.set_verbosity(verbosity)
+    return TuneResult(
+        out_dir=out_dir,
+        table_path=table_path,
+        guidance_path=guidance_path,
+        trials=tuple(trials),
+        best=best,
+        section=section,
+        fresh=check,
+        n_run=n_run,
+        wall_time_s=time.perf_counter() - t0,
+        notes=tuple(notes),
+    )
