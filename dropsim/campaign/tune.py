@@ -263,7 +263,9 @@ def _bootstrap(
     return (float(low), float(high))
 
 
-def objective_ci(objective: Objective, miss_m: NDArray[np.float64], root_seed: int) -> tuple:
+def objective_ci(
+    objective: Objective, miss_m: NDArray[np.float64], root_seed: int
+) -> tuple[float, float]:
     """Bootstrap interval of a trial's objective, resampling its drops (seeded from the root
     seed, so every trial resamples the same drop ids)."""
     return _bootstrap(
@@ -677,6 +679,25 @@ class FreshCheck:
     difference_ci: tuple[float, float]
     ratio: float = math.nan
     ratio_ci: tuple[float, float] = (math.nan, math.nan)
+
+    def verdict(self, objective: Objective) -> str:
+        """One sentence: whether the paired interval shows the tuned values better, worse, or
+        neither, on the fresh drops."""
+        low, high = self.difference_ci
+        better, worse = (high < 0, low > 0) if objective.minimize else (low > 0, high < 0)
+        if self.difference == 0.0 and low == high == 0.0:
+            return "the tuned values are the defaults: no difference"
+        if better:
+            return "the tuned values are better than the defaults on the fresh drops"
+        if worse:
+            return (
+                "the tuned values are WORSE than the defaults on the fresh drops: the search "
+                "fitted its drops; keep the defaults, or tune with more drops"
+            )
+        return (
+            "on the fresh drops the tuned values are not shown better than the defaults (the "
+            "interval holds 0)"
+        )
 
 
 def fresh_check(

@@ -197,6 +197,7 @@ def tune(
             f"({100 * _tune.CI_LEVEL:g} % CI {f.ratio_ci[0]:.3f} to {f.ratio_ci[1]:.3f})"
         )
     print(line)
+    print(f"verdict: {f.verdict(goal)}")
     if not quiet:
         print(
             f"drops flown now: {result.n_run}; wall time {result.wall_time_s:.1f} s; trials: "
