@@ -37,6 +37,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import time
 import typing
 from collections.abc import Callable, Mapping, Sequence
@@ -87,8 +88,8 @@ __all__ = [
 DEFAULT_PARAMS = ("away_distance_m", "cycle_distance_m", "turn_radius_m", "approach_time_s")
 #: Default drops per trial, trials, and drops of each fresh-seed campaign (the benchmark's
 #: settings, benchmarks/tune.py).
-DEFAULT_DROPS = 100
-DEFAULT_TRIALS = 40
+DEFAULT_DROPS = 150
+DEFAULT_TRIALS = 60
 DEFAULT_FRESH_DROPS = 1000
 #: Default seed of the sampler.
 DEFAULT_SAMPLER_SEED = 0
@@ -971,7 +972,9 @@ def run_tune(
     fresh_drops : int
         Drops of each of the two fresh-seed campaigns (defaults, tuned).
     jobs, backend, scheduler
-        As for :func:`dropsim.campaign.runner.run_campaign`, for every campaign.
+        As for :func:`dropsim.campaign.runner.run_campaign`, for every campaign, except that
+        ``jobs=-1`` uses every core even for campaigns of few drops (the workers are started
+        once for the whole search).
     out_dir : Path
     resume : bool
         Continue the search in ``out_dir`` (the same search: scenario text, search space,
@@ -1002,6 +1005,11 @@ def run_tune(
         raise TuneError(f"sampler_seed: expected an integer >= 0, got {sampler_seed!r}")
     import optuna
 
+    if backend == "loky" and jobs < 0:
+        # Every trial's campaign has fewer drops than make workers worth starting for one
+        # campaign (runner.effective_jobs), but the search starts them once for all its
+        # campaigns (loky reuses them): -1 means every core here too.
+        jobs = max(1, (os.cpu_count() or 1) + 1 + jobs)
     out_dir = Path(out_dir)
     description = tune_description(
         design, n_drops=n_drops, root_seed=root_seed, sampler_seed=sampler_seed

@@ -44,9 +44,9 @@ def tune(
         ),
     ] = "cep",
     drops: Annotated[int, typer.Option("--drops", help="Drops per trial (the same drops).")] = (
-        100
+        150
     ),
-    trials: Annotated[int, typer.Option("--trials", help="Trials (trial 0: the defaults).")] = 40,
+    trials: Annotated[int, typer.Option("--trials", help="Trials (trial 0: the defaults).")] = 60,
     fresh_drops: Annotated[
         int,
         typer.Option(
