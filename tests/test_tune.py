@@ -124,6 +124,7 @@ def test_default_bounds_follow_the_stated_rule(small: Path) -> None:
     assert (lead.low, lead.high) == (0.5 * 3.0, 2.0 * 3.0)
 
 
+@pytest.mark.slow
 def test_same_settings_same_trials_and_more_trials_extend(small: Path, tmp_path: Path) -> None:
     """Two searches with the same settings write the same table, bit for bit; a finished
     search resumed with more trials equals the longer search; every trial flies the same
@@ -161,6 +162,7 @@ def test_same_settings_same_trials_and_more_trials_extend(small: Path, tmp_path:
     assert lo <= whole.best.objective <= hi
 
 
+@pytest.mark.slow
 def test_stopped_mid_trial_and_resumed_equals_an_uninterrupted_search(
     small: Path, tmp_path: Path
 ) -> None:
