@@ -3,7 +3,7 @@
 Tunes ``scenarios/own_drop_1500m.yaml`` (1500 m above the ground, 3 km upwind, a sheared
 sounding, a 2.99 kg canopy, no ``guidance`` section: every guidance value derived) with the
 command's defaults: the four pattern keys (away_distance_m, cycle_distance_m, turn_radius_m,
-approach_time_s) within the bounds of their rule, the CEP objective, 60 trials of 150 drops
+approach_time_s) within the bounds of their rule, the CEP objective, 40 trials of 100 drops
 (root seed: the scenario's campaign.seed), TPE sampler seed 0, and 1,000 paired fresh-seed drops
 each for the defaults and the tuned values. Prints the tuned values, the fresh-seed comparison,
 the drops flown, the wall time and the CPU time of the tuning process and of its workers (the

@@ -88,8 +88,8 @@ __all__ = [
 DEFAULT_PARAMS = ("away_distance_m", "cycle_distance_m", "turn_radius_m", "approach_time_s")
 #: Default drops per trial, trials, and drops of each fresh-seed campaign (the benchmark's
 #: settings, benchmarks/tune.py).
-DEFAULT_DROPS = 150
-DEFAULT_TRIALS = 60
+DEFAULT_DROPS = 100
+DEFAULT_TRIALS = 40
 DEFAULT_FRESH_DROPS = 1000
 #: Default seed of the sampler.
 DEFAULT_SAMPLER_SEED = 0

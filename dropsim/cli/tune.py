@@ -44,9 +44,9 @@ def tune(
         ),
     ] = "cep",
     drops: Annotated[int, typer.Option("--drops", help="Drops per trial (the same drops).")] = (
-        150
+        100
     ),
-    trials: Annotated[int, typer.Option("--trials", help="Trials (trial 0: the defaults).")] = 60,
+    trials: Annotated[int, typer.Option("--trials", help="Trials (trial 0: the defaults).")] = 40,
     fresh_drops: Annotated[
         int,
         typer.Option(
@@ -112,7 +112,7 @@ def tune(
     base = design.base
     root_seed = base.campaign.root_seed if seed is None else seed
     out_dir = Path("results") / f"{base.name}_tune" if out is None else out
-    width = len(str(trials))
+    width = len(str(trials - 1))
     if not quiet:
         print(
             f"tune: {trials} trials x {drops} drops, root seed {root_seed}, objective "
@@ -132,7 +132,7 @@ def tune(
         failed = f", {t.n_failed} failed" if t.n_failed else ""
         found = "" if flown_now else " [on disk]"
         print(
-            f"[{t.trial + 1:>{width}}/{trials}] {values}: {goal.label} "
+            f"trial {t.trial:>{width}}: {values}: {goal.label} "
             f"{goal.format(t.objective)}{failed}{tag}{found}",
             flush=True,
         )
