@@ -70,18 +70,23 @@ __all__ = [
     "DEFAULT_TRIALS",
     "FreshCheck",
     "Objective",
+    "TrialProgress",
     "TrialRecord",
     "TuneDesign",
     "TuneError",
     "TuneMismatchError",
     "TuneResult",
     "TunedParam",
+    "fresh_check",
     "fresh_root_seed",
     "load_tune",
+    "misses",
+    "objective_ci",
     "parse_objective",
     "parse_params",
     "read_trials",
     "run_tune",
+    "tune_description",
 ]
 
 #: The keys tuned when ``--params`` is not given: the pattern's geometry.
@@ -307,10 +312,11 @@ class TunedParam:
     bounds_from: str
 
     def round(self, value: float) -> float | int:
-        """A tried value as it is flown and printed."""
+        """A tried value as it is flown and printed (rounded, within the bounds)."""
         if self.integer:
-            return round(value)
-        return round(float(value), self.decimals) + 0.0  # no -0.0
+            return min(max(round(value), int(self.low)), int(self.high))
+        rounded = round(float(value), self.decimals) + 0.0  # no -0.0
+        return min(max(rounded, self.low), self.high)
 
     def describe(self) -> dict[str, Any]:
         return {"key": self.key, "low": self.low, "high": self.high, "integer": self.integer}
@@ -555,19 +561,16 @@ def load_tune(
         default = value if integer else float(value) / factor
         if bounds is None:
             low, high, rule = _rule_bounds(key, default, base)
-            if integer:
-                low, high = math.floor(low), math.ceil(high)
-                if low == high:
-                    high += 1
-            else:  # outwards to the resolution of the values tried
-                n = _decimals(high - low)
-                low = round(math.floor(low * 10**n) / 10**n, n)
-                high = round(math.ceil(high * 10**n) / 10**n, n)
         else:
             (low, high), rule = bounds, "--params"
             if integer and (low != int(low) or high != int(high)):
                 raise TuneError(f"--params: {key}: an integer key needs integer bounds")
         decimals = 0 if integer else _decimals(high - low)
+        if bounds is None:  # outwards to the resolution of the values tried
+            low = round(math.floor(low * 10**decimals) / 10**decimals, decimals)
+            high = round(math.ceil(high * 10**decimals) / 10**decimals, decimals)
+            if low == high:
+                high += 1
         tuned.append(
             TunedParam(
                 key=key,
@@ -590,10 +593,7 @@ def load_tune(
     )
     for corner in ("low", "high"):  # bounds that make no scenario fail now, not in trial 17
         values = {t.key: t.round(getattr(t, corner)) for t in tuned}
-        try:
-            design.scenario(values, f"--params at every key's {corner} bound")
-        except TuneError as exc:
-            raise TuneError(str(exc)) from None
+        design.scenario(values, f"--params at every key's {corner} bound")
     return design
 
 
