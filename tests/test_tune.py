@@ -271,6 +271,7 @@ def test_printed_section_is_a_guidance_section_the_reader_accepts(
         (["--objective", "p_within:-5"], "expected cep or p_within:R"),
         (["--objective", "p_within"], "expected cep or p_within:R"),
         (["--trials", "0"], "--trials"),
+        (["--seed", "-1"], "--seed"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(

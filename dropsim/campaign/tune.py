@@ -1001,8 +1001,9 @@ def run_tune(
                            ("fresh_drops", fresh_drops, 2)):  # fmt: skip
         if isinstance(v, bool) or not isinstance(v, int) or v < least:
             raise TuneError(f"{name}: expected an integer >= {least}, got {v!r}")
-    if isinstance(sampler_seed, bool) or not isinstance(sampler_seed, int) or sampler_seed < 0:
-        raise TuneError(f"sampler_seed: expected an integer >= 0, got {sampler_seed!r}")
+    for name, v in (("root_seed", root_seed), ("sampler_seed", sampler_seed)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= MAX_ROOT_SEED:
+            raise TuneError(f"{name}: expected an integer 0 to 2**63 - 1, got {v!r}")
     import optuna
 
     if backend == "loky" and jobs < 0:

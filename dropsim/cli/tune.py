@@ -93,8 +93,9 @@ def tune(
                                ("--fresh-drops", fresh_drops, 2)):  # fmt: skip
         if value < least:
             fail(f"{name}: expected an integer >= {least}, got {value}")
-    if sampler_seed < 0:
-        fail(f"--sampler-seed: expected an integer >= 0, got {sampler_seed}")
+    for flag, given in (("--seed", seed), ("--sampler-seed", sampler_seed)):
+        if given is not None and not 0 <= given <= 2**63 - 1:
+            fail(f"{flag}: expected an integer 0 to 2**63 - 1, got {given}")
     check_parallel(jobs, backend, scheduler)
 
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
