@@ -54,9 +54,10 @@ def dcm_ned_to_body(phi_rad: float, theta_rad: float, psi_rad: float) -> FloatAr
     ndarray, shape (3, 3)
         ``T_IB`` with ``v_body = T_IB @ v_ned`` (docs/model/frames.md#kinematics).
     """
-    cf, sf = np.cos(phi_rad), np.sin(phi_rad)
-    ct, st = np.cos(theta_rad), np.sin(theta_rad)
-    cp, sp = np.cos(psi_rad), np.sin(psi_rad)
+    # math's (the C library's) sin and cos: numpy's may dispatch to other code on another CPU
+    cf, sf = math.cos(phi_rad), math.sin(phi_rad)
+    ct, st = math.cos(theta_rad), math.sin(theta_rad)
+    cp, sp = math.cos(psi_rad), math.sin(psi_rad)
     return np.array(
         [
             [ct * cp, ct * sp, -st],
@@ -79,7 +80,7 @@ def ned_to_target(
     """
     dn = np.asarray(north_m) - target_north_m
     de = np.asarray(east_m) - target_east_m
-    c, s = np.cos(wind_towards_rad), np.sin(wind_towards_rad)
+    c, s = math.cos(wind_towards_rad), math.sin(wind_towards_rad)
     x = c * dn + s * de
     y = -s * dn + c * de
     if np.ndim(x) == 0:
@@ -95,7 +96,7 @@ def target_to_ned(
     wind_towards_rad: float,
 ) -> tuple[float | FloatArray, float | FloatArray]:
     """Inverse of :func:`ned_to_target` [m]."""
-    c, s = np.cos(wind_towards_rad), np.sin(wind_towards_rad)
+    c, s = math.cos(wind_towards_rad), math.sin(wind_towards_rad)
     x = np.asarray(x_m)
     y = np.asarray(y_m)
     north = target_north_m + c * x - s * y

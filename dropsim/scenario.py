@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from dropsim import _fixed_order
 from dropsim.frames import Site, wrap_angle
 from dropsim.gnc.guidance import guidance_law
 from dropsim.sim import MAX_RELEASE_ALTITUDE_M, DropConfig
@@ -488,10 +489,12 @@ def _draw_error_profile(d: DropDraft, dist: Distribution, rng: np.random.Generat
     d.wind = ProfileWind(
         altitude_m=grid,
         speed_mps=np.hypot(n, e),
-        from_direction_rad=np.arctan2(-e, -n),  # from = towards + 180 deg
+        from_direction_rad=_fixed_order.elementwise(math.atan2, -e, -n),  # from = towards + pi
     )
     keep = err_alt <= d.release_altitude_m
-    d.drawn["forecast_error_rms_mps"] = float(np.sqrt(np.mean(err_n[keep] ** 2 + err_e[keep] ** 2)))
+    d.drawn["forecast_error_rms_mps"] = math.sqrt(
+        _fixed_order.mean(err_n[keep] ** 2 + err_e[keep] ** 2)
+    )
 
 
 def _wind_summary(wind: RampWind | ProfileWind) -> tuple[float, float, float]:
@@ -987,8 +990,8 @@ def mean_wind_below_ned_mps(wind: RampWind | ProfileWind, altitude_m: float) -> 
     n = np.interp(grid, alt, north)
     e = np.interp(grid, alt, east)
     dz = np.diff(grid)
-    mean_n = float(np.sum(0.5 * (n[1:] + n[:-1]) * dz) / altitude_m)
-    mean_e = float(np.sum(0.5 * (e[1:] + e[:-1]) * dz) / altitude_m)
+    mean_n = _fixed_order.pairwise_sum(0.5 * (n[1:] + n[:-1]) * dz) / altitude_m
+    mean_e = _fixed_order.pairwise_sum(0.5 * (e[1:] + e[:-1]) * dz) / altitude_m
     return mean_n, mean_e
 
 

@@ -16,6 +16,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim import _fixed_order
 from dropsim.frames import dcm_ned_to_body, ned_to_target, wrap_angle
 from dropsim.gnc.flight_software import FlightSoftware
 from dropsim.gnc.guidance import GuidanceContext, GuidanceOutput, GuidanceParams, guidance_law
@@ -454,7 +455,9 @@ def release_state(config: DropConfig, wind_north_mps: float, wind_east_mps: floa
     x[dynamics.IX_D] = -altitude
     x[dynamics.IX_PSI] = config.release_heading_rad
     t_ib = dcm_ned_to_body(x[dynamics.IX_PHI], x[dynamics.IX_THETA], x[dynamics.IX_PSI])
-    x[dynamics.IX_U : dynamics.IX_W + 1] += t_ib @ np.array([wind_north_mps, wind_east_mps, 0.0])
+    x[dynamics.IX_U : dynamics.IX_W + 1] += _fixed_order.matvec(
+        t_ib, [wind_north_mps, wind_east_mps, 0.0]
+    )
     return x
 
 

@@ -37,6 +37,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dropsim import _fixed_order
 from dropsim.gnc.analytic import (
     _require_finite,
     _require_nonnegative,
@@ -419,17 +420,27 @@ def evaluate_candidate(
 
 @lru_cache(maxsize=8)
 def _basis(n_nodes: int) -> tuple[FloatArray, FloatArray]:
-    """Basis of eq. (15) and its s-derivative at the N evenly spaced nodes, shape (N, 6)."""
+    """Basis of eq. (15) and its s-derivative at the N evenly spaced nodes, shape (N, 6).
+
+    The sines, cosines and cubes are the C library's, element by element (``math``), not
+    numpy's array functions, which may dispatch to other code on another CPU
+    (dropsim/_fixed_order.py); they are the values numpy's loops give where they call it.
+    """
     s = np.linspace(0.0, 1.0, n_nodes)
-    phi = np.stack([np.ones_like(s), s, s**2, s**3, np.sin(_PI * s), np.sin(_TWO_PI * s)], axis=1)
+    sin, cos, cube = (
+        lambda k: _fixed_order.elementwise(math.sin, k * s),
+        lambda k: _fixed_order.elementwise(math.cos, k * s),
+        _fixed_order.elementwise(lambda v: math.pow(v, 3.0), s),
+    )
+    phi = np.stack([np.ones_like(s), s, s * s, cube, sin(_PI), sin(_TWO_PI)], axis=1)
     dphi = np.stack(
         [
             np.zeros_like(s),
             np.ones_like(s),
             2.0 * s,
-            3.0 * s**2,
-            _PI * np.cos(_PI * s),
-            _TWO_PI * np.cos(_TWO_PI * s),
+            3.0 * (s * s),
+            _PI * cos(_PI),
+            _TWO_PI * cos(_TWO_PI),
         ],
         axis=1,
     )
@@ -487,6 +498,31 @@ def _march(
     return total, peak
 
 
+@numba.njit(cache=True, fastmath=False)
+def _basis_products_kernel(
+    seg: FloatArray, dphi: FloatArray, kx: FloatArray, ky: FloatArray, out: FloatArray
+) -> None:  # pragma: no cover - compiled
+    """``out[p] = [seg kx[p], seg ky[p], dphi kx[p], dphi ky[p]]`` (shape (3, 4 m)): the
+    basis rows times each power's coefficient row, each product summed over the six basis
+    functions in order (no BLAS, whose order varies with the CPU)."""
+    m = seg.shape[0]
+    for p in range(3):
+        for i in range(m):
+            sx = 0.0
+            sy = 0.0
+            dx = 0.0
+            dy = 0.0
+            for j in range(6):
+                sx += seg[i, j] * kx[p, j]
+                sy += seg[i, j] * ky[p, j]
+                dx += dphi[i, j] * kx[p, j]
+                dy += dphi[i, j] * ky[p, j]
+            out[p, i] = sx
+            out[p, m + i] = sy
+            out[p, 2 * m + i] = dx
+            out[p, 3 * m + i] = dy
+
+
 class _Problem:
     """One boundary-value problem with everything that does not depend on tau_f precomputed.
 
@@ -511,17 +547,10 @@ class _Problem:
         self.kx = _coefficient_parts(*bc_x)
         self.ky = _coefficient_parts(*bc_y)
         seg_basis = np.diff(phi, axis=0)
-        stacked = np.concatenate(
-            [
-                seg_basis @ self.kx.T,
-                seg_basis @ self.ky.T,
-                dphi[1:] @ self.kx.T,
-                dphi[1:] @ self.ky.T,
-            ]
-        )  # shape (4 (N-1), 3): rows dx, dy of the segments, then x_s, y_s at nodes 2..N
-        self.c0 = np.ascontiguousarray(stacked[:, 0])
-        self.c1 = np.ascontiguousarray(stacked[:, 1])
-        self.c2 = np.ascontiguousarray(stacked[:, 2])
+        # rows dx, dy of the segments, then x_s, y_s at nodes 2..N, for tau_f^0, ^1, ^2
+        stacked = np.empty((3, 4 * (n - 1)))
+        _basis_products_kernel(seg_basis, dphi[1:], self.kx, self.ky, stacked)
+        self.c0, self.c1, self.c2 = stacked[0], stacked[1], stacked[2]
         self.m = n - 1
         self.psi0 = psi0
         self.gs_a = Vh * Vh + W * W
@@ -1076,8 +1105,8 @@ def solve_final_turn(
     return FinalTurn(
         tau_f_s=tau_f,
         time_s=np.array([0.0, *times]),
-        x_m=phi @ coeffs_x,
-        y_m=phi @ coeffs_y,
+        x_m=_fixed_order.matvec(phi, coeffs_x),
+        y_m=_fixed_order.matvec(phi, coeffs_y),
         psi_rad=np.array([psi0_rad, *psis]),
         psidot_radps=np.array([psidot0_radps, *rates]),
         total_time_s=total,

@@ -23,8 +23,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from dropsim import _fixed_order
 
 FloatArray = NDArray[np.float64]
 
@@ -55,6 +58,21 @@ def _readonly(array: ArrayLike) -> FloatArray:
     out = np.array(array, dtype=np.float64)
     out.flags.writeable = False
     return out
+
+
+@numba.njit(cache=True, fastmath=False)
+def _command_kernel(
+    g: FloatArray, psi_ref: FloatArray, h: FloatArray, x: FloatArray
+) -> float:  # pragma: no cover - compiled
+    """``g . psi_ref - h . x``, each product summed from the first element on (a BLAS dot
+    product's order and fused multiply-adds vary with the CPU)."""
+    gr = 0.0
+    for i in range(g.shape[0]):
+        gr += g[i] * psi_ref[i]
+    hx = 0.0
+    for i in range(h.shape[0]):
+        hx += h[i] * x[i]
+    return gr - hx
 
 
 #: Longest prediction horizon accepted [samples]: 100 s at the paper's 0.5 s, far beyond a
@@ -263,11 +281,12 @@ def prediction_matrices(model: RollYawModel, horizon_steps: int) -> tuple[FloatA
     row = a[IX_PSI].copy()  # C A^1
     cab_row = np.zeros(N_ROLL_YAW_STATES)
     cab_row[IX_PSI] = 1.0  # C A^0
+    a_t = a.T  # row @ a, as a product summed in a fixed order (dropsim/_fixed_order.py)
     for i in range(hp):
         k_ca[i] = row
-        markov[i] = cab_row @ b
-        cab_row = cab_row @ a
-        row = row @ a
+        markov[i] = _fixed_order.dot(cab_row.tolist(), b.tolist())
+        cab_row = _fixed_order.matvec(a_t, cab_row)
+        row = _fixed_order.matvec(a_t, row)
     k_cab = np.zeros((hp, hp))
     for i in range(hp):
         k_cab[i, : i + 1] = markov[i::-1]
@@ -309,15 +328,16 @@ class MpcController:
         k_ca, k_cab = prediction_matrices(model, hp)
         q = settings.tracking_weight
         r = settings.control_weight
-        hessian = q * (k_cab.T @ k_cab) + r * np.eye(hp)
-        full = np.linalg.solve(hessian, q * k_cab.T)
+        # no BLAS or LAPACK: products and the solve in a fixed order (dropsim/_fixed_order.py)
+        hessian = q * _fixed_order.matmul(k_cab.T, k_cab) + r * np.eye(hp)
+        full = _fixed_order.solve(hessian, q * k_cab.T)
         self._k_ca = _readonly(k_ca)
         self._k_cab = _readonly(k_cab)
         self._full = _readonly(full)
         # Hot-path constants: u = g . psi_c - h . x - 2 pi n sum(g).
         self._g = _readonly(np.ascontiguousarray(full[0]))
-        self._h = _readonly(self._g @ k_ca)
-        self._g_sum = float(self._g.sum())
+        self._h = _readonly(_fixed_order.matvec(k_ca.T, self._g))
+        self._g_sum = _fixed_order.pairwise_sum(self._g)
         self._hp = hp
         self._limit = float(settings.brake_limit)
 
@@ -399,7 +419,8 @@ class MpcController:
         ref = np.asarray(psi_ref_rad, dtype=np.float64)
         self._check(x, ref)
         shift = self._shift(float(x[IX_PSI]), float(ref[0]))
-        return self._full @ (ref - shift - self._k_ca @ x)
+        free = _fixed_order.matvec(self._k_ca, x)
+        return _fixed_order.matvec(self._full, ref - shift - free)
 
     def brake_command(self, state_est: FloatArray, psi_ref_rad: FloatArray) -> float:
         """Brake command for this sample: first element of eq. 40, saturated.
@@ -426,7 +447,7 @@ class MpcController:
         """
         if state_est.shape != (N_ROLL_YAW_STATES,) or psi_ref_rad.shape != (self._hp,):
             self._check(np.asarray(state_est), np.asarray(psi_ref_rad))
-        u = float(self._g @ psi_ref_rad) - float(self._h @ state_est)
+        u = _command_kernel(self._g, psi_ref_rad, self._h, state_est)
         if not math.isfinite(u):
             raise ValueError("brake_command: non-finite command (estimate or reference not finite)")
         psi_est = float(state_est[IX_PSI])

@@ -25,6 +25,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim import _fixed_order
+
 FloatArray = NDArray[np.float64]
 
 #: Sea-level temperature [K], pressure [Pa] of the 1976 standard atmosphere.
@@ -67,10 +69,15 @@ def isa_density_kgpm3(
     p11 = ISA_P0_PA * (t11 / ISA_T0_K) ** expo
     low = h <= ISA_TROPOPAUSE_M
     t = np.where(low, ISA_T0_K + ISA_LAPSE_KPM * h, t11)
+    # the C library's pow and exp element by element (numpy's may dispatch to other code)
     p = np.where(
         low,
-        ISA_P0_PA * (np.maximum(t, 1.0) / ISA_T0_K) ** expo,
-        p11 * np.exp(-ISA_G0_MPS2 * (h - ISA_TROPOPAUSE_M) / (ISA_R_JPKGK * t11)),
+        ISA_P0_PA
+        * _fixed_order.elementwise(lambda v: math.pow(v, expo), np.maximum(t, 1.0) / ISA_T0_K),
+        p11
+        * _fixed_order.elementwise(
+            math.exp, -ISA_G0_MPS2 * (h - ISA_TROPOPAUSE_M) / (ISA_R_JPKGK * t11)
+        ),
     )
     rho = p / (ISA_R_JPKGK * (t + temperature_offset_K))
     return float(rho) if rho.ndim == 0 else rho

@@ -32,6 +32,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim import _fixed_order
 from dropsim.truth.parafoil import ParafoilParams, skew
 
 FloatArray = NDArray[np.float64]
@@ -152,7 +153,7 @@ def pack_params(params: ParafoilParams) -> FloatArray:
     out[_P_RBM:_P_IAM] = p.r_bm_m()
     out[_P_IAM:_P_IROT] = p.apparent_mass_kg().ravel()
     out[_P_IROT:_P_MINV] = (p.inertia_kgm2() + p.apparent_inertia_kgm2()).ravel()
-    out[_P_MINV:_P_EXACT] = np.linalg.inv(p.mass_matrix()).ravel()
+    out[_P_MINV:_P_EXACT] = _fixed_order.inv(p.mass_matrix()).ravel()
     out[_P_EXACT] = 1.0 if p.exact_wind_apparent_mass else 0.0
     x = out[_P_X:]
     x[_X_AERO] = 1.0 if (p.aero_x_m != 0.0 or p.aero_z_m != 0.0) else 0.0
@@ -805,11 +806,14 @@ def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
     import scipy.optimize  # here, not at the top: a campaign worker is given its trims
 
     zero_wind = np.zeros(3)
+    plant = Plant(
+        params
+    )  # the compiled right-hand side: no BLAS, the order of its operations fixed
 
     def residual(z: FloatArray) -> FloatArray:
         x = np.zeros(N_STATES)
         x[IX_U], x[IX_W], x[IX_THETA] = z
-        d = rhs_reference(x, 0.0, zero_wind, params, delta_s)
+        d = plant.rhs(x, 0.0, zero_wind, delta_s)
         return np.array([d[IX_U], d[IX_W], d[IX_Q]])
 
     _, _, clds, cdds, _ = params.brake_derivatives()
@@ -836,7 +840,7 @@ def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
         )
     x = np.zeros(N_STATES)
     x[IX_U], x[IX_W], x[IX_THETA] = sol.x
-    d = rhs_reference(x, 0.0, zero_wind, params, delta_s)
+    d = plant.rhs(x, 0.0, zero_wind, delta_s)
     vh = math.hypot(d[IX_N], d[IX_E])
     vv = d[IX_D]
     va = math.hypot(x[IX_U], x[IX_W])
@@ -851,8 +855,9 @@ def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
             f"the trim glide climbs (sink rate {vv:.3g} m/s): no parafoil can; check CD0, "
             "CL0 and CLa"
         )
-    worst = _longitudinal_eigenvalue(x, params, delta_s)
-    if worst > 1e-6:
+    jac = _jacobian(plant, x, (IX_U, IX_W, IX_Q, IX_THETA), delta_s, scaled_step=True)
+    if not _fixed_order.eigenvalues_left_of(jac, 1e-6):
+        worst = _fixed_order.spectral_abscissa(jac)
         raise TrimError(
             f"the pitch trim is unstable (longitudinal eigenvalue with real part {worst:.3g} "
             "1/s > 0): check Cma, Cmq and the aerodynamic reference point"
@@ -868,20 +873,38 @@ def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
     )
 
 
-def _longitudinal_eigenvalue(x_trim: FloatArray, params: ParafoilParams, delta_s: float) -> float:
-    """Largest real part of the eigenvalues of the [u, w, q, theta] Jacobian at trim [1/s]."""
-    idx = (IX_U, IX_W, IX_Q, IX_THETA)
+def _jacobian(
+    plant: Plant,
+    x_trim: FloatArray,
+    idx: tuple[int, ...],
+    delta_s: float = 0.0,
+    *,
+    scaled_step: bool = False,
+    with_brake: bool = False,
+) -> FloatArray:
+    """Central-difference Jacobian of the derivatives ``idx`` with respect to the states
+    ``idx`` (and, ``with_brake``, the asymmetric brake as a last column) at a trim, still air.
+
+    Steps of 1e-6 (times ``max(1, |x|)`` with ``scaled_step``), the compiled right-hand side.
+    """
     zero_wind = np.zeros(3)
-    jac = np.zeros((4, 4))
-    for j, k in enumerate(idx):
-        eps = 1e-6 * max(1.0, abs(x_trim[k]))
+    rows = list(idx)
+    jac = np.zeros((len(idx), len(idx) + (1 if with_brake else 0)))
+    for j in range(jac.shape[1]):
         xp, xm = x_trim.copy(), x_trim.copy()
-        xp[k] += eps
-        xm[k] -= eps
-        fp = rhs_reference(xp, 0.0, zero_wind, params, delta_s)
-        fm = rhs_reference(xm, 0.0, zero_wind, params, delta_s)
-        jac[:, j] = (fp[list(idx)] - fm[list(idx)]) / (2 * eps)
-    return float(np.max(np.linalg.eigvals(jac).real))
+        dp, dm = 0.0, 0.0
+        if j < len(idx):
+            k = idx[j]
+            eps = 1e-6 * max(1.0, abs(x_trim[k])) if scaled_step else 1e-6
+            xp[k] += eps
+            xm[k] -= eps
+        else:
+            eps = 1e-6
+            dp, dm = eps, -eps
+        fp = plant.rhs(xp, dp, zero_wind, delta_s)
+        fm = plant.rhs(xm, dm, zero_wind, delta_s)
+        jac[:, j] = (fp[rows] - fm[rows]) / (2 * eps)
+    return jac
 
 
 @dataclass(frozen=True)
@@ -937,18 +960,19 @@ def steady_turn(
     psi = np.unwrap(tail[:, IX_PSI])
     rate = (psi[-1] - psi[0]) / (dt_s * (len(tail) - 1))
     d = np.array([plant.rhs(s, delta_a, np.zeros(3), delta_s) for s in tail])
-    vh = float(np.mean(np.hypot(d[:, IX_N], d[:, IX_E])))
-    vv = float(np.mean(d[:, IX_D]))
+    # np.hypot is the C library's hypot (numpy does not dispatch it); the means in fixed order
+    vh = _fixed_order.mean(np.hypot(d[:, IX_N], d[:, IX_E]))
+    vv = _fixed_order.mean(d[:, IX_D])
     x_end = tail[-1]
-    va = x_end[IX_U : IX_W + 1]
+    va = x_end[IX_U : IX_W + 1].tolist()
     return SteadyTurn(
         delta_a=delta_a,
         turn_rate_radps=float(rate),
         radius_m=vh / abs(rate) if rate != 0 else math.inf,
         Vh_mps=vh,
         sink_rate_mps=vv,
-        bank_rad=float(np.mean(tail[:, IX_PHI])),
-        sideslip_rad=math.asin(va[1] / np.linalg.norm(va)),
+        bank_rad=_fixed_order.mean(tail[:, IX_PHI]),
+        sideslip_rad=math.asin(va[1] / math.sqrt(_fixed_order.dot(va, va))),
     )
 
 
@@ -973,29 +997,13 @@ def linearize_roll_yaw(
     ----------
     Slegers & Yakimenko (2011), eq. (35); docs/model/plant.md#linearisation.
     """
-    import scipy.linalg  # here, not at the top: a campaign worker is given its MPC gains
-
     if not sample_time_s > 0.0:
         raise ValueError(f"sample_time_s: expected > 0 s, got {sample_time_s!r}")
     x_trim = trim(params).state
-    idx = (IX_PHI, IX_PSI, IX_P, IX_R)
-    zero_wind = np.zeros(3)
-    jac = np.zeros((4, 5))
-    eps = 1e-6
-    for j in range(5):
-        xp, xm = x_trim.copy(), x_trim.copy()
-        dp, dm = 0.0, 0.0
-        if j < 4:
-            xp[idx[j]] += eps
-            xm[idx[j]] -= eps
-        else:
-            dp, dm = eps, -eps
-        fp = rhs_reference(xp, dp, zero_wind, params)
-        fm = rhs_reference(xm, dm, zero_wind, params)
-        jac[:, j] = (fp[list(idx)] - fm[list(idx)]) / (2 * eps)
+    jac = _jacobian(Plant(params), x_trim, (IX_PHI, IX_PSI, IX_P, IX_R), with_brake=True)
     aug = np.zeros((5, 5))
     aug[:4, :] = jac * sample_time_s
-    phi = scipy.linalg.expm(aug)
+    phi = _fixed_order.expm(aug)
     return phi[:4, :4], phi[:4, 4]
 
 
@@ -1003,18 +1011,8 @@ def lateral_eigenvalue(params: ParafoilParams) -> float:
     """Largest real part of the eigenvalues of the [v, p, r, phi] Jacobian at trim [1/s]
     (psi, a pure integrator, left out): >= 0 means no roll/sideslip stiffness."""
     x_trim = trim(params).state
-    idx = (IX_V, IX_P, IX_R, IX_PHI)
-    zero_wind = np.zeros(3)
-    jac = np.zeros((4, 4))
-    for j, k in enumerate(idx):
-        eps = 1e-6
-        xp, xm = x_trim.copy(), x_trim.copy()
-        xp[k] += eps
-        xm[k] -= eps
-        fp = rhs_reference(xp, 0.0, zero_wind, params)
-        fm = rhs_reference(xm, 0.0, zero_wind, params)
-        jac[:, j] = (fp[list(idx)] - fm[list(idx)]) / (2 * eps)
-    return float(np.max(np.linalg.eigvals(jac).real))
+    jac = _jacobian(Plant(params), x_trim, (IX_V, IX_P, IX_R, IX_PHI))
+    return _fixed_order.spectral_abscissa(jac)
 
 
 def vehicle_warnings(

@@ -14,6 +14,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim import _fixed_order
+
 FloatArray = NDArray[np.float64]
 
 
@@ -180,7 +182,8 @@ class ParafoilParams:
             raise ValueError(
                 f"incidence_rad: expected |Gamma| < pi/2 rad, got {self.incidence_rad!r}"
             )
-        if np.min(np.linalg.eigvalsh(self.inertia_kgm2())) <= 0.0:
+        # Ixx, Iyy, Izz > 0: positive definite when the x-z minor is (Sylvester's criterion)
+        if not self.Ixx_kgm2 * self.Izz_kgm2 - self.Ixz_kgm2 * self.Ixz_kgm2 > 0.0:
             raise ValueError(
                 "Ixz_kgm2: inertia tensor [[Ixx,0,Ixz],[0,Iyy,0],[Ixz,0,Izz]] must be positive "
                 f"definite (Ixz^2 < Ixx Izz), got Ixz = {self.Ixz_kgm2!r} kg m^2"
@@ -259,7 +262,7 @@ class ParafoilParams:
         t_cb = np.array(
             [[math.cos(g), 0.0, -math.sin(g)], [0.0, 1.0, 0.0], [math.sin(g), 0.0, math.cos(g)]]
         )
-        return t_cb.T @ np.diag(diag) @ t_cb
+        return _fixed_order.matmul(_fixed_order.matmul(t_cb.T, np.diag(diag)), t_cb)
 
     def apparent_mass_kg(self) -> FloatArray:
         """Apparent-mass tensor I_AM in body axes [kg], (3, 3)
@@ -281,9 +284,12 @@ class ParafoilParams:
         s_r = skew(self.r_bm_m())
         m6 = np.zeros((6, 6))
         m6[:3, :3] = self.mass_kg * np.eye(3) + i_am
-        m6[:3, 3:] = -i_am @ s_r
-        m6[3:, :3] = s_r @ i_am
-        m6[3:, 3:] = self.inertia_kgm2() + self.apparent_inertia_kgm2() - s_r @ i_am @ s_r
+        matmul = _fixed_order.matmul
+        m6[:3, 3:] = matmul(-i_am, s_r)
+        m6[3:, :3] = matmul(s_r, i_am)
+        m6[3:, 3:] = (
+            self.inertia_kgm2() + self.apparent_inertia_kgm2() - matmul(matmul(s_r, i_am), s_r)
+        )
         return m6
 
 
@@ -392,7 +398,8 @@ def combine_parts(parts: tuple[MassPart, ...]) -> tuple[float, float, float, Flo
             [[p.Ixx_kgm2, 0.0, p.Ixz_kgm2], [0.0, p.Iyy_kgm2, 0.0], [p.Ixz_kgm2, 0.0, p.Izz_kgm2]]
         )
         d = np.array([p.x_m - x_cg, 0.0, p.z_m - z_cg])
-        inertia += own + p.mass_kg * (float(d @ d) * np.eye(3) - np.outer(d, d))
+        d_sq = _fixed_order.dot(d.tolist(), d.tolist())
+        inertia += own + p.mass_kg * (d_sq * np.eye(3) - np.outer(d, d))
     return mass, x_cg, z_cg, inertia
 
 

@@ -15,6 +15,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim import _fixed_order
+
 FloatArray = NDArray[np.float64]
 WindArrays = tuple[FloatArray, FloatArray, FloatArray]
 #: Where the ramp wind's ground ramp starts (see :class:`RampWind`).
@@ -172,8 +174,8 @@ class ProfileWind:
         towards = self.from_direction_rad + math.pi
         return (
             self.altitude_m.copy(),
-            self.speed_mps * np.cos(towards),
-            self.speed_mps * np.sin(towards),
+            self.speed_mps * _fixed_order.elementwise(math.cos, towards),
+            self.speed_mps * _fixed_order.elementwise(math.sin, towards),
         )
 
     def speed_at_release_mps(self) -> float:
@@ -213,6 +215,12 @@ MAX_W20_MPS = 50.0
 MIN_GUST_STEP_M = 0.1
 
 
+def _pow(base: FloatArray, exponent: float) -> FloatArray:
+    """``base ** exponent`` element by element with the C library's ``pow`` (numpy's power
+    on arrays may dispatch to other code on another CPU, dropsim/_fixed_order.py)."""
+    return _fixed_order.elementwise(lambda v: math.pow(v, exponent), base)
+
+
 @dataclass(frozen=True, eq=False, kw_only=True)
 class GustProfile:
     """One realisation of horizontal turbulence along the descent, added to the mean wind.
@@ -243,7 +251,7 @@ class GustProfile:
         """Root mean square of the horizontal gust speed over the nodes [m/s], those at or
         below ``up_to_m`` if given."""
         keep = slice(None) if up_to_m is None else self.altitude_m <= up_to_m
-        return float(np.sqrt(np.mean(self.north_mps[keep] ** 2 + self.east_mps[keep] ** 2)))
+        return math.sqrt(_fixed_order.mean(self.north_mps[keep] ** 2 + self.east_mps[keep] ** 2))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -330,13 +338,13 @@ class DrydenGusts:
         if self.w20_mps is None:
             raise ValueError("w20_mps: not set (set the drop's surface wind in a copy first)")
         h_ft = self._h_ft(np.asarray(altitude_m))
-        return np.asarray(0.1 * self.w20_mps / (0.177 + 0.000823 * h_ft) ** 0.4)
+        return np.asarray(0.1 * self.w20_mps / _pow(0.177 + 0.000823 * h_ft, 0.4))
 
     @classmethod
     def scale_length_m(cls, altitude_m: FloatArray | float) -> FloatArray:
         """Scale length of the horizontal components, L_u = L_v [m]."""
         h_ft = cls._h_ft(np.asarray(altitude_m))
-        return np.asarray(h_ft / (0.177 + 0.000823 * h_ft) ** 1.2 * _FT)
+        return np.asarray(h_ft / _pow(0.177 + 0.000823 * h_ft, 1.2) * _FT)
 
     def realise(
         self,
@@ -375,7 +383,7 @@ class DrydenGusts:
         # the same gusts below). Node k is correlated with node k-1 by exp(-step / ell),
         # ell taken at the lower node (at the default 1 m step the upper node's would change
         # the correlation by 2 % at most, at 10 ft, and far less above).
-        a = np.exp(-self.altitude_step_m / ell[:-1]).tolist()
+        a = _fixed_order.elementwise(math.exp, -self.altitude_step_m / ell[:-1]).tolist()
         gain = np.sqrt(1.0 - np.square(a)).tolist()
         xi = rng.standard_normal((n, 2))
         north, east = [float(xi[0, 0])], [float(xi[0, 1])]

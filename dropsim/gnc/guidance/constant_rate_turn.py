@@ -22,6 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from dropsim import _fixed_order
 from dropsim.gnc import idvd
 from dropsim.gnc.guidance.base import FloatArray, GuidanceContext, TargetFrameState
 from dropsim.gnc.guidance.params import PatternParams, _require_nonnegative
@@ -80,8 +81,10 @@ class ConstantRateTurn(PatternLaw):
         t = np.linspace(0.0, self._duration, _PLAN_NODES)
         psi = self._psi0 - self._rate * t
         k = s.Vh_mps / self._rate
-        x = s.x_m - s.W_mps * t - k * (np.sin(psi) - math.sin(self._psi0))
-        y = s.y_m + k * (np.cos(psi) - math.cos(self._psi0))
+        sin_psi = _fixed_order.elementwise(math.sin, psi)  # the C library's, not numpy's
+        cos_psi = _fixed_order.elementwise(math.cos, psi)
+        x = s.x_m - s.W_mps * t - k * (sin_psi - math.sin(self._psi0))
+        y = s.y_m + k * (cos_psi - math.cos(self._psi0))
         self.publish_plan(s, x, y)
 
     def final_turn_refs(self, s: TargetFrameState) -> FloatArray:
