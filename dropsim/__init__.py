@@ -33,7 +33,7 @@ from dropsim import _numerics
 
 _numerics.pin()  # before numpy is imported: the same kernels on every x86-64 machine
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 #: Public name -> the module that defines it (loaded on first access).
 _PUBLIC: dict[str, str] = {

@@ -187,7 +187,16 @@ class ImpactsMetadata:
         a table written before they were recorded.
     numerics_pin : str
         The CPU kernels numpy and OpenBLAS were pinned to (``dropsim._numerics.pin_state()``),
-        or why none were; empty in a table written before it was recorded.
+        or why none were; empty in a table written before it was recorded. A drop's
+        arithmetic does not go through either library (dropsim/_fixed_order.py), so this is a
+        record, not a condition of reproducing the table.
+    libm : str
+        The C library whose math functions the drops called, with a fingerprint of those
+        functions (``dropsim._numerics.libm()``): glibc picks other variants on CPUs without
+        FMA, which differ in the last bit of a few values in 100,000.
+    numba_target : str
+        The CPU the compiled kernels were built for and how (``dropsim._numerics.numba_target()``).
+        Both empty in a table written before they were recorded.
     """
 
     scenario_text: str
@@ -200,6 +209,8 @@ class ImpactsMetadata:
     scipy_version: str = ""
     numba_version: str = ""
     numerics_pin: str = ""
+    libm: str = ""
+    numba_target: str = ""
 
     def to_parquet_metadata(self) -> dict[bytes, bytes]:
         """Key-value pairs for the Parquet footer."""
@@ -241,6 +252,8 @@ _VERSION_KEYS = (
     "scipy_version",
     "numba_version",
     "numerics_pin",
+    "libm",
+    "numba_target",
 )
 
 
@@ -266,7 +279,8 @@ def environment_versions() -> dict[str, str]:
     dict
         ``python_version``, ``numpy_version``, ``scipy_version`` and ``numba_version``, as
         :class:`ImpactsMetadata` takes them (read from the installed distributions, without
-        importing them), and ``numerics_pin``, the CPU kernels they were pinned to.
+        importing them), ``numerics_pin``, the CPU kernels they were pinned to, ``libm``,
+        the C library and its math functions' fingerprint, and ``numba_target``.
     """
     from dropsim import _numerics
 
@@ -277,6 +291,8 @@ def environment_versions() -> dict[str, str]:
         except _metadata.PackageNotFoundError:  # pragma: no cover - all are dependencies
             out[f"{dist}_version"] = "not installed"
     out["numerics_pin"] = _numerics.pin_state()
+    out["libm"] = _numerics.libm()
+    out["numba_target"] = _numerics.numba_target()
     return out
 
 
