@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 from dropsim import _numerics
 
-_numerics.pin()  # before numpy is imported: the same kernels on every x86-64 machine
+_numerics.pin()  # before numpy is imported (a second line of defence: see dropsim._numerics)
 
 __version__ = "0.2.0"
 

@@ -1,28 +1,23 @@
-"""The same drop on every x86-64 machine: pin the CPU kernels that numpy and OpenBLAS choose.
+"""What a drop's arithmetic depends on beyond the versions, and a pin of numpy's and
+OpenBLAS's kernels kept as a second line of defence.
 
-A drop is a pure function of (scenario, seed, drop index) on one machine. Across machines
-two libraries choose their kernels by the CPU they find, and the kernels round differently:
+A drop, and the set-up its campaign computes for it, runs only in fixed-order code (the
+compiled kernels and dropsim/_fixed_order.py): never through BLAS, LAPACK or numpy's
+SIMD-dispatched array functions, whose results vary with the CPU, with ``OPENBLAS_CORETYPE``
+and with ``NPY_DISABLE_CPU_FEATURES``. What remains machine-dependent is the C library's math
+functions (glibc picks other variants on CPUs without FMA) and the CPU numba compiles for:
+:func:`libm` and :func:`numba_target` say which, and every impacts table records them.
 
-* OpenBLAS (bundled with numpy and with scipy, built with ``DYNAMIC_ARCH``) picks its dot
-  product, matrix-vector and LAPACK kernels by core type (Haswell, SkylakeX, Zen, ...), and
-  those sum in different orders. The MPC's gain rows, its matrix exponential and the IDVD's
-  basis products go through them; on one machine here, ``OPENBLAS_CORETYPE=Prescott``
-  instead of the Haswell kernels it chose moved the impact of the paper campaign's drop 10
-  by 5e-12 m, and a closed loop can carry such a difference further (a control step earlier
-  or later).
-* numpy dispatches some float64 functions (sin, cos, exp, ...) to AVX-512 implementations
-  where the CPU has AVX-512, which differ from the C library's in the last bit.
-
-So, on x86-64 Linux, before numpy is first imported, this module sets (unless already set):
-``OPENBLAS_CORETYPE=Haswell`` where the CPU has AVX2 and FMA (every x86-64 server since
-about 2013-2017), and ``NPY_DISABLE_CPU_FEATURES`` to numpy's AVX-512 dispatch targets
-(``X86_V4 AVX512_ICL AVX512_SPR``, numpy 2.4's names; an older numpy warns once that it
-does not know them and dispatches as usual). Child processes
-(the campaign's workers) inherit them. With them, a machine with AVX-512 flies the same drops
-as one without. Elsewhere (another architecture, or numpy already imported before dropsim, as
-in a session that imported numpy first) nothing is pinned; :func:`pin_state` says which, and
-the impacts table records it (``numerics_pin``). ``DROPSIM_NO_NUMERICS_PIN=1`` turns the pin
-off. docs/reference/reproducible-environment.md says what reproduces bit for bit where.
+The pin: on x86-64 Linux, before numpy is first imported, :func:`pin` sets (unless already
+set) ``OPENBLAS_CORETYPE=Haswell`` where the CPU has AVX2 and FMA, and
+``NPY_DISABLE_CPU_FEATURES`` to numpy's AVX-512 dispatch targets (``X86_V4 AVX512_ICL
+AVX512_SPR``, numpy 2.4's names); child processes inherit them. The drops no longer need it;
+it keeps what dropsim computes around them with numpy and scipy (statistics, a plan's
+smoothing) on the same kernels where it can. :func:`pin_state` says what it did and the
+impacts table records it (``numerics_pin``); ``DROPSIM_NO_NUMERICS_PIN=1`` turns it off.
+Intel's SVML is kept out of numba's compiled code (``NUMBA_DISABLE_INTEL_SVML=1`` unless set,
+before numba loads), so that its math functions are the C library's even where SVML is
+installed. docs/reference/reproducible-environment.md says what reproduces bit for bit where.
 """
 
 from __future__ import annotations
@@ -54,6 +49,8 @@ def _cpu_flags() -> set[str]:
 def pin() -> str:
     """Set the pins if numpy is not loaded yet; returns (and remembers) what was done."""
     global _state
+    if "numba" not in sys.modules:  # its math functions the C library's, as in every kernel
+        os.environ.setdefault("NUMBA_DISABLE_INTEL_SVML", "1")
     if os.environ.get("DROPSIM_NO_NUMERICS_PIN"):
         _state = "off (DROPSIM_NO_NUMERICS_PIN)"
     elif platform.machine() not in ("x86_64", "AMD64") or not sys.platform.startswith("linux"):

@@ -86,7 +86,7 @@ def test_the_committed_campaign_says_what_its_arithmetic_depended_on() -> None:
 def test_the_libm_fingerprint_tells_glibcs_fma_and_non_fma_variants_apart() -> None:
     """glibc picks its math functions' variant by CPU; GLIBC_TUNABLES masks FMA and AVX2 as a
     CPU without them would, and the fingerprint recorded in a table must change with it
-    (docs/reference/reproducible-environment.md#the-c-librarys-math-functions)."""
+    (docs/reference/reproducible-environment.md#the-same-arithmetic-in-every-process)."""
     code = "from dropsim import _numerics\nprint(_numerics.libm())"
     here = _child(code)
     without_fma = _child(code, GLIBC_TUNABLES="glibc.cpu.hwcaps=-AVX2,-FMA")

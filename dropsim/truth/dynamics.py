@@ -10,10 +10,12 @@ NED position of the mass centre [m]; 3-2-1 Euler angles [rad]; inertial velocity
 
 The equations are those of ``docs/model/plant.md#equations-of-motion``. Two evaluations exist:
 
-* :func:`rhs_reference` writes them in matrix form with numpy, readable against the docs page;
+* :func:`rhs_reference` writes them in matrix form with numpy, readable against the docs page
+  (its products go through BLAS, whose order varies with the CPU: a reference only);
 * a compiled scalar version (numba, on-disk cache) used by :class:`Plant` for propagation,
-  which costs well under a microsecond per call instead of tens of microseconds. The two agree
-  to round-off (tested to 1e-12).
+  the trim and the linearisation, which costs well under a microsecond per call instead of
+  tens of microseconds, its operations in a fixed order. The two agree to round-off (tested
+  to 1e-12).
 
 References
 ----------
