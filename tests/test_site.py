@@ -387,3 +387,23 @@ def test_example_site_passes_strict_validation() -> None:
 
     result = CliRunner().invoke(app, ["validate", "--strict", str(EXAMPLE)])
     assert result.exit_code == 0, result.output
+
+
+def test_a_drops_geodetic_point_is_pymap3ds_to_round_off() -> None:
+    """A drop's impact columns use the scalar conversion (``ned_point_to_geodetic``, math
+    only, so no numpy dispatch); it must agree with pymap3d's closed form (You 2000) at sites
+    from pole to pole and points 30 km away: to 4 round-offs of an angle (1e-15 rad, 6 nm on
+    the ground) and a micrometre in height."""
+    from dropsim.io.geodesy import ned_point_to_geodetic
+
+    rng = np.random.default_rng(7)
+    for lat0 in (-89.9, -60.0, -33.9, 0.0, 45.0, 80.0, 89.9):
+        for lon0 in (-179.9, 0.0, 151.2):
+            site = Site(latitude_rad=math.radians(lat0), longitude_rad=math.radians(lon0),
+                        height_m=420.0)  # fmt: skip
+            for n, e, d in rng.uniform((-3e4, -3e4, -5e3), (3e4, 3e4, 3e3), (20, 3)).tolist():
+                lat, lon, h = ned_point_to_geodetic(n, e, d, site)
+                ref = [float(v) for v in ned_to_geodetic(n, e, d, site)]
+                assert abs(lat - ref[0]) <= 4 * 2.2e-16 * math.pi
+                assert abs(math.remainder(lon - ref[1], 2 * math.pi)) <= 4 * 2.2e-16 * math.pi
+                assert abs(h - ref[2]) <= 1e-6

@@ -94,12 +94,13 @@ def impact_geodetic(
     ground plane of the site's NED frame (NaN for a drop that did not land)."""
     if not (math.isfinite(north_m) and math.isfinite(east_m)):
         return {"impact_latitude_deg": math.nan, "impact_longitude_deg": math.nan}
-    from dropsim.io.geodesy import ned_to_geodetic  # pymap3d: only scenarios with a site
+    # scalar math, not pymap3d's numpy functions: the columns must not depend on dispatch
+    from dropsim.io.geodesy import ned_point_to_geodetic
 
-    lat, lon, _ = ned_to_geodetic(north_m, east_m, down_m, site)
+    lat, lon, _ = ned_point_to_geodetic(north_m, east_m, down_m, site)
     return {
-        "impact_latitude_deg": math.degrees(float(lat)),
-        "impact_longitude_deg": math.degrees(float(lon)),
+        "impact_latitude_deg": math.degrees(lat),
+        "impact_longitude_deg": math.degrees(lon),
     }
 
 
