@@ -132,6 +132,7 @@ def numba_target() -> str:
     import llvmlite.binding
     import numba
 
-    cpu = numba.config.CPU_NAME or llvmlite.binding.get_host_cpu_name()
-    svml = "on" if numba.config.USING_SVML else "off"
+    config: Any = numba.config  # its settings are set at import, not declared
+    cpu = config.CPU_NAME or llvmlite.binding.get_host_cpu_name()
+    svml = "on" if config.USING_SVML else "off"
     return f"{cpu}, fastmath off, SVML {svml}"
