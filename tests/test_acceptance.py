@@ -49,7 +49,10 @@ def test_paper_monte_carlo_cep_and_committed_reference(tmp_path: Path) -> None:
     fresh, meta = read_impacts(tmp_path / "impacts.parquet")
     reference, ref_meta = read_impacts(REFERENCE)
     assert ref_meta.root_seed == meta.root_seed
-    versions = ("python_version", "numpy_version", "scipy_version", "numba_version", "numerics_pin")
+    versions = (
+        "python_version", "numpy_version", "scipy_version", "numba_version", "numerics_pin",
+        "libm", "numba_target",
+    )  # fmt: skip
     env = {k: (getattr(ref_meta, k), getattr(meta, k)) for k in versions}
     assert all(committed for committed, _ in env.values()), "results/ records no versions"
     try:
