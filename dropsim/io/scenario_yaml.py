@@ -58,6 +58,12 @@ import yaml
 
 from dropsim.frames import Site, wrap_angle
 from dropsim.gnc.guidance import entry_point_laws, guidance_law
+from dropsim.gnc.guidance.derived import (
+    DERIVED_GUIDANCE,
+    TURN_BRAKE_FRACTION,
+    DerivedPattern,
+    derive_pattern,
+)
 from dropsim.gnc.mpc import MpcSettings
 from dropsim.gnc.navigation import NavigationSettings
 from dropsim.io.geodesy import geodetic_to_ned
@@ -711,41 +717,40 @@ def parafoil_provenance(path: str | Path) -> VehicleFile:
 
 # -- guidance geometry from the vehicle ---------------------------------------------------------
 
-#: The guidance values a scenario may leave to the vehicle, in the order they are derived.
-DERIVED_GUIDANCE = ("turn_radius_m", "approach_time_s", "away_distance_m", "cycle_distance_m")
-#: Brake fraction of the steady turn whose radius is the planned turn radius (the paper's
-#: 37.5 m is its system's turn at about 0.36 of full brake, docs/reference/vehicle.md).
-TURN_BRAKE_FRACTION = 0.36
-#: Final-approach length in turn radii (the paper: 7.5 s x 6.6 m/s = 1.33 x 37.5 m).
-APPROACH_TURN_RADII = 4.0 / 3.0
-#: Energy-management distance as a share of the still-air glide range from the release
-#: (the paper: 450 m of 700 m x 1.90), and the cycle distance as a share of it (125 / 450).
-AWAY_RANGE_SHARE = 1.0 / 3.0
-CYCLE_AWAY_SHARE = 125.0 / 450.0
 
+def derive_guidance(
+    parafoil: ParafoilParams,
+    release_altitude_m: float,
+    wind: RampWind | ProfileWind,
+    assumed_towards_rad: float,
+) -> DerivedPattern:
+    """The pattern's values from the vehicle, the release and the forecast
+    (:func:`dropsim.gnc.guidance.derived.derive_pattern`, docs/model/guidance.md).
 
-def derive_guidance(parafoil: ParafoilParams, release_altitude_m: float) -> dict[str, float]:
-    """The paper's guidance geometry scaled to a vehicle (docs/reference/vehicle.md).
+    The forecast is the scenario's wind before any turn initiation point (a section 6 ramp
+    is its W aloft), resolved along and across the assumed wind direction the target frame
+    is laid on.
 
-    Returns
-    -------
-    dict
-        ``turn_radius_m`` (its steady turn at :data:`TURN_BRAKE_FRACTION` of full brake),
-        ``approach_time_s`` (:data:`APPROACH_TURN_RADII` turn radii at its trim Vh),
-        ``away_distance_m`` (:data:`AWAY_RANGE_SHARE` of its still-air range from the
-        release altitude) and ``cycle_distance_m`` (:data:`CYCLE_AWAY_SHARE` of that).
+    Raises
+    ------
+    TrimError
+        If the vehicle has no trim glide or no steady turn at the planned brake.
     """
     from dropsim.truth.dynamics import steady_turn, trim
 
     glide = trim(parafoil)
     radius = float(steady_turn(parafoil, TURN_BRAKE_FRACTION).radius_m)
-    away = AWAY_RANGE_SHARE * release_altitude_m * float(glide.glide_ratio)
-    return {
-        "turn_radius_m": radius,
-        "approach_time_s": APPROACH_TURN_RADII * radius / float(glide.Vh_mps),
-        "away_distance_m": away,
-        "cycle_distance_m": CYCLE_AWAY_SHARE * away,
-    }
+    alt, north, east = wind.arrays(None)
+    c, s = math.cos(assumed_towards_rad), math.sin(assumed_towards_rad)
+    return derive_pattern(
+        Vh_mps=float(glide.Vh_mps),
+        Vv_mps=float(glide.Vv_mps),
+        turn_radius_m=radius,
+        release_altitude_m=release_altitude_m,
+        altitude_m=alt,
+        W_mps=-(north * c + east * s),  # eq. (2): negative when the air moves towards +x
+        W_cross_mps=-north * s + east * c,
+    )
 
 
 # -- scenario sections ----------------------------------------------------------------------------
@@ -1738,28 +1743,6 @@ def parse_scenario(
     if "start" in top:
         start = r.choice(top["start"], "start", ("release", "tip"))
     law, guidance, assumed_heading = _guidance_section(r, top.get("guidance"), "guidance", plugins)
-    notes: list[str] = []
-    given = r.mapping(top.get("guidance"), "guidance", optional=True)
-    law_fields = {f.name for f in _init_fields(type(guidance))}
-    absent = [k for k in DERIVED_GUIDANCE if k in law_fields and k not in given]
-    if absent:
-        from dropsim.truth.dynamics import TrimError
-
-        try:
-            derived = derive_guidance(parafoil, release["altitude_m"])
-        except TrimError as exc:
-            raise r.error("parafoil", str(exc)) from None
-        chosen: dict[str, Any] = {k: derived[k] for k in absent}
-        base_guidance = guidance
-        guidance = r.build(
-            "guidance",
-            lambda: dataclasses.replace(base_guidance, **chosen),
-            _field_keys(type(guidance), "guidance"),
-        )
-        notes.append(
-            "guidance derived from the vehicle (not set in the scenario): "
-            + ", ".join(f"{k} {v:.4g}" for k, v in chosen.items())
-        )
     control, control_model = _control_section(r, top.get("control"), "control")
     navigation = _dataclass_section(r, NavigationSettings, top.get("navigation"), "navigation")
     sensors = _sensors_section(r, top.get("sensors"), "sensors")
@@ -1773,6 +1756,29 @@ def parse_scenario(
     prior_wind = forecast if prior.wind_from_forecast else prior.wind_ned_mps
     if assumed_heading is None:  # calm: no direction to assume, north
         assumed_heading = math.atan2(forecast[1], forecast[0]) if math.hypot(*forecast) else 0.0
+    notes: list[str] = []
+    given = r.mapping(top.get("guidance"), "guidance", optional=True)
+    law_fields = {f.name for f in _init_fields(type(guidance))}
+    absent = [k for k in DERIVED_GUIDANCE if k in law_fields and k not in given]
+    if absent:
+        from dropsim.truth.dynamics import TrimError
+
+        try:
+            derived = derive_guidance(parafoil, release["altitude_m"], wind, assumed_heading)
+        except TrimError as exc:
+            raise r.error("parafoil", str(exc)) from None
+        chosen: dict[str, Any] = {k: getattr(derived, k) for k in absent}
+        base_guidance = guidance
+        guidance = r.build(
+            "guidance",
+            lambda: dataclasses.replace(base_guidance, **chosen),
+            _field_keys(type(guidance), "guidance"),
+        )
+        notes.append(
+            "guidance derived from the vehicle (not set in the scenario): "
+            + ", ".join(f"{k} {v:.4g}" for k, v in chosen.items())
+            + f" ({derived.reason()})"
+        )
     dispersions = _dispersions_section(r, top.get("dispersions"), "dispersions")
     campaign = _campaign_section(r, top.get("campaign"), "campaign")
     sim = _dataclass_section(r, SimSettings, top.get("simulation"), "simulation")
