@@ -24,6 +24,7 @@ from typer.core import TyperGroup
 
 if TYPE_CHECKING:
     from dropsim.scenario import Scenario
+    from dropsim.sim import DropResult
 
 #: Exit code when the command did what was asked (failed drops are rows of the results).
 EXIT_OK = 0
@@ -205,7 +206,20 @@ def report_warnings(path: object, scenario: Scenario, *, strict: bool) -> None:
     and the key; with ``strict`` they are errors and the command exits with code 2."""
     from dropsim.io.plausibility import check_scenario
 
-    found = check_scenario(scenario)
+    _report(path, check_scenario(scenario), strict=strict)
+
+
+def report_nominal_warnings(
+    path: object, scenario: Scenario, *, strict: bool, result: DropResult | None = None
+) -> None:
+    """The warnings of the scenario's nominal drop (flown unless ``result`` is it), as
+    :func:`report_warnings` prints them."""
+    from dropsim.io.plausibility import nominal_drop_warnings
+
+    _report(path, nominal_drop_warnings(scenario, result), strict=strict)
+
+
+def _report(path: object, found: Sequence[object], *, strict: bool) -> None:
     level = "error" if strict else "warning"
     for w in found:
         text = " ".join(f"{path}: {w}".split())

@@ -13,6 +13,7 @@ from dropsim.cli._common import (
     STRICT_HELP,
     PluginOption,
     fail,
+    report_nominal_warnings,
     report_warnings,
 )
 
@@ -42,7 +43,10 @@ def fly(
     """Fly one drop and print its events; write trajectory.parquet and trajectory.png.
 
     Without --nominal this is drop DROP of the campaign with root seed SEED, bit for bit
-    the row `dropsim run` writes for it.
+    the row `dropsim run` writes for it. Warns (errors with --strict, before anything is
+    written) when the nominal drop's turn initiation point is too low, energy management
+    never ends or it misses by more than 30 m; without --nominal that flies the nominal drop
+    too (a few seconds of CPU).
     """
     if not 0 <= drop < MAX_DROPS:
         fail(f"--drop: expected an index 0 to {MAX_DROPS - 1} (10^8 drops at most), got {drop}")
@@ -77,6 +81,9 @@ def fly(
         fail(f"--out: cannot create {out_dir}: {exc.strerror}", EXIT_OUTPUT_ERROR)
 
     result = simulate_drop(sampled.config, sampled.rng, record=True)
+    # the drop just flown is the one the warnings judge when it is the campaign's nominal
+    is_nominal = nominal and not perfect_sensors and root == sc.campaign.root_seed
+    report_nominal_warnings(scenario, sc, strict=strict, result=result if is_nominal else None)
     what = "nominal drop" if nominal else f"drop {drop} of root seed {root}"
     sensors = "perfect sensors" if perfect_sensors else "sensors as configured"
     for note in sc.notes:

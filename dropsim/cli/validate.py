@@ -7,7 +7,13 @@ from typing import Annotated
 
 import typer
 
-from dropsim.cli._common import STRICT_HELP, PluginOption, fail, report_warnings
+from dropsim.cli._common import (
+    STRICT_HELP,
+    PluginOption,
+    fail,
+    report_nominal_warnings,
+    report_warnings,
+)
 
 
 def validate(
@@ -22,7 +28,9 @@ def validate(
 
     A malformed file ends with a one-line error naming the file and the key, exit code 2.
     Legal but probably wrong values get a one-line warning each on stderr (errors with
-    --strict).
+    --strict). It flies the nominal drop (a few seconds of CPU) to warn when its turn
+    initiation point is too low, energy management never ends or it misses by more than
+    30 m.
     """
 
     from dropsim.io.scenario_yaml import (
@@ -38,6 +46,7 @@ def validate(
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(path, scenario, strict=strict)
+    report_nominal_warnings(path, scenario, strict=strict)
     print(resolved_summary(scenario))
     if vehicle.base is not None:
         listed = ", ".join(vehicle.inherited) if vehicle.inherited else "none"

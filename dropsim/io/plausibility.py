@@ -30,6 +30,12 @@ The checks:
 * a ``profile`` atmosphere whose density differs from the standard atmosphere's at the same
   altitude by more than :data:`MAX_DENSITY_DEVIATION` (a hot or cold day moves it by about
   10 %; more is usually a wrong unit or column).
+
+:func:`nominal_drop_warnings` flies the nominal drop (a few seconds of CPU; ``validate`` and
+``fly`` do, ``run`` and ``budget`` do not) and warns when, with a law that flies the paper's
+pattern, its turn initiation point is below the altitude its final turn needs
+(``Vv pi R / Vh`` at trim: no approach is left), when energy management never ends, or when
+it does not land within :data:`MAX_NOMINAL_MISS_M` of the target.
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ from dataclasses import dataclass
 
 from dropsim.frames import wrap_angle
 from dropsim.scenario import Fixed, Scenario, mean_wind_below_ned_mps
+from dropsim.sim import DropResult, simulate_drop
 from dropsim.truth.atmosphere import isa_density_kgpm3
 from dropsim.truth.dynamics import (
     SteadyTurn,
@@ -50,13 +57,24 @@ from dropsim.truth.dynamics import (
 )
 from dropsim.truth.parafoil import ParafoilParams
 
-__all__ = ["MAX_DENSITY_DEVIATION", "MAX_DIRECTION_ERROR_DEG", "ScenarioWarning", "check_scenario"]
+__all__ = [
+    "MAX_DENSITY_DEVIATION",
+    "MAX_DIRECTION_ERROR_DEG",
+    "MAX_NOMINAL_MISS_M",
+    "ScenarioWarning",
+    "check_scenario",
+    "nominal_drop_warnings",
+]
 
 #: Largest angle between a prior or assumed wind direction and the mean wind [deg].
 MAX_DIRECTION_ERROR_DEG = 45.0
 #: Largest relative difference of a profile atmosphere's density from the ISA's at the same
 #: altitude before a warning: ISA + 30 K or - 30 K moves the density by about 10-12 %.
 MAX_DENSITY_DEVIATION = 0.15
+#: Largest miss of the nominal drop before a warning [m]: twice the paper's 1,000-drop CEP
+#: (about 14 m, docs/validation/montecarlo.md), so that a nominal drop, free of every
+#: dispersion, that misses by more is a pattern that does not fit the drop, not bad luck.
+MAX_NOMINAL_MISS_M = 30.0
 #: Below this mean wind speed its direction is not compared [m/s].
 _CALM_MPS = 1.0
 
@@ -256,6 +274,78 @@ def _pattern_warnings(scenario: Scenario, cycle_m: float, radius_m: float) -> li
                     f"{radius_m:g} m is below the smallest turn radius of the vehicle, "
                     f"{smallest:.1f} m at full brake ({nom.control.brake_limit:g}): it cannot "
                     "fly the planned turns"
+                ),
+            )
+        )
+    return out
+
+
+def nominal_drop_warnings(
+    scenario: Scenario, result: DropResult | None = None
+) -> list[ScenarioWarning]:
+    """Warnings from the nominal drop of a scenario whose law flies the paper's pattern.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    result : DropResult, optional
+        The nominal drop already flown (``sensor_errors`` as configured, the campaign's root
+        seed); flown here when not given (a few seconds of CPU).
+
+    Returns
+    -------
+    list of ScenarioWarning
+        Empty for a law without the pattern's turn radius (nothing to compare) and for a
+        drop that starts at the turn initiation point.
+    """
+    nom = scenario.nominal
+    radius = getattr(nom.guidance, "turn_radius_m", None)
+    if not isinstance(radius, float) or nom.start != "release":
+        return []
+    if result is None:
+        drop = scenario.nominal_drop(root_seed=scenario.campaign.root_seed)
+        result = simulate_drop(drop.config, drop.rng)
+    out: list[ScenarioWarning] = []
+    names = {ev.name: ev for ev in result.events}
+    vh, vv = scenario.trim_Vh_mps, scenario.trim_Vv_mps
+    turn_m = vv * math.pi * radius / vh
+    if "em_exit" not in names and "em_skipped" not in names:
+        out.append(
+            ScenarioWarning(
+                key="guidance.away_distance_m",
+                message=(
+                    "the nominal drop never leaves energy management (no exit before the "
+                    f"ground, {result.status}): the box is out of reach or too far upwind"
+                ),
+            )
+        )
+    tip = names.get("tip")
+    if tip is not None and tip.altitude_m < turn_m:
+        out.append(
+            ScenarioWarning(
+                key="guidance.approach_time_s",
+                message=(
+                    f"the nominal drop reaches its turn initiation point at {tip.altitude_m:.0f} m, "
+                    f"below the {turn_m:.0f} m its final turn needs (Vv pi R / Vh at trim): the "
+                    "exit from energy management leaves too little altitude for the way back"
+                ),
+            )
+        )
+    if result.status != "landed":
+        out.append(
+            ScenarioWarning(
+                key="release",
+                message=f"the nominal drop does not land ({result.status}: {result.message})",
+            )
+        )
+    elif result.miss_m > MAX_NOMINAL_MISS_M:
+        out.append(
+            ScenarioWarning(
+                key="guidance",
+                message=(
+                    f"the nominal drop misses by {result.miss_m:.1f} m (more than "
+                    f"{MAX_NOMINAL_MISS_M:g} m with every dispersion off): `dropsim fly --nominal` "
+                    "shows where the pattern goes wrong"
                 ),
             )
         )

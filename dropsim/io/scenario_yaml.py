@@ -60,8 +60,9 @@ from dropsim.frames import Site, wrap_angle
 from dropsim.gnc.guidance import entry_point_laws, guidance_law
 from dropsim.gnc.guidance.derived import (
     DERIVED_GUIDANCE,
-    TURN_BRAKE_FRACTION,
+    TURN_BRAKE_FRACTIONS,
     DerivedPattern,
+    choose_pattern,
     derive_pattern,
 )
 from dropsim.gnc.mpc import MpcSettings
@@ -739,18 +740,22 @@ def derive_guidance(
     from dropsim.truth.dynamics import steady_turn, trim
 
     glide = trim(parafoil)
-    radius = float(steady_turn(parafoil, TURN_BRAKE_FRACTION).radius_m)
     alt, north, east = wind.arrays(None)
     c, s = math.cos(assumed_towards_rad), math.sin(assumed_towards_rad)
-    return derive_pattern(
-        Vh_mps=float(glide.Vh_mps),
-        Vv_mps=float(glide.Vv_mps),
-        turn_radius_m=radius,
-        release_altitude_m=release_altitude_m,
-        altitude_m=alt,
-        W_mps=-(north * c + east * s),  # eq. (2): negative when the air moves towards +x
-        W_cross_mps=-north * s + east * c,
-    )
+    vh = float(glide.Vh_mps)
+    candidates = []
+    for brake in TURN_BRAKE_FRACTIONS:
+        derived = derive_pattern(
+            Vh_mps=vh,
+            Vv_mps=float(glide.Vv_mps),
+            turn_radius_m=float(steady_turn(parafoil, brake).radius_m),
+            release_altitude_m=release_altitude_m,
+            altitude_m=alt,
+            W_mps=-(north * c + east * s),  # eq. (2): negative when the air moves towards +x
+            W_cross_mps=-north * s + east * c,
+        )
+        candidates.append(dataclasses.replace(derived, turn_brake=brake))
+    return choose_pattern(candidates, vh, release_altitude_m)
 
 
 # -- scenario sections ----------------------------------------------------------------------------

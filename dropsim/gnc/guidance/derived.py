@@ -3,7 +3,10 @@
 When a scenario leaves the pattern's four values out, they follow from the kinematics of the
 pattern (:func:`derive_pattern`):
 
-* ``turn_radius_m``: the vehicle's steady turn at :data:`TURN_BRAKE_FRACTION` of full brake;
+* ``turn_radius_m``: the vehicle's steady turn at the lightest of :data:`TURN_BRAKE_FRACTIONS`
+  of full brake that turns at :data:`MIN_TURN_RATE_RADPS` or faster and whose box exit is at
+  most :data:`EXIT_SHARE_OF_RELEASE` of the release altitude (the tightest when none does,
+  :func:`choose_pattern`);
 * ``cycle_distance_m``: :data:`CYCLE_TURN_RADII` turn radii (the paper's 125 m box for its
   37.5 m turn);
 * ``away_distance_m``: the TIP's distance upwind of the target (eq. 5 in the forecast wind
@@ -27,19 +30,31 @@ Slegers & Yakimenko (2011), section 2 and eq. (5)-(9).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from dropsim.gnc import analytic
+from dropsim.gnc.idvd import IdvdSettings
 from dropsim.gnc.guidance.common import CROSS_TRACK_TIME_CONSTANT_S, MAX_TAILWIND_FRACTION
 
 #: The pattern values a scenario may leave to the vehicle, in the order they are derived.
 DERIVED_GUIDANCE = ("turn_radius_m", "approach_time_s", "away_distance_m", "cycle_distance_m")
-#: Brake fraction of the steady turn whose radius is the planned turn radius (the paper's
-#: 37.5 m is its system's turn at about 0.36 of full brake, docs/reference/vehicle.md).
-TURN_BRAKE_FRACTION = 0.36
+#: Brake fractions of the steady turns whose radius may be the planned turn radius, lightest
+#: first (the paper's 37.5 m is its system's turn at about 0.36 of full brake,
+#: docs/reference/vehicle.md); a tighter turn only when the lighter one's box does not fit.
+TURN_BRAKE_FRACTIONS = (0.36, 0.5, 0.7)
+TURN_BRAKE_FRACTION = TURN_BRAKE_FRACTIONS[0]
+#: Least planned turn rate Vh / R: half the optimal final turn's limit (the IDVD's
+#: psidot_max, 20 deg/s), so the turn has as much rate to add as it plans; the paper's system
+#: turns at 10.1 deg/s at 0.36 of full brake [rad/s].
+MIN_TURN_RATE_RADPS = 0.5 * IdvdSettings().psidot_max_radps
+#: The box fits the release when its exit lies at most this share of the release altitude
+#: up: a third of the descent or more is left to energy management, which absorbs the
+#: release's and the forecast's errors.
+EXIT_SHARE_OF_RELEASE = 2.0 / 3.0
 #: The approach left at the TIP, in turn radii at Vh (the paper: 7.5 s x 6.6 m/s = 1.33 x
 #: 37.5 m): the margin the exit altitude keeps after the way back.
 APPROACH_TURN_RADII = 4.0 / 3.0
@@ -48,8 +63,10 @@ CYCLE_TURN_RADII = 125.0 / 37.5
 #: Time the homing law needs, after the turn out of the box, to settle on the homing line:
 #: three of its cross-track time constants (5 % of the error left) [s].
 HOMING_TIME_S = 3.0 * CROSS_TRACK_TIME_CONSTANT_S
-# Largest crosswind share of Vh the way back is computed with (a crab beyond it is no way).
+# Largest crosswind share of Vh the way back is computed with (a crab beyond it is no way),
+# and the least ground speed it is computed with, as a share of Vh (so that it ends).
 _MAX_CROSS_FRACTION = 0.9
+_MIN_GROUND_SPEED_FRACTION = 0.25
 # Integration step of the way back down the forecast profile [s].
 _STEP_S = 0.5
 
@@ -78,6 +95,8 @@ class DerivedPattern:
         ``Vv (Tturn + margin)`` when the margin holds [m].
     em_flown : bool
         Whether the release is above the exit altitude (else energy management is skipped).
+    turn_brake : float
+        Brake fraction of the steady turn of radius ``turn_radius_m`` (nan: not known here).
     """
 
     turn_radius_m: float
@@ -90,12 +109,14 @@ class DerivedPattern:
     exit_altitude_m: float
     tip_altitude_m: float
     em_flown: bool
+    turn_brake: float = math.nan
 
     def reason(self) -> str:
         """One line saying where the values come from."""
         em = "" if self.em_flown else "; the release is below it: no energy management"
+        brake = "" if math.isnan(self.turn_brake) else f"turn at {self.turn_brake:g} brake; "
         return (
-            f"box exit at {self.exit_altitude_m:.0f} m leaves the way back, the final turn and "
+            f"{brake}box exit at {self.exit_altitude_m:.0f} m leaves the way back, the final turn and "
             f"a {self.margin_approach_s:.1f} s approach margin (+{self.shear_delay_s:.1f} s for "
             f"the forecast's shear); TIP {self.tip_upwind_m:.0f} m upwind at "
             f"{self.tip_altitude_m:.0f} m{em}"
@@ -127,7 +148,8 @@ class _Profile:
     def ground_speed(self, h: float) -> float:
         """Ground speed flying down the x axis at ``h``, crabbing into the crosswind [m/s]."""
         cross = min(abs(float(np.interp(h, self.alt, self.cross))), _MAX_CROSS_FRACTION * self.Vh)
-        return math.sqrt(self.Vh**2 - cross**2) - self.W_at(h)
+        g = math.sqrt(self.Vh**2 - cross**2) - self.W_at(h)
+        return max(g, _MIN_GROUND_SPEED_FRACTION * self.Vh)
 
 
 def _tip_upwind_m(Vh: float, W: float, R: float, T_app: float) -> float:
@@ -152,9 +174,10 @@ def _fly_back(prof: _Profile, Vv: float, h_m: float, distance_m: float) -> float
     left, h = distance_m, h_m
     while left > 0.0:
         g = prof.ground_speed(h)
-        dt = min(_STEP_S, left / g)
-        left -= g * dt
-        h -= Vv * dt
+        if g * _STEP_S >= left:  # the last, partial step
+            return h - Vv * left / g
+        left -= g * _STEP_S
+        h -= Vv * _STEP_S
     return h
 
 
@@ -253,3 +276,16 @@ def derive_pattern(
         tip_altitude_m=_fly_back(prof, Vv, h_far, far - tip_upwind),
         em_flown=release_altitude_m > h_near,
     )
+
+
+def choose_pattern(
+    candidates: Sequence[DerivedPattern], Vh_mps: float, release_altitude_m: float
+) -> DerivedPattern:
+    """The first of ``candidates`` (lightest turn first) that turns at
+    :data:`MIN_TURN_RATE_RADPS` or faster at ``Vh_mps`` and whose box exit is at most
+    :data:`EXIT_SHARE_OF_RELEASE` of ``release_altitude_m`` up; the last when none does."""
+    for c in candidates:
+        fast = Vh_mps / c.turn_radius_m >= MIN_TURN_RATE_RADPS
+        if fast and c.exit_altitude_m <= EXIT_SHARE_OF_RELEASE * release_altitude_m:
+            return c
+    return candidates[-1]
