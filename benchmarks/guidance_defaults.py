@@ -186,13 +186,37 @@ def plot(table: Path, png: Path) -> None:
     fig.savefig(png, dpi=100)
 
 
+def summary(table: Path, column: str) -> str:
+    """A markdown table of one column: a row per vehicle and altitude, a column per wind."""
+    rows = list(csv.DictReader(table.open()))
+    head = [f"{p} {r:g}" for p in PROFILES for r in RATIOS]
+    lines = ["| vehicle | release [m] | " + " | ".join(head) + " |",
+             "|---|---|" + "---|" * len(head)]  # fmt: skip
+    for vehicle in VEHICLES:
+        for h in ALTITUDES_M:
+            cells = []
+            for p in PROFILES:
+                for ratio in RATIOS:
+                    found = [r[column] for r in rows if r["vehicle"] == vehicle
+                             and float(r["altitude_m"]) == h and r["profile"] == p
+                             and float(r["ratio"]) == ratio]  # fmt: skip
+                    cells.append(f"{float(found[0]):.0f}" if found and found[0] else "-")
+            lines.append(f"| {vehicle} | {h:g} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, help="CSV to write (rows appended as cells end)")
     parser.add_argument("--drops", type=int, default=0, help="campaign drops a cell (0: nominal)")
     parser.add_argument("--cells", default="", help="comma-separated cell names (default: all)")
     parser.add_argument("--plot", type=Path, help="plot this CSV to the PNG beside it")
+    parser.add_argument("--summary", type=Path, help="print this CSV's markdown tables")
     args = parser.parse_args(argv)
+    if args.summary:
+        for column in ("miss_m", "tip_altitude_m"):
+            print(f"{column}:\n{summary(args.summary, column)}\n")
+        return 0
     if args.plot:
         plot(args.plot, args.plot.with_suffix(".png"))
         return 0

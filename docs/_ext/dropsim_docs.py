@@ -40,6 +40,7 @@ from sphinx.application import Sphinx
 from sphinx.errors import ExtensionError
 from sphinx.util import logging
 
+from dropsim.gnc.guidance.derived import DERIVED_GUIDANCE
 from dropsim.scenario import DISTRIBUTIONS
 
 DOCS = Path(__file__).resolve().parents[1]
@@ -769,6 +770,14 @@ def dataclass_keys(section: str) -> dict[str, KeyDoc]:
         if default is dataclasses.MISSING and f.default_factory is not dataclasses.MISSING:
             default = f.default_factory()
         hint = hints.get(f.name)
+        shown = _format_default(default, factor)
+        if section == "guidance" and f.name in DERIVED_GUIDANCE:
+            # the dataclass default is the paper's, used only by code that builds the
+            # parameters itself; a scenario that leaves the key out gets the derived value
+            shown = (
+                f"derived ([rule](../model/guidance.md#derived-pattern-values); "
+                f"in code {shown})"
+            )
         if factor != 1.0:  # the file says degrees where the field is in radians
             desc = desc.replace("[rad/s]", "[deg/s in the file]").replace(
                 "[rad]", "[deg in the file]"
@@ -779,7 +788,7 @@ def dataclass_keys(section: str) -> dict[str, KeyDoc]:
             key=key,
             type=kind,
             unit=unit_of(key),
-            default=_format_default(default, factor),
+            default=shown,
             allowed=allowed,
             description=_rst_to_md(desc),
         )

@@ -244,10 +244,12 @@ def derive_pattern(
     W0 = prof.mean_W_below(h_tip)
     tip_upwind = _tip_upwind_m(Vh, W0, R, margin)
     # the way back: from the TIP upwards, the ground distance of Tturn + HOMING_TIME_S
-    distance, h = 0.0, h_tip
-    for _ in range(int(round((t_turn + HOMING_TIME_S) / _STEP_S))):
-        distance += prof.ground_speed(h) * _STEP_S
-        h += Vv * _STEP_S
+    distance, h, left = 0.0, h_tip, t_turn + HOMING_TIME_S
+    while left > 0.0:
+        dt = min(_STEP_S, left)
+        distance += prof.ground_speed(h) * dt
+        h += Vv * dt
+        left -= dt
     away = max(tip_upwind + distance, R)
     cycle = CYCLE_TURN_RADII * R
     # the approach time whose eq. (9) exit from the far side lands the TIP at h_tip
