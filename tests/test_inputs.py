@@ -263,7 +263,8 @@ def test_flipped_assumed_heading_warns_and_strict_refuses(tmp_path: Path) -> Non
     res = runner.invoke(app, ["validate", str(path)])
     assert res.exit_code == 0
     lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1
+    # then the nominal drop's own warnings: the pattern laid out against the wind flies badly
+    assert len(lines) >= 1 and all("nominal drop" in line for line in lines[1:])
     assert lines[0].startswith(
         f"dropsim: warning: {path}: guidance.assumed_wind_towards_deg: the assumed wind blows "
         "towards 180 deg (from 0), 180 deg off the mean wind below the release"
@@ -317,8 +318,11 @@ def test_release_out_of_reach_warns(tmp_path: Path) -> None:
 
 def test_guidance_geometry_that_does_not_fit_warns(tmp_path: Path) -> None:
     # 150 m up: a still-air glide of 285 m, shorter than one circuit of the paper's box
-    # (2 x 125 m + 2 pi 37.5 m = 486 m).
-    low = edited(BASE, {"release.north_m": -100.0, "release.altitude_m": 150.0})
+    # (2 x 125 m + 2 pi 37.5 m = 486 m), set here (the derived box fits: 0.7 brake's turn).
+    paper_box = {"away_distance_m": 450.0, "cycle_distance_m": 125.0, "turn_radius_m": 37.5}
+    low = edited(
+        BASE, {"release.north_m": -100.0, "release.altitude_m": 150.0, "guidance": paper_box}
+    )
     assert warning_keys(tmp_path, low) == ["guidance.cycle_distance_m"]
     # The vehicle turns no tighter than about 13.5 m at full brake (its steady turn).
     tight = edited(BASE, {"guidance.turn_radius_m": 5.0})
