@@ -24,8 +24,8 @@ It writes one CSV row per cell (the nominal drop: its status, TIP and exit altit
 with ``--drops N`` also the CEP of N drops, root seed 20261224) and prints the CPU time.
 
 Run:  python benchmarks/guidance_defaults.py --out docs/validation/guidance_defaults_matrix.csv
-      python benchmarks/guidance_defaults.py --drops 100 --cells 'slegers2011_2.99kg/1500/veering/0.5' \
-          --out campaigns.csv
+      python benchmarks/guidance_defaults.py --drops 100 \
+          --cells 'slegers2011_2.99kg/1500/veering/0.5' --out campaigns.csv
       python benchmarks/guidance_defaults.py --plot docs/validation/guidance_defaults_matrix.csv
 """
 

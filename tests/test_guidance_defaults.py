@@ -143,7 +143,9 @@ def test_bad_profile_is_refused() -> None:
 
 def test_choose_pattern_takes_the_lightest_turn_that_fits() -> None:
     def with_radius(radius_m: float, exit_m: float) -> DerivedPattern:
-        return dataclasses.replace(derive(**constant(W)), turn_radius_m=radius_m, exit_altitude_m=exit_m)
+        return dataclasses.replace(
+            derive(**constant(W)), turn_radius_m=radius_m, exit_altitude_m=exit_m
+        )
 
     slow = VH / MIN_TURN_RATE_RADPS * 1.5  # turns at 2/3 of the least rate
     fast = VH / MIN_TURN_RATE_RADPS * 0.9
@@ -205,10 +207,14 @@ def test_low_tip_and_large_miss_warn_and_strict_refuses(tmp_path: Path) -> None:
 def test_strict_refuses_on_the_nominal_drop_alone(tmp_path: Path) -> None:
     """Without the own drop's vehicle warning (its inertia given), --strict refuses the
     nominal drop's warnings alone, before fly writes anything."""
-    text = fixed_share_scenario(tmp_path).read_text().replace(
-        "parafoil: {base: slegers2011, mass_kg: 2.99}",
-        "parafoil: {base: slegers2011, mass_kg: 2.99, Ixx_kgm2: 0.55, Iyy_kgm2: 0.52,"
-        " Izz_kgm2: 0.068, Ixz_kgm2: 0.035}",
+    text = (
+        fixed_share_scenario(tmp_path)
+        .read_text()
+        .replace(
+            "parafoil: {base: slegers2011, mass_kg: 2.99}",
+            "parafoil: {base: slegers2011, mass_kg: 2.99, Ixx_kgm2: 0.55, Iyy_kgm2: 0.52,"
+            " Izz_kgm2: 0.068, Ixz_kgm2: 0.035}",
+        )
     )
     path = tmp_path / "inertia.yaml"
     path.write_text(text)

@@ -325,9 +325,10 @@ def nominal_drop_warnings(
             ScenarioWarning(
                 key="guidance.approach_time_s",
                 message=(
-                    f"the nominal drop reaches its turn initiation point at {tip.altitude_m:.0f} m, "
-                    f"below the {turn_m:.0f} m its final turn needs (Vv pi R / Vh at trim): the "
-                    "exit from energy management leaves too little altitude for the way back"
+                    "the nominal drop reaches its turn initiation point at "
+                    f"{tip.altitude_m:.0f} m, below the {turn_m:.0f} m its final turn needs "
+                    "(Vv pi R / Vh at trim): the exit from energy management leaves too little "
+                    "altitude for the way back"
                 ),
             )
         )

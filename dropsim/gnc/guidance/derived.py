@@ -37,8 +37,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from dropsim.gnc import analytic
-from dropsim.gnc.idvd import IdvdSettings
 from dropsim.gnc.guidance.common import CROSS_TRACK_TIME_CONSTANT_S, MAX_TAILWIND_FRACTION
+from dropsim.gnc.idvd import IdvdSettings
 
 #: The pattern values a scenario may leave to the vehicle, in the order they are derived.
 DERIVED_GUIDANCE = ("turn_radius_m", "approach_time_s", "away_distance_m", "cycle_distance_m")
@@ -116,10 +116,10 @@ class DerivedPattern:
         em = "" if self.em_flown else "; the release is below it: no energy management"
         brake = "" if math.isnan(self.turn_brake) else f"turn at {self.turn_brake:g} brake; "
         return (
-            f"{brake}box exit at {self.exit_altitude_m:.0f} m leaves the way back, the final turn and "
-            f"a {self.margin_approach_s:.1f} s approach margin (+{self.shear_delay_s:.1f} s for "
-            f"the forecast's shear); TIP {self.tip_upwind_m:.0f} m upwind at "
-            f"{self.tip_altitude_m:.0f} m{em}"
+            f"{brake}box exit at {self.exit_altitude_m:.0f} m leaves the way back, the final "
+            f"turn and a {self.margin_approach_s:.1f} s approach margin "
+            f"(+{self.shear_delay_s:.1f} s for the forecast's shear); "
+            f"TIP {self.tip_upwind_m:.0f} m upwind at {self.tip_altitude_m:.0f} m{em}"
         )
 
 
@@ -235,7 +235,9 @@ def derive_pattern(
         if not (math.isfinite(value) and value > 0.0):
             raise ValueError(f"{name}: expected a finite number > 0, got {value!r}")
     if not (math.isfinite(release_altitude_m) and release_altitude_m > 0.0):
-        raise ValueError(f"release_altitude_m: expected a finite number > 0, got {release_altitude_m!r}")
+        raise ValueError(
+            f"release_altitude_m: expected a finite number > 0, got {release_altitude_m!r}"
+        )
     Vh, Vv, R = Vh_mps, Vv_mps, turn_radius_m
     prof = _Profile(altitude_m, W_mps, W_cross_mps, Vh)
     t_turn = math.pi * R / Vh
