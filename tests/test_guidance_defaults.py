@@ -161,7 +161,7 @@ def test_choose_pattern_takes_the_lightest_turn_that_fits() -> None:
 def test_own_drop_nominal_reaches_its_tip_high_and_lands_close() -> None:
     """Regression of issue 23: the derived values fly the own drop's nominal drop to a TIP above
     the altitude its final turn needs (Vv pi R / Vh, the warning's bound) and land it within
-    MAX_NOMINAL_MISS_M (twice the paper's 1,000-drop CEP; measured: TIP 102 m, miss 14.1 m,
+    MAX_NOMINAL_MISS_M (twice the paper's 1,000-drop CEP; measured: TIP 102 m, miss 14.2 m,
     against 24 m and 68.7 m with the fixed shares of the still-air range)."""
     sc = load_scenario(OWN_DROP)
     assert sc.notes and "approach margin" in sc.notes[0]
