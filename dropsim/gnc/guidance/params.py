@@ -54,7 +54,7 @@ class PatternParams:
     Attributes
     ----------
     away_distance_m : float
-        Distance of the energy-management box's far side upwind of the target [m].
+        Distance upwind of the target of the energy-management box's near (downwind) side [m].
     cycle_distance_m : float
         Length of the box's legs along the wind [m].
     turn_radius_m : float
