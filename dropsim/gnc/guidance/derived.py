@@ -46,7 +46,6 @@ DERIVED_GUIDANCE = ("turn_radius_m", "approach_time_s", "away_distance_m", "cycl
 #: first (the paper's 37.5 m is its system's turn at about 0.36 of full brake,
 #: docs/reference/vehicle.md); a tighter turn only when the lighter one's box does not fit.
 TURN_BRAKE_FRACTIONS = (0.36, 0.5, 0.7)
-TURN_BRAKE_FRACTION = TURN_BRAKE_FRACTIONS[0]
 #: Least planned turn rate Vh / R: half the optimal final turn's limit (the IDVD's
 #: psidot_max, 20 deg/s), so the turn has as much rate to add as it plans; the paper's system
 #: turns at 10.1 deg/s at 0.36 of full brake [rad/s].
@@ -198,7 +197,8 @@ def derive_pattern(
     Vh_mps, Vv_mps : float
         The vehicle's trim airspeed and sink rate [m/s].
     turn_radius_m : float
-        R, its steady turn at :data:`TURN_BRAKE_FRACTION` of full brake [m].
+        R, one of the vehicle's steady turns (:data:`TURN_BRAKE_FRACTIONS`,
+        :func:`choose_pattern`) [m].
     release_altitude_m : float
         Release above the ground [m].
     altitude_m : array_like, shape (n,)
@@ -219,7 +219,7 @@ def derive_pattern(
 
     * the TIP lies ``Ltip = -(W0 Tturn + (Vh + W0) Tm)`` upwind (eq. 5), ``W0`` the mean
       forecast below the TIP altitude ``Vv (Tturn + Tm)``;
-    * ``away = Ltip + D``, with ``D`` the ground distance flown downwind in
+    * ``away = Ltip + D`` (at least R), with ``D`` the ground distance flown downwind in
       ``Tturn + HOMING_TIME_S`` from the TIP altitude upwards, at ``sqrt(Vh^2 - Wc^2) - W(h)``;
     * ``cycle = CYCLE_TURN_RADII R``;
     * ``approach_time_s = Tm + d``: eq. (9) with it puts the exit from the box's far side
