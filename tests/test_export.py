@@ -195,3 +195,138 @@ def test_trajectories_and_a_fly_track_as_3d_lines(tmp_path: Path) -> None:
     names = [p.findtext("k:name", namespaces=KML_NS) for p in ET.parse(kml).iter(
         "{http://www.opengis.net/kml/2.2}Placemark")]  # fmt: skip
     assert "target" in names and "impact" in names and "tip" in names
+
+
+# -- issue 21: hostile text, all-or-nothing writes, the antimeridian, the pole -----------------
+
+HOSTILE = (
+    "<script>alert(1)</script> & ]]> <![CDATA[<img src=x onerror=alert(2)>]]> "
+    "\x01\x07\x1b[31m\x7f\u0085 end"
+)
+
+
+@pytest.fixture(scope="module")
+def hostile_table(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The paper's table with every drop's message replaced by markup and control
+    characters (the text of a message comes from a drop's failure, or from a plugin law)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(PAPER)
+    i = table.schema.get_field_index("message")
+    field = table.schema.field(i)
+    table = table.set_column(i, field, pa.array([HOSTILE] * table.num_rows, type=field.type))
+    path = tmp_path_factory.mktemp("hostile") / "impacts.parquet"
+    pq.write_table(table, path)
+    return path
+
+
+def test_markup_and_control_characters_are_text_in_both_maps(
+    hostile_table: Path, tmp_path: Path
+) -> None:
+    """KML: every value escaped, control characters dropped; the balloon's HTML holds the
+    message as text (no element of it is live). GeoJSON: the message is data, as given."""
+    gj, kml = tmp_path / "h.geojson", tmp_path / "h.kml"
+    args = ("--site", SITE, "--geojson", str(gj), "--kml", str(kml))
+    res = invoke("export", str(hostile_table), *args)
+    assert res.exit_code == 0, res.output
+    root = ET.parse(kml).getroot()  # well-formed XML
+    placemark = next(root.iter("{http://www.opengis.net/kml/2.2}Placemark"))
+    balloon = placemark.findtext("k:description", namespaces=KML_NS)
+    assert balloon is not None
+    shown = "&lt;script&gt;alert(1)&lt;/script&gt; &amp; ]]&gt; &lt;![CDATA[&lt;img src=x "
+    assert shown + "onerror=alert(2)&gt;]]&gt; [31m end" in balloon
+    tags = {t.lower() for t in __import__("re").findall(r"<\s*([A-Za-z!]+)", balloon)}
+    assert tags == {"br"}, tags  # the only markup is dropsim's own line breaks
+    data = {
+        d.get("name"): d.findtext("k:value", namespaces=KML_NS)
+        for d in placemark.iter("{http://www.opengis.net/kml/2.2}Data")
+    }
+    assert data["message"] == "<script>alert(1)</script> & ]]> " + (
+        "<![CDATA[<img src=x onerror=alert(2)>]]> [31m end"
+    )
+    doc = json.loads(gj.read_text())
+    impact = next(f for f in doc["features"] if f["properties"]["kind"] == "impact")
+    assert impact["properties"]["message"] == HOSTILE
+
+
+def test_a_failed_write_leaves_neither_file(hostile_table: Path, tmp_path: Path) -> None:
+    """Both maps are made first, then written together: when the KML cannot be written the
+    GeoJSON is not left behind either, and a file already there is kept as it was."""
+    gj = tmp_path / "m.geojson"
+    res = invoke("export", str(PAPER), "--site", SITE, "--geojson", str(gj),
+                 "--kml", str(tmp_path / "missing" / "m.kml"))  # fmt: skip
+    assert res.exit_code == 3 and "cannot write" in res.stderr and res.stderr.count("\n") == 1
+    assert not gj.exists() and sorted(p.name for p in tmp_path.iterdir()) == []
+    gj.write_text("old")
+    res = invoke("export", str(PAPER), "--site", SITE, "--geojson", str(gj),
+                 "--kml", str(tmp_path / "missing" / "m.kml"))  # fmt: skip
+    assert res.exit_code == 3 and gj.read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.geojson"]  # no temporary file
+
+
+def test_lines_and_rings_across_the_antimeridian_are_cut_there() -> None:
+    """RFC 7946 section 3.1.9: a geometry that crosses the antimeridian is cut in two, each
+    part within [-180, 180] deg and ending on it; the parts' positions are the uncut ones
+    (to the 1e-8 deg written), and a ring's halves close."""
+    from dropsim.io.maps import MapLayers, MapLine, MapRing, geojson_document
+
+    site = Site.from_degrees(-16.5, 179.999, 0.0)  # 107 m west of the antimeridian (Fiji)
+    east = np.linspace(-500.0, 500.0, 11)
+    t = np.linspace(0.0, 2.0 * np.pi, 97)
+    line = MapLine(name="track", north_m=0.0 * east, east_m=east, altitude_m=100.0 + 0 * east)
+    ring = MapRing(name="cep", north_m=300.0 * np.cos(t), east_m=300.0 * np.sin(t))
+    doc = geojson_document(MapLayers(title="t", folders=(("f", (line, ring)),)), site)
+    assert geojson.loads(json.dumps(doc)).is_valid
+    track, cep = doc["features"]
+    assert track["geometry"]["type"] == "MultiLineString"
+    west, east_part = track["geometry"]["coordinates"]
+    assert west[-1][0] == 180.0 and east_part[0][0] == -180.0 and west[-1][1:] == east_part[0][1:]
+    lons = [p[0] for part in (west, east_part) for p in part]
+    assert all(-180.0 <= lon <= 180.0 for lon in lons)
+    assert all(p[0] > 179.99 for p in west) and all(p[0] < -179.99 for p in east_part)
+    assert cep["geometry"]["type"] == "MultiPolygon"
+    for (rng,) in cep["geometry"]["coordinates"]:
+        assert rng[0] == rng[-1] and len(rng) >= 4
+        assert all(-180.0 <= p[0] <= 180.0 for p in rng)
+        lo, hi = min(p[0] for p in rng), max(p[0] for p in rng)
+        assert hi - lo < 0.01  # each half stays on its side
+    away = Site.from_degrees(-16.5, 178.0, 0.0)  # the same shapes far from it: not cut
+    doc = geojson_document(MapLayers(title="t", folders=(("f", (line, ring)),)), away)
+    assert [f["geometry"]["type"] for f in doc["features"]] == ["LineString", "Polygon"]
+
+
+POLE = """schema_version: 1
+name: pole
+site: {latitude_deg: 89.99, longitude_deg: 8.0, elevation_m: 0.0}
+target: {latitude_deg: 89.991, longitude_deg: 8.0}
+release: {bearing_deg: 180.0, range_m: 300.0, altitude_agl_m: 250.0, heading_deg: 0.0}
+sensors: none
+wind: {model: profile, table: [{altitude_m: 0.0, speed_mps: 2.0, from_deg: 0.0},
+                                {altitude_m: 400.0, speed_mps: 3.0, from_deg: 0.0}]}
+campaign: {drops: 2, seed: 1}
+"""
+
+
+def test_a_campaign_near_the_pole_exports(tmp_path: Path) -> None:
+    """Issue 21: a target on the site's meridian near the pole lies 1e-14 m east of it, below
+    the smallest magnitude a scenario file may hold (1e-12); the campaign stored it and the
+    export then refused its own stored scenario. What dropsim writes, it reads."""
+    from dropsim.io.scenario_yaml import load_scenario, scenario_from_stored_text, scenario_to_text
+
+    path = tmp_path / "pole.yaml"
+    path.write_text(POLE)
+    sc = load_scenario(path)
+    assert 0.0 < abs(sc.nominal.target_east_m) < 1e-12  # the case: dropsim's own arithmetic
+    again = scenario_from_stored_text(scenario_to_text(sc), "stored")
+    assert again.nominal == sc.nominal
+    out = tmp_path / "run"
+    res = invoke("run", str(path), "--jobs", "1", "--out", str(out), "--quiet")
+    assert res.exit_code == 0, res.output
+    res = invoke("export", str(out), "--geojson", str(tmp_path / "p.geojson"))
+    assert res.exit_code == 0, res.output
+    typed = tmp_path / "typed.yaml"  # a person's 1e-15 is still refused
+    typed.write_text(POLE.replace("{latitude_deg: 89.991, longitude_deg: 8.0}",
+                                  "{north_m: 100.0, east_m: 1.0e-15}"))  # fmt: skip
+    res = invoke("validate", str(typed))
+    assert res.exit_code == 2 and "target.east_m" in res.stderr

@@ -242,6 +242,30 @@ def test_metadata_round_trip_and_directory_argument(tmp_path: Path) -> None:
     assert len(df) == 6 and m.scenario_text == TEXT
 
 
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("root_seed", b"-5"), ("root_seed", b"abc"), ("root_seed", b""), ("n_drops", b"0"),
+     ("root_seed", str(2**63).encode()), ("schema_version", b"1.5")],
+)  # fmt: skip
+def test_malformed_integer_metadata_names_key_and_range(
+    tmp_path: Path, key: str, value: bytes
+) -> None:
+    """Issue 21: ``root_seed: -5`` was read (and failed later, elsewhere) and ``abc`` gave
+    "metadata invalid literal for int() ... missing or malformed"."""
+    store = PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
+    store.write_part([row(i) for i in range(6)])
+    path = store.finalize(meta())
+    table = pq.read_table(path)
+    raw = dict(table.schema.metadata)
+    raw[f"dropsim.{key}".encode()] = value
+    pq.write_table(table.replace_schema_metadata(raw), path)
+    with pytest.raises(ResultsError) as err:
+        results.read_impacts(path)
+    text = str(err.value)
+    assert one_line(err.value) and f"metadata dropsim.{key}: expected an integer" in text
+    assert repr(value.decode()) in text
+
+
 def test_read_missing_file(tmp_path: Path) -> None:
     with pytest.raises(ResultsError, match="no such impacts file") as err:
         results.read_impacts(tmp_path / "nope.parquet")

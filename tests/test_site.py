@@ -387,3 +387,91 @@ def test_example_site_passes_strict_validation() -> None:
 
     result = CliRunner().invoke(app, ["validate", "--strict", str(EXAMPLE)])
     assert result.exit_code == 0, result.output
+
+
+# -- issue 21 item 4: sounding and ensemble inputs that were unclear or misread ------------------
+
+PROFILE_TABLE = (
+    "  model: profile\n  table:\n    - {altitude_m: 0.0, speed_mps: 2.0, from_deg: 260.0}\n"
+    "    - {altitude_m: 400.0, speed_mps: 4.0, from_deg: 280.0}\n"
+)
+
+
+def with_wind(tmp_path: Path, wind: str, name: str = "w.yaml") -> Path:
+    p = tmp_path / name
+    text = SHORT.format(site="", atmosphere="", dispersions="")
+    assert PROFILE_TABLE in text
+    p.write_text(text.replace(PROFILE_TABLE, wind))
+    return p
+
+
+def one_line_error(path: Path) -> str:
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(path)
+    msg = str(exc.value)
+    assert "\n" not in msg and msg.startswith(str(path)), msg
+    return msg
+
+
+def test_a_sounding_with_a_byte_order_mark_reads_as_without(tmp_path: Path) -> None:
+    """A spreadsheet's CSV starts with U+FEFF; it is no part of the first column's name."""
+    (tmp_path / "bom.csv").write_bytes(b"\xef\xbb\xbf" + GOOD.encode())
+    (tmp_path / "plain.csv").write_text(GOOD)
+    bom = load_scenario(with_wind(tmp_path, "  model: profile\n  file: bom.csv\n", "b.yaml"))
+    plain = load_scenario(with_wind(tmp_path, "  model: profile\n  file: plain.csv\n", "p.yaml"))
+    assert bom.nominal.wind == plain.nominal.wind
+
+
+@pytest.mark.parametrize(
+    ("target", "word"),
+    [("/dev/zero", "a character device, not a file"), ("folder", "a folder, not a file"),
+     ("absent.csv", "no such file")],
+)  # fmt: skip
+def test_a_sounding_that_is_not_a_file_says_what_it_is(
+    tmp_path: Path, target: str, word: str
+) -> None:
+    (tmp_path / "folder").mkdir()
+    msg = one_line_error(with_wind(tmp_path, f"  model: profile\n  file: {target}\n"))
+    assert "wind.file" in msg and word in msg
+
+
+def test_an_ensemble_folder_is_read_from_any_working_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``members: folder/`` is relative to the scenario's folder, joined once: the same
+    members from the scenario's folder and from elsewhere."""
+    (tmp_path / "snd").mkdir()
+    for k in (1, 2):
+        (tmp_path / "snd" / f"m{k}.csv").write_text(GOOD.replace(",2,", f",{k},"))
+    p = with_wind(tmp_path, "  model: ensemble\n  members: snd/\n")
+    monkeypatch.chdir(tmp_path)
+    here = load_scenario(p.name)
+    monkeypatch.chdir(tmp_path.parent)  # the scenario named by a relative path
+    elsewhere = load_scenario(Path(tmp_path.name) / p.name)
+    assert len(elsewhere.wind_ensemble) == 2 and elsewhere.wind_ensemble == here.wind_ensemble
+    speeds = sorted(float(w.speed_mps[0]) for w in elsewhere.wind_ensemble)
+    assert speeds == [1.0, 2.0]
+
+
+@pytest.mark.parametrize(
+    ("members", "word"),
+    [
+        ("[]", "at least 2 members, got 0"),
+        ("[snd/m1.csv]", "at least 2 members, got 1"),
+        ("[[snd/m1.csv, snd/m2.csv], snd/m1.csv]", "members are not nested"),
+        ("{file: snd/m1.csv}", "expected a list of members"),
+        ("one/", "at least 2 members, found 1 CSV sounding"),
+        ("none/", "found 0 CSV soundings"),
+        ("zero/", "a character device"),
+    ],
+)
+def test_an_ensemble_of_too_few_or_nested_members_is_one_clear_line(
+    tmp_path: Path, members: str, word: str
+) -> None:
+    for d in ("snd", "one", "none", "zero"):
+        (tmp_path / d).mkdir()
+    for name in ("snd/m1.csv", "snd/m2.csv", "one/m1.csv", "zero/m1.csv"):
+        (tmp_path / name).write_text(GOOD)
+    (tmp_path / "zero" / "m2.csv").symlink_to("/dev/zero")  # not counted as a member
+    msg = one_line_error(with_wind(tmp_path, f"  model: ensemble\n  members: {members}\n"))
+    assert "wind.members" in msg and word in msg, msg

@@ -4,6 +4,7 @@ and the vehicle-file rules (docs/reference/vehicle.md)."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -216,3 +217,34 @@ def test_vehicle_warnings_are_scenario_warnings_and_strict_refuses(
     res = runner.invoke(app, ["validate", str(path), "--strict"])
     assert res.exit_code == 2
     assert any(word in ln and ln.startswith("dropsim: error:") for ln in res.output.splitlines())
+
+
+@pytest.mark.parametrize(
+    ("files", "word"),
+    [
+        ({"foil.yaml": "base: foil.yaml\n"}, "names itself"),
+        (
+            {"foil.yaml": "base: b.yaml", "b.yaml": "base: c.yaml", "c.yaml": "base: foil.yaml"},
+            "closes a cycle of bases (foil.yaml -> b.yaml -> c.yaml -> foil.yaml)",
+        ),
+    ],
+)
+def test_a_vehicle_that_is_its_own_base_is_one_line(
+    tmp_path: Path, files: dict[str, str], word: str
+) -> None:
+    """Issue 21: a base naming its own file, directly or through others, was a RecursionError
+    of thousands of lines (and `trim` said "no steady glide (maximum recursion depth ...)")."""
+    for name, text in files.items():
+        (tmp_path / name).write_text("schema_version: 1\n" + text)
+    with pytest.raises(ScenarioError, match=re.escape(word)):
+        read_parafoil(tmp_path / "foil.yaml")
+    result = runner.invoke(app, ["trim", "--parafoil", str(tmp_path / "foil.yaml")])
+    assert result.exit_code == 2 and "Traceback" not in result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert len(lines) == 1 and word in lines[0] and "recursion" not in lines[0]
+    chain = tmp_path / "chain"  # a long chain that is no cycle still reads
+    chain.mkdir()
+    (chain / "v0.yaml").write_text("schema_version: 1\nbase: slegers2011\n")
+    for k in range(1, 10):
+        (chain / f"v{k}.yaml").write_text(f"schema_version: 1\nbase: v{k - 1}.yaml\n")
+    assert read_parafoil(chain / "v9.yaml").params == read_parafoil(chain / "v0.yaml").params

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -137,7 +137,7 @@ def export(
     if about not in ("target", "mpi"):
         fail(f"--about: expected 'target' or 'mpi', got {about!r}")
 
-    from dropsim.io.maps import MapError, write_geojson, write_kml
+    from dropsim.io.maps import MapError, write_maps
     from dropsim.io.trajectory import is_trajectory_file
 
     if results.is_dir() and (results / "plan.json").is_file():
@@ -153,13 +153,9 @@ def export(
     else:
         layers, where = _impact_layers(results, site, trajectories, about)
     try:
-        written = []
-        if geojson is not None:
-            written.append(str(write_geojson(layers, where, geojson)))
-        if kml is not None:
-            written.append(str(write_kml(layers, where, kml)))
+        written = [str(p) for p in write_maps(layers, where, geojson=geojson, kml=kml)]
     except MapError as exc:
-        fail(str(exc), code=3)
+        fail(str(exc), code=EXIT_OUTPUT_ERROR)
     n = sum(1 for _ in layers.items())
     print(f"{layers.title}: {n} features at {_site_text(where)}")
     print("wrote " + " and ".join(written))

@@ -15,9 +15,14 @@ KML is written with simplekml (KML 2.2, as Google Earth reads it); trajectory he
 
 from __future__ import annotations
 
+import contextlib
+import html
 import itertools
 import json
 import math
+import os
+import secrets
+import unicodedata
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +33,6 @@ import pandas as pd
 
 from dropsim.frames import target_to_ned
 from dropsim.io.geodesy import Site, ned_to_geodetic
-from dropsim.io.results import atomic_write
 from dropsim.io.results import json_safe as _json_value
 
 #: Decimal places of exported longitudes and latitudes: 1e-8 deg is about 1 mm.
@@ -478,6 +482,82 @@ def _counter_clockwise(ring: list[list[float]]) -> list[list[float]]:
     return ring if area2 >= 0 else ring[::-1]
 
 
+def _unwrapped(positions: list[list[float]]) -> list[list[float]]:
+    """The positions with longitudes made continuous (no step above 180 deg)."""
+    out = [list(positions[0])] if positions else []
+    for p in positions[1:]:
+        lon = p[0]
+        prev = out[-1][0]
+        lon += 360.0 * round((prev - lon) / 360.0)
+        out.append([lon, *p[1:]])
+    return out
+
+
+def _normalised(part: list[list[float]]) -> list[list[float]]:
+    """A part that lies between two antimeridians, shifted into [-180, 180] deg."""
+    mid = 0.5 * (min(p[0] for p in part) + max(p[0] for p in part))
+    shift = -360.0 * round(mid / 360.0)
+    return [[round(p[0] + shift, COORD_DECIMALS), *p[1:]] for p in part]
+
+
+def _crossing(a: list[float], b: list[float], lon: float) -> list[float]:
+    """The point of segment a-b (continuous longitudes) at longitude ``lon``."""
+    w = (lon - a[0]) / (b[0] - a[0])
+    rest = (round(x + w * (y - x), COORD_DECIMALS) for x, y in zip(a[1:], b[1:], strict=True))
+    return [lon, *rest]
+
+
+def _split_line(positions: list[list[float]]) -> list[list[list[float]]]:
+    """RFC 7946 section 3.1.9: a line that crosses the antimeridian cut into parts that do
+    not, each part ending (and the next starting) on it."""
+    line = _unwrapped(positions)
+    if all(-180.0 <= p[0] <= 180.0 for p in line):
+        return [positions]
+    parts: list[list[list[float]]] = [[line[0]]]
+    for a, b in itertools.pairwise(line):
+        lo, hi = sorted((a[0], b[0]))
+        first, last = math.ceil((lo - 180.0) / 360.0), math.floor((hi - 180.0) / 360.0)
+        edges = [180.0 + 360.0 * k for k in range(first, last + 1)]  # antimeridians passed
+        for edge in sorted(edges, reverse=b[0] < a[0]):
+            if lo < edge < hi:
+                cut = _crossing(a, b, edge)
+                parts[-1].append(cut)
+                parts.append([cut])
+        parts[-1].append(b)
+    return [_normalised(part) for part in parts if len(part) >= 2]
+
+
+def _clip(ring: list[list[float]], edge: float, keep_west: bool) -> list[list[float]]:
+    """Sutherland-Hodgman: the closed ring clipped to lon <= edge (or >= edge)."""
+
+    def inside(p: list[float]) -> bool:
+        return p[0] <= edge if keep_west else p[0] >= edge
+
+    out: list[list[float]] = []
+    for a, b in itertools.pairwise(ring):
+        if inside(a):
+            out.append(a)
+        if inside(a) != inside(b) and a[0] != b[0]:
+            out.append(_crossing(a, b, edge))
+    if out and out[0] != out[-1]:
+        out.append(out[0])
+    return out
+
+
+def _split_ring(ring: list[list[float]]) -> list[list[list[float]]]:
+    """RFC 7946 section 3.1.9: a closed ring that crosses the antimeridian as the rings on
+    either side of it (a ring of a drop zone spans far less than 180 deg of longitude)."""
+    cont = _unwrapped(ring)
+    if all(-180.0 <= p[0] <= 180.0 for p in cont):
+        return [ring]
+    lons = [p[0] for p in cont]
+    edge = 180.0 + 360.0 * math.floor((max(lons) - 180.0) / 360.0)
+    if not min(lons) < edge:  # every point beyond one antimeridian: only shifted
+        return [_normalised(cont)]
+    halves = [_clip(cont, edge, keep_west=True), _clip(cont, edge, keep_west=False)]
+    return [_normalised(h) for h in halves if len(h) >= 4]
+
+
 def geojson_document(layers: MapLayers, site: Site) -> dict[str, Any]:
     """The layers as an RFC 7946 FeatureCollection (a plain ``dict`` ready for JSON)."""
     features = []
@@ -494,13 +574,20 @@ def geojson_document(layers: MapLayers, site: Site) -> dict[str, Any]:
         elif isinstance(item, MapRing):
             ring = _lonlat(site, item.north_m, item.east_m, np.zeros_like(item.north_m))
             ring[-1] = ring[0]
-            geometry = {"type": "Polygon", "coordinates": [_counter_clockwise(ring)]}
+            rings = [_counter_clockwise(r) for r in _split_ring(ring)]
+            geometry = (
+                {"type": "Polygon", "coordinates": rings}
+                if len(rings) == 1
+                else {"type": "MultiPolygon", "coordinates": [[r] for r in rings]}
+            )
             props.update({"stroke": item.colour, "stroke-width": 2, "fill-opacity": 0.0})
         else:
-            geometry = {
-                "type": "LineString",
-                "coordinates": _lonlat(site, item.north_m, item.east_m, item.altitude_m),
-            }
+            lines = _split_line(_lonlat(site, item.north_m, item.east_m, item.altitude_m))
+            geometry = (
+                {"type": "LineString", "coordinates": lines[0]}
+                if len(lines) == 1
+                else {"type": "MultiLineString", "coordinates": lines}
+            )
             props.update({"stroke": item.colour, "stroke-width": 2})
         features.append({"type": "Feature", "geometry": geometry, "properties": props})
     return {
@@ -528,7 +615,7 @@ def kml_text(layers: MapLayers, site: Site) -> str:
     """The layers as a KML 2.2 document (simplekml), one folder per layer group."""
     import simplekml
 
-    kml = simplekml.Kml(name=layers.title)
+    kml = simplekml.Kml(name=_xml_text(layers.title))
     styles: dict[tuple[str, str], Any] = {}
 
     def style(kind: str, colour: str) -> Any:
@@ -559,37 +646,42 @@ def kml_text(layers: MapLayers, site: Site) -> str:
         alt_r = np.round(np.broadcast_to(np.asarray(alt, dtype=float), lon_d.shape), 2)
         return [(float(a), float(b), float(c)) for a, b, c in zip(lon_d, lat_d, alt_r, strict=True)]
 
+    kml.parsetext(parse=False)  # every text below is escaped here, once (_xml_text)
     folders: dict[str, Any] = {}
     for folder_name, item in layers.items():
         if folder_name not in folders:
-            folders[folder_name] = kml.newfolder(name=folder_name)
+            folders[folder_name] = kml.newfolder(name=_xml_text(folder_name))
         folder = folders[folder_name]
+        name = _xml_text(item.name)
         if isinstance(item, MapPoint):
             obj = folder.newpoint(
-                name=item.name, coords=degrees(item.north_m, item.east_m, item.altitude_m)
+                name=name, coords=degrees(item.north_m, item.east_m, item.altitude_m)
             )
             if item.altitude_m:
                 obj.altitudemode = simplekml.AltitudeMode.relativetoground
         elif isinstance(item, MapRing):
             obj = folder.newpolygon(
-                name=item.name,
+                name=name,
                 outerboundaryis=degrees(item.north_m, item.east_m, np.zeros_like(item.north_m)),
             )
             obj.altitudemode = simplekml.AltitudeMode.clamptoground
             obj.tessellate = 1
         else:
             obj = folder.newlinestring(
-                name=item.name, coords=degrees(item.north_m, item.east_m, item.altitude_m)
+                name=name, coords=degrees(item.north_m, item.east_m, item.altitude_m)
             )
             obj.altitudemode = simplekml.AltitudeMode.relativetoground
             obj.extrude = 0
         obj.style = style(item.kind, item.colour)
         if item.properties:
-            obj.description = "<br/>".join(
-                f"{k}: {_describe(v)}" for k, v in item.properties.items()
+            # The balloon is HTML: each value is escaped as HTML text (so that markup in a
+            # message shows as text), and the whole as XML text.
+            balloon = "<br/>".join(
+                html.escape(_printable(f"{k}: {_describe(v)}")) for k, v in item.properties.items()
             )
+            obj.description = _xml_text(balloon, printable=False)
             for k, v in item.properties.items():
-                obj.extendeddata.newdata(name=str(k), value=_describe(v))
+                obj.extendeddata.newdata(name=_xml_text(str(k)), value=_xml_text(_describe(v)))
     return str(kml.kml())
 
 
@@ -601,24 +693,90 @@ def _describe(value: Any) -> str:
     return str(value)
 
 
+def _printable(text: str) -> str:
+    """``text`` without control characters (the C0 and C1 controls and DEL, lone surrogates,
+    the two non-characters XML 1.0 forbids); a tab, newline or return becomes a space."""
+    return "".join(" " if c in "\t\n\r" else c for c in text if c in "\t\n\r" or _allowed(c))
+
+
+def _allowed(c: str) -> bool:
+    cat = unicodedata.category(c)
+    return not (cat in ("Cc", "Cs") or ord(c) in _NONCHARACTERS)
+
+
+#: Code points XML 1.0 (section 2.2) does not allow, outside the controls.
+_NONCHARACTERS = frozenset((0xFFFE, 0xFFFF))
+
+
+def _xml_text(text: str, *, printable: bool = True) -> str:
+    """``text`` as XML character data: control characters dropped, ``& < > " '`` escaped."""
+    return html.escape(_printable(text) if printable else text, quote=True)
+
+
 # -- writing ---------------------------------------------------------------------------------
 
 
-def _write_text(path: Path, text: str) -> Path:
-    path = Path(path)
+def geojson_text(layers: MapLayers, site: Site) -> str:
+    """:func:`geojson_document` as strict JSON text."""
+    return json.dumps(geojson_document(layers, site), indent=1, allow_nan=False) + "\n"
+
+
+def write_maps(
+    layers: MapLayers, site: Site, *, geojson: Path | None = None, kml: Path | None = None
+) -> list[Path]:
+    """Write the GeoJSON and/or KML files of the layers: all of them or none.
+
+    Both texts are made before anything is written; each is staged in a temporary file
+    beside its destination, and only when every file is complete on disk are they renamed
+    into place. A failed write leaves none of the new files (and the older ones, if any, as
+    they were).
+
+    Returns
+    -------
+    list of Path
+        The files written, GeoJSON first.
+
+    Raises
+    ------
+    MapError
+        A file cannot be written (one line naming it).
+    """
+    texts: list[tuple[Path, str]] = []
+    if geojson is not None:
+        texts.append((Path(geojson), geojson_text(layers, site)))
+    if kml is not None:
+        texts.append((Path(kml), kml_text(layers, site)))
+    staged: list[tuple[Path, Path]] = []
+    placed: list[Path] = []
+    path = Path()
     try:
-        atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+        for path, text in texts:
+            tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
+            staged.append((tmp, path))
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+            with os.fdopen(fd, "wb") as f:
+                f.write(text.encode("utf-8"))
+                f.flush()
+                os.fsync(f.fileno())
+        for tmp, path in staged:
+            os.replace(tmp, path)
+            placed.append(path)
     except OSError as exc:
+        for tmp, _ in staged:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+        for done in placed:  # a rename that failed after another succeeded: none stays
+            with contextlib.suppress(OSError):
+                done.unlink()
         raise MapError(f"{path}: cannot write ({exc.strerror or exc})") from None
-    return path
+    return [p for _, p in staged]
 
 
 def write_geojson(layers: MapLayers, site: Site, path: Path) -> Path:
     """Write :func:`geojson_document` to ``path`` (atomically)."""
-    text = json.dumps(geojson_document(layers, site), indent=1, allow_nan=False)
-    return _write_text(path, text + "\n")
+    return write_maps(layers, site, geojson=path)[0]
 
 
 def write_kml(layers: MapLayers, site: Site, path: Path) -> Path:
     """Write :func:`kml_text` to ``path`` (atomically)."""
-    return _write_text(path, kml_text(layers, site))
+    return write_maps(layers, site, kml=path)[0]

@@ -219,20 +219,40 @@ class ImpactsMetadata:
                 f"{source}: not a dropsim impacts table (metadata is not UTF-8 text: byte "
                 f"{exc.start})"
             ) from None
-        try:
-            return cls(
-                scenario_text=values["scenario_text"],
-                root_seed=int(values["root_seed"]),
-                n_drops=int(values["n_drops"]),
-                dropsim_version=values["dropsim_version"],
-                schema_version=int(values["schema_version"]),
-                **{k: values.get(k, "") for k in _VERSION_KEYS},
-            )
-        except (KeyError, ValueError) as exc:
+        missing = [k for k in _REQUIRED_KEYS if k not in values]
+        if missing:
             raise ResultsError(
-                f"{source}: not a dropsim impacts table (metadata {_cut(str(exc))} missing or "
-                "malformed)"
-            ) from None
+                f"{source}: not a dropsim impacts table (metadata {META_PREFIX}{missing[0]} "
+                "missing)"
+            )
+        counts = {
+            k: _metadata_integer(values[k], k, low, source) for k, low in _INTEGER_KEYS.items()
+        }
+        return cls(
+            scenario_text=values["scenario_text"],
+            dropsim_version=values["dropsim_version"],
+            **counts,
+            **{k: values.get(k, "") for k in _VERSION_KEYS},
+        )
+
+
+#: The metadata every impacts table holds.
+_REQUIRED_KEYS = ("scenario_text", "root_seed", "n_drops", "dropsim_version", "schema_version")
+#: The integer metadata and their smallest values (the largest is 2**63 - 1, as in a table).
+_INTEGER_KEYS = {"root_seed": 0, "n_drops": 1, "schema_version": 1}
+
+
+def _metadata_integer(text: str, key: str, low: int, source: str) -> int:
+    """An integer of a table's metadata, ``low`` to 2**63 - 1, or a one-line error."""
+    value = None
+    if re.fullmatch(r"[0-9]{1,19}", text.strip()):
+        value = int(text)
+    if value is None or not low <= value <= 2**63 - 1:
+        raise ResultsError(
+            f"{source}: metadata {META_PREFIX}{key}: expected an integer {low} to 2**63 - 1, "
+            f"got {_cut(repr(text))}"
+        )
+    return value
 
 
 _VERSION_KEYS = (

@@ -41,12 +41,15 @@ A scenario, in brief (see ``scenarios/*.yaml`` for complete, commented files)::
 
 from __future__ import annotations
 
+import contextvars
 import dataclasses
 import difflib
 import hashlib
 import json
 import math
+import os
 import reprlib
+import stat
 import types
 import typing
 from collections.abc import Callable, Mapping, Sequence
@@ -154,6 +157,12 @@ MAX_MAGNITUDE = 1e9
 #: Smallest non-zero magnitude of a number: below it a value is indistinguishable from 0 at
 #: any resolution a drop is simulated with (and subnormal floats overflow when divided).
 MIN_MAGNITUDE = 1e-12
+#: True while a results file's resolved scenario is read back: its numbers are dropsim's own
+#: (a position computed from a geodetic one or a bearing can be 1e-15 m from zero), so what
+#: dropsim wrote is read as written; the floor above is for the numbers people type.
+_READING_OWN_TEXT: contextvars.ContextVar[bool] = contextvars.ContextVar(
+    "reading_own_text", default=False
+)
 #: Integers (counts, seeds) are signed 64-bit.
 _MAX_INTEGER = 2**63 - 1
 _MAX_KEY_ECHO = 120
@@ -276,7 +285,7 @@ class _Reader:
             raise self.error(key, f"expected a finite number, got {value!r}")
         if abs(value) > MAX_MAGNITUDE:
             raise self.error(key, f"expected a magnitude <= {MAX_MAGNITUDE:g}, got {value!r}")
-        if value != 0 and abs(value) < MIN_MAGNITUDE:
+        if value != 0 and abs(value) < MIN_MAGNITUDE and not _READING_OWN_TEXT.get():
             raise self.error(key, f"expected 0 or a magnitude >= {MIN_MAGNITUDE:g}, got {value!r}")
         return float(value)
 
@@ -618,10 +627,31 @@ def _parafoil_mapping(
     )
 
 
+#: The vehicle files being read, outermost first: a ``base:`` naming one of them is a cycle.
+_VEHICLES_BEING_READ: contextvars.ContextVar[tuple[str, ...]] = contextvars.ContextVar(
+    "vehicles_being_read", default=()
+)
+#: Most vehicle files in one chain of ``base:`` references.
+MAX_BASE_DEPTH = 16
+
+
 def _parafoil_file(r: _Reader, rel: str, key: str) -> VehicleFile:
     """The parafoil file named at ``key``: a problem with the file as a whole (missing, not a
-    regular file, too large, not YAML) is reported by the scenario at that key."""
+    regular file, too large, not YAML) is reported by the scenario at that key; a file that
+    is its own base, directly or through others, is refused here."""
     path = r.base_dir / rel
+    chain = _VEHICLES_BEING_READ.get()
+    if os.path.realpath(path) in chain:
+        files = [*chain[chain.index(os.path.realpath(path)) :], os.path.realpath(path)]
+        loop = " -> ".join(cut(Path(f).name, 80) for f in files)
+        what = "names itself" if len(files) == 2 else f"closes a cycle of bases ({loop})"
+        raise r.error(
+            key,
+            f"{cut(str(path), 200)}: the vehicle {what}; a base must be a parameter set "
+            "or another vehicle file",
+        )
+    if len(chain) >= MAX_BASE_DEPTH:
+        raise r.error(key, f"more than {MAX_BASE_DEPTH} vehicle files in one chain of bases")
     try:
         return read_parafoil(path)
     except ScenarioError as exc:
@@ -667,7 +697,11 @@ def read_parafoil(path: str | Path) -> VehicleFile:
     r = _Reader(str(p), p.parent)
     top = r.mapping(data, "")
     _check_schema_version(r, top)
-    vehicle = _parafoil_mapping(r, top, "", allow_file=False)
+    token = _VEHICLES_BEING_READ.set((*_VEHICLES_BEING_READ.get(), os.path.realpath(p)))
+    try:
+        vehicle = _parafoil_mapping(r, top, "", allow_file=False)
+    finally:
+        _VEHICLES_BEING_READ.reset(token)
     _check_glides(r, vehicle.params, "")
     return vehicle
 
@@ -1175,6 +1209,28 @@ _SOUNDING_DENSITY = "density_kgpm3"
 _SOUNDING_THERMO = (*_SOUNDING_TEMPERATURES, *_SOUNDING_PRESSURES, _SOUNDING_DENSITY)
 
 
+def _not_a_regular_file(path: Path) -> str:
+    """What ``path`` is when it is not a regular file (after symlinks), or ''."""
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        return "no such file" if not path.is_symlink() else "a broken symbolic link"
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or exc})"
+    if stat.S_ISREG(mode):
+        return ""
+    kinds = (
+        (stat.S_ISDIR, "a folder"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISFIFO, "a named pipe"),
+        (stat.S_ISSOCK, "a socket"),
+    )
+    kind = next((word for test, word in kinds if test(mode)), "not a regular file")
+    link = f" (a symbolic link to {cut(os.path.realpath(path), 120)})" if path.is_symlink() else ""
+    return f"{kind}{link}, not a file"
+
+
 @dataclasses.dataclass(frozen=True)
 class _Csv:
     """A sounding file's numeric rows: ``rows`` are ``(line number, values)``."""
@@ -1195,12 +1251,14 @@ def _read_csv(r: _Reader, node: Any, key: str, known: Sequence[str], expected: s
     columns (each at most once), then one row of finite numbers per line."""
     name = r.string(node, key)
     path = Path(name) if Path(name).is_absolute() else r.base_dir / name
-    if not path.is_file():
-        raise r.error(key, f"no such sounding file {str(path)!r} (expected a CSV file)")
+    not_a_file = _not_a_regular_file(path)
+    if not_a_file:
+        raise r.error(key, f"sounding file {str(path)!r}: {not_a_file} (expected a CSV file)")
     if path.stat().st_size > MAX_SOUNDING_BYTES:
         raise r.error(key, f"sounding file {str(path)!r} larger than {MAX_SOUNDING_BYTES} bytes")
     try:
-        text = path.read_text(encoding="utf-8")
+        # utf-8-sig: a byte-order mark (as spreadsheet programs write) is not part of the header
+        text = path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise r.error(key, f"cannot read sounding file {str(path)!r}: {exc}") from None
     lines = [
@@ -1379,18 +1437,42 @@ def _ensemble_members(
         if not folder.is_dir():
             raise r.error(key, f"no such folder {str(folder)!r} (expected a list or a folder)")
         files = sorted(folder.glob("*.csv"))
+        for f in files:  # a member is a sounding file: anything else named *.csv is refused
+            not_a_file = _not_a_regular_file(f)
+            if not_a_file:
+                raise r.error(key, f"{f}: {not_a_file} (every *.csv of the folder is a member)")
         if len(files) < 2:
-            raise r.error(key, f"{folder}: expected at least 2 CSV soundings, found {len(files)}")
-        return tuple(_sounding_file(r, str(f), key, ground_elevation_m) for f in files)
-    if not isinstance(node, list) or len(node) < 2:
+            raise r.error(
+                key,
+                f"{folder}: an ensemble needs at least 2 members, found {len(files)} CSV "
+                f"sounding{'' if len(files) == 1 else 's'}",
+            )
+        # The files' own paths (already joined to the scenario's folder), made absolute so
+        # that _read_csv does not join them again.
+        return tuple(_sounding_file(r, str(f.absolute()), key, ground_elevation_m) for f in files)
+    if not isinstance(node, list):
         raise r.error(
-            key, f"expected a list of at least 2 members or a folder, got {_describe(node)}"
+            key,
+            f"expected a list of members (files or {{table: [...]}}) or a folder, got "
+            f"{_describe(node)}",
+        )
+    if len(node) < 2:
+        raise r.error(
+            key,
+            f"an ensemble needs at least 2 members, got {len(node)} (for one profile use "
+            "wind: {model: profile, ...})",
         )
     out = []
     for i, item in enumerate(node):
         ik = f"{key}[{i}]"
         if isinstance(item, str):
             out.append(_sounding_file(r, item, ik, ground_elevation_m))
+        elif isinstance(item, list):
+            raise r.error(
+                ik,
+                "expected a member (a sounding file or {table: [...]}), got a list: members "
+                "are not nested",
+            )
         else:
             mm = r.mapping(item, ik)
             r.check_keys(mm, ik, ("table", "file"), ())
@@ -2124,7 +2206,11 @@ def scenario_from_stored_text(stored_text: str, source: str) -> Scenario:
         data = parse_yaml(part)
     except YamlFileError as exc:
         raise ScenarioError(source, "scenario_text", f"unreadable YAML ({exc})") from None
-    return parse_scenario(data, path=source, text=stored_text)
+    token = _READING_OWN_TEXT.set(True)
+    try:
+        return parse_scenario(data, path=source, text=stored_text)
+    finally:
+        _READING_OWN_TEXT.reset(token)
 
 
 def drop_identity_text(scenario: Scenario) -> str:
