@@ -22,7 +22,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import IO, Any
 
@@ -115,33 +115,81 @@ def poll(condition: Callable[[], bool], timeout_s: float, what: str) -> None:
         time.sleep(0.02)
 
 
+#: `dropsim` in a child process that holds still at a point where a test stops it: after the
+#: first saved part of a campaign (``part``: the progress callback that follows the write) or
+#: after the first finished campaign of a plan or sweep (``campaign``: in the main thread,
+#: before the next campaign starts). It touches the file ``argv[1]`` there and waits, so that
+#: a signal sent once the file exists lands at that point whatever the machine's load.
+GATED_DROPSIM = """
+import sys, time
+from pathlib import Path
+
+ready, gate, args = Path(sys.argv[1]), sys.argv[2], sys.argv[3:]
+
+def hold():
+    ready.touch()
+    while True:
+        time.sleep(0.05)
+
+if gate == "part":
+    import dropsim.cli.run as command
+    shown = command.ProgressBar.__call__
+    def gated(self, p):
+        shown(self, p)
+        if p.n_run > 0:
+            hold()
+    command.ProgressBar.__call__ = gated
+else:
+    import dropsim.campaign.plan as plan, dropsim.campaign.sweep as sweep
+    for module in (plan, sweep):
+        def gated(*a, _real=module.run_campaign, **k):
+            _real(*a, **k)
+            hold()
+        module.run_campaign = gated
+from dropsim.cli import main
+sys.argv = ["dropsim", *args]
+main()
+"""
+
+
+def gated_dropsim(
+    gate: str, args: Sequence[str], tmp_path: Path
+) -> tuple[subprocess.Popen[str], IO[str], Path]:
+    """Start :data:`GATED_DROPSIM` in its own session, stderr to a file (an orphaned worker
+    would hold a pipe open); returns the process, its stderr file and the ready file."""
+    err = open(tmp_path / "stderr.txt", "w+")  # closed by the test
+    ready = tmp_path / "ready"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", GATED_DROPSIM, str(ready), gate, *args],
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=err,
+        text=True,
+    )
+    return proc, err, ready
+
+
 @pytest.fixture
 def campaign_process(
     scenario_path: Path, tmp_path: Path
 ) -> Iterator[Callable[[Path], tuple[subprocess.Popen[str], IO[str]]]]:
-    """Start `dropsim run --jobs 2` on KILL_DROPS drops in its own session, stderr to a file (an
-    orphaned worker would hold a pipe open); kill whatever is left at the end."""
+    """Start `dropsim run --jobs 2` on KILL_DROPS drops, held after its first saved part
+    (:data:`GATED_DROPSIM`); kill whatever is left at the end."""
     started: list[subprocess.Popen[str]] = []
     watched: set[int] = set()
 
     def start(out: Path) -> tuple[subprocess.Popen[str], IO[str]]:
-        err = open(tmp_path / "stderr.txt", "w+")  # closed by the test
-        cmd = [sys.executable, "-c", "from dropsim.cli import main; main()", "run"]
         args = [str(scenario_path), "--drops", str(KILL_DROPS), "--jobs", "2", "--out", str(out)]
-        proc = subprocess.Popen(
-            [*cmd, *args], start_new_session=True, stdout=subprocess.DEVNULL, stderr=err, text=True
-        )
+        proc, err, ready = gated_dropsim("part", ["run", *args], tmp_path)
         started.append(proc)
 
         def two_workers_and_a_part() -> bool:
             assert proc.poll() is None, "the campaign ended before it could be stopped"
             watched.update(children(proc.pid))
-            try:
-                return len(watched) >= 2 and listed_drops(out) > 0
-            except (OSError, ValueError, KeyError):
-                return False
+            return len(watched) >= 2 and ready.exists()
 
         poll(two_workers_and_a_part, 180.0, "two workers and a saved part")
+        assert listed_drops(out) > 0
         return proc, err
 
     yield start
@@ -195,6 +243,83 @@ def test_sigterm_to_the_parent_stops_like_ctrl_c(
     err.close()
     assert "stopped by SIGTERM" in line and "--resume" in line
     assert f"{listed_drops(out)} of {KILL_DROPS} drops saved" in line
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", ["sweep", "plan"])
+def test_sigterm_between_two_campaigns_stops_like_one_during_a_campaign(
+    scenario_path: Path, tmp_path: Path, command: str
+) -> None:
+    """Issue 21: SIGTERM to `plan` or `sweep` after one campaign and before the next killed
+    the process (exit -15, no word). It ends as a stop during a campaign does: exit 130, one
+    line naming the signal and --resume; and --resume then finishes the command."""
+    out = tmp_path / "out"
+    if command == "sweep":
+        args = [str(scenario_path), "--vary", "wind.speed_mps=2,3", "--drops", "3"]
+    else:
+        release = tmp_path / "release.yaml"  # a plan moves the release: start from it
+        release.write_text(scenario_path.read_text().replace("start: tip", "start: release"))
+        args = [str(release), "--drops-per-point", "2", "--rays", "3", "--resolution-m", "100",
+                "--no-unguided"]  # fmt: skip
+    args += ["--jobs", "1", "--quiet", "--out", str(out)]
+    proc, err, ready = gated_dropsim("campaign", [command, *args], tmp_path)
+    try:
+        poll(lambda: ready.exists() or proc.poll() is not None, 300.0, "a finished campaign")
+        assert proc.poll() is None, "the command ended before it could be stopped"
+        os.kill(proc.pid, signal.SIGTERM)
+        assert proc.wait(timeout=120) == 130
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=60)
+    err.seek(0)
+    said = [ln for ln in err.read().splitlines() if not ln.startswith("dropsim: warning: ")]
+    err.close()  # (the plan's short release warns that its glide is short: not the point here)
+    line = one_line("\n".join(said))
+    assert f"{command} stopped by SIGTERM between two campaigns" in line and "--resume" in line
+    res = CliRunner().invoke(app, [command, *args, "--resume"])
+    assert res.exit_code == 0, res.output
+
+
+def test_out_of_memory_is_one_line_naming_the_limit(
+    scenario_path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Issue 21: under `ulimit -v` a sweep printed a MemoryError traceback and a plan
+    aborted (exit 127, a thread's storage could not be allocated). A command that flies
+    campaigns refuses to start below the address space dropsim needs, naming the limit; a
+    MemoryError later is one line (exit 3) and a campaign's drops so far are kept."""
+
+    def limit_address_space() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (10**9, 10**9))
+
+    cmd = [sys.executable, "-c", "from dropsim.cli import main; main()", "sweep"]
+    proc = subprocess.run(
+        [*cmd, str(scenario_path), "--vary", "wind.speed_mps=2,3", "--out", str(tmp_path / "s")],
+        preexec_fn=limit_address_space,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 3, proc.stderr
+    line = one_line(proc.stderr)
+    assert "address-space limit (ulimit -v) is 976562 KiB" in line and "needs at least" in line
+
+    from dropsim.campaign import sweep
+
+    def no_memory(*args: Any, **kwargs: Any) -> Any:
+        raise MemoryError
+
+    monkeypatch.setattr(sweep, "run_campaign", no_memory)
+    out = tmp_path / "sweep"
+    res = CliRunner().invoke(app, ["sweep", str(scenario_path), "--vary", "wind.speed_mps=2,3",
+                                   "--drops", "3", "--jobs", "1", "--out", str(out)])  # fmt: skip
+    assert res.exit_code == 3 and "Traceback" not in res.output
+    assert one_line(res.stderr).startswith("dropsim: error: out of memory (")
+    monkeypatch.undo()
+    monkeypatch.setattr(runner, "_fly", no_memory)  # during a campaign: its saved drops kept
+    with pytest.raises(CampaignInterrupted, match=r"stopped: out of memory \(.*--resume"):
+        run_campaign(load_scenario(scenario_path), n_drops=3, root_seed=SEED, jobs=1,
+                     out_dir=tmp_path / "run")  # fmt: skip
 
 
 def test_worker_watchdog_exits_when_the_parent_is_not_ours() -> None:

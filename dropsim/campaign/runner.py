@@ -370,6 +370,34 @@ class _CtrlC:
             raise KeyboardInterrupt
 
 
+def stop_signals() -> _CtrlC:
+    """Ctrl-C, SIGTERM and SIGHUP as ``KeyboardInterrupt`` for the whole of a command that
+    flies several campaigns (a plan, a sweep, a budget): a stop between two campaigns then
+    ends as one during a campaign does (a campaign's own handler takes over while it runs).
+    The context manager's ``signal_name`` is the signal received (``""`` for Ctrl-C)."""
+    return _CtrlC()
+
+
+def address_space_limit_bytes() -> int | None:
+    """The soft ``RLIMIT_AS`` of this process (``ulimit -v``) [bytes], or None (unlimited)."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not POSIX
+        return None
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    return None if soft == resource.RLIM_INFINITY else int(soft)
+
+
+def out_of_memory_text() -> str:
+    """``out of memory (...)``, naming the address-space limit when there is one."""
+    limit = address_space_limit_bytes()
+    return "out of memory " + (
+        f"(the address-space limit, ulimit -v, is {limit // 1024} KiB)"
+        if limit is not None
+        else "(no address-space limit is set: the machine's memory is exhausted)"
+    )
+
+
 def _quiet_worker_plugin() -> Any:
     """A plugin for the workers of *our* local cluster: they exit when this process dies
     (:func:`_watch_parent`), and one shutdown message is hidden.
@@ -727,6 +755,8 @@ def _run_locked(
         raise _interrupted(f"stopped: {exc}", store, out_dir) from None
     except CampaignError:
         raise
+    except MemoryError:
+        raise _interrupted(f"stopped: {out_of_memory_text()}", store, out_dir) from None
     except Exception as exc:
         raise _interrupted(f"stopped by {_one_line(exc)}", store, out_dir) from None
     wall_time_s = time.perf_counter() - t_start

@@ -16,7 +16,8 @@ from __future__ import annotations
 import sys
 import traceback
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
@@ -149,6 +150,11 @@ class DropsimGroup(TyperGroup):
         code = self._run(args, prog_name, complete_var, **extra)
         sys.exit(code)
 
+    def resolve_command(self, ctx: Any, args: list[str]) -> Any:
+        name, command, rest = super().resolve_command(ctx, args)
+        check_address_space(name)
+        return name, command, rest
+
     def _run(
         self,
         args: Sequence[str] | None,
@@ -171,6 +177,9 @@ class DropsimGroup(TyperGroup):
             return EXIT_INTERRUPTED
         except BrokenPipeError:  # the reader of our output went away (`| head`)
             return EXIT_OUTPUT_ERROR
+        except MemoryError:
+            print(f"dropsim: error: {out_of_memory_message()}", file=sys.stderr)
+            return EXIT_OUTPUT_ERROR
         except Exception:
             traceback.print_exc()
             print(
@@ -182,6 +191,66 @@ class DropsimGroup(TyperGroup):
         finally:
             warnings.formatwarning = previous_format
         return int(rv) if isinstance(rv, int) else EXIT_OK
+
+
+#: Commands that fly campaigns, checked against the address-space limit before they start.
+_FLYING_COMMANDS = ("run", "plan", "sweep", "budget")
+#: Address space a command that flies campaigns needs [bytes]: numpy, numba, pyarrow and
+#: matplotlib map about 2.2 GB of it before the first drop (VmPeak of `dropsim run`, `plan`
+#: and `sweep` of a few drops, measured); under a lower `ulimit -v` an allocation fails at a
+#: random place, some of them (a thread's local storage) abort the process.
+MIN_ADDRESS_SPACE_BYTES = 5 * 2**29
+
+
+def out_of_memory_message() -> str:
+    """One line for a command that ran out of memory, naming the limit when there is one."""
+    from dropsim.campaign.runner import out_of_memory_text
+
+    return (
+        f"{out_of_memory_text()}; what was finished is saved: with more memory, run the same "
+        "command again (with --resume for a campaign, plan, sweep or budget)"
+    )
+
+
+@contextmanager
+def stops_between_campaigns(what: str, out_dir: object) -> Iterator[None]:
+    """For a command that flies several campaigns: Ctrl-C, SIGTERM or SIGHUP between two of
+    them ends as during one (exit 130, one line, --resume), not with the signal's default
+    (SIGTERM killed the process with no word)."""
+    from dropsim.campaign.runner import stop_signals
+
+    stop = stop_signals()
+    try:
+        with stop:
+            yield
+    except KeyboardInterrupt:
+        how = (
+            "interrupted"
+            if stop.signal_name in ("", "SIGINT")
+            else f"stopped by {stop.signal_name}"
+        )
+        print(
+            f"dropsim: {what} {how} between two campaigns; the finished campaigns are kept in "
+            f"{out_dir}; run the same command with --resume to finish",
+            file=sys.stderr,
+        )
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+
+
+def check_address_space(command: str | None) -> None:
+    """Refuse to start a command that flies campaigns under too low a ``ulimit -v``."""
+    if command not in _FLYING_COMMANDS:
+        return
+    from dropsim.campaign.runner import address_space_limit_bytes
+
+    limit = address_space_limit_bytes()
+    if limit is not None and limit < MIN_ADDRESS_SPACE_BYTES:
+        fail(
+            f"the address-space limit (ulimit -v) is {limit // 1024} KiB; dropsim {command} "
+            f"needs at least {MIN_ADDRESS_SPACE_BYTES // 1024} KiB (numpy, numba and pyarrow "
+            "map about 2.2 GB before the first drop): raise it (ulimit -v unlimited)",
+            EXIT_OUTPUT_ERROR,
+        )
 
 
 def _message_of(exc: Exception) -> str:

@@ -17,6 +17,7 @@ from dropsim.cli._common import (
     check_parallel,
     fail,
     report_warnings,
+    stops_between_campaigns,
 )
 
 if TYPE_CHECKING:
@@ -91,15 +92,16 @@ def budget(
     report_warnings(scenario, sc, strict=strict)
     out_dir = Path("results") / sc.name / "budget" if out is None else out
     try:
-        result = run_budget(
-            sc,
-            n_drops=sc.campaign.n_drops if drops is None else drops,
-            root_seed=sc.campaign.root_seed if seed is None else seed,
-            jobs=jobs,
-            out_dir=out_dir,
-            resume=resume,
-            on_variant=_report_variant,
-        )
+        with stops_between_campaigns("budget", out_dir):
+            result = run_budget(
+                sc,
+                n_drops=sc.campaign.n_drops if drops is None else drops,
+                root_seed=sc.campaign.root_seed if seed is None else seed,
+                jobs=jobs,
+                out_dir=out_dir,
+                resume=resume,
+                on_variant=_report_variant,
+            )
     except (CampaignOutputError, OutputError) as exc:
         fail(str(exc), EXIT_OUTPUT_ERROR)
     except CampaignInterrupted as exc:

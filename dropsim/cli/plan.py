@@ -21,6 +21,7 @@ from dropsim.cli._common import (
     check_parallel,
     fail,
     report_warnings,
+    stops_between_campaigns,
 )
 
 if TYPE_CHECKING:
@@ -210,16 +211,17 @@ def plan(
             print(line, file=sys.stderr, flush=True)
 
     try:
-        result = plan_release(
-            sc,
-            settings,
-            out_dir=out_dir,
-            jobs=jobs,
-            backend=backend,
-            scheduler=scheduler,
-            resume=resume,
-            progress=progress,
-        )
+        with stops_between_campaigns("plan", out_dir):
+            result = plan_release(
+                sc,
+                settings,
+                out_dir=out_dir,
+                jobs=jobs,
+                backend=backend,
+                scheduler=scheduler,
+                resume=resume,
+                progress=progress,
+            )
     except PlanError as exc:
         # a folder's problem names the folder; a scenario's, the scenario file
         text = str(exc)

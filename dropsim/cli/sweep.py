@@ -18,6 +18,7 @@ from dropsim.cli._common import (
     check_parallel,
     fail,
     report_warnings,
+    stops_between_campaigns,
     warn,
 )
 
@@ -149,18 +150,19 @@ def sweep(
         )
 
     try:
-        result = run_sweep(
-            design,
-            n_drops=n_drops,
-            root_seed=root_seed,
-            jobs=jobs,
-            out_dir=out_dir,
-            backend=backend,
-            scheduler=scheduler,
-            resume=resume,
-            on_campaign=done,
-            on_warning=warn,
-        )
+        with stops_between_campaigns("sweep", out_dir):
+            result = run_sweep(
+                design,
+                n_drops=n_drops,
+                root_seed=root_seed,
+                jobs=jobs,
+                out_dir=out_dir,
+                backend=backend,
+                scheduler=scheduler,
+                resume=resume,
+                on_campaign=done,
+                on_warning=warn,
+            )
     except SweepError as exc:
         fail(str(exc))
     except (CampaignOutputError, OutputError) as exc:
