@@ -39,12 +39,10 @@ import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures.process import BrokenProcessPool
-from contextlib import AbstractContextManager, ExitStack, contextmanager
+from contextlib import AbstractContextManager, ExitStack, contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import joblib
 
 import dropsim
 from dropsim.campaign import stats as _stats
@@ -60,6 +58,21 @@ from dropsim.io import results as _results
 from dropsim.io.impacts_schema import impacts_schema
 from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, Scenario
 from dropsim.sim import DropResult, FlightSetup
+
+# joblib says at import when this system cannot give worker processes their semaphores (no
+# /dev/shm, say): "... joblib will operate in serial mode", a line before whatever the command
+# says next, even a one-line error about the input. It is kept here and said once, as a
+# campaign's warning, when a campaign would have used workers.
+with warnings.catch_warnings(record=True) as _import_notes:
+    warnings.simplefilter("always")
+    import joblib
+#: Why joblib cannot start worker processes on this system ('' when it can).
+NO_WORKERS_REASON = " ".join(
+    next((str(w.message) for w in _import_notes if "serial mode" in str(w.message)), "").split()
+)
+for _note in _import_notes:
+    if "serial mode" not in str(_note.message):
+        warnings.warn_explicit(_note.message, _note.category, _note.filename, _note.lineno)
 
 #: Backends of :func:`run_campaign`.
 BACKENDS = ("loky", "dask")
@@ -696,6 +709,13 @@ def _run_locked(
     final = out_dir / _results.IMPACTS
     missing = store.missing_ids()
     jobs = effective_jobs(jobs, len(missing), backend)
+    if NO_WORKERS_REASON and backend == "loky" and _n_workers(jobs) > 1:
+        if missing and on_warning is not None:
+            on_warning(
+                f"no worker processes on this system ({NO_WORKERS_REASON}): the drops are "
+                "flown in this process"
+            )
+        jobs = 1  # (joblib would fall back to threads, with a warning of its own)
     n_workers = max(1, _n_workers(jobs))
     size = chunk_size or default_chunk_size(len(missing), n_workers)
     n_run = 0
@@ -726,9 +746,11 @@ def _run_locked(
         with ctrl_c:
             report()
             if missing:
-                context = (
+                context: AbstractContextManager[Any] = (
                     _dask_context(scheduler, n_workers)
                     if backend == "dask"
+                    else nullcontext()  # in this process, as joblib flies n_jobs=1
+                    if NO_WORKERS_REASON
                     # Workers ignore Ctrl-C: the terminal sends it to the whole process
                     # group, and the parent alone should stop the campaign (cleanly, without
                     # worker tracebacks); they exit when the parent dies.

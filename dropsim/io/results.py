@@ -225,25 +225,24 @@ class ImpactsMetadata:
                 f"{source}: not a dropsim impacts table (metadata {META_PREFIX}{missing[0]} "
                 "missing)"
             )
-        counts = {
-            k: _metadata_integer(values[k], k, low, source) for k, low in _INTEGER_KEYS.items()
-        }
         return cls(
             scenario_text=values["scenario_text"],
+            root_seed=_metadata_integer(values, "root_seed", 0, source),
+            n_drops=_metadata_integer(values, "n_drops", 1, source),
             dropsim_version=values["dropsim_version"],
-            **counts,
+            schema_version=_metadata_integer(values, "schema_version", 1, source),
             **{k: values.get(k, "") for k in _VERSION_KEYS},
         )
 
 
 #: The metadata every impacts table holds.
 _REQUIRED_KEYS = ("scenario_text", "root_seed", "n_drops", "dropsim_version", "schema_version")
-#: The integer metadata and their smallest values (the largest is 2**63 - 1, as in a table).
-_INTEGER_KEYS = {"root_seed": 0, "n_drops": 1, "schema_version": 1}
 
 
-def _metadata_integer(text: str, key: str, low: int, source: str) -> int:
-    """An integer of a table's metadata, ``low`` to 2**63 - 1, or a one-line error."""
+def _metadata_integer(values: Mapping[str, str], key: str, low: int, source: str) -> int:
+    """An integer of a table's metadata, ``low`` to 2**63 - 1 (a signed 64-bit column), or a
+    one-line error naming the key."""
+    text = values[key]
     value = None
     if re.fullmatch(r"[0-9]{1,19}", text.strip()):
         value = int(text)
