@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pandas as pd
@@ -52,6 +53,51 @@ def test_fly_writes_trajectory_and_plot(tmp_path: Path) -> None:
     assert table["phase"].iloc[0] == "final_turn"
     assert table["phase"].iloc[-1] == "final_approach"
     assert (tmp_path / "trajectory.png").stat().st_size > 10_000
+
+
+def test_fly_keeps_a_trajectory_unless_forced(tmp_path: Path) -> None:
+    """Issue 21: `fly --out` replaced the trajectory there silently; like `run`, it refuses
+    (exit 2, one line) and replaces it with --force."""
+    args = ["fly", str(ROOT / "scenarios" / "slegers2011_fig7.yaml"), "--out", str(tmp_path)]
+    assert runner.invoke(app, args).exit_code == 0
+    before = (tmp_path / "trajectory.parquet").read_bytes()
+    again = runner.invoke(app, [*args, "--nominal"])
+    assert again.exit_code == 2 and "Traceback" not in again.output
+    (line,) = again.stderr.splitlines()
+    assert "trajectory.parquet: already there" in line and "--force" in line
+    assert (tmp_path / "trajectory.parquet").read_bytes() == before
+    forced = runner.invoke(app, [*args, "--nominal", "--force"])
+    assert forced.exit_code == 0, forced.output
+    assert (tmp_path / "trajectory.parquet").read_bytes() != before
+
+
+def test_a_fly_trajectory_exports_at_the_scenarios_site(tmp_path: Path) -> None:
+    """Issue 21: exporting a `fly` trajectory asked for --site although its scenario names
+    one; the site is stored with the trajectory, and the map's origin is the scenario's."""
+    scenario = ROOT / "scenarios" / "example_site.yaml"
+    res = runner.invoke(app, ["fly", str(scenario), "--nominal", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    gj = tmp_path / "t.geojson"
+    res = runner.invoke(app, ["export", str(tmp_path / "trajectory.parquet"), "--geojson", str(gj)])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(gj.read_text())
+    assert doc["site"] == {"latitude_deg": 47.0, "longitude_deg": 8.0, "height_m": 420.0}
+
+
+def test_validate_says_which_air_the_trim_glide_is_in() -> None:
+    """Issue 21: the sea-level trim Vh and W/Vh were printed for a scenario flying the ISA
+    without a word; the line names the vehicle's density and the scenario's atmosphere
+    (1.015 kg/m^3 at 1920 m above sea level: the U.S. Standard Atmosphere 1976 gives 1.0147)."""
+    res = runner.invoke(app, ["validate", str(ROOT / "scenarios" / "example_site.yaml")])
+    assert res.exit_code == 0, res.output
+    line = next(ln for ln in res.output.splitlines() if ln.startswith("trim glide"))
+    assert "in the vehicle's air, 1.225 kg/m^3" in line
+    assert "isa atmosphere: 1.015 kg/m^3 at the release" in line
+    paper = runner.invoke(
+        app, ["validate", str(ROOT / "scenarios" / "slegers2011_montecarlo.yaml")]
+    )
+    line = next(ln for ln in paper.output.splitlines() if ln.startswith("trim glide"))
+    assert "atmosphere" not in line  # the paper's constant 1.225 is the vehicle's own
 
 
 def test_fly_bad_arguments() -> None:

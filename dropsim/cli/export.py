@@ -21,9 +21,9 @@ if TYPE_CHECKING:
 MAX_TRAJECTORIES = 50
 
 
-def resolve_site(site: str | None, scenario: Scenario | None, source: Path) -> Site:
-    """The geodetic site of the map: ``--site``, else the scenario's (once scenarios have
-    one), else a one-line error."""
+def resolve_site(site: str | None, scenario: Scenario | Site | None, source: Path) -> Site:
+    """The geodetic site of the map: ``--site``, else the scenario's (or the site stored
+    with a trajectory), else a one-line error."""
     from dropsim.io.geodesy import Site
 
     if site is not None:
@@ -31,7 +31,7 @@ def resolve_site(site: str | None, scenario: Scenario | None, source: Path) -> S
             return Site.parse(site)
         except ValueError as exc:
             fail(f"--site: {exc}")
-    own = getattr(scenario, "site", None)
+    own = scenario if isinstance(scenario, Site) else getattr(scenario, "site", None)
     if isinstance(own, Site):
         return own
     fail(
@@ -235,6 +235,21 @@ def _plan_layers(folder: Path, scenario_path: Path | None, site: str | None) -> 
     return layers, where
 
 
+def _stored_site(description: dict[str, Any], path: Path) -> Site | None:
+    """The site `dropsim fly` stored with a trajectory of a scenario that has one."""
+    from dropsim.io.geodesy import Site
+
+    stored = description.get("site")
+    if stored is None:
+        return None
+    try:
+        return Site.from_degrees(
+            float(stored["latitude_deg"]), float(stored["longitude_deg"]), float(stored["height_m"])
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        fail(f"{path}: unreadable site in the trajectory's description ({exc})")
+
+
 def _trajectory_layers(path: Path, site: str | None) -> Any:
     from dropsim.io.maps import trajectory_layers
     from dropsim.io.trajectory import read_trajectory
@@ -243,7 +258,7 @@ def _trajectory_layers(path: Path, site: str | None) -> Any:
         frame, description, events = read_trajectory(path)
     except ValueError as exc:
         fail(str(exc))
-    where = resolve_site(site, None, path)
+    where = resolve_site(site, _stored_site(description, path), path)
     tn, te = description.get("target_north_m"), description.get("target_east_m")
     miss = description.get("miss_m")
     what = "nominal drop" if description.get("nominal") else f"drop {description.get('drop')}"

@@ -36,10 +36,15 @@ def fly(
         Path | None,
         typer.Option(help="Output directory (default: results/<scenario>/fly_<drop>/)."),
     ] = None,
+    force: Annotated[
+        bool,
+        typer.Option("--force", help="Replace the trajectory already in the output directory."),
+    ] = False,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     plugin: PluginOption = None,
 ) -> None:
-    """Fly one drop and print its events; write trajectory.parquet and trajectory.png.
+    """Fly one drop and print its events; write trajectory.parquet and trajectory.png
+    (a trajectory already in the output directory is kept unless --force).
 
     Without --nominal this is drop DROP of the campaign with root seed SEED, bit for bit
     the row `dropsim run` writes for it.
@@ -71,6 +76,14 @@ def fly(
         fail(str(exc))
     label = "nominal" if nominal else f"drop{drop}"
     out_dir = out if out is not None else Path("results") / sc.name / f"fly_{label}"
+    there = [
+        out_dir / n for n in ("trajectory.parquet", "trajectory.png") if (out_dir / n).exists()
+    ]
+    if there and not force:  # as `run` keeps a campaign: nothing is replaced unasked
+        fail(
+            f"{there[0]}: already there (a drop flown before); pass --force to replace it, "
+            "or another --out"
+        )
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -107,6 +120,12 @@ def fly(
         "target_east_m": sampled.config.target_east_m,
         **result.as_row(),
     }
+    if sc.site is not None:  # the NED origin, for `dropsim export` of this trajectory
+        description["site"] = {
+            "latitude_deg": math.degrees(sc.site.latitude_rad),
+            "longitude_deg": math.degrees(sc.site.longitude_rad),
+            "height_m": sc.site.height_m,
+        }
     if result.trajectory is None or len(result.trajectory) == 0:
         print("  no trajectory recorded")  # a drop that failed at once: done, nothing to write
         return

@@ -2137,6 +2137,23 @@ def scenario_to_text(scenario: Scenario) -> str:
     return header + body
 
 
+def _trim_air(scenario: Scenario) -> str:
+    """Which air the trim glide (the Vh of W/Vh) is computed in, when the scenario flies
+    another: the vehicle's own density, against the scenario's atmosphere at the release."""
+    nom = scenario.nominal
+    rho = nom.parafoil.air_density_kgpm3
+    atm = nom.atmosphere
+    if atm is None or (atm.model == "constant" and atm.density_kgpm3 == rho):
+        return ""
+    ground = nom.ground_elevation_m
+    at_release = atm.density_at_kgpm3(ground + nom.release_altitude_m, ground_elevation_m=ground)
+    return (
+        f" in the vehicle's air, {rho:.3f} kg/m^3 (not the scenario's {atm.model} atmosphere: "
+        f"{at_release:.3f} kg/m^3 at the release, where the glide is "
+        f"{math.sqrt(rho / at_release):.2f} x as fast)"
+    )
+
+
 def resolved_summary(scenario: Scenario) -> str:
     """Multi-line text for people: a few derived figures, then the resolved YAML."""
     nom = scenario.nominal
@@ -2145,8 +2162,8 @@ def resolved_summary(scenario: Scenario) -> str:
     lines = [
         f"scenario {scenario.name}: {scenario.campaign.n_drops} drops, root seed "
         f"{scenario.campaign.root_seed}, start at {nom.start}",
-        f"trim glide of the parafoil: Vh = {scenario.trim_Vh_mps:.3f} m/s; nominal wind "
-        f"{w:.2f} m/s, wind-to-airspeed ratio {w / scenario.trim_Vh_mps:.2f}",
+        f"trim glide of the parafoil: Vh = {scenario.trim_Vh_mps:.3f} m/s{_trim_air(scenario)}; "
+        f"nominal wind {w:.2f} m/s, wind-to-airspeed ratio {w / scenario.trim_Vh_mps:.2f}",
     ]
     dispersed = [
         f"{q.label} {dist.expected_mean / q.factor:+.4g} +- "
