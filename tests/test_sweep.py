@@ -267,3 +267,33 @@ def test_dask_backend_equals_one_process(
     dask, _ = read_sweep(tmp_path / "b" / SWEEP_TABLE)
     assert len(one) == 4
     pd.testing.assert_frame_equal(dask, one, check_exact=True)
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("axis", ["wind.speed_mps=2,4", f"{RATIO_KEY}=0.5,1"])
+def test_a_ramp_key_on_a_sounding_scenario_says_what_to_vary(axis: str) -> None:
+    """Issue 21: --vary wind.speed_mps on a sounding scenario failed with "wind.speed_mps:
+    unknown key (expected one of: model, table, file, gusts)". It says why and what to vary."""
+    own = ROOT / "scenarios" / "own_drop_1500m.yaml"
+    with pytest.raises(SweepError) as err:
+        load_sweep(own, axes=[parse_axis(axis)], laws=[])
+    text = str(err.value)
+    assert "\n" not in text and "wind is a profile" in text and "unknown key" not in text
+    assert "--vary-mean forecast.speed_scale=START:STOP:N" in text
+
+
+def test_the_forecast_speed_scale_of_a_profile_is_swept_by_its_mean(small: Path) -> None:
+    """What the message above proposes works: --vary-mean forecast.speed_scale moves the
+    mean of the scale's dispersion (its spread kept); on a ramp scenario it is refused."""
+    site = ROOT / "scenarios" / "example_site.yaml"
+    design = load_sweep(site, axes=[parse_axis("forecast.speed_scale=0.8,1.2", mean_only=True)],
+                        laws=[])  # fmt: skip
+    base = load_scenario(site).dispersions.forecast_speed_scale
+    for point, mean in zip(design.points, (0.8, 1.2), strict=True):
+        scaled = design.scenario(point, design.laws[0]).dispersions.forecast_speed_scale
+        assert scaled.expected_mean == pytest.approx(mean, rel=1e-12)
+        assert scaled.expected_std == base.expected_std
+    with pytest.raises(SweepError, match="acts on a wind profile"):
+        load_sweep(small, axes=[parse_axis("forecast.speed_scale=0.8,1.2", mean_only=True)])

@@ -233,6 +233,22 @@ def _quantity(key: str) -> tuple[DispersedQuantity, tuple[str, ...]] | None:
     return None
 
 
+def _wrong_wind(axis: Axis, q: DispersedQuantity) -> str:
+    """Why ``axis`` cannot be swept with this scenario's kind of wind, and what can be."""
+    if q.group == "forecast":
+        return (
+            f"{axis.key}: acts on a wind profile (wind.model: profile or ensemble), and this "
+            "scenario's wind is a ramp: vary wind.speed_mps or wind_to_airspeed_ratio instead"
+        )
+    return (
+        f"{axis.key}: this scenario's wind is a profile (a sounding or table: every altitude "
+        f"has its own speed and direction), so there is no single {q.yaml_key} to fix; to "
+        "scale every speed of the profile, disperse dispersions.forecast.speed_scale and sweep "
+        "its mean (--vary-mean forecast.speed_scale=START:STOP:N), or give the wind as "
+        "wind.model: ramp"
+    )
+
+
 def _other_spelling(leaf: str) -> str | None:
     if leaf.endswith("towards_deg"):
         return leaf[: -len("towards_deg")] + "from_deg"
@@ -371,6 +387,9 @@ class SweepDesign:
         if key == RATIO_KEY:
             key, value = "wind.speed_mps", value * self.base.trim_Vh_mps
         found = _quantity(key)
+        wind = self.base.nominal.wind
+        if found is not None and found[0].winds and not isinstance(wind, found[0].winds):
+            raise SweepError(f"{where}: {_wrong_wind(axis, found[0])}")
         if not axis.mean_only:
             _set(data, key, value, where)
             if found is not None:
@@ -391,7 +410,8 @@ class SweepDesign:
                 f"dispersions.{q.group}.{spellings[0]}); use --vary to fix it"
             )
         assert isinstance(group, dict)
-        _set(data, key, value, where)  # the nominal (and so a forecast prior) follows
+        if q.group != "forecast":  # (a forecast's factors act on the profile: no nominal key)
+            _set(data, key, value, where)  # the nominal (and so a forecast prior) follows
         if not q.offset:
             k = given[0]
             mean = value if k == key.rpartition(".")[2] else (value + 180.0) % 360.0
