@@ -198,3 +198,37 @@ def test_comparison_plot_draws_both_campaigns() -> None:
     radii = sorted(p.get_radius() for p in ax.patches)  # type: ignore[attr-defined]
     assert radii == [1.2, 3.5]
     assert ax.get_xlabel() == "Cross range [m]" and ax.get_ylabel() == "Down range [m]"
+
+
+def test_a_changed_sigma_pairs_with_its_columns_differing_by_design(
+    table_a: Path, tmp_path: Path
+) -> None:
+    """Issue 21: two campaigns of one scenario that differ only in one sensor's bias sigma
+    (GPS 3 m instead of Table 1's) draw the same seed streams: every drop's release and wind
+    are the same, its GPS biases the same normals times another sigma. They are paired, the
+    GPS bias columns listed as differing by design; any other difference still unpairs."""
+    df_a, _ = results.read_impacts(table_a)
+    path = tmp_path / "scenario.yaml"
+    path.write_text(
+        SMALL_YAML.replace("GUIDANCE", "").replace("sensors: table1", "sensors: {gps_bias_m: 3.0}")
+    )
+    run_campaign(load_scenario(path), n_drops=N_DROPS, root_seed=SEED, jobs=1, out_dir=tmp_path)
+    df_b, _ = results.read_impacts(tmp_path)
+    gps = ("sensor_bias_gps_north_m", "sensor_bias_gps_east_m")
+    unaware = compare_tables(df_a, SEED, df_b, SEED)  # (as before: every input compared)
+    assert not unaware.paired and set(unaware.differing_inputs) == set(gps)
+    table1 = load_scenario(table_a.parent / "scenario.yaml").nominal.sensors.gps_bias_m
+    for column in gps:  # the same standard normals, times each campaign's sigma
+        np.testing.assert_allclose(df_b[column], df_a[column] * 3.0 / table1, rtol=1e-12)
+    res = cli.invoke(app, ["compare", str(table_a), str(tmp_path / "impacts.parquet")])
+    assert res.exit_code == 0, res.output
+    assert (
+        "paired: root seed 11, the same seed streams per drop id; differing by design: "
+        + ("sensor_bias_gps_north_m, sensor_bias_gps_east_m")
+        in res.output
+    )
+    assert "miss difference B - A" in res.output and "not paired" not in res.output
+    shifted = df_b.copy()
+    shifted["wind_speed_mps"] += 0.5  # a difference no distribution explains
+    c = compare_tables(df_a, SEED, shifted, SEED, by_design=gps)
+    assert not c.paired and "sampled inputs differ in wind_speed_mps" in c.unpaired_reason

@@ -7,6 +7,12 @@ same release, wind and sensor errors, and only the design differs (guidance opti
 control settings), so the per-drop difference of the miss, B - A, isolates the design's effect
 from the sampling noise (common random numbers). See ``docs/guide/comparing-campaigns.md``.
 
+Two campaigns of one scenario that differ in a distribution's parameter (a sensor's sigma, a
+release spread) draw every drop's inputs from the same seed streams: every quantity has its own
+stream (:data:`dropsim.scenario.STREAMS`), so drop ``i`` meets the same random numbers in both
+and only the changed quantity's values differ. Such columns are *differing by design*
+(:func:`design_columns`); the tables are paired when every other input is the same.
+
 Paired statistics use the drops that landed in both tables. Their bootstrap resamples drop ids
 jointly (the same indices for A and B), so the CEP difference's interval carries the pairing.
 Unpaired tables are compared as two distributions: each CEP with its own bootstrap interval and
@@ -35,7 +41,8 @@ from dropsim.campaign.stats import (
     cep,
     landed_mask,
 )
-from dropsim.scenario import DISPERSED
+from dropsim.scenario import DISPERSED, Scenario
+from dropsim.truth.sensors import MEASUREMENT_NAMES
 
 #: Columns every compared table must hold.
 REQUIRED_COLUMNS = ("drop_id", STATUS_COLUMN, X_COLUMN, Y_COLUMN)
@@ -55,6 +62,27 @@ def input_columns(columns: Sequence[str]) -> tuple[str, ...]:
     """
     registry = {q.column for q in DISPERSED}
     return tuple(c for c in columns if c in registry or c.startswith(SENSOR_BIAS_PREFIX))
+
+
+def design_columns(scenario_a: Scenario, scenario_b: Scenario) -> tuple[str, ...]:
+    """The sampled-input columns whose distribution differs between two scenarios.
+
+    With the same root seed and the same stream layout (the same dropsim), their drops draw
+    the same random numbers, and these columns differ by design: a dispersed quantity whose
+    distribution differs (its parameters, or its kind), or a sensor bias whose sigma does
+    (``sensor_bias_<channel>``: the biases are the same standard normals times each sigma).
+    """
+    dist_a = {q.column: d for q, d in scenario_a.dispersions.items()}
+    dist_b = {q.column: d for q, d in scenario_b.dispersions.items()}
+    out = [q.column for q in DISPERSED if dist_a.get(q.column) != dist_b.get(q.column)]
+    sigma_a = scenario_a.nominal.sensors.bias_sigmas()
+    sigma_b = scenario_b.nominal.sensors.bias_sigmas()
+    out += [
+        f"{SENSOR_BIAS_PREFIX}{name}"
+        for name, a, b in zip(MEASUREMENT_NAMES, sigma_a, sigma_b, strict=True)
+        if a != b
+    ]
+    return tuple(out)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -92,6 +120,9 @@ class Comparison:
         Why they are not paired, one clause (empty when paired).
     differing_inputs : tuple of str
         Sampled input columns whose values differ for some common drop id.
+    by_design : tuple of str
+        Those of them that differ by design (the caller's ``by_design``: drawn from the same
+        streams with another distribution); the tables are paired despite them.
     root_seed_a, root_seed_b : int
         The tables' root seeds.
     n_drops_a, n_drops_b : int
@@ -160,6 +191,7 @@ class Comparison:
     top_changes: tuple[DropChange, ...] = ()
     mannwhitney_u: float = math.nan
     mannwhitney_p: float = math.nan
+    by_design: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.paired == bool(self.unpaired_reason):
@@ -183,8 +215,14 @@ class Comparison:
             f"{self.n_common} drop ids in both, {self.n_landed_both} landed in both",
         ]
         if self.paired:
+            same = (
+                "the same seed streams per drop id; differing by design: "
+                f"{', '.join(self.by_design)} (drawn with another distribution)"
+                if self.by_design
+                else "identical sampled inputs per drop id"
+            )
             out += [
-                f"paired: root seed {self.root_seed_a}, identical sampled inputs per drop id; "
+                f"paired: root seed {self.root_seed_a}, {same}; "
                 f"statistics of the {self.n_landed_both} drops landed in both",
                 f"CEP about target: A {self.cep_a_m:.2f} m ({ci_abs(self.cep_a_ci_m)}), "
                 f"B {self.cep_b_m:.2f} m ({ci_abs(self.cep_b_ci_m)})",
@@ -247,6 +285,7 @@ def compare_tables(
     ci_level: float = 0.95,
     name_a: str = "A",
     name_b: str = "B",
+    by_design: Sequence[str] = (),
 ) -> Comparison:
     """Compare campaign B with campaign A (differences are B - A).
 
@@ -263,6 +302,10 @@ def compare_tables(
         Two-sided level of every interval [-].
     name_a, name_b : str
         How error messages name the tables (e.g. their paths).
+    by_design : sequence of str
+        Input columns that may differ because the campaigns draw them with another
+        distribution from the same seed streams (:func:`design_columns`, for tables of the
+        same dropsim); a difference in them does not unpair the tables.
 
     Returns
     -------
@@ -284,14 +327,17 @@ def compare_tables(
 
     inputs_a, inputs_b = input_columns(list(a)), input_columns(list(b))
     differing = tuple(c for c in inputs_a if c in inputs_b and not _same_values(a[c][ia], b[c][ib]))
+    designed = tuple(c for c in differing if c in by_design)
     only_one = tuple(sorted(set(inputs_a) ^ set(inputs_b)))
     reasons = []
     if int(root_seed_a) != int(root_seed_b):
         reasons.append(f"root seeds differ ({root_seed_a} and {root_seed_b})")
     if common.size == 0:
         reasons.append("no drop id in common")
-    if differing:
-        reasons.append(f"sampled inputs differ in {', '.join(differing)}")
+    if len(designed) < len(differing):
+        reasons.append(
+            f"sampled inputs differ in {', '.join(c for c in differing if c not in designed)}"
+        )
     if only_one:
         reasons.append(f"sampled inputs recorded in one table only: {', '.join(only_one)}")
     if not inputs_a or not inputs_b:
@@ -301,6 +347,7 @@ def compare_tables(
         "paired": paired,
         "unpaired_reason": "; ".join(reasons),
         "differing_inputs": differing,
+        "by_design": designed if paired else (),
         "root_seed_a": int(root_seed_a),
         "root_seed_b": int(root_seed_b),
         "n_drops_a": int(ok_a.size),

@@ -3,14 +3,37 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from dropsim.cli._common import fail
 
+if TYPE_CHECKING:
+    from dropsim.io.results import ImpactsMetadata
+
 #: Exit code when an output cannot be written.
 EXIT_OUTPUT = 3
+
+
+def _by_design(meta_a: ImpactsMetadata, meta_b: ImpactsMetadata) -> tuple[str, ...]:
+    """The input columns that differ by design between two tables' scenarios: only for
+    tables of the same dropsim (the same stream layout), and none when a stored scenario
+    cannot be read back (the comparison then checks every input as before)."""
+    from dropsim.campaign.compare import design_columns
+    from dropsim.io.scenario_yaml import ScenarioError, scenario_from_stored_text
+
+    if (meta_a.dropsim_version, meta_a.schema_version) != (
+        meta_b.dropsim_version,
+        meta_b.schema_version,
+    ):
+        return ()
+    try:
+        sa = scenario_from_stored_text(meta_a.scenario_text, "A")
+        sb = scenario_from_stored_text(meta_b.scenario_text, "B")
+    except (ScenarioError, ValueError):
+        return ()
+    return design_columns(sa, sb)
 
 
 def compare(
@@ -29,7 +52,8 @@ def compare(
 ) -> None:
     """Compare campaign B with campaign A (differences are B - A).
 
-    Paired tables (same root seed, identical sampled inputs per drop id) get paired
+    Paired tables (same root seed, identical sampled inputs per drop id, or inputs that
+    differ only because a distribution differs, drawn from the same seed streams) get paired
     statistics of the drops landed in both: the mean and median miss difference, the share
     of drops closer in B, the CEP difference, each with a bootstrap interval, and the drops
     that change most. Other tables are compared as distributions (each CEP, Mann-Whitney U).
@@ -44,7 +68,13 @@ def compare(
         fail(str(exc))
     try:
         result = compare_tables(
-            df_a, meta_a.root_seed, df_b, meta_b.root_seed, name_a=str(a), name_b=str(b)
+            df_a,
+            meta_a.root_seed,
+            df_b,
+            meta_b.root_seed,
+            name_a=str(a),
+            name_b=str(b),
+            by_design=_by_design(meta_a, meta_b),
         )
     except ValueError as exc:
         fail(str(exc))
