@@ -84,6 +84,15 @@ class BudgetEntry:
     stats: DispersionStats
 
 
+@dataclass(frozen=True, kw_only=True)
+class Budget:
+    """An error budget read back: its variants in the budget's order, and its conclusions
+    (the residual's share, the largest sources with their intervals)."""
+
+    entries: tuple[BudgetEntry, ...]
+    conclusions: tuple[str, ...]
+
+
 def _png_data_uri(fig: Any, dpi: int = 110) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
@@ -112,47 +121,64 @@ def _table(head: Sequence[str], rows: Sequence[Sequence[Any]], left: int = 1) ->
     return "\n".join(out)
 
 
-def read_budget(budget_dir: Path) -> list[BudgetEntry]:
-    """The variants of an error budget directory (``dropsim budget --out DIR``), in the
-    budget's order: all, each source alone, each removed, none.
+def read_budget(budget_dir: Path, meta: ImpactsMetadata, source: Path) -> Budget:
+    """The error budget of the campaign ``meta`` describes (``dropsim budget --out DIR``):
+    its variants in the budget's order (the residual, each source alone, each removed, all)
+    and its verdict.
+
+    Parameters
+    ----------
+    budget_dir : Path
+        The budget's directory.
+    meta : ImpactsMetadata
+        The reported campaign's metadata: the budget must be of its scenario.
+    source : Path
+        The reported table, named in errors.
 
     Raises
     ------
     ReportError
-        No variant directory with an impacts table inside.
+        Not a budget directory, a variant missing or unreadable, or the budget of another
+        scenario (a variant's resolved scenario is not the one this campaign's budget flies).
     """
-    from dropsim.campaign.budget import SOURCES
+    from dropsim.campaign.budget import budget_variants, residual_share_line, verdict_lines
+    from dropsim.campaign.runner import campaign_identity
+    from dropsim.io.results import stored_identity_digest
+    from dropsim.io.scenario_yaml import ScenarioError, scenario_from_stored_text
 
     budget_dir = Path(budget_dir)
     if not budget_dir.is_dir():
         raise ReportError(f"--budget: {budget_dir} is not a directory")
-    found = sorted(p.parent for p in budget_dir.glob(f"*/{IMPACTS}"))
-    if not found:
+    if not any(budget_dir.glob(f"*/{IMPACTS}")):
         raise ReportError(f"--budget: {budget_dir} holds no variant (no */{IMPACTS})")
-
-    def order(p: Path) -> tuple[int, str]:
-        kind = p.name.split("_", 1)[0]
-        return ({"all": 0, "alone": 1, "without": 2, "none": 3}.get(kind, 4), p.name)
-
-    entries = []
-    for d in sorted(found, key=order):
-        name = d.name
-        kind, _, source = name.partition("_")
-        what = SOURCES.get(source, source)
-        label = {
-            "all": "all sources",
-            "none": "none (guidance residual)",
-            "alone": f"{what} alone",
-            "without": f"without {what}",
-        }.get(kind, name)
+    try:
+        scenario = scenario_from_stored_text(meta.scenario_text, str(source))
+    except ScenarioError as exc:
+        raise ReportError(f"--budget: {exc}") from None
+    entries, tables, root_seed = [], {}, meta.root_seed
+    for v in budget_variants(scenario):
         try:
-            df, meta = read_impacts(d)
+            df, m = read_impacts(budget_dir / v.name)
         except ResultsError as exc:
-            raise ReportError(f"--budget: {exc}") from None
+            raise ReportError(
+                f"--budget: {budget_dir} is not the budget of {scenario.name} ({source}): "
+                f"its variant {v.name}: {exc}"
+            ) from None
+        expected, _ = campaign_identity(v.scenario, root_seed=m.root_seed, n_drops=m.n_drops)
+        if stored_identity_digest(m.scenario_text) != expected.scenario_sha256:
+            raise ReportError(
+                f"--budget: {budget_dir} is not the budget of {scenario.name} ({source}): "
+                f"its variant {v.name} flies another scenario than {v.label} of it"
+            )
         entries.append(
-            BudgetEntry(name=name, label=label, stats=campaign_stats(df, meta.root_seed))
+            BudgetEntry(name=v.name, label=v.label, stats=campaign_stats(df, m.root_seed))
         )
-    return entries
+        tables[v.name] = df
+        root_seed = m.root_seed  # (every variant's: one budget, one seed)
+    ceps = {e.name: e.stats.cep_m for e in entries}
+    share = residual_share_line(ceps["none"], ceps.get("all", ceps["none"]))
+    verdict = verdict_lines(tables, ceps, root_seed)
+    return Budget(entries=tuple(entries), conclusions=(*([share] if share else []), *verdict))
 
 
 def _worst_rows(df: pd.DataFrame, n: int) -> tuple[list[str], list[list[str]]]:
@@ -242,7 +268,7 @@ def build_report(
     results = Path(results)
     df, meta = read_impacts(results)
     out_dir = results if results.is_dir() else results.parent
-    budget = read_budget(budget_dir) if budget_dir is not None else []
+    budget = read_budget(budget_dir, meta, results) if budget_dir is not None else None
     stats = campaign_stats(df, meta.root_seed)
     name, wind_heading = name_and_wind_heading(meta.scenario_text)
     return _page(
@@ -267,7 +293,7 @@ def _page(
     *,
     wind_towards_rad: float | None,
     about: str,
-    budget: Sequence[BudgetEntry],
+    budget: Budget | None,
     n_worst: int,
 ) -> str:
     esc = html.escape
@@ -380,7 +406,7 @@ def _page(
     else:
         add("<p>None: every drop landed.</p>")
 
-    if budget:
+    if budget is not None:
         add("<h2>Error budget</h2>")
         rows_b = [
             [
@@ -391,7 +417,7 @@ def _page(
                 _fmt(b.stats.r90_m),
                 b.stats.n_failed,
             ]
-            for b in budget
+            for b in budget.entries
         ]
         add(
             _table(
@@ -402,6 +428,11 @@ def _page(
         add(
             "<p class='sub'>Each variant flies the same drops with only the named error "
             "sources on; CEP, mean miss and R90 about the target.</p>"
+        )
+        add(
+            "<ul>"
+            + "".join(f"<li>{esc(line.strip())}</li>" for line in budget.conclusions)
+            + "</ul>"
         )
 
     add("<h2>Scenario (resolved)</h2>")

@@ -86,22 +86,44 @@ def invoke(*args: str) -> Any:
     return res
 
 
+#: A small budget: two sources (the release and the wind speed), no sensor errors, 6 drops
+#: of the Fig. 7 run from the turn initiation point (six variants, a few seconds).
+BUDGET_YAML = """\
+schema_version: 1
+name: report_budget
+parafoil: slegers2011
+target: {north_m: 0.0, east_m: 0.0}
+release: {north_m: -33.0, east_m: 75.0, altitude_m: 93.0, heading_deg: 0.0}
+start: tip
+sensors: none
+wind: {model: ramp, speed_mps: 3.7, towards_deg: 0.0, ground_increment_mps: 0.0}
+prior: {wind: true_wind}
+dispersions:
+  release:
+    north_offset_m: {distribution: normal, mean: 0.0, std: 6.0}
+  wind:
+    speed_mps: {distribution: normal, mean: 3.7, std: 1.0}
+campaign: {drops: 6, seed: 5}
+simulation: {max_time_s: 300.0}
+"""
+
+
 @pytest.fixture(scope="module")
 def budget_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A budget directory laid out as `dropsim budget` writes it (one campaign directory per
-    variant). The variants' tables are copies of the paper campaign: this checks that the
-    report finds, orders and tabulates variants, not the budget's physics (test_budget.py)."""
+    """A budget as `dropsim budget` writes it (one campaign directory per variant)."""
+    from dropsim.campaign.budget import run_budget
+    from dropsim.io.scenario_yaml import load_scenario
+
     d = tmp_path_factory.mktemp("budget")
-    for name in ("none", "alone_release", "all", "without_release"):
-        (d / name).mkdir()
-        shutil.copy(PAPER / "impacts.parquet", d / name / "impacts.parquet")
-    return d
+    (d / "budget.yaml").write_text(BUDGET_YAML)
+    run_budget(load_scenario(d / "budget.yaml"), n_drops=6, root_seed=5, jobs=1, out_dir=d / "out")
+    return d / "out"
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory: pytest.TempPathFactory, budget_dir: Path) -> Path:
+def report(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("report") / "report.html"
-    res = invoke("report", str(PAPER), "--out", str(out), "--budget", str(budget_dir))
+    res = invoke("report", str(PAPER), "--out", str(out))
     assert res.exit_code == 0, res.output
     return out
 
@@ -120,17 +142,12 @@ def test_report_is_self_contained_and_complete(report: Path) -> None:
         f"95 % CI {s.cep_ci_low_m:.2f}-{s.cep_ci_high_m:.2f} m",
         f"{s.r90_m:.2f} / {s.r95_m:.2f} m",
         f"<dd>{meta.root_seed}</dd>",
-        "<h2>Error budget</h2>",
         "# dropsim scenario, resolved (every default explicit): slegers2011_montecarlo",
         "None: every drop landed.",
     ):
         assert expected in text, expected
     worst = int(df.sort_values("miss_m").iloc[-1]["drop_id"])
     assert f'<tr><td class="l">{worst}</td>' in text
-    # budget rows in the budget's order: all, alone, without, none
-    labels = re.findall(r'<tr><td class="l">([^<]*)</td><td>15\.51</td>', text)
-    assert labels == ["all sources", "release alone", "without release",
-                      "none (guidance residual)"]  # fmt: skip
 
 
 @pytest.mark.slow
@@ -169,6 +186,61 @@ def test_report_in_headless_chromium(report: Path, tmp_path: Path) -> None:
         capture_output=True, timeout=120, check=True,
     )  # fmt: skip
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and shot.stat().st_size > 50_000
+
+
+def test_report_budget_in_its_own_order_with_the_residual_share_and_intervals(
+    budget_dir: Path, tmp_path: Path
+) -> None:
+    """Issue 21: --budget ordered the variants alphabetically (all first) and left out the
+    residual's share. The table keeps the budget's order (the residual, each source alone,
+    each removed, all) and the page gives the budget's conclusions, each difference with its
+    interval; a budget of another scenario is refused in one line."""
+    out = tmp_path / "r.html"
+    res = invoke("report", str(budget_dir / "all"), "--out", str(out), "--budget", str(budget_dir))
+    assert res.exit_code == 0, res.output
+    text = out.read_text(encoding="utf-8")
+    section = text[text.index("<h2>Error budget</h2>") :]
+    labels = re.findall(r'<tr><td class="l">([^<]*)</td>', section)
+    assert labels == ["none (guidance residual)", "release alone", "wind magnitude W alone",
+                      "without release", "without wind magnitude W", "all sources"]  # fmt: skip
+    none, _ = read_impacts(budget_dir / "none")
+    every, _ = read_impacts(budget_dir / "all")
+    residual = campaign_stats(none, 5).cep_m
+    total = campaign_stats(every, 5).cep_m
+    assert (
+        f"guidance residual (no error at all): {residual:.2f} m of the {total:.2f} m CEP with "
+        f"every source ({100 * residual / total:.0f} %)"
+    ) in section
+    alone = re.search(
+        r"<li>largest CEP alone: [^<]*95 % CI \[[-+][0-9.]+, [-+][0-9.]+\] m", section
+    )
+    assert alone, section[:2000]
+    assert re.search(r"<li>largest CEP reduction when removed: [^<]*95 % CI", section)
+    res = invoke("report", str(PAPER), "--out", str(out), "--budget", str(budget_dir))
+    assert res.exit_code == 2 and res.stderr.count("\n") == 1 and "Traceback" not in res.output
+    assert "not the budget of" in res.stderr and "slegers2011_montecarlo" in res.stderr
+
+
+def test_budget_verdict_gives_intervals_and_names_sources_it_cannot_tell_apart(
+    budget_dir: Path,
+) -> None:
+    """Issue 21: the budget named as "largest" a source whose effect was 0.01 m. Every
+    difference has its paired interval; two tables of the very same drops cannot be told
+    apart (a difference of exactly 0 with the interval [0, 0])."""
+    from dropsim.campaign.budget import verdict_lines
+
+    tables = {n: read_impacts(budget_dir / n)[0] for n in ("none", "all")}
+    same = tables["none"]
+    tables |= {"alone_release": same, "alone_wind_speed": same}
+    ceps = {n: campaign_stats(df, 5).cep_m for n, df in tables.items()}
+    lines = verdict_lines(tables, ceps, 5)
+    assert lines[0].startswith("largest CEP alone: release (")
+    assert "+0.00 m, 95 % CI [+0.00, +0.00] m over the residual" in lines[0]
+    assert "with 6 drops not told apart from the residual" in lines[0]
+    assert lines[1] == (
+        "  cannot be told apart from it with 6 drops: wind magnitude W (+0.00 m, 95 % CI "
+        "[+0.00, +0.00] m)"
+    )
 
 
 def test_report_errors_are_one_line(tmp_path: Path) -> None:

@@ -43,7 +43,7 @@ from typing import Any
 
 from dropsim.campaign import stats as _stats
 from dropsim.campaign.runner import run_campaign
-from dropsim.io.results import lock_folder
+from dropsim.io.results import lock_folder, read_impacts
 from dropsim.scenario import DISPERSED, Distribution, Fixed, Scenario
 from dropsim.truth.sensors import IM_PSI, MEASUREMENT_NAMES, SensorErrors
 
@@ -56,10 +56,12 @@ __all__ = [
     "ErrorBudget",
     "Variant",
     "budget_variants",
+    "residual_share_line",
     "run_budget",
     "scenario_sources",
     "sensors_with",
     "variant_scenario",
+    "verdict_lines",
 ]
 
 #: The words of each registry budget source (the ``source`` of :data:`DISPERSED`).
@@ -388,6 +390,9 @@ class ErrorBudget:
         In ``dropsim.campaign.budget.budget_variants`` order.
     wall_time_s : float
         Wall time of the whole budget [s].
+    verdict : tuple of str
+        The conclusions (:func:`verdict_lines`): the largest source alone and the largest
+        reduction when removed, each difference with its paired bootstrap interval.
     """
 
     scenario_name: str
@@ -396,6 +401,7 @@ class ErrorBudget:
     out_dir: Path
     rows: tuple[BudgetRow, ...]
     wall_time_s: float
+    verdict: tuple[str, ...] = ()
 
     def row(self, name: str) -> BudgetRow:
         """The row of a variant by name (``"all"``, ``"alone_release"``, ...)."""
@@ -440,7 +446,7 @@ class ErrorBudget:
 
     def lines(self) -> list[str]:
         """The budget as a text table, one variant a line, the residual first, each source
-        alone with its increment over the residual, and the conclusions."""
+        alone with its increment over the residual, and the conclusions (:attr:`verdict`)."""
         pct = f"{100 * self.rows[0].ci_level:g} %" if self.rows else "95 %"
         width = max([len("variant"), *(len(r.label) for r in self.rows)])
         out = [
@@ -459,27 +465,114 @@ class ErrorBudget:
                 f"{r.label:<{width}}  {r.cep_m:>8.2f}  {over:>15}  {ci:>15}  "
                 f"{r.mean_miss_m:>13.2f}  {r.r90_m:>8.2f}  {failed}"
             )
-        total = self.all_cep_m
-        if math.isfinite(total) and total > 0.0 and math.isfinite(residual):
-            out.append(
-                f"guidance residual (no error at all): {residual:.2f} m of the {total:.2f} m "
-                f"CEP with every source ({100.0 * residual / total:.0f} %)"
-            )
-        alone, removed = self.dominant_alone, self.dominant_removed
-        if alone is not None:
-            out.append(
-                f"largest CEP alone: {SOURCES[alone]} ({self.row(f'alone_{alone}').cep_m:.2f} m, "
-                f"{self.increment_m(alone):+.2f} m over the residual)"
-            )
-        if removed is not None and "all" in {r.name for r in self.rows}:
-            out.append(
-                f"largest CEP reduction when removed: {SOURCES[removed]} "
-                f"({self.row('all').cep_m:.2f} -> {self.row(f'without_{removed}').cep_m:.2f} m)"
-            )
+        share = residual_share_line(residual, self.all_cep_m)
+        out += [share] if share else []
+        out += list(self.verdict)
         if len(self.rows) == 1:
             out.append("the scenario disperses nothing: its CEP is the guidance's residual")
         out.append("CEP, mean miss and R90 about the target, failed drops excluded")
         return out
+
+
+def residual_share_line(residual_cep_m: float, all_cep_m: float) -> str:
+    """How much of the CEP with every source the guidance residual is ('' when undefined)."""
+    if not (math.isfinite(all_cep_m) and all_cep_m > 0.0 and math.isfinite(residual_cep_m)):
+        return ""
+    return (
+        f"guidance residual (no error at all): {residual_cep_m:.2f} m of the {all_cep_m:.2f} m "
+        f"CEP with every source ({100.0 * residual_cep_m / all_cep_m:.0f} %)"
+    )
+
+
+def verdict_lines(
+    tables: Mapping[str, Any],
+    ceps: Mapping[str, float],
+    root_seed: int,
+    *,
+    n_bootstrap: int = 2000,
+    ci_level: float = 0.95,
+) -> list[str]:
+    """Which source gives the largest CEP alone and whose removal lowers it most, each
+    difference with its paired bootstrap interval (the variants fly the same drops); the
+    sources that cannot be told apart from the first at that level are named so.
+
+    Parameters
+    ----------
+    tables : mapping of str to pandas.DataFrame
+        Each variant's impacts table by variant name (``none``, ``alone_<source>``, ...).
+    ceps : mapping of str to float
+        Each variant's CEP [m] (of its landed drops, as its table row shows).
+    root_seed : int
+        The budget's root seed, which seeds every bootstrap
+        (:func:`dropsim.campaign.stats.bootstrap_rng`).
+    n_bootstrap, ci_level : int, float
+        Resamples and level of every interval.
+
+    Returns
+    -------
+    list of str
+        The lines; empty without ``alone`` variants.
+    """
+    from dropsim.campaign.compare import cep_difference
+
+    pct = f"{100 * ci_level:g} %"
+
+    def diff(a: str, b: str) -> Any:  # CEP(b) - CEP(a) on the drops landed in both
+        return cep_difference(
+            tables[a], tables[b], root_seed, n_bootstrap=n_bootstrap, ci_level=ci_level
+        )
+
+    def shown(d: Any) -> str:
+        return f"{d.difference_m:+.2f} m, {pct} CI [{d.ci_m[0]:+.2f}, {d.ci_m[1]:+.2f}] m"
+
+    def of_kind(kind: str) -> dict[str, float]:
+        return {
+            name.partition("_")[2]: c
+            for name, c in ceps.items()
+            if name.startswith(f"{kind}_") and math.isfinite(c)
+        }
+
+    lines: list[str] = []
+    alone = of_kind("alone")
+    if alone and "none" in tables:
+        top = max(alone, key=alone.__getitem__)
+        over = diff("none", f"alone_{top}")
+        line = (
+            f"largest CEP alone: {SOURCES.get(top, top)} ({alone[top]:.2f} m, {shown(over)} "
+            "over the residual)"
+        )
+        if not over.resolved:
+            line += f"; with {over.n_drops} drops not told apart from the residual"
+        lines.append(line)
+        lines += _ties(top, alone, lambda s: diff(f"alone_{top}", f"alone_{s}"), shown)
+    without = of_kind("without")
+    if without and "all" in tables:
+        top = min(without, key=without.__getitem__)
+        down = diff("all", f"without_{top}")
+        line = (
+            f"largest CEP reduction when removed: {SOURCES.get(top, top)} "
+            f"({ceps['all']:.2f} -> {without[top]:.2f} m, {shown(down)})"
+        )
+        if not down.resolved:
+            line += f"; with {down.n_drops} drops not told apart from no change"
+        lines.append(line)
+        lines += _ties(top, without, lambda s: diff(f"without_{top}", f"without_{s}"), shown)
+    return lines
+
+
+def _ties(
+    top: str, ceps: Mapping[str, float], against: Callable[[str], Any], shown: Callable[[Any], str]
+) -> list[str]:
+    """The line naming the sources whose CEP cannot be told apart from ``top``'s."""
+    close = [(s, against(s)) for s in ceps if s != top]
+    close = [(s, d) for s, d in close if not d.resolved]
+    if not close:
+        return []
+    n = close[0][1].n_drops
+    return [
+        f"  cannot be told apart from it with {n} drops: "
+        + "; ".join(f"{SOURCES.get(s, s)} ({shown(d)})" for s, d in close)
+    ]
 
 
 def run_budget(
@@ -572,6 +665,8 @@ def run_budget(
             rows.append(row)
             if on_variant is not None:
                 on_variant(k, len(variants), row)
+    tables = {r.name: read_impacts(r.impacts_path)[0] for r in rows}
+    verdict = verdict_lines(tables, {r.name: r.cep_m for r in rows}, root_seed)
     return ErrorBudget(
         scenario_name=scenario.name,
         n_drops=n_drops,
@@ -579,4 +674,5 @@ def run_budget(
         out_dir=out_dir,
         rows=tuple(rows),
         wall_time_s=time.perf_counter() - t_start,
+        verdict=tuple(verdict),
     )

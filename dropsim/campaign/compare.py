@@ -388,28 +388,9 @@ def compare_tables(
     ra, rb = miss_a[ia][both], miss_b[ib][both]
     d = rb - ra
     n = d.size
-    nan2 = (math.nan, math.nan)
-    mean_ci = median_ci = cep_diff_ci = cep_a_ci = cep_b_ci = nan2
-    if n >= 2:
-        # One index matrix for every paired statistic: the same drop ids for A and B.
-        rng = bootstrap_rng(root_seed_a)
-        block = max(1, 500_000 // n)
-        boot = np.empty((5, n_bootstrap))
-        for start in range(0, n_bootstrap, block):
-            stop = min(n_bootstrap, start + block)
-            idx = rng.integers(0, n, size=(stop - start, n))
-            ca = np.quantile(ra[idx], 0.5, axis=1, method="linear")
-            cb = np.quantile(rb[idx], 0.5, axis=1, method="linear")
-            boot[0, start:stop] = np.mean(d[idx], axis=1)
-            boot[1, start:stop] = np.quantile(d[idx], 0.5, axis=1, method="linear")
-            boot[2, start:stop] = cb - ca
-            boot[3, start:stop] = ca
-            boot[4, start:stop] = cb
-        alpha = 1.0 - ci_level
-        q = np.quantile(boot, [alpha / 2.0, 1.0 - alpha / 2.0], axis=1, method="linear")
-        mean_ci, median_ci, cep_diff_ci, cep_a_ci, cep_b_ci = (
-            (float(q[0, k]), float(q[1, k])) for k in range(5)
-        )
+    mean_ci, median_ci, cep_diff_ci, cep_a_ci, cep_b_ci = _paired_bootstrap(
+        ra, rb, bootstrap_rng(root_seed_a), n_bootstrap, ci_level
+    )
     changed = [k for k in range(n) if d[k] != 0.0]
     order = sorted(changed, key=lambda k: (-abs(float(d[k])), int(ids[k])))
     top = tuple(
@@ -433,6 +414,85 @@ def compare_tables(
         cep_difference_ci_m=cep_diff_ci,
         top_changes=top,
     )
+
+
+def _paired_bootstrap(
+    ra: NDArray[np.float64],
+    rb: NDArray[np.float64],
+    rng: np.random.Generator,
+    n_bootstrap: int,
+    ci_level: float,
+) -> tuple[tuple[float, float], ...]:
+    """Percentile intervals of the paired statistics of misses ``ra``, ``rb`` of the same
+    drops: the mean and median of ``rb - ra``, CEP(b) - CEP(a), CEP(a), CEP(b) (NaN below 2
+    drops). One index matrix for every statistic: the same drop ids for A and B."""
+    n = ra.size
+    if n < 2:
+        return ((math.nan, math.nan),) * 5
+    d = rb - ra
+    block = max(1, 500_000 // n)
+    boot = np.empty((5, n_bootstrap))
+    for start in range(0, n_bootstrap, block):
+        stop = min(n_bootstrap, start + block)
+        idx = rng.integers(0, n, size=(stop - start, n))
+        ca = np.quantile(ra[idx], 0.5, axis=1, method="linear")
+        cb = np.quantile(rb[idx], 0.5, axis=1, method="linear")
+        boot[0, start:stop] = np.mean(d[idx], axis=1)
+        boot[1, start:stop] = np.quantile(d[idx], 0.5, axis=1, method="linear")
+        boot[2, start:stop] = cb - ca
+        boot[3, start:stop] = ca
+        boot[4, start:stop] = cb
+    alpha = 1.0 - ci_level
+    q = np.quantile(boot, [alpha / 2.0, 1.0 - alpha / 2.0], axis=1, method="linear")
+    return tuple((float(q[0, k]), float(q[1, k])) for k in range(5))
+
+
+@dataclass(frozen=True, kw_only=True)
+class CepDifference:
+    """CEP(B) - CEP(A) on the drops landed in both, with its paired bootstrap interval.
+
+    Attributes
+    ----------
+    difference_m : float
+        CEP of B minus CEP of A [m] (NaN without a drop landed in both).
+    ci_m : (float, float)
+        Its percentile-bootstrap interval [m], drop ids resampled jointly.
+    n_drops : int
+        The drops landed in both.
+    """
+
+    difference_m: float
+    ci_m: tuple[float, float]
+    n_drops: int
+
+    @property
+    def resolved(self) -> bool:
+        """Whether the interval excludes 0 (B's CEP told apart from A's at its level)."""
+        lo, hi = self.ci_m
+        return bool(lo > 0.0 or hi < 0.0)
+
+
+def cep_difference(
+    df_a: Any,
+    df_b: Any,
+    root_seed: int,
+    *,
+    n_bootstrap: int = 2000,
+    ci_level: float = 0.95,
+) -> CepDifference:
+    """CEP(B) - CEP(A) of two tables of the same drops (common random numbers, as the
+    variants of an error budget), with the paired bootstrap of :func:`compare_tables`
+    seeded from ``root_seed``; no pairing check (the caller knows the drops are the same)."""
+    a, b = _columns(df_a, "A"), _columns(df_b, "B")
+    ok_a = landed_mask(a[STATUS_COLUMN], a[X_COLUMN], a[Y_COLUMN])
+    ok_b = landed_mask(b[STATUS_COLUMN], b[X_COLUMN], b[Y_COLUMN])
+    _, ia, ib = np.intersect1d(a["drop_id"], b["drop_id"], return_indices=True)
+    both = ok_a[ia] & ok_b[ib]
+    ra = np.hypot(a[X_COLUMN][ia][both].astype(float), a[Y_COLUMN][ia][both].astype(float))
+    rb = np.hypot(b[X_COLUMN][ib][both].astype(float), b[Y_COLUMN][ib][both].astype(float))
+    ci = _paired_bootstrap(ra, rb, bootstrap_rng(root_seed), n_bootstrap, ci_level)[2]
+    diff = cep(rb) - cep(ra) if ra.size else math.nan
+    return CepDifference(difference_m=diff, ci_m=ci, n_drops=int(ra.size))
 
 
 def compared_rows(df_a: Any, df_b: Any, *, paired: bool) -> tuple[NDArray[np.bool_], ...]:
