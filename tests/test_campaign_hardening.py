@@ -276,7 +276,7 @@ def test_sigterm_between_two_campaigns_stops_like_one_during_a_campaign(
     said = [ln for ln in err.read().splitlines() if not ln.startswith("dropsim: warning: ")]
     err.close()  # (the plan's short release warns that its glide is short: not the point here)
     line = one_line("\n".join(said))
-    assert f"{command} stopped by SIGTERM between two campaigns" in line and "--resume" in line
+    assert f"{command} stopped by SIGTERM between campaigns" in line and "--resume" in line
     res = CliRunner().invoke(app, [command, *args, "--resume"])
     assert res.exit_code == 0, res.output
 
@@ -781,7 +781,7 @@ def test_fly_records_versions_and_a_failed_write_is_exit_3(
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
     monkeypatch.setattr(trajectory, "atomic_write", full)
-    res = CliRunner().invoke(app, ["fly", str(scenario_path), "--out", str(out)])
+    res = CliRunner().invoke(app, ["fly", str(scenario_path), "--out", str(out), "--force"])
     assert res.exit_code == 3
     line = one_line(res.stderr)
     assert "trajectory.parquet: cannot write (No space left on device)" in line

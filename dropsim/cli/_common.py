@@ -150,11 +150,6 @@ class DropsimGroup(TyperGroup):
         code = self._run(args, prog_name, complete_var, **extra)
         sys.exit(code)
 
-    def resolve_command(self, ctx: Any, args: list[str]) -> Any:
-        name, command, rest = super().resolve_command(ctx, args)
-        check_address_space(name)
-        return name, command, rest
-
     def _run(
         self,
         args: Sequence[str] | None,
@@ -193,8 +188,6 @@ class DropsimGroup(TyperGroup):
         return int(rv) if isinstance(rv, int) else EXIT_OK
 
 
-#: Commands that fly campaigns, checked against the address-space limit before they start.
-_FLYING_COMMANDS = ("run", "plan", "sweep", "budget")
 #: Address space a command that flies campaigns needs [bytes]: numpy, numba, pyarrow and
 #: matplotlib map about 2.2 GB of it before the first drop (VmPeak of `dropsim run`, `plan`
 #: and `sweep` of a few drops, measured); under a lower `ulimit -v` an allocation fails at a
@@ -230,17 +223,16 @@ def stops_between_campaigns(what: str, out_dir: object) -> Iterator[None]:
             else f"stopped by {stop.signal_name}"
         )
         print(
-            f"dropsim: {what} {how} between two campaigns; the finished campaigns are kept in "
+            f"dropsim: {what} {how} between campaigns; the finished campaigns are kept in "
             f"{out_dir}; run the same command with --resume to finish",
             file=sys.stderr,
         )
         raise typer.Exit(EXIT_INTERRUPTED) from None
 
 
-def check_address_space(command: str | None) -> None:
-    """Refuse to start a command that flies campaigns under too low a ``ulimit -v``."""
-    if command not in _FLYING_COMMANDS:
-        return
+def check_address_space(command: str) -> None:
+    """Refuse to fly campaigns under too low a ``ulimit -v`` (called by run, plan, sweep and
+    budget once their input is read, before anything is flown or written)."""
     from dropsim.campaign.runner import address_space_limit_bytes
 
     limit = address_space_limit_bytes()

@@ -14,6 +14,7 @@ from dropsim.cli._common import (
     MAX_DROPS,
     STRICT_HELP,
     PluginOption,
+    check_address_space,
     check_parallel,
     fail,
     report_warnings,
@@ -90,6 +91,7 @@ def budget(
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
+    check_address_space("budget")
     out_dir = Path("results") / sc.name / "budget" if out is None else out
     try:
         with stops_between_campaigns("budget", out_dir):

@@ -18,6 +18,7 @@ from dropsim.cli._common import (
     BackendOption,
     PluginOption,
     SchedulerOption,
+    check_address_space,
     check_parallel,
     fail,
     report_warnings,
@@ -202,6 +203,7 @@ def plan(
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
+    check_address_space("plan")
     settings = replace(settings, root_seed=sc.campaign.root_seed if seed is None else seed)
     out_dir = Path("results") / f"{sc.name}_plan" if out is None else out
     t0 = time.perf_counter()

@@ -17,6 +17,7 @@ from dropsim.cli._common import (
     BackendOption,
     PluginOption,
     SchedulerOption,
+    check_address_space,
     check_parallel,
     fail,
     report_warnings,
@@ -211,6 +212,7 @@ def run(
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
+    check_address_space("run")
     if not quiet:
         for note in sc.notes:
             print(f"{sc.name}: {note}")

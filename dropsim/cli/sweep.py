@@ -15,6 +15,7 @@ from dropsim.cli._common import (
     BackendOption,
     PluginOption,
     SchedulerOption,
+    check_address_space,
     check_parallel,
     fail,
     report_warnings,
@@ -121,6 +122,7 @@ def sweep(
         report_warnings(scenario, design.base, strict=strict)
     except (SweepError, ScenarioError) as exc:
         fail(str(exc))
+    check_address_space("sweep")
     base = design.base
     n_drops = drops or design.n_drops or base.campaign.n_drops
     root_seed = base.campaign.root_seed if seed is None else seed
