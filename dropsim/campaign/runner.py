@@ -39,12 +39,10 @@ import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures.process import BrokenProcessPool
-from contextlib import AbstractContextManager, ExitStack, contextmanager
+from contextlib import AbstractContextManager, ExitStack, contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import joblib
 
 import dropsim
 from dropsim.campaign import stats as _stats
@@ -60,6 +58,21 @@ from dropsim.io import results as _results
 from dropsim.io.impacts_schema import impacts_schema
 from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, Scenario
 from dropsim.sim import DropResult, FlightSetup
+
+# joblib says at import when this system cannot give worker processes their semaphores (no
+# /dev/shm, say): "... joblib will operate in serial mode", a line before whatever the command
+# says next, even a one-line error about the input. It is kept here and said once, as a
+# campaign's warning, when a campaign would have used workers.
+with warnings.catch_warnings(record=True) as _import_notes:
+    warnings.simplefilter("always")
+    import joblib
+#: Why joblib cannot start worker processes on this system ('' when it can).
+NO_WORKERS_REASON = " ".join(
+    next((str(w.message) for w in _import_notes if "serial mode" in str(w.message)), "").split()
+)
+for _note in _import_notes:
+    if "serial mode" not in str(_note.message):
+        warnings.warn_explicit(_note.message, _note.category, _note.filename, _note.lineno)
 
 #: Backends of :func:`run_campaign`.
 BACKENDS = ("loky", "dask")
@@ -370,6 +383,34 @@ class _CtrlC:
             raise KeyboardInterrupt
 
 
+def stop_signals() -> _CtrlC:
+    """Ctrl-C, SIGTERM and SIGHUP as ``KeyboardInterrupt`` for the whole of a command that
+    flies several campaigns (a plan, a sweep, a budget): a stop between two campaigns then
+    ends as one during a campaign does (a campaign's own handler takes over while it runs).
+    The context manager's ``signal_name`` is the signal received (``""`` for Ctrl-C)."""
+    return _CtrlC()
+
+
+def address_space_limit_bytes() -> int | None:
+    """The soft ``RLIMIT_AS`` of this process (``ulimit -v``) [bytes], or None (unlimited)."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not POSIX
+        return None
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    return None if soft == resource.RLIM_INFINITY else int(soft)
+
+
+def out_of_memory_text() -> str:
+    """``out of memory (...)``, naming the address-space limit when there is one."""
+    limit = address_space_limit_bytes()
+    return "out of memory " + (
+        f"(the address-space limit, ulimit -v, is {limit // 1024} KiB)"
+        if limit is not None
+        else "(no address-space limit is set: the machine's memory is exhausted)"
+    )
+
+
 def _quiet_worker_plugin() -> Any:
     """A plugin for the workers of *our* local cluster: they exit when this process dies
     (:func:`_watch_parent`), and one shutdown message is hidden.
@@ -668,6 +709,13 @@ def _run_locked(
     final = out_dir / _results.IMPACTS
     missing = store.missing_ids()
     jobs = effective_jobs(jobs, len(missing), backend)
+    if NO_WORKERS_REASON and backend == "loky" and _n_workers(jobs) > 1:
+        if missing and on_warning is not None:
+            on_warning(
+                f"no worker processes on this system ({NO_WORKERS_REASON}): the drops are "
+                "flown in this process"
+            )
+        jobs = 1  # (joblib would fall back to threads, with a warning of its own)
     n_workers = max(1, _n_workers(jobs))
     size = chunk_size or default_chunk_size(len(missing), n_workers)
     n_run = 0
@@ -698,9 +746,11 @@ def _run_locked(
         with ctrl_c:
             report()
             if missing:
-                context = (
+                context: AbstractContextManager[Any] = (
                     _dask_context(scheduler, n_workers)
                     if backend == "dask"
+                    else nullcontext()  # in this process, as joblib flies n_jobs=1
+                    if NO_WORKERS_REASON
                     # Workers ignore Ctrl-C: the terminal sends it to the whole process
                     # group, and the parent alone should stop the campaign (cleanly, without
                     # worker tracebacks); they exit when the parent dies.
@@ -727,6 +777,8 @@ def _run_locked(
         raise _interrupted(f"stopped: {exc}", store, out_dir) from None
     except CampaignError:
         raise
+    except MemoryError:
+        raise _interrupted(f"stopped: {out_of_memory_text()}", store, out_dir) from None
     except Exception as exc:
         raise _interrupted(f"stopped by {_one_line(exc)}", store, out_dir) from None
     wall_time_s = time.perf_counter() - t_start

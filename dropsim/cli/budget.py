@@ -14,9 +14,11 @@ from dropsim.cli._common import (
     MAX_DROPS,
     STRICT_HELP,
     PluginOption,
+    check_address_space,
     check_parallel,
     fail,
     report_warnings,
+    stops_between_campaigns,
 )
 
 if TYPE_CHECKING:
@@ -89,17 +91,19 @@ def budget(
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
+    check_address_space("budget")
     out_dir = Path("results") / sc.name / "budget" if out is None else out
     try:
-        result = run_budget(
-            sc,
-            n_drops=sc.campaign.n_drops if drops is None else drops,
-            root_seed=sc.campaign.root_seed if seed is None else seed,
-            jobs=jobs,
-            out_dir=out_dir,
-            resume=resume,
-            on_variant=_report_variant,
-        )
+        with stops_between_campaigns("budget", out_dir):
+            result = run_budget(
+                sc,
+                n_drops=sc.campaign.n_drops if drops is None else drops,
+                root_seed=sc.campaign.root_seed if seed is None else seed,
+                jobs=jobs,
+                out_dir=out_dir,
+                resume=resume,
+                on_variant=_report_variant,
+            )
     except (CampaignOutputError, OutputError) as exc:
         fail(str(exc), EXIT_OUTPUT_ERROR)
     except CampaignInterrupted as exc:

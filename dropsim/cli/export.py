@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -21,9 +21,9 @@ if TYPE_CHECKING:
 MAX_TRAJECTORIES = 50
 
 
-def resolve_site(site: str | None, scenario: Scenario | None, source: Path) -> Site:
-    """The geodetic site of the map: ``--site``, else the scenario's (once scenarios have
-    one), else a one-line error."""
+def resolve_site(site: str | None, scenario: Scenario | Site | None, source: Path) -> Site:
+    """The geodetic site of the map: ``--site``, else the scenario's (or the site stored
+    with a trajectory), else a one-line error."""
     from dropsim.io.geodesy import Site
 
     if site is not None:
@@ -31,7 +31,7 @@ def resolve_site(site: str | None, scenario: Scenario | None, source: Path) -> S
             return Site.parse(site)
         except ValueError as exc:
             fail(f"--site: {exc}")
-    own = getattr(scenario, "site", None)
+    own = scenario if isinstance(scenario, Site) else getattr(scenario, "site", None)
     if isinstance(own, Site):
         return own
     fail(
@@ -137,7 +137,7 @@ def export(
     if about not in ("target", "mpi"):
         fail(f"--about: expected 'target' or 'mpi', got {about!r}")
 
-    from dropsim.io.maps import MapError, write_geojson, write_kml
+    from dropsim.io.maps import MapError, write_maps
     from dropsim.io.trajectory import is_trajectory_file
 
     if results.is_dir() and (results / "plan.json").is_file():
@@ -153,13 +153,9 @@ def export(
     else:
         layers, where = _impact_layers(results, site, trajectories, about)
     try:
-        written = []
-        if geojson is not None:
-            written.append(str(write_geojson(layers, where, geojson)))
-        if kml is not None:
-            written.append(str(write_kml(layers, where, kml)))
+        written = [str(p) for p in write_maps(layers, where, geojson=geojson, kml=kml)]
     except MapError as exc:
-        fail(str(exc), code=3)
+        fail(str(exc), code=EXIT_OUTPUT_ERROR)
     n = sum(1 for _ in layers.items())
     print(f"{layers.title}: {n} features at {_site_text(where)}")
     print("wrote " + " and ".join(written))
@@ -239,6 +235,21 @@ def _plan_layers(folder: Path, scenario_path: Path | None, site: str | None) -> 
     return layers, where
 
 
+def _stored_site(description: dict[str, Any], path: Path) -> Site | None:
+    """The site `dropsim fly` stored with a trajectory of a scenario that has one."""
+    from dropsim.io.geodesy import Site
+
+    stored = description.get("site")
+    if stored is None:
+        return None
+    try:
+        return Site.from_degrees(
+            float(stored["latitude_deg"]), float(stored["longitude_deg"]), float(stored["height_m"])
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        fail(f"{path}: unreadable site in the trajectory's description ({exc})")
+
+
 def _trajectory_layers(path: Path, site: str | None) -> Any:
     from dropsim.io.maps import trajectory_layers
     from dropsim.io.trajectory import read_trajectory
@@ -247,7 +258,7 @@ def _trajectory_layers(path: Path, site: str | None) -> Any:
         frame, description, events = read_trajectory(path)
     except ValueError as exc:
         fail(str(exc))
-    where = resolve_site(site, None, path)
+    where = resolve_site(site, _stored_site(description, path), path)
     tn, te = description.get("target_north_m"), description.get("target_east_m")
     miss = description.get("miss_m")
     what = "nominal drop" if description.get("nominal") else f"drop {description.get('drop')}"

@@ -18,9 +18,11 @@ from dropsim.cli._common import (
     BackendOption,
     PluginOption,
     SchedulerOption,
+    check_address_space,
     check_parallel,
     fail,
     report_warnings,
+    stops_between_campaigns,
 )
 
 if TYPE_CHECKING:
@@ -201,6 +203,7 @@ def plan(
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
+    check_address_space("plan")
     settings = replace(settings, root_seed=sc.campaign.root_seed if seed is None else seed)
     out_dir = Path("results") / f"{sc.name}_plan" if out is None else out
     t0 = time.perf_counter()
@@ -210,16 +213,17 @@ def plan(
             print(line, file=sys.stderr, flush=True)
 
     try:
-        result = plan_release(
-            sc,
-            settings,
-            out_dir=out_dir,
-            jobs=jobs,
-            backend=backend,
-            scheduler=scheduler,
-            resume=resume,
-            progress=progress,
-        )
+        with stops_between_campaigns("plan", out_dir):
+            result = plan_release(
+                sc,
+                settings,
+                out_dir=out_dir,
+                jobs=jobs,
+                backend=backend,
+                scheduler=scheduler,
+                resume=resume,
+                progress=progress,
+            )
     except PlanError as exc:
         # a folder's problem names the folder; a scenario's, the scenario file
         text = str(exc)

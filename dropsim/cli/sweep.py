@@ -15,9 +15,11 @@ from dropsim.cli._common import (
     BackendOption,
     PluginOption,
     SchedulerOption,
+    check_address_space,
     check_parallel,
     fail,
     report_warnings,
+    stops_between_campaigns,
     warn,
 )
 
@@ -120,6 +122,7 @@ def sweep(
         report_warnings(scenario, design.base, strict=strict)
     except (SweepError, ScenarioError) as exc:
         fail(str(exc))
+    check_address_space("sweep")
     base = design.base
     n_drops = drops or design.n_drops or base.campaign.n_drops
     root_seed = base.campaign.root_seed if seed is None else seed
@@ -149,18 +152,19 @@ def sweep(
         )
 
     try:
-        result = run_sweep(
-            design,
-            n_drops=n_drops,
-            root_seed=root_seed,
-            jobs=jobs,
-            out_dir=out_dir,
-            backend=backend,
-            scheduler=scheduler,
-            resume=resume,
-            on_campaign=done,
-            on_warning=warn,
-        )
+        with stops_between_campaigns("sweep", out_dir):
+            result = run_sweep(
+                design,
+                n_drops=n_drops,
+                root_seed=root_seed,
+                jobs=jobs,
+                out_dir=out_dir,
+                backend=backend,
+                scheduler=scheduler,
+                resume=resume,
+                on_campaign=done,
+                on_warning=warn,
+            )
     except SweepError as exc:
         fail(str(exc))
     except (CampaignOutputError, OutputError) as exc:
