@@ -29,9 +29,11 @@ Slegers & Yakimenko (2011), section 6 (the Monte Carlo case); Scientific Python 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -63,11 +65,14 @@ __all__ = [
     "Dispersions",
     "Distribution",
     "Fixed",
+    "FromFiles",
+    "InputFile",
     "Normal",
     "SampledDrop",
     "Scenario",
     "distribution_by_name",
     "forecast_wind_ned_mps",
+    "input_files_digest",
     "mean_wind_below_ned_mps",
     "seed_text",
     "stream_seed",
@@ -993,6 +998,66 @@ def mean_wind_below_ned_mps(wind: RampWind | ProfileWind, altitude_m: float) -> 
 
 
 @dataclass(frozen=True, kw_only=True)
+class InputFile:
+    """A file a scenario names (a sounding, an ensemble member, a vehicle file), as read.
+
+    Attributes
+    ----------
+    key : str
+        The scenario key that names it (``wind.file``, ``wind.members``, ``parafoil``; a
+        file named inside another is ``parafoil:base``).
+    name : str
+        What the key resolves to: the file's name relative to the scenario file's folder
+        ('/'-separated, normalised), or its absolute path where the scenario gives one.
+    sha256 : str
+        SHA-256 of the file's bytes (hex).
+    size_bytes : int
+        The file's size.
+    path : str
+        Where it was read: the file itself, or a campaign folder's copy of it.
+    """
+
+    key: str
+    name: str
+    sha256: str
+    size_bytes: int
+    path: str = field(default="", compare=False)
+
+
+def input_files_digest(files: Sequence[InputFile]) -> str:
+    """SHA-256 (hex) of a scenario's input files: of their keys, names and digests, in the
+    order the scenario names them (the one digest its resolved text records)."""
+    listing = [[f.key, f.name, f.sha256] for f in files]
+    canonical = json.dumps(listing, separators=(",", ":"), ensure_ascii=False)
+    return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
+
+
+@dataclass(frozen=True, kw_only=True)
+class FromFiles:
+    """A value of a scenario read from input files, and the keys that named them.
+
+    A resolved scenario writes ``keys`` (as the scenario wrote them, e.g.
+    ``{"file": "soundings/site.csv"}``) in ``section`` instead of the value's data, as long
+    as the scenario still holds this very value (compared by identity: a value replaced in
+    code, a budget's calm wind say, is written out in full).
+
+    Attributes
+    ----------
+    section : str
+        The scenario section (``wind``, ``atmosphere``).
+    keys : mapping
+        The keys of that section that name the files, with their values as written.
+    value : object
+        The value they were read into (a ``ProfileWind``, the ensemble's members, an
+        ``Atmosphere``).
+    """
+
+    section: str
+    keys: Mapping[str, Any]
+    value: object = field(compare=False)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Scenario:
     """A nominal drop, the dispersions around it and the campaign settings.
 
@@ -1011,6 +1076,12 @@ class Scenario:
         estimate of energy management is taken as exact); otherwise the nominal's prior.
     source_text : str
         Text of the file the scenario was read from ('' when built in code); not compared.
+    input_files : tuple of InputFile
+        Every file the scenario file names, as read (none when built in code); a campaign
+        keeps a copy of each and its identity holds their digest; not compared.
+    from_files : tuple of FromFiles
+        The values read from those files and the keys that named them, which the resolved
+        scenario writes instead of the data; not compared.
     notes : tuple of str
         What the reader derived rather than read (e.g. guidance values from the vehicle),
         one line each, for the commands to print; not compared.
@@ -1056,6 +1127,8 @@ class Scenario:
     site: Site | None = None
     wind_ensemble: tuple[ProfileWind, ...] = ()
     source_text: str = field(default="", compare=False, repr=False)
+    input_files: tuple[InputFile, ...] = field(default=(), compare=False, repr=False)
+    from_files: tuple[FromFiles, ...] = field(default=(), compare=False, repr=False)
     notes: tuple[str, ...] = field(default=(), compare=False, repr=False)
     vehicle_warnings: tuple[str, ...] = field(default=(), compare=False, repr=False)
     trim_Vh_mps: float = field(init=False, compare=False)

@@ -660,6 +660,7 @@ def _run_locked(
         identity,
         resume=resume,
         scenario_identity_text=identity_text,
+        input_files=scenario.input_files,
         schema=impacts_schema(scenario),
     )
     for line in store.rejected:

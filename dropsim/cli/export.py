@@ -175,16 +175,16 @@ def _site_text(site: Site) -> str:
 def _impact_layers(results: Path, site: str | None, trajectories: str | None, about: str) -> Any:
     from dropsim.campaign.stats import campaign_stats
     from dropsim.io.maps import impact_layers
-    from dropsim.io.results import ResultsError, read_impacts
-    from dropsim.io.scenario_yaml import ScenarioError, scenario_from_stored_text
+    from dropsim.io.results import ResultsError, read_impacts, stored_scenario
+    from dropsim.io.scenario_yaml import ScenarioError
 
     try:
         df, meta = read_impacts(results)
     except ResultsError as exc:
         fail(str(exc))
     try:
-        sc = scenario_from_stored_text(meta.scenario_text, str(results))
-    except ScenarioError as exc:
+        sc = stored_scenario(results, meta)
+    except (ScenarioError, ResultsError) as exc:
         fail(str(exc))
     where = resolve_site(site, sc, results)
     try:

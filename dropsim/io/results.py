@@ -8,6 +8,9 @@ Layout of a campaign's output directory::
         manifest.json                   campaign identity; per part its drop ids, row count
                                         and SHA-256
         part-00000000-00000099.parquet  rows of one chunk of drops (first-last drop id)
+      inputs.zip                        a copy of every file the scenario names: index.json
+                                        (each file's key, name, size and SHA-256) and
+                                        the copies, named <sha256>.csv, .yaml, ...
       impacts.parquet                   every drop, sorted by drop_id, self-describing
 
 Every file is written atomically: to a temporary file in the same directory (named
@@ -41,13 +44,14 @@ import math
 import operator
 import os
 import platform
+import posixpath
 import re
 import secrets
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from importlib import metadata as _metadata
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -57,16 +61,23 @@ import pyarrow.parquet as pq
 import dropsim
 from dropsim.io.impacts_schema import DECLARED_IN, SCHEMA_VERSION, validate_impacts_schema
 
+if TYPE_CHECKING:
+    from dropsim.scenario import InputFile, Scenario
+
 # SCHEMA_VERSION is declared with the columns; results.SCHEMA_VERSION is the same number.
 
 #: File names inside a campaign directory.
 PARTS_DIR = "parts"
 MANIFEST = "manifest.json"
+INPUTS = "inputs.zip"
+#: The index of the input copies, inside ``inputs.zip``.
+INPUT_INDEX = "index.json"
 IMPACTS = "impacts.parquet"
 LOCK_FILE = ".dropsim.lock"
 #: Key prefix of dropsim's entries in the Parquet file metadata.
 META_PREFIX = "dropsim."
 _MANIFEST_FORMAT = "dropsim-campaign-manifest/1"
+_INPUTS_FORMAT = "dropsim-campaign-inputs/1"
 
 
 class ResultsError(Exception):
@@ -490,7 +501,205 @@ class IdRanges(Sequence[int]):
         return self._at(i)
 
 
+# -- the input files: a copy of every file the scenario names ---------------------------------
+
+#: The only copy names followed: a digest and a short suffix (no separators, no ``..``).
+_COPY_NAME = re.compile(r"(?P<sha>[0-9a-f]{64})(\.[A-Za-z0-9]{1,10})?")
+#: Largest copy read back from an archive [bytes] (the largest input a scenario reads is a
+#: 1 MB sounding; this only bounds what a crafted archive can make dropsim inflate).
+MAX_COPY_BYTES = 64 << 20
+#: The archive's members carry this date, so that the same inputs give the same bytes.
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def _copy_name(f: InputFile) -> str:
+    suffix = posixpath.splitext(f.name)[1]
+    return f.sha256 + (suffix if re.fullmatch(r"\.[A-Za-z0-9]{1,10}", suffix) else "")
+
+
+def _index_text(files: Sequence[InputFile]) -> str:
+    from dropsim.scenario import input_files_digest
+
+    entries = [
+        {
+            "key": f.key,
+            "name": f.name,
+            "size_bytes": f.size_bytes,
+            "sha256": f.sha256,
+            "copy": _copy_name(f),
+        }
+        for f in files
+    ]
+    head = json.dumps({"format": _INPUTS_FORMAT, "sha256": input_files_digest(files)}, indent=1)
+    lines = [json.dumps(e, ensure_ascii=False) for e in entries]
+    return head[:-2] + ',\n "files": [\n  ' + ",\n  ".join(lines) + "\n ]\n}\n"
+
+
+def write_input_copies(out_dir: Path, files: Sequence[InputFile]) -> None:
+    """Keep a copy of each input file in ``out_dir/inputs.zip``, with their index.
+
+    The archive holds ``index.json`` (each file's key, name, size, SHA-256 and copy) and one
+    member per distinct file, named by its SHA-256; it is one file written atomically (a
+    campaign of 10,000 ensemble members writes one file, not 10,000). Each copy is made
+    from the file the scenario read (``path``) and must have the digest it was read with.
+
+    Raises
+    ------
+    ResultsError
+        A file changed (or vanished) since the scenario was read.
+    OutputError
+        The archive cannot be written.
+    """
+    import zipfile
+
+    data: dict[str, bytes] = {}
+    for f in files:
+        name = _copy_name(f)
+        if name in data:
+            continue
+        try:
+            content = Path(f.path).read_bytes()
+        except OSError as exc:
+            raise ResultsError(
+                f"{f.path}: cannot read the input file {f.name} ({f.key}) to keep its copy "
+                f"({exc.strerror or exc})"
+            ) from None
+        if hashlib.sha256(content).hexdigest() != f.sha256:
+            raise ResultsError(
+                f"{f.path}: the input file {f.name} ({f.key}) changed after the scenario was "
+                "read; run the command again"
+            )
+        data[name] = content
+
+    def write(out: IO[bytes]) -> None:
+        with zipfile.ZipFile(out, "w", compression=zipfile.ZIP_DEFLATED) as z:
+            for member, content in [(INPUT_INDEX, _index_text(files).encode()), *data.items()]:
+                info = zipfile.ZipInfo(member, date_time=_ZIP_DATE)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                z.writestr(info, content)
+
+    path = Path(out_dir) / INPUTS
+    try:
+        atomic_write(path, write)
+    except OSError as exc:
+        raise _cannot_write(path, exc) from None
+
+
+class InputCopies:
+    """The input copies a campaign folder keeps (``inputs.zip``), every one checked against
+    its digest when read (:func:`read_input_copies`).
+
+    Attributes
+    ----------
+    files : tuple of InputFile
+        In the order the scenario names them; ``path`` names the copy
+        (``OUT/inputs.zip:<sha256>.csv``).
+    """
+
+    def __init__(self, files: Sequence[InputFile], contents: Mapping[str, bytes]) -> None:
+        self.files = tuple(files)
+        self._contents = dict(contents)  # sha256 -> bytes
+
+    def read(self, f: InputFile) -> bytes:
+        """The bytes of the copy of ``f`` (one of :attr:`files`)."""
+        return self._contents[f.sha256]
+
+
+def read_input_copies(out_dir: Path) -> InputCopies | None:
+    """The input copies a campaign folder keeps, each checked against its digest.
+
+    Returns
+    -------
+    InputCopies or None
+        None when the folder keeps none (a scenario that names no file, or a folder written
+        before copies were kept).
+
+    Raises
+    ------
+    ResultsError
+        One line: the archive or its index is unreadable or not dropsim's, its digest is not
+        that of the files it lists, or a copy is missing or differs from its digest (edited
+        or damaged).
+    """
+    import zipfile
+
+    from dropsim.scenario import InputFile, input_files_digest
+
+    path = Path(out_dir) / INPUTS
+    if not path.exists():
+        return None
+    try:
+        with zipfile.ZipFile(path) as z:
+            with z.open(INPUT_INDEX) as index:
+                doc = json.loads(index.read(MAX_COPY_BYTES + 1).decode("utf-8"))
+            if doc.get("format") != _INPUTS_FORMAT:
+                raise ValueError(f"format {doc.get('format')!r}")
+            files = [
+                InputFile(
+                    key=str(e["key"]),
+                    name=str(e["name"]),
+                    sha256=str(e["sha256"]),
+                    size_bytes=int(e["size_bytes"]),
+                    path=f"{path}:{e['copy']}",
+                )
+                for e in doc["files"]
+            ]
+            copies = [str(e["copy"]) for e in doc["files"]]
+            if doc.get("sha256") != input_files_digest(files):
+                raise ResultsError(f"{path}: the index's digest is not that of the files it lists")
+            contents: dict[str, bytes] = {}
+            for f, copy in zip(files, copies, strict=True):
+                match = _COPY_NAME.fullmatch(copy)
+                if match is None or match["sha"] != f.sha256:
+                    raise ResultsError(f"{path}: {_cut(copy, 120)} is not the copy of {f.name}")
+                if f.sha256 in contents:
+                    continue
+                try:
+                    with z.open(copy) as member:
+                        content = member.read(MAX_COPY_BYTES + 1)
+                except KeyError:
+                    raise ResultsError(
+                        f"{path}: no copy of the input file {_cut(f.name, 120)} ({f.key}); "
+                        "the archive is incomplete"
+                    ) from None
+                if hashlib.sha256(content).hexdigest() != f.sha256:
+                    raise ResultsError(
+                        f"{path}: the copy of the input file {_cut(f.name, 120)} ({f.key}) "
+                        "differs from its digest (edited or damaged)"
+                    )
+                contents[f.sha256] = content
+    except ResultsError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, zipfile.BadZipFile) as exc:
+        raise ResultsError(
+            f"{path}: unreadable archive of the input copies ({_one_line_text(exc)[:200]})"
+        ) from None
+    return InputCopies(files, contents)
+
+
+def _changed_inputs(out_dir: Path, files: Sequence[InputFile]) -> list[str]:
+    """The input files that differ from those a campaign folder keeps, one phrase each."""
+    try:
+        kept = read_input_copies(out_dir)
+    except ResultsError:
+        kept = None
+    old = {(f.key, f.name): f.sha256 for f in (kept.files if kept else ())}
+    new = {(f.key, f.name): f.sha256 for f in files}
+    out = []
+    for (key, name), sha in new.items():
+        if (key, name) not in old:
+            out.append(f"input file {_cut(name, 120)} ({key}) is new")
+        elif old[(key, name)] != sha:
+            out.append(f"input file {_cut(name, 120)} ({key}) changed")
+    out += [f"input file {_cut(n, 120)} ({k}) is gone" for k, n in old if (k, n) not in new]
+    return out
+
+
 # -- the parts store --------------------------------------------------------------------------
+
+#: The line of a stored resolved scenario that records its input files' digest.
+_INPUT_FILES_LINE = re.compile(r"^input_files:", re.MULTILINE)
 
 
 @dataclass(frozen=True)
@@ -553,6 +762,7 @@ class PartStore:
         *,
         resume: bool,
         scenario_identity_text: str = "",
+        input_files: Sequence[InputFile] = (),
         schema: pa.Schema,
     ) -> None:
         self.out_dir = Path(out_dir)
@@ -560,6 +770,7 @@ class PartStore:
         self.parts_dir = self.out_dir / PARTS_DIR
         self.identity = identity
         self.scenario_identity_text = scenario_identity_text
+        self.input_files = tuple(input_files)
         self._parts: list[_Part] = []
         #: One line per listed part that did not verify and will be flown again.
         self.rejected: list[str] = []
@@ -573,7 +784,9 @@ class PartStore:
                 f"{self.out_dir} already holds a campaign; pass --resume to continue it, "
                 "or choose another --out"
             )
+        self._holds_it = False  # the folder holds this campaign (its inputs are checked)
         if final.exists() and self._final_verifies(final):
+            self._check_inputs()
             self.final_complete = True  # done: nothing to fly, nothing to write
             return
         try:
@@ -589,11 +802,35 @@ class PartStore:
                     "use another --out or delete it"
                 )
             self._parts = self._verified(parts)
+            self._holds_it = True
         for tmp in [*self.parts_dir.iterdir(), *self.out_dir.iterdir()]:
             if is_temp_file(tmp):
                 with contextlib.suppress(OSError):
                     tmp.unlink()
+        if self._holds_it:
+            self._check_inputs()
+        elif self.input_files:
+            write_input_copies(self.out_dir, self.input_files)  # before the manifest names them
         self._write_manifest(self._parts)
+
+    def _check_inputs(self) -> None:
+        """The folder's input copies are this campaign's, each with its digest (on resume)."""
+        if not self.input_files:
+            return
+        kept = read_input_copies(self.out_dir)
+        path = self.out_dir / INPUTS
+        if kept is None:
+            raise ResultsError(
+                f"{path}: missing, so the copies of the scenario's {len(self.input_files)} "
+                "input files are not kept; the campaign folder is incomplete (start it anew "
+                "with --force, or use another --out)"
+            )
+        listed = [(f.key, f.name, f.sha256) for f in kept.files]
+        if listed != [(f.key, f.name, f.sha256) for f in self.input_files]:
+            raise ResultsError(
+                f"{path}: lists other input files than this campaign's identity records "
+                "(edited, or from another campaign)"
+            )
 
     def _final_verifies(self, final: Path) -> bool:
         """Whether ``final`` is this campaign's complete table; raises when it is readable
@@ -606,6 +843,7 @@ class PartStore:
                 return False  # rebuilt from the verified parts
             raise
         stored = _stored_drop_identity(meta.scenario_text)
+        self._holds_it = True
         on_disk = CampaignIdentity(
             scenario_sha256=stored_identity_digest(stored),
             root_seed=meta.root_seed,
@@ -678,11 +916,22 @@ class PartStore:
         """:meth:`CampaignIdentity.differences`, naming the scenario keys that changed."""
         diff = self.identity.differences(on_disk)
         if on_disk.scenario_sha256 != self.identity.scenario_sha256:
+            if self.input_files and stored_text and not _INPUT_FILES_LINE.search(stored_text):
+                return [
+                    f"this scenario names {len(self.input_files)} input files, the campaign on "
+                    "disk records none (one started before dropsim kept copies of input files "
+                    "cannot be resumed: start it anew with --force)"
+                ]
             keys = (
                 _changed_scenario_keys(stored_text, self.scenario_identity_text)
                 if stored_text and self.scenario_identity_text
                 else []
             )
+            if any(k.startswith("input_files.") for k in keys):
+                changed = _changed_inputs(self.out_dir, self.input_files)
+                keys = [k for k in keys if not k.startswith("input_files.")]
+                if changed:
+                    diff = [d for d in diff if d != "resolved scenario differs"] + changed
             if keys:
                 shown = ", ".join(keys[:5]) + (
                     f" and {len(keys) - 5} more" if len(keys) > 5 else ""
@@ -1010,6 +1259,31 @@ def write_csv(df: pd.DataFrame, path: Path) -> Path:
 # -- the resolved scenario a campaign is identified by ---------------------------------------
 
 
+def stored_scenario(results: Path, meta: ImpactsMetadata) -> Scenario:
+    """The scenario of a campaign's table, rebuilt from its stored text and, where it names
+    files, from the copies its folder keeps (each checked against its digest).
+
+    Parameters
+    ----------
+    results : Path
+        The campaign folder, or the ``impacts.parquet`` in it.
+    meta : ImpactsMetadata
+        The table's metadata (:func:`read_impacts`).
+
+    Raises
+    ------
+    ResultsError
+        The folder's input copies are unreadable, missing or differ from their digests.
+    dropsim.io.scenario_yaml.ScenarioError
+        The stored scenario cannot be read (or names files the folder does not keep).
+    """
+    from dropsim.io.scenario_yaml import scenario_from_stored_text
+
+    path = Path(results)
+    copies = read_input_copies(path if path.is_dir() else path.parent)
+    return scenario_from_stored_text(meta.scenario_text, str(results), copies=copies)
+
+
 def _stored_drop_identity(scenario_text: str) -> str:
     """The resolved scenario part of a table's stored scenario text (all of it if none)."""
     from dropsim.io.scenario_yaml import resolved_part
@@ -1141,10 +1415,11 @@ def _first_line(exc: BaseException) -> str:
 
 def clear_campaign(out_dir: Path) -> int:
     """Delete a campaign's own files in ``out_dir`` (``--force``): the final table, the
-    manifest, the parts and temporary files; nothing else. Returns the files removed."""
+    manifest, the parts, the input copies and temporary files; nothing else. Returns the
+    files removed."""
     out_dir = Path(out_dir)
     parts = out_dir / PARTS_DIR
-    victims = [out_dir / IMPACTS, out_dir / RUN_LOG]
+    victims = [out_dir / IMPACTS, out_dir / RUN_LOG, out_dir / INPUTS]
     if parts.is_dir():
         victims += [
             p

@@ -79,8 +79,15 @@ def cut(text: str, limit: int = MAX_ECHO) -> str:
     return one if len(one) <= limit else one[: max(0, limit - 3)] + "..."
 
 
-def read_text_file(path: Path, *, max_bytes: int = MAX_FILE_BYTES, what: str = "file") -> str:
-    """The UTF-8 text of a regular file of at most ``max_bytes`` bytes.
+def read_text_file(
+    path: Path,
+    *,
+    max_bytes: int = MAX_FILE_BYTES,
+    what: str = "file",
+    limit: str = "dropsim.io.safe_yaml.MAX_FILE_BYTES",
+) -> str:
+    """The UTF-8 text of a regular file of at most ``max_bytes`` bytes (``limit`` names that
+    bound in the message of a file too large).
 
     The file is opened without blocking (a FIFO does not wait for a writer) and checked to
     be a regular file before a byte is read; at most ``max_bytes + 1`` bytes are read, so a
@@ -108,7 +115,7 @@ def read_text_file(path: Path, *, max_bytes: int = MAX_FILE_BYTES, what: str = "
             kind = "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
             raise YamlFileError("", f"is {kind}, not a regular file; expected a {what}")
         if os.fstat(fd).st_size > max_bytes:
-            raise YamlFileError("", _too_large(max_bytes))
+            raise YamlFileError("", _too_large(max_bytes, limit))
         chunks: list[bytes] = []
         size = 0
         while size <= max_bytes:
@@ -121,7 +128,7 @@ def read_text_file(path: Path, *, max_bytes: int = MAX_FILE_BYTES, what: str = "
             chunks.append(chunk)
             size += len(chunk)
         if size > max_bytes:
-            raise YamlFileError("", _too_large(max_bytes))
+            raise YamlFileError("", _too_large(max_bytes, limit))
     except OSError as exc:
         if exc.errno == errno.EISDIR:
             raise YamlFileError("", f"is a directory, expected a {what}") from None
@@ -134,10 +141,10 @@ def read_text_file(path: Path, *, max_bytes: int = MAX_FILE_BYTES, what: str = "
         raise YamlFileError("", f"not UTF-8 text (byte {exc.start})") from None
 
 
-def _too_large(max_bytes: int) -> str:
+def _too_large(max_bytes: int, limit: str = "dropsim.io.safe_yaml.MAX_FILE_BYTES") -> str:
     return (
         f"larger than the {max_bytes // 1024} KiB ({max_bytes} bytes) limit of an input file "
-        "(dropsim.io.safe_yaml.MAX_FILE_BYTES)"
+        f"({limit})"
     )
 
 

@@ -46,12 +46,13 @@ import difflib
 import hashlib
 import json
 import math
+import posixpath
 import reprlib
 import types
 import typing
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal, Protocol, TypeVar
 
 import numpy as np
 import yaml
@@ -61,7 +62,14 @@ from dropsim.gnc.guidance import entry_point_laws, guidance_law
 from dropsim.gnc.mpc import MpcSettings
 from dropsim.gnc.navigation import NavigationSettings
 from dropsim.io.geodesy import geodetic_to_ned
-from dropsim.io.safe_yaml import YamlFileError, cut, parse_yaml, read_yaml_file
+from dropsim.io.safe_yaml import (
+    MAX_FILE_BYTES,
+    YamlFileError,
+    cut,
+    parse_yaml,
+    read_text_file,
+    read_yaml_file,
+)
 from dropsim.scenario import (
     DISPERSED,
     DISPERSION_GROUPS,
@@ -70,12 +78,15 @@ from dropsim.scenario import (
     Dispersions,
     Distribution,
     Fixed,
+    FromFiles,
     GaussMarkov,
+    InputFile,
     Normal,
     Scenario,
     Uniform,
     distribution_by_name,
     forecast_wind_ned_mps,
+    input_files_digest,
 )
 from dropsim.sim import DropConfig, SimSettings
 from dropsim.truth.actuator import ServoSettings
@@ -230,12 +241,129 @@ def _join(key: str, child: str) -> str:
     return f"{key}.{child}" if key else child
 
 
-class _Reader:
-    """Typed access to the parsed YAML with errors that name the file and the dotted key."""
+class _InputFiles:
+    """The one place a scenario's files are read: every file a key names (a sounding, an
+    ensemble member, a vehicle file, and any file a later key names) is read here and
+    recorded as an :class:`~dropsim.scenario.InputFile`, in the order the scenario names
+    them.
 
-    def __init__(self, display: str, base_dir: Path) -> None:
+    A scenario read from a campaign folder (``copies``) reads no file of its own: each name
+    is looked up among the folder's copies (``inputs.zip``, :mod:`dropsim.io.results`),
+    which must hold it with the same digest.
+
+    Parameters
+    ----------
+    copies : InputSource or None
+        The copies, for a scenario read from a campaign folder.
+    """
+
+    def __init__(self, copies: InputSource | None = None) -> None:
+        self.source = copies
+        self.copies = None if copies is None else {f.name: f for f in copies.files}
+        self.files: list[InputFile] = []
+
+    @staticmethod
+    def name_of(written: str, rel_dir: str) -> str:
+        """The name a key's value resolves to: relative to the scenario's folder, normalised
+        (absolute names stay absolute)."""
+        if posixpath.isabs(written) or not rel_dir:
+            return posixpath.normpath(written or ".")
+        return posixpath.normpath(posixpath.join(rel_dir, written))
+
+    def read_text(
+        self, r: _Reader, written: str, key: str, *, max_bytes: int, what: str, limit: str
+    ) -> tuple[Path, str]:
+        """The path read (for messages) and the UTF-8 text of the file ``written`` names at
+        ``key``; a file that cannot be read is a :class:`ScenarioError` at that key."""
+        name = self.name_of(written, r.rel_dir)
+        if self.source is not None and self.copies is not None:
+            expected = self.copies.get(name)
+            if expected is None:
+                raise r.error(
+                    key, f"{what} {cut(name, 200)}: not among the campaign folder's input copies"
+                )
+            path = Path(expected.path)
+            data = self.source.read(expected)
+            if len(data) > max_bytes:
+                raise r.error(key, f"{what} {path}: larger than {max_bytes} bytes ({limit})")
+            if hashlib.sha256(data).hexdigest() != expected.sha256:
+                raise r.error(
+                    key,
+                    f"{path}: this copy of the input file {cut(name, 200)} differs from the "
+                    "digest the campaign recorded (edited or damaged)",
+                )
+            try:
+                text = data.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise r.error(key, f"{what} {path}: not UTF-8 text (byte {exc.start})") from None
+        else:
+            path = Path(written) if Path(written).is_absolute() else r.base_dir / written
+            try:
+                text = read_text_file(path, max_bytes=max_bytes, what=what, limit=limit)
+            except YamlFileError as exc:
+                raise r.error(key, f"{what} {cut(str(path), 200)}: {exc.reason}") from None
+            data = text.encode("utf-8")  # the file's very bytes: it decoded as strict UTF-8
+        digest = hashlib.sha256(data).hexdigest()
+        self.files.append(
+            InputFile(
+                key=r.scope + key, name=name, sha256=digest, size_bytes=len(data), path=str(path)
+            )
+        )
+        return path, text
+
+    def csv_names(self, r: _Reader, written: str, key: str) -> tuple[Path, list[str]]:
+        """The folder ``written`` names at ``key`` (for messages) and the names of its
+        ``*.csv`` files relative to it, sorted."""
+        folder = self.name_of(written, r.rel_dir)
+        if self.copies is not None:
+            names = sorted(
+                posixpath.basename(n)
+                for n in self.copies
+                if posixpath.dirname(n) == folder and n.endswith(".csv")
+            )
+            return Path(folder), names
+        path = Path(written) if Path(written).is_absolute() else r.base_dir / written
+        if not path.is_dir():
+            raise r.error(key, f"no such folder {str(path)!r} (expected a list or a folder)")
+        return path, sorted(f.name for f in path.glob("*.csv"))
+
+
+class InputSource(Protocol):
+    """Copies of a scenario's input files (a campaign folder's ``inputs.zip``,
+    :class:`dropsim.io.results.InputCopies`)."""
+
+    @property
+    def files(self) -> Sequence[InputFile]:
+        """Every input file, in the order the scenario names them."""
+        ...
+
+    def read(self, f: InputFile) -> bytes:
+        """The bytes of the copy of ``f``."""
+        ...
+
+
+class _Reader:
+    """Typed access to the parsed YAML with errors that name the file and the dotted key.
+
+    ``inputs`` reads and records the files the keys name; ``rel_dir`` is this file's folder
+    relative to the scenario's (a vehicle file named by the scenario has its own) and
+    ``scope`` the scenario key that led to it (``parafoil:``), for the records.
+    """
+
+    def __init__(
+        self,
+        display: str,
+        base_dir: Path,
+        inputs: _InputFiles | None = None,
+        *,
+        rel_dir: str = "",
+        scope: str = "",
+    ) -> None:
         self.display = display
         self.base_dir = base_dir
+        self.inputs = inputs if inputs is not None else _InputFiles()
+        self.rel_dir = rel_dir
+        self.scope = scope
 
     def error(self, key: str, reason: str) -> ScenarioError:
         return ScenarioError(self.display, key, reason)
@@ -621,14 +749,41 @@ def _parafoil_mapping(
 def _parafoil_file(r: _Reader, rel: str, key: str) -> VehicleFile:
     """The parafoil file named at ``key``: a problem with the file as a whole (missing, not a
     regular file, too large, not YAML) is reported by the scenario at that key."""
-    path = r.base_dir / rel
+    path, text = r.inputs.read_text(
+        r, rel, key, max_bytes=MAX_FILE_BYTES, what="parafoil file", limit=_YAML_LIMIT
+    )
+    name = r.inputs.name_of(rel, r.rel_dir)
+    inner = _Reader(
+        str(path),
+        path.parent,
+        r.inputs,
+        rel_dir=posixpath.dirname(name),
+        scope=f"{r.scope}{key}:",
+    )
     try:
-        return read_parafoil(path)
+        return _vehicle(inner, text)
     except ScenarioError as exc:
         if exc.path != str(path) or (exc.key and not exc.key.startswith("line ")):
             raise  # a key inside the parafoil file: that file names it
         where = f" at {exc.key}" if exc.key else ""
         raise r.error(key, f"parafoil file {cut(str(path), 200)}{where}: {exc.reason}") from None
+
+
+#: The bound of a YAML input file, as its messages name it.
+_YAML_LIMIT = "dropsim.io.safe_yaml.MAX_FILE_BYTES"
+
+
+def _vehicle(r: _Reader, text: str) -> VehicleFile:
+    """A vehicle file's text read by ``r`` (whose display is the file)."""
+    try:
+        data = parse_yaml(text)
+    except YamlFileError as exc:
+        raise r.error(exc.where, exc.reason) from None
+    top = r.mapping(data, "")
+    _check_schema_version(r, top)
+    vehicle = _parafoil_mapping(r, top, "", allow_file=False)
+    _check_glides(r, vehicle.params, "")
+    return vehicle
 
 
 def _parafoil_section(r: _Reader, node: Any, key: str) -> VehicleFile:
@@ -663,13 +818,12 @@ def read_parafoil(path: str | Path) -> VehicleFile:
         Naming the file and key; also when the vehicle has no plausible, stable trim glide.
     """
     p = Path(path)
-    data, _ = _read_yaml(p)
     r = _Reader(str(p), p.parent)
-    top = r.mapping(data, "")
-    _check_schema_version(r, top)
-    vehicle = _parafoil_mapping(r, top, "", allow_file=False)
-    _check_glides(r, vehicle.params, "")
-    return vehicle
+    try:
+        text = read_text_file(p, what="YAML file")
+    except YamlFileError as exc:
+        raise r.error(exc.where, exc.reason) from None
+    return _vehicle(r, text)
 
 
 def _check_glides(r: _Reader, params: ParafoilParams, key: str) -> None:
@@ -1194,15 +1348,14 @@ def _read_csv(r: _Reader, node: Any, key: str, known: Sequence[str], expected: s
     """The numeric table of a sounding file: ``#`` comment lines, a header of ``known``
     columns (each at most once), then one row of finite numbers per line."""
     name = r.string(node, key)
-    path = Path(name) if Path(name).is_absolute() else r.base_dir / name
-    if not path.is_file():
-        raise r.error(key, f"no such sounding file {str(path)!r} (expected a CSV file)")
-    if path.stat().st_size > MAX_SOUNDING_BYTES:
-        raise r.error(key, f"sounding file {str(path)!r} larger than {MAX_SOUNDING_BYTES} bytes")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise r.error(key, f"cannot read sounding file {str(path)!r}: {exc}") from None
+    path, text = r.inputs.read_text(
+        r,
+        name,
+        key,
+        max_bytes=MAX_SOUNDING_BYTES,
+        what="sounding file",
+        limit="dropsim.io.scenario_yaml.MAX_SOUNDING_BYTES",
+    )
     lines = [
         (i + 1, ln.strip())
         for i, ln in enumerate(text.splitlines())
@@ -1375,13 +1528,12 @@ def _ensemble_members(
 ) -> tuple[ProfileWind, ...]:
     """``members``: a list of files or ``{table: [...]}`` mappings, or a folder of CSV files."""
     if isinstance(node, str):
-        folder = Path(node) if Path(node).is_absolute() else r.base_dir / node
-        if not folder.is_dir():
-            raise r.error(key, f"no such folder {str(folder)!r} (expected a list or a folder)")
-        files = sorted(folder.glob("*.csv"))
-        if len(files) < 2:
-            raise r.error(key, f"{folder}: expected at least 2 CSV soundings, found {len(files)}")
-        return tuple(_sounding_file(r, str(f), key, ground_elevation_m) for f in files)
+        folder, names = r.inputs.csv_names(r, node, key)
+        if len(names) < 2:
+            raise r.error(key, f"{folder}: expected at least 2 CSV soundings, found {len(names)}")
+        return tuple(
+            _sounding_file(r, posixpath.join(node, n), key, ground_elevation_m) for n in names
+        )
     if not isinstance(node, list) or len(node) < 2:
         raise r.error(
             key, f"expected a list of at least 2 members or a folder, got {_describe(node)}"
@@ -1702,13 +1854,35 @@ def parse_scenario(
     ------
     ScenarioError
     """
-    p = Path(path)
-    r = _Reader(str(path), p.parent)
+    return _parse(data, path=Path(path), display=str(path), text=text, plugins=plugins)
+
+
+def _parse(
+    data: Any,
+    *,
+    path: Path,
+    display: str,
+    text: str,
+    plugins: Sequence[str],
+    copies: InputSource | None = None,
+) -> Scenario:
+    """:func:`parse_scenario`; with ``copies`` (a campaign folder's input copies) every file
+    a key names is read from them, and they are the scenario's ``input_files``."""
+    inputs = _InputFiles(copies)
+    p = path
+    r = _Reader(display, p.parent, inputs)
     if data is None:
         raise r.error("", "empty file (expected a mapping of sections, schema_version first)")
     top = r.mapping(data, "")
     _check_schema_version(r, top)
+    if INPUT_FILES_KEY in top:
+        raise r.error(
+            INPUT_FILES_KEY,
+            "written by dropsim in a campaign's stored scenario (the digest of the files it "
+            "names), not a key of a scenario file: remove it",
+        )
     r.check_keys(top, "", _TOP_KEYS, _REQUIRED_TOP_KEYS)
+    from_files: list[FromFiles] = []
 
     name = p.stem
     if "name" in top:
@@ -1727,13 +1901,14 @@ def parse_scenario(
         "east_m": place.release_east_m,
         "altitude_m": place.release_altitude_m,
     }
-    atmosphere = (
-        _atmosphere_section(
+    atmosphere = None
+    if "atmosphere" in top:
+        n_read = len(inputs.files)
+        atmosphere = _atmosphere_section(
             r, top["atmosphere"], "atmosphere", place.ground_elevation_m, release["altitude_m"]
         )
-        if "atmosphere" in top
-        else None
-    )
+        if len(inputs.files) > n_read:
+            from_files.append(_from_files("atmosphere", top["atmosphere"], atmosphere))
     start = "release"
     if "start" in top:
         start = r.choice(top["start"], "start", ("release", "tip"))
@@ -1763,9 +1938,12 @@ def parse_scenario(
     control, control_model = _control_section(r, top.get("control"), "control")
     navigation = _dataclass_section(r, NavigationSettings, top.get("navigation"), "navigation")
     sensors = _sensors_section(r, top.get("sensors"), "sensors")
+    n_read = len(inputs.files)
     wind, gusts, ensemble = _wind_section(
         r, top["wind"], "wind", place.ground_elevation_m, release["altitude_m"]
     )
+    if len(inputs.files) > n_read:
+        from_files.append(_from_files("wind", top["wind"], ensemble or wind))
     prior = _prior_section(r, top.get("prior"), "prior")
     # The flight software starts from the forecast (the scenario's wind at the release)
     # unless the file says otherwise: never from calm and north by default.
@@ -1834,6 +2012,8 @@ def parse_scenario(
                 site=place.site,
                 wind_ensemble=ensemble,
                 source_text=text,
+                input_files=tuple(inputs.files if copies is None else copies.files),
+                from_files=tuple(from_files),
                 notes=tuple(notes),
                 vehicle_warnings=vehicle.warnings,
             ),
@@ -1853,6 +2033,17 @@ def parse_scenario(
         where = "wind.file" if isinstance(wm, Mapping) and "file" in wm else "wind.table"
         _check_covers(r, wind, where, release["altitude_m"])
     return scenario
+
+
+#: The keys of a section that name its data's files (written as the scenario wrote them).
+_FILE_KEYS = ("file", "members")
+
+
+def _from_files(section: str, node: Mapping[str, Any], value: object) -> FromFiles:
+    """The record that ``section`` (which read files) is written by its file keys."""
+    return FromFiles(
+        section=section, keys={k: node[k] for k in _FILE_KEYS if k in node}, value=value
+    )
 
 
 def load_scenario(path: str | Path, *, plugins: Sequence[str] = ()) -> Scenario:
@@ -1966,7 +2157,10 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
         )
     if nom.atmosphere is not None:
         a = nom.atmosphere
-        if a.model == "isa":
+        named = _file_keys(scenario, "atmosphere", a)
+        if named is not None:
+            out["atmosphere"] = _Flow(model="profile", **named)
+        elif a.model == "isa":
             out["atmosphere"] = _Flow(model="isa", temperature_offset_K=a.temperature_offset_K)
         elif a.model == "profile":
             rows = zip(a.profile_altitude_m, a.profile_density_kgpm3, strict=True)
@@ -2005,10 +2199,12 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
     if isinstance(wind, RampWind):
         out["wind"] = {"model": "ramp", **_dataclass_to_yaml(wind)}
     elif scenario.wind_ensemble:
+        named = _file_keys(scenario, "wind", scenario.wind_ensemble)
         members = [{"table": _profile_rows(w)} for w in scenario.wind_ensemble]
-        out["wind"] = {"model": "ensemble", "members": members}
+        out["wind"] = {"model": "ensemble", **(named or {"members": members})}
     else:
-        out["wind"] = {"model": "profile", "table": _profile_rows(wind)}
+        named = _file_keys(scenario, "wind", wind)
+        out["wind"] = {"model": "profile", **(named or {"table": _profile_rows(wind)})}
     g = scenario.gusts
     if g is not None:
         level = {"intensity": "surface_wind"} if g.w20_mps is None else {"w20_mps": g.w20_mps}
@@ -2038,7 +2234,25 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
         out["actuator"] = _Flow(_dataclass_to_yaml(nom.actuator))
     if nom.deployment is not None:
         out["deployment"] = _Flow(_dataclass_to_yaml(nom.deployment))
+    if scenario.input_files:
+        out[INPUT_FILES_KEY] = _Flow(
+            files=len(scenario.input_files), sha256=input_files_digest(scenario.input_files)
+        )
     return out
+
+
+#: Key of a resolved scenario that records the digest of the files it names (never a key of
+#: a scenario file: :func:`scenario_from_stored_text` checks it against a campaign's copies).
+INPUT_FILES_KEY = "input_files"
+
+
+def _file_keys(scenario: Scenario, section: str, value: object) -> dict[str, Any] | None:
+    """The keys that named the files ``value`` was read from, as written, while the
+    scenario still holds that very value (None: write the value itself)."""
+    for f in scenario.from_files:
+        if f.section == section and f.value is value:
+            return dict(f.keys)
+    return None
 
 
 def scenario_to_text(scenario: Scenario) -> str:
@@ -2102,7 +2316,9 @@ def resolved_part(stored_text: str) -> str | None:
     return stored_text[at:] if at >= 0 else None
 
 
-def scenario_from_stored_text(stored_text: str, source: str) -> Scenario:
+def scenario_from_stored_text(
+    stored_text: str, source: str, *, copies: InputSource | None = None
+) -> Scenario:
     """The scenario of a results file, rebuilt from its resolved text.
 
     Parameters
@@ -2111,11 +2327,17 @@ def scenario_from_stored_text(stored_text: str, source: str) -> Scenario:
         The ``scenario_text`` of an impacts table's metadata.
     source : str
         The file it came from, named in errors.
+    copies : InputSource or None
+        The campaign folder's copies of the scenario's input files
+        (:func:`dropsim.io.results.read_input_copies`): a scenario that names files
+        (``input_files`` in its resolved text) reads them from these, and they must be the
+        files it recorded.
 
     Raises
     ------
     ScenarioError
-        No resolved scenario in the text, or one this dropsim cannot read.
+        No resolved scenario in the text, one this dropsim cannot read, or one that names
+        files without their copies (or with copies that are not the files it recorded).
     """
     part = resolved_part(stored_text)
     if part is None:
@@ -2124,7 +2346,28 @@ def scenario_from_stored_text(stored_text: str, source: str) -> Scenario:
         data = parse_yaml(part)
     except YamlFileError as exc:
         raise ScenarioError(source, "scenario_text", f"unreadable YAML ({exc})") from None
-    return parse_scenario(data, path=source, text=stored_text)
+    recorded = data.pop(INPUT_FILES_KEY, None) if isinstance(data, dict) else None
+    if recorded is None:
+        return _parse(data, path=Path(source), display=source, text=stored_text, plugins=())
+    r = _Reader(source, Path(source).parent)
+    m = r.mapping(recorded, INPUT_FILES_KEY)
+    r.check_keys(m, INPUT_FILES_KEY, ("files", "sha256"), ("files", "sha256"))
+    n = r.integer(m["files"], _join(INPUT_FILES_KEY, "files"))
+    if copies is None:
+        raise r.error(
+            INPUT_FILES_KEY,
+            f"the scenario names {n} input files: read it from its campaign folder, whose "
+            "inputs/ keeps their copies",
+        )
+    if input_files_digest(copies.files) != m["sha256"] or len(copies.files) != n:
+        raise r.error(
+            INPUT_FILES_KEY,
+            "the campaign folder's input copies are not the files this scenario recorded "
+            "(inputs/ edited, or from another campaign)",
+        )
+    return _parse(
+        data, path=Path(source), display=source, text=stored_text, plugins=(), copies=copies
+    )
 
 
 def drop_identity_text(scenario: Scenario) -> str:
