@@ -19,12 +19,14 @@ import yaml
 from typer.testing import CliRunner
 
 from dropsim.cli import app
+from dropsim.io import results
 from dropsim.io.scenario_yaml import (
     ScenarioError,
     load_parafoil,
     load_scenario,
     parse_scenario,
     resolved_summary,
+    scenario_from_stored_text,
     scenario_to_text,
 )
 from dropsim.scenario import (
@@ -184,9 +186,19 @@ def test_flight_test_reading_of_the_range_axes() -> None:
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_resolved_text_reads_back_to_the_same_scenario(path: Path, tmp_path: Path) -> None:
+    """The resolved text is a scenario file; one that names files (a sounding, a vehicle)
+    names them and records their digest, and reads back from a campaign folder's copies."""
     s = load_scenario(path)
     text = scenario_to_text(s)
-    again = load_scenario(write(tmp_path, text, f"{s.name}.yaml"))
+    if s.input_files:
+        assert f"input_files: {{files: {len(s.input_files)}, sha256: " in text
+        results.write_input_copies(tmp_path, s.input_files)
+        copies = results.read_input_copies(tmp_path)
+        again = scenario_from_stored_text(text, str(tmp_path), copies=copies)
+        assert again.input_files == s.input_files
+    else:
+        assert "input_files" not in text
+        again = load_scenario(write(tmp_path, text, f"{s.name}.yaml"))
     assert scenario_to_text(again) == text
     a = s.sample(s.campaign.root_seed, 3).inputs
     b = again.sample(again.campaign.root_seed, 3).inputs

@@ -114,8 +114,9 @@ def test_geodetic_target_bearing_range_release_and_msl_altitude(tmp_path: Path) 
         (ROOT / "scenarios" / "soundings" / "example_site.csv").read_text()
     )
     assert load_scenario(p).nominal.release_altitude_m == 1500.0
-    # the resolved text reads back to the same scenario (what resume compares)
-    again = scenario_from_stored_text(sc.source_text and _resolved(sc), "example")
+    # the resolved text reads back to the same scenario (what resume compares), its
+    # sounding from a campaign folder's copy
+    again = _stored_again(sc, tmp_path / "campaign")
     assert again.nominal == sc.nominal and again.site == sc.site
 
 
@@ -123,6 +124,16 @@ def _resolved(sc: Scenario) -> str:
     from dropsim.io.scenario_yaml import scenario_to_text
 
     return scenario_to_text(sc)
+
+
+def _stored_again(sc: Scenario, folder: Path) -> Scenario:
+    """The scenario read back from its resolved text and a campaign folder's input copies."""
+    from dropsim.io import results
+
+    folder.mkdir()
+    results.write_input_copies(folder, sc.input_files)
+    copies = results.read_input_copies(folder)
+    return scenario_from_stored_text(_resolved(sc), str(folder), copies=copies)
 
 
 @pytest.mark.parametrize(
@@ -365,7 +376,7 @@ def test_ensemble_draws_every_member_at_its_rate(tmp_path: Path) -> None:
     at_mean = replace(sc, dispersions=sc.dispersions.replace(forecast_member=Fixed(value=1.5)))
     assert at_mean.sample(11, 7).config.wind == sc.nominal.wind
     assert DISPERSED_BY_FIELD["forecast_member"].from_wind_section
-    again = scenario_from_stored_text(_resolved(sc), "e")
+    again = _stored_again(sc, tmp_path / "campaign")
     assert again.wind_ensemble == sc.wind_ensemble and again.dispersions == sc.dispersions
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from dropsim.campaign.runner import run_drop
+from dropsim.io import results
 from dropsim.io.plausibility import check_scenario
 from dropsim.io.scenario_yaml import (
     ScenarioError,
@@ -128,13 +129,20 @@ def test_inline_temperature_and_pressure_rows(tmp_path: Path) -> None:
 
 
 def test_the_stored_scenario_keeps_the_profile(tmp_path: Path) -> None:
-    """A results file stores the scenario as text; reading it back gives the same density."""
+    """A results file stores the scenario as text, naming the sounding; reading it back
+    from the campaign folder's copy gives the same density, with the original gone."""
     rows = isa_rows([1500.0, 1700.0, 1900.0])
     text = "altitude_msl_m,temperature_K,pressure_Pa\n"
     text += "".join(f"{z},{t},{p}\n" for z, t, p in rows)
     (tmp_path / "thermo.csv").write_text(text)
     sc = load_scenario(write(tmp_path, "atmosphere: {model: profile, file: thermo.csv}"))
-    again = scenario_from_stored_text(scenario_to_text(sc), "stored")
+    stored = scenario_to_text(sc)
+    assert "file: thermo.csv" in stored and "density_kgpm3" not in stored
+    campaign = tmp_path / "campaign"
+    campaign.mkdir()
+    results.write_input_copies(campaign, sc.input_files)
+    (tmp_path / "thermo.csv").unlink()
+    again = scenario_from_stored_text(stored, "stored", copies=results.read_input_copies(campaign))
     assert again.nominal.atmosphere == sc.nominal.atmosphere
 
 

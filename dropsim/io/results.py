@@ -919,8 +919,8 @@ class PartStore:
             if self.input_files and stored_text and not _INPUT_FILES_LINE.search(stored_text):
                 return [
                     f"this scenario names {len(self.input_files)} input files, the campaign on "
-                    "disk records none (one started before dropsim kept copies of input files "
-                    "cannot be resumed: start it anew with --force)"
+                    "disk records none: one started before dropsim kept copies of input files "
+                    "cannot be resumed, start it anew with --force"
                 ]
             keys = (
                 _changed_scenario_keys(stored_text, self.scenario_identity_text)

@@ -2357,7 +2357,7 @@ def scenario_from_stored_text(
         raise r.error(
             INPUT_FILES_KEY,
             f"the scenario names {n} input files: read it from its campaign folder, whose "
-            "inputs/ keeps their copies",
+            "inputs.zip keeps their copies",
         )
     if input_files_digest(copies.files) != m["sha256"] or len(copies.files) != n:
         raise r.error(
