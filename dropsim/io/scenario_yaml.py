@@ -2258,11 +2258,15 @@ def _file_keys(scenario: Scenario, section: str, value: object) -> dict[str, Any
 def scenario_to_text(scenario: Scenario) -> str:
     """The scenario as a complete, resolved YAML document (schema version 1).
 
-    Every value is explicit (defaults filled in, a parafoil file inlined), in the YAML's
-    units, so the text describes the campaign on its own, e.g. in the metadata of a results
-    file. :func:`load_scenario` reads it back to the same scenario (angles to within 1e-12
-    relative: they are written in degrees with 12 significant digits). The original file is
-    in ``scenario.source_text``.
+    Every value is explicit (defaults filled in, a parafoil file's values written out), in
+    the YAML's units, so the text describes the campaign on its own, e.g. in the metadata of
+    a results file. A section read from files (a sounding, ensemble members) is written as
+    the keys that named them, and the text ends with ``input_files``, the digest of every
+    file the scenario names (:data:`INPUT_FILES_KEY`; docs/reference/campaign-folder.md).
+    :func:`load_scenario` reads a text without files back to the same scenario, and
+    :func:`scenario_from_stored_text` one with files, from a campaign folder's copies
+    (angles to within 1e-12 relative: they are written in degrees with 12 significant
+    digits). The original file is in ``scenario.source_text``.
     """
     header = f"# dropsim scenario, resolved (every default explicit): {scenario.name}\n"
     body = yaml.dump(_scenario_mapping(scenario), Dumper=_Dumper, sort_keys=False, width=96)
