@@ -40,7 +40,7 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import AbstractContextManager, ExitStack, contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -709,8 +709,11 @@ def _run_locked(
                         backend="loky", initializer=_init_loky_worker, initargs=(os.getpid(),)
                     )
                 )
+                # The workers fly drops, which depend on no input file's record: the records
+                # of 10,000 ensemble members would double what every task sends them.
+                flown = replace(scenario, input_files=(), from_files=())
                 with context:
-                    _fly(scenario, root_seed, missing, size, jobs, backend, save, ctrl_c)
+                    _fly(flown, root_seed, missing, size, jobs, backend, save, ctrl_c)
                 ctrl_c.check()  # a press lost while the workers shut down still stops here
             if missing or not final.exists():
                 store.finalize(_metadata(text, root_seed, n_drops))

@@ -284,14 +284,15 @@ class _InputFiles:
                 )
             path = Path(expected.path)
             data = self.source.read(expected)
-            if len(data) > max_bytes:
-                raise r.error(key, f"{what} {path}: larger than {max_bytes} bytes ({limit})")
-            if hashlib.sha256(data).hexdigest() != expected.sha256:
+            digest = hashlib.sha256(data).hexdigest()
+            if digest != expected.sha256:
                 raise r.error(
                     key,
                     f"{path}: this copy of the input file {cut(name, 200)} differs from the "
                     "digest the campaign recorded (edited or damaged)",
                 )
+            if len(data) > max_bytes:
+                raise r.error(key, f"{what} {path}: larger than {max_bytes} bytes ({limit})")
             try:
                 text = data.decode("utf-8")
             except UnicodeDecodeError as exc:
@@ -303,7 +304,7 @@ class _InputFiles:
             except YamlFileError as exc:
                 raise r.error(key, f"{what} {cut(str(path), 200)}: {exc.reason}") from None
             data = text.encode("utf-8")  # the file's very bytes: it decoded as strict UTF-8
-        digest = hashlib.sha256(data).hexdigest()
+            digest = hashlib.sha256(data).hexdigest()
         self.files.append(
             InputFile(
                 key=r.scope + key, name=name, sha256=digest, size_bytes=len(data), path=str(path)
@@ -1869,8 +1870,7 @@ def _parse(
     """:func:`parse_scenario`; with ``copies`` (a campaign folder's input copies) every file
     a key names is read from them, and they are the scenario's ``input_files``."""
     inputs = _InputFiles(copies)
-    p = path
-    r = _Reader(display, p.parent, inputs)
+    r = _Reader(display, path.parent, inputs)
     if data is None:
         raise r.error("", "empty file (expected a mapping of sections, schema_version first)")
     top = r.mapping(data, "")
@@ -1882,9 +1882,9 @@ def _parse(
             "names), not a key of a scenario file: remove it",
         )
     r.check_keys(top, "", _TOP_KEYS, _REQUIRED_TOP_KEYS)
-    from_files: list[FromFiles] = []
+    from_files: list[FromFiles] = []  # the sections read from files, for the resolved text
 
-    name = p.stem
+    name = path.stem
     if "name" in top:
         name = r.string(top["name"], "name")
         if not name.strip():
