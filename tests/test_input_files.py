@@ -16,13 +16,25 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import shutil
+import signal
+import subprocess
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import IO
 
 import pytest
 from test_campaign import same_table
-from test_campaign_hardening import N_DROPS, SEED, interrupted_with_parts, one_line
+from test_campaign_hardening import (
+    KILL_DROPS,
+    N_DROPS,
+    SEED,
+    campaign_process,  # noqa: F401  (the fixture, run on the big sounding below)
+    interrupted_with_parts,
+    one_line,
+)
 from typer.testing import CliRunner
 
 from dropsim.campaign.runner import run_campaign
@@ -166,6 +178,34 @@ def test_big_inputs_resume_after_an_interruption_and_export(
     assert again.nominal.assumed_wind_towards_rad == pytest.approx(
         sc.nominal.assumed_wind_towards_rad, rel=1e-12
     )
+
+
+@pytest.fixture()
+def scenario_path(big_sounding: Path) -> Path:
+    """The scenario ``campaign_process`` (tests/test_campaign_hardening.py) runs."""
+    return big_sounding
+
+
+@pytest.mark.slow
+def test_big_sounding_resumes_after_kill_9(
+    request: pytest.FixtureRequest, big_sounding: Path, tmp_path: Path
+) -> None:
+    """`kill -9` of `dropsim run` of the 45,000-row sounding once a part is saved: --resume
+    checks the copy and finishes, and the table exports."""
+    start: Callable[[Path], tuple[subprocess.Popen[str], IO[str]]]
+    start = request.getfixturevalue("campaign_process")
+    out = tmp_path / "out"
+    proc, err = start(out)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=60)
+    err.close()
+    args = [str(big_sounding), "--drops", str(KILL_DROPS), "--jobs", "1", "--out", str(out)]
+    code, _, stderr = run_cli("run", *args, "--resume")
+    assert code == 0, stderr
+    df, _ = results.read_impacts(out)
+    assert sorted(df["drop_id"]) == list(range(KILL_DROPS))
+    code, _, stderr = run_cli("export", str(out), "--geojson", str(tmp_path / "x.geojson"))
+    assert code == 0, stderr
 
 
 # -- what resume checks --------------------------------------------------------------------------
