@@ -638,24 +638,27 @@ def plan_plot(
     title: str = "",
     ax: Axes | None = None,
 ) -> Figure:
-    """The launch acceptability region on a map: p as a colour field, the LAR contours, the
-    target, the CARP and the wind by altitude band.
+    """The launch acceptability region on a map: the bound searched, every point flown
+    coloured by its p and shaped by its outcome, each region's outline, the target, the CARP
+    and the wind by altitude band. Nothing is coloured where no point was flown.
 
     Parameters
     ----------
     points : dict
-        By mode (``"guided"``, ``"unguided"``): arrays ``north_m``, ``east_m`` and ``p`` of the
-        release points flown.
+        By mode (``"guided"``, ``"unguided"``): arrays ``north_m``, ``east_m``, ``p`` and
+        ``outcome`` (``succeeded``, ``failed``, ``undecided``) of the release points flown.
     regions : dict
-        By mode: ``boundary_north_m``, ``boundary_east_m`` (the LAR polygon, NED [m]; empty
-        for an empty LAR), ``carp`` (a mapping with ``north_m``, ``east_m``, ``p``,
-        ``p_ci_low``, ``p_ci_high``, or ``None``), ``best`` (the same, the best point flown)
-        and ``area_m2``.
+        By mode, as in ``plan.json``: ``polygons`` (each with ``north_m``, ``east_m`` and
+        ``holes``, NED [m]), ``bound`` (``centre_north_m``, ``centre_east_m``, ``radius_m``),
+        ``carp`` (a mapping with ``north_m``, ``east_m``, ``p``, ``p_ci_low``, ``p_ci_high``,
+        ``heading_rad``, or ``None``), ``best`` (the same, the best point flown),
+        ``area_m2``, ``explored_fraction`` and ``stop_reason``.
     target_north_m, target_east_m : float
         Target, NED [m].
     radius_m, probability : float
         The required radius [m] and probability.
     drops_per_point : int
+        The most drops a point (M).
     wind_altitude_m, wind_north_mps, wind_east_mps : array_like
         The forecast wind's table (altitude [m], NED components [m/s]).
     release_altitude_m : float
@@ -668,62 +671,92 @@ def plan_plot(
     Figure
     """
     from matplotlib.lines import Line2D
-    from matplotlib.tri import Triangulation
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path as MplPath
 
-    fig, ax = _axes(ax, (8.2, 8.6))
+    fig, ax = _axes(ax, (8.2, 8.9))
     handles: list[object] = []
-    guided = points.get("guided")
-    field_drawn = None
-    if guided is not None and len(guided["p"]) >= 3:
-        tri = Triangulation(guided["east_m"], guided["north_m"])
-        levels = np.linspace(0.0, 1.0, 11)
-        field_drawn = ax.tricontourf(tri, guided["p"], levels=levels, cmap="viridis", alpha=0.85)
-        p = np.asarray(guided["p"], dtype=float)
-        if p.min() < 0.5 < p.max():
-            ax.tricontour(tri, p, levels=[0.5], colors="white", linewidths=1.2, linestyles=":")
+    styles = {"guided": ("#d62728", "-"), "unguided": ("#ff7f0e", "--")}
+    markers = {"succeeded": "o", "undecided": "s", "failed": "X"}
+    colour_scale = None
+    for mode, reg in regions.items():
+        color, ls = styles.get(mode, ("k", "-"))
+        bound = reg.get("bound")
+        if isinstance(bound, dict):
+            ax.add_patch(
+                Circle(
+                    (bound["centre_east_m"], bound["centre_north_m"]), bound["radius_m"],
+                    fill=False, color=color, ls=":", lw=1.2, zorder=1,
+                )
+            )  # fmt: skip
+            explored = 100.0 * float(reg["explored_fraction"])  # type: ignore[arg-type]
+            stopped = ", stopped at --max-drops" if reg.get("stop_reason") == "max_drops" else ""
             handles.append(
-                Line2D([], [], color="grey", ls=":", lw=1.2, label="guided p = 0.5 (interpolated)")
-            )
-    for mode, marker_color in (("guided", "k"), ("unguided", "#ff7f0e")):
+                Line2D(
+                    [], [], color=color, ls=":", lw=1.2,
+                    label=f"{mode} bound searched ({explored:.0f} % explored{stopped})",
+                )
+            )  # fmt: skip
+    for mode in ("guided", "unguided"):
         flown = points.get(mode)
-        if flown is not None and len(flown["p"]):
-            # above the markers of the CARP and the best point, which often sit among them
-            ax.plot(
-                flown["east_m"], flown["north_m"], ".", color=marker_color, ms=3, alpha=0.8,
-                mec="k" if mode == "unguided" else None, mew=0.3, zorder=7,
+        if flown is None or not len(flown["p"]):
+            continue
+        color = styles[mode][0]
+        size = 16 if mode == "guided" else 10
+        for outcome, marker in markers.items():
+            pick = np.asarray(flown["outcome"]) == outcome
+            if not pick.any():
+                continue
+            colour_scale = ax.scatter(
+                np.asarray(flown["east_m"])[pick], np.asarray(flown["north_m"])[pick],
+                c=np.asarray(flown["p"])[pick], cmap="viridis", vmin=0.0, vmax=1.0, s=size,
+                marker=marker, edgecolors=color if mode == "unguided" else "none",
+                linewidths=0.5, zorder=3,
             )  # fmt: skip
             handles.append(
                 Line2D(
-                    [],
-                    [],
-                    color=marker_color,
-                    marker=".",
-                    ls="",
-                    ms=5,
-                    label=f"{mode} points flown ({len(flown['p'])})",
+                    [], [], marker=marker, ls="", color="grey", mec=color, ms=5,
+                    label=f"{mode} points {outcome} ({int(pick.sum())})",
                 )
-            )
-    styles = {"guided": ("#d62728", "-"), "unguided": ("#ff7f0e", "--")}
+            )  # fmt: skip
     for mode, reg in regions.items():
         color, ls = styles.get(mode, ("k", "-"))
-        bn = np.asarray(reg["boundary_north_m"], dtype=float)
-        be = np.asarray(reg["boundary_east_m"], dtype=float)
+        polygons = reg.get("polygons") or []
         area = float(reg["area_m2"])  # type: ignore[arg-type]
-        if bn.size >= 3:
-            ax.plot(np.append(be, be[0]), np.append(bn, bn[0]), color=color, ls=ls, lw=2.2)
-            label = f"{mode} LAR (p >= {probability:g}): {area / 1e6:.3f} km²"
-        else:
-            label = f"{mode} LAR (p >= {probability:g}): empty"
-        handles.append(Line2D([], [], color=color, ls=ls, lw=2.2, label=label))
+        for poly in polygons:  # type: ignore[attr-defined]
+            rings = [poly, *(poly.get("holes") or [])]
+            verts, codes = [], []
+            for ring in rings:
+                xy = list(zip(ring["east_m"], ring["north_m"], strict=True))
+                verts += [*xy, xy[0]]
+                codes += [MplPath.MOVETO] + [MplPath.LINETO] * (len(xy) - 1) + [MplPath.CLOSEPOLY]
+            ax.add_patch(
+                PathPatch(
+                    MplPath(verts, codes), facecolor=color, alpha=0.15, edgecolor=color,
+                    ls=ls, lw=2.0, zorder=2,
+                )
+            )  # fmt: skip
+        n = len(polygons)  # type: ignore[arg-type]
+        label = (
+            f"{mode} LAR (p >= {probability:g}): {area / 1e6:.3f} km² in {n} region{'s' * (n > 1)}"
+            if n
+            else f"{mode} LAR (p >= {probability:g}): none found"
+        )
+        handles.append(Line2D([], [], color=color, ls=ls, lw=2.0, label=label))
         carp = reg.get("carp")
         best = reg.get("best")
         if isinstance(carp, dict):
-            ax.plot(carp["east_m"], carp["north_m"], marker="P", ms=13, color=color, mec="k")
+            ax.plot(
+                carp["east_m"], carp["north_m"], marker="P", ms=13, color=color, mec="k", zorder=6
+            )
             heading = carp.get("heading_rad")
             if isinstance(heading, float) and math.isfinite(heading):
-                # the aircraft's heading at release, an arrow of a tenth of the map's span
-                span = 0.1 * max(np.ptp(bn) if bn.size else 0.0, np.ptp(be) if be.size else 0.0)
-                span = span or 100.0
+                # the aircraft's heading at release, an arrow of a twentieth of the bound
+                span = (
+                    0.1 * float(bound["radius_m"])
+                    if isinstance(bound := reg.get("bound"), dict)
+                    else 100.0
+                )
                 ax.annotate(
                     "",
                     xy=(
@@ -742,32 +775,23 @@ def plan_plot(
                 )  # fmt: skip
             handles.append(
                 Line2D(
-                    [],
-                    [],
-                    marker="P",
-                    ms=10,
-                    color=color,
-                    mec="k",
-                    ls="",
+                    [], [], marker="P", ms=10, color=color, mec="k", ls="",
                     label=f"{mode} CARP: p = {carp['p']:.2f} "
                     f"({carp['p_ci_low']:.2f}-{carp['p_ci_high']:.2f})",
                 )
-            )
+            )  # fmt: skip
         elif isinstance(best, dict):
-            ax.plot(best["east_m"], best["north_m"], marker="D", ms=10, color=color, mec="k")
+            ax.plot(
+                best["east_m"], best["north_m"], marker="D", ms=10, color=color, mec="k", zorder=6
+            )
             handles.append(
                 Line2D(
-                    [],
-                    [],
-                    marker="D",
-                    ms=8,
-                    color=color,
-                    mec="k",
-                    ls="",
+                    [], [], marker="D", ms=8, color=color, mec="k", ls="",
                     label=f"{mode} best point: p = {best['p']:.2f} "
                     f"({best['p_ci_low']:.2f}-{best['p_ci_high']:.2f})",
                 )
-            )
+            )  # fmt: skip
+    field_drawn = colour_scale
     ax.plot(target_east_m, target_north_m, marker="*", ms=18, color="gold", mec="k", zorder=5)
     ax.add_patch(
         Circle((target_east_m, target_north_m), radius_m, fill=False, color="k", lw=1.0, zorder=5)
@@ -791,8 +815,8 @@ def plan_plot(
     if field_drawn is not None:
         cbar = fig.colorbar(field_drawn, ax=ax, shrink=0.8, pad=0.02)
         cbar.set_label(
-            f"guided p(miss <= {radius_m:g} m) of each point flown ({drops_per_point} drops)\n"
-            "the LAR line: p smoothed along each ray, so it may cut the colours"
+            f"p(miss <= {radius_m:g} m) of each point flown (at most {drops_per_point} drops)\n"
+            "o: interval above P, X: below, s: undecided; blank: not flown"
         )
     # the wind by altitude band, as arrows in the upper left corner (towards where it blows)
     bands = _wind_bands(

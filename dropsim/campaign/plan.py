@@ -6,36 +6,35 @@ altitude, from which the drop lands within R of the target with probability at l
 best point is the computed air release point (CARP). docs/guide/plan.md describes the method;
 in short:
 
-* Every release point is a campaign of M drops of the scenario with the nominal release moved
-  there (the release's own dispersion kept as offsets), flown by
+* Every release point is a campaign of up to M drops of the scenario with the nominal release
+  moved there (the release's own dispersion kept as offsets), flown by
   :func:`dropsim.campaign.runner.run_campaign` in its own folder ``OUT/points/<key>/``, with
   the same root seed at every point: drop k of every point meets the same wind, release
-  offsets and sensor errors (common random numbers), so the difference between two points is
-  the geometry, not the luck of the draw.
-* p(x) is the fraction of the M drops that landed within R (a drop that did not land counts as
-  a miss); its interval is the Wilson score interval at :data:`CI_LEVEL`.
-* The search starts from a kinematic estimate of the reach (:func:`kinematic_estimate`): a
-  glide at trim for ``h / Vv`` seconds reaches ``Vh h / Vv`` about the point the mean wind
-  carries the canopy to, less a maneuver margin (a half turn at the law's turn radius). From
-  that region's centre, :data:`DEFAULT_RAYS` rays are searched, one after the other, for the
-  range where p crosses P: the first probe just inside the previous ray's boundary (the
-  kinematic radius for the first ray), then outward steps until a probe is outside, then
-  bisection until the bracket is at most ``resolution_m`` wide (:func:`_search_ray`).
-* The inside/outside rule accounts for the sampling error of M drops by smoothing p along each
-  ray: the flown points of a ray (the centre included) are fitted by the non-increasing
-  function of range closest to them in least squares weighted by the drops (isotonic
-  regression, pool-adjacent-violators), and a point is inside when its smoothed p is at least
-  P. One unlucky interior point is pooled with its neighbours instead of punching a hole; the
-  bisection probes the bracket of the smoothed decision, so it goes on where a probe
-  contradicts its neighbours.
-* The LAR is the star-shaped polygon through each ray's boundary range (the middle of its last
-  bracket); its area is the polygon's. The CARP is the flown point with the highest p, ties to
-  the one farthest inside the polygon. An empty LAR (no ray has a smoothed p >= P anywhere) has
-  no CARP; the best point flown is reported instead.
+  offsets and sensor errors (common random numbers).
+* p(x) is the fraction of a point's drops that landed within R (a drop that did not land counts
+  as a miss); its interval is the Wilson score interval at :data:`CI_LEVEL`. A point is flown
+  in stages of :func:`stages` drops and stops as soon as its interval lies wholly above or
+  below P (sequential testing): a point where p is clearly 0 costs the first stage only.
+* The search covers everything reachable (:func:`kinematic_estimate`): a disc about the
+  release point whose still-air glide is centred on the target after the forecast's drift,
+  its radius the still-air glide reach plus a maneuver margin plus R. A lattice of step
+  ``resolution_m`` covers the disc; its coarse grid (every ``2^k``-th node, about
+  :data:`COARSE_CELLS` cells across the disc) is flown first, then every cell whose corners
+  disagree (p >= P at some, not at others), or whose corners all fail but one's interval
+  reaches P, is split in four, down to cells of ``resolution_m`` (:func:`_search`). Regions
+  wider than one coarse cell are found, however many.
+* Each lattice node's decision is its p (flown) or the bilinear interpolation of its cell's
+  corners (a cell not split: its corners agree); the LAR is the union of the lattice squares
+  of the nodes with p >= P, its area their number times ``resolution_m^2``, its boundary the
+  outline of those squares (:func:`outline_rings`). The CARP is the flown point with the
+  highest p, ties to the one farthest inside.
+* A plan stops at ``max_drops`` drops a mode: it then says how much of the bound it explored
+  and gives no "empty" answer (:attr:`Region.stop_reason`).
 
 The same plan flown with the ``unguided`` law (no control: the canopy glides on its release
-heading) gives the unguided footprint, from the release point whose straight glide lands on
-the target.
+heading) gives the unguided footprint. :func:`plan_release` with ``update`` re-plans a finished
+plan after a new wind (:class:`WindUpdate`): it flies the old CARP and the old region's
+boundary cells first and searches only where the decisions changed.
 """
 
 from __future__ import annotations
@@ -43,7 +42,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -65,16 +64,18 @@ MODES = ("guided", "unguided")
 #: Confidence level of the Wilson interval of p.
 CI_LEVEL = 0.95
 _Z = 1.959963984540054  # the standard normal quantile of (1 + CI_LEVEL) / 2
-#: Rays searched from the centre of the kinematic estimate.
-DEFAULT_RAYS = 12
-#: Width of a ray's last bracket [m].
+#: Lattice step, the size of the finest cells [m].
 DEFAULT_RESOLUTION_M = 50.0
-#: Probes of one ray at most (the bracket's far end, its growth, the bisection).
-MAX_PROBES_PER_RAY = 16
+#: The coarse grid has about this many cells across the bound's diameter (at least).
+COARSE_CELLS = 8
+#: Drops of a point's first stage (then doubling up to M).
+FIRST_STAGE_DROPS = 10
+#: Drops a mode flies at most unless told (``max_drops``).
+DEFAULT_MAX_DROPS = 20_000
 #: Most drops at one release point.
 MAX_DROPS_PER_POINT = 100_000
-#: Most points of a dense grid (``grid_step_m``).
-MAX_GRID_POINTS = 10_000
+#: Most nodes of the plan's lattice (``resolution_m`` over the bound).
+MAX_LATTICE_NODES = 250_000
 #: Below this wind speed [m/s] "into the wind" has no direction: towards the target instead.
 CALM_MPS = 0.1
 #: The plan's own files in its folder.
@@ -83,13 +84,16 @@ SUMMARY = "plan.json"
 SETTINGS = "plan_settings.json"
 POINTS = "points"
 ANCHOR = "anchor"
-#: Version of the plan folder's layout.
-PLAN_VERSION = 1
+#: Version of the plan folder's layout this dropsim writes and reads. Version 1 (the ray
+#: search, no bound, no digests) is refused in one line: plan again.
+PLAN_VERSION = 2
+#: Why a mode's search ended.
+STOP_REASONS = ("complete", "max_drops")
 
 
 class PlanError(CampaignError):
     """A plan that cannot start (bad settings, a scenario it cannot plan, another plan in
-    the folder); the message is one line."""
+    the folder), or a plan folder that cannot be read; the message is one line."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -103,17 +107,18 @@ class PlanSettings:
     probability : float
         Required probability of landing within it (0 < P < 1).
     drops_per_point : int
-        Drops flown at each release point (M >= 1).
+        Most drops flown at a release point (M >= 1); a point stops earlier once its interval
+        is wholly above or below P (:func:`stages`).
     heading : {"into_wind", "towards_target", "scenario"}
         Release heading: into the forecast wind at the release altitude (towards the target
         in calm air), towards the target, or the scenario's own release heading.
-    rays : int
-        Rays searched from the kinematic centre (>= 3).
     resolution_m : float
-        Width of each ray's last bracket [m] (> 0).
+        Lattice step, the size of the finest cells [m] (> 0).
     grid_step_m : float or None
-        Instead of the rays, a dense square grid of this step over the kinematic estimate's
-        box (a check of the refinement; costs many more drops).
+        Instead of the search, every node of a lattice of this step over the bound, each at M
+        drops (a check of the search; costs many more drops).
+    max_drops : int
+        Drops a mode flies at most; the search stops there and says what it explored.
     unguided : bool
         Also plan the unguided footprint.
     root_seed : int
@@ -124,9 +129,9 @@ class PlanSettings:
     probability: float = 0.9
     drops_per_point: int = 50
     heading: str = "into_wind"
-    rays: int = DEFAULT_RAYS
     resolution_m: float = DEFAULT_RESOLUTION_M
     grid_step_m: float | None = None
+    max_drops: int = DEFAULT_MAX_DROPS
     unguided: bool = True
     root_seed: int = 0
 
@@ -144,14 +149,21 @@ class PlanSettings:
             raise PlanError(
                 f"heading: expected one of {', '.join(HEADING_RULES)}, got {self.heading!r}"
             )
-        n = self.rays
-        if isinstance(n, bool) or not isinstance(n, int) or not 3 <= n <= 360:
-            raise PlanError(f"rays: expected an integer from 3 to 360, got {n!r}")
         if not (math.isfinite(self.resolution_m) and 1.0 <= self.resolution_m <= 1e5):
             raise PlanError(f"resolution_m: expected 1 m to 100 km, got {self.resolution_m!r}")
         g = self.grid_step_m
         if g is not None and not (math.isfinite(g) and 1.0 <= g <= 1e5):
             raise PlanError(f"grid_step_m: expected 1 m to 100 km, got {g!r}")
+        n = self.max_drops
+        if isinstance(n, bool) or not isinstance(n, int) or not m <= n <= 10**8:
+            raise PlanError(
+                f"max_drops: expected an integer from drops_per_point ({m}) to 10^8, got {n!r}"
+            )
+
+    @property
+    def step_m(self) -> float:
+        """The lattice step: the grid's, or the resolution [m]."""
+        return self.resolution_m if self.grid_step_m is None else self.grid_step_m
 
 
 # -- statistics of one point ------------------------------------------------------------------
@@ -171,21 +183,20 @@ def wilson_interval(successes: int, n: int, z: float = _Z) -> tuple[float, float
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def isotonic_decreasing(values: Sequence[float], weights: Sequence[float]) -> list[float]:
-    """The non-increasing sequence closest to ``values`` in weighted least squares
-    (pool-adjacent-violators)."""
-    blocks: list[list[float]] = []  # [weighted mean, weight, count]
-    for v, w in zip(values, weights, strict=True):
-        blocks.append([float(v), float(w), 1.0])
-        while len(blocks) > 1 and blocks[-2][0] < blocks[-1][0]:
-            v2, w2, n2 = blocks.pop()
-            v1, w1, n1 = blocks.pop()
-            wt = w1 + w2
-            blocks.append([(v1 * w1 + v2 * w2) / wt if wt > 0 else 0.5 * (v1 + v2), wt, n1 + n2])
-    out: list[float] = []
-    for v, _, n in blocks:
-        out.extend([v] * int(n))
-    return out
+def stages(drops_per_point: int) -> tuple[int, ...]:
+    """The drops after each stage of a point: :data:`FIRST_STAGE_DROPS`, then doubling, the
+    last M (``(10, 20, 40, 50)`` for M = 50; ``(M,)`` for M <= 10)."""
+    out = [min(drops_per_point, FIRST_STAGE_DROPS)]
+    while out[-1] < drops_per_point:
+        out.append(min(drops_per_point, 2 * out[-1]))
+    return tuple(out)
+
+
+def decided(within: int, drops: int, probability: float) -> bool:
+    """True when the Wilson interval of ``within`` of ``drops`` lies wholly on one side of P
+    (its low end at or above, or its high end below)."""
+    lo, hi = wilson_interval(within, drops)
+    return lo >= probability or hi < probability
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -197,10 +208,12 @@ class PointResult:
     mode : {"guided", "unguided"}
     key : str
         The point's folder name under ``OUT/points/``.
-    ray : int
-        Ray index (-1: the centre or a grid point).
-    range_m : float
-        Distance from the kinematic centre along the ray [m].
+    i, j : int
+        The point's lattice node: ``north = origin_north + i step``, ``east = origin_east +
+        j step``.
+    level : int
+        The search stage that flew it: 0 the coarse grid, k the k-th refinement
+        (-1: flown first by a re-plan, its old CARP or boundary cells).
     north_m, east_m : float
         Release point (its nominal, before the release dispersion), NED [m].
     heading_rad : float
@@ -213,8 +226,9 @@ class PointResult:
 
     mode: str
     key: str
-    ray: int
-    range_m: float
+    i: int
+    j: int
+    level: int
     north_m: float
     east_m: float
     heading_rad: float
@@ -236,13 +250,19 @@ class PointResult:
         """Wilson interval of :attr:`p` at :data:`CI_LEVEL`."""
         return wilson_interval(self.within, self.drops)
 
+    def outcome(self, probability: float) -> str:
+        """``succeeded`` (interval wholly at or above P), ``failed`` (wholly below) or
+        ``undecided``."""
+        lo, hi = self.ci
+        return "succeeded" if lo >= probability else "failed" if hi < probability else "undecided"
 
-# -- the kinematic estimate -------------------------------------------------------------------
+
+# -- the bound of the search ------------------------------------------------------------------
 
 
 @dataclass(frozen=True, kw_only=True)
 class KinematicEstimate:
-    """Where the search starts: a straight glide at trim in the mean wind.
+    """The outer bound of a search: every release point from which the target is reachable.
 
     Attributes
     ----------
@@ -254,13 +274,14 @@ class KinematicEstimate:
         Maneuver margin: a half turn, ``pi r``, at the law's turn radius (the vehicle's
         smallest at full brake when the law has none) [m].
     drift_north_m, drift_east_m : float
-        Drift of the mean wind below the release over the descent [m].
+        Drift of the forecast profile over the descent (its altitude mean times ``h / Vv``) [m].
     centre_north_m, centre_east_m : float
-        Guided: the release point whose still-air reach disc is centred on the target
-        (``target - drift``); unguided: the release point whose straight glide on its release
-        heading lands on the target.
+        Guided (and unguided with ``towards_target``): the release point whose still-air reach
+        disc, carried by the drift, is centred on the target; unguided: the release point whose
+        straight glide on its release heading lands on the target.
     radius_m : float
-        Guided: ``glide_reach_m - margin_m``; unguided: the required radius.
+        Radius of the bound about the centre: ``glide_reach_m + margin_m + R`` (guided), or
+        ``margin_m + R`` (unguided on a heading that does not depend on the point).
     """
 
     descent_time_s: float
@@ -307,11 +328,14 @@ def maneuver_margin_m(scenario: Scenario) -> float:
 
 
 def kinematic_estimate(scenario: Scenario, settings: PlanSettings, mode: str) -> KinematicEstimate:
-    """The straight-glide estimate of the region a plan searches (see the module's text).
+    """The outer bound of the region a plan searches (see the module's text).
 
-    With a deployment the glide starts where the canopy has opened: ``altitude_loss_m``
-    lower, thrown forward along the release heading and carried by the wind at the release
-    (:class:`~dropsim.truth.deployment.Deployment`).
+    A glide at trim from the altitude ``h`` guided flight starts at lasts ``T = h / Vv`` and
+    reaches at most ``Vh T`` in still air; the air carries the canopy by the forecast
+    profile's mean below ``h`` times ``T``. With a deployment the glide starts where the canopy
+    has opened: ``altitude_loss_m`` lower, thrown forward along the release heading and carried
+    by the wind at the release (:class:`~dropsim.truth.deployment.Deployment`). The margin is
+    added, so the bound holds every release point a drop can reach the target from.
     """
     nom = scenario.nominal
     deployment = nom.deployment
@@ -329,7 +353,10 @@ def kinematic_estimate(scenario: Scenario, settings: PlanSettings, mode: str) ->
     margin = maneuver_margin_m(scenario)
     tn, te = nom.target_north_m, nom.target_east_m
     fn, fe = forecast_wind_ned_mps(nom.wind, nom.release_altitude_m)
-    glide = 0.0 if mode == "guided" else reach
+    # a straight glide (unguided) on a heading that is the same everywhere lands on a
+    # translate of the release point: its bound is a small disc; towards_target is not
+    fixed_heading = mode == "unguided" and settings.heading != "towards_target"
+    glide = reach if fixed_heading else 0.0
     # the release x whose opening and glide land on the target:
     # x + opening(heading(x)) + drift + glide u(heading(x)) = target (fixed point in x)
     cn, ce = tn - dn, te - de
@@ -344,7 +371,7 @@ def kinematic_estimate(scenario: Scenario, settings: PlanSettings, mode: str) ->
         cn, ce = new_n, new_e
         if done:
             break
-    radius = max(reach - margin, settings.radius_m) if mode == "guided" else settings.radius_m
+    radius = margin + settings.radius_m + (0.0 if fixed_heading else reach)
     return KinematicEstimate(
         descent_time_s=t,
         glide_reach_m=reach,
@@ -470,62 +497,266 @@ def point_key(mode: str, north_m: float, east_m: float) -> str:
     return f"{mode}_n{north_m:+.2f}_e{east_m:+.2f}"
 
 
-# -- the plan ----------------------------------------------------------------------------------
+# -- the lattice and the region on it ----------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class Lattice:
+    """The nodes a search may fly: ``(i, j)`` for ``-half <= i, j <= half`` at
+    ``north = origin_north_m + i step_m``, ``east = origin_east_m + j step_m``; the coarse
+    grid is every ``coarse``-th node (a power of two; 1 for a dense grid)."""
+
+    origin_north_m: float
+    origin_east_m: float
+    step_m: float
+    half: int
+    coarse: int
+
+    def position(self, i: int, j: int) -> tuple[float, float]:
+        """The release point of node ``(i, j)``, NED [m]."""
+        return (
+            _snap(self.origin_north_m + i * self.step_m),
+            _snap(self.origin_east_m + j * self.step_m),
+        )
+
+    def grids(self) -> tuple[FloatArray, FloatArray]:
+        """North and east of every node, arrays of shape ``(2 half + 1, 2 half + 1)`` indexed
+        ``[i + half, j + half]`` [m]."""
+        k = np.arange(-self.half, self.half + 1, dtype=float) * self.step_m
+        north, east = np.meshgrid(self.origin_north_m + k, self.origin_east_m + k, indexing="ij")
+        return north, east
+
+
+def plan_lattice(
+    est: KinematicEstimate, settings: PlanSettings, *, like: Lattice | None = None
+) -> Lattice:
+    """The lattice over a bound: centred on it, its step the resolution (or the grid's), its
+    coarse grid about :data:`COARSE_CELLS` cells across; ``like`` keeps another plan's origin,
+    step and coarse grid and only grows to cover this bound (a re-plan).
+
+    Raises
+    ------
+    PlanError
+        More than :data:`MAX_LATTICE_NODES` nodes (a coarser ``resolution_m``).
+    """
+    if like is not None:
+        step, coarse = like.step_m, like.coarse
+        on, oe = like.origin_north_m, like.origin_east_m
+        reach = math.hypot(est.centre_north_m - on, est.centre_east_m - oe) + est.radius_m
+    else:
+        step = settings.step_m
+        on, oe = est.centre_north_m, est.centre_east_m
+        reach = est.radius_m
+        coarse = 1
+        if settings.grid_step_m is None:
+            cells = 2.0 * reach / step / COARSE_CELLS
+            coarse = 2 ** max(0, math.ceil(math.log2(cells))) if cells > 1.0 else 1
+    half = coarse * math.ceil(reach / step / coarse)
+    if (2 * half + 1) ** 2 > MAX_LATTICE_NODES:
+        what = "grid_step_m" if settings.grid_step_m is not None else "resolution_m"
+        raise PlanError(
+            f"{what}: a {step:g} m lattice over the {2 * reach:.0f} m wide bound has "
+            f"{(2 * half + 1) ** 2} nodes; expected at most {MAX_LATTICE_NODES} (a coarser step)"
+        )
+    return Lattice(origin_north_m=on, origin_east_m=oe, step_m=step, half=half, coarse=coarse)
+
+
+def reachable_mask(lattice: Lattice, est: KinematicEstimate) -> NDArray[np.bool_]:
+    """The lattice's nodes inside the bound's disc (``[i + half, j + half]``)."""
+    north, east = lattice.grids()
+    return np.hypot(north - est.centre_north_m, east - est.centre_east_m) <= est.radius_m
+
+
+def outline_rings(inside: NDArray[np.bool_]) -> list[list[tuple[int, int]]]:
+    """The outline of the union of the unit squares about the ``True`` cells of a mask.
+
+    Returns closed rings (first vertex not repeated) of vertices ``(2 i + 1, 2 j + 1)``-style
+    doubled lattice coordinates ``(row, column)``: a square about cell ``(i, j)`` has corners
+    ``(2 i - 1 .. 2 i + 1, 2 j - 1 .. 2 j + 1)``. Outer rings run counter-clockwise in
+    (column, row) = (east, north), holes clockwise; squares touching at a corner only are
+    separate rings (each region is 4-connected).
+    """
+    rows, cols = inside.shape
+    pad = np.zeros((rows + 2, cols + 2), dtype=bool)
+    pad[1:-1, 1:-1] = inside
+    edges: dict[tuple[int, int], list[tuple[int, int]]] = {}
+
+    def add(a: tuple[int, int], b: tuple[int, int]) -> None:
+        edges.setdefault(a, []).append(b)
+
+    for i, j in zip(*np.nonzero(inside), strict=True):
+        r, c = 2 * int(i), 2 * int(j)
+        if not pad[i, j + 1]:  # the row below (south): west to east
+            add((r - 1, c - 1), (r - 1, c + 1))
+        if not pad[i + 1, j + 2]:  # east side: south to north
+            add((r - 1, c + 1), (r + 1, c + 1))
+        if not pad[i + 2, j + 1]:  # north side: east to west
+            add((r + 1, c + 1), (r + 1, c - 1))
+        if not pad[i + 1, j]:  # west side: north to south
+            add((r + 1, c - 1), (r - 1, c - 1))
+    rings: list[list[tuple[int, int]]] = []
+    while edges:
+        start = min(edges)
+        ring = [start]
+        prev, here = start, edges[start].pop()
+        if not edges[start]:
+            del edges[start]
+        while here != start:
+            ring.append(here)
+            outs = edges[here]
+            d_in = (here[0] - prev[0], here[1] - prev[1])
+
+            def turn(
+                b: tuple[int, int], d_in: tuple[int, int] = d_in, at: tuple[int, int] = here
+            ) -> int:
+                d = (b[0] - at[0], b[1] - at[1])
+                # cross product in (east, north): > 0 a left turn (kept: the same region)
+                return d_in[1] * d[0] - d_in[0] * d[1]
+
+            nxt = max(outs, key=turn)
+            outs.remove(nxt)
+            if not outs:
+                del edges[here]
+            prev, here = here, nxt
+        # drop the vertices in the middle of a straight run
+        m = len(ring)
+        kept = [
+            ring[k]
+            for k in range(m)
+            if (ring[k][0] - ring[k - 1][0]) * (ring[(k + 1) % m][1] - ring[k][1])
+            != (ring[k][1] - ring[k - 1][1]) * (ring[(k + 1) % m][0] - ring[k][0])
+        ]
+        rings.append(kept)
+    return rings
+
+
+def _signed_area(north: Sequence[float], east: Sequence[float]) -> float:
+    """Shoelace area in (east, north): > 0 counter-clockwise."""
+    x, y = np.asarray(east, float), np.asarray(north, float)
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def points_in_ring(
+    north: FloatArray, east: FloatArray, ring_north: Sequence[float], ring_east: Sequence[float]
+) -> NDArray[np.bool_]:
+    """Which points lie inside a closed ring (even-odd rule; arrays of any one shape)."""
+    inside = np.zeros(np.shape(north), dtype=bool)
+    rn, re_ = np.asarray(ring_north, float), np.asarray(ring_east, float)
+    for k in range(len(rn)):
+        n1, e1, n2, e2 = rn[k - 1], re_[k - 1], rn[k], re_[k]
+        if n1 == n2:
+            continue
+        crosses = (n1 > north) != (n2 > north)
+        e_cross = e1 + (north - n1) * (e2 - e1) / (n2 - n1)
+        inside ^= crosses & (east < e_cross)
+    return inside
+
+
+def region_polygons(lattice: Lattice, inside: NDArray[np.bool_]) -> list[dict[str, Any]]:
+    """The region's polygons: ``north_m``, ``east_m`` (outer ring, counter-clockwise) and
+    ``holes`` (rings, clockwise) [m], one a 4-connected region, largest first."""
+    h, s = lattice.half, lattice.step_m
+    outers: list[dict[str, Any]] = []
+    holes: list[tuple[list[float], list[float]]] = []
+    for ring in outline_rings(inside):
+        north = [_snap(lattice.origin_north_m + (r / 2.0 - h) * s) for r, _ in ring]
+        east = [_snap(lattice.origin_east_m + (c / 2.0 - h) * s) for _, c in ring]
+        if _signed_area(north, east) > 0.0:
+            outers.append({"north_m": north, "east_m": east, "holes": []})
+        else:
+            holes.append((north, east))
+    for hn, he in holes:
+        owners = [
+            o
+            for o in outers
+            if points_in_ring(np.array(hn[:1]), np.array(he[:1]), o["north_m"], o["east_m"])[0]
+        ]
+        if owners:
+            owner = min(owners, key=lambda o: _signed_area(o["north_m"], o["east_m"]))
+            owner["holes"].append({"north_m": hn, "east_m": he})
+    outers.sort(key=lambda o: -_signed_area(o["north_m"], o["east_m"]))
+    return outers
 
 
 @dataclass(frozen=True, kw_only=True)
 class Region:
-    """The LAR of one mode.
+    """The LAR of one mode, as far as the search got.
 
     Attributes
     ----------
     mode : str
     estimate : KinematicEstimate
-    boundary_north_m, boundary_east_m : tuple of float
-        The LAR polygon's vertices, one a ray (empty: an empty LAR or a grid plan), NED [m].
-    boundary_ranges_m : tuple of float
-        Each ray's boundary range from the centre [m] (0: nothing inside on that ray).
+        The bound searched.
+    lattice : Lattice
+    polygons : tuple of dict
+        The region's polygons (:func:`region_polygons`); empty for an empty region.
     area_m2 : float
-        Area of the LAR [m^2] (grid plan: inside cells times the cell area).
+        Area of the region: its lattice nodes times ``step_m^2`` [m^2].
     carp : PointResult or None
-        The CARP (``None``: empty LAR).
+        The CARP (``None``: no point flown has p >= P).
     best : PointResult
         The flown point with the highest p (the CARP when there is one).
     points : tuple of PointResult
         Every point flown, in flight order.
-    inside : tuple of bool
-        Each point's decision (smoothed p >= P along its ray; grid: p >= P).
-    p_smoothed : tuple of float
-        Each point's smoothed p (grid: p itself).
+    explored_fraction : float
+        Fraction of the bound's lattice nodes whose decision rests on points flown (the
+        rest: cells the search did not reach before ``max_drops``, or a re-plan's cells
+        carried from the old plan).
+    carried_fraction : float
+        Fraction of the bound's nodes decided by a re-plan's old plan (0 for a plan).
+    stop_reason : {"complete", "max_drops"}
+    drops_by_level : dict of int to int
+        Drops spent at each search stage (0 the coarse grid, -1 a re-plan's first points).
+    boundary_drops : int
+        Drops at points within one lattice step of a node of the other decision.
     extent : dict of str to float
         ``upwind_m``, ``downwind_m`` (signed positions along the forecast wind's direction
-        relative to the target of the LAR's farthest upwind and downwind vertices; upwind is
+        relative to the target of the region's farthest upwind and downwind edges; upwind is
         negative), ``crosswind_left_m``, ``crosswind_right_m`` (the same across it, right of
-        the wind positive) [m]; NaN for an empty LAR.
+        the wind positive) [m]; NaN for an empty region.
     """
 
     mode: str
     estimate: KinematicEstimate
-    boundary_north_m: tuple[float, ...]
-    boundary_east_m: tuple[float, ...]
-    boundary_ranges_m: tuple[float, ...]
+    lattice: Lattice
+    polygons: tuple[dict[str, Any], ...]
     area_m2: float
     carp: PointResult | None
     best: PointResult
     points: tuple[PointResult, ...]
-    inside: tuple[bool, ...]
-    p_smoothed: tuple[float, ...]
+    probability: float
+    explored_fraction: float
+    carried_fraction: float
+    stop_reason: str
+    drops_by_level: dict[int, int]
+    boundary_drops: int
     extent: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def empty(self) -> bool:
-        """True when no release point flown is inside."""
-        return self.carp is None
 
     @property
     def n_drops(self) -> int:
         """Drops flown for this region."""
         return sum(p.drops for p in self.points)
+
+    @property
+    def n_undecided(self) -> int:
+        """Points whose interval straddles P."""
+        return sum(q.outcome(self.probability) == "undecided" for q in self.points)
+
+    @property
+    def empty(self) -> bool:
+        """True when no release point flown has p >= P."""
+        return self.carp is None
+
+    @property
+    def shown_empty(self) -> bool:
+        """True only when the region is empty, every cell of the bound was flown and no
+        point's interval reaches P."""
+        return (
+            self.empty
+            and self.stop_reason == "complete"
+            and self.explored_fraction >= 1.0
+            and all(q.ci[1] < self.probability for q in self.points)
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -550,6 +781,8 @@ class PlanResult:
     anchor : RampAnchor or None
         Where the plan started a ramp the scenario starts at each drop's TIP
         (:func:`anchor_ramp`); None when the scenario's truth does not depend on the law.
+    update : UpdateReport or None
+        A re-plan's old and new CARP (:func:`plan_release` with ``update``).
     """
 
     settings: PlanSettings
@@ -560,10 +793,62 @@ class PlanResult:
     out_dir: Path
     scenario: Scenario | None = None
     anchor: RampAnchor | None = None
+    update: UpdateReport | None = None
+
+    @property
+    def stopped(self) -> bool:
+        """True when a mode's search stopped at ``max_drops``."""
+        return any(r.stop_reason == "max_drops" for r in self.regions.values())
+
+
+def _fly_point(
+    scenario: Scenario,
+    folder: Path,
+    n_drops: int,
+    root_seed: int,
+    radius_m: float,
+    run_kwargs: dict[str, Any],
+) -> tuple[tuple[int, int, int, int, int, int, float], int]:
+    """The first ``n_drops`` drops of a point's campaign (flown now, or read from its table
+    when it holds as many): ``(drops, within, landed, timeout, diverged, error, median miss)``
+    and the drops flown now. A campaign's first n drops are the campaign of n drops."""
+    table = folder / "impacts.parquet"
+    n_run = 0
+    df = None
+    if table.is_file():
+        df, _ = _results.read_impacts(table)
+        if len(df) < n_drops:
+            df = None
+    if df is None:
+        summary = run_campaign(
+            scenario,
+            n_drops=n_drops,
+            root_seed=root_seed,
+            out_dir=folder,
+            resume=True,
+            **run_kwargs,
+        )
+        n_run = summary.n_run
+        df, _ = _results.read_impacts(summary.impacts_path)
+    df = df.iloc[:n_drops]
+    status = df["status"].to_numpy(dtype=str)
+    miss = df["miss_m"].to_numpy(dtype=float)
+    landed = status == "landed"
+    counts = (
+        len(df),
+        int(np.sum(landed & (miss <= radius_m))),
+        int(np.sum(landed)),
+        int(np.sum(status == "timeout")),
+        int(np.sum(status == "diverged")),
+        int(np.sum(status == "error")),
+        float(np.median(miss[landed])) if landed.any() else math.nan,
+    )
+    return counts, n_run
 
 
 class _Flyer:
-    """Flies release points as campaigns under ``out_dir/points/`` and remembers them."""
+    """Flies a mode's lattice nodes as campaigns under ``out_dir/points/``, stage by stage,
+    within the mode's drop budget."""
 
     def __init__(
         self,
@@ -579,284 +864,383 @@ class _Flyer:
         self.run_kwargs = run_kwargs
         self.progress = progress
         self.n_flown = 0
-        self.cache: dict[str, PointResult] = {}
+        # a dense grid is a check: every node at M drops
+        self.stages = (
+            (settings.drops_per_point,)
+            if settings.grid_step_m is not None
+            else stages(settings.drops_per_point)
+        )
+
+    def _parallel(self, n_tasks: int) -> int:
+        """Worker processes for a batch of points (each then flies its drops in its worker),
+        or 0: one point after the other, each on the plan's workers."""
+        jobs = self.run_kwargs.get("jobs", 1)
+        if self.run_kwargs.get("backend") != "loky" or jobs == 1 or n_tasks < 2:
+            return 0
+        return min(jobs if jobs > 0 else os.cpu_count() or 1, n_tasks)
 
     def fly(
-        self, mode: str, ray: int, range_m: float, north_m: float, east_m: float
-    ) -> PointResult:
-        key = point_key(mode, north_m, east_m)
-        if key in self.cache:
-            return replace(self.cache[key], ray=ray, range_m=range_m)
+        self,
+        mode: str,
+        lattice: Lattice,
+        nodes: Iterable[tuple[int, int]],
+        known: dict[tuple[int, int], PointResult],
+        level: int,
+        spent: list[int],
+    ) -> bool:
+        """Fly the nodes not yet in ``known`` (in sorted order), adding them to it; False when
+        the budget (``spent[0]`` of ``max_drops``) stopped it."""
         s = self.settings
-        heading = release_heading_rad(self.scenario, s.heading, north_m, east_m)
-        sc = scenario_at(mode_scenario(self.scenario, mode), north_m, east_m, heading)
-        folder = self.out_dir / POINTS / key
-        summary = run_campaign(
-            sc,
-            n_drops=s.drops_per_point,
-            root_seed=s.root_seed,
-            out_dir=folder,
-            resume=True,
-            **self.run_kwargs,
-        )
-        self.n_flown += summary.n_run
-        df, _ = _results.read_impacts(summary.impacts_path)
-        status = df["status"].to_numpy(dtype=str)
-        miss = df["miss_m"].to_numpy(dtype=float)
-        landed = status == "landed"
-        within = int(np.sum(landed & (miss <= s.radius_m)))
-        result = PointResult(
-            mode=mode,
-            key=key,
-            ray=ray,
-            range_m=float(range_m),
-            north_m=float(north_m),
-            east_m=float(east_m),
-            heading_rad=float(heading),
-            drops=len(df),
-            within=within,
-            landed=int(np.sum(landed)),
-            timeout=int(np.sum(status == "timeout")),
-            diverged=int(np.sum(status == "diverged")),
-            error=int(np.sum(status == "error")),
-            median_miss_m=float(np.median(miss[landed])) if landed.any() else math.nan,
-        )
-        self.cache[key] = result
-        if self.progress is not None:
-            lo, hi = result.ci
-            self.progress(
-                f"{mode} point {len(self.cache)}: N {north_m:.0f} m E {east_m:.0f} m  "
-                f"p = {result.p:.2f} ({lo:.2f}-{hi:.2f})  flown {summary.n_run}"
-            )
-        return result
+        todo = sorted({n for n in nodes if n not in known})
+        if not todo:
+            return True
+        sc_mode = mode_scenario(self.scenario, mode)
+        fresh: dict[tuple[int, int], PointResult] = {}
+        ok = True
+        for n_stage in self.stages:
+            batch = [
+                n
+                for n in todo
+                if n not in fresh
+                or (
+                    fresh[n].drops < n_stage
+                    and not decided(fresh[n].within, fresh[n].drops, s.probability)
+                )
+            ]
+            fitted = []
+            for n in batch:
+                extra = n_stage - (fresh[n].drops if n in fresh else 0)
+                if spent[0] + extra > s.max_drops:
+                    ok = False
+                    break
+                spent[0] += extra
+                fitted.append(n)
+            if not fitted:
+                break
+            tasks = []
+            for i, j in fitted:
+                north, east = lattice.position(i, j)
+                heading = release_heading_rad(self.scenario, s.heading, north, east)
+                key = point_key(mode, north, east)
+                tasks.append((key, i, j, north, east, heading))
+            n_par = self._parallel(len(tasks))
+            args = [
+                (
+                    scenario_at(sc_mode, north, east, heading),
+                    self.out_dir / POINTS / key,
+                    n_stage,
+                    s.root_seed,
+                    s.radius_m,
+                )
+                for key, _, _, north, east, heading in tasks
+            ]
+            if n_par:
+                from joblib import Parallel, delayed
+
+                outs = Parallel(n_jobs=n_par, backend="loky")(
+                    delayed(_fly_point)(*a, {"jobs": 1}) for a in args
+                )
+            else:
+                outs = [_fly_point(*a, self.run_kwargs) for a in args]
+            for (key, i, j, north, east, heading), (counts, n_run) in zip(tasks, outs, strict=True):
+                self.n_flown += n_run
+                drops, within, landed, timeout, diverged, error, median = counts
+                q = PointResult(
+                    mode=mode, key=key, i=i, j=j, level=level, north_m=north, east_m=east,
+                    heading_rad=float(heading), drops=drops, within=within, landed=landed,
+                    timeout=timeout, diverged=diverged, error=error, median_miss_m=median,
+                )  # fmt: skip
+                fresh[(i, j)] = q
+            if not ok:
+                break
+        for n in todo:
+            if n in fresh:
+                q = fresh[n]
+                known[n] = q
+                if self.progress is not None:
+                    lo, hi = q.ci
+                    self.progress(
+                        f"{mode} point {len(known)} (stage {level}): N {q.north_m:.0f} m "
+                        f"E {q.east_m:.0f} m  p = {q.p:.2f} ({lo:.2f}-{hi:.2f}, {q.drops} drops)"
+                    )
+        return ok
 
 
 def _snap(x_m: float) -> float:
-    """A coordinate with the rounding error of a sine or cosine (below 1 nm) made 0, so that
-    a point on an axis is written as 0 (a scenario file refuses magnitudes below 1e-12)."""
+    """A coordinate with the rounding error of the lattice's arithmetic (below 1 nm) made 0, so
+    that a point on an axis is written as 0 (a scenario file refuses magnitudes below 1e-12)."""
     return 0.0 if abs(x_m) < 1e-9 else float(x_m)
 
 
-def _ray_unit(k: int, n: int, axis_rad: float) -> tuple[float, float]:
-    """Unit vector of ray k of n, ray 0 pointing upwind of the wind axis."""
-    angle = axis_rad + math.pi + 2.0 * math.pi * k / n
-    return math.cos(angle), math.sin(angle)
+Prior = Callable[[int, int], float]
 
 
-def _ray_decisions(
-    centre: PointResult, probes: list[PointResult], P: float
-) -> tuple[list[PointResult], list[float]]:
-    """A ray's points by range (the centre first) and their smoothed p."""
-    pts = [centre, *sorted(probes, key=lambda q: q.range_m)]
-    smooth = isotonic_decreasing([q.p for q in pts], [q.drops for q in pts])
-    return pts, smooth
+class _Search:
+    """The search of one mode over its lattice (see the module's text)."""
 
+    def __init__(
+        self,
+        flyer: _Flyer,
+        mode: str,
+        est: KinematicEstimate,
+        lattice: Lattice,
+        prior: Prior | None,
+    ) -> None:
+        self.flyer = flyer
+        self.mode = mode
+        self.est = est
+        self.lattice = lattice
+        self.prior = prior
+        self.reach = reachable_mask(lattice, est)
+        self.known: dict[tuple[int, int], PointResult] = {}
+        self.spent = [0]
+        self.P = flyer.settings.probability
+        self.complete = True
 
-def _search_ray(
-    flyer: _Flyer,
-    mode: str,
-    k: int,
-    centre: PointResult,
-    est: KinematicEstimate,
-    axis_rad: float,
-    guess_m: float,
-) -> tuple[float, list[PointResult]]:
-    """Search one ray for the range where the smoothed p crosses P; returns the boundary
-    range (0: nothing inside) and the ray's probes.
+    def reachable(self, i: int, j: int) -> bool:
+        h = self.lattice.half
+        return bool(-h <= i <= h and -h <= j <= h and self.reach[i + h, j + h])
 
-    The first probe is one step (``2 resolution_m``) inside the guess (the previous ray's
-    boundary, or the kinematic radius); then a probe one step farther out than the farthest
-    inside (the step doubling each time), or the middle of the bracket between the last
-    point inside and the first outside, until that bracket is at most ``resolution_m`` wide.
-    """
-    s = flyer.settings
-    P = s.probability
-    un, ue = _ray_unit(k, s.rays, axis_rad)
-    probes: list[PointResult] = []
+    def value(self, i: int, j: int) -> float | None:
+        """p at a node: flown, 0 outside the bound, the prior's, or None (not known)."""
+        q = self.known.get((i, j))
+        if q is not None:
+            return q.p
+        if not self.reachable(i, j):
+            return 0.0
+        if self.prior is not None:
+            return self.prior(i, j)
+        return None
 
-    def probe(r: float) -> None:
-        probes.append(
-            flyer.fly(
-                mode, k, r, _snap(est.centre_north_m + r * un), _snap(est.centre_east_m + r * ue)
-            )
+    def fly(self, nodes: Iterable[tuple[int, int]], level: int) -> bool:
+        nodes = [n for n in nodes if self.reachable(*n)]
+        ok = self.flyer.fly(self.mode, self.lattice, nodes, self.known, level, self.spent)
+        self.complete = self.complete and ok
+        return ok
+
+    @staticmethod
+    def corners(cell: tuple[int, int, int]) -> list[tuple[int, int]]:
+        i, j, s = cell
+        return [(i, j), (i + s, j), (i, j + s), (i + s, j + s)]
+
+    def classify(self, cell: tuple[int, int, int]) -> str:
+        """``inside``, ``outside`` (settled), ``split`` (corners disagree, or all fail and
+        one's interval reaches P) or ``unknown`` (a corner not known)."""
+        values = [self.value(*c) for c in self.corners(cell)]
+        if any(v is None for v in values):
+            return "unknown"
+        inside = [v is not None and v >= self.P for v in values]
+        if all(inside):
+            return "inside"
+        if any(inside):
+            return "split"
+        could = any(
+            (q := self.known.get(c)) is not None and q.ci[1] >= self.P for c in self.corners(cell)
         )
+        return "split" if could else "outside"
 
-    step = 2.0 * s.resolution_m
-    probe(max(guess_m - step, 0.5 * guess_m))
-    while len(probes) < MAX_PROBES_PER_RAY:
-        pts, smooth = _ray_decisions(centre, probes, P)
-        inside = [i for i, v in enumerate(smooth) if v >= P]
-        if not inside:
-            return 0.0, probes
-        last = inside[-1]
-        if last == len(pts) - 1:  # the farthest point is inside: look farther
-            probe(pts[-1].range_m + step)
-            step *= 2.0
+    def coarse_cells(self) -> list[tuple[int, int, int]]:
+        h, c = self.lattice.half, self.lattice.coarse
+        cells = []
+        for i in range(-h, h, c):
+            for j in range(-h, h, c):
+                if self.reach[i + h : i + h + c + 1, j + h : j + h + c + 1].any():
+                    cells.append((i, j, c))
+        return cells
+
+    def run(self, seeds: Sequence[tuple[int, int]] = ()) -> list[tuple[tuple[int, int, int], str]]:
+        """Search; returns the leaves with their state (``inside``, ``outside``, ``split``:
+        a cell of the finest size whose corners disagree, ``pending``: not reached)."""
+        cells = self.coarse_cells()
+        if self.prior is None:
+            self.fly(sorted({n for cell in cells for n in self.corners(cell)}), 0)
+        else:
+            self._update_flood(cells, seeds)
+        leaves: list[tuple[tuple[int, int, int], str]] = []
+        level = 0
+        while cells:
+            if not self.complete:
+                leaves.extend((cell, "pending") for cell in cells)
+                break
+            to_split = []
+            for cell in cells:
+                state = self.classify(cell)
+                if state == "unknown":
+                    state = "pending"
+                if state == "split" and cell[2] > 1:
+                    to_split.append(cell)
+                else:
+                    leaves.append((cell, state))
+            children = [
+                (i + di, j + dj, s // 2)
+                for i, j, s in to_split
+                for di in (0, s // 2)
+                for dj in (0, s // 2)
+            ]
+            level += 1
+            if children:
+                self.fly(sorted({n for cell in children for n in self.corners(cell)}), level)
+                if not self.complete:  # the budget ran out: the cells to split are not done
+                    leaves.extend((cell, "pending") for cell in to_split)
+                    break
+            cells = children
+        return leaves
+
+    def _update_flood(
+        self, cells: list[tuple[int, int, int]], seeds: Sequence[tuple[int, int]]
+    ) -> None:
+        """A re-plan's first points and its search for changed decisions on the coarse grid:
+        the seeds (the old CARP) and the corners of the cells whose old decisions disagree (the
+        old region's boundary cells), then, while a node flown disagrees with the old plan,
+        the coarse nodes about it, and the corners of every cell whose decisions disagree."""
+        assert self.prior is not None
+        prior = self.prior
+        c = self.lattice.coarse
+        first = set(seeds)
+        for cell in cells:
+            states = {prior(*n) >= self.P for n in self.corners(cell) if self.reachable(*n)}
+            if len(states) > 1:
+                first.update(self.corners(cell))
+        if not self.fly(sorted(first), -1):
+            return
+        while True:
+            want: set[tuple[int, int]] = set()
+            for (i, j), q in self.known.items():
+                if (q.p >= self.P) == (prior(i, j) >= self.P):
+                    continue
+                bi, bj = c * math.floor(i / c), c * math.floor(j / c)
+                for di in range(-c, 2 * c + 1, c):
+                    for dj in range(-c, 2 * c + 1, c):
+                        want.add((bi + di, bj + dj))
+            for cell in cells:
+                if self.classify(cell) == "split":
+                    want.update(self.corners(cell))
+            want = {n for n in want if n not in self.known and self.reachable(*n)}
+            if not want or not self.fly(sorted(want), 0):
+                return
+
+
+def _field(search: _Search, leaves: list[tuple[tuple[int, int, int], str]]) -> FloatArray:
+    """p at every lattice node: flown, or the bilinear interpolation of its leaf's corners
+    (0 outside the bound)."""
+    lat = search.lattice
+    h = lat.half
+    out = np.zeros((2 * h + 1, 2 * h + 1))
+    for (i, j, s), _ in leaves:
+        v = [search.value(*n) for n in _Search.corners((i, j, s))]
+        v00, v10, v01, v11 = (0.0 if x is None else x for x in v)
+        t = np.linspace(0.0, 1.0, s + 1)
+        a, b = np.meshgrid(t, t, indexing="ij")
+        out[i + h : i + h + s + 1, j + h : j + h + s + 1] = (
+            (1 - a) * (1 - b) * v00 + a * (1 - b) * v10 + (1 - a) * b * v01 + a * b * v11
+        )
+    for (i, j), q in search.known.items():
+        out[i + h, j + h] = q.p
+    out[~search.reach] = 0.0
+    return out
+
+
+def _explored(
+    search: _Search, leaves: list[tuple[tuple[int, int, int], str]]
+) -> tuple[float, float]:
+    """Fractions of the bound's nodes decided by flown points and by a re-plan's prior."""
+    h = search.lattice.half
+    flown = np.zeros_like(search.reach)
+    for (i, j, s), state in leaves:
+        if state == "pending":
             continue
-        r_in, r_out = pts[last].range_m, pts[last + 1].range_m
-        if r_out - r_in <= s.resolution_m:
-            return 0.5 * (r_in + r_out), probes
-        probe(0.5 * (r_in + r_out))
-    pts, smooth = _ray_decisions(centre, probes, P)
-    inside = [i for i, v in enumerate(smooth) if v >= P]
-    if not inside:
-        return 0.0, probes
-    last = inside[-1]
-    r_out = pts[last + 1].range_m if last + 1 < len(pts) else pts[last].range_m
-    return 0.5 * (pts[last].range_m + r_out), probes
+        corners = [n for n in _Search.corners((i, j, s)) if search.reachable(*n)]
+        if all(n in search.known for n in corners):
+            flown[i + h : i + h + s + 1, j + h : j + h + s + 1] = True
+    for i, j in search.known:
+        flown[i + h, j + h] = True
+    total = int(search.reach.sum())
+    if total == 0:
+        return 1.0, 0.0
+    explored = float(np.sum(flown & search.reach)) / total
+    carried = 0.0
+    if search.prior is not None and search.complete:
+        carried = 1.0 - explored
+    return explored, carried
 
 
-def _polygon_area(north: Sequence[float], east: Sequence[float]) -> float:
-    x, y = np.asarray(east, float), np.asarray(north, float)
-    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
-
-
-def _distance_inside(n: float, e: float, bn: Sequence[float], be: Sequence[float]) -> float:
-    """Distance from a point to the polygon's nearest edge [m]."""
-    best = math.inf
-    m = len(bn)
-    for i in range(m):
-        an, ae, cn, ce = bn[i], be[i], bn[(i + 1) % m], be[(i + 1) % m]
-        dn, de = cn - an, ce - ae
-        L2 = dn * dn + de * de
-        t = 0.0 if L2 == 0.0 else max(0.0, min(1.0, ((n - an) * dn + (e - ae) * de) / L2))
-        best = min(best, math.hypot(n - (an + t * dn), e - (ae + t * de)))
-    return best
+def _distance_to_outside(q: PointResult, lattice: Lattice, inside: NDArray[np.bool_]) -> float:
+    """Distance from a point to the nearest node not in the region [m]."""
+    north, east = lattice.grids()
+    outside = ~inside
+    if not outside.any():
+        return math.inf
+    return float(np.min(np.hypot(north[outside] - q.north_m, east[outside] - q.east_m)))
 
 
 def _extent(
-    scenario: Scenario, bn: Sequence[float], be: Sequence[float], axis_rad: float
+    scenario: Scenario, lattice: Lattice, inside: NDArray[np.bool_], axis_rad: float
 ) -> dict[str, float]:
-    if not bn:
-        nan = math.nan
-        return dict.fromkeys(
-            ("upwind_m", "downwind_m", "crosswind_left_m", "crosswind_right_m"), nan
-        )
+    keys = ("upwind_m", "downwind_m", "crosswind_left_m", "crosswind_right_m")
+    if not inside.any():
+        return dict.fromkeys(keys, math.nan)
+    north, east = lattice.grids()
+    half = 0.5 * lattice.step_m
     tn, te = scenario.nominal.target_north_m, scenario.nominal.target_east_m
     c, s = math.cos(axis_rad), math.sin(axis_rad)
-    along = [c * (n - tn) + s * (e - te) for n, e in zip(bn, be, strict=True)]
-    across = [-s * (n - tn) + c * (e - te) for n, e in zip(bn, be, strict=True)]
-    return {
-        "upwind_m": min(along),
-        "downwind_m": max(along),
-        "crosswind_left_m": min(across),
-        "crosswind_right_m": max(across),
-    }
-
-
-def _choose_carp(
-    points: Sequence[PointResult],
-    inside: Sequence[bool],
-    bn: Sequence[float],
-    be: Sequence[float],
-) -> PointResult | None:
-    cands = [q for q, ok in zip(points, inside, strict=True) if ok]
-    if not cands:
-        return None
-    top = max(q.p for q in cands)
-    tied = [q for q in cands if q.p == top]
-    if len(bn) >= 3:
-        return max(tied, key=lambda q: _distance_inside(q.north_m, q.east_m, bn, be))
-    return tied[0]
-
-
-def _plan_rays(
-    flyer: _Flyer, scenario: Scenario, mode: str, est: KinematicEstimate, axis_rad: float
-) -> Region:
-    s = flyer.settings
-    centre = flyer.fly(mode, -1, 0.0, _snap(est.centre_north_m), _snap(est.centre_east_m))
-    points: list[PointResult] = [centre]
-    inside: list[bool] = [False]
-    smoothed: list[float] = [centre.p]
-    ranges: list[float] = []
-    centre_inside = False
-    guess = est.radius_m
-    for k in range(s.rays):
-        boundary, probes = _search_ray(flyer, mode, k, centre, est, axis_rad, guess)
-        ranges.append(boundary)
-        if boundary > 0.0:
-            guess = boundary
-        pts, smooth = _ray_decisions(centre, probes, s.probability)
-        centre_inside = centre_inside or smooth[0] >= s.probability
-        for q, v in zip(pts[1:], smooth[1:], strict=True):
-            points.append(q)
-            inside.append(v >= s.probability)
-            smoothed.append(v)
-    inside[0] = centre_inside
-    if any(r > 0.0 for r in ranges):
-        bn, be = [], []
-        for k, r in enumerate(ranges):
-            un, ue = _ray_unit(k, s.rays, axis_rad)
-            bn.append(_snap(est.centre_north_m + r * un))
-            be.append(_snap(est.centre_east_m + r * ue))
-        area = _polygon_area(bn, be)
-    else:
-        bn, be, area = [], [], 0.0
-    carp = _choose_carp(points, inside, bn, be)
-    best = carp if carp is not None else max(points, key=lambda q: q.p)
-    return Region(
-        mode=mode,
-        estimate=est,
-        boundary_north_m=tuple(bn),
-        boundary_east_m=tuple(be),
-        boundary_ranges_m=tuple(ranges),
-        area_m2=area,
-        carp=carp,
-        best=best,
-        points=tuple(points),
-        inside=tuple(inside),
-        p_smoothed=tuple(smoothed),
-        extent=_extent(scenario, bn, be, axis_rad),
+    # the corners of the region's squares
+    n = np.concatenate([north[inside] + dn for dn in (-half, half) for _ in (0, 1)])
+    e = np.concatenate([east[inside] + de for _ in (0, 1) for de in (-half, half)])
+    along = c * (n - tn) + s * (e - te)
+    across = -s * (n - tn) + c * (e - te)
+    return dict(
+        zip(
+            keys,
+            (float(along.min()), float(along.max()), float(across.min()), float(across.max())),
+            strict=True,
+        )
     )
 
 
-def _plan_grid(
-    flyer: _Flyer, scenario: Scenario, mode: str, est: KinematicEstimate, axis_rad: float
+def _region(
+    search: _Search,
+    leaves: list[tuple[tuple[int, int, int], str]],
+    scenario: Scenario,
+    axis_rad: float,
 ) -> Region:
-    s = flyer.settings
-    step = s.grid_step_m
-    assert step is not None
-    half = 1.5 * est.radius_m + s.radius_m
-    n = math.ceil(half / step)
-    if (2 * n + 1) ** 2 > MAX_GRID_POINTS:
-        raise PlanError(
-            f"grid_step_m: a {step:g} m grid over the {2 * half:.0f} m box has "
-            f"{(2 * n + 1) ** 2} points; expected at most {MAX_GRID_POINTS} (a coarser step)"
-        )
-    offsets = np.arange(-n, n + 1) * step
-    points: list[PointResult] = []
-    for dn in offsets:
-        for de in offsets:
-            points.append(
-                flyer.fly(
-                    mode,
-                    -1,
-                    math.hypot(dn, de),
-                    _snap(est.centre_north_m + float(dn)),
-                    _snap(est.centre_east_m + float(de)),
-                )
-            )
-    inside = [q.p >= s.probability for q in points]
-    carp = _choose_carp(points, inside, [], [])
+    lat = search.lattice
+    P = search.P
+    p_field = _field(search, leaves)
+    inside = (p_field >= P) & search.reach
+    points = sorted(search.known.values(), key=lambda q: (q.level, q.i, q.j))
+    cands = [q for q in points if q.p >= P]
+    carp = None
+    if cands:
+        top = max(q.p for q in cands)
+        tied = [q for q in cands if q.p == top]
+        carp = max(tied, key=lambda q: (_distance_to_outside(q, lat, inside), -q.i, -q.j))
     best = carp if carp is not None else max(points, key=lambda q: q.p)
+    explored, carried = _explored(search, leaves)
+    by_level: dict[int, int] = {}
+    for q in points:
+        by_level[q.level] = by_level.get(q.level, 0) + q.drops
+    h = lat.half
+    pad = np.pad(inside, 1, mode="edge")
+    edge = np.zeros_like(inside)
+    for di, dj in ((0, 1), (2, 1), (1, 0), (1, 2)):
+        edge |= pad[di : di + inside.shape[0], dj : dj + inside.shape[1]] != inside
+    boundary_drops = sum(q.drops for q in points if edge[q.i + h, q.j + h])
     return Region(
-        mode=mode,
-        estimate=est,
-        boundary_north_m=(),
-        boundary_east_m=(),
-        boundary_ranges_m=(),
-        area_m2=float(sum(inside)) * step * step,
+        mode=search.mode,
+        estimate=search.est,
+        lattice=lat,
+        polygons=tuple(region_polygons(lat, inside)),
+        area_m2=float(inside.sum()) * lat.step_m**2,
         carp=carp,
         best=best,
         points=tuple(points),
-        inside=tuple(inside),
-        p_smoothed=tuple(q.p for q in points),
-        extent=_extent(
-            scenario,
-            [q.north_m for q, ok in zip(points, inside, strict=True) if ok],
-            [q.east_m for q, ok in zip(points, inside, strict=True) if ok],
-            axis_rad,
-        ),
+        probability=P,
+        explored_fraction=explored,
+        carried_fraction=carried,
+        stop_reason="complete" if search.complete else "max_drops",
+        drops_by_level=dict(sorted(by_level.items())),
+        boundary_drops=boundary_drops,
+        extent=_extent(scenario, lat, inside, axis_rad),
     )
 
 
@@ -870,14 +1254,91 @@ def wind_axis_rad(scenario: Scenario) -> float:
     return math.atan2(we, wn)
 
 
-def _settings_doc(scenario: Scenario, settings: PlanSettings) -> dict[str, Any]:
+# -- a re-plan after a new wind ----------------------------------------------------------------
+
+
+@dataclass(frozen=True, kw_only=True)
+class WindUpdate:
+    """A re-plan: the old plan's folder, and the file of the new wind (named in the new plan).
+
+    The scenario given to :func:`plan_release` is the one with the new wind
+    (:func:`dropsim.io.scenario_yaml.scenario_with_wind`); the old plan must be of the same
+    scenario with its old wind (the command checks it) and of the same resolution."""
+
+    from_dir: Path
+    wind_file: Path
+
+
+@dataclass(frozen=True, kw_only=True)
+class UpdateReport:
+    """What a re-plan says about the guided CARP.
+
+    Attributes
+    ----------
+    old_carp : dict or None
+        The old plan's guided CARP (its ``plan.json`` entry), None if its LAR was empty.
+    old_carp_now : PointResult or None
+        That point flown under the new wind.
+    distance_m : float
+        From the old CARP to the new one [m] (NaN when either is missing).
+    """
+
+    old_carp: dict[str, Any] | None
+    old_carp_now: PointResult | None
+    distance_m: float
+
+
+def _prior_from_plan(region_doc: dict[str, Any], lattice: Lattice) -> FloatArray:
+    """1 at the lattice nodes inside an old plan's region, 0 elsewhere."""
+    north, east = lattice.grids()
+    out = np.zeros(north.shape, dtype=bool)
+    for poly in region_doc.get("polygons") or []:
+        part = points_in_ring(north, east, poly["north_m"], poly["east_m"])
+        for hole in poly.get("holes") or []:
+            part &= ~points_in_ring(north, east, hole["north_m"], hole["east_m"])
+        out |= part
+    return out.astype(float)
+
+
+def _array_prior(values: FloatArray) -> Prior:
+    """A prior from its values on a lattice (``[i + half, j + half]``)."""
+    half = (values.shape[0] - 1) // 2
+
+    def prior(i: int, j: int) -> float:
+        return float(values[i + half, j + half])
+
+    return prior
+
+
+def _lattice_of(doc: dict[str, Any], path: Path) -> Lattice:
+    try:
+        return Lattice(
+            **{k: doc[k] for k in ("origin_north_m", "origin_east_m", "step_m", "half", "coarse")}
+        )
+    except (KeyError, TypeError) as exc:
+        raise PlanError(f"{path}: a region without its lattice ({exc})") from None
+
+
+# -- the plan ----------------------------------------------------------------------------------
+
+
+def _settings_doc(
+    scenario: Scenario, settings: PlanSettings, update: WindUpdate | None
+) -> dict[str, Any]:
     from dropsim.io.scenario_yaml import drop_identity_text
 
-    return {
+    doc: dict[str, Any] = {
         "plan_version": PLAN_VERSION,
         "settings": asdict(settings),
         "scenario_sha256": _results.scenario_sha256(drop_identity_text(scenario)),
+        "update": None,
     }
+    if update is not None:
+        doc["update"] = {
+            "from_plan_sha256": _results.file_sha256(Path(update.from_dir) / SUMMARY),
+            "wind_sha256": _results.file_sha256(Path(update.wind_file)),
+        }
+    return doc
 
 
 def _check_folder(out_dir: Path, doc: dict[str, Any], *, resume: bool) -> None:
@@ -895,8 +1356,15 @@ def _check_folder(out_dir: Path, doc: dict[str, Any], *, resume: bool) -> None:
         old = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise PlanError(f"{path}: cannot read the plan's settings ({exc})") from None
+    if old.get("plan_version") != PLAN_VERSION:
+        raise PlanError(
+            f"{out_dir}: holds a plan of version {old.get('plan_version')!r}; this dropsim "
+            f"resumes version {PLAN_VERSION} only (plan again into another folder)"
+        )
     if old.get("scenario_sha256") != doc["scenario_sha256"]:
         raise PlanError(f"{out_dir}: holds a plan of another scenario; cannot resume it")
+    if old.get("update") != doc["update"]:
+        raise PlanError(f"{out_dir}: holds a plan of another wind update; cannot resume it")
     for key, value in doc["settings"].items():
         if old.get("settings", {}).get(key) != value:
             raise PlanError(
@@ -915,6 +1383,7 @@ def plan_release(
     scheduler: str | None = None,
     resume: bool = False,
     progress: Callable[[str], None] | None = None,
+    update: WindUpdate | None = None,
 ) -> PlanResult:
     """Plan the release: the LAR, its CARP and the unguided footprint; write the table.
 
@@ -925,26 +1394,43 @@ def plan_release(
     settings : PlanSettings
     out_dir : Path
         The plan's folder: ``points/`` (one campaign folder per release point),
-        ``plan.parquet`` (one row per point, :func:`plan_table`), ``plan.json``
+        ``plan.parquet`` (one row per point, :func:`plan_rows`), ``plan.json``
         (the regions, :func:`plan_summary`).
     jobs, backend, scheduler
-        As for :func:`dropsim.campaign.runner.run_campaign`.
+        As for :func:`dropsim.campaign.runner.run_campaign`. With loky and more than one
+        job, the points of a stage are flown side by side, one a worker.
     resume : bool
         Continue the plan in ``out_dir`` (same scenario and settings); points on disk are
         read, not flown again, and the search takes the same path.
     progress : callable or None
         Called with a one-line message after each point.
+    update : WindUpdate or None
+        Re-plan the finished plan in ``update.from_dir`` under the scenario's (new) wind:
+        the same lattice, its old CARP and old boundary cells flown first, then only where
+        the decisions changed (:class:`_Search`).
 
     Raises
     ------
     PlanError
-        A scenario it cannot plan, or a folder holding another plan.
+        A scenario it cannot plan, a folder holding another plan, an old plan it cannot read.
     CampaignInterrupted, CampaignOutputError, ...
         As raised by the campaign of a point (its drops are saved; ``resume`` continues).
     """
     check_plannable(scenario)
     out_dir = Path(out_dir)
-    doc = _settings_doc(scenario, settings)
+    old_doc = None
+    if update is not None:
+        old_doc = read_plan(update.from_dir)
+        old_res = old_doc["settings"].get("resolution_m")
+        if old_doc["settings"].get("grid_step_m") is not None or old_res != settings.resolution_m:
+            raise PlanError(
+                f"{update.from_dir}: a plan of resolution {old_res!r} m"
+                f"{' (a dense grid)' if old_doc['settings'].get('grid_step_m') else ''}; a "
+                f"re-plan keeps its lattice: give --resolution-m {old_res!r}"
+            )
+        if settings.grid_step_m is not None:
+            raise PlanError("grid_step_m: a re-plan searches; it does not fly a dense grid")
+    doc = _settings_doc(scenario, settings, update)
     _check_folder(out_dir, doc, resume=resume)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -953,11 +1439,10 @@ def plan_release(
     except OSError as exc:
         raise _results.OutputError(f"{out_dir / SETTINGS}: cannot write ({exc})") from None
     if backend == "loky" and jobs == -1:
-        # every core: a plan's points are small campaigns (the runner would fly each in this
-        # process), but together thousands of drops, and the workers start once for all
         jobs = os.cpu_count() or 1
     regions: dict[str, Region] = {}
     modes = MODES if settings.unguided else ("guided",)
+    report = None
     with (
         _results.lock_folder(out_dir),
         shared_dask_scheduler(backend, scheduler, jobs) as shared,
@@ -970,8 +1455,42 @@ def plan_release(
         axis = wind_axis_rad(scenario)
         for mode in modes:
             est = kinematic_estimate(scenario, settings, mode)
-            plan = _plan_grid if settings.grid_step_m is not None else _plan_rays
-            regions[mode] = plan(flyer, scenario, mode, est, axis)
+            old_region = None if old_doc is None else old_doc["regions"].get(mode)
+            if old_region is None:
+                lattice = plan_lattice(est, settings)
+                search = _Search(flyer, mode, est, lattice, None)
+                leaves = search.run()
+                old_node = None
+            else:
+                lattice = plan_lattice(
+                    est,
+                    settings,
+                    like=_lattice_of(old_region["lattice"], update.from_dir),  # type: ignore[union-attr]
+                )
+                search = _Search(
+                    flyer, mode, est, lattice, _array_prior(_prior_from_plan(old_region, lattice))
+                )
+                seeds = []
+                old_node = None
+                carp = old_region.get("carp")
+                if isinstance(carp, dict):
+                    old_node = (
+                        round((carp["north_m"] - lattice.origin_north_m) / lattice.step_m),
+                        round((carp["east_m"] - lattice.origin_east_m) / lattice.step_m),
+                    )
+                    seeds.append(old_node)
+                leaves = search.run(seeds)
+            regions[mode] = _region(search, leaves, scenario, axis)
+            if mode == "guided" and old_doc is not None:
+                old_carp = (old_doc["regions"].get("guided") or {}).get("carp")
+                now = None if old_node is None else search.known.get(old_node)
+                new = regions[mode].carp
+                dist = math.nan
+                if isinstance(old_carp, dict) and new is not None:
+                    dist = math.hypot(
+                        new.north_m - old_carp["north_m"], new.east_m - old_carp["east_m"]
+                    )
+                report = UpdateReport(old_carp=old_carp, old_carp_now=now, distance_m=dist)
         result = PlanResult(
             settings=settings,
             regions=regions,
@@ -981,8 +1500,9 @@ def plan_release(
             out_dir=out_dir,
             scenario=scenario,
             anchor=anchor,
+            update=report,
         )
-        write_plan(result, scenario)
+        write_plan(result, scenario, update)
     return result
 
 
@@ -990,22 +1510,20 @@ def plan_release(
 
 
 def plan_rows(result: PlanResult, scenario: Scenario) -> list[dict[str, Any]]:
-    """One row per release point flown (each point once, in flight order)."""
+    """One row per release point flown (by mode, then search stage and lattice node)."""
     rows: list[dict[str, Any]] = []
     site = scenario.site
+    P = result.settings.probability
     for region in result.regions.values():
-        seen: set[str] = set()
         carp_key = region.carp.key if region.carp is not None else ""
-        for q, ok, ps in zip(region.points, region.inside, region.p_smoothed, strict=True):
-            if q.key in seen:
-                continue
-            seen.add(q.key)
+        for q in region.points:
             lo, hi = q.ci
             row: dict[str, Any] = {
                 "mode": q.mode,
                 "point": q.key,
-                "ray": q.ray,
-                "range_m": q.range_m,
+                "i": q.i,
+                "j": q.j,
+                "level": q.level,
                 "release_north_m": q.north_m,
                 "release_east_m": q.east_m,
                 "release_heading_rad": q.heading_rad,
@@ -1015,8 +1533,8 @@ def plan_rows(result: PlanResult, scenario: Scenario) -> list[dict[str, Any]]:
                 "p": q.p,
                 "p_ci_low": lo,
                 "p_ci_high": hi,
-                "p_smoothed": ps,
-                "inside": bool(ok),
+                "outcome": q.outcome(P),
+                "inside": bool(q.p >= P),
                 "carp": q.key == carp_key,
                 "median_miss_m": q.median_miss_m,
                 "n_landed": q.landed,
@@ -1034,64 +1552,115 @@ def plan_rows(result: PlanResult, scenario: Scenario) -> list[dict[str, Any]]:
     return rows
 
 
-def plan_summary(result: PlanResult) -> dict[str, Any]:
-    """The plan's regions as plain data (written to ``plan.json``)."""
+def _point_doc(q: PointResult | None) -> dict[str, Any] | None:
+    if q is None:
+        return None
+    lo, hi = q.ci
+    return {
+        "north_m": q.north_m,
+        "east_m": q.east_m,
+        "i": q.i,
+        "j": q.j,
+        "heading_rad": q.heading_rad,
+        "p": q.p,
+        "p_ci_low": lo,
+        "p_ci_high": hi,
+        "drops": q.drops,
+        "median_miss_m": q.median_miss_m,
+        "point": q.key,
+    }
+
+
+def plan_summary(result: PlanResult, update: WindUpdate | None = None) -> dict[str, Any]:
+    """The plan's regions as plain data (``plan.json`` without its ``digests``)."""
     s = result.settings
     regions: dict[str, Any] = {}
     for mode, r in result.regions.items():
-
-        def point(q: PointResult | None) -> dict[str, Any] | None:
-            if q is None:
-                return None
-            lo, hi = q.ci
-            return {
-                "north_m": q.north_m,
-                "east_m": q.east_m,
-                "heading_rad": q.heading_rad,
-                "p": q.p,
-                "p_ci_low": lo,
-                "p_ci_high": hi,
-                "drops": q.drops,
-                "median_miss_m": q.median_miss_m,
-                "point": q.key,
-            }
-
         regions[mode] = {
-            "estimate": asdict(r.estimate),
-            "boundary_north_m": list(r.boundary_north_m),
-            "boundary_east_m": list(r.boundary_east_m),
-            "boundary_ranges_m": list(r.boundary_ranges_m),
+            "bound": asdict(r.estimate),
+            "lattice": asdict(r.lattice),
+            "polygons": [dict(p) for p in r.polygons],
+            "n_regions": len(r.polygons),
             "area_m2": r.area_m2,
             "extent": r.extent,
-            "carp": point(r.carp),
-            "best": point(r.best),
-            "n_points": len({q.key for q in r.points}),
+            "carp": _point_doc(r.carp),
+            "best": _point_doc(r.best),
+            "n_points": len(r.points),
             "n_drops": r.n_drops,
+            "n_undecided": r.n_undecided,
+            "explored_fraction": r.explored_fraction,
+            "carried_fraction": r.carried_fraction,
+            "stop_reason": r.stop_reason,
+            "shown_empty": r.shown_empty,
+            "drops_by_level": {str(k): v for k, v in r.drops_by_level.items()},
+            "boundary_drops": r.boundary_drops,
+        }
+    upd = None
+    if update is not None and result.update is not None:
+        u = result.update
+        upd = {
+            "from": str(update.from_dir),
+            "wind_file": str(update.wind_file),
+            "wind_sha256": _results.file_sha256(update.wind_file),
+            "old_carp": u.old_carp,
+            "old_carp_now": _point_doc(u.old_carp_now),
+            "distance_m": u.distance_m,
         }
     return {
         "plan_version": PLAN_VERSION,
         "settings": asdict(s),
+        "stages": list(stages(s.drops_per_point)) if s.grid_step_m is None else [s.drops_per_point],
         "ci_level": CI_LEVEL,
         "wind_axis_rad": result.wind_axis_rad,
         "n_drops": result.n_drops,
         "ramp_anchor": None if result.anchor is None else asdict(result.anchor),
+        "update": upd,
         "regions": regions,
     }
 
 
-def write_plan(result: PlanResult, scenario: Scenario) -> None:
-    """Write ``plan.parquet`` and ``plan.json`` atomically (strict JSON: NaN as null)."""
+def points_digest(out_dir: Path, keys: Iterable[str]) -> str:
+    """SHA-256 over the impacts tables of a plan's points (by key), or ``""`` when a table is
+    missing."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for key in sorted(set(keys)):
+        path = Path(out_dir) / POINTS / key / "impacts.parquet"
+        if not path.is_file():
+            return ""
+        digest.update(f"{key} {_results.file_sha256(path)}\n".encode())
+    return digest.hexdigest()
+
+
+def write_plan(result: PlanResult, scenario: Scenario, update: WindUpdate | None = None) -> None:
+    """Write ``plan.parquet`` and ``plan.json`` (strict JSON: NaN as null), each atomically.
+
+    The table's metadata holds the summary; ``plan.json`` holds the summary and the digests of
+    the table and of the points' tables (:func:`read_plan` checks both)."""
+    import io
+
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     out = result.out_dir
-    table = pa.Table.from_pylist(plan_rows(result, scenario))
-    summary = _results.json_safe(plan_summary(result))
+    rows = plan_rows(result, scenario)
+    table = pa.Table.from_pylist(rows)
+    summary = _results.json_safe(plan_summary(result, update))
     meta = {b"dropsim_plan": json.dumps(summary, sort_keys=True, allow_nan=False).encode()}
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
+    buffer = io.BytesIO()
+    pq.write_table(table, buffer)
+    data = buffer.getvalue()
+    import hashlib
+
+    summary["digests"] = {
+        TABLE: hashlib.sha256(data).hexdigest(),
+        POINTS: points_digest(out, [r["point"] for r in rows]),
+    }
     text = json.dumps(summary, indent=1, sort_keys=True, allow_nan=False) + "\n"
     for path, write in (
-        (out / TABLE, lambda f: pq.write_table(table, f)),
+        (out / TABLE, lambda f: f.write(data)),
         (out / SUMMARY, lambda f: f.write(text.encode())),
     ):
         try:
@@ -1101,14 +1670,20 @@ def write_plan(result: PlanResult, scenario: Scenario) -> None:
 
 
 def read_plan(out_dir: Path) -> dict[str, Any]:
-    """The summary of a finished plan (``plan.json``).
+    """The summary of a finished plan (``plan.json``), checked against its table.
+
+    ``plan.json`` must be of :data:`PLAN_VERSION`, equal the summary the table
+    ``plan.parquet`` holds, and name that table's digest; where ``points/`` exists, the
+    digest of the points' tables too.
 
     Raises
     ------
     PlanError
-        No finished plan in the folder, or an unreadable summary.
+        No finished plan in the folder, an unreadable or older summary, or one that does not
+        match its table or its points (one line).
     """
-    path = Path(out_dir) / SUMMARY
+    out_dir = Path(out_dir)
+    path = out_dir / SUMMARY
     if not path.is_file():
         raise PlanError(f"{path}: no finished plan here (run dropsim plan first)")
     try:
@@ -1116,7 +1691,33 @@ def read_plan(out_dir: Path) -> dict[str, Any]:
     except (OSError, ValueError) as exc:
         raise PlanError(f"{path}: cannot read the plan ({exc})") from None
     if not isinstance(doc, dict) or doc.get("plan_version") != PLAN_VERSION:
-        raise PlanError(f"{path}: not a plan of this dropsim (plan_version {PLAN_VERSION})")
+        version = doc.get("plan_version") if isinstance(doc, dict) else None
+        raise PlanError(
+            f"{path}: a plan of version {version!r}; this dropsim reads plan version "
+            f"{PLAN_VERSION} only (plan again)"
+        )
+    digests = doc.pop("digests", None)
+    table = out_dir / TABLE
+    if not isinstance(digests, dict) or not table.is_file():
+        raise PlanError(f"{path}: no digests or no {TABLE}: not a complete plan (plan again)")
+    if _results.file_sha256(table) != digests.get(TABLE):
+        raise PlanError(f"{table}: does not match the digest in {SUMMARY} (edited or damaged)")
+    import pyarrow.parquet as pq
+
+    try:
+        meta = pq.read_schema(table).metadata or {}
+        stored = json.loads(meta[b"dropsim_plan"].decode())
+    except (OSError, KeyError, ValueError) as exc:
+        raise PlanError(f"{table}: cannot read the plan's table ({exc})") from None
+    if stored != doc:
+        raise PlanError(f"{path}: does not match the summary in {TABLE} (edited or damaged)")
+    if (out_dir / POINTS).is_dir():
+        keys = pq.read_table(table, columns=["point"]).column("point").to_pylist()
+        if points_digest(out_dir, keys) != digests.get(POINTS):
+            raise PlanError(
+                f"{out_dir / POINTS}: its tables do not match the digest in {SUMMARY} "
+                "(edited, damaged or incomplete)"
+            )
     return doc
 
 
@@ -1139,9 +1740,12 @@ def read_plan_of(scenario: Scenario, plan_dir: Path) -> dict[str, Any]:
     if settings_doc.get("scenario_sha256") != _results.scenario_sha256(
         drop_identity_text(scenario)
     ):
-        raise PlanError(
-            f"{plan_dir}: is the plan of another scenario (or of another version of it)"
+        what = (
+            " (a re-plan after a new wind: give the scenario with that wind)"
+            if doc.get("update")
+            else " (or of another version of it)"
         )
+        raise PlanError(f"{plan_dir}: is the plan of another scenario{what}")
     return doc
 
 

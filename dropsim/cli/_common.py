@@ -34,6 +34,8 @@ EXIT_BAD_INPUT = 2
 #: Exit code when an output cannot be written (full disk, file-size limit, read-only or
 #: locked folder), with the finished drops saved.
 EXIT_OUTPUT_ERROR = 3
+#: Exit code when a search ended at its budget without an answer (``plan --max-drops``).
+EXIT_NO_ANSWER = 4
 #: Exit code after Ctrl-C (128 + SIGINT), SIGTERM or SIGHUP, with the finished drops saved.
 EXIT_INTERRUPTED = 130
 

@@ -13,6 +13,7 @@ import typer
 
 from dropsim.cli._common import (
     EXIT_INTERRUPTED,
+    EXIT_NO_ANSWER,
     EXIT_OUTPUT_ERROR,
     STRICT_HELP,
     BackendOption,
@@ -24,7 +25,7 @@ from dropsim.cli._common import (
 )
 
 if TYPE_CHECKING:
-    from dropsim.campaign.plan import PlanResult, Region
+    from dropsim.campaign.plan import PlanResult, PointResult, Region
     from dropsim.scenario import Scenario
 
 #: The plot a plan writes in its folder.
@@ -43,29 +44,82 @@ def _across(y_m: float) -> str:
     return f"{abs(y_m):.0f} m {'left' if y_m < 0 else 'right'}"
 
 
-def region_lines(region: Region, probability: float) -> list[str]:
+def _point(q: PointResult) -> str:
+    lo, hi = q.ci
+    return (
+        f"N {q.north_m:.0f} m E {q.east_m:.0f} m, p = {q.p:.2f} (95 % CI {lo:.2f}-{hi:.2f}, "
+        f"{q.drops} drops), median miss {q.median_miss_m:.1f} m"
+    )
+
+
+def explored_text(region: Region) -> str:
+    """How much of the bound a region's answer rests on."""
+    est = region.estimate
+    text = (
+        f"{100.0 * region.explored_fraction:.0f} % of the reachable region explored (a "
+        f"{est.radius_m:.0f} m disc)"
+    )
+    if region.carried_fraction > 0.0:
+        text += f", {100.0 * region.carried_fraction:.0f} % carried from the old plan"
+    return text
+
+
+def region_lines(region: Region, probability: float, max_drops: int) -> list[str]:
     """What the command prints about one region."""
     mode = region.mode
+    where = explored_text(region)
     if region.empty:
-        b = region.best
-        lo, hi = b.ci
-        return [
-            f"{mode} LAR: empty: no release point flown has p >= {probability:g}; best point "
-            f"N {b.north_m:.0f} m E {b.east_m:.0f} m, p = {b.p:.2f} (95 % CI {lo:.2f}-{hi:.2f}, "
-            f"{b.drops} drops), median miss {b.median_miss_m:.1f} m"
-        ]
+        best = f"best point {_point(region.best)}"
+        if region.stop_reason == "max_drops":
+            head = f"{mode} LAR: not found within {max_drops} drops, {where}"
+        elif region.shown_empty:
+            head = (
+                f"{mode} LAR: empty: every cell of the reachable region flown and no point's "
+                f"95 % interval reaches p >= {probability:g} ({where})"
+            )
+        else:
+            head = (
+                f"{mode} LAR: none found: no point flown has p >= {probability:g}, but "
+                f"{sum(q.ci[1] >= probability for q in region.points)} points' 95 % intervals "
+                f"reach it (not shown empty: more drops a point would decide them; {where})"
+            )
+        return [f"{head}; {best}"]
     x = region.extent
     c = region.carp
     assert c is not None
-    lo, hi = c.ci
+    n = len(region.polygons)
+    stop = (
+        ""
+        if region.stop_reason == "complete"
+        else f"; the search stopped at {max_drops} drops: the region may be larger"
+    )
     return [
-        f"{mode} LAR: area {region.area_m2 / 1e6:.3f} km^2; along the wind from "
-        f"{_along(x['upwind_m'])} to {_along(x['downwind_m'])} of the target; across it from "
-        f"{_across(x['crosswind_left_m'])} to {_across(x['crosswind_right_m'])}",
+        f"{mode} LAR: area {region.area_m2 / 1e6:.3f} km^2 in {n} region{'s' if n > 1 else ''}; "
+        f"along the wind from {_along(x['upwind_m'])} to {_along(x['downwind_m'])} of the "
+        f"target; across it from {_across(x['crosswind_left_m'])} to "
+        f"{_across(x['crosswind_right_m'])}; {where}{stop}",
         f"{mode} CARP: N {c.north_m:.0f} m E {c.east_m:.0f} m, heading {_deg(c.heading_rad):.0f} "
-        f"deg; p = {c.p:.2f} (95 % CI {lo:.2f}-{hi:.2f}, {c.drops} drops), median miss "
-        f"{c.median_miss_m:.1f} m",
+        f"deg; p = {c.p:.2f} (95 % CI {c.ci[0]:.2f}-{c.ci[1]:.2f}, {c.drops} drops), median "
+        f"miss {c.median_miss_m:.1f} m",
     ]
+
+
+def spend_line(region: Region) -> str:
+    """Where a region's drops went."""
+    names = {-1: "the old CARP and boundary cells", 0: "coarse grid"}
+    parts = []
+    for level, drops in region.drops_by_level.items():
+        n = sum(q.level == level for q in region.points)
+        name = names.get(level, f"refinement {level}")
+        parts.append(f"{name} {drops} at {n}")
+    return (
+        f"{region.mode} drops: {region.n_drops} at {len(region.points)} points ("
+        + ", ".join(parts)
+        + f"); {region.boundary_drops} of them at points on the region's edge, "
+        f"{region.n_undecided} points undecided (interval straddles P); lattice "
+        f"{region.lattice.step_m:g} m, coarse grid "
+        f"{region.lattice.coarse * region.lattice.step_m:g} m"
+    )
 
 
 def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
@@ -76,18 +130,18 @@ def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
     from dropsim.plots import plan_plot
 
     doc = plan_summary(result)
+    s = result.settings
     points: dict[str, dict[str, Any]] = {}
     for mode, region in result.regions.items():
-        seen: dict[str, Any] = {q.key: q for q in region.points}
-        qs = list(seen.values())
+        qs = region.points
         points[mode] = {
             "north_m": np.array([q.north_m for q in qs]),
             "east_m": np.array([q.east_m for q in qs]),
             "p": np.array([q.p for q in qs]),
+            "outcome": np.array([q.outcome(s.probability) for q in qs]),
         }
     nom = scenario.nominal
     alt, wn, we = nom.wind.arrays(None)
-    s = result.settings
     fig = plan_plot(
         points,
         doc["regions"],
@@ -117,7 +171,12 @@ def plan(
         float, typer.Option("--probability", help="Required probability of landing within it.")
     ] = 0.9,
     drops_per_point: Annotated[
-        int, typer.Option("--drops-per-point", help="Drops flown at each release point (M).")
+        int,
+        typer.Option(
+            "--drops-per-point",
+            help="Most drops flown at a release point (M); a point stops after 10, 20, 40, ... "
+            "once its 95 % interval is wholly above or below --probability.",
+        ),
     ] = 50,
     heading: Annotated[
         str,
@@ -128,23 +187,46 @@ def plan(
         ),
     ] = "into_wind",
     rays: Annotated[
-        int, typer.Option("--rays", help="Rays searched from the kinematic centre.")
-    ] = 12,
+        int | None, typer.Option("--rays", hidden=True, help="Removed (plan version 2).")
+    ] = None,
     resolution_m: Annotated[
-        float, typer.Option("--resolution-m", help="Width of each ray's last bracket, in metres.")
+        float,
+        typer.Option(
+            "--resolution-m", help="Size of the search's finest cells (its lattice), in metres."
+        ),
     ] = 50.0,
     grid: Annotated[
         float | None,
         typer.Option(
             "--grid",
-            help="Fly a dense square grid of this step, in metres, instead of the rays (a check; "
-            "many more drops).",
+            help="Fly every node of a square grid of this step, in metres, over the reachable "
+            "region at --drops-per-point each, instead of the search (a check; many more drops).",
         ),
     ] = None,
+    max_drops: Annotated[
+        int,
+        typer.Option(
+            "--max-drops",
+            help="Drops a mode flies at most; the search then stops, says how much of the "
+            "reachable region it explored, and exits 4.",
+        ),
+    ] = 20_000,
     unguided: Annotated[
         bool,
         typer.Option("--unguided/--no-unguided", help="Also plan the unguided footprint."),
     ] = True,
+    update_wind: Annotated[
+        Path | None,
+        typer.Option(
+            "--update-wind",
+            help="Re-plan --from a finished plan under a new wind: a sounding CSV, or a YAML "
+            "file with a wind section.",
+        ),
+    ] = None,
+    from_dir: Annotated[
+        Path | None,
+        typer.Option("--from", help="The finished plan --update-wind re-plans."),
+    ] = None,
     seed: Annotated[
         int | None,
         typer.Option("--seed", help="Root seed of every point (default: campaign.seed)."),
@@ -170,15 +252,31 @@ def plan(
     """Plan the release: the region from which the drop lands within --radius-m of the target
     with --probability (the LAR), its best point (the CARP) and the unguided footprint.
 
-    Writes OUT/plan.parquet (one row per release point), OUT/plan.json (the regions) and
-    OUT/lar.png; each point is a campaign in OUT/points/, so --resume continues a stopped plan.
+    Searches every release point from which the target is reachable (a disc about the drift
+    of the forecast): a coarse grid, then finer cells where p crosses --probability. Writes
+    OUT/plan.parquet (one row per release point), OUT/plan.json (the regions) and OUT/lar.png;
+    each point is a campaign in OUT/points/, so --resume continues a stopped plan. Exits 4 when
+    a mode's search stopped at --max-drops.
     """
     check_parallel(jobs, backend, scheduler)
+    if rays is not None:
+        fail(
+            "--rays: removed: the plan now searches the whole reachable region on a lattice "
+            "(docs/guide/plan.md); --resolution-m sets its finest cells"
+        )
+    if (update_wind is None) != (from_dir is None):
+        fail("--update-wind and --from: give both (the new wind and the plan it re-plans)")
 
-    from dropsim.campaign.plan import PlanError, PlanSettings, plan_release
+    from dropsim.campaign.plan import (
+        PlanError,
+        PlanSettings,
+        WindUpdate,
+        plan_release,
+        read_plan_of,
+    )
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
     from dropsim.io.results import OutputError, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+    from dropsim.io.scenario_yaml import ScenarioError, load_scenario, scenario_with_wind
 
     try:
         settings = PlanSettings(
@@ -186,9 +284,9 @@ def plan(
             probability=probability,
             drops_per_point=drops_per_point,
             heading=heading,
-            rays=rays,
             resolution_m=resolution_m,
             grid_step_m=grid,
+            max_drops=max_drops,
             unguided=unguided,
         )
     except PlanError as exc:
@@ -201,6 +299,19 @@ def plan(
     except ScenarioError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
+    update = None
+    if update_wind is not None and from_dir is not None:
+        try:
+            read_plan_of(sc, from_dir)
+        except PlanError as exc:
+            fail(f"--from: {exc}")
+        try:
+            sc, notes = scenario_with_wind(scenario, update_wind, plugins=plugin or ())
+        except ScenarioError as exc:
+            fail(f"--update-wind: {exc}")
+        for note in notes:
+            print(f"dropsim: warning: {note}", file=sys.stderr)
+        update = WindUpdate(from_dir=from_dir, wind_file=update_wind)
     settings = replace(settings, root_seed=sc.campaign.root_seed if seed is None else seed)
     out_dir = Path("results") / f"{sc.name}_plan" if out is None else out
     t0 = time.perf_counter()
@@ -219,11 +330,13 @@ def plan(
             scheduler=scheduler,
             resume=resume,
             progress=progress,
+            update=update,
         )
     except PlanError as exc:
         # a folder's problem names the folder; a scenario's, the scenario file
         text = str(exc)
-        fail(text if text.startswith(str(out_dir)) else f"{scenario}: {text}")
+        folders = [str(out_dir)] + ([] if from_dir is None else [str(from_dir)])
+        fail(text if any(text.startswith(f) for f in folders) else f"{scenario}: {text}")
     except (CampaignOutputError, OutputError) as exc:
         fail(str(exc), EXIT_OUTPUT_ERROR)
     except CampaignInterrupted as exc:
@@ -239,7 +352,7 @@ def plan(
     s = settings
     print(
         f"plan: {sc.name}  R = {s.radius_m:g} m  P = {s.probability:g}  M = {s.drops_per_point} "
-        f"drops a point  heading {s.heading}  root seed {s.root_seed}"
+        f"drops a point at most  heading {s.heading}  root seed {s.root_seed}"
     )
     if result.anchor is not None:
         a = result.anchor
@@ -249,11 +362,43 @@ def plan(
             f"{out_dir / 'anchor'}/"
         )
     for region in result.regions.values():
-        for line in region_lines(region, s.probability):
+        for line in region_lines(region, s.probability, s.max_drops):
             print(line)
-    n_points = sum(len({q.key for q in r.points}) for r in result.regions.values())
+    for region in result.regions.values():
+        print(spend_line(region))
+    if result.update is not None:
+        for line in update_lines(result, from_dir):
+            print(line)
+    n_points = sum(len(r.points) for r in result.regions.values())
     print(
         f"drops: {result.n_drops} at {n_points} release points (flown now {result.n_flown}, "
         f"found on disk {result.n_drops - result.n_flown}); wall time {wall:.1f} s"
     )
     print(f"table: {out_dir / 'plan.parquet'}  plot: {out_dir / PLOT}")
+    if result.stopped:
+        raise typer.Exit(EXIT_NO_ANSWER)
+
+
+def update_lines(result: PlanResult, from_dir: Path | None) -> list[str]:
+    """A re-plan's old and new CARP, their distance, and p at the old CARP under the new wind."""
+    u = result.update
+    assert u is not None
+    new = result.regions["guided"].carp
+    old = u.old_carp
+    lines = []
+    if old is None:
+        lines.append(f"old CARP: none (the guided LAR of {from_dir} was empty)")
+    else:
+        lines.append(
+            f"old CARP: N {old['north_m']:.0f} m E {old['east_m']:.0f} m (p = {old['p']:.2f} "
+            f"under the old wind, {old['drops']} drops)"
+        )
+    lines.append(
+        "new CARP: none (the guided LAR is empty under the new wind)"
+        if new is None
+        else f"new CARP: N {new.north_m:.0f} m E {new.east_m:.0f} m, {u.distance_m:.0f} m from "
+        "the old one"
+    )
+    if u.old_carp_now is not None:
+        lines.append(f"at the old CARP under the new wind: {_point(u.old_carp_now)}")
+    return lines

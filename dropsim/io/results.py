@@ -505,7 +505,8 @@ class _Part:
 _PART_NAME = re.compile(r"part-\d{8}-\d{8}\.parquet")
 
 
-def _file_sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
+    """SHA-256 of a file's bytes (hex)."""
     digest = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -661,7 +662,7 @@ class PartStore:
         if not part.sha256:
             return "no checksum in the manifest"
         try:
-            if _file_sha256(path) != part.sha256:
+            if file_sha256(path) != part.sha256:
                 return "checksum differs from the manifest"
             table = pq.read_table(path, columns=["drop_id"])
         except (OSError, pa.ArrowException, KeyError) as exc:
@@ -814,7 +815,7 @@ class PartStore:
             _write_table(path, rows_to_table(rows, self.schema))
         except OSError as exc:
             raise _cannot_write(path, exc) from None
-        part = _Part(file=name, drop_ids=tuple(ids), sha256=_file_sha256(path))
+        part = _Part(file=name, drop_ids=tuple(ids), sha256=file_sha256(path))
         self._write_manifest([*self._parts, part])
         return path
 

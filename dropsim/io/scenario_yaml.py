@@ -2210,3 +2210,72 @@ def name_and_wind_heading(resolved_text: str) -> tuple[str | None, float | None]
         str(name) if name is not None else None,
         math.radians(heading) if isinstance(heading, int | float) else None,
     )
+
+
+def scenario_with_wind(
+    path: str | Path, wind_path: str | Path, *, plugins: Sequence[str] = ()
+) -> tuple[Scenario, list[str]]:
+    """A scenario file read with its forecast replaced by a new wind (a re-plan's).
+
+    ``wind_path`` is a sounding CSV (read as ``wind: {model: profile, file: ...}``) or a YAML
+    file holding a ``wind`` section (or the section itself). The section replaces the
+    scenario's; the scenario's gusts stay unless the new section gives its own. What the
+    scenario derives from the forecast follows it: the prior wind (``prior.wind: forecast``,
+    the default), the assumed wind (no ``guidance.assumed_wind_*``), the dispersions of a
+    profile (relative to it: ``dispersions.forecast``); the ``mean`` of a ramp's dispersed
+    ``dispersions.wind.<key>`` becomes the new section's ``<key>``.
+
+    Returns
+    -------
+    (Scenario, list of str)
+        The scenario (its ``source_text`` the changed document) and a line for each value the
+        scenario states itself, which the new wind does not change.
+
+    Raises
+    ------
+    ScenarioError
+        Either file cannot be read, or the changed scenario is invalid (named by key).
+    """
+    p, w = Path(path), Path(wind_path)
+    data, _ = _read_yaml(p)
+    if not isinstance(data, dict):
+        return parse_scenario(data, path=p), []  # its own error
+    if w.suffix.lower() == ".csv":
+        if not w.is_file():
+            raise ScenarioError(str(w), "", "no such sounding file (expected a CSV file)")
+        section: Any = {"model": "profile", "file": str(w.resolve())}
+    else:
+        doc, _ = _read_yaml(w)
+        section = doc.get("wind") if isinstance(doc, dict) and "wind" in doc else doc
+        if not isinstance(section, dict) or "model" not in section:
+            raise ScenarioError(
+                str(w), "wind", "expected a wind section (a mapping with model: ...)"
+            )
+        section = dict(section)
+        if section.get("file") is not None:  # relative to the wind file's folder
+            section["file"] = str((w.parent / str(section["file"])).resolve())
+    old = data.get("wind")
+    if isinstance(old, dict) and "gusts" in old and "gusts" not in section:
+        section["gusts"] = old["gusts"]
+    changed = dict(data)
+    changed["wind"] = section
+    notes = []
+    dispersions = data.get("dispersions")
+    if isinstance(dispersions, dict) and isinstance(dispersions.get("wind"), dict):
+        group = {}
+        for key, dist in dispersions["wind"].items():
+            if isinstance(dist, dict) and "mean" in dist and key in section:
+                dist = {**dist, "mean": section[key]}
+            group[key] = dist
+        changed["dispersions"] = {**dispersions, "wind": group}
+    guidance = data.get("guidance")
+    if isinstance(guidance, dict) and any(k.startswith("assumed_wind_") for k in guidance):
+        notes.append(
+            f"{p}: guidance's assumed wind is the scenario's own, not the forecast's: kept "
+            "under the new wind"
+        )
+    prior = data.get("prior")
+    if isinstance(prior, dict) and isinstance(prior.get("wind"), dict):
+        notes.append(f"{p}: prior.wind is the scenario's own, not the forecast: kept")
+    text = yaml.safe_dump(changed, sort_keys=False)
+    return parse_scenario(changed, path=p, text=text, plugins=plugins), notes
