@@ -1,18 +1,20 @@
 """``dropsim plan``: the launch acceptability region (LAR) and the computed air release point.
 
 The cases are short (120 m releases, 34 s flights) so that a plan is a few dozen drops; the
-properties checked are those docs/guide/plan.md states: the kinematic reach bounds the guided
-LAR in calm air, a uniform wind moves it upwind by the drift, p at a point is the fraction of a
-plain campaign there, the refinement agrees with a dense grid, and a killed plan resumes to the
-identical table.
+properties checked are those docs/guide/plan.md states: the bound holds the LAR, the region is
+centred on the drift-shifted point, the search finds a dense grid's region with fewer drops
+(guided and unguided, calm, a ramp and a sheared sounding), p at a point is the fraction of a
+plain campaign there, a point stops once its interval is decided, the budget stops a search
+with exit 4, plan.json is checked against its table, a re-plan after a new wind says where the
+CARP went, and a killed plan resumes to the identical table.
 """
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -28,10 +30,13 @@ from typer.testing import CliRunner
 from dropsim.campaign.plan import (
     PlanError,
     PlanSettings,
-    isotonic_decreasing,
+    _settings_doc,
+    decided,
     kinematic_estimate,
+    outline_rings,
     plan_release,
     scenario_at,
+    stages,
     wilson_interval,
 )
 from dropsim.campaign.runner import run_campaign
@@ -132,18 +137,32 @@ def test_wilson_interval_matches_scipy() -> None:
         assert hi == pytest.approx(ci.high, abs=1e-12)
 
 
-def test_isotonic_smoothing_pools_an_unlucky_interior_point() -> None:
-    # 0.8 then 0.9 violates "non-increasing outward": pooled to their weighted mean
-    assert isotonic_decreasing([1.0, 0.8, 0.9, 0.2], [1, 1, 1, 1]) == pytest.approx(
-        [1.0, 0.85, 0.85, 0.2]
+def test_a_point_stops_once_its_interval_is_decided() -> None:
+    """Stages of 10, then doubling up to M; with P = 0.9, 0 of 10 is decided (its Wilson
+    interval ends at 0.28), 10 of 10 is not (it starts at 0.72), 40 of 40 is (0.912)."""
+    assert stages(50) == (10, 20, 40, 50)
+    assert stages(7) == (7,)
+    assert stages(10) == (10,)
+    assert decided(0, 10, 0.9) and not decided(10, 10, 0.9) and decided(40, 40, 0.9)
+    assert not decided(45, 50, 0.9)
+
+
+def test_the_outline_of_a_region_keeps_holes_and_corner_touching_squares_apart() -> None:
+    mask = np.zeros((7, 7), dtype=bool)
+    mask[1:4, 1:4] = True
+    mask[2, 2] = False  # a hole
+    mask[4, 4] = True  # touches the block at a corner only: a region of its own
+    rings = outline_rings(mask)
+    assert len(rings) == 3
+    areas = sorted(
+        0.5 * sum(r[k - 1][1] * r[k][0] - r[k][1] * r[k - 1][0] for k in range(len(r))) / 4
+        for r in rings
     )
-    assert isotonic_decreasing([1.0, 0.8, 0.9], [1, 1, 3]) == pytest.approx([1.0, 0.875, 0.875])
-    out = isotonic_decreasing([0.2, 0.5, 0.1, 0.9], [2, 1, 1, 1])
-    assert all(a >= b for a, b in itertools.pairwise(out))
+    assert areas == [-1.0, 1.0, 9.0]  # the hole clockwise, in lattice cells
 
 
 def test_settings_are_checked() -> None:
-    for bad in ({"radius_m": 0.0}, {"probability": 1.0}, {"drops_per_point": 0}, {"rays": 2}):
+    for bad in ({"radius_m": 0.0}, {"probability": 1.0}, {"drops_per_point": 0}, {"max_drops": 5}):
         with pytest.raises(PlanError):
             PlanSettings(**bad)  # type: ignore[arg-type]
     with pytest.raises(PlanError, match="heading: expected one of into_wind"):
@@ -166,7 +185,6 @@ def test_a_ramp_at_each_drops_tip_is_anchored_at_the_median_tip_of_the_scenarios
         radius_m=30.0,
         probability=0.8,
         drops_per_point=6,
-        rays=3,
         resolution_m=80.0,
         heading="scenario",
         unguided=True,
@@ -225,95 +243,100 @@ def test_bad_options_are_one_line_errors(tmp_path: Path) -> None:
 # -- physics ------------------------------------------------------------------------------------
 
 
+#: A sounding veering from 200 deg at 1 m/s on the ground to 270 deg at 3 m/s at 120 m.
+SHEARED_WIND = """wind: {model: profile, table: [
+         {altitude_m: 0.0, speed_mps: 1.0, from_deg: 200.0},
+         {altitude_m: 60.0, speed_mps: 2.0, from_deg: 240.0},
+         {altitude_m: 120.0, speed_mps: 3.0, from_deg: 270.0}]}"""
+CALM_WIND = CALM_YAML.split("wind: ")[1].split("campaign:")[0]
+
+
+def _case(name: str) -> str:
+    """The deterministic cases of the brute-force comparison (no dispersion, no sensors)."""
+    if name == "calm":
+        return CALM_YAML.replace("WIND", "0.0")
+    if name == "ramp":
+        return CALM_YAML.replace("WIND", "2.0")
+    return CALM_YAML.replace("wind: " + CALM_WIND, SHEARED_WIND + "\n")
+
+
 @pytest.mark.slow
-def test_calm_guided_lar_is_a_near_disc_within_the_glide_reach_and_wind_moves_it_upwind(
-    tmp_path: Path,
+@pytest.mark.parametrize(
+    ("mode", "wind", "step_m"),
+    [("unguided", "calm", 30.0), ("guided", "calm", 80.0), ("guided", "ramp", 80.0),
+     ("guided", "sheared", 80.0)],
+)  # fmt: skip
+def test_refinement_finds_the_dense_grids_boundary_with_fewer_drops(
+    tmp_path: Path, mode: str, wind: str, step_m: float
 ) -> None:
-    """Calm air, no dispersion, perfect sensors, one drop a point (p is 0 or 1).
+    """Deterministic drops (no dispersion, perfect sensors, one drop a point: p is 0 or 1):
+    the search and a dense grid of single drops on the same lattice. The grid flies every
+    node of the bound; the search its coarse grid and the cells where p crosses P. Their
+    regions' areas agree to 10 %, every node the two decide differently is within one grid
+    step of the search's boundary, and the search flies fewer drops. (The grid's points are
+    copied into the search's folder first: the same node is the same campaign, so the search
+    reads it instead of flying it again, and the test costs the grid alone.)
 
-    The straight-glide reach from 120 m is Vh h / Vv = 6.625 * 120 / 3.489 = 227.8 m; the
-    maneuver margin (a half turn at R = 37.5 m) is 117.8 m. Every ray's boundary lies between
-    reach - margin (110.0 m) and reach + R (267.8 m: landing anywhere within R of the target
-    counts), and the rays differ by less than the margin (a near-disc: the law's turns cost
-    less than a half turn more in one direction than in another). In a uniform 2 m/s wind the
-    LAR's centroid moves upwind by W h / Vv = 68.8 m; each vertex is located to within half a
-    bracket (10 m), so the centroid shift is checked to one bracket, 20 m.
-    """
-    settings = PlanSettings(
-        radius_m=40.0,
-        probability=0.8,
-        drops_per_point=1,
-        rays=6,
-        resolution_m=20.0,
-        heading="towards_target",
-        unguided=False,
-        root_seed=3,
-    )
-    regions = {}
-    for wind in ("0.0", "2.0"):
-        sc = load_scenario(write(tmp_path, f"w{wind}", CALM_YAML.replace("WIND", wind)))
-        result = plan_release(sc, settings, out_dir=tmp_path / f"plan{wind}", jobs=1)
-        regions[wind] = result.regions["guided"]
-    calm, windy = regions["0.0"], regions["2.0"]
-    est = calm.estimate
-    assert est.glide_reach_m == pytest.approx(227.8, abs=0.1)
-    assert est.margin_m == pytest.approx(117.8, abs=0.1)
-    ranges = np.array(calm.boundary_ranges_m)
-    assert ranges.min() >= est.glide_reach_m - est.margin_m
-    assert ranges.max() <= est.glide_reach_m + settings.radius_m
-    assert ranges.max() - ranges.min() < est.margin_m
-    cn, ce = centroid(calm.boundary_north_m, calm.boundary_east_m)
-    assert math.hypot(cn, ce) < est.margin_m / 2.0
-    wn, we = centroid(windy.boundary_north_m, windy.boundary_east_m)
-    drift = 2.0 * est.descent_time_s
-    assert drift == pytest.approx(68.8, abs=0.1)
-    assert (wn - cn) == pytest.approx(-drift, abs=settings.resolution_m)
-    assert abs(we - ce) < settings.resolution_m
-    # the CARP is inside, flown with p = 1
-    assert calm.carp is not None and calm.carp.p == 1.0
-    assert inside_polygon(
-        calm.carp.north_m, calm.carp.east_m, calm.boundary_north_m, calm.boundary_east_m
-    )
-
-
-@pytest.mark.slow
-def test_refinement_finds_the_dense_grids_boundary_with_fewer_drops(tmp_path: Path) -> None:
-    """The unguided footprint in calm air without dispersion (a disc of radius R about the
-    kinematic point: the canopy glides straight on the scenario's heading). Every point of a
-    40 m grid farther than one grid step from the refined LAR's polygon gets the same
-    inside/outside decision from both."""
-    sc = load_scenario(write(tmp_path, "calm", CALM_YAML.replace("WIND", "0.0")))
-    common: dict[str, Any] = {
-        "radius_m": 40.0,
-        "probability": 0.5,
-        "drops_per_point": 1,
-        "heading": "scenario",
-        "root_seed": 3,
-    }
-    rays = plan_release(
-        sc, PlanSettings(rays=6, resolution_m=20.0, **common), out_dir=tmp_path / "r", jobs=1
-    ).regions["unguided"]
-    grid = plan_release(
-        sc, PlanSettings(grid_step_m=40.0, **common), out_dir=tmp_path / "g", jobs=1
-    ).regions["unguided"]
-    bn, be = rays.boundary_north_m, rays.boundary_east_m
-    assert len(bn) == 6
-    checked = 0
-    for q, inside in zip(grid.points, grid.inside, strict=True):
-        pts = np.column_stack([bn, be])
-        dist = min(
-            float(np.hypot(*(np.array([q.north_m, q.east_m]) - (a + t * (b - a)))))
-            for a, b in zip(pts, np.roll(pts, -1, axis=0), strict=True)
-            for t in np.linspace(0.0, 1.0, 41)
+    The bound holds the region, which is centred on the point the forecast's drift carries
+    the still-air reach disc to the target from (target - drift), to half the maneuver margin
+    (the law's turns cost more in some directions than in others)."""
+    text = _case(wind)
+    if mode == "unguided":
+        text = text.replace("guidance: {", "guidance: {law: unguided, ").replace(
+            "away_distance_m: 100.0, cycle_distance_m: 50.0, turn_radius_m: 37.5,", ""
         )
-        if dist > 40.0:
-            assert inside == inside_polygon(q.north_m, q.east_m, bn, be), q
-            checked += 1
-    assert checked >= 30
-    assert sum(grid.inside) >= 1
-    assert rays.n_drops < grid.n_drops
-    # the refined disc's radius is R about the straight-glide point, to a bracket
-    assert np.array(rays.boundary_ranges_m) == pytest.approx(40.0, abs=20.0)
+    sc = load_scenario(write(tmp_path, wind, text))
+    common: dict[str, Any] = {
+        "radius_m": 80.0 if mode == "unguided" else 40.0,
+        "probability": 0.8,
+        "drops_per_point": 1,
+        "heading": "scenario" if mode == "unguided" else "towards_target",
+        "root_seed": 3,
+        "unguided": False,
+    }
+    grid = plan_release(
+        sc, PlanSettings(grid_step_m=step_m, **common), out_dir=tmp_path / "g", jobs=1
+    ).regions["guided"]
+    settings = PlanSettings(resolution_m=step_m, **common)
+    (tmp_path / "s").mkdir()
+    shutil.copytree(tmp_path / "g" / "points", tmp_path / "s" / "points")
+    doc = _settings_doc(sc, settings, None)  # a plan folder with the grid's points in it
+    (tmp_path / "s" / "plan_settings.json").write_text(json.dumps(doc))
+    search = plan_release(sc, settings, out_dir=tmp_path / "s", jobs=1, resume=True).regions[
+        "guided"
+    ]
+    assert search.stop_reason == "complete" and search.explored_fraction == 1.0
+    assert grid.area_m2 > 10 * step_m**2  # a region of many cells
+    assert search.area_m2 == pytest.approx(grid.area_m2, rel=0.10)
+    assert search.n_drops < grid.n_drops
+    # the same lattice: node (i, j) of the search is node (i, j) of the grid
+    g, s_ = grid.inside, search.inside
+    dh = (g.shape[0] - s_.shape[0]) // 2
+    if dh < 0:
+        g = np.pad(g, -dh)
+    else:
+        s_ = np.pad(s_, dh)
+    edge = np.zeros_like(s_)
+    pad = np.pad(s_, 1, mode="edge")
+    for di in range(3):
+        for dj in range(3):
+            edge |= pad[di : di + s_.shape[0], dj : dj + s_.shape[1]] != s_
+    differ = g != s_
+    assert not np.any(differ & ~edge), np.argwhere(differ & ~edge)
+    # the bound holds the region, centred on target - drift
+    est = search.estimate
+    north, east = search.lattice.grids()
+    inside = search.inside
+    assert np.all(
+        np.hypot(north[inside] - est.centre_north_m, east[inside] - est.centre_east_m)
+        <= est.radius_m
+    )
+    if mode == "guided":
+        cn, ce = float(north[inside].mean()), float(east[inside].mean())
+        assert math.hypot(cn + est.drift_north_m, ce + est.drift_east_m) < est.margin_m / 2.0
+        assert search.carp is not None and search.carp.p == 1.0
+    else:  # the straight glide lands on the target from the bound's centre
+        assert est.radius_m == pytest.approx(est.margin_m + 80.0)
 
 
 @pytest.mark.slow
@@ -326,7 +349,6 @@ def test_p_at_a_point_is_the_fraction_of_a_plain_campaign_there(tmp_path: Path) 
         radius_m=30.0,
         probability=0.8,
         drops_per_point=6,
-        rays=3,
         resolution_m=80.0,
         heading="scenario",
         unguided=False,
@@ -366,7 +388,7 @@ def test_resume_after_a_kill_gives_the_identical_table(tmp_path: Path) -> None:
     path = write(tmp_path, "d", DISPERSED_YAML.replace("RN", "0.0").replace("RE", "0.0"))
     args = [
         "plan", str(path), "--radius-m", "30", "--probability", "0.8", "--drops-per-point", "3",
-        "--rays", "3", "--resolution-m", "100", "--no-unguided", "-j", "1", "-q",
+        "--resolution-m", "100", "--no-unguided", "-j", "1", "-q",
     ]  # fmt: skip
     ref = CliRunner().invoke(app, [*args, "--out", str(tmp_path / "ref")])
     assert ref.exit_code == 0, ref.output
@@ -488,7 +510,6 @@ def test_a_dask_plan_is_the_loky_plan_on_one_cluster(
         radius_m=30.0,
         probability=0.8,
         drops_per_point=3,
-        rays=3,
         resolution_m=100.0,
         heading="scenario",
         unguided=False,

@@ -709,6 +709,9 @@ class Region:
         Drops spent at each search stage (0 the coarse grid, -1 a re-plan's first points).
     boundary_drops : int
         Drops at points within one lattice step of a node of the other decision.
+    inside : ndarray of bool
+        The decision at every lattice node (``[i + half, j + half]``): p, flown or
+        interpolated, at least P, within the bound.
     extent : dict of str to float
         ``upwind_m``, ``downwind_m`` (signed positions along the forecast wind's direction
         relative to the target of the region's farthest upwind and downwind edges; upwind is
@@ -730,6 +733,7 @@ class Region:
     stop_reason: str
     drops_by_level: dict[int, int]
     boundary_drops: int
+    inside: NDArray[np.bool_]
     extent: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -1240,6 +1244,7 @@ def _region(
         stop_reason="complete" if search.complete else "max_drops",
         drops_by_level=dict(sorted(by_level.items())),
         boundary_drops=boundary_drops,
+        inside=inside,
         extent=_extent(scenario, lat, inside, axis_rad),
     )
 

@@ -58,11 +58,13 @@ class MapPoint:
 
 @dataclass(frozen=True, kw_only=True)
 class MapRing:
-    """A closed outline on the ground (circle, ellipse) in the site's NED frame [m]."""
+    """A closed outline on the ground (circle, ellipse, a region with its ``holes``: each a
+    ``(north_m, east_m)`` pair of arrays) in the site's NED frame [m]."""
 
     name: str
     north_m: np.ndarray
     east_m: np.ndarray
+    holes: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
     colour: str = "#000000"
     kind: str = "ring"
     properties: Mapping[str, Any] = field(default_factory=dict)
@@ -327,17 +329,44 @@ def plan_layers(
             continue
         colour = colours.get(mode, "#1f77b4")
         items: list[MapPoint | MapRing | MapLine] = []
-        north = np.asarray(region.get("boundary_north_m") or [], dtype=float)
-        east = np.asarray(region.get("boundary_east_m") or [], dtype=float)
-        area = region.get("area_m2")
-        if north.size >= 3 and north.size == east.size:
-            if (north[0], east[0]) != (north[-1], east[-1]):  # a closed ring
-                north, east = np.append(north, north[0]), np.append(east, east[0])
+        bound = region.get("bound")
+        if isinstance(bound, Mapping):
+            angle = np.linspace(0.0, 2.0 * math.pi, 73)
+            r = float(bound["radius_m"])
             items.append(
                 MapRing(
-                    name=f"{mode} LAR (p >= {probability:g}){at}",
-                    north_m=north,
-                    east_m=east,
+                    name=f"{mode} bound searched ({_percent(region.get('explored_fraction'))} "
+                    "explored)",
+                    north_m=float(bound["centre_north_m"]) + r * np.cos(angle),
+                    east_m=float(bound["centre_east_m"]) + r * np.sin(angle),
+                    colour=colour,
+                    kind="bound",
+                    properties={
+                        "mode": mode,
+                        "radius_m": r,
+                        "explored_fraction": _json_value(region.get("explored_fraction")),
+                        "stop_reason": region.get("stop_reason"),
+                    },
+                )
+            )
+        polygons = region.get("polygons") or []
+        for k, poly in enumerate(polygons):
+            north = np.asarray(poly["north_m"], dtype=float)
+            east = np.asarray(poly["east_m"], dtype=float)
+            holes = tuple(
+                (
+                    np.append(np.asarray(h["north_m"], float), h["north_m"][0]),
+                    np.append(np.asarray(h["east_m"], float), h["east_m"][0]),
+                )
+                for h in poly.get("holes") or []
+            )
+            which = f" {k + 1} of {len(polygons)}" if len(polygons) > 1 else ""
+            items.append(
+                MapRing(
+                    name=f"{mode} LAR{which} (p >= {probability:g}){at}",
+                    north_m=np.append(north, north[0]),
+                    east_m=np.append(east, east[0]),
+                    holes=holes,
                     colour=colour,
                     kind="ring",
                     properties={
@@ -345,7 +374,8 @@ def plan_layers(
                         "probability": probability,
                         "radius_m": radius,
                         **altitude,
-                        "area_m2": _json_value(area),
+                        "area_m2": _json_value(region.get("area_m2")),
+                        "n_regions": len(polygons),
                         **{k: _json_value(v) for k, v in region.get("extent", {}).items()},
                     },
                 )
@@ -389,6 +419,10 @@ def plan_layers(
         )
     )
     return MapLayers(title=title, folders=tuple(folders))
+
+
+def _percent(fraction: Any) -> str:
+    return f"{100.0 * fraction:.0f} %" if isinstance(fraction, float) else "?"
 
 
 def trajectory_line(
@@ -494,7 +528,12 @@ def geojson_document(layers: MapLayers, site: Site) -> dict[str, Any]:
         elif isinstance(item, MapRing):
             ring = _lonlat(site, item.north_m, item.east_m, np.zeros_like(item.north_m))
             ring[-1] = ring[0]
-            geometry = {"type": "Polygon", "coordinates": [_counter_clockwise(ring)]}
+            rings = [_counter_clockwise(ring)]
+            for hn, he in item.holes:  # RFC 7946 3.1.6: holes clockwise
+                hole = _lonlat(site, hn, he, np.zeros_like(hn))
+                hole[-1] = hole[0]
+                rings.append(_counter_clockwise(hole)[::-1])
+            geometry = {"type": "Polygon", "coordinates": rings}
             props.update({"stroke": item.colour, "stroke-width": 2, "fill-opacity": 0.0})
         else:
             geometry = {
@@ -535,7 +574,7 @@ def kml_text(layers: MapLayers, site: Site) -> str:
         key = (kind, colour)
         if key not in styles:
             st = simplekml.Style()
-            if kind in ("ring", "cep", "ellipse"):
+            if kind in ("ring", "cep", "ellipse", "bound"):
                 st.linestyle.color = _kml_colour(colour)
                 st.linestyle.width = 2
                 st.polystyle.fill = 0
@@ -574,6 +613,7 @@ def kml_text(layers: MapLayers, site: Site) -> str:
             obj = folder.newpolygon(
                 name=item.name,
                 outerboundaryis=degrees(item.north_m, item.east_m, np.zeros_like(item.north_m)),
+                innerboundaryis=[degrees(hn, he, np.zeros_like(hn)) for hn, he in item.holes],
             )
             obj.altitudemode = simplekml.AltitudeMode.clamptoground
             obj.tessellate = 1
