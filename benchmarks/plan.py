@@ -2,11 +2,13 @@
 
 Plans ``scenarios/slegers2011_montecarlo.yaml`` (the paper's section 6 scenario; its ground-wind
 ramp, which starts at each drop's TIP, is anchored at the median TIP of 50 drops at the paper's
-release, docs/guide/plan.md#the-papers-case) with the defaults, R = 50 m,
-P = 0.9, M = 50 drops a point, 12 rays, 50 m resolution, and prints the drops flown, the
-points, the wall time, and the CPU time split between the planning process (the plan's search,
-each point's campaign bookkeeping: its resolved-scenario identity, parts, manifest and table)
-and its workers (the drops), which says what dominated. The workers' CPU time is counted once
+release, docs/guide/plan.md#the-papers-case) as the committed plan is made, R = 50 m,
+P = 0.9, at most M = 50 drops a point, a 100 m lattice (``--resolution-m``), and prints the
+drops flown, the points, where the search spent them, the wall time, and the CPU time split
+between the planning process (the plan's search, each point's campaign bookkeeping: its
+resolved-scenario identity, parts, manifest and table) and its workers (the drops and, with
+more than one job, the bookkeeping of the points flown side by side), which says what
+dominated. The workers' CPU time is counted once
 they have exited (``RUSAGE_CHILDREN``), so the loky executor is shut down before reporting.
 
 Run:  python benchmarks/plan.py [--jobs 2] [--drops-per-point 50]   (a few minutes on two cores)
@@ -29,17 +31,21 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--drops-per-point", type=int, default=50)
+    parser.add_argument("--resolution-m", type=float, default=100.0)
     parser.add_argument("--out", type=Path, default=None, help="keep the plan here")
     args = parser.parse_args(argv)
 
     from joblib.externals.loky import get_reusable_executor
 
     from dropsim.campaign.plan import PlanSettings, plan_release
+    from dropsim.cli.plan import spend_line
     from dropsim.io.scenario_yaml import load_scenario
 
     scenario = load_scenario(SCENARIO)
     settings = PlanSettings(
-        drops_per_point=args.drops_per_point, root_seed=scenario.campaign.root_seed
+        drops_per_point=args.drops_per_point,
+        resolution_m=args.resolution_m,
+        root_seed=scenario.campaign.root_seed,
     )
     with tempfile.TemporaryDirectory() as tmp:
         out = args.out if args.out is not None else Path(tmp) / "plan"
@@ -55,14 +61,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(f"scenario: {SCENARIO.relative_to(ROOT)}  jobs: {args.jobs}  cores: {os.cpu_count()}")
     for mode, region in result.regions.items():
-        n_points = len({q.key for q in region.points})
         best = region.carp or region.best
         lo, hi = best.ci
         what = "CARP" if region.carp is not None else "best point (empty LAR)"
         print(
-            f"{mode}: {region.n_drops} drops at {n_points} points; LAR area "
-            f"{region.area_m2 / 1e6:.3f} km^2; {what} p = {best.p:.2f} ({lo:.2f}-{hi:.2f})"
+            f"{mode}: {region.n_drops} drops at {len(region.points)} points; LAR area "
+            f"{region.area_m2 / 1e6:.3f} km^2; {what} p = {best.p:.2f} ({lo:.2f}-{hi:.2f}); "
+            f"{100 * region.explored_fraction:.0f} % explored, {region.stop_reason}"
         )
+        print(f"  {spend_line(region)}")
     anchor = result.anchor
     extra = 0 if anchor is None else anchor.drops
     if anchor is not None:

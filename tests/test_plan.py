@@ -523,3 +523,87 @@ def test_a_dask_plan_is_the_loky_plan_on_one_cluster(
     b = pd.read_parquet(tmp_path / "dask" / "plan.parquet")
     assert len(a) > 3
     pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+# -- the budget, the digests, the re-plan -------------------------------------------------------
+
+
+SMALL_ARGS = [
+    "--radius-m", "30", "--probability", "0.8", "--drops-per-point", "3",
+    "--resolution-m", "150", "--no-unguided", "-j", "1", "-q",
+]  # fmt: skip
+
+
+def test_rays_and_a_half_update_are_one_line_errors(tmp_path: Path) -> None:
+    path = write(tmp_path, "calm", CALM_YAML.replace("WIND", "0.0"))
+    res = CliRunner().invoke(app, ["plan", str(path), "--rays", "12"])
+    assert res.exit_code == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("dropsim: error: --rays: removed")
+    res = CliRunner().invoke(app, ["plan", str(path), "--update-wind", str(path)])
+    assert res.exit_code == 2 and "give both" in res.stderr
+
+
+@pytest.mark.slow
+def test_the_budget_stops_the_search_says_what_it_explored_and_exits_4(tmp_path: Path) -> None:
+    """Three points of three drops fit in --max-drops 10: the search stops there, gives no
+    "empty" answer, and says how much of the bound it explored."""
+    path = write(tmp_path, "d", DISPERSED_YAML.replace("RN", "0.0").replace("RE", "0.0"))
+    out = tmp_path / "p"
+    res = CliRunner().invoke(
+        app, ["plan", str(path), *SMALL_ARGS, "--max-drops", "10", "--out", str(out)]
+    )
+    assert res.exit_code == 4, res.output
+    doc = json.loads((out / "plan.json").read_text())
+    guided = doc["regions"]["guided"]
+    assert guided["stop_reason"] == "max_drops" and guided["n_drops"] <= 10
+    assert 0.0 <= guided["explored_fraction"] < 1.0 and not guided["shown_empty"]
+    line = next(x for x in res.stdout.splitlines() if x.startswith("guided LAR"))
+    assert "% of the reachable region explored" in line
+    assert "not found within 10 drops" in line or "the search stopped at 10 drops" in line
+    assert "empty" not in line
+
+
+@pytest.mark.slow
+def test_a_re_plan_flies_the_old_carp_first_and_says_where_the_carp_went(
+    tmp_path: Path,
+) -> None:
+    """--update-wind with a YAML wind section: the new wind replaces the forecast and the
+    centres of its dispersions (dispersions.wind.speed_mps's mean follows speed_mps); the old
+    CARP is flown first (level -1) and p there is printed; the new plan says so in plan.json."""
+    text = DISPERSED_YAML.replace("RN", "0.0").replace("RE", "0.0")
+    path = write(tmp_path, "d", text)
+    old = tmp_path / "old"
+    res = CliRunner().invoke(app, ["plan", str(path), *SMALL_ARGS, "--out", str(old)])
+    assert res.exit_code == 0, res.output
+    wind = tmp_path / "new_wind.yaml"
+    wind.write_text(
+        "wind: {model: ramp, speed_mps: 3.0, towards_deg: 20.0, ground_increment_mps: 0.0,\n"
+        "       ramp_top: altitude, ramp_top_altitude_m: 30.0}\n"
+    )
+    new = tmp_path / "new"
+    res = CliRunner().invoke(
+        app,
+        ["plan", str(path), *SMALL_ARGS, "--update-wind", str(wind), "--from", str(old),
+         "--out", str(new)],
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    old_doc = json.loads((old / "plan.json").read_text())
+    doc = json.loads((new / "plan.json").read_text())
+    carp = old_doc["regions"]["guided"]["carp"]
+    assert carp is not None
+    assert f"old CARP: N {carp['north_m']:.0f} m E {carp['east_m']:.0f} m" in res.stdout
+    assert "at the old CARP under the new wind: N" in res.stdout
+    assert doc["update"]["old_carp"] == carp
+    table = pd.read_parquet(new / "plan.parquet")
+    first = table[table["level"] == -1]
+    assert carp["point"] in set(first["point"])
+    # the new wind is what the points flew: the old CARP's drops differ from the old plan's
+    a = pd.read_parquet(old / "points" / carp["point"] / "impacts.parquet")
+    b = pd.read_parquet(new / "points" / carp["point"] / "impacts.parquet")
+    assert not np.array_equal(a["miss_m"].to_numpy(), b["miss_m"].to_numpy())
+    from dropsim.io.scenario_yaml import scenario_with_wind
+
+    sc, notes = scenario_with_wind(path, wind)
+    assert sc.nominal.wind.speed_mps == 3.0 and notes == []
+    assert sc.dispersions.wind_speed_mps.mean == 3.0  # type: ignore[union-attr]

@@ -1371,7 +1371,8 @@ def _check_folder(out_dir: Path, doc: dict[str, Any], *, resume: bool) -> None:
     if old.get("update") != doc["update"]:
         raise PlanError(f"{out_dir}: holds a plan of another wind update; cannot resume it")
     for key, value in doc["settings"].items():
-        if old.get("settings", {}).get(key) != value:
+        # a budget changes where the search stops, not its path: a larger one continues it
+        if key != "max_drops" and old.get("settings", {}).get(key) != value:
             raise PlanError(
                 f"{out_dir}: holds a plan with {key} = {old.get('settings', {}).get(key)!r}, "
                 f"not {value!r}; cannot resume it with other settings"
