@@ -605,5 +605,7 @@ def test_a_re_plan_flies_the_old_carp_first_and_says_where_the_carp_went(
     from dropsim.io.scenario_yaml import scenario_with_wind
 
     sc, notes = scenario_with_wind(path, wind)
-    assert sc.nominal.wind.speed_mps == 3.0 and notes == []
+    assert sc.nominal.wind.speed_mps == 3.0  # type: ignore[union-attr]
+    # the scenario states its assumed wind: kept, and said so
+    assert len(notes) == 1 and "assumed wind is the scenario's own" in notes[0]
     assert sc.dispersions.wind_speed_mps.mean == 3.0  # type: ignore[union-attr]

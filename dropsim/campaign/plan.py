@@ -1029,19 +1029,30 @@ class _Search:
 
     def classify(self, cell: tuple[int, int, int]) -> str:
         """``inside``, ``outside`` (settled), ``split`` (corners disagree, or all fail and
-        one's interval reaches P) or ``unknown`` (a corner not known)."""
+        one's interval reaches P), ``carried`` (a re-plan's cell below the coarse grid whose
+        corners disagree as the old plan's did) or ``unknown`` (a corner not known)."""
         values = [self.value(*c) for c in self.corners(cell)]
         if any(v is None for v in values):
             return "unknown"
         inside = [v is not None and v >= self.P for v in values]
         if all(inside):
             return "inside"
-        if any(inside):
-            return "split"
         could = any(
             (q := self.known.get(c)) is not None and q.ci[1] >= self.P for c in self.corners(cell)
         )
-        return "split" if could else "outside"
+        if not any(inside) and not could:
+            return "outside"
+        if self.prior is not None and cell[2] < self.lattice.coarse:
+            # a re-plan refines only where a decision changed: a cell whose flown corners all
+            # agree with the old plan keeps the old plan's boundary inside it
+            prior = self.prior
+            if all(
+                (self.known[c].p >= self.P) == (prior(*c) >= self.P)
+                for c in self.corners(cell)
+                if c in self.known
+            ) and not (could and not any(inside)):
+                return "carried"
+        return "split"
 
     def coarse_cells(self) -> list[tuple[int, int, int]]:
         h, c = self.lattice.half, self.lattice.coarse
@@ -1130,7 +1141,13 @@ def _field(search: _Search, leaves: list[tuple[tuple[int, int, int], str]]) -> F
     lat = search.lattice
     h = lat.half
     out = np.zeros((2 * h + 1, 2 * h + 1))
-    for (i, j, s), _ in leaves:
+    for (i, j, s), state in leaves:
+        if state == "carried" and search.prior is not None:
+            prior = search.prior
+            for di in range(s + 1):
+                for dj in range(s + 1):
+                    out[i + di + h, j + dj + h] = prior(i + di, j + dj)
+            continue
         v = [search.value(*n) for n in _Search.corners((i, j, s))]
         v00, v10, v01, v11 = (0.0 if x is None else x for x in v)
         t = np.linspace(0.0, 1.0, s + 1)
@@ -1151,7 +1168,7 @@ def _explored(
     h = search.lattice.half
     flown = np.zeros_like(search.reach)
     for (i, j, s), state in leaves:
-        if state == "pending":
+        if state in ("pending", "carried"):
             continue
         corners = [n for n in _Search.corners((i, j, s)) if search.reachable(*n)]
         if all(n in search.known for n in corners):
@@ -1293,9 +1310,12 @@ class UpdateReport:
     distance_m: float
 
 
-def _prior_from_plan(region_doc: dict[str, Any], lattice: Lattice) -> FloatArray:
-    """1 at the lattice nodes inside an old plan's region, 0 elsewhere."""
+def _prior_from_plan(
+    region_doc: dict[str, Any], lattice: Lattice, shift_north_m: float, shift_east_m: float
+) -> FloatArray:
+    """1 at the lattice nodes inside an old plan's region moved by a shift [m], 0 elsewhere."""
     north, east = lattice.grids()
+    north, east = north - shift_north_m, east - shift_east_m
     out = np.zeros(north.shape, dtype=bool)
     for poly in region_doc.get("polygons") or []:
         part = points_in_ring(north, east, poly["north_m"], poly["east_m"])
@@ -1462,7 +1482,7 @@ def plan_release(
         for mode in modes:
             est = kinematic_estimate(scenario, settings, mode)
             old_region = None if old_doc is None else old_doc["regions"].get(mode)
-            if old_region is None:
+            if old_region is None or not old_region.get("polygons"):  # nothing to start from
                 lattice = plan_lattice(est, settings)
                 search = _Search(flyer, mode, est, lattice, None)
                 leaves = search.run()
@@ -1474,7 +1494,18 @@ def plan_release(
                     like=_lattice_of(old_region["lattice"], update.from_dir),  # type: ignore[union-attr]
                 )
                 search = _Search(
-                    flyer, mode, est, lattice, _array_prior(_prior_from_plan(old_region, lattice))
+                    flyer,
+                    mode,
+                    est,
+                    lattice,
+                    _array_prior(
+                        _prior_from_plan(
+                            old_region,
+                            lattice,
+                            est.centre_north_m - old_region["bound"]["centre_north_m"],
+                            est.centre_east_m - old_region["bound"]["centre_east_m"],
+                        )
+                    ),
                 )
                 seeds = []
                 old_node = None
