@@ -75,13 +75,13 @@ def region_lines(region: Region, probability: float, max_drops: int) -> list[str
         elif region.shown_empty:
             head = (
                 f"{mode} LAR: empty: every cell of the reachable region flown and no point's "
-                f"95 % interval reaches p >= {probability:g} ({where})"
+                f"95 % interval reaches p >= {probability:g}; {where}"
             )
         else:
             head = (
                 f"{mode} LAR: none found: no point flown has p >= {probability:g}, but "
                 f"{sum(q.ci[1] >= probability for q in region.points)} points' 95 % intervals "
-                f"reach it (not shown empty: more drops a point would decide them; {where})"
+                f"reach it (not shown empty: more drops a point would decide them); {where}"
             )
         return [f"{head}; {best}"]
     x = region.extent
