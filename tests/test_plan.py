@@ -335,8 +335,11 @@ def test_refinement_finds_the_dense_grids_boundary_with_fewer_drops(
         cn, ce = float(north[inside].mean()), float(east[inside].mean())
         assert math.hypot(cn + est.drift_north_m, ce + est.drift_east_m) < est.margin_m / 2.0
         assert search.carp is not None and search.carp.p == 1.0
-    else:  # the straight glide lands on the target from the bound's centre
-        assert est.radius_m == pytest.approx(est.margin_m + 80.0)
+    else:  # a disc of radius R about the point whose straight glide lands on the target
+        glide = kinematic_estimate(sc, settings, "unguided")
+        assert glide.radius_m == pytest.approx(glide.margin_m + 80.0)
+        far = np.hypot(north[inside] - glide.centre_north_m, east[inside] - glide.centre_east_m)
+        assert far.max() <= 80.0 + step_m
 
 
 @pytest.mark.slow
