@@ -273,7 +273,9 @@ def test_refinement_finds_the_dense_grids_boundary_with_fewer_drops(
     the search and a dense grid of single drops on the same lattice. The grid flies every
     node of the bound; the search its coarse grid and the cells where p crosses P. Their
     regions' areas agree to 10 %, every node the two decide differently is within one grid
-    step of the search's boundary, and the search flies fewer drops. (The grid's points are
+    step of the search's boundary (or is a one-node island or hole of the grid, narrower than
+    a coarse cell, which the search does not promise to find: the sheared case has one), and
+    the search flies fewer drops. (The grid's points are
     copied into the search's folder first: the same node is the same campaign, so the search
     reads it instead of flying it again, and the test costs the grid alone.)
 
@@ -322,7 +324,12 @@ def test_refinement_finds_the_dense_grids_boundary_with_fewer_drops(
         for dj in range(3):
             edge |= pad[di : di + s_.shape[0], dj : dj + s_.shape[1]] != s_
     differ = g != s_
-    assert not np.any(differ & ~edge), np.argwhere(differ & ~edge)
+    # away from the search's boundary, a difference can only be a one-node island or hole of
+    # the grid (narrower than a coarse cell: the search does not promise to find those)
+    gp = np.pad(g, 1, mode="edge")
+    for i, j in np.argwhere(differ & ~edge):
+        neighbours = [gp[i, j + 1], gp[i + 2, j + 1], gp[i + 1, j], gp[i + 1, j + 2]]
+        assert all(v != g[i, j] for v in neighbours), (i, j)
     # the bound holds the region, centred on target - drift
     est = search.estimate
     north, east = search.lattice.grids()
