@@ -11,7 +11,10 @@ schema_version: 1
 name: own_drop_1500m_paper_guidance
 description: Own drop, 1500 m AGL, 3 km upwind, sheared sounding, 2.99 kg canopy, the paper's guidance values
 
-parafoil: {base: slegers2011, mass_kg: 2.99}
+# The own drop's vehicle: the base's inertia, which own_drop_1500m.yaml keeps implicitly (and is
+# warned about), given here so that this file passes --strict; the same vehicle.
+parafoil: {base: slegers2011, mass_kg: 2.99, Ixx_kgm2: 0.423, Iyy_kgm2: 0.401, Izz_kgm2: 0.052,
+           Ixz_kgm2: 0.027}
 
 site: {latitude_deg: 47.0, longitude_deg: 8.0, elevation_m: 420.0}
 target: {north_m: 0.0, east_m: 0.0}
