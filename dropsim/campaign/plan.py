@@ -21,7 +21,7 @@ in short:
   ``resolution_m`` covers the disc; its coarse grid (every ``2^k``-th node, about
   :data:`COARSE_CELLS` cells across the disc) is flown first, then every cell whose corners
   disagree (p >= P at some, not at others), or whose corners all fail but one's interval
-  reaches P, is split in four, down to cells of ``resolution_m`` (:func:`_search`). Regions
+  reaches P, is split in four, down to cells of ``resolution_m`` (:class:`_Search`). Regions
   wider than one coarse cell are found, however many.
 * Each lattice node's decision is its p (flown) or the bilinear interpolation of its cell's
   corners (a cell not split: its corners agree); the LAR is the union of the lattice squares
