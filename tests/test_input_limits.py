@@ -456,15 +456,16 @@ def test_exit_code_table_is_documented() -> None:
     """docs/reference/exit-codes.md lists exactly the codes the commands use."""
     text = (ROOT / "docs" / "reference" / "exit-codes.md").read_text()
     rows = dict(re.findall(r"^\| `?(\d+)`? \| ([^|]+) \|", text, flags=re.MULTILINE))
-    assert set(rows) == {"0", "1", "2", "3", "130"}
+    assert set(rows) == {"0", "1", "2", "3", "4", "130"}
     codes = (
         _common.EXIT_OK,
         _common.EXIT_INTERNAL,
         _common.EXIT_BAD_INPUT,
         _common.EXIT_OUTPUT_ERROR,
+        _common.EXIT_NO_ANSWER,
         _common.EXIT_INTERRUPTED,
     )
-    assert codes == (0, 1, 2, 3, 130)
+    assert codes == (0, 1, 2, 3, 4, 130)
     for limit in ("10^8", "256 KiB", "20,000", "32", "10,000"):
         assert limit in text
 
