@@ -259,7 +259,7 @@ def test_sigterm_between_two_campaigns_stops_like_one_during_a_campaign(
     else:
         release = tmp_path / "release.yaml"  # a plan moves the release: start from it
         release.write_text(scenario_path.read_text().replace("start: tip", "start: release"))
-        args = [str(release), "--drops-per-point", "2", "--rays", "3", "--resolution-m", "100",
+        args = [str(release), "--drops-per-point", "2", "--resolution-m", "100",
                 "--no-unguided"]  # fmt: skip
     args += ["--jobs", "1", "--quiet", "--out", str(out)]
     proc, err, ready = gated_dropsim("campaign", [command, *args], tmp_path)
