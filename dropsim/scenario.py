@@ -1272,6 +1272,7 @@ class Scenario:
         gusts: GustProfile | None = None,
     ) -> SampledDrop:
         prior = self.nominal.prior_wind_ned_mps
+        nom_forecast = self.nominal.forecast_wind
         if self.prior_wind_from_truth:
             prior = _wind_at_ned_mps(draft.wind, draft.release_altitude_m)
         truth_parafoil = draft.truth_parafoil
@@ -1286,6 +1287,7 @@ class Scenario:
             sensor_biases=biases,
             prior_wind_ned_mps=prior,
             gusts=gusts,
+            forecast_wind=self.nominal.wind if nom_forecast is None else nom_forecast,
         )
         inputs: dict[str, float | int | str] = {
             q.column: (

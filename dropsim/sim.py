@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from dropsim.frames import dcm_ned_to_body, ned_to_target, wrap_angle
 from dropsim.gnc.flight_software import FlightSoftware
+from dropsim.gnc.forecast import WindForecast
 from dropsim.gnc.guidance import GuidanceContext, GuidanceOutput, GuidanceParams, guidance_law
 from dropsim.gnc.mpc import MpcController, MpcSettings, RollYawModel
 from dropsim.gnc.navigation import NavigationSettings, Navigator
@@ -117,6 +118,10 @@ class DropConfig:
         Heading at release [rad].
     wind : RampWind or ProfileWind
         The true wind.
+    forecast_wind : RampWind or ProfileWind or None
+        The forecast the flight software is given (a scenario's nominal wind; the
+        ``forecast`` drift model reads it, as it is before any turn initiation point);
+        ``None``: none. Never the drop's true wind, unless the two are the same.
     guidance_law : str
         Name of the guidance law (``"slegers2011"``, another built-in law, or a law outside
         dropsim, see :func:`dropsim.gnc.guidance.guidance_law`).
@@ -173,6 +178,7 @@ class DropConfig:
     wind: RampWind | ProfileWind = field(
         default_factory=lambda: RampWind(speed_mps=4.75, towards_rad=0.0)
     )
+    forecast_wind: RampWind | ProfileWind | None = None
     guidance_law: str = "slegers2011"
     guidance: Any = field(default_factory=GuidanceParams)
     assumed_wind_towards_rad: float = 0.0
@@ -526,6 +532,10 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
         horizon_steps=controller.horizon_steps,
         control_period_s=st.control_period_s,
         start=cfg.start,
+        forecast=None
+        if cfg.forecast_wind is None
+        else WindForecast(*cfg.forecast_wind.arrays(None)),
+        wind_estimate_lag_s=cfg.navigation.wind_lag_s(st.control_period_s, trim.Vh_mps),
     )
     law = guidance_law(cfg.guidance_law)(cfg.guidance, context)
     fsw = FlightSoftware(navigator, law, controller)

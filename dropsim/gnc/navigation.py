@@ -230,6 +230,32 @@ class NavigationSettings:
                 raise ValueError(f"{f.name}: expected a value >= 0 [{unit}], got {value!r}")
             object.__setattr__(self, f.name, float(value))
 
+    def wind_lag_s(self, dt_s: float, airspeed_h_mps: float) -> float:
+        """How far the wind estimate lags a steadily changing wind [s].
+
+        Each wind component is a random walk of density ``q`` observed once per ``dt``
+        through the ground velocity, of noise variance ``R = 2 gps_noise_m^2 / dt^2 +
+        (Vh heading_noise_rad)^2``. The steady-state Kalman filter of that scalar problem
+        (prior variance ``M = (Q + sqrt(Q^2 + 4 Q R)) / 2`` with ``Q = q^2 dt``, gain
+        ``K = M / (M + R)``) is a first-order low-pass, and follows a ramp ``K`` behind by
+        ``dt (1 - K) / K``: 19.8 s with the defaults at 0.5 s and 6.6 m/s (the "roughly
+        20 s" above). A random walk of 0 never follows: ``inf``.
+
+        Parameters
+        ----------
+        dt_s : float
+            Sample period of the fit [s].
+        airspeed_h_mps : float
+            Horizontal airspeed, for the heading-noise term [m/s].
+        """
+        Q = self.wind_random_walk_mps_per_rts**2 * dt_s
+        if not Q > 0.0:
+            return math.inf
+        R = 2.0 * self.gps_noise_m**2 / dt_s**2 + (airspeed_h_mps * self.heading_noise_rad) ** 2
+        M = 0.5 * (Q + math.sqrt(Q * Q + 4.0 * Q * R))
+        K = M / (M + R)
+        return dt_s * (1.0 - K) / K
+
 
 # -- the compiled step ---------------------------------------------------------------------------
 #

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dropsim.frames import wrap_angle
+from dropsim.gnc.forecast import WindForecast
 from dropsim.gnc.navigation import Estimate
 
 FloatArray = NDArray[np.float64]
@@ -71,6 +72,13 @@ class GuidanceContext:
         Sample time of guidance and control [s].
     start : {"release", "tip"}
         ``"tip"``: the drop begins at the turn initiation point (the paper's Fig. 7 and 8).
+    forecast : WindForecast or None
+        The forecast wind profile the flight software is given (a scenario's nominal wind,
+        never a drop's true wind); read by the ``forecast`` drift model.
+    wind_estimate_lag_s : float
+        How far navigation's wind estimate lags a wind that changes as the parafoil sinks
+        (:meth:`~dropsim.gnc.navigation.NavigationSettings.wind_lag_s`) [s]; the
+        ``forecast`` drift model takes the estimate to be the wind that far above.
     """
 
     target_north_m: float = 0.0
@@ -79,6 +87,8 @@ class GuidanceContext:
     horizon_steps: int = 10
     control_period_s: float = 0.5
     start: Start = "release"
+    forecast: WindForecast | None = None
+    wind_estimate_lag_s: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("target_north_m", "target_east_m", "assumed_wind_towards_rad"):
@@ -90,6 +100,10 @@ class GuidanceContext:
             raise ValueError(f"control_period_s: expected > 0 s, got {self.control_period_s!r}")
         if self.start not in ("release", "tip"):
             raise ValueError(f"start: expected 'release' or 'tip', got {self.start!r}")
+        if not self.wind_estimate_lag_s >= 0.0:  # inf allowed: an estimate that never follows
+            raise ValueError(
+                f"wind_estimate_lag_s: expected >= 0 s, got {self.wind_estimate_lag_s!r}"
+            )
 
     @property
     def horizon_offsets_s(self) -> FloatArray:
@@ -134,6 +148,27 @@ def frozen_record(cls: type[_R], /, **fields: Any) -> _R:
     obj = object.__new__(cls)
     obj.__dict__.update(fields)
     return obj
+
+
+def mirrored(s: TargetFrameState) -> TargetFrameState:
+    """The state mirrored about the target frame's x axis (the wind axis): ``y``, the
+    heading, the yaw rate and the crosswind change sign. A law flown on the mirrored state,
+    its headings negated, flies the mirror image of its pattern; mirroring twice gives the
+    state back."""
+    return frozen_record(
+        TargetFrameState,
+        time_s=s.time_s,
+        x_m=s.x_m,
+        y_m=-s.y_m,
+        z_m=s.z_m,
+        psi_rad=-s.psi_rad,
+        psidot_radps=-s.psidot_radps,
+        W_mps=s.W_mps,
+        W_cross_mps=-s.W_cross_mps,
+        Vh_mps=s.Vh_mps,
+        Vv_mps=s.Vv_mps,
+        wind_converged=s.wind_converged,
+    )
 
 
 def target_state(

@@ -23,12 +23,15 @@ Slegers & Yakimenko (2011), section 2 and eq. (9).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Literal
 
 from dropsim.frames import wrap_angle
 from dropsim.gnc import analytic
 from dropsim.gnc.guidance.base import FloatArray, TargetFrameState
 from dropsim.gnc.guidance.common import follow_line, planning_wind_mps, turn_refs
+from dropsim.gnc.guidance.drift import ForecastDrift
+from dropsim.gnc.guidance.homing import forecast_timing
 from dropsim.gnc.guidance.params import PatternParams
 
 #: The leg of the box being flown ("" before the first update, or out of the box).
@@ -44,17 +47,24 @@ def first_leg(s: TargetFrameState, p: PatternParams) -> EmLeg:
     return "downwind" if s.x_m < -p.away_distance_m else "upwind"
 
 
-def below_zstart(s: TargetFrameState, p: PatternParams) -> bool:
+def below_zstart(s: TargetFrameState, p: PatternParams, drift: ForecastDrift | None = None) -> bool:
     """Eq. (9) exit test, anticipating the turn onto the homing heading.
 
     Eq. (9) assumes the parafoil flies downwind from where it leaves energy management.
     Heading elsewhere, it first turns (at Vh / R) for ``T = |dpsi| R / Vh``, sinking
     ``Vv T`` and drifting ``-W T`` downwind, so the test is applied to that predicted
-    state: exit when ``z + Vv T >= zstart(L + W T)``.
+    state: exit when ``z + Vv T >= zstart(L + W T)``. With a ``drift`` (the ``forecast``
+    drift model) the test is the one eq. (9) solves, in the forecast's band winds: exit
+    when the approach time :func:`~dropsim.gnc.guidance.homing.forecast_timing` predicts
+    from that state is at most ``Tapp_des`` (in one wind the two tests agree, the
+    predicted approach time falling as the parafoil sinks).
     """
     rate = max(s.Vh_mps, 1.0) / p.turn_radius_m
     t_turn = abs(float(wrap_angle(0.0 - s.psi_rad))) / rate
     W = planning_wind_mps(s)
+    if drift is not None:
+        after_turn = replace(s, x_m=s.x_m - W * t_turn, z_m=s.z_m + s.Vv_mps * t_turn)
+        return forecast_timing(after_turn, p, drift)[1] <= p.approach_time_s
     zs = analytic.zstart_m(
         s.Vh_mps,
         s.Vv_mps,

@@ -25,6 +25,7 @@ import numpy as np
 from dropsim.gnc import idvd
 from dropsim.gnc.guidance.base import FloatArray, TargetFrameState
 from dropsim.gnc.guidance.common import planning_wind_mps
+from dropsim.gnc.guidance.drift import ForecastDrift
 from dropsim.gnc.guidance.params import GuidanceParams
 from dropsim.gnc.idvd import FinalTurn
 
@@ -56,17 +57,31 @@ class TurnMemory:
 
 
 def solve(
-    s: TargetFrameState, p: GuidanceParams, tapp_final_s: float, dt_s: float
+    s: TargetFrameState,
+    p: GuidanceParams,
+    tapp_final_s: float,
+    dt_s: float,
+    drift: ForecastDrift | None = None,
 ) -> tuple[FinalTurn, float]:
-    """Solve the IDVD turn from ``s``: (the plan, the time it was required to take [s])."""
-    W = planning_wind_mps(s)
+    """Solve the IDVD turn from ``s``: (the plan, the time it was required to take [s]).
+
+    With a ``drift`` (the ``forecast`` drift model) the turn is planned in the mean W of
+    its altitude band, ``[Vv Tapp_final, -z]``, and the FA point of eq. (34) with the mean W
+    of the approach's, ``[0, Vv Tapp_final]``; otherwise both are the estimate's W.
+    """
+    if drift is None:
+        W = W_app = planning_wind_mps(s)
+    else:
+        h_fa = s.Vv_mps * tapp_final_s
+        W = drift.band_wind_mps(h_fa, -s.z_m)
+        W_app = drift.band_wind_mps(0.0, h_fa)
     required = idvd.remaining_turn_time_s(s.z_m, s.Vv_mps, tapp_final_s)
     required = max(required, 2.0 * dt_s)
     eta = p.fa_efficiency
     if p.fa_efficiency_reading == "airspeed":  # eq. (34), see GuidanceParams
-        xf = (eta * s.Vh_mps + W) * tapp_final_s
+        xf = (eta * s.Vh_mps + W_app) * tapp_final_s
     else:
-        xf = idvd.fa_point_x_m(s.Vh_mps, W, tapp_final_s, eta)
+        xf = idvd.fa_point_x_m(s.Vh_mps, W_app, tapp_final_s, eta)
     turn = idvd.solve_final_turn(
         x0_m=s.x_m,
         y0_m=s.y_m,
@@ -81,9 +96,23 @@ def solve(
     return turn, required
 
 
-def start(s: TargetFrameState, p: GuidanceParams, tapp_final_s: float, dt_s: float) -> TurnMemory:
+def start(
+    s: TargetFrameState,
+    p: GuidanceParams,
+    tapp_final_s: float,
+    dt_s: float,
+    drift: ForecastDrift | None = None,
+) -> TurnMemory:
     """Plan the turn at the TIP and schedule its updates."""
-    turn, tf = solve(s, p, tapp_final_s, dt_s)
+    return schedule(s, p, tapp_final_s, solve(s, p, tapp_final_s, dt_s, drift))
+
+
+def schedule(
+    s: TargetFrameState, p: GuidanceParams, tapp_final_s: float, solved: tuple[FinalTurn, float]
+) -> TurnMemory:
+    """The memory of a turn solved at the TIP (:func:`solve`'s result), its updates
+    scheduled."""
+    turn, tf = solved
     t_exit = max(tf - p.exit_lead_s, 0.0)
     return TurnMemory(
         turn=turn,
@@ -107,9 +136,15 @@ def update_due(s: TargetFrameState, mem: TurnMemory) -> bool:
     return bool(mem.update_times_s) and s.time_s >= mem.update_times_s[0]
 
 
-def update(s: TargetFrameState, p: GuidanceParams, mem: TurnMemory, dt_s: float) -> TurnMemory:
+def update(
+    s: TargetFrameState,
+    p: GuidanceParams,
+    mem: TurnMemory,
+    dt_s: float,
+    drift: ForecastDrift | None = None,
+) -> TurnMemory:
     """Re-solve the turn from ``s`` (one of the ``n_updates``)."""
-    turn, _ = solve(s, p, mem.tapp_final_s, dt_s)
+    turn, _ = solve(s, p, mem.tapp_final_s, dt_s, drift)
     return TurnMemory(
         turn=turn,
         solve_time_s=s.time_s,

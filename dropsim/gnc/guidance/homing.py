@@ -26,6 +26,7 @@ from dropsim.gnc.guidance.common import (
     planning_wind_mps,
     turn_refs,
 )
+from dropsim.gnc.guidance.drift import ForecastDrift
 from dropsim.gnc.guidance.params import PatternParams
 
 # Within this of a reversal the shorter way is ambiguous and the homing line's side decides.
@@ -60,21 +61,54 @@ def homing(
     return psi_d
 
 
-def dswitch_m(s: TargetFrameState, p: PatternParams) -> float:
-    """Dswitch of eq. (7) for the current estimates [m] (target-frame x of the TIP)."""
+def dswitch_m(s: TargetFrameState, p: PatternParams, drift: ForecastDrift | None = None) -> float:
+    """Dswitch of eq. (7) for the current estimates [m] (target-frame x of the TIP); with a
+    ``drift`` (the ``forecast`` drift model), :func:`forecast_timing`'s."""
+    if drift is not None:
+        return forecast_timing(s, p, drift)[0]
     W = planning_wind_mps(s)
     return analytic.dswitch_m(s.Vh_mps, s.Vv_mps, W, p.turn_radius_m, -s.x_m, s.z_m)
 
 
-def tip_reached(s: TargetFrameState, p: PatternParams) -> bool:
+def tip_reached(s: TargetFrameState, p: PatternParams, drift: ForecastDrift | None = None) -> bool:
     """The turn initiation point is reached: ``x >= Dswitch`` (eq. 7)."""
-    return s.x_m >= dswitch_m(s, p)
+    return s.x_m >= dswitch_m(s, p, drift)
 
 
-def approach_time_s(s: TargetFrameState, p: PatternParams) -> float:
-    """The final-approach time eq. (8) predicts from here, at least
-    ``MIN_APPROACH_TIME_S`` [s]."""
-    t = analytic.approach_time_s(
-        s.Vh_mps, s.Vv_mps, planning_wind_mps(s), p.turn_radius_m, -s.x_m, s.z_m
-    )
+def approach_time_s(
+    s: TargetFrameState, p: PatternParams, drift: ForecastDrift | None = None
+) -> float:
+    """The final-approach time eq. (8) predicts from here (with a ``drift``,
+    :func:`forecast_timing`'s), at least ``MIN_APPROACH_TIME_S`` [s]."""
+    if drift is not None:
+        t = forecast_timing(s, p, drift)[1]
+    else:
+        t = analytic.approach_time_s(
+            s.Vh_mps, s.Vv_mps, planning_wind_mps(s), p.turn_radius_m, -s.x_m, s.z_m
+        )
     return max(t, MIN_APPROACH_TIME_S)
+
+
+def forecast_timing(
+    s: TargetFrameState, p: PatternParams, drift: ForecastDrift
+) -> tuple[float, float]:
+    """Eq. (7) and (8) with the wind of each leg from the forecast: (Dswitch [m], Tapp [s]).
+
+    From altitude ``H = -z`` the parafoil has ``T = H / Vv`` left: homing for ``th``, the
+    turn for ``Tturn = pi R / Vh`` (no net air distance along x), the approach for
+    ``Tapp = T - th - Tturn`` at ``Vh`` upwind. Touching down on the target,
+    ``x + Vh th - Vh Tapp - Wall T = 0``, where ``Wall`` is the mean W over the whole
+    descent ``[0, H]``: the total drift does not depend on where the turn begins, so
+    ``th = (-x + Vh (T - Tturn) + Wall T) / (2 Vh)`` and
+    ``Dswitch = x + (Vh - Whome) th``, with ``Whome`` the mean W over the homing band
+    ``[H - Vv th, H]``. With one W everywhere these are eq. (7) and (8)
+    (docs/model/guidance.md#drift-from-the-forecast).
+    """
+    Vh, Vv = s.Vh_mps, s.Vv_mps
+    H = -s.z_m
+    T = H / Vv
+    t_turn = analytic.final_turn_time_s(Vh, p.turn_radius_m)
+    W_all = drift.band_wind_mps(0.0, H)
+    t_home = (-s.x_m + Vh * (T - t_turn) + W_all * T) / (2.0 * Vh)
+    W_home = drift.band_wind_mps(H - Vv * t_home, H)
+    return s.x_m + (Vh - W_home) * t_home, T - t_home - t_turn

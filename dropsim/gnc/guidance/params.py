@@ -23,6 +23,10 @@ StrongWindMode = Literal["paper", "backing"]
 UnreachableMode = Literal["paper", "min_miss"]
 #: Reading of eq. (34) (see :class:`GuidanceParams`).
 FaEfficiencyReading = Literal["airspeed", "ground_distance"]
+#: Side of the final turn (see :class:`GuidanceParams`).
+FinalTurnSide = Literal["left", "right", "best"]
+#: How the pattern's predictions model the drift (see :class:`GuidanceParams`).
+DriftModel = Literal["constant", "forecast"]
 
 
 def _require_positive(obj: object, *names: str) -> None:
@@ -141,6 +145,22 @@ class GuidanceParams(PatternParams):
         compensation eta is meant to make.
     idvd : IdvdSettings
         Settings of the optimal-turn solver (N, psidot_max, k_psi).
+    final_turn_side : {"left", "right", "best"}
+        Which way the final turn goes (docs/model/idvd.md#the-final-turns-side). ``"left"``
+        (default) is the paper's pattern: homing on ``y = +2R``, a left turn onto the final
+        approach. ``"right"`` flies the whole pattern mirrored about the wind axis (the box's
+        end turns anticlockwise, homing on ``y = -2R``, a right final turn). ``"best"``
+        (beyond the paper) homes on the line on the parafoil's side of the wind axis when
+        homing begins, and at the TIP solves the IDVD for both sides from the estimated
+        state and flies the one of lower cost (31)-(32).
+    drift_model : {"constant", "forecast"}
+        The wind the switch distance (7), the approach time (8), the final turn and the FA
+        point (34) are predicted with (docs/model/guidance.md#drift-from-the-forecast).
+        ``"constant"`` (default, the paper's) takes the navigation's wind estimate as the
+        wind down to the ground. ``"forecast"`` (beyond the paper) takes the forecast
+        profile the flight software is given, scaled and rotated so that it equals the
+        estimate at the altitude the estimate was made, and averages it over the altitude
+        band of each leg (homing, turn, approach) at the estimated sink rate.
 
     The pattern's own parameters are those of :class:`PatternParams`.
     """
@@ -152,6 +172,8 @@ class GuidanceParams(PatternParams):
     n_updates: int = 2
     fa_efficiency_reading: FaEfficiencyReading = "airspeed"
     idvd: IdvdSettings = field(default_factory=IdvdSettings)
+    final_turn_side: FinalTurnSide = "left"
+    drift_model: DriftModel = "constant"
 
     def __post_init__(self) -> None:
         _require_positive(self, "fa_efficiency")
@@ -160,3 +182,5 @@ class GuidanceParams(PatternParams):
         if not isinstance(self.n_updates, int) or self.n_updates < 0:
             raise ValueError(f"n_updates: expected an integer >= 0, got {self.n_updates!r}")
         _require_choice(self, "fa_efficiency_reading", ("airspeed", "ground_distance"))
+        _require_choice(self, "final_turn_side", ("left", "right", "best"))
+        _require_choice(self, "drift_model", ("constant", "forecast"))

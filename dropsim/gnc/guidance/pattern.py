@@ -31,8 +31,10 @@ from dropsim.gnc.guidance.base import (
     TargetFrameState,
     TurnPlan,
     frozen_record,
+    mirrored,
     target_state,
 )
+from dropsim.gnc.guidance.drift import ForecastDrift, forecast_drift
 from dropsim.gnc.guidance.energy_management import EmLeg
 from dropsim.gnc.guidance.frame import FrameMemory, frame_heading
 from dropsim.gnc.guidance.params import PatternParams
@@ -47,6 +49,9 @@ MIN_MISS = Phase.MIN_MISS
 
 # The phases in which navigation's air data are frozen when air_data_after_tip="freeze".
 _AFTER_TIP = frozenset({FINAL_TURN, FINAL_APPROACH, BACKING})
+# The forecast drift model takes the wind estimate to be the wind at most this far above the
+# parafoil (an estimate that never follows a change belongs to no altitude in particular).
+_MAX_ESTIMATE_LAG_M = 500.0
 # The phases in which the min-miss option watches the reach.
 _WATCH_REACH = frozenset({EM, HOMING, BACKING})
 
@@ -63,7 +68,7 @@ class Transition:
 
 
 def _below_zstart(law: PatternLaw, s: TargetFrameState) -> bool:
-    return energy_management.below_zstart(s, law.params)
+    return energy_management.below_zstart(s, law.params, law.drift(s))
 
 
 def _gave_up(law: PatternLaw, s: TargetFrameState) -> bool:
@@ -78,7 +83,7 @@ def _reach_again_above_zstart(law: PatternLaw, s: TargetFrameState) -> bool:
         law.reach_watched
         and not law.min_miss_from_backing
         and min_miss.within_reach_again(s)
-        and not energy_management.below_zstart(s, law.params)
+        and not energy_management.below_zstart(s, law.params, law.drift(s))
     )
 
 
@@ -95,11 +100,13 @@ def _backing_due_early(law: PatternLaw, s: TargetFrameState) -> bool:
 
 
 def _tip_backing(law: PatternLaw, s: TargetFrameState) -> bool:
-    return homing.tip_reached(s, law.params) and backing.backing_due(s, law.params, past_tip=True)
+    return homing.tip_reached(s, law.params, law.drift(s)) and backing.backing_due(
+        s, law.params, past_tip=True
+    )
 
 
 def _tip(law: PatternLaw, s: TargetFrameState) -> bool:
-    return homing.tip_reached(s, law.params)
+    return homing.tip_reached(s, law.params, law.drift(s))
 
 
 def _turn_done(law: PatternLaw, s: TargetFrameState) -> bool:
@@ -154,6 +161,21 @@ class PatternLaw:
         self._estimated_frame = params.frame == "estimated_wind"
         self._freeze = params.air_data_after_tip == "freeze"
         self._watch_reach = params.unreachable_target == "min_miss"
+        # The side of the final turn: +1 the paper's left turn, -1 the pattern mirrored about
+        # the wind axis (a right turn). Only the slegers2011 law has the choice.
+        side = getattr(params, "final_turn_side", "left")
+        self._side = -1 if side == "right" else 1
+        self._best_side = side == "best"
+        # The drift model (only the slegers2011 law has the choice).
+        self._forecast = None
+        if getattr(params, "drift_model", "constant") == "forecast":
+            if context.forecast is None:
+                raise ValueError(
+                    "drift_model: 'forecast' needs the forecast wind profile the flight "
+                    "software is given (GuidanceContext.forecast), and there is none"
+                )
+            self._forecast = context.forecast
+        self._estimate_altitude_m = 0.0  # the altitude navigation's air data belong to
         # memory
         self.phase = FINAL_TURN if context.start == "tip" else EM
         self._first = True
@@ -185,15 +207,42 @@ class PatternLaw:
     # -- helpers for subclasses -------------------------------------------------------------
 
     @property
+    def side(self) -> int:
+        """The side the pattern is flown on: +1 the paper's (a left final turn), -1 mirrored
+        about the wind axis (a right final turn)."""
+        return self._side
+
+    def switch_side(self) -> None:
+        """Fly the pattern mirrored from now on (the ``best`` side's choice at the TIP)."""
+        self._side = -self._side
+
+    def drift(self, s: TargetFrameState) -> ForecastDrift | None:
+        """The ``forecast`` drift model mapped onto the estimate of ``s`` (``None``: the
+        paper's constant wind)."""
+        if self._forecast is None:
+            return None
+        return forecast_drift(
+            self._forecast,
+            s,
+            chi_rad=self._frame.heading_rad,
+            side=self._side,
+            estimate_altitude_m=self._estimate_altitude_m,
+        )
+
+    def view(self, s: TargetFrameState) -> TargetFrameState:
+        """The target-frame state as the pattern on the current side sees it."""
+        return s if self._side == 1 else mirrored(s)
+
+    @property
     def frame_heading_rad(self) -> float:
         """Heading of the target frame the law works in now (x along it) [rad]."""
         return self._frame.heading_rad
 
     def publish_plan(self, s: TargetFrameState, x_m: FloatArray, y_m: FloatArray) -> None:
-        """Report a path planned now in the target frame (converted to NED)."""
-        north, east = target_to_ned(
-            np.asarray(x_m), np.asarray(y_m), self._tn, self._te, self._frame.heading_rad
-        )
+        """Report a path planned now in the target frame as the current side sees it
+        (converted to NED)."""
+        y = np.asarray(y_m) if self._side == 1 else -np.asarray(y_m)
+        north, east = target_to_ned(np.asarray(x_m), y, self._tn, self._te, self._frame.heading_rad)
         self._plan = TurnPlan(s.time_s, np.asarray(north), np.asarray(east))
 
     # -- the update --------------------------------------------------------------------------
@@ -206,9 +255,14 @@ class PatternLaw:
             self._frame = frame_heading(
                 est, self._frame, estimated_wind=self._estimated_frame, dt_s=self._dt
             )
-        s = target_state(
+        s_frame = target_state(
             est, target_north_m=self._tn, target_east_m=self._te, chi_rad=self._frame.heading_rad
         )
+        if not (self._freeze and self._after_tip()):  # the air data are still estimated
+            lag_m = s_frame.Vv_mps * self.context.wind_estimate_lag_s
+            self._estimate_altitude_m = -s_frame.z_m + min(lag_m, _MAX_ESTIMATE_LAG_M)
+        side = self._side
+        s = self.view(s_frame)
         if self._first:
             self._first = False
             if self.phase is FINAL_TURN:
@@ -216,9 +270,13 @@ class PatternLaw:
                 self.start_final_turn(s)
             else:
                 self.em_leg = energy_management.first_leg(s, self.params)
-                if energy_management.below_zstart(s, self.params):
+                if energy_management.below_zstart(s, self.params, self.drift(s)):
                     self._event("em_skipped", s.time_s)
                     self.phase = HOMING
+                    self._choose_homing_side(s)
+            if self._side != side:  # the side was chosen: the rest sees its view
+                side = self._side
+                s = self.view(s_frame)
         self.gave_up = False
         self.reach_watched = self._watch_reach and s.wind_converged
         if self.reach_watched and self.phase in _WATCH_REACH:
@@ -226,13 +284,18 @@ class PatternLaw:
         for row in TRANSITIONS:
             if row.source is self.phase and row.guard(self, s):
                 self._transition(row, s)
+                if self._side != side:  # the side was chosen: the rest sees its view
+                    side = self._side
+                    s = self.view(s_frame)
         psi = self._phase_law(s)
         chi = self._frame.heading_rad
         if isinstance(psi, float):
             refs = np.empty(self._hp)
-            refs.fill(psi + chi)
-        else:
+            refs.fill(self._side * psi + chi)
+        elif self._side == 1:
             refs = psi + chi
+        else:
+            refs = chi - psi
         return frozen_record(
             GuidanceOutput,
             heading_refs_rad=refs,
@@ -266,8 +329,20 @@ class PatternLaw:
             self._reach = min_miss.ReachMemory()
             if target is EM:
                 self.em_leg = energy_management.first_leg(s, self.params)
+        if target is HOMING:
+            self._choose_homing_side(s)
         if target is FINAL_TURN:
             self.start_final_turn(s)
+
+    def _choose_homing_side(self, s: TargetFrameState) -> None:
+        """``best`` side: home on the line on the parafoil's side of the wind axis."""
+        if not self._best_side:
+            return
+        y = self._side * s.y_m  # in the paper's (unmirrored) target frame
+        side = 1 if y >= 0.0 else -1
+        if side != self._side:
+            self._side = side
+            self.em_leg = ""  # a clockwise end turn is anticlockwise in the mirrored view
 
     def _phase_law(self, s: TargetFrameState) -> float | FloatArray:
         p = self.params
