@@ -151,8 +151,9 @@ class GuidanceParams(PatternParams):
         approach. ``"right"`` flies the whole pattern mirrored about the wind axis (the box's
         end turns anticlockwise, homing on ``y = -2R``, a right final turn). ``"best"``
         (beyond the paper) homes on the line on the parafoil's side of the wind axis when
-        homing begins, and at the TIP solves the IDVD for both sides from the estimated
-        state and flies the one of lower cost (31)-(32).
+        homing begins, and turns towards the axis from there. (The IDVD cannot choose: its
+        problem and its cost (31)-(32) are the same for a state and its mirror image, so
+        for both sides from one state it gives one cost; see the page.)
     drift_model : {"constant", "forecast"}
         The wind the switch distance (7), the approach time (8), the final turn and the FA
         point (34) are predicted with (docs/model/guidance.md#drift-from-the-forecast).

@@ -212,10 +212,6 @@ class PatternLaw:
         about the wind axis (a right final turn)."""
         return self._side
 
-    def switch_side(self) -> None:
-        """Fly the pattern mirrored from now on (the ``best`` side's choice at the TIP)."""
-        self._side = -self._side
-
     def drift(self, s: TargetFrameState) -> ForecastDrift | None:
         """The ``forecast`` drift model mapped onto the estimate of ``s`` (``None``: the
         paper's constant wind)."""

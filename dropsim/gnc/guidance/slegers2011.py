@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import ClassVar
 
 from dropsim.gnc.guidance import final_turn, homing
-from dropsim.gnc.guidance.base import FloatArray, GuidanceContext, TargetFrameState, mirrored
+from dropsim.gnc.guidance.base import FloatArray, GuidanceContext, TargetFrameState
 from dropsim.gnc.guidance.final_turn import TurnMemory
 from dropsim.gnc.guidance.params import GuidanceParams
 from dropsim.gnc.guidance.pattern import PatternLaw
@@ -28,19 +28,9 @@ class Slegers2011(PatternLaw):
         self._turn: TurnMemory | None = None
 
     def start_final_turn(self, s: TargetFrameState) -> None:
-        p = self.params
         drift = self.drift(s)
-        tapp_final = homing.approach_time_s(s, p, drift)
-        solved = final_turn.solve(s, p, tapp_final, self._dt, drift)
-        if p.final_turn_side == "best":
-            # the other side's turn from the same state: the mirrored state's (the drift is
-            # the same, the estimate being the same wind), flown if its cost (31) is lower
-            other = mirrored(s)
-            other_solved = final_turn.solve(other, p, tapp_final, self._dt, drift)
-            if other_solved[0].cost < solved[0].cost:
-                self.switch_side()
-                s, solved = other, other_solved
-        self._turn = final_turn.schedule(s, p, tapp_final, solved)
+        tapp_final = homing.approach_time_s(s, self.params, drift)
+        self._turn = final_turn.start(s, self.params, tapp_final, self._dt, drift)
         self.publish_plan(s, self._turn.turn.x_m, self._turn.turn.y_m)
 
     def final_turn_refs(self, s: TargetFrameState) -> FloatArray:
