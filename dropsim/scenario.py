@@ -40,6 +40,7 @@ import numpy as np
 from dropsim.frames import Site, wrap_angle
 from dropsim.gnc.guidance import guidance_law
 from dropsim.sim import MAX_RELEASE_ALTITUDE_M, DropConfig
+from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.dynamics import trim
 from dropsim.truth.parafoil import ParafoilParams, with_mass
 from dropsim.truth.sensors import (
@@ -967,17 +968,43 @@ def forecast_wind_ned_mps(wind: RampWind | ProfileWind, altitude_m: float) -> tu
 
     For the section 6 ramp that is its W along its direction (the ramp starts below, at the
     turn initiation point); for a profile, the table interpolated in components at the
-    release. This is the default prior wind and assumed wind direction of a scenario file.
+    release. (A scenario file's default prior wind and assumed wind direction are the mean
+    wind below the release, :func:`mean_wind_below_ned_mps`.)
     """
     return _wind_at_ned_mps(wind, altitude_m)
 
 
-def mean_wind_below_ned_mps(wind: RampWind | ProfileWind, altitude_m: float) -> tuple[float, float]:
+#: Altitude step of the descent-time weights of :func:`mean_wind_below_ned_mps` [m].
+DESCENT_WEIGHT_STEP_M = 10.0
+
+
+def mean_wind_below_ned_mps(
+    wind: RampWind | ProfileWind,
+    altitude_m: float,
+    *,
+    atmosphere: Atmosphere | None = None,
+    ground_elevation_m: float = 0.0,
+) -> tuple[float, float]:
     """Mean wind between the ground and ``altitude_m``, NED [m/s].
 
-    The altitude average of the table (linear between its rows, constant beyond them): the
-    mean wind a parafoil descending at a steady sink rate meets. A ramp is taken before its
-    turn initiation point (constant W), since that altitude is known only in flight.
+    Without ``atmosphere``, the altitude average of the table (linear between its rows,
+    constant beyond them): the mean wind a parafoil descending at a steady sink rate meets.
+    With it, the average weighted by the time the descent spends at each altitude: a
+    steady glide sinks at ``Vv ~ rho^(-1/2)``, so the weight is ``sqrt(rho(h))`` (the
+    trapezoid rule on a :data:`DESCENT_WEIGHT_STEP_M` grid through the table's rows; in
+    constant density the two agree). A wind that is the same at every altitude below the
+    release is returned as it is. A ramp is taken before its turn initiation point
+    (constant W), since that altitude is known only in flight.
+
+    Parameters
+    ----------
+    wind : RampWind or ProfileWind
+    altitude_m : float
+        Top of the band, above the ground [m].
+    atmosphere : Atmosphere or None
+        The air the descent is flown in (``None``: the altitude average).
+    ground_elevation_m : float
+        Elevation of the ground [m], where ``atmosphere`` is read.
     """
     alt, north, east = wind.arrays(None)
     if not altitude_m > 0.0:
@@ -986,6 +1013,28 @@ def mean_wind_below_ned_mps(wind: RampWind | ProfileWind, altitude_m: float) -> 
     grid = np.concatenate(([0.0], inside, [altitude_m]))
     n = np.interp(grid, alt, north)
     e = np.interp(grid, alt, east)
+    if np.all(n == n[0]) and np.all(e == e[0]):
+        return float(n[0]), float(e[0])
+    if atmosphere is not None:
+        steps = np.arange(DESCENT_WEIGHT_STEP_M, altitude_m, DESCENT_WEIGHT_STEP_M)
+        grid = np.union1d(grid, steps)
+        n = np.interp(grid, alt, north)
+        e = np.interp(grid, alt, east)
+        rho = np.array(
+            [
+                atmosphere.density_at_kgpm3(
+                    ground_elevation_m + h, ground_elevation_m=ground_elevation_m
+                )
+                for h in grid
+            ]
+        )
+        weight = np.sqrt(rho / rho[0])
+        wn, we = n * weight, e * weight
+        dz = np.diff(grid)
+        total = float(np.sum(0.5 * (weight[1:] + weight[:-1]) * dz))
+        mean_n = float(np.sum(0.5 * (wn[1:] + wn[:-1]) * dz) / total)
+        mean_e = float(np.sum(0.5 * (we[1:] + we[:-1]) * dz) / total)
+        return mean_n, mean_e
     dz = np.diff(grid)
     mean_n = float(np.sum(0.5 * (n[1:] + n[:-1]) * dz) / altitude_m)
     mean_e = float(np.sum(0.5 * (e[1:] + e[:-1]) * dz) / altitude_m)

@@ -11,6 +11,7 @@ heading of zero degrees"), Slegers & Yakimenko (2011).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from pathlib import Path
 from typing import Any
@@ -211,22 +212,27 @@ def test_without_a_prior_the_flight_software_starts_from_the_forecast(tmp_path: 
         (4.75 * math.cos(h), 4.75 * math.sin(h)), abs=1e-12
     )
     assert ramp.nominal.assumed_wind_towards_rad == pytest.approx(h, abs=1e-12)
-    # A profile: the table at the release altitude, 1500 m, a quarter of the way from the
-    # 1200 m row (6.0 m/s from 285 deg) to the 1600 m row (6.5 m/s from 290 deg), in
-    # components, written out here independently of the code.
+    # A profile: the mean of the table below the release altitude, 1500 m (no atmosphere
+    # given, so by altitude: the descent time at a constant sink rate), written out here
+    # independently of the code: the trapezoids of the rows at 0-1200 m and of the wind at
+    # 1500 m, a quarter of the way from the 1200 m row (6.0 m/s from 285 deg) to the 1600 m
+    # row (6.5 m/s from 290 deg), in components.
     prof = load_scenario(write(tmp_path, SOUNDING, "p.yaml"))
 
     def towards(speed: float, from_deg: float) -> np.ndarray:
         t = math.radians(from_deg + 180.0)
         return np.array([speed * math.cos(t), speed * math.sin(t)])
 
-    expected = 0.25 * towards(6.0, 285.0) + 0.75 * towards(6.5, 290.0)
+    at_release = 0.25 * towards(6.0, 285.0) + 0.75 * towards(6.5, 290.0)
+    rows = [towards(3.0, 250.0), towards(4.0, 260.0), towards(5.0, 270.0)]
+    rows += [towards(5.5, 280.0), towards(6.0, 285.0), at_release]
+    expected = sum(0.5 * (a + b) * 300.0 for a, b in itertools.pairwise(rows)) / 1500.0
     assert prof.nominal.prior_wind_ned_mps == pytest.approx(tuple(expected), abs=1e-12)
     assert prof.nominal.assumed_wind_towards_rad == pytest.approx(
         math.atan2(expected[1], expected[0]), abs=1e-12
     )
     assert isinstance(prof.nominal.wind, ProfileWind)
-    assert forecast_wind_ned_mps(prof.nominal.wind, 1500.0) == pytest.approx(tuple(expected))
+    assert forecast_wind_ned_mps(prof.nominal.wind, 1500.0) == pytest.approx(tuple(at_release))
     # Explicit values are still allowed, as the paper's system does (heading 0, calm).
     calm = load_scenario(
         write(

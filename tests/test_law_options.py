@@ -36,7 +36,9 @@ from dropsim.io.scenario_yaml import (
     parse_scenario,
     read_scenario_data,
 )
+from dropsim.scenario import mean_wind_below_ned_mps
 from dropsim.sim import simulate_drop
+from dropsim.truth.atmosphere import Atmosphere
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "slegers2011_montecarlo.yaml"
@@ -343,3 +345,48 @@ def test_a_bad_option_names_the_key(key: str, value: str, expected: str) -> None
     with pytest.raises(ScenarioError, match=f"guidance.{key}") as info:
         parse_scenario(data, path=PAPER, text=text)
     assert expected in str(info.value)
+
+
+# -- the assumed and prior winds' default -------------------------------------------------
+
+
+def test_default_assumed_and_prior_winds_are_the_mean_wind_below() -> None:
+    # scenarios/own_drop_1500m.yaml sets neither: both are the descent-time weighted mean of
+    # its sounding below the release (6.15 m/s towards 95.2 deg, against the release's
+    # 9.0 m/s towards 110 deg)
+    sc = load_scenario(OWN)
+    nom = sc.nominal
+    below = mean_wind_below_ned_mps(
+        nom.wind,
+        nom.release_altitude_m,
+        atmosphere=nom.atmosphere,
+        ground_elevation_m=nom.ground_elevation_m,
+    )
+    assert nom.prior_wind_ned_mps == below
+    assert nom.assumed_wind_towards_rad == math.atan2(below[1], below[0])
+    assert math.hypot(*below) == pytest.approx(6.145, abs=5e-4)
+    assert math.degrees(math.atan2(below[1], below[0])) == pytest.approx(95.21, abs=5e-3)
+    # a scenario that sets them keeps them (the paper's)
+    paper = load_scenario(PAPER).nominal
+    assert paper.prior_wind_ned_mps == (4.75, 0.0) and paper.assumed_wind_towards_rad == 0.0
+
+
+def test_mean_wind_below_by_descent_time() -> None:
+    sc = load_scenario(OWN)
+    nom = sc.nominal
+    plain = mean_wind_below_ned_mps(nom.wind, 1500.0)
+    # in constant density the weights are uniform: the altitude average (to the grid's rounding)
+    constant = mean_wind_below_ned_mps(nom.wind, 1500.0, atmosphere=Atmosphere())
+    assert constant == pytest.approx(plain, abs=1e-12)
+    # in the ISA the air is thinner aloft, the descent faster there, and the stronger wind
+    # aloft weighs less: the mean speed drops (by 0.04 m/s here, 1500 m above 420 m)
+    isa = mean_wind_below_ned_mps(
+        nom.wind, 1500.0, atmosphere=nom.atmosphere, ground_elevation_m=420.0
+    )
+    assert math.hypot(*isa) < math.hypot(*plain) - 0.02
+    # a wind the same at every altitude below the release is returned as it is (a ramp
+    # before its turn initiation point, the paper's sweep: its prior is unchanged)
+    ramp = load_scenario(ROOT / "scenarios" / "slegers2011_sweep.yaml").nominal
+    w = 0.15 * 6.625
+    wind = dataclasses.replace(ramp.wind, speed_mps=w)
+    assert mean_wind_below_ned_mps(wind, 700.0) == (w, 0.0)

@@ -75,7 +75,7 @@ from dropsim.scenario import (
     Scenario,
     Uniform,
     distribution_by_name,
-    forecast_wind_ned_mps,
+    mean_wind_below_ned_mps,
 )
 from dropsim.sim import DropConfig, SimSettings
 from dropsim.truth.actuator import ServoSettings
@@ -1767,9 +1767,15 @@ def parse_scenario(
         r, top["wind"], "wind", place.ground_elevation_m, release["altitude_m"]
     )
     prior = _prior_section(r, top.get("prior"), "prior")
-    # The flight software starts from the forecast (the scenario's wind at the release)
-    # unless the file says otherwise: never from calm and north by default.
-    forecast = forecast_wind_ned_mps(wind, release["altitude_m"])
+    # The flight software starts from the forecast (the scenario's mean wind below the
+    # release, weighted by descent time) unless the file says otherwise: never from calm
+    # and north by default.
+    forecast = mean_wind_below_ned_mps(
+        wind,
+        release["altitude_m"],
+        atmosphere=atmosphere,
+        ground_elevation_m=place.ground_elevation_m or 0.0,
+    )
     prior_wind = forecast if prior.wind_from_forecast else prior.wind_ned_mps
     if assumed_heading is None:  # calm: no direction to assume, north
         assumed_heading = math.atan2(forecast[1], forecast[0]) if math.hypot(*forecast) else 0.0
