@@ -8,7 +8,7 @@
 # each point; the forecast the flight software is told stays the sounding below, so the stronger and weaker winds are forecast errors that the
 # navigation's estimate has to find (the forecast drift model scales the forecast's shape by
 # it). The ratio W / Vh of each drop is the impacts table's wind_to_airspeed_ratio (the
-# sounding's strongest wind over the trim airspeed, 7.56 m/s): 1.19 times the scale.
+# sounding's strongest wind over the trim airspeed, 7.55 m/s): 1.19 times the scale.
 # See docs/validation/law-options-sweep.md.
 schema_version: 1
 name: law_options_sweep

@@ -1,8 +1,10 @@
-"""The slegers2011 law's options beyond the paper: the final turn's side and the forecast
-drift model (docs/model/idvd.md#the-final-turns-side, docs/model/guidance.md#drift-from-the-
-forecast). Each is a property that must hold (a mirror image, a minimum, an identity in a
-uniform wind, determinism); the defaults are the paper's, which tests/test_acceptance.py
-checks bit for bit against the committed campaign.
+"""The slegers2011 law's options beyond the paper, and the assumed and prior winds' default.
+
+The final turn's side (docs/model/idvd.md#side-of-the-final-turn) and the forecast drift
+model (docs/model/guidance.md#drift-from-the-forecast). Each test checks a property that must
+hold (a mirror image, an identity in a uniform wind, an exact correction, determinism); the
+defaults are the paper's, which tests/test_acceptance.py checks bit for bit against the
+committed campaign.
 """
 
 from __future__ import annotations

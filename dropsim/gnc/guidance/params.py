@@ -146,7 +146,7 @@ class GuidanceParams(PatternParams):
     idvd : IdvdSettings
         Settings of the optimal-turn solver (N, psidot_max, k_psi).
     final_turn_side : {"left", "right", "best"}
-        Which way the final turn goes (docs/model/idvd.md#the-final-turns-side). ``"left"``
+        Which way the final turn goes (docs/model/idvd.md#side-of-the-final-turn). ``"left"``
         (default) is the paper's pattern: homing on ``y = +2R``, a left turn onto the final
         approach. ``"right"`` flies the whole pattern mirrored about the wind axis (the box's
         end turns anticlockwise, homing on ``y = -2R``, a right final turn). ``"best"``
