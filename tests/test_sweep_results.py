@@ -84,3 +84,53 @@ def test_drops_flown_again_land_where_the_table_says(table: tuple[pd.DataFrame, 
             committed = committed[committed["drop_id"] == drop_id].iloc[0]
             assert row["status"] == committed["status"]
             assert row["miss_m"] == committed["miss_m"], (law.label, drop_id)
+
+
+# -- results/law_options_sweep/ (docs/validation/law-options-sweep.md) -------------------------
+
+OPTIONS_SCENARIO = ROOT / "scenarios" / "law_options_sweep.yaml"
+OPTIONS_RESULTS = ROOT / "results" / "law_options_sweep"
+OPTIONS_LAWS = ["slegers2011", "best_side", "forecast_drift", "both"]
+SCALE_KEY = "dispersions.forecast.speed_scale"
+
+
+def test_the_committed_options_sweep_is_the_shipped_scenarios() -> None:
+    from dropsim.io.results import scenario_sha256
+
+    df, meta = read_sweep(OPTIONS_RESULTS / SWEEP_TABLE)
+    _, summary_meta = read_sweep(OPTIONS_RESULTS / SUMMARY_TABLE)
+    assert summary_meta == meta and [v["label"] for v in meta["laws"]] == OPTIONS_LAWS
+    design = load_sweep(OPTIONS_SCENARIO)
+    assert meta["scenario_sha256"] == scenario_sha256(design.text), (
+        "scenarios/law_options_sweep.yaml changed since the sweep was committed: run "
+        "`dropsim sweep scenarios/law_options_sweep.yaml` again"
+    )
+    assert len(df) == 6 * 4 * meta["n_drops"] and (df["status"] == "landed").all()
+    # common random numbers: every input but the swept scale (and the sounding's speeds
+    # recorded with it, wind_*) is the same for drop i
+    columns = [
+        c
+        for c in input_columns(list(df.columns))
+        if c != "forecast_speed_scale" and not c.startswith("wind_")
+    ]
+    assert "forecast_rotation_rad" in columns and "release_north_m" in columns
+    first = df[(df["point"] == 0) & (df["law"] == "slegers2011")].set_index("drop_id")[columns]
+    for _, rows in df.groupby(["point", "law"]):
+        pd.testing.assert_frame_equal(
+            rows.set_index("drop_id")[columns].sort_index(), first.sort_index(), check_exact=True
+        )
+    scale = df[f"point_{SCALE_KEY}"].to_numpy()
+    assert np.all(df["forecast_speed_scale"].to_numpy() == scale)
+    np.testing.assert_allclose(df["wind_speed_mps"].to_numpy(), 9.0 * scale, rtol=1e-12)
+
+
+def test_options_sweep_drops_flown_again_land_where_the_table_says() -> None:
+    """Drop 0 of the scale-1.0 point for every law (the options are deterministic)."""
+    df, meta = read_sweep(OPTIONS_RESULTS / SWEEP_TABLE)
+    design = load_sweep(OPTIONS_SCENARIO)
+    point = design.points[4]
+    assert point.values == ((SCALE_KEY, 1.0),)
+    for law in design.laws:
+        row = run_drop(design.scenario(point, law), meta["root_seed"], 0)
+        committed = df[(df["point"] == 4) & (df["law"] == law.label) & (df["drop_id"] == 0)]
+        assert row["miss_m"] == committed.iloc[0]["miss_m"], law.label
