@@ -96,8 +96,8 @@ from dropsim.scenario import (
     Scenario,
     Uniform,
     distribution_by_name,
-    forecast_wind_ned_mps,
     input_files_digest,
+    mean_wind_below_ned_mps,
 )
 from dropsim.sim import DropConfig, SimSettings
 from dropsim.truth.actuator import ServoSettings
@@ -2035,9 +2035,15 @@ def _parse(
     if len(inputs.files) > n_read:
         from_files.append(_from_files("wind", top["wind"], ensemble or wind))
     prior = _prior_section(r, top.get("prior"), "prior")
-    # The flight software starts from the forecast (the scenario's wind at the release)
-    # unless the file says otherwise: never from calm and north by default.
-    forecast = forecast_wind_ned_mps(wind, release["altitude_m"])
+    # The flight software starts from the forecast (the scenario's mean wind below the
+    # release, weighted by descent time) unless the file says otherwise: never from calm
+    # and north by default.
+    forecast = mean_wind_below_ned_mps(
+        wind,
+        release["altitude_m"],
+        atmosphere=atmosphere,
+        ground_elevation_m=place.ground_elevation_m or 0.0,
+    )
     prior_wind = forecast if prior.wind_from_forecast else prior.wind_ned_mps
     if assumed_heading is None:  # calm: no direction to assume, north
         assumed_heading = math.atan2(forecast[1], forecast[0]) if math.hypot(*forecast) else 0.0

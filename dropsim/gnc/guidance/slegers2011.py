@@ -28,14 +28,15 @@ class Slegers2011(PatternLaw):
         self._turn: TurnMemory | None = None
 
     def start_final_turn(self, s: TargetFrameState) -> None:
-        tapp_final = homing.approach_time_s(s, self.params)
-        self._turn = final_turn.start(s, self.params, tapp_final, self._dt)
+        drift = self.drift(s)
+        tapp_final = homing.approach_time_s(s, self.params, drift)
+        self._turn = final_turn.start(s, self.params, tapp_final, self._dt, drift)
         self.publish_plan(s, self._turn.turn.x_m, self._turn.turn.y_m)
 
     def final_turn_refs(self, s: TargetFrameState) -> FloatArray:
         assert self._turn is not None
         if final_turn.update_due(s, self._turn):
-            self._turn = final_turn.update(s, self.params, self._turn, self._dt)
+            self._turn = final_turn.update(s, self.params, self._turn, self._dt, self.drift(s))
             self.publish_plan(s, self._turn.turn.x_m, self._turn.turn.y_m)
         return final_turn.final_turn(s, self.params, self._turn, self._offsets)
 
