@@ -23,9 +23,8 @@ from dropsim.gnc import analytic
 from dropsim.gnc.guidance.derived import (
     APPROACH_TURN_RADII,
     CYCLE_TURN_RADII,
-    EXIT_SHARE_OF_RELEASE,
     HOMING_TIME_S,
-    MIN_TURN_RATE_RADPS,
+    MAX_TURN_RATE_RADPS,
     DerivedPattern,
     choose_pattern,
     derive_pattern,
@@ -141,18 +140,27 @@ def test_bad_profile_is_refused() -> None:
         )
 
 
-def test_choose_pattern_takes_the_lightest_turn_that_fits() -> None:
-    def with_radius(radius_m: float, exit_m: float) -> DerivedPattern:
-        return dataclasses.replace(
-            derive(**constant(W)), turn_radius_m=radius_m, exit_altitude_m=exit_m
-        )
+def test_choose_pattern_takes_the_tightest_turn_the_final_turn_can_fly() -> None:
+    def with_radius(radius_m: float) -> DerivedPattern:
+        return dataclasses.replace(derive(**constant(W)), turn_radius_m=radius_m)
 
-    slow = VH / MIN_TURN_RATE_RADPS * 1.5  # turns at 2/3 of the least rate
-    fast = VH / MIN_TURN_RATE_RADPS * 0.9
-    high = EXIT_SHARE_OF_RELEASE * 700.0 + 1.0
-    cands = [with_radius(slow, 100.0), with_radius(fast, high), with_radius(fast * 0.8, 100.0)]
-    assert choose_pattern(cands, VH, 700.0) is cands[2]
-    assert choose_pattern(cands[:2], VH, 700.0) is cands[1]  # none fits: the tightest
+    limit_m = VH / MAX_TURN_RATE_RADPS  # the radius turned at the final turn's rate limit
+    cands = [with_radius(2.0 * limit_m), with_radius(1.2 * limit_m), with_radius(0.8 * limit_m)]
+    assert choose_pattern(cands, VH) is cands[1]  # the 0.8 one turns faster than the limit
+    assert choose_pattern(cands[:2], VH) is cands[1]
+    assert choose_pattern(cands[2:], VH) is cands[2]  # none slow enough: the lightest
+
+
+def test_tip_to_ground_phase_scales_with_the_turn_radius() -> None:
+    """Why the tightest turn: the final turn and the approach, flown on the wind estimated at
+    the TIP, take Tturn + Tm = (pi + 4/3) R / Vh, so the TIP is Vv (pi + 4/3) R / Vh up (exact
+    in a constant wind; the 0.5 s integration step of the module's way back is the tolerance)."""
+    for radius_m in (R / 2.0, R):
+        d = derive_pattern(
+            Vh_mps=VH, Vv_mps=VV, turn_radius_m=radius_m, release_altitude_m=700.0, **constant(W)
+        )
+        expected = VV * (math.pi + APPROACH_TURN_RADII) * radius_m / VH
+        assert d.tip_altitude_m == pytest.approx(expected, abs=VV * 0.5)
 
 
 # -- the own drop and the warnings ---------------------------------------------------------------
@@ -161,7 +169,7 @@ def test_choose_pattern_takes_the_lightest_turn_that_fits() -> None:
 def test_own_drop_nominal_reaches_its_tip_high_and_lands_close() -> None:
     """Regression of issue 23: the derived values fly the own drop's nominal drop to a TIP above
     the altitude its final turn needs (Vv pi R / Vh, the warning's bound) and land it within
-    MAX_NOMINAL_MISS_M (twice the paper's 1,000-drop CEP; measured: TIP 102 m, miss 14.2 m,
+    MAX_NOMINAL_MISS_M (twice the paper's 1,000-drop CEP; measured: TIP 56 m, miss 8.7 m,
     against 24 m and 68.7 m with the fixed shares of the still-air range)."""
     sc = load_scenario(OWN_DROP)
     assert sc.notes and "approach margin" in sc.notes[0]

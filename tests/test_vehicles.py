@@ -174,15 +174,14 @@ def test_trim_prints_the_turns_asked_for() -> None:
 
 def test_scenario_flying_a_published_vehicle_derives_its_guidance() -> None:
     """The shipped campaign leaves the guidance geometry to the vehicle: the turn radius is
-    its own steady turn at 0.7 of full brake (74 m, not the paper's 37.5 m): at 0.36 (144 m)
-    and 0.5 (104 m) it turns slower than the rule's 10 deg/s
+    its own steady turn at 0.7 of full brake (74 m, not the paper's 37.5 m), the tightest of
+    the rule's turns, which at 7.5 deg/s is below the optimal final turn's 20 deg/s limit
     (docs/model/guidance.md#derived-pattern-values)."""
     sc = load_scenario(ROOT / "scenarios" / "toglia2010_paraglider_montecarlo.yaml")
     g = sc.nominal.guidance
     vh = sc.trim_Vh_mps
-    for brake in (0.36, 0.5):
-        assert vh / dynamics.steady_turn(sc.nominal.parafoil, brake).radius_m < math.radians(10)
     turn = dynamics.steady_turn(sc.nominal.parafoil, 0.7)
+    assert vh / turn.radius_m < math.radians(20)
     assert g.turn_radius_m == pytest.approx(turn.radius_m, rel=1e-12)
     assert sc.notes and "turn_radius_m" in sc.notes[0]
     paper = load_scenario(ROOT / "scenarios" / "slegers2011_montecarlo.yaml")

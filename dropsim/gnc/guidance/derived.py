@@ -3,10 +3,10 @@
 When a scenario leaves the pattern's four values out, they follow from the kinematics of the
 pattern (:func:`derive_pattern`):
 
-* ``turn_radius_m``: the vehicle's steady turn at the lightest of :data:`TURN_BRAKE_FRACTIONS`
-  of full brake that turns at :data:`MIN_TURN_RATE_RADPS` or faster and whose box exit is at
-  most :data:`EXIT_SHARE_OF_RELEASE` of the release altitude (the tightest when none does,
-  :func:`choose_pattern`);
+* ``turn_radius_m``: the vehicle's steady turn at the heaviest of :data:`TURN_BRAKE_FRACTIONS`
+  of full brake that turns at :data:`MAX_TURN_RATE_RADPS` or slower (the lightest when none
+  does, :func:`choose_pattern`): the TIP-to-ground phase, flown on the wind estimated at the
+  TIP, lasts in proportion to the radius, so the tightest turn the final turn can fly;
 * ``cycle_distance_m``: :data:`CYCLE_TURN_RADII` turn radii (the paper's 125 m box for its
   37.5 m turn);
 * ``away_distance_m``: the TIP's distance upwind of the target (eq. 5 in the forecast wind
@@ -44,16 +44,11 @@ from dropsim.gnc.idvd import IdvdSettings
 DERIVED_GUIDANCE = ("turn_radius_m", "approach_time_s", "away_distance_m", "cycle_distance_m")
 #: Brake fractions of the steady turns whose radius may be the planned turn radius, lightest
 #: first (the paper's 37.5 m is its system's turn at about 0.36 of full brake,
-#: docs/reference/vehicle.md); a tighter turn only when the lighter one's box does not fit.
+#: docs/reference/vehicle.md; 0.7 at most keeps brake to steer the turn with).
 TURN_BRAKE_FRACTIONS = (0.36, 0.5, 0.7)
-#: Least planned turn rate Vh / R: half the optimal final turn's limit (the IDVD's
-#: psidot_max, 20 deg/s), so the turn has as much rate to add as it plans; the paper's system
-#: turns at 10.1 deg/s at 0.36 of full brake [rad/s].
-MIN_TURN_RATE_RADPS = 0.5 * IdvdSettings().psidot_max_radps
-#: The box fits the release when its exit lies at most this share of the release altitude
-#: up: a third of the descent or more is left to energy management, which absorbs the
-#: release's and the forecast's errors.
-EXIT_SHARE_OF_RELEASE = 2.0 / 3.0
+#: Largest planned turn rate Vh / R: the optimal final turn's limit (the IDVD's psidot_max,
+#: 20 deg/s), so the planned final turn ``pi R / Vh`` is one the turn can fly [rad/s].
+MAX_TURN_RATE_RADPS = IdvdSettings().psidot_max_radps
 #: The approach left at the TIP, in turn radii at Vh (the paper: 7.5 s x 6.6 m/s = 1.33 x
 #: 37.5 m): the margin the exit altitude keeps after the way back.
 APPROACH_TURN_RADII = 4.0 / 3.0
@@ -282,14 +277,15 @@ def derive_pattern(
     )
 
 
-def choose_pattern(
-    candidates: Sequence[DerivedPattern], Vh_mps: float, release_altitude_m: float
-) -> DerivedPattern:
-    """The first of ``candidates`` (lightest turn first) that turns at
-    :data:`MIN_TURN_RATE_RADPS` or faster at ``Vh_mps`` and whose box exit is at most
-    :data:`EXIT_SHARE_OF_RELEASE` of ``release_altitude_m`` up; the last when none does."""
-    for c in candidates:
-        fast = Vh_mps / c.turn_radius_m >= MIN_TURN_RATE_RADPS
-        if fast and c.exit_altitude_m <= EXIT_SHARE_OF_RELEASE * release_altitude_m:
+def choose_pattern(candidates: Sequence[DerivedPattern], Vh_mps: float) -> DerivedPattern:
+    """The last of ``candidates`` (lightest turn first, so the tightest) that turns at
+    :data:`MAX_TURN_RATE_RADPS` or slower at ``Vh_mps``; the first when none does.
+
+    The TIP-to-ground phase (the final turn and the approach, ``(pi + 4/3) R / Vh``) is flown
+    on the wind estimated at the TIP; what the wind changes below it displaces the landing in
+    proportion to that time (and, in a shear, to its square): the tighter the turn, the less.
+    """
+    for c in reversed(candidates):
+        if Vh_mps / c.turn_radius_m <= MAX_TURN_RATE_RADPS:
             return c
-    return candidates[-1]
+    return candidates[0]
