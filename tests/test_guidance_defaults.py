@@ -23,8 +23,11 @@ from dropsim.gnc import analytic
 from dropsim.gnc.guidance.derived import (
     APPROACH_TURN_RADII,
     CYCLE_TURN_RADII,
+    EXIT_SHARE_OF_RELEASE,
     HOMING_TIME_S,
     MAX_TURN_RATE_RADPS,
+    MIN_TURN_RATE_RADPS,
+    WINDY_TIP_SHARE,
     DerivedPattern,
     choose_pattern,
     derive_pattern,
@@ -140,15 +143,41 @@ def test_bad_profile_is_refused() -> None:
         )
 
 
-def test_choose_pattern_takes_the_tightest_turn_the_final_turn_can_fly() -> None:
-    def with_radius(radius_m: float) -> DerivedPattern:
-        return dataclasses.replace(derive(**constant(W)), turn_radius_m=radius_m)
+def with_radius(
+    radius_m: float, exit_m: float = 100.0, tip_wind_mps: float = 0.0
+) -> DerivedPattern:
+    return dataclasses.replace(
+        derive(**constant(W)),
+        turn_radius_m=radius_m,
+        exit_altitude_m=exit_m,
+        tip_wind_mps=tip_wind_mps,
+    )
 
+
+def test_choose_pattern_in_a_strong_wind_takes_the_tightest_turn_the_final_turn_can_fly() -> None:
+    windy = -1.1 * WINDY_TIP_SHARE * VH  # a headwind on the final approach, above the share
     limit_m = VH / MAX_TURN_RATE_RADPS  # the radius turned at the final turn's rate limit
-    cands = [with_radius(2.0 * limit_m), with_radius(1.2 * limit_m), with_radius(0.8 * limit_m)]
-    assert choose_pattern(cands, VH) is cands[1]  # the 0.8 one turns faster than the limit
-    assert choose_pattern(cands[:2], VH) is cands[1]
-    assert choose_pattern(cands[2:], VH) is cands[2]  # none slow enough: the lightest
+    cands = [with_radius(k * limit_m, tip_wind_mps=windy) for k in (2.0, 1.2, 0.8)]
+    assert choose_pattern(cands, VH, 700.0) is cands[1]  # the 0.8 one turns faster than the limit
+    assert choose_pattern(cands[2:], VH, 700.0) is cands[2]  # none slow enough: the lightest
+
+
+def test_choose_pattern_in_a_light_wind_takes_the_lightest_turn_that_fits() -> None:
+    light = -0.9 * WINDY_TIP_SHARE * VH
+    slow = VH / MIN_TURN_RATE_RADPS * 1.5  # turns at 2/3 of the least rate
+    fast = VH / MIN_TURN_RATE_RADPS * 0.9
+    high = EXIT_SHARE_OF_RELEASE * 700.0 + 1.0
+    cands = [
+        with_radius(slow, tip_wind_mps=light),
+        with_radius(fast, high, tip_wind_mps=light),
+        with_radius(fast * 0.8, tip_wind_mps=light),
+    ]
+    assert choose_pattern(cands, VH, 700.0) is cands[2]
+    assert choose_pattern(cands[:2], VH, 700.0) is cands[1]  # none fits: the tightest
+
+
+def test_tip_wind_is_the_mean_forecast_below_the_tip() -> None:
+    assert derive(**constant(W)).tip_wind_mps == pytest.approx(W, rel=1e-12)
 
 
 def test_tip_to_ground_phase_scales_with_the_turn_radius() -> None:

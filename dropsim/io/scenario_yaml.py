@@ -755,7 +755,7 @@ def derive_guidance(
             W_cross_mps=-north * s + east * c,
         )
         candidates.append(dataclasses.replace(derived, turn_brake=brake))
-    return choose_pattern(candidates, vh)
+    return choose_pattern(candidates, vh, release_altitude_m)
 
 
 # -- scenario sections ----------------------------------------------------------------------------

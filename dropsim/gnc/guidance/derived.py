@@ -3,10 +3,12 @@
 When a scenario leaves the pattern's four values out, they follow from the kinematics of the
 pattern (:func:`derive_pattern`):
 
-* ``turn_radius_m``: the vehicle's steady turn at the heaviest of :data:`TURN_BRAKE_FRACTIONS`
-  of full brake that turns at :data:`MAX_TURN_RATE_RADPS` or slower (the lightest when none
-  does, :func:`choose_pattern`): the TIP-to-ground phase, flown on the wind estimated at the
-  TIP, lasts in proportion to the radius, so the tightest turn the final turn can fly;
+* ``turn_radius_m``: one of the vehicle's steady turns at :data:`TURN_BRAKE_FRACTIONS` of
+  full brake (:func:`choose_pattern`): in a wind below the TIP stronger than
+  :data:`WINDY_TIP_SHARE` of Vh the tightest that turns at :data:`MAX_TURN_RATE_RADPS` or
+  slower (the TIP-to-ground phase, flown on the wind estimated at the TIP, lasts in
+  proportion to the radius); else the lightest that turns at :data:`MIN_TURN_RATE_RADPS` or
+  faster and whose box exit is at most :data:`EXIT_SHARE_OF_RELEASE` of the release;
 * ``cycle_distance_m``: :data:`CYCLE_TURN_RADII` turn radii (the paper's 125 m box for its
   37.5 m turn);
 * ``away_distance_m``: the TIP's distance upwind of the target (eq. 5 in the forecast wind
@@ -46,9 +48,22 @@ DERIVED_GUIDANCE = ("turn_radius_m", "approach_time_s", "away_distance_m", "cycl
 #: first (the paper's 37.5 m is its system's turn at about 0.36 of full brake,
 #: docs/reference/vehicle.md; 0.7 at most keeps brake to steer the turn with).
 TURN_BRAKE_FRACTIONS = (0.36, 0.5, 0.7)
-#: Largest planned turn rate Vh / R: the optimal final turn's limit (the IDVD's psidot_max,
-#: 20 deg/s), so the planned final turn ``pi R / Vh`` is one the turn can fly [rad/s].
+#: Largest planned turn rate Vh / R in a wind (:data:`WINDY_TIP_SHARE`): the optimal final
+#: turn's limit (the IDVD's psidot_max, 20 deg/s), so the planned final turn ``pi R / Vh`` is
+#: one the turn can fly [rad/s].
 MAX_TURN_RATE_RADPS = IdvdSettings().psidot_max_radps
+#: Least planned turn rate Vh / R in a light wind: half the optimal final turn's limit, so the
+#: turn has as much rate to add as it plans; the paper's system turns at 10.1 deg/s at 0.36
+#: of full brake [rad/s].
+MIN_TURN_RATE_RADPS = 0.5 * IdvdSettings().psidot_max_radps
+#: In a light wind the box fits the release when its exit lies at most this share of the
+#: release altitude up: a third of the descent or more is left to energy management, which
+#: absorbs the release's and the forecast's errors.
+EXIT_SHARE_OF_RELEASE = 2.0 / 3.0
+#: The wind below the TIP is strong when it carries the parafoil more than one turn radius
+#: during the TIP-to-ground phase, ``|W0| (pi + 4/3) R / Vh > R``: ``|W0| / Vh`` above
+#: ``1 / (pi + 4/3)`` (0.22). Then the tightest turn; else the lightest that fits.
+WINDY_TIP_SHARE = 1.0 / (math.pi + 4.0 / 3.0)
 #: The approach left at the TIP, in turn radii at Vh (the paper: 7.5 s x 6.6 m/s = 1.33 x
 #: 37.5 m): the margin the exit altitude keeps after the way back.
 APPROACH_TURN_RADII = 4.0 / 3.0
@@ -81,6 +96,8 @@ class DerivedPattern:
     tip_upwind_m : float
         The TIP's distance upwind of the target, eq. (5) in the wind near the ground [m]
         (negative: downwind).
+    tip_wind_mps : float
+        ``W0``: the mean along-axis forecast below the TIP, eq. (2)'s sign [m/s].
     exit_altitude_m : float
         Altitude of eq. (9)'s exit from the box's near side, planned with the forecast wind
         at that altitude [m].
@@ -100,6 +117,7 @@ class DerivedPattern:
     margin_approach_s: float
     shear_delay_s: float
     tip_upwind_m: float
+    tip_wind_mps: float
     exit_altitude_m: float
     tip_altitude_m: float
     em_flown: bool
@@ -271,21 +289,34 @@ def derive_pattern(
         margin_approach_s=margin,
         shear_delay_s=T - margin,
         tip_upwind_m=tip_upwind,
+        tip_wind_mps=W0,
         exit_altitude_m=h_near,
         tip_altitude_m=_fly_back(prof, Vv, h_far, far - tip_upwind),
         em_flown=release_altitude_m > h_near,
     )
 
 
-def choose_pattern(candidates: Sequence[DerivedPattern], Vh_mps: float) -> DerivedPattern:
-    """The last of ``candidates`` (lightest turn first, so the tightest) that turns at
-    :data:`MAX_TURN_RATE_RADPS` or slower at ``Vh_mps``; the first when none does.
+def choose_pattern(
+    candidates: Sequence[DerivedPattern], Vh_mps: float, release_altitude_m: float
+) -> DerivedPattern:
+    """The pattern among ``candidates`` (lightest turn first) whose turn the kinematics favour.
 
-    The TIP-to-ground phase (the final turn and the approach, ``(pi + 4/3) R / Vh``) is flown
-    on the wind estimated at the TIP; what the wind changes below it displaces the landing in
-    proportion to that time (and, in a shear, to its square): the tighter the turn, the less.
+    * The wind below the TIP strong (``|W0| / Vh`` above :data:`WINDY_TIP_SHARE` for the
+      lightest): the last (tightest) that turns at :data:`MAX_TURN_RATE_RADPS` or slower, the
+      first when none does. The TIP-to-ground phase (the final turn and the approach,
+      ``(pi + 4/3) R / Vh``) is flown on the wind estimated at the TIP; what the wind changes
+      below it moves the landing in proportion to that time (in a shear, to its square).
+    * Else: the first that turns at :data:`MIN_TURN_RATE_RADPS` or faster and whose box exit
+      is at most :data:`EXIT_SHARE_OF_RELEASE` of ``release_altitude_m`` up (the last when
+      none does): the turn with the most rate to correct with.
     """
-    for c in reversed(candidates):
-        if Vh_mps / c.turn_radius_m <= MAX_TURN_RATE_RADPS:
+    if abs(candidates[0].tip_wind_mps) > WINDY_TIP_SHARE * Vh_mps:
+        for c in reversed(candidates):
+            if Vh_mps / c.turn_radius_m <= MAX_TURN_RATE_RADPS:
+                return c
+        return candidates[0]
+    for c in candidates:
+        fast = Vh_mps / c.turn_radius_m >= MIN_TURN_RATE_RADPS
+        if fast and c.exit_altitude_m <= EXIT_SHARE_OF_RELEASE * release_altitude_m:
             return c
-    return candidates[0]
+    return candidates[-1]
