@@ -1025,24 +1025,27 @@ def mean_wind_below_ned_mps(
         return float(n[0]), float(e[0])
     if atmosphere is not None:
         steps = np.arange(DESCENT_WEIGHT_STEP_M, altitude_m, DESCENT_WEIGHT_STEP_M)
-        grid = np.union1d(grid, steps)
-        n = np.interp(grid, alt, north)
-        e = np.interp(grid, alt, east)
+        fine = np.union1d(grid, steps)
         rho = np.array(
             [
                 atmosphere.density_at_kgpm3(
                     ground_elevation_m + h, ground_elevation_m=ground_elevation_m
                 )
-                for h in grid
+                for h in fine
             ]
         )
-        weight = np.sqrt(rho / rho[0])
-        wn, we = n * weight, e * weight
-        dz = np.diff(grid)
-        total = float(np.sum(0.5 * (weight[1:] + weight[:-1]) * dz))
-        mean_n = float(np.sum(0.5 * (wn[1:] + wn[:-1]) * dz) / total)
-        mean_e = float(np.sum(0.5 * (we[1:] + we[:-1]) * dz) / total)
-        return mean_n, mean_e
+        # In air of one density every altitude weighs the same: the plain average below,
+        # on the table's own grid, so that such a scenario resolves as one without air.
+        if not np.all(rho == rho[0]):
+            n = np.interp(fine, alt, north)
+            e = np.interp(fine, alt, east)
+            weight = np.array([math.sqrt(r / rho[0]) for r in rho.tolist()])
+            wn, we = n * weight, e * weight
+            dz = np.diff(fine)
+            total = _fixed_order.pairwise_sum(0.5 * (weight[1:] + weight[:-1]) * dz)
+            mean_n = _fixed_order.pairwise_sum(0.5 * (wn[1:] + wn[:-1]) * dz) / total
+            mean_e = _fixed_order.pairwise_sum(0.5 * (we[1:] + we[:-1]) * dz) / total
+            return mean_n, mean_e
     dz = np.diff(grid)
     mean_n = _fixed_order.pairwise_sum(0.5 * (n[1:] + n[:-1]) * dz) / altitude_m
     mean_e = _fixed_order.pairwise_sum(0.5 * (e[1:] + e[:-1]) * dz) / altitude_m

@@ -232,13 +232,13 @@ def test_low_tip_and_large_miss_warn_and_strict_refuses(tmp_path: Path) -> None:
     res = runner.invoke(app, ["validate", str(path)])
     assert res.exit_code == 0
     assert "below the 62 m its final turn needs" in res.stderr
-    assert "misses by 68.7 m" in res.stderr
+    assert "misses by 65.2 m" in res.stderr
     out = tmp_path / "fly"
     res = runner.invoke(app, ["fly", str(path), "--nominal", "--out", str(out)])
-    assert res.exit_code == 0 and "misses by 68.7 m" in res.stderr
+    assert res.exit_code == 0 and "misses by 65.2 m" in res.stderr
     res = runner.invoke(app, ["validate", str(path), "--strict"])
-    assert res.exit_code == 2  # the vehicle's mass warning alone refuses too: check ours
-    assert "error:" in res.stderr and "misses by 68.7 m" not in res.stderr
+    assert res.exit_code == 2
+    assert "error:" in res.stderr and "its final turn needs" in res.stderr
 
 
 def test_strict_refuses_on_the_nominal_drop_alone(tmp_path: Path) -> None:

@@ -288,10 +288,22 @@ def test_flipped_assumed_heading_warns_and_strict_refuses(tmp_path: Path) -> Non
         assert not out.exists()  # refused before anything was flown
 
 
+#: Shipped scenarios that fly the paper's hand-tuned guidance values on the own drop, to
+#: compare with the derived ones: their nominal drop reaches its TIP below the altitude its
+#: final turn needs (46-48 m against 62 m, with the assumed wind the mean below the release),
+#: and that warning, and only it, is what validate must say of them.
+PAPER_VALUES_ON_THE_OWN_DROP = {"own_drop_1500m_paper_guidance", "law_options_sweep"}
+
+
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_shipped_scenarios_pass_strict(path: Path) -> None:
     assert check_scenario(load_scenario(path)) == []
     res = runner.invoke(app, ["validate", str(path), "--strict"])
+    if path.stem in PAPER_VALUES_ON_THE_OWN_DROP:
+        lines = res.stderr.strip().splitlines()
+        assert res.exit_code == 2 and len(lines) == 1, res.stderr
+        assert "guidance.approach_time_s: the nominal drop reaches its turn initiation" in lines[0]
+        return
     assert res.exit_code == 0, res.stderr
     assert res.stderr == ""
 

@@ -95,7 +95,8 @@ def test_objectives_count_a_failed_drop_beyond_any_radius() -> None:
 def test_default_bounds_follow_the_stated_rule(small: Path) -> None:
     """The four keys' bounds (docs/guide/tune.md): shares of the still-air glide range, the
     vehicle's steady turns at 0.8 and 0.1 brake, 0.25-4 turn radii of flight at trim; each
-    rounded outwards to the resolution of the values tried, the derived defaults inside."""
+    rounded outwards to the resolution of the values tried, the derived defaults inside (a
+    bound that would leave the scenario's value out is moved past it by 1.5 times)."""
     design = _tune.load_tune(small)
     sc = load_scenario(small)
     params = {p.key: p for p in design.params}
@@ -113,6 +114,11 @@ def test_default_bounds_follow_the_stated_rule(small: Path) -> None:
     for key, (low, high) in expected.items():
         p = params[key]
         step = 10.0**-p.decimals
+        d = getattr(sc.nominal.guidance, key)
+        if not low <= d <= high:  # a rule's bound past the scenario's value moves beyond it
+            low = min(low, d / _tune.DEFAULT_MARGIN_FACTOR)
+            high = max(high, d * _tune.DEFAULT_MARGIN_FACTOR)
+            assert "widened to hold the scenario's value" in p.bounds_from, key
         assert low - step < p.low <= low and high <= p.high < high + step, key
         assert p.low <= p.default <= p.high, key
         assert p.default == getattr(sc.nominal.guidance, key)  # the scenario's derived value

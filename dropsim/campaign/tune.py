@@ -382,6 +382,24 @@ def _decimals(width: float) -> int:
     return max(0, RESOLUTION_DIGITS - 1 - math.floor(math.log10(width)))
 
 
+#: A rule's bound that would leave out the scenario's own value is moved past it by this
+#: factor, so that the defaults are a point of the search (trial 0) and not on its edge.
+DEFAULT_MARGIN_FACTOR = 1.5
+
+
+def _holding_the_default(
+    low: float, high: float, rule: str, default: float
+) -> tuple[float, float, str]:
+    """The rule's bounds widened, where needed, to hold the scenario's own value."""
+    if not (math.isfinite(default) and default > 0) or low <= default <= high:
+        return low, high, rule
+    low, high = (
+        min(low, default / DEFAULT_MARGIN_FACTOR),
+        max(high, default * DEFAULT_MARGIN_FACTOR),
+    )
+    return low, high, f"{rule}, widened to hold the scenario's value {default:.4g}"
+
+
 def _rule_bounds(key: str, default: float, base: Scenario) -> tuple[float, float, str]:
     """The bounds of a key the user gave none for, and the rule that made them."""
     from dropsim.truth.dynamics import steady_turn, trim
@@ -561,6 +579,7 @@ def load_tune(
         default = value if integer else float(value) / factor
         if bounds is None:
             low, high, rule = _rule_bounds(key, default, base)
+            low, high, rule = _holding_the_default(low, high, rule, default)
         else:
             (low, high), rule = bounds, "--params"
             if integer and (low != int(low) or high != int(high)):

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim import _fixed_order
+
 FloatArray = NDArray[np.float64]
 
 
@@ -70,7 +72,8 @@ class WindForecast:
         e = np.interp(grid, alt, self.east_mps)
         dz = np.diff(grid)
         width = hi - lo
+        # fixed-order sums (no BLAS: the same bits on every machine)
         return (
-            float(np.dot(0.5 * (n[1:] + n[:-1]), dz) / width),
-            float(np.dot(0.5 * (e[1:] + e[:-1]), dz) / width),
+            _fixed_order.dot((0.5 * (n[1:] + n[:-1])).tolist(), dz.tolist()) / width,
+            _fixed_order.dot((0.5 * (e[1:] + e[:-1])).tolist(), dz.tolist()) / width,
         )
