@@ -113,7 +113,7 @@ def spend_line(region: Region) -> str:
     for level, drops in region.drops_by_level.items():
         n = sum(q.level == level for q in region.points)
         name = names.get(level, f"refinement {level}")
-        parts.append(f"{name} {drops} at {n}")
+        parts.append(f"{name}: {drops} at {n}")
     return (
         f"{region.mode} drops: {region.n_drops} at {len(region.points)} points ("
         + ", ".join(parts)
