@@ -143,31 +143,17 @@ def sweep_description(design: SweepDesign, *, root_seed: int) -> dict[str, Any]:
 
 
 def _check_manifest(out_dir: Path, description: dict[str, Any], *, resume: bool) -> None:
-    path = out_dir / SWEEP_MANIFEST
-    if not path.exists():
-        if not resume and (out_dir / CAMPAIGNS_DIR).exists():
-            raise _results.ResultsError(
-                f"{out_dir} already holds sweep campaigns; pass --resume to continue, or "
-                "choose another --out"
-            )
-        return
-    if not resume:
-        raise _results.ResultsError(
-            f"{out_dir} already holds a sweep; pass --resume to continue it, or choose "
-            "another --out"
-        )
-    try:
-        on_disk = json.loads(path.read_text("utf-8"))
-    except (OSError, ValueError) as exc:
-        raise _results.ResultsError(f"{path}: unreadable sweep manifest ({exc})") from None
-    if not isinstance(on_disk, dict):
-        raise _results.ResultsError(f"{path}: unreadable sweep manifest (not a mapping)")
-    differ = [k for k in description if on_disk.get(k) != description[k] and k != "scenario_file"]
-    if differ:
-        raise SweepMismatchError(
-            f"{out_dir} holds a different sweep ({', '.join(differ)} differ); use another "
-            "--out or delete it"
-        )
+    _results.check_folder_manifest(
+        out_dir,
+        SWEEP_MANIFEST,
+        CAMPAIGNS_DIR,
+        description,
+        resume=resume,
+        noun="sweep",
+        manifest_kind="sweep",
+        children_noun="sweep campaigns",
+        mismatch=SweepMismatchError,
+    )
 
 
 def _write_json(path: Path, doc: dict[str, Any]) -> None:

@@ -834,31 +834,17 @@ def tune_description(
 
 
 def _check_manifest(out_dir: Path, description: dict[str, Any], *, resume: bool) -> None:
-    path = out_dir / TUNE_MANIFEST
-    if not path.exists():
-        if not resume and (out_dir / TRIALS_DIR).exists():
-            raise _results.ResultsError(
-                f"{out_dir} already holds tuning trials; pass --resume to continue, or choose "
-                "another --out"
-            )
-        return
-    if not resume:
-        raise _results.ResultsError(
-            f"{out_dir} already holds a search; pass --resume to continue it, or choose "
-            "another --out"
-        )
-    try:
-        on_disk = json.loads(path.read_text("utf-8"))
-    except (OSError, ValueError) as exc:
-        raise _results.ResultsError(f"{path}: unreadable tune manifest ({exc})") from None
-    if not isinstance(on_disk, dict):
-        raise _results.ResultsError(f"{path}: unreadable tune manifest (not a mapping)")
-    differ = [k for k in description if on_disk.get(k) != description[k] and k != "scenario_file"]
-    if differ:
-        raise TuneMismatchError(
-            f"{out_dir} holds a different search ({', '.join(differ)} differ); use another "
-            "--out or delete it"
-        )
+    _results.check_folder_manifest(
+        out_dir,
+        TUNE_MANIFEST,
+        TRIALS_DIR,
+        description,
+        resume=resume,
+        noun="search",
+        manifest_kind="tune",
+        children_noun="tuning trials",
+        mismatch=TuneMismatchError,
+    )
 
 
 def _write_text(path: Path, text: str) -> None:

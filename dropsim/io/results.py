@@ -1502,3 +1502,48 @@ def append_run_log(out_dir: Path, entry: Mapping[str, Any]) -> None:
     runs = [*read_run_log(out_dir), dict(entry)]
     text = json.dumps({"format": "dropsim-run-log/1", "runs": runs}, indent=1) + "\n"
     atomic_write(Path(out_dir) / RUN_LOG, lambda f: f.write(text.encode("utf-8")))
+
+
+def check_folder_manifest(
+    out_dir: Path,
+    manifest: str,
+    children: str,
+    description: Mapping[str, Any],
+    *,
+    resume: bool,
+    noun: str,
+    manifest_kind: str,
+    children_noun: str,
+    mismatch: type[ResultsError],
+) -> None:
+    """Refuse a folder of campaigns (a sweep's, a search's) that this command may not use.
+
+    A folder without ``manifest`` may be used unless it already holds ``children`` and this
+    is no ``resume``; a folder with one only on ``resume``, and only if every key of
+    ``description`` but ``scenario_file`` is as recorded (else ``mismatch``).
+    """
+    path = out_dir / manifest
+    if not path.exists():
+        if not resume and (out_dir / children).exists():
+            raise ResultsError(
+                f"{out_dir} already holds {children_noun}; pass --resume to continue, or "
+                "choose another --out"
+            )
+        return
+    if not resume:
+        raise ResultsError(
+            f"{out_dir} already holds a {noun}; pass --resume to continue it, or choose "
+            "another --out"
+        )
+    try:
+        on_disk = json.loads(path.read_text("utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ResultsError(f"{path}: unreadable {manifest_kind} manifest ({exc})") from None
+    if not isinstance(on_disk, dict):
+        raise ResultsError(f"{path}: unreadable {manifest_kind} manifest (not a mapping)")
+    differ = [k for k in description if on_disk.get(k) != description[k] and k != "scenario_file"]
+    if differ:
+        raise mismatch(
+            f"{out_dir} holds a different {noun} ({', '.join(differ)} differ); use another "
+            "--out or delete it"
+        )
