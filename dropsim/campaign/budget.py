@@ -391,8 +391,9 @@ class ErrorBudget:
     wall_time_s : float
         Wall time of the whole budget [s].
     verdict : tuple of str
-        The conclusions (:func:`verdict_lines`): the largest source alone and the largest
-        reduction when removed, each difference with its paired bootstrap interval.
+        The conclusions (``dropsim.campaign.budget.verdict_lines``): the largest source
+        alone and the largest reduction when removed, each difference with its paired
+        bootstrap interval.
     """
 
     scenario_name: str
@@ -446,7 +447,7 @@ class ErrorBudget:
 
     def lines(self) -> list[str]:
         """The budget as a text table, one variant a line, the residual first, each source
-        alone with its increment over the residual, and the conclusions (:attr:`verdict`)."""
+        alone with its increment over the residual, and the conclusions (``verdict``)."""
         pct = f"{100 * self.rows[0].ci_level:g} %" if self.rows else "95 %"
         width = max([len("variant"), *(len(r.label) for r in self.rows)])
         out = [
