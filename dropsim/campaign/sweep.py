@@ -28,8 +28,6 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 import dropsim
 from dropsim.campaign import stats as _stats
@@ -237,12 +235,6 @@ def _metadata(design: SweepDesign, root_seed: int, n_drops: int) -> dict[bytes, 
     }
 
 
-def _write_parquet(path: Path, df: pd.DataFrame, metadata: dict[bytes, bytes]) -> None:
-    table = pa.Table.from_pandas(df, preserve_index=False)
-    table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
-    _results.atomic_write(path, lambda f: pq.write_table(table, f))
-
-
 def read_sweep(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     """A sweep table (``sweep.parquet`` or ``summary.parquet``) and its sweep description.
 
@@ -251,14 +243,7 @@ def read_sweep(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     dropsim.io.results.ResultsError
         Not readable, or not a sweep table.
     """
-    try:
-        table = pq.read_table(path)
-    except (OSError, pa.ArrowException) as exc:
-        raise _results.ResultsError(f"{path}: cannot read the sweep table ({exc})") from None
-    raw = (table.schema.metadata or {}).get(SWEEP_METADATA_KEY.encode())
-    if raw is None:
-        raise _results.ResultsError(f"{path}: not a sweep table (no {SWEEP_METADATA_KEY} metadata)")
-    return table.to_pandas(), json.loads(raw)
+    return _results.read_described_table(path, SWEEP_METADATA_KEY, "sweep table")
 
 
 def run_sweep(
@@ -355,8 +340,8 @@ def run_sweep(
         meta = _metadata(design, root_seed, n_drops)
         table_path = out_dir / SWEEP_TABLE
         summary_path = out_dir / SUMMARY_TABLE
-        _write_parquet(table_path, table, meta)
-        _write_parquet(summary_path, summary_df, meta)
+        _results.write_described_table(table_path, table, meta)
+        _results.write_described_table(summary_path, summary_df, meta)
     return SweepResult(
         out_dir=out_dir,
         table_path=table_path,

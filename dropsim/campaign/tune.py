@@ -47,8 +47,6 @@ from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 import yaml
 from numpy.typing import ArrayLike, NDArray
 
@@ -864,13 +862,11 @@ def _trials_frame(design: TuneDesign, trials: Sequence[TrialRecord]) -> pd.DataF
 
 
 def _write_trials(path: Path, df: pd.DataFrame, description: dict[str, Any]) -> None:
-    table = pa.Table.from_pandas(df, preserve_index=False)
     meta = {
         TUNE_METADATA_KEY.encode(): json.dumps(description).encode("utf-8"),
         b"dropsim.dropsim_version": dropsim.__version__.encode(),
     }
-    table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
-    _results.atomic_write(path, lambda f: pq.write_table(table, f))
+    _results.write_described_table(path, df, meta)
 
 
 def read_trials(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
@@ -881,14 +877,7 @@ def read_trials(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     dropsim.io.results.ResultsError
         Not readable, or not a trials table.
     """
-    try:
-        table = pq.read_table(path)
-    except (OSError, pa.ArrowException) as exc:
-        raise _results.ResultsError(f"{path}: cannot read the trials table ({exc})") from None
-    raw = (table.schema.metadata or {}).get(TUNE_METADATA_KEY.encode())
-    if raw is None:
-        raise _results.ResultsError(f"{path}: not a trials table (no {TUNE_METADATA_KEY} metadata)")
-    return table.to_pandas(), json.loads(raw)
+    return _results.read_described_table(path, TUNE_METADATA_KEY, "trials table")
 
 
 def _records(design: TuneDesign, df: pd.DataFrame) -> list[TrialRecord]:

@@ -1547,3 +1547,30 @@ def check_folder_manifest(
             f"{out_dir} holds a different {noun} ({', '.join(differ)} differ); use another "
             "--out or delete it"
         )
+
+
+def write_described_table(path: Path, df: pd.DataFrame, metadata: Mapping[bytes, bytes]) -> None:
+    """``df`` as a Parquet table at ``path``, written atomically, with ``metadata`` added to
+    its schema's (a sweep's or a search's description)."""
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
+    atomic_write(path, lambda f: pq.write_table(table, f))
+
+
+def read_described_table(path: Path, key: str, what: str) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """A Parquet table written by :func:`write_described_table` and the JSON description it
+    holds under the metadata ``key``; ``what`` names the table in messages.
+
+    Raises
+    ------
+    ResultsError
+        Not readable, or without that metadata.
+    """
+    try:
+        table = pq.read_table(path)
+    except (OSError, pa.ArrowException) as exc:
+        raise ResultsError(f"{path}: cannot read the {what} ({exc})") from None
+    raw = (table.schema.metadata or {}).get(key.encode())
+    if raw is None:
+        raise ResultsError(f"{path}: not a {what} (no {key} metadata)")
+    return table.to_pandas(), json.loads(raw)
