@@ -50,7 +50,7 @@ def _child(n_drops: int, jobs: int, out_dir: Path) -> None:
     from joblib.externals.loky import get_reusable_executor
 
     from dropsim.campaign.runner import run_campaign
-    from dropsim.io.scenario_yaml import load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     scenario = load_scenario(SCENARIO)
     before = os.times()
@@ -133,7 +133,7 @@ def _measure_startup(repeats: int) -> list[dict[str, Any]]:
     import pickle
 
     from dropsim.campaign import drops, runner
-    from dropsim.io.scenario_yaml import load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     scenario = load_scenario(SCENARIO)
     seed = scenario.campaign.root_seed

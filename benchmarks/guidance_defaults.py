@@ -98,7 +98,7 @@ simulation: {{max_time_s: 3000}}
 def cell_scenario(tmp: Path, vehicle: str, h_m: float, profile: str, ratio: float):  # type: ignore[no-untyped-def]
     """The cell's scenario, released at the kinematic estimate's centre."""
     from dropsim.campaign.plan import PlanSettings, kinematic_estimate
-    from dropsim.io.scenario_yaml import load_scenario
+    from dropsim.io.scenario_reader import load_scenario
     from dropsim.truth.dynamics import trim
 
     spec = VEHICLES[vehicle]

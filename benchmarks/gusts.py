@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import Scenario
 from dropsim.sim import simulate_drop
 from dropsim.truth.wind import DRYDEN_INTENSITIES_W20_MPS, DrydenGusts

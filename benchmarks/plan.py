@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from dropsim.campaign.plan import PlanSettings, plan_release
     from dropsim.cli.plan import spend_line
-    from dropsim.io.scenario_yaml import load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     scenario = load_scenario(SCENARIO)
     settings = PlanSettings(

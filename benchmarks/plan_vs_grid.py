@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
         points_in_ring,
         read_plan,
     )
-    from dropsim.io.scenario_yaml import load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     scenario = load_scenario(SCENARIO)
     plan = read_plan(PLAN)

@@ -33,7 +33,7 @@ import numpy as np
 from dropsim import sim as sim_module
 from dropsim.gnc import idvd, mpc, navigation
 from dropsim.gnc.guidance import pattern
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.sim import simulate_drop
 from dropsim.truth import dynamics, sensors
 

@@ -42,7 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     from dropsim.campaign.plan import PlanSettings, WindUpdate, plan_release
-    from dropsim.io.scenario_yaml import load_scenario, scenario_with_wind
+    from dropsim.io.scenario_identity import scenario_with_wind
+    from dropsim.io.scenario_reader import load_scenario
 
     scenario = load_scenario(SCENARIO)
     settings = PlanSettings(

@@ -63,7 +63,7 @@ _PUBLIC: dict[str, str] = {
     "BudgetRow": "dropsim.campaign.budget",
     "ImpactsMetadata": "dropsim.io.results",
     # errors
-    "ScenarioError": "dropsim.io.scenario_yaml",
+    "ScenarioError": "dropsim.io.fields",
     "ResultsError": "dropsim.io.results",
     "CampaignError": "dropsim.campaign.runner",
     "CampaignInterrupted": "dropsim.campaign.runner",
@@ -121,8 +121,8 @@ if TYPE_CHECKING:  # for type checkers and IDEs; at run time the names load lazi
         Progress,
     )
     from dropsim.campaign.stats import DispersionStats, Ellipse, RatioBin
+    from dropsim.io.fields import ScenarioError
     from dropsim.io.results import ImpactsMetadata, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError
     from dropsim.scenario import Scenario
     from dropsim.sim import DropResult, PhaseEvent
     from dropsim.trajectory import PlanRecord, Trajectory

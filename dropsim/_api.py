@@ -69,7 +69,7 @@ def load_scenario(path: PathLike) -> Scenario:
     >>> sc.campaign.n_drops, sc.nominal.release_altitude_m  # drops, release altitude [m]
     (100, 700.0)
     """
-    from dropsim.io.scenario_yaml import load_scenario as _load
+    from dropsim.io.scenario_reader import load_scenario as _load
 
     return _load(Path(path))
 

@@ -26,7 +26,7 @@ import pandas as pd
 import dropsim
 from dropsim.campaign.stats import DispersionStats, campaign_stats
 from dropsim.io.results import IMPACTS, ImpactsMetadata, ResultsError, read_impacts, read_run_log
-from dropsim.io.scenario_yaml import name_and_wind_heading, resolved_part
+from dropsim.io.scenario_identity import name_and_wind_heading, resolved_part
 from dropsim.plots import cep_plot, miss_histogram
 
 #: Drops listed in the "worst drops" table.
@@ -143,8 +143,9 @@ def read_budget(budget_dir: Path, meta: ImpactsMetadata, source: Path) -> Budget
     """
     from dropsim.campaign.budget import budget_variants, residual_share_line, verdict_lines
     from dropsim.campaign.runner import campaign_identity
+    from dropsim.io.fields import ScenarioError
     from dropsim.io.results import stored_identity_digest
-    from dropsim.io.scenario_yaml import ScenarioError, scenario_from_stored_text
+    from dropsim.io.scenario_identity import scenario_from_stored_text
 
     budget_dir = Path(budget_dir)
     if not budget_dir.is_dir():

@@ -20,7 +20,7 @@ import pytest
 
 from dropsim.campaign.runner import run_campaign
 from dropsim.io.results import read_impacts
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios" / "slegers2011_montecarlo.yaml"

@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+from dropsim.io.fields import ScenarioError
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.sim import simulate_drop
 from dropsim.truth.actuator import Servo, ServoSettings
 

@@ -18,7 +18,8 @@ import pytest
 
 from dropsim.gnc import analytic
 from dropsim.gnc.guidance import ConstantRateTurnParams, Phase, SpiralParams, guidance_law
-from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+from dropsim.io.fields import ScenarioError
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.sim import DropConfig, simulate_drop
 from dropsim.truth import dynamics
 from dropsim.truth.parafoil import ParafoilParams
@@ -172,10 +173,10 @@ def test_an_installed_entry_point_law_needs_no_plugin_option(
     monkeypatch.syspath_prepend(str(tmp_path))
     installed = {"head_for_target": f"{module}:HeadForTarget"}
     from dropsim.gnc.guidance import registry
-    from dropsim.io import scenario_yaml
+    from dropsim.io.sections import guidance as guidance_section
 
     monkeypatch.setattr(registry, "entry_point_laws", lambda: installed)
-    monkeypatch.setattr(scenario_yaml, "entry_point_laws", lambda: installed)
+    monkeypatch.setattr(guidance_section, "entry_point_laws", lambda: installed)
     for law in ("head_for_target", f"{module}:HeadForTarget"):
         sc = load_scenario(_scenario_with_law(tmp_path, law))
         assert type(sc.nominal.guidance).__name__ == "HeadForTargetParams"

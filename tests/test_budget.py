@@ -37,7 +37,7 @@ from dropsim.campaign.budget import (
 from dropsim.campaign.stats import campaign_stats
 from dropsim.cli import app
 from dropsim.io import results
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import DISPERSED, Fixed, Normal, Scenario, Uniform
 from dropsim.truth.wind import RampWind
 

@@ -33,7 +33,7 @@ from dropsim.campaign import drops, runner
 from dropsim.campaign.runner import CampaignInterrupted, Progress, run_campaign, run_drop
 from dropsim.cli import app
 from dropsim.io import results
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import SampledDrop, Scenario
 from dropsim.sim import DropConfig, DropResult
 
@@ -264,7 +264,7 @@ def test_loky_run_does_not_import_dask(scenario_path: Path, tmp_path: Path) -> N
     """dask is imported only for --backend dask (a fresh interpreter: this one has it)."""
     code = (
         "import sys; from pathlib import Path;"
-        "from dropsim.io.scenario_yaml import load_scenario;"
+        "from dropsim.io.scenario_reader import load_scenario;"
         "from dropsim.campaign.runner import run_campaign;"
         f"run_campaign(load_scenario({str(scenario_path)!r}), n_drops=2, root_seed=1, jobs=2,"
         f" out_dir=Path({str(tmp_path)!r}));"

@@ -26,7 +26,7 @@ from dropsim.campaign.runner import CampaignInterrupted, Progress, run_campaign
 from dropsim.campaign.stats import campaign_stats
 from dropsim.cli import app
 from dropsim.io import results
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import Scenario
 
 YAML = """\

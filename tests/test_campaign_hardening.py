@@ -39,7 +39,7 @@ from dropsim.campaign.runner import (
 )
 from dropsim.cli import app
 from dropsim.io import results
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import SampledDrop, Scenario
 
 N_DROPS = 12

@@ -21,7 +21,7 @@ from dropsim.campaign.runner import run_campaign
 from dropsim.campaign.stats import bootstrap_cep_ci, bootstrap_rng, cep
 from dropsim.cli import app
 from dropsim.io import results
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.plots import comparison_plot
 
 SMALL_YAML = """\

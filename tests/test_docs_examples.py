@@ -8,7 +8,8 @@ from pathlib import Path
 
 import yaml
 
-from dropsim.io.scenario_yaml import load_parafoil, parse_scenario
+from dropsim.io.scenario_reader import parse_scenario
+from dropsim.io.sections.vehicle import load_parafoil
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 

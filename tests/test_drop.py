@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from dropsim.gnc.guidance import GuidanceParams
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import Scenario
 from dropsim.sim import DropConfig, DropResult, simulate_drop
 from dropsim.truth.sensors import SensorErrors

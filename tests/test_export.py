@@ -312,7 +312,9 @@ def test_a_campaign_near_the_pole_exports(tmp_path: Path) -> None:
     """Issue 21: a target on the site's meridian near the pole lies 1e-14 m east of it, below
     the smallest magnitude a scenario file may hold (1e-12); the campaign stored it and the
     export then refused its own stored scenario. What dropsim writes, it reads."""
-    from dropsim.io.scenario_yaml import load_scenario, scenario_from_stored_text, scenario_to_text
+    from dropsim.io.scenario_identity import scenario_from_stored_text
+    from dropsim.io.scenario_reader import load_scenario
+    from dropsim.io.scenario_writer import scenario_to_text
 
     path = tmp_path / "pole.yaml"
     path.write_text(POLE)

@@ -4,7 +4,7 @@ Each example takes a shipped scenario and mutates it: a value replaced by one of
 type or an absurd size, a key removed, added or misspelt, a section restructured, a YAML
 feature spliced in (aliases and alias bombs, merge keys, tags, deep nesting) or the raw text
 damaged. The property: loading either returns a scenario or raises the project's own
-:class:`~dropsim.io.scenario_yaml.ScenarioError` with a one-line message of bounded length,
+:class:`~dropsim.io.fields.ScenarioError` with a one-line message of bounded length,
 within a CPU-time and a memory budget. Nothing else may escape (no traceback of any other
 type, no hang, no unbounded allocation).
 
@@ -29,7 +29,8 @@ import yaml
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+from dropsim.io.fields import ScenarioError
+from dropsim.io.scenario_reader import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))

@@ -33,7 +33,7 @@ from dropsim.gnc.guidance.derived import (
     derive_pattern,
 )
 from dropsim.io.plausibility import MAX_NOMINAL_MISS_M, nominal_drop_warnings
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.sim import simulate_drop
 
 ROOT = Path(__file__).resolve().parents[1]

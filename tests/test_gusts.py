@@ -17,12 +17,8 @@ import pytest
 import yaml
 
 from dropsim.campaign.budget import budget_variants, scenario_sources
-from dropsim.io.scenario_yaml import (
-    load_scenario,
-    parse_scenario,
-    resolved_summary,
-    scenario_to_text,
-)
+from dropsim.io.scenario_reader import load_scenario, parse_scenario
+from dropsim.io.scenario_writer import resolved_summary, scenario_to_text
 from dropsim.scenario import Scenario, stream_seed
 from dropsim.sim import DropConfig, release_state, simulate_drop
 from dropsim.truth import dynamics

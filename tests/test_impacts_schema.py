@@ -19,7 +19,7 @@ import pytest
 from dropsim.campaign import drops, runner
 from dropsim.io import impacts_schema as schema
 from dropsim.io.results import ResultsError, read_impacts
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import DISPERSED
 from dropsim.truth.sensors import MEASUREMENT_NAMES
 

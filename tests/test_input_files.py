@@ -40,15 +40,12 @@ from typer.testing import CliRunner
 from dropsim.campaign.runner import run_campaign
 from dropsim.cli import app
 from dropsim.io import results
+from dropsim.io.fields import ScenarioError
 from dropsim.io.safe_yaml import MAX_FILE_BYTES
-from dropsim.io.scenario_yaml import (
-    MAX_SOUNDING_BYTES,
-    ScenarioError,
-    drop_identity_text,
-    load_scenario,
-    scenario_from_stored_text,
-    scenario_to_text,
-)
+from dropsim.io.scenario_identity import drop_identity_text, scenario_from_stored_text
+from dropsim.io.scenario_reader import load_scenario
+from dropsim.io.scenario_writer import scenario_to_text
+from dropsim.io.sections.soundings import MAX_SOUNDING_BYTES
 from dropsim.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]

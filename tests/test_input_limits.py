@@ -27,9 +27,10 @@ from typer.testing import CliRunner
 
 from dropsim.cli import _common, app
 from dropsim.io import safe_yaml
+from dropsim.io.fields import ScenarioError
 from dropsim.io.impacts_schema import impacts_schema
 from dropsim.io.results import CampaignIdentity, PartStore
-from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import MAX_DROPS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -439,12 +440,12 @@ def test_internal_error_shows_traceback_and_asks_for_a_report(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """An unexpected exception is a bug: its traceback, one line asking for a report, exit 1."""
-    import dropsim.io.scenario_yaml as scenario_yaml
+    import dropsim.io.scenario_reader as scenario_reader
 
     def broken(path: object, **kwargs: object) -> None:
         raise ZeroDivisionError("a deliberate bug")
 
-    monkeypatch.setattr(scenario_yaml, "load_scenario", broken)
+    monkeypatch.setattr(scenario_reader, "load_scenario", broken)
     res = runner.invoke(app, ["validate", str(MONTE_CARLO)])
     assert res.exit_code == 1
     assert "Traceback" in res.output and "ZeroDivisionError: a deliberate bug" in res.output

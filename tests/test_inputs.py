@@ -23,8 +23,10 @@ from typer.testing import CliRunner
 
 from dropsim import sim
 from dropsim.cli import app
+from dropsim.io.fields import ScenarioError
 from dropsim.io.plausibility import check_scenario
-from dropsim.io.scenario_yaml import ScenarioError, load_scenario, scenario_to_text
+from dropsim.io.scenario_reader import load_scenario
+from dropsim.io.scenario_writer import scenario_to_text
 from dropsim.scenario import (
     DISPERSED,
     STREAMS,

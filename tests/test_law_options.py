@@ -32,12 +32,8 @@ from dropsim.gnc.guidance import (
 from dropsim.gnc.guidance.base import mirrored
 from dropsim.gnc.guidance.drift import forecast_drift
 from dropsim.gnc.navigation import Estimate, NavigationSettings
-from dropsim.io.scenario_yaml import (
-    ScenarioError,
-    load_scenario,
-    parse_scenario,
-    read_scenario_data,
-)
+from dropsim.io.fields import ScenarioError
+from dropsim.io.scenario_reader import load_scenario, parse_scenario, read_scenario_data
 from dropsim.scenario import mean_wind_below_ned_mps
 from dropsim.sim import simulate_drop
 from dropsim.truth.atmosphere import Atmosphere

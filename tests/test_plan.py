@@ -41,7 +41,7 @@ from dropsim.campaign.plan import (
 )
 from dropsim.campaign.runner import run_campaign
 from dropsim.cli import app
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -488,7 +488,7 @@ def test_deployment_moves_the_start_of_flight_by_the_throw_drift_and_height_loss
     """Opening 3 s after a release at 40 m/s heading east, in a 2 m/s wind towards north:
     the throw is (40 + Vh) / 2 * 3 s east (Vh = 6.625 m/s, the trim glide), the drift 6 m
     north, and guided flight starts 30 m lower. Without the section nothing changes."""
-    from dropsim.io.scenario_yaml import scenario_to_text
+    from dropsim.io.scenario_writer import scenario_to_text
     from dropsim.sim import simulate_drop
 
     text = DEPLOYED_YAML.replace(
@@ -624,7 +624,7 @@ def test_a_re_plan_flies_the_old_carp_first_and_says_where_the_carp_went(
     a = pd.read_parquet(old / "points" / carp["point"] / "impacts.parquet")
     b = pd.read_parquet(new / "points" / carp["point"] / "impacts.parquet")
     assert not np.array_equal(a["miss_m"].to_numpy(), b["miss_m"].to_numpy())
-    from dropsim.io.scenario_yaml import scenario_with_wind
+    from dropsim.io.scenario_identity import scenario_with_wind
 
     sc, notes = scenario_with_wind(path, wind)
     assert sc.nominal.wind.speed_mps == 3.0  # type: ignore[union-attr]

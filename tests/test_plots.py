@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.plots import PHASE_LABELS, trajectory_plot
 from dropsim.sim import simulate_drop
 

@@ -18,7 +18,7 @@ from matplotlib.text import Annotation
 
 from dropsim.campaign.stats import campaign_stats, radius_quantile
 from dropsim.io import results
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.plots import ZOOM_RADIUS_M, cep_plot, miss_histogram, trajectory_plot
 from dropsim.sim import simulate_drop
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import yaml
 
-from dropsim.io.scenario_yaml import parse_scenario
+from dropsim.io.scenario_reader import parse_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"

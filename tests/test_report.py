@@ -112,7 +112,7 @@ simulation: {max_time_s: 300.0}
 def budget_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A budget as `dropsim budget` writes it (one campaign directory per variant)."""
     from dropsim.campaign.budget import run_budget
-    from dropsim.io.scenario_yaml import load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     d = tmp_path_factory.mktemp("budget")
     (d / "budget.yaml").write_text(BUDGET_YAML)

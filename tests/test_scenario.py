@@ -20,15 +20,11 @@ from typer.testing import CliRunner
 
 from dropsim.cli import app
 from dropsim.io import results
-from dropsim.io.scenario_yaml import (
-    ScenarioError,
-    load_parafoil,
-    load_scenario,
-    parse_scenario,
-    resolved_summary,
-    scenario_from_stored_text,
-    scenario_to_text,
-)
+from dropsim.io.fields import ScenarioError
+from dropsim.io.scenario_identity import scenario_from_stored_text
+from dropsim.io.scenario_reader import load_scenario, parse_scenario
+from dropsim.io.scenario_writer import resolved_summary, scenario_to_text
+from dropsim.io.sections.vehicle import load_parafoil
 from dropsim.scenario import (
     STREAMS,
     Dispersions,

@@ -12,8 +12,10 @@ import pytest
 
 from dropsim.campaign.runner import run_drop
 from dropsim.frames import Site
+from dropsim.io.fields import ScenarioError
 from dropsim.io.geodesy import geodetic_to_ned, ned_to_geodetic
-from dropsim.io.scenario_yaml import ScenarioError, load_scenario, scenario_from_stored_text
+from dropsim.io.scenario_identity import scenario_from_stored_text
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import DISPERSED_BY_FIELD, STREAMS, Fixed, GaussMarkov, Scenario
 from dropsim.truth import dynamics
 from dropsim.truth.atmosphere import Atmosphere, isa_density_kgpm3
@@ -121,7 +123,7 @@ def test_geodetic_target_bearing_range_release_and_msl_altitude(tmp_path: Path) 
 
 
 def _resolved(sc: Scenario) -> str:
-    from dropsim.io.scenario_yaml import scenario_to_text
+    from dropsim.io.scenario_writer import scenario_to_text
 
     return scenario_to_text(sc)
 

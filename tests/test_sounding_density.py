@@ -11,13 +11,11 @@ import pytest
 
 from dropsim.campaign.runner import run_drop
 from dropsim.io import results
+from dropsim.io.fields import ScenarioError
 from dropsim.io.plausibility import check_scenario
-from dropsim.io.scenario_yaml import (
-    ScenarioError,
-    load_scenario,
-    scenario_from_stored_text,
-    scenario_to_text,
-)
+from dropsim.io.scenario_identity import scenario_from_stored_text
+from dropsim.io.scenario_reader import load_scenario
+from dropsim.io.scenario_writer import scenario_to_text
 from dropsim.truth.atmosphere import (
     ISA_G0_MPS2,
     ISA_LAPSE_KPM,

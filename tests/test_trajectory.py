@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.io.trajectory import trajectory_frame, write_trajectory
 from dropsim.sim import DropResult, simulate_drop
 from dropsim.trajectory import SIGNALS, STATE_LABELS, Trajectory

@@ -30,7 +30,7 @@ from dropsim.campaign.compare import input_columns
 from dropsim.campaign.runner import CampaignInterrupted
 from dropsim.cli import app
 from dropsim.io.results import ResultsError, read_impacts
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.truth.dynamics import steady_turn, trim
 
 ROOT = Path(__file__).resolve().parents[1]

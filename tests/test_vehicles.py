@@ -12,7 +12,9 @@ import pytest
 from typer.testing import CliRunner
 
 from dropsim.cli import app
-from dropsim.io.scenario_yaml import ScenarioError, load_scenario, read_parafoil
+from dropsim.io.fields import ScenarioError
+from dropsim.io.scenario_reader import load_scenario
+from dropsim.io.sections.vehicle import read_parafoil
 from dropsim.truth import dynamics
 from dropsim.truth.parafoil import MassPart, ParafoilParams, combine_parts, with_mass
 

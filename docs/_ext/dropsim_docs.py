@@ -616,18 +616,18 @@ def coverage_variants(base: dict[str, Any]) -> list[dict[str, Any]]:
 def discover_scenario_keys() -> tuple[dict[str, list[str]], dict[str, list[str]]]:
     """Every mapping section of a scenario with the keys the reader accepts, and the options
     of every choice, recorded while the reader parses the coverage variants."""
-    from dropsim.io import scenario_yaml as sy
+    from dropsim.io import fields, scenario_reader
 
-    reader = getattr(sy, "_Reader", None)
+    reader = getattr(fields, "FieldReader", None)
     if reader is None or not hasattr(reader, "check_keys") or not hasattr(reader, "choice"):
         raise ExtensionError(
-            "docs/_ext/dropsim_docs.py: dropsim.io.scenario_yaml._Reader.check_keys/choice "
+            "docs/_ext/dropsim_docs.py: dropsim.io.fields.FieldReader.check_keys/choice "
             "are gone; teach the key reference how the reader checks keys now"
         )
     with _recording(reader) as (sections, choices):
         for i, data in enumerate(coverage_variants(compact_example())):
             try:
-                sy.parse_scenario(data, path=DOCS / "reference" / f"coverage-{i}.yaml")
+                scenario_reader.parse_scenario(data, path=DOCS / "reference" / f"coverage-{i}.yaml")
             except ValueError as exc:
                 raise ExtensionError(
                     f"docs/_ext/dropsim_docs.py: coverage scenario {i} (the compact example of "
@@ -638,12 +638,13 @@ def discover_scenario_keys() -> tuple[dict[str, list[str]], dict[str, list[str]]
 
 def discover_vehicle_keys(tmp: Path) -> tuple[list[str], dict[str, list[str]]]:
     """The keys of a parafoil file, recorded while the reader loads one."""
-    from dropsim.io import scenario_yaml as sy
+    from dropsim.io.fields import FieldReader
+    from dropsim.io.sections.vehicle import load_parafoil
 
     path = tmp / "coverage-vehicle.yaml"
     path.write_text("schema_version: 1\nname: coverage\nbase: slegers2011\n", "utf-8")
-    with _recording(sy._Reader) as (sections, choices):
-        sy.load_parafoil(path)
+    with _recording(FieldReader) as (sections, choices):
+        load_parafoil(path)
     path.unlink()
     return sections.get("", []), choices
 
@@ -751,13 +752,13 @@ def dataclass_keys(section: str) -> dict[str, KeyDoc]:
     """YAML key -> documentation for a section that mirrors a dataclass."""
     import importlib
 
-    from dropsim.io import scenario_yaml as sy
+    from dropsim.io.fields import yaml_name as field_yaml_name
 
     module, name, renames = DATACLASS_SECTIONS[section]
     cls = getattr(importlib.import_module(module), name)
     hints = typing.get_type_hints(cls)
     docs = _field_docs(cls)
-    yaml_name: Callable[[str], tuple[str, float]] = sy._yaml_name
+    yaml_name: Callable[[str], tuple[str, float]] = field_yaml_name
     by_field = {v: k for k, v in renames.items()}
     out: dict[str, KeyDoc] = {}
     for f in dataclasses.fields(cls):
@@ -866,7 +867,7 @@ def vehicle_reference(tmp: Path) -> tuple[str, list[str]]:
     problems: list[str] = []
     rows = _section_rows("vehicle", keys, {}, problems)
     names = sorted(PARAFOIL_VARIANTS)
-    from dropsim.io.scenario_yaml import _yaml_name
+    from dropsim.io.fields import yaml_name as _yaml_name
     from dropsim.truth.parafoil import REQUIRED_FIELDS
 
     required = {_yaml_name(f)[0] for f in REQUIRED_FIELDS}

@@ -1284,7 +1284,7 @@ class WindUpdate:
     """A re-plan: the old plan's folder, and the file of the new wind (named in the new plan).
 
     The scenario given to :func:`plan_release` is the one with the new wind
-    (:func:`dropsim.io.scenario_yaml.scenario_with_wind`); the old plan must be of the same
+    (:func:`dropsim.io.scenario_identity.scenario_with_wind`); the old plan must be of the same
     scenario with its old wind (the command checks it) and of the same resolution."""
 
     from_dir: Path
@@ -1350,7 +1350,7 @@ def _lattice_of(doc: dict[str, Any], path: Path) -> Lattice:
 def _settings_doc(
     scenario: Scenario, settings: PlanSettings, update: WindUpdate | None
 ) -> dict[str, Any]:
-    from dropsim.io.scenario_yaml import drop_identity_text
+    from dropsim.io.scenario_identity import drop_identity_text
 
     doc: dict[str, Any] = {
         "plan_version": PLAN_VERSION,
@@ -1772,7 +1772,7 @@ def read_plan_of(scenario: Scenario, plan_dir: Path) -> dict[str, Any]:
         settings_doc = json.loads((plan_dir / SETTINGS).read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise PlanError(f"{plan_dir / SETTINGS}: cannot read the plan's settings ({exc})") from None
-    from dropsim.io.scenario_yaml import drop_identity_text
+    from dropsim.io.scenario_identity import drop_identity_text
 
     if settings_doc.get("scenario_sha256") != _results.scenario_sha256(
         drop_identity_text(scenario)

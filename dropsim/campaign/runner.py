@@ -544,7 +544,7 @@ def _dask_context(scheduler: str | None, n_workers: int) -> AbstractContextManag
 def _identity_text(scenario: Scenario) -> str:
     """The text that identifies a scenario: its source file (or its repr when built in code)
     and its fully resolved form, which also covers a parafoil file the scenario refers to."""
-    from dropsim.io.scenario_yaml import scenario_to_text
+    from dropsim.io.scenario_writer import scenario_to_text
 
     return (scenario.source_text or repr(scenario)) + "\n" + scenario_to_text(scenario)
 
@@ -560,7 +560,7 @@ def campaign_identity(
     than on disk extends the campaign with the next drop ids (a drop depends on its index,
     not on the campaign's size).
     """
-    from dropsim.io.scenario_yaml import drop_identity_text
+    from dropsim.io.scenario_identity import drop_identity_text
 
     identity_text = drop_identity_text(scenario)
     identity = _results.CampaignIdentity.of(identity_text, root_seed=root_seed, n_drops=n_drops)

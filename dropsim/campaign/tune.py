@@ -323,7 +323,7 @@ class TunedParam:
 def _numeric_keys(cls: type, prefix: str = "") -> dict[str, tuple[tuple[str, ...], float, bool]]:
     """The numeric YAML keys of a guidance law's parameter dataclass: key -> (attribute path,
     factor from the key's unit to the field's, integer)."""
-    from dropsim.io.scenario_yaml import _yaml_name
+    from dropsim.io.fields import yaml_name as _yaml_name
 
     out: dict[str, tuple[tuple[str, ...], float, bool]] = {}
     hints = typing.get_type_hints(cls)
@@ -505,7 +505,8 @@ class TuneDesign:
         built = self._built.get(ident)
         if built is not None:
             return built
-        from dropsim.io.scenario_yaml import ScenarioError, parse_scenario
+        from dropsim.io.fields import ScenarioError
+        from dropsim.io.scenario_reader import parse_scenario
         from dropsim.io.sweep_yaml import _unshared
 
         data = _unshared(self.data)
@@ -544,13 +545,13 @@ def load_tune(
 
     Raises
     ------
-    dropsim.io.scenario_yaml.ScenarioError
+    dropsim.io.fields.ScenarioError
         The file is not a valid scenario.
     TuneError
         A key that is not a numeric key of the scenario's guidance law, bounds that make no
         valid scenario, a truth that depends on the guidance (``wind.ramp_top: guidance_tip``).
     """
-    from dropsim.io.scenario_yaml import parse_scenario, read_scenario_data
+    from dropsim.io.scenario_reader import parse_scenario, read_scenario_data
 
     p = Path(path)
     data, text = read_scenario_data(p)

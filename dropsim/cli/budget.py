@@ -83,8 +83,9 @@ def budget(
 
     from dropsim.campaign.budget import run_budget
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
+    from dropsim.io.fields import ScenarioError
     from dropsim.io.results import OutputError, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     try:
         sc = load_scenario(scenario, plugins=plugin or ())

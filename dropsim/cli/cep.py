@@ -110,7 +110,7 @@ def cep(
     for line in stats.lines(about=about):
         print(line)
     if plot is not None:
-        from dropsim.io.scenario_yaml import name_and_wind_heading
+        from dropsim.io.scenario_identity import name_and_wind_heading
         from dropsim.plots import cep_plot, miss_histogram
 
         name, wind_heading = name_and_wind_heading(scenario_text)

@@ -21,7 +21,8 @@ def _by_design(meta_a: ImpactsMetadata, meta_b: ImpactsMetadata) -> tuple[str, .
     tables of the same dropsim (the same stream layout), and none when a stored scenario
     cannot be read back (the comparison then checks every input as before)."""
     from dropsim.campaign.compare import design_columns
-    from dropsim.io.scenario_yaml import ScenarioError, scenario_from_stored_text
+    from dropsim.io.fields import ScenarioError
+    from dropsim.io.scenario_identity import scenario_from_stored_text
 
     if (meta_a.dropsim_version, meta_a.schema_version) != (
         meta_b.dropsim_version,
@@ -87,7 +88,7 @@ def compare(
 
         import numpy as np
 
-        from dropsim.io.scenario_yaml import name_and_wind_heading
+        from dropsim.io.scenario_identity import name_and_wind_heading
         from dropsim.plots import comparison_plot
 
         name_a, heading_a = name_and_wind_heading(meta_a.scenario_text)

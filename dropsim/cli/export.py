@@ -170,9 +170,9 @@ def _site_text(site: Site) -> str:
 
 def _impact_layers(results: Path, site: str | None, trajectories: str | None, about: str) -> Any:
     from dropsim.campaign.stats import campaign_stats
+    from dropsim.io.fields import ScenarioError
     from dropsim.io.maps import impact_layers
     from dropsim.io.results import ResultsError, read_impacts, stored_scenario
-    from dropsim.io.scenario_yaml import ScenarioError
 
     try:
         df, meta = read_impacts(results)
@@ -205,8 +205,9 @@ def _impact_layers(results: Path, site: str | None, trajectories: str | None, ab
 
 def _plan_layers(folder: Path, scenario_path: Path | None, site: str | None) -> Any:
     from dropsim.campaign.plan import PlanError, read_plan_of
+    from dropsim.io.fields import ScenarioError
     from dropsim.io.maps import plan_layers
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     if scenario_path is None:
         fail(f"{folder}: a release plan; pass --scenario FILE, the scenario it was made from")

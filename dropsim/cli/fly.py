@@ -60,7 +60,7 @@ def fly(
 
     import math
 
-    from dropsim.io.scenario_yaml import load_scenario
+    from dropsim.io.scenario_reader import load_scenario
     from dropsim.io.trajectory import write_trajectory
     from dropsim.plots import trajectory_plot
     from dropsim.sim import simulate_drop

@@ -277,8 +277,10 @@ def plan(
         read_plan_of,
     )
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
+    from dropsim.io.fields import ScenarioError
     from dropsim.io.results import OutputError, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario, scenario_with_wind
+    from dropsim.io.scenario_identity import scenario_with_wind
+    from dropsim.io.scenario_reader import load_scenario
 
     try:
         settings = PlanSettings(

@@ -204,8 +204,9 @@ def run(
         CampaignOutputError,
         run_campaign,
     )
+    from dropsim.io.fields import ScenarioError
     from dropsim.io.results import OutputError, ResultsError, clear_campaign, lock_folder
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     try:
         sc = load_scenario(scenario, plugins=plugin or ())

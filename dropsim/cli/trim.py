@@ -57,7 +57,7 @@ def trim(
     base: str | None = None
     try:
         if parafoil is not None:
-            from dropsim.io.scenario_yaml import read_parafoil
+            from dropsim.io.sections.vehicle import read_parafoil
 
             vehicle = read_parafoil(parafoil)
             params, notes = vehicle.params, vehicle.warnings

@@ -99,8 +99,8 @@ def tune(
     check_parallel(jobs, backend, scheduler)
 
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
+    from dropsim.io.fields import ScenarioError
     from dropsim.io.results import OutputError, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError
 
     try:
         goal = _tune.parse_objective(objective)

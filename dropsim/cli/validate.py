@@ -33,12 +33,10 @@ def validate(
     30 m.
     """
 
-    from dropsim.io.scenario_yaml import (
-        ScenarioError,
-        load_scenario,
-        parafoil_provenance,
-        resolved_summary,
-    )
+    from dropsim.io.fields import ScenarioError
+    from dropsim.io.scenario_reader import load_scenario
+    from dropsim.io.scenario_writer import resolved_summary
+    from dropsim.io.sections.vehicle import parafoil_provenance
 
     try:
         scenario = load_scenario(path, plugins=plugin or ())

@@ -1310,10 +1310,10 @@ def stored_scenario(results: Path, meta: ImpactsMetadata) -> Scenario:
     ------
     ResultsError
         The folder's input copies are unreadable, missing or differ from their digests.
-    dropsim.io.scenario_yaml.ScenarioError
+    dropsim.io.fields.ScenarioError
         The stored scenario cannot be read (or names files the folder does not keep).
     """
-    from dropsim.io.scenario_yaml import scenario_from_stored_text
+    from dropsim.io.scenario_identity import scenario_from_stored_text
 
     path = Path(results)
     copies = read_input_copies(path if path.is_dir() else path.parent)
@@ -1322,7 +1322,7 @@ def stored_scenario(results: Path, meta: ImpactsMetadata) -> Scenario:
 
 def _stored_drop_identity(scenario_text: str) -> str:
     """The resolved scenario part of a table's stored scenario text (all of it if none)."""
-    from dropsim.io.scenario_yaml import resolved_part
+    from dropsim.io.scenario_identity import resolved_part
 
     return resolved_part(scenario_text) or scenario_text
 
@@ -1330,13 +1330,13 @@ def _stored_drop_identity(scenario_text: str) -> str:
 def stored_identity_digest(scenario_text: str) -> str:
     """Digest of the drops' identity in a table's stored scenario text (the
     ``scenario_sha256`` a campaign of the same resolved scenario has)."""
-    from dropsim.io.scenario_yaml import drop_identity_digest
+    from dropsim.io.scenario_identity import drop_identity_digest
 
     return drop_identity_digest(_stored_drop_identity(scenario_text))
 
 
 def _changed_scenario_keys(old_text: str, new_text: str) -> list[str]:
-    from dropsim.io.scenario_yaml import changed_keys
+    from dropsim.io.scenario_identity import changed_keys
 
     return changed_keys(old_text, new_text)
 

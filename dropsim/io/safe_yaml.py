@@ -13,7 +13,7 @@ Every scenario, parafoil or other input file goes through :func:`read_yaml_file`
   of an anchor inside itself.
 
 Problems are a :class:`YamlFileError` with a location (``line 3, column 5``, or '') and a
-reason of one short line; :mod:`dropsim.io.scenario_yaml` turns it into its
+reason of one short line; :mod:`dropsim.io.fields` turns it into its
 ``ScenarioError``. The limits are documented in ``docs/reference/exit-codes.md#input-limits``.
 """
 
@@ -23,6 +23,7 @@ import errno
 import os
 import re
 import stat
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -171,7 +172,8 @@ class _Loader(yaml.SafeLoader):
         super().fetch_flow_collection_start(TokenClass)
 
     def compose_node(self, parent: Any, index: Any) -> Any:
-        mark = self.peek_event().start_mark
+        peek_event: Callable[[], Any] = self.peek_event  # (untyped in the stubs)
+        mark = peek_event().start_mark
         if self.check_event(yaml.AliasEvent):
             node = super().compose_node(parent, index)
             size = self._sizes.get(id(node))

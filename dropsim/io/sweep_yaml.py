@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +34,22 @@ from typing import Any
 
 import yaml
 
+from dropsim.gnc.guidance import GUIDANCE_LAWS
+from dropsim.io.fields import ScenarioError
+from dropsim.io.scenario_reader import load_scenario, parse_scenario, read_scenario_data
+from dropsim.io.sections.sweep import (
+    MAX_GRID_POINTS,
+    MAX_LAWS,
+    RATIO_KEY,
+    Axis,
+    LawVariant,
+    SweepError,
+    check_label,
+    grid_values,
+    guidance_mapping,
+    law_variant,
+    sweep_section,
+)
 from dropsim.scenario import DISPERSED, DispersedQuantity, Scenario
 
 __all__ = [
@@ -48,97 +63,6 @@ __all__ = [
     "load_sweep",
     "parse_axis",
 ]
-
-#: The pseudo-key of the wind speed in units of the trim horizontal airspeed, W / Vh.
-RATIO_KEY = "wind_to_airspeed_ratio"
-#: Most grid points of one sweep (all axes together).
-MAX_GRID_POINTS = 10_000
-#: Most laws of one sweep.
-MAX_LAWS = 50
-_KEY = re.compile(r"[a-z][a-z0-9_]*(\.[a-z][a-z0-9_]*)*")
-_LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_\-]{0,39}")
-_SWEEP_KEYS = ("laws", "vary", "vary_mean", "drops")
-
-
-class SweepError(ValueError):
-    """A sweep that cannot be set up; the message is one line."""
-
-
-# -- grid ----------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, kw_only=True)
-class Axis:
-    """One swept key and its grid values.
-
-    Attributes
-    ----------
-    key : str
-        A dotted scenario key (``wind.speed_mps``) or :data:`RATIO_KEY`; values are in the
-        key's own unit (degrees for a ``_deg`` key).
-    values : tuple of float
-        The grid, in order.
-    mean_only : bool
-        False: the key is fixed at each value (``--vary``); True: a dispersed quantity's
-        mean is moved to it (``--vary-mean``).
-    """
-
-    key: str
-    values: tuple[float, ...]
-    mean_only: bool = False
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.key, str) or not _KEY.fullmatch(self.key):
-            raise SweepError(
-                f"{self.key!r}: expected a dotted scenario key such as wind.speed_mps "
-                f"(lower-case words joined by '.') or {RATIO_KEY}"
-            )
-        if not self.values:
-            raise SweepError(f"{self.key}: expected at least one grid value")
-        for v in self.values:
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise SweepError(f"{self.key}: expected finite grid values, got {v!r}")
-        if len(set(self.values)) != len(self.values):
-            raise SweepError(f"{self.key}: the grid repeats a value")
-
-    @property
-    def column(self) -> str:
-        """The sweep table's column of this axis's value: ``point_<key>``."""
-        return f"point_{self.key}"
-
-    @property
-    def flag(self) -> str:
-        """The command-line option that sets such an axis."""
-        return "--vary-mean" if self.mean_only else "--vary"
-
-
-def _grid_values(spec: str, key: str) -> tuple[float, ...]:
-    """``START:STOP:N`` (N values, ends included) or ``V1,V2,...``."""
-    try:
-        if ":" in spec:
-            parts = spec.split(":")
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, n_text = float(parts[0]), float(parts[1]), parts[2].strip()
-            n = int(n_text)
-            if str(n) != n_text.lstrip("+") or n < 1:
-                raise ValueError
-            if n == 1:
-                if start != stop:
-                    raise SweepError(f"{key}: one grid value needs START = STOP, got {spec!r}")
-                return (start,)
-            if n > MAX_GRID_POINTS:
-                raise SweepError(f"{key}: at most {MAX_GRID_POINTS} grid values, got {n}")
-            step = (stop - start) / (n - 1)
-            # printed to 12 significant digits so that 0:1.5:11 gives 0.15, not 0.15000000000000002
-            return tuple(float(f"{start + i * step:.12g}") for i in range(n))
-        return tuple(float(v) for v in spec.split(","))
-    except SweepError:
-        raise
-    except ValueError:
-        raise SweepError(
-            f"{key}: expected START:STOP:N (N an integer >= 1) or a list V1,V2,..., got {spec!r}"
-        ) from None
 
 
 def parse_axis(text: str, *, mean_only: bool = False) -> Axis:
@@ -155,7 +79,7 @@ def parse_axis(text: str, *, mean_only: bool = False) -> Axis:
     if not sep or not key or not spec.strip():
         raise SweepError(f"{flag}: expected KEY=START:STOP:N, got {text!r}")
     try:
-        return Axis(key=key, values=_grid_values(spec.strip(), key), mean_only=mean_only)
+        return Axis(key=key, values=grid_values(spec.strip(), key), mean_only=mean_only)
     except SweepError as exc:
         raise SweepError(f"{flag} {exc}") from None
 
@@ -178,25 +102,6 @@ class SweepPoint:
     def label(self) -> str:
         """``key=value key=value`` for people."""
         return " ".join(f"{k}={v:g}" for k, v in self.values)
-
-
-@dataclass(frozen=True, kw_only=True)
-class LawVariant:
-    """A law flown at every grid point: a label and the guidance keys it changes.
-
-    Attributes
-    ----------
-    label : str
-        The ``law`` column of the sweep table.
-    law : str
-        The guidance law's registered name.
-    changes : mapping
-        Guidance keys (the file's spelling) that replace the scenario's own.
-    """
-
-    label: str
-    law: str
-    changes: Mapping[str, Any]
 
 
 # -- the design --------------------------------------------------------------------------------
@@ -360,12 +265,10 @@ class SweepDesign:
         return built
 
     def _build(self, point: SweepPoint, law: LawVariant) -> Scenario:
-        from dropsim.io.scenario_yaml import ScenarioError, parse_scenario
-
         where = f"{self.path}: sweep point {point.label()}, law {law.label}"
         data = _unshared(self.data)
         data.pop("sweep", None)
-        data["guidance"] = _guidance_mapping(data.get("guidance"), law, self.plugins)
+        data["guidance"] = guidance_mapping(data.get("guidance"), law, self.plugins)
         for axis, (_, value) in zip(self.axes, point.values, strict=True):
             self._apply(data, axis, value, where)
         header = (
@@ -418,114 +321,6 @@ class SweepDesign:
             group[k] = _shift_mean(group[k], mean, f"{where}: dispersions.{q.group}.{k}")
 
 
-def _guidance_mapping(node: Any, law: LawVariant, plugins: Sequence[str] = ()) -> dict[str, Any]:
-    """The guidance section of a law variant: the file's keys that the law reads, then the
-    variant's changes."""
-    from dropsim.gnc.guidance import guidance_law
-    from dropsim.io.scenario_yaml import _law_allowed, guidance_keys
-
-    base = dict(node) if isinstance(node, Mapping) else {}
-    base_law = base.get("law", "slegers2011")
-    if law.law != base_law:
-        if ":" in law.law and not _law_allowed(law.law, plugins):
-            accepted: set[str] = set()  # not imported: the scenario reader says how to allow it
-        else:
-            try:
-                accepted = set(guidance_keys(guidance_law(law.law)))
-            except ValueError as exc:
-                reason = str(exc).removeprefix("law: ")
-                raise SweepError(f"sweep.laws.{law.label}.law: {reason}") from None
-        base = {k: v for k, v in base.items() if k in accepted}
-    return {**base, **law.changes, "law": law.law}
-
-
-def _variant(label: str, entry: Mapping[str, Any], base_law: str) -> LawVariant:
-    from dropsim.gnc.guidance import GUIDANCE_LAWS
-
-    law = entry.get("law", label if label in GUIDANCE_LAWS else base_law)
-    if not isinstance(law, str):
-        raise SweepError(f"sweep.laws.{label}.law: expected a law's name, got {law!r}")
-    return LawVariant(label=label, law=law, changes={k: v for k, v in entry.items() if k != "law"})
-
-
-def _check_label(label: Any, where: str) -> str:
-    if not isinstance(label, str) or not _LABEL.fullmatch(label):
-        raise SweepError(
-            f"{where}: a law's label must be a short name (letters, digits, '_' and '-', at most "
-            f"40 characters), got {label!r}"
-        )
-    return label
-
-
-def sweep_section(node: Any, where: str) -> dict[str, Any]:
-    """The ``sweep`` section of a scenario file, checked: ``laws`` (label -> guidance keys),
-    ``vary`` and ``vary_mean`` (key -> ``START:STOP:N`` or a list of values) and ``drops``.
-
-    Raises
-    ------
-    SweepError
-        ``"<key>: <what was expected>"`` (the caller adds the file).
-    """
-    if node is None:
-        return {}
-    if not isinstance(node, Mapping):
-        raise SweepError(f"{where}: expected a mapping of keys, got {node!r}")
-    out: dict[str, Any] = {}
-    for k in node:
-        if k not in _SWEEP_KEYS:
-            raise SweepError(
-                f"{where}.{k}: unknown key (expected one of: {', '.join(_SWEEP_KEYS)})"
-            )
-    laws = node.get("laws")
-    if laws is not None:
-        if not isinstance(laws, Mapping) or not laws:
-            raise SweepError(f"{where}.laws: expected a mapping of labels to guidance keys")
-        if len(laws) > MAX_LAWS:
-            raise SweepError(f"{where}.laws: at most {MAX_LAWS} laws, got {len(laws)}")
-        checked = {}
-        for label, entry in laws.items():
-            _check_label(label, f"{where}.laws")
-            if entry is None:
-                entry = {}
-            if not isinstance(entry, Mapping) or not all(isinstance(k, str) for k in entry):
-                raise SweepError(
-                    f"{where}.laws.{label}: expected a mapping of guidance keys (or {{}}), "
-                    f"got {entry!r}"
-                )
-            checked[label] = dict(entry)
-        out["laws"] = checked
-    for name, mean_only in (("vary", False), ("vary_mean", True)):
-        grid = node.get(name)
-        if grid is None:
-            continue
-        if not isinstance(grid, Mapping) or not grid:
-            raise SweepError(f"{where}.{name}: expected a mapping of keys to START:STOP:N")
-        axes = []
-        for key, spec in grid.items():
-            if isinstance(spec, list):
-                values = tuple(spec)
-            elif isinstance(spec, str):
-                try:
-                    values = _grid_values(spec, str(key))
-                except SweepError as exc:
-                    raise SweepError(f"{where}.{name}.{exc}") from None
-            else:
-                raise SweepError(
-                    f"{where}.{name}.{key}: expected START:STOP:N or a list of values, got {spec!r}"
-                )
-            try:
-                axes.append(Axis(key=str(key), values=values, mean_only=mean_only))
-            except SweepError as exc:
-                raise SweepError(f"{where}.{name}: {exc}") from None
-        out[name] = axes
-    if "drops" in node:
-        drops = node["drops"]
-        if isinstance(drops, bool) or not isinstance(drops, int) or drops < 1:
-            raise SweepError(f"{where}.drops: expected an integer >= 1, got {drops!r}")
-        out["drops"] = drops
-    return out
-
-
 def load_sweep(
     path: str | Path,
     *,
@@ -556,10 +351,8 @@ def load_sweep(
 
     Raises
     ------
-    SweepError, dropsim.io.scenario_yaml.ScenarioError
+    SweepError, dropsim.io.fields.ScenarioError
     """
-    from dropsim.io.scenario_yaml import load_scenario, read_scenario_data
-
     p = Path(path)
     base = load_scenario(p, plugins=plugins)
     data, text = read_scenario_data(p)
@@ -587,12 +380,10 @@ def load_sweep(
         raise SweepError(f"--law: at most {MAX_LAWS} laws, got {len(names)}")
     variants = []
     for name in names:
-        _check_label(name, "--law")
+        check_label(name, "--law")
         if name in defined:
-            variants.append(_variant(name, defined[name], base_law))
+            variants.append(law_variant(name, defined[name], base_law))
         else:
-            from dropsim.gnc.guidance import GUIDANCE_LAWS
-
             if name not in GUIDANCE_LAWS:
                 valid = ", ".join([*defined, *(n for n in GUIDANCE_LAWS if n not in defined)])
                 raise SweepError(
