@@ -99,37 +99,9 @@ def read_text_file(
     YamlFileError
         Missing, a directory, not a regular file, too large, unreadable or not UTF-8.
     """
-    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    fd = _open_without_waiting(path, what)
     try:
-        fd = os.open(path, flags)
-    except FileNotFoundError:
-        raise YamlFileError("", "file not found") from None
-    except IsADirectoryError:
-        raise YamlFileError("", f"is a directory, expected a {what}") from None
-    except OSError as exc:
-        raise YamlFileError("", f"cannot read the file ({exc.strerror or exc})") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        if stat.S_ISDIR(mode):
-            raise YamlFileError("", f"is a directory, expected a {what}")
-        if not stat.S_ISREG(mode):
-            kind = "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
-            raise YamlFileError("", f"is {kind}, not a regular file; expected a {what}")
-        if os.fstat(fd).st_size > max_bytes:
-            raise YamlFileError("", _too_large(max_bytes, limit))
-        chunks: list[bytes] = []
-        size = 0
-        while size <= max_bytes:
-            try:
-                chunk = os.read(fd, max_bytes + 1 - size)
-            except BlockingIOError:  # pragma: no cover - a regular file does not block
-                continue
-            if not chunk:
-                break
-            chunks.append(chunk)
-            size += len(chunk)
-        if size > max_bytes:
-            raise YamlFileError("", _too_large(max_bytes, limit))
+        data = _read_regular_file(fd, max_bytes=max_bytes, what=what, limit=limit)
     except OSError as exc:
         if exc.errno == errno.EISDIR:
             raise YamlFileError("", f"is a directory, expected a {what}") from None
@@ -137,9 +109,50 @@ def read_text_file(
     finally:
         os.close(fd)
     try:
-        return b"".join(chunks).decode("utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise YamlFileError("", f"not UTF-8 text (byte {exc.start})") from None
+
+
+def _open_without_waiting(path: Path, what: str) -> int:
+    """A read-only descriptor of ``path``, opened without blocking (a FIFO does not wait
+    for a writer)."""
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        return os.open(path, flags)
+    except FileNotFoundError:
+        raise YamlFileError("", "file not found") from None
+    except IsADirectoryError:
+        raise YamlFileError("", f"is a directory, expected a {what}") from None
+    except OSError as exc:
+        raise YamlFileError("", f"cannot read the file ({exc.strerror or exc})") from None
+
+
+def _read_regular_file(fd: int, *, max_bytes: int, what: str, limit: str) -> bytes:
+    """At most ``max_bytes`` bytes of the regular file open at ``fd``: anything else, or a
+    larger file (even one that grows while it is read), is refused."""
+    mode = os.fstat(fd).st_mode
+    if stat.S_ISDIR(mode):
+        raise YamlFileError("", f"is a directory, expected a {what}")
+    if not stat.S_ISREG(mode):
+        kind = "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
+        raise YamlFileError("", f"is {kind}, not a regular file; expected a {what}")
+    if os.fstat(fd).st_size > max_bytes:
+        raise YamlFileError("", _too_large(max_bytes, limit))
+    chunks: list[bytes] = []
+    size = 0
+    while size <= max_bytes:
+        try:
+            chunk = os.read(fd, max_bytes + 1 - size)
+        except BlockingIOError:  # pragma: no cover - a regular file does not block
+            continue
+        if not chunk:
+            break
+        chunks.append(chunk)
+        size += len(chunk)
+    if size > max_bytes:
+        raise YamlFileError("", _too_large(max_bytes, limit))
+    return b"".join(chunks)
 
 
 def _too_large(max_bytes: int, limit: str = "dropsim.io.safe_yaml.MAX_FILE_BYTES") -> str:

@@ -378,48 +378,12 @@ def load_sweep(
         raise SweepError(f"--law: a law is named twice ({', '.join(names)})")
     if len(names) > MAX_LAWS:
         raise SweepError(f"--law: at most {MAX_LAWS} laws, got {len(names)}")
-    variants = []
-    for name in names:
-        check_label(name, "--law")
-        if name in defined:
-            variants.append(law_variant(name, defined[name], base_law))
-        else:
-            if name not in GUIDANCE_LAWS:
-                valid = ", ".join([*defined, *(n for n in GUIDANCE_LAWS if n not in defined)])
-                raise SweepError(
-                    f"--law {name}: not a law of sweep.laws nor a guidance law ({valid})"
-                )
-            variants.append(LawVariant(label=name, law=name, changes={}))
+    variants = [_law_of(name, defined, base_law) for name in names]
     points = tuple(
         SweepPoint(index=i, values=tuple(zip((a.key for a in chosen_axes), combo, strict=True)))
         for i, combo in enumerate(itertools.product(*(a.values for a in chosen_axes)))
     )
-    notes = []
-    for axis in chosen_axes:
-        key = "wind.speed_mps" if axis.key == RATIO_KEY else axis.key
-        unit = f" (x Vh = {base.trim_Vh_mps:.4g} m/s)" if axis.key == RATIO_KEY else ""
-        found = _quantity(key)
-        disp = (data.get("dispersions") or {}).get(found[0].group) if found else None
-        given = [k for k in (found[1] if found else ()) if isinstance(disp, dict) and k in disp]
-        if not axis.mean_only and given:
-            notes.append(
-                f"{axis.key}{unit}: fixed at each grid value; its dispersion "
-                f"dispersions.{found[0].group}.{given[0]} {_describe_dist(disp[given[0]])} "  # type: ignore[index]
-                "is removed"
-            )
-        elif axis.mean_only:
-            notes.append(f"{axis.key}{unit}: the mean of its dispersion moves, its spread stays")
-        prior = data.get("prior")
-        if (
-            key.startswith("wind.")
-            and isinstance(prior, Mapping)
-            and isinstance(prior.get("wind"), Mapping)
-        ):
-            notes.append(
-                f"warning: prior.wind is fixed in the file ({_describe_dist(prior['wind'])}): "
-                "the flight software's forecast does not follow the swept wind (prior: {wind: "
-                "forecast} would)"
-            )
+    notes = [line for axis in chosen_axes for line in _axis_notes(axis, data, base)]
     design = SweepDesign(
         path=p,
         text=text,
@@ -436,3 +400,45 @@ def load_sweep(
         for variant in design.laws:
             design.scenario(point, variant)
     return design
+
+
+def _law_of(name: str, defined: Mapping[str, Any], base_law: str) -> LawVariant:
+    """The law ``name`` of ``--law`` (or of the file): a label of ``sweep.laws`` or a
+    registered law."""
+    check_label(name, "--law")
+    if name in defined:
+        return law_variant(name, defined[name], base_law)
+    if name not in GUIDANCE_LAWS:
+        valid = ", ".join([*defined, *(n for n in GUIDANCE_LAWS if n not in defined)])
+        raise SweepError(f"--law {name}: not a law of sweep.laws nor a guidance law ({valid})")
+    return LawVariant(label=name, law=name, changes={})
+
+
+def _axis_notes(axis: Axis, data: Mapping[str, Any], base: Scenario) -> list[str]:
+    """What sweeping ``axis`` changes besides its values, one line each."""
+    notes = []
+    key = "wind.speed_mps" if axis.key == RATIO_KEY else axis.key
+    unit = f" (x Vh = {base.trim_Vh_mps:.4g} m/s)" if axis.key == RATIO_KEY else ""
+    found = _quantity(key)
+    disp = (data.get("dispersions") or {}).get(found[0].group) if found else None
+    given = [k for k in (found[1] if found else ()) if isinstance(disp, dict) and k in disp]
+    if not axis.mean_only and given:
+        notes.append(
+            f"{axis.key}{unit}: fixed at each grid value; its dispersion "
+            f"dispersions.{found[0].group}.{given[0]} {_describe_dist(disp[given[0]])} "  # type: ignore[index]
+            "is removed"
+        )
+    elif axis.mean_only:
+        notes.append(f"{axis.key}{unit}: the mean of its dispersion moves, its spread stays")
+    prior = data.get("prior")
+    if (
+        key.startswith("wind.")
+        and isinstance(prior, Mapping)
+        and isinstance(prior.get("wind"), Mapping)
+    ):
+        notes.append(
+            f"warning: prior.wind is fixed in the file ({_describe_dist(prior['wind'])}): "
+            "the flight software's forecast does not follow the swept wind (prior: {wind: "
+            "forecast} would)"
+        )
+    return notes

@@ -200,54 +200,61 @@ def sweep_section(node: Any, where: str) -> dict[str, Any]:
             raise SweepError(
                 f"{where}.{k}: unknown key (expected one of: {', '.join(_SWEEP_KEYS)})"
             )
-    laws = node.get("laws")
-    if laws is not None:
-        if not isinstance(laws, Mapping) or not laws:
-            raise SweepError(f"{where}.laws: expected a mapping of labels to guidance keys")
-        if len(laws) > MAX_LAWS:
-            raise SweepError(f"{where}.laws: at most {MAX_LAWS} laws, got {len(laws)}")
-        checked = {}
-        for label, entry in laws.items():
-            check_label(label, f"{where}.laws")
-            if entry is None:
-                entry = {}
-            if not isinstance(entry, Mapping) or not all(isinstance(k, str) for k in entry):
-                raise SweepError(
-                    f"{where}.laws.{label}: expected a mapping of guidance keys (or {{}}), "
-                    f"got {entry!r}"
-                )
-            checked[label] = dict(entry)
-        out["laws"] = checked
+    if node.get("laws") is not None:
+        out["laws"] = _laws(node["laws"], f"{where}.laws")
     for name, mean_only in (("vary", False), ("vary_mean", True)):
-        grid = node.get(name)
-        if grid is None:
-            continue
-        if not isinstance(grid, Mapping) or not grid:
-            raise SweepError(f"{where}.{name}: expected a mapping of keys to START:STOP:N")
-        axes = []
-        for key, spec in grid.items():
-            if isinstance(spec, list):
-                values = tuple(spec)
-            elif isinstance(spec, str):
-                try:
-                    values = grid_values(spec, str(key))
-                except SweepError as exc:
-                    raise SweepError(f"{where}.{name}.{exc}") from None
-            else:
-                raise SweepError(
-                    f"{where}.{name}.{key}: expected START:STOP:N or a list of values, got {spec!r}"
-                )
-            try:
-                axes.append(Axis(key=str(key), values=values, mean_only=mean_only))
-            except SweepError as exc:
-                raise SweepError(f"{where}.{name}: {exc}") from None
-        out[name] = axes
+        if node.get(name) is not None:
+            out[name] = _axes(node[name], f"{where}.{name}", mean_only)
     if "drops" in node:
         drops = node["drops"]
         if isinstance(drops, bool) or not isinstance(drops, int) or drops < 1:
             raise SweepError(f"{where}.drops: expected an integer >= 1, got {drops!r}")
         out["drops"] = drops
     return out
+
+
+def _laws(laws: Any, where: str) -> dict[str, dict[str, Any]]:
+    """``sweep.laws`` (at ``where``): label -> the guidance keys the law changes."""
+    if not isinstance(laws, Mapping) or not laws:
+        raise SweepError(f"{where}: expected a mapping of labels to guidance keys")
+    if len(laws) > MAX_LAWS:
+        raise SweepError(f"{where}: at most {MAX_LAWS} laws, got {len(laws)}")
+    checked = {}
+    for label, entry in laws.items():
+        check_label(label, where)
+        if entry is None:
+            entry = {}
+        if not isinstance(entry, Mapping) or not all(isinstance(k, str) for k in entry):
+            raise SweepError(
+                f"{where}.{label}: expected a mapping of guidance keys (or {{}}), got {entry!r}"
+            )
+        checked[label] = dict(entry)
+    return checked
+
+
+def _axes(grid: Any, where: str, mean_only: bool) -> list[Axis]:
+    """``sweep.vary`` or ``sweep.vary_mean`` (at ``where``): key -> ``START:STOP:N`` or a
+    list of values."""
+    if not isinstance(grid, Mapping) or not grid:
+        raise SweepError(f"{where}: expected a mapping of keys to START:STOP:N")
+    axes = []
+    for key, spec in grid.items():
+        if isinstance(spec, list):
+            values = tuple(spec)
+        elif isinstance(spec, str):
+            try:
+                values = grid_values(spec, str(key))
+            except SweepError as exc:
+                raise SweepError(f"{where}.{exc}") from None
+        else:
+            raise SweepError(
+                f"{where}.{key}: expected START:STOP:N or a list of values, got {spec!r}"
+            )
+        try:
+            axes.append(Axis(key=str(key), values=values, mean_only=mean_only))
+        except SweepError as exc:
+            raise SweepError(f"{where}: {exc}") from None
+    return axes
 
 
 def check_sweep_section(r: FieldReader, top: Mapping[str, Any], plugins: Sequence[str]) -> None:

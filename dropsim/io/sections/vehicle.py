@@ -130,48 +130,13 @@ def _parafoil_mapping(
     values = dataclass_values(r, ParafoilParams, node, key, extra=extra, require_all=False)
     if "base" in node and "file" in node:
         raise r.error(join_key(key, "file"), "give either base or file, not both")
-    base: ParafoilParams | None = None
-    base_name: str | None = None
-    for k in ("base", "file"):
-        if k in node:
-            name = r.string(node[k], join_key(key, k))
-            if k == "base" and name in PARAFOIL_VARIANTS:
-                base = PARAFOIL_VARIANTS[name]
-            elif name.endswith((".yaml", ".yml")):
-                base = _parafoil_file(r, name, join_key(key, k)).params
-            else:
-                base = _parafoil_variant(r, name, join_key(key, k))
-            base_name = name
+    base, base_name = _base_of(r, node, key)
     for k in ("name", "description"):
         if k in node:
             r.string(node[k], join_key(key, k))
     given = {yaml_name(f)[0] for f in values}
     if "parts" in node:
-        clash = [k for k in ("mass_kg", *_INERTIA_KEYS) if k in node]
-        if clash:
-            raise r.error(
-                join_key(key, clash[0]),
-                "give the mass and inertia either as parts or as mass_kg and I.._kgm2, not both",
-            )
-        unplaced = [k for k in ("xBM_m", "zBM_m") if k not in node]
-        if unplaced:
-            raise r.error(
-                join_key(key, unplaced[0]),
-                "missing: with parts every position is from the parts' reference point, so "
-                "the apparent-mass centre must be given too",
-            )
-        mass, x_cg, z_cg, inertia = _parts(r, node["parts"], join_key(key, "parts"))
-        values.update(
-            mass_kg=mass,
-            Ixx_kgm2=float(inertia[0, 0]),
-            Iyy_kgm2=float(inertia[1, 1]),
-            Izz_kgm2=float(inertia[2, 2]),
-            Ixz_kgm2=float(inertia[0, 2]),
-        )
-        for f in POSITION_FIELDS:  # from the reference point to the mass centre
-            if f in values:
-                values[f] -= x_cg if f.startswith("x") or "_x_" in f else z_cg
-        given |= {"mass_kg", *_INERTIA_KEYS}
+        given |= _mass_from_parts(r, node, key, values)
     required = [yaml_name(f)[0] for f in REQUIRED_FIELDS]
     missing = [k for k in required if k not in given]
     if base is None and missing:
@@ -186,7 +151,68 @@ def _parafoil_mapping(
         lambda: dataclasses.replace(start, **values),
         field_keys(ParafoilParams, key),
     )
-    warnings = []
+    return VehicleFile(
+        params=params,
+        base=base_name,
+        inherited=tuple(missing) if base is not None else (),
+        warnings=_mass_warnings(node, key, base, params),
+    )
+
+
+def _base_of(
+    r: FieldReader, node: Mapping[str, Any], key: str
+) -> tuple[ParafoilParams | None, str | None]:
+    """The parameter set ``base:`` or ``file:`` names, and that name (``None``: none)."""
+    base: ParafoilParams | None = None
+    base_name: str | None = None
+    for k in ("base", "file"):
+        if k in node:
+            name = r.string(node[k], join_key(key, k))
+            if k == "base" and name in PARAFOIL_VARIANTS:
+                base = PARAFOIL_VARIANTS[name]
+            elif name.endswith((".yaml", ".yml")):
+                base = _parafoil_file(r, name, join_key(key, k)).params
+            else:
+                base = _parafoil_variant(r, name, join_key(key, k))
+            base_name = name
+    return base, base_name
+
+
+def _mass_from_parts(
+    r: FieldReader, node: Mapping[str, Any], key: str, values: dict[str, Any]
+) -> set[str]:
+    """Set the mass, inertia and positions of ``values`` from ``parts:``; the keys it gives."""
+    clash = [k for k in ("mass_kg", *_INERTIA_KEYS) if k in node]
+    if clash:
+        raise r.error(
+            join_key(key, clash[0]),
+            "give the mass and inertia either as parts or as mass_kg and I.._kgm2, not both",
+        )
+    unplaced = [k for k in ("xBM_m", "zBM_m") if k not in node]
+    if unplaced:
+        raise r.error(
+            join_key(key, unplaced[0]),
+            "missing: with parts every position is from the parts' reference point, so "
+            "the apparent-mass centre must be given too",
+        )
+    mass, x_cg, z_cg, inertia = _parts(r, node["parts"], join_key(key, "parts"))
+    values.update(
+        mass_kg=mass,
+        Ixx_kgm2=float(inertia[0, 0]),
+        Iyy_kgm2=float(inertia[1, 1]),
+        Izz_kgm2=float(inertia[2, 2]),
+        Ixz_kgm2=float(inertia[0, 2]),
+    )
+    for f in POSITION_FIELDS:  # from the reference point to the mass centre
+        if f in values:
+            values[f] -= x_cg if f.startswith("x") or "_x_" in f else z_cg
+    return {"mass_kg", *_INERTIA_KEYS}
+
+
+def _mass_warnings(
+    node: Mapping[str, Any], key: str, base: ParafoilParams | None, params: ParafoilParams
+) -> tuple[str, ...]:
+    """A warning when the mass moved far from the base's while the base's inertia is kept."""
     if (
         base is not None
         and "mass_kg" in node
@@ -194,16 +220,11 @@ def _parafoil_mapping(
         and abs(params.mass_kg / base.mass_kg - 1.0) > MASS_OVERRIDE_WARNING
     ):
         change = params.mass_kg / base.mass_kg - 1.0
-        warnings.append(
+        return (
             f"{join_key(key, 'mass_kg')}: {change:+.0%} from the base's {base.mass_kg:g} kg with "
-            "the base's inertia kept (give Ixx_kgm2 .. Ixz_kgm2, or the mass as parts)"
+            "the base's inertia kept (give Ixx_kgm2 .. Ixz_kgm2, or the mass as parts)",
         )
-    return VehicleFile(
-        params=params,
-        base=base_name,
-        inherited=tuple(missing) if base is not None else (),
-        warnings=tuple(warnings),
-    )
+    return ()
 
 
 #: The vehicle files being read, outermost first: a ``base:`` naming one of them is a cycle.
