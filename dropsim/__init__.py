@@ -33,7 +33,7 @@ from dropsim import _numerics
 
 _numerics.pin()  # before numpy is imported (a second line of defence: see dropsim._numerics)
 
-__version__ = "0.2.0"
+from dropsim._version import __version__  # noqa: E402 (after the pin)
 
 #: Public name -> the module that defines it (loaded on first access).
 _PUBLIC: dict[str, str] = {

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim.errors import ParameterError
+
 FloatArray = NDArray[np.float64]
 
 
@@ -131,17 +133,18 @@ class Site:
     def __post_init__(self) -> None:
         for name in ("latitude_rad", "longitude_rad", "height_m"):
             if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"{name}: expected a finite number, got {getattr(self, name)}")
+                raise ParameterError(name, f"expected a finite number, got {getattr(self, name)}")
         if abs(self.latitude_rad) > math.pi / 2:
-            raise ValueError(
-                f"latitude: expected -90 to 90 deg, got {math.degrees(self.latitude_rad):g} deg"
+            raise ParameterError(
+                "latitude", f"expected -90 to 90 deg, got {math.degrees(self.latitude_rad):g} deg"
             )
         if abs(self.longitude_rad) > math.pi:
-            raise ValueError(
-                f"longitude: expected -180 to 180 deg, got {math.degrees(self.longitude_rad):g} deg"
+            raise ParameterError(
+                "longitude",
+                f"expected -180 to 180 deg, got {math.degrees(self.longitude_rad):g} deg",
             )
         if not -11_000.0 <= self.height_m <= 9_000.0:
-            raise ValueError(f"elevation: expected -11000 to 9000 m, got {self.height_m:g} m")
+            raise ParameterError("elevation", f"expected -11000 to 9000 m, got {self.height_m:g} m")
 
     @classmethod
     def from_degrees(cls, latitude_deg: float, longitude_deg: float, height_m: float = 0.0) -> Site:

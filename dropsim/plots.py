@@ -19,6 +19,7 @@ from matplotlib.patches import Circle
 from matplotlib.patches import Ellipse as EllipsePatch
 from numpy.typing import ArrayLike
 
+from dropsim.errors import ParameterError
 from dropsim.frames import ned_to_target, target_to_ned, wrap_angle
 from dropsim.trajectory import Trajectory
 
@@ -27,7 +28,7 @@ def _axes(ax: Axes | None, figsize: tuple[float, float]) -> tuple[Figure, Axes]:
     if ax is not None:
         fig = ax.get_figure(root=True)
         if not isinstance(fig, Figure):
-            raise ValueError("ax: expected axes that belong to a figure")
+            raise ParameterError("ax", "expected axes that belong to a figure")
         return fig, ax
     fig = Figure(figsize=figsize, layout="constrained")
     return fig, fig.add_subplot()
@@ -159,7 +160,7 @@ def cep_plot(
     Slegers & Yakimenko (2011), section 6 and Fig. 9.
     """
     if about not in ("target", "mpi"):
-        raise ValueError(f"about: expected 'target' or 'mpi', got {about!r}")
+        raise ParameterError("about", f"expected 'target' or 'mpi', got {about!r}")
     x_all = np.asarray(downrange_m, dtype=float)
     y_all = np.asarray(crossrange_m, dtype=float)
     x, y = _finite_pairs(x_all, y_all)
@@ -171,7 +172,7 @@ def cep_plot(
     else:
         c_all = np.asarray(colour_by, dtype=float)
         if c_all.shape != x_all.shape:
-            raise ValueError(f"colour_by: expected shape {x_all.shape}, got {c_all.shape}")
+            raise ParameterError("colour_by", f"expected shape {x_all.shape}, got {c_all.shape}")
         c = c_all[np.isfinite(x_all) & np.isfinite(y_all)]
         points = ax.scatter(
             y, x, c=c, s=16, cmap="viridis", alpha=0.9, linewidths=0, label="impacts", zorder=3
@@ -319,7 +320,7 @@ def miss_histogram(
     matplotlib.figure.Figure
     """
     if about not in ("target", "mpi"):
-        raise ValueError(f"about: expected 'target' or 'mpi', got {about!r}")
+        raise ParameterError("about", f"expected 'target' or 'mpi', got {about!r}")
     if about == "mpi":
         if downrange_m is None or crossrange_m is None:
             raise ValueError("about='mpi': expected downrange_m and crossrange_m")

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-import dropsim
+from dropsim._version import __version__
 from dropsim.campaign.stats import DispersionStats, campaign_stats
 from dropsim.io.results import IMPACTS, ImpactsMetadata, ResultsError, read_impacts, read_run_log
 from dropsim.io.scenario_yaml import name_and_wind_heading, resolved_part
@@ -337,7 +337,7 @@ def _page(
     add(
         f'<p class="sub">dropsim campaign report: {stats.n_drops} drops, '
         f"{stats.n_landed} landed; generated {esc(generated)} by dropsim "
-        f"{esc(dropsim.__version__)}</p>"
+        f"{esc(__version__)}</p>"
     )
 
     add("<h2>Run</h2>")

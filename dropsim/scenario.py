@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from dropsim import _fixed_order
+from dropsim.errors import ParameterError
 from dropsim.frames import Site, wrap_angle
 from dropsim.gnc.guidance import guidance_law
 from dropsim.sim import MAX_RELEASE_ALTITUDE_M, DropConfig
@@ -106,7 +107,7 @@ RELEASE_ALTITUDE_SIGMAS = 6.0
 
 def _finite(name: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"{name}: expected a finite number, got {value!r}")
+        raise ParameterError(name, f"expected a finite number, got {value!r}")
     return float(value)
 
 
@@ -128,7 +129,7 @@ class Normal:
         object.__setattr__(self, "mean", _finite("mean", self.mean))
         object.__setattr__(self, "std", _finite("std", self.std))
         if self.std < 0.0:
-            raise ValueError(f"std: expected a standard deviation >= 0, got {self.std!r}")
+            raise ParameterError("std", f"expected a standard deviation >= 0, got {self.std!r}")
 
     def sample(self, rng: np.random.Generator) -> float:
         """One draw (one standard normal from ``rng``)."""
@@ -171,7 +172,7 @@ class Uniform:
         object.__setattr__(self, "low", _finite("low", self.low))
         object.__setattr__(self, "high", _finite("high", self.high))
         if not self.low <= self.high:
-            raise ValueError(f"high: expected high >= low = {self.low!r}, got {self.high!r}")
+            raise ParameterError("high", f"expected high >= low = {self.low!r}, got {self.high!r}")
 
     def sample(self, rng: np.random.Generator) -> float:
         """One draw (one uniform from ``rng``)."""
@@ -268,15 +269,16 @@ class GaussMarkov:
         for name in ("correlation_length_m", "altitude_step_m"):
             object.__setattr__(self, name, _finite(name, getattr(self, name)))
         if self.std < 0.0:
-            raise ValueError(f"std: expected a standard deviation >= 0, got {self.std!r}")
+            raise ParameterError("std", f"expected a standard deviation >= 0, got {self.std!r}")
         if not self.correlation_length_m > 0.0:
-            raise ValueError(
-                f"correlation_length_m: expected > 0 m, got {self.correlation_length_m!r}"
+            raise ParameterError(
+                "correlation_length_m", f"expected > 0 m, got {self.correlation_length_m!r}"
             )
         if not 0.0 < self.altitude_step_m <= 0.25 * self.correlation_length_m:
-            raise ValueError(
-                "altitude_step_m: expected 0 < step <= a quarter of the correlation length "
-                f"({0.25 * self.correlation_length_m:g} m), got {self.altitude_step_m!r}"
+            raise ParameterError(
+                "altitude_step_m",
+                "expected 0 < step <= a quarter of the correlation length "
+                f"({0.25 * self.correlation_length_m:g} m), got {self.altitude_step_m!r}",
             )
 
     def sample(self, rng: np.random.Generator) -> float:
@@ -359,15 +361,14 @@ def distribution_by_name(name: str, parameters: Mapping[str, float]) -> Distribu
         raise ValueError(f"unknown distribution {name!r} (expected one of: {valid})") from None
     unexpected = sorted(set(parameters) - set(names))
     if unexpected:
-        raise ValueError(
-            f"{unexpected[0]}: unknown parameter of a {name} distribution "
-            f"(expected: {', '.join(names)})"
+        raise ParameterError(
+            unexpected[0],
+            f"unknown parameter of a {name} distribution (expected: {', '.join(names)})",
         )
     missing = [p for p in names if p not in parameters]
     if missing:
-        raise ValueError(
-            f"{missing[0]}: missing parameter of a {name} distribution "
-            f"(expected: {', '.join(names)})"
+        raise ParameterError(
+            missing[0], f"missing parameter of a {name} distribution (expected: {', '.join(names)})"
         )
     if cls is Normal:
         return Normal(mean=parameters["mean"], std=parameters["std"])
@@ -617,11 +618,11 @@ class DispersedQuantity:
 
     def __post_init__(self) -> None:
         if self.stream not in STREAMS:
-            raise ValueError(f"stream: unknown stream {self.stream!r}")
+            raise ParameterError("stream", f"unknown stream {self.stream!r}")
         if self.unit not in UNIT_FACTORS:
-            raise ValueError(f"unit: expected one of {', '.join(UNIT_FACTORS)}")
+            raise ParameterError("unit", f"expected one of {', '.join(UNIT_FACTORS)}")
         if (self.apply is None) == (self.draw is None):
-            raise ValueError(f"{self.field}: expected exactly one of apply or draw")
+            raise ParameterError(self.field, "expected exactly one of apply or draw")
 
     @property
     def factor(self) -> float:
@@ -749,7 +750,9 @@ class Dispersions:
         unknown = sorted(set(distributions) - set(DISPERSED_BY_FIELD))
         if unknown:
             valid = ", ".join(DISPERSED_BY_FIELD)
-            raise ValueError(f"{unknown[0]}: unknown dispersed quantity (expected one of: {valid})")
+            raise ParameterError(
+                unknown[0], f"unknown dispersed quantity (expected one of: {valid})"
+            )
         values: dict[str, Distribution | None] = {}
         for q in DISPERSED:
             dist = distributions.get(q.field, q.default())
@@ -757,7 +760,7 @@ class Dispersions:
                 dist = q.default()
             if dist is not None and not isinstance(dist, q.accepts):
                 names = " or ".join(t.__name__ for t in q.accepts)
-                raise ValueError(f"{q.field}: expected a {names} distribution")
+                raise ParameterError(q.field, f"expected a {names} distribution")
             values[q.field] = dist
         object.__setattr__(self, "_values", values)
 
@@ -767,8 +770,8 @@ class Dispersions:
             return self._values[name]
         except KeyError:
             valid = ", ".join(DISPERSED_BY_FIELD)
-            raise ValueError(
-                f"{name}: unknown dispersed quantity (expected one of: {valid})"
+            raise ParameterError(
+                name, f"unknown dispersed quantity (expected one of: {valid})"
             ) from None
 
     def __getattr__(self, name: str) -> Distribution | None:
@@ -836,8 +839,8 @@ class CampaignSettings:
     def __post_init__(self) -> None:
         n = self.n_drops
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= MAX_DROPS:
-            raise ValueError(
-                f"n_drops: expected an integer 1 to {MAX_DROPS} (10^8), got {_short_int(n)}"
+            raise ParameterError(
+                "n_drops", f"expected an integer 1 to {MAX_DROPS} (10^8), got {_short_int(n)}"
             )
         object.__setattr__(self, "n_drops", int(n))
         object.__setattr__(self, "root_seed", _check_root_seed(self.root_seed))
@@ -852,17 +855,19 @@ def _short_int(n: object) -> str:
 
 def _check_root_seed(seed: int) -> int:
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
-        raise ValueError(f"root_seed: expected an integer, got {seed!r}")
+        raise ParameterError("root_seed", f"expected an integer, got {seed!r}")
     if not 0 <= seed <= MAX_ROOT_SEED:
-        raise ValueError(f"root_seed: expected 0 <= seed <= 2**63 - 1, got {_short_int(seed)}")
+        raise ParameterError(
+            "root_seed", f"expected 0 <= seed <= 2**63 - 1, got {_short_int(seed)}"
+        )
     return int(seed)
 
 
 def _check_drop_index(drop_index: int) -> int:
     if isinstance(drop_index, bool) or not isinstance(drop_index, int | np.integer):
-        raise ValueError(f"drop_index: expected an integer, got {drop_index!r}")
+        raise ParameterError("drop_index", f"expected an integer, got {drop_index!r}")
     if drop_index < 0:
-        raise ValueError(f"drop_index: expected >= 0, got {_short_int(drop_index)}")
+        raise ParameterError("drop_index", f"expected >= 0, got {_short_int(drop_index)}")
     return int(drop_index)
 
 
@@ -1191,52 +1196,59 @@ class Scenario:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"name: expected a non-empty string, got {self.name!r}")
+            raise ParameterError("name", f"expected a non-empty string, got {self.name!r}")
         if not _SAFE_NAME.fullmatch(self.name):
             # the name is the default output folder results/<name>/: never a path
-            raise ValueError(
-                "name: expected a safe file name (letters, digits and '_', then also '-' and '.'; "
+            raise ParameterError(
+                "name",
+                "expected a safe file name (letters, digits and '_', then also '-' and '.'; "
                 f"at most 100 characters; it names the folder results/<name>/), got "
-                f"{self.name[:60]!r}"
+                f"{self.name[:60]!r}",
             )
         d = self.dispersions
         if self.wind_ensemble:
             if not isinstance(self.nominal.wind, ProfileWind):
-                raise ValueError("wind_ensemble: expected a profile nominal wind (their mean)")
+                raise ParameterError(
+                    "wind_ensemble", "expected a profile nominal wind (their mean)"
+                )
             if d.forecast_member is None:
                 d = d.replace(forecast_member=Uniform(low=0.0, high=len(self.wind_ensemble)))
                 object.__setattr__(self, "dispersions", d)
         elif isinstance(d.forecast_member, Uniform):
-            raise ValueError("forecast_member: dispersed without a forecast ensemble")
+            raise ParameterError("forecast_member", "dispersed without a forecast ensemble")
         for q, dist in d.items():
             if dist is not None and q.winds and not isinstance(self.nominal.wind, q.winds):
                 words = {RampWind: "the ramp wind", ProfileWind: "a profile table"}
                 models = " or ".join(words.get(w, w.__name__) for w in q.winds)
-                raise ValueError(
-                    f"{q.field}: this dispersion applies to {models} only, not to "
-                    f"{words.get(type(self.nominal.wind), type(self.nominal.wind).__name__)}"
+                raise ParameterError(
+                    q.field,
+                    f"this dispersion applies to {models} only, not to "
+                    f"{words.get(type(self.nominal.wind), type(self.nominal.wind).__name__)}",
                 )
         alt = d.release_altitude_m
         assert alt is not None  # an offset quantity: Fixed(0) when not dispersed
         ceiling = _highest(alt, self.nominal.release_altitude_m)
         if not ceiling <= MAX_RELEASE_ALTITUDE_M:
-            raise ValueError(
-                "release_altitude_m: the dispersed release can rise above "
+            raise ParameterError(
+                "release_altitude_m",
+                "the dispersed release can rise above "
                 f"{MAX_RELEASE_ALTITUDE_M:g} m (highest release {ceiling:.6g} m, counting "
-                f"{RELEASE_ALTITUDE_SIGMAS:g} sigma for a normal)"
+                f"{RELEASE_ALTITUDE_SIGMAS:g} sigma for a normal)",
             )
         if not _lowest(alt, self.nominal.release_altitude_m) > 0.0:
-            raise ValueError(
-                "release_altitude_m: the dispersed release can fall below ground (lowest "
+            raise ParameterError(
+                "release_altitude_m",
+                "the dispersed release can fall below ground (lowest "
                 f"release {_lowest(alt, self.nominal.release_altitude_m):.6g} m, counting "
-                f"{RELEASE_ALTITUDE_SIGMAS:g} sigma for a normal); expected it to stay above 0 m"
+                f"{RELEASE_ALTITUDE_SIGMAS:g} sigma for a normal); expected it to stay above 0 m",
             )
         mass = d.parafoil_mass_kg
         if mass is not None and not _lowest(mass, 0.0) > 0.0:
-            raise ValueError(
-                "parafoil_mass_kg: the dispersed mass can be zero or negative (lowest "
+            raise ParameterError(
+                "parafoil_mass_kg",
+                "the dispersed mass can be zero or negative (lowest "
                 f"{_lowest(mass, 0.0):.6g} kg, counting {RELEASE_ALTITUDE_SIGMAS:g} sigma for a "
-                "normal); expected it to stay above 0 kg"
+                "normal); expected it to stay above 0 kg",
             )
         glide = trim(self.nominal.parafoil)
         object.__setattr__(self, "trim_Vh_mps", float(glide.Vh_mps))
@@ -1246,10 +1258,11 @@ class Scenario:
                 airspeed_mps=self.trim_airspeed_mps, sink_rate_mps=self.trim_Vv_mps
             )
             if self.gusts.altitude_step_m > step:
-                raise ValueError(
-                    f"altitude_step_m: expected <= {step:.3g} m for this parafoil (a quarter "
+                raise ParameterError(
+                    "altitude_step_m",
+                    f"expected <= {step:.3g} m for this parafoil (a quarter "
                     "of its shortest gust correlation length in altitude), got "
-                    f"{self.gusts.altitude_step_m!r}"
+                    f"{self.gusts.altitude_step_m!r}",
                 )
 
     def with_guidance_law(self, law: str, params: Any | None = None) -> Scenario:

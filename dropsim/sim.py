@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dropsim import _fixed_order
+from dropsim.errors import ParameterError
 from dropsim.frames import dcm_ned_to_body, ned_to_target, wrap_angle
 from dropsim.gnc.flight_software import FlightSoftware
 from dropsim.gnc.forecast import WindForecast
@@ -75,27 +76,29 @@ class SimSettings:
     def __post_init__(self) -> None:
         # Range checks first, so that the ratio below is computed from bounded values only.
         if not (math.isfinite(self.dt_s) and MIN_DT_S <= self.dt_s <= 0.1):
-            raise ValueError(
-                f"dt_s: expected {MIN_DT_S:g} <= dt <= 0.1 s (the lower bound keeps a drop's "
-                f"cost bounded, the upper one RK4 stable), got {self.dt_s!r}"
+            raise ParameterError(
+                "dt_s",
+                f"expected {MIN_DT_S:g} <= dt <= 0.1 s (the lower bound keeps a drop's "
+                f"cost bounded, the upper one RK4 stable), got {self.dt_s!r}",
             )
         if not (
             math.isfinite(self.control_period_s)
             and self.dt_s <= self.control_period_s <= MAX_CONTROL_PERIOD_S
         ):
-            raise ValueError(
-                f"control_period_s: expected dt_s = {self.dt_s} s to "
-                f"{MAX_CONTROL_PERIOD_S:g} s, got {self.control_period_s!r}"
+            raise ParameterError(
+                "control_period_s",
+                f"expected dt_s = {self.dt_s} s to "
+                f"{MAX_CONTROL_PERIOD_S:g} s, got {self.control_period_s!r}",
             )
         ratio = self.control_period_s / self.dt_s
         if abs(ratio - round(ratio)) > 1e-9:
-            raise ValueError(
-                f"control_period_s: expected a whole multiple of dt_s = {self.dt_s} s, "
-                f"got {self.control_period_s!r}"
+            raise ParameterError(
+                "control_period_s",
+                f"expected a whole multiple of dt_s = {self.dt_s} s, got {self.control_period_s!r}",
             )
         if not (math.isfinite(self.max_time_s) and 0.0 < self.max_time_s <= MAX_TIME_S):
-            raise ValueError(
-                f"max_time_s: expected 0 < max_time <= {MAX_TIME_S:g} s, got {self.max_time_s!r}"
+            raise ParameterError(
+                "max_time_s", f"expected 0 < max_time <= {MAX_TIME_S:g} s, got {self.max_time_s!r}"
             )
 
 
@@ -204,43 +207,47 @@ class DropConfig:
             math.isfinite(self.release_altitude_m)
             and 0.0 < self.release_altitude_m <= MAX_RELEASE_ALTITUDE_M
         ):
-            raise ValueError(
-                f"release_altitude_m: expected 0 < altitude <= {MAX_RELEASE_ALTITUDE_M:g} m "
-                f"above ground, got {self.release_altitude_m!r}"
+            raise ParameterError(
+                "release_altitude_m",
+                f"expected 0 < altitude <= {MAX_RELEASE_ALTITUDE_M:g} m "
+                f"above ground, got {self.release_altitude_m!r}",
             )
         law = guidance_law(self.guidance_law)
         if not isinstance(self.guidance, law.Params):
-            raise ValueError(
-                f"guidance: expected the parameters of the {self.guidance_law!r} law "
-                f"({law.Params.__name__}), got {type(self.guidance).__name__}"
+            raise ParameterError(
+                "guidance",
+                f"expected the parameters of the {self.guidance_law!r} law "
+                f"({law.Params.__name__}), got {type(self.guidance).__name__}",
             )
         if not (
             math.isfinite(self.ground_elevation_m) and -500.0 <= self.ground_elevation_m <= 9000.0
         ):
-            raise ValueError(
-                f"ground_elevation_m: expected -500 to 9000 m, got {self.ground_elevation_m!r}"
+            raise ParameterError(
+                "ground_elevation_m", f"expected -500 to 9000 m, got {self.ground_elevation_m!r}"
             )
         if not math.isfinite(self.assumed_wind_towards_rad):
-            raise ValueError("assumed_wind_towards_rad: expected a finite number")
+            raise ParameterError("assumed_wind_towards_rad", "expected a finite number")
         if self.control_model not in ("plant", "paper_eq35"):
-            raise ValueError(
-                f"control_model: expected 'plant' or 'paper_eq35', got {self.control_model!r}"
+            raise ParameterError(
+                "control_model", f"expected 'plant' or 'paper_eq35', got {self.control_model!r}"
             )
         if self.start not in ("release", "tip"):
-            raise ValueError(f"start: expected 'release' or 'tip', got {self.start!r}")
+            raise ParameterError("start", f"expected 'release' or 'tip', got {self.start!r}")
         if self.control_model == "paper_eq35":
             eq35_period_s = RollYawModel.paper_eq35().sample_time_s
             if abs(self.sim.control_period_s - eq35_period_s) > 1e-12:
-                raise ValueError(
-                    f"control_model: 'paper_eq35' is the paper's model sampled at "
+                raise ParameterError(
+                    "control_model",
+                    f"'paper_eq35' is the paper's model sampled at "
                     f"{eq35_period_s} s; the control period is {self.sim.control_period_s} s "
-                    "(use 'plant')"
+                    "(use 'plant')",
                 )
         if abs(self.sensors.sample_period_s - self.sim.control_period_s) > 1e-12:
-            raise ValueError(
-                f"sensors.sample_period_s: expected {self.sim.control_period_s} s, the "
+            raise ParameterError(
+                "sensors.sample_period_s",
+                f"expected {self.sim.control_period_s} s, the "
                 "control period (simulation.control_period_s): the sensors are sampled once "
-                f"per control period; got {self.sensors.sample_period_s} s"
+                f"per control period; got {self.sensors.sample_period_s} s",
             )
 
     @property
@@ -452,9 +459,10 @@ def release_state(config: DropConfig, wind_north_mps: float, wind_east_mps: floa
         )
         north, east, altitude = north + dn, east + de, altitude - dh
         if not altitude > 0.0:
-            raise ValueError(
-                f"deployment: the canopy opens {dh:g} m below a release at "
-                f"{config.release_altitude_m:g} m, at or below the ground"
+            raise ParameterError(
+                "deployment",
+                f"the canopy opens {dh:g} m below a release at "
+                f"{config.release_altitude_m:g} m, at or below the ground",
             )
     x[dynamics.IX_N] = north
     x[dynamics.IX_E] = east

@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dropsim.errors import ParameterError
+
 FloatArray = NDArray[np.float64]
 
 #: Labels of the 12 plant states, in the order of the columns of :attr:`Trajectory.state`
@@ -140,11 +142,13 @@ class Trajectory:
         phase = _frozen(self.phase, np.str_)
         n = t.shape[0] if t.ndim == 1 else -1
         if t.ndim != 1:
-            raise ValueError(f"time_s: expected a 1-D array, got shape {t.shape}")
+            raise ParameterError("time_s", f"expected a 1-D array, got shape {t.shape}")
         if state.shape != (n, len(STATE_LABELS)):
-            raise ValueError(f"state: expected shape ({n}, {len(STATE_LABELS)}), got {state.shape}")
+            raise ParameterError(
+                "state", f"expected shape ({n}, {len(STATE_LABELS)}), got {state.shape}"
+            )
         if phase.shape != (n,):
-            raise ValueError(f"phase: expected {n} names, got shape {phase.shape}")
+            raise ParameterError("phase", f"expected {n} names, got shape {phase.shape}")
         signals: dict[str, FloatArray] = {}
         for name, values in self.signals.items():
             arr = _frozen(values, np.float64)
@@ -203,7 +207,9 @@ class TrajectoryRecorder:
     def add(self, time_s: float, state: FloatArray, phase: str, **signals: float) -> None:
         """Record one sample; every sample must name the same signals."""
         if self._time and signals.keys() != self._signals.keys():
-            raise ValueError(f"signals: expected {sorted(self._signals)}, got {sorted(signals)}")
+            raise ParameterError(
+                "signals", f"expected {sorted(self._signals)}, got {sorted(signals)}"
+            )
         self._time.append(float(time_s))
         self._state.append(np.array(state, dtype=float))
         self._phase.append(str(phase))

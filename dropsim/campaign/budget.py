@@ -43,6 +43,7 @@ from typing import Any
 
 from dropsim.campaign import stats as _stats
 from dropsim.campaign.runner import run_campaign
+from dropsim.errors import ParameterError
 from dropsim.io.results import lock_folder, read_impacts
 from dropsim.scenario import DISPERSED, Distribution, Fixed, Scenario
 from dropsim.truth.sensors import IM_PSI, MEASUREMENT_NAMES, SensorErrors
@@ -170,8 +171,8 @@ def scenario_sources(scenario: Scenario) -> tuple[str, ...]:
 def _check_sources(on: Collection[str]) -> frozenset[str]:
     unknown = sorted(set(on) - set(SOURCES))
     if unknown:
-        raise ValueError(
-            f"on: unknown error source {unknown[0]!r} (expected some of: {', '.join(SOURCES)})"
+        raise ParameterError(
+            "on", f"unknown error source {unknown[0]!r} (expected some of: {', '.join(SOURCES)})"
         )
     return frozenset(on)
 
@@ -279,7 +280,7 @@ def _variant(scenario: Scenario, kind: str, source: str | None) -> Variant:
         name, label = f"without_{source}", f"without {SOURCES[source]}"
         on = tuple(s for s in scenario_sources(scenario) if s != source)
     else:  # pragma: no cover - the callers below pass valid pairs only
-        raise ValueError(f"kind: unexpected {kind!r} with source {source!r}")
+        raise ParameterError("kind", f"unexpected {kind!r} with source {source!r}")
     sc = variant_scenario(scenario, on=on)
     note = (
         f"\n# dropsim budget variant {name!r}: sources on: {', '.join(on) or 'none'}\n"

@@ -41,6 +41,7 @@ from dropsim.campaign.stats import (
     cep,
     landed_mask,
 )
+from dropsim.errors import ParameterError
 from dropsim.scenario import DISPERSED, Scenario
 from dropsim.truth.sensors import MEASUREMENT_NAMES
 
@@ -195,9 +196,9 @@ class Comparison:
 
     def __post_init__(self) -> None:
         if self.paired == bool(self.unpaired_reason):
-            raise ValueError("unpaired_reason: expected a reason exactly when not paired")
+            raise ParameterError("unpaired_reason", "expected a reason exactly when not paired")
         if not 0.0 < self.ci_level < 1.0:
-            raise ValueError(f"ci_level: expected 0 < level < 1, got {self.ci_level!r}")
+            raise ParameterError("ci_level", f"expected 0 < level < 1, got {self.ci_level!r}")
 
     def lines(self) -> list[str]:
         """Human-readable summary, one statistic a line (B - A throughout)."""
@@ -317,7 +318,7 @@ def compare_tables(
         A table is not an impacts table (a required column is missing) or repeats a drop id.
     """
     if n_bootstrap < 1:
-        raise ValueError(f"n_bootstrap: expected >= 1, got {n_bootstrap!r}")
+        raise ParameterError("n_bootstrap", f"expected >= 1, got {n_bootstrap!r}")
     a, b = _columns(df_a, name_a), _columns(df_b, name_b)
     ok_a = landed_mask(a[STATUS_COLUMN], a[X_COLUMN], a[Y_COLUMN])
     ok_b = landed_mask(b[STATUS_COLUMN], b[X_COLUMN], b[Y_COLUMN])

@@ -44,7 +44,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import dropsim
+from dropsim._version import __version__
 from dropsim.campaign import stats as _stats
 from dropsim.campaign.drops import (
     _one_line,
@@ -810,7 +810,7 @@ def _metadata(text: str, root_seed: int, n_drops: int) -> _results.ImpactsMetada
         scenario_text=text,
         root_seed=root_seed,
         n_drops=n_drops,
-        dropsim_version=dropsim.__version__,
+        dropsim_version=__version__,
         schema_version=_results.SCHEMA_VERSION,
         **_results.environment_versions(),
     )
@@ -938,7 +938,7 @@ def _log_run(
 
     entry = {
         "finished_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "dropsim_version": dropsim.__version__,
+        "dropsim_version": __version__,
         "n_run": n_run,
         "n_drops": n_drops,
         "backend": backend,

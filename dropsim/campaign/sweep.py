@@ -29,7 +29,7 @@ from typing import Any
 
 import pandas as pd
 
-import dropsim
+from dropsim._version import __version__
 from dropsim.campaign import stats as _stats
 from dropsim.campaign.compare import compare_tables
 from dropsim.campaign.runner import CampaignSummary, Progress, run_campaign, shared_dask_scheduler
@@ -231,7 +231,7 @@ def _metadata(design: SweepDesign, root_seed: int, n_drops: int) -> dict[bytes, 
     return {
         SWEEP_METADATA_KEY.encode(): json.dumps(doc).encode("utf-8"),
         b"dropsim.scenario_text": design.text.encode("utf-8"),
-        b"dropsim.dropsim_version": dropsim.__version__.encode(),
+        b"dropsim.dropsim_version": __version__.encode(),
     }
 
 

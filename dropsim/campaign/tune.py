@@ -50,7 +50,7 @@ import pandas as pd
 import yaml
 from numpy.typing import ArrayLike, NDArray
 
-import dropsim
+from dropsim._version import __version__
 from dropsim.campaign.runner import (
     CampaignSummary,
     Progress,
@@ -827,7 +827,7 @@ def tune_description(
             "multivariate": True,
             "optuna_version": optuna.__version__,
         },
-        "dropsim_version": dropsim.__version__,
+        "dropsim_version": __version__,
     }
 
 
@@ -864,7 +864,7 @@ def _trials_frame(design: TuneDesign, trials: Sequence[TrialRecord]) -> pd.DataF
 def _write_trials(path: Path, df: pd.DataFrame, description: dict[str, Any]) -> None:
     meta = {
         TUNE_METADATA_KEY.encode(): json.dumps(description).encode("utf-8"),
-        b"dropsim.dropsim_version": dropsim.__version__.encode(),
+        b"dropsim.dropsim_version": __version__.encode(),
     }
     _results.write_described_table(path, df, meta)
 

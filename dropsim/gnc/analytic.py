@@ -33,6 +33,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from dropsim.errors import ParameterError
+
 __all__ = [
     "TerminalPlan",
     "approach_time_s",
@@ -49,17 +51,17 @@ __all__ = [
 
 def _require_finite(name: str, value: float, unit: str) -> None:
     if not math.isfinite(value):
-        raise ValueError(f"{name}: expected a finite number [{unit}], got {value!r}")
+        raise ParameterError(name, f"expected a finite number [{unit}], got {value!r}")
 
 
 def _require_positive(name: str, value: float, unit: str) -> None:
     if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name}: expected a finite number > 0 [{unit}], got {value!r}")
+        raise ParameterError(name, f"expected a finite number > 0 [{unit}], got {value!r}")
 
 
 def _require_nonnegative(name: str, value: float, unit: str) -> None:
     if not (math.isfinite(value) and value >= 0.0):
-        raise ValueError(f"{name}: expected a finite number >= 0 [{unit}], got {value!r}")
+        raise ParameterError(name, f"expected a finite number >= 0 [{unit}], got {value!r}")
 
 
 def _require_penetration(Vh_mps: float, W_mps: float) -> float:

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dropsim import _fixed_order
+from dropsim.errors import ParameterError
 
 FloatArray = NDArray[np.float64]
 
@@ -39,14 +40,14 @@ class WindForecast:
         for name in ("altitude_m", "north_mps", "east_mps"):
             arr = np.array(getattr(self, name), dtype=np.float64)
             if arr.ndim != 1 or arr.size < 1 or not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name}: expected a 1-D array of finite values, got {arr!r}")
+                raise ParameterError(name, f"expected a 1-D array of finite values, got {arr!r}")
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         n = self.altitude_m.shape
         if self.north_mps.shape != n or self.east_mps.shape != n:
             raise ValueError("north_mps, east_mps: expected the shape of altitude_m")
         if not np.all(np.diff(self.altitude_m) > 0.0):
-            raise ValueError("altitude_m: expected strictly increasing altitudes [m]")
+            raise ParameterError("altitude_m", "expected strictly increasing altitudes [m]")
 
     def at_ned_mps(self, altitude_m: float) -> tuple[float, float]:
         """The forecast wind at an altitude, NED [m/s]."""

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dropsim import _fixed_order
+from dropsim.errors import ParameterError
 from dropsim.gnc.analytic import (
     _require_finite,
     _require_nonnegative,
@@ -136,7 +137,7 @@ class IdvdSettings:
     def __post_init__(self) -> None:
         n = self.n_nodes
         if isinstance(n, bool) or not isinstance(n, int) or not 3 <= n <= MAX_NODES:
-            raise ValueError(f"n_nodes: expected an integer 3-{MAX_NODES} [-], got {n!r}")
+            raise ParameterError("n_nodes", f"expected an integer 3-{MAX_NODES} [-], got {n!r}")
         _require_positive("psidot_max_radps", self.psidot_max_radps, "rad/s")
         _require_nonnegative("k_psi", self.k_psi, "s^4/rad^2")
         _require_positive("bracket_lo", self.bracket_lo, "multiple of the required time")
@@ -152,9 +153,9 @@ class IdvdSettings:
             or not isinstance(self.max_iterations, int)
             or not 1 <= self.max_iterations <= MAX_ITERATIONS
         ):
-            raise ValueError(
-                f"max_iterations: expected an integer 1-{MAX_ITERATIONS} [-], "
-                f"got {self.max_iterations!r}"
+            raise ParameterError(
+                "max_iterations",
+                f"expected an integer 1-{MAX_ITERATIONS} [-], got {self.max_iterations!r}",
             )
         _require_nonnegative("psidot_margin_radps", self.psidot_margin_radps, "rad/s")
         _require_positive("time_tol_s", self.time_tol_s, "s")
@@ -580,7 +581,7 @@ class _Problem:
         the cost in one call of :func:`_minimize_kernel`, with the operations of the Python
         versions in their order, so the same optimum to the last bit (tests/test_idvd.py)."""
         if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-            raise ValueError(f"bounds: expected finite lo <= hi, got ({lo!r}, {hi!r})")
+            raise ParameterError("bounds", f"expected finite lo <= hi, got ({lo!r}, {hi!r})")
         x, fx, status, n = _minimize_kernel(
             self.c0, self.c1, self.c2, self.m, self.psi0, self.gs_a, self.gs_b, self.w_scaled,
             self.required_time, self.k_psi, self.psidot_max, float(lo), float(hi),
@@ -667,7 +668,7 @@ def bounded_minimum(
         Budget of evaluations of ``f`` (status 1 when spent).
     """
     if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-        raise ValueError(f"bounds: expected finite lo <= hi, got ({lo!r}, {hi!r})")
+        raise ParameterError("bounds", f"expected finite lo <= hi, got ({lo!r}, {hi!r})")
     a, b = lo, hi
     x = w = v = a + _GOLDEN * (b - a)
     d = e = 0.0  # the last step and the one before
@@ -954,19 +955,19 @@ class FinalTurn:
             object.__setattr__(self, name, arr)
         n = self.time_s.shape
         if len(n) != 1 or n[0] < 2:
-            raise ValueError(f"time_s: expected shape (N,) with N >= 2 [s], got {n}")
+            raise ParameterError("time_s", f"expected shape (N,) with N >= 2 [s], got {n}")
         for name in node_fields[1:]:
             if getattr(self, name).shape != n:
-                raise ValueError(
-                    f"{name}: expected shape {n} like time_s, got {getattr(self, name).shape}"
+                raise ParameterError(
+                    name, f"expected shape {n} like time_s, got {getattr(self, name).shape}"
                 )
         for name in ("coeffs_x", "coeffs_y"):
             if getattr(self, name).shape != (6,):
-                raise ValueError(
-                    f"{name}: expected shape (6,) [m], got {getattr(self, name).shape}"
+                raise ParameterError(
+                    name, f"expected shape (6,) [m], got {getattr(self, name).shape}"
                 )
         if not np.all(np.diff(self.time_s) > 0.0):
-            raise ValueError("time_s: expected strictly increasing node times [s]")
+            raise ParameterError("time_s", "expected strictly increasing node times [s]")
         _require_positive("tau_f_s", self.tau_f_s, "s")
 
     @property

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dropsim import _fixed_order
+from dropsim.errors import ParameterError
 
 FloatArray = NDArray[np.float64]
 
@@ -144,19 +145,21 @@ class MpcSettings:
             or not isinstance(hp, int | np.integer)
             or not 1 <= hp <= MAX_HORIZON_STEPS
         ):
-            raise ValueError(
-                f"horizon_steps: expected an integer 1-{MAX_HORIZON_STEPS} [samples], got {hp!r}"
+            raise ParameterError(
+                "horizon_steps", f"expected an integer 1-{MAX_HORIZON_STEPS} [samples], got {hp!r}"
             )
         object.__setattr__(self, "horizon_steps", int(hp))
         for name, unit in (("tracking_weight", "1/rad^2"), ("control_weight", "-")):
             value = getattr(self, name)
             if not isinstance(value, int | float) or isinstance(value, bool):
-                raise ValueError(f"{name}: expected a number [{unit}], got {value!r}")
+                raise ParameterError(name, f"expected a number [{unit}], got {value!r}")
             if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name}: expected a finite value > 0 [{unit}], got {value!r}")
+                raise ParameterError(name, f"expected a finite value > 0 [{unit}], got {value!r}")
         lim = self.brake_limit
         if not isinstance(lim, int | float) or isinstance(lim, bool) or not (0.0 < lim <= 1.0):
-            raise ValueError(f"brake_limit: expected 0 < brake_limit <= 1 [delta_a/d], got {lim!r}")
+            raise ParameterError(
+                "brake_limit", f"expected 0 < brake_limit <= 1 [delta_a/d], got {lim!r}"
+            )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -191,9 +194,11 @@ class RollYawModel:
         bd = np.asarray(self.Bd, dtype=np.float64)
         n = N_ROLL_YAW_STATES
         if ad.shape != (n, n):
-            raise ValueError(f"Ad: expected shape ({n}, {n}), got {ad.shape}")
+            raise ParameterError("Ad", f"expected shape ({n}, {n}), got {ad.shape}")
         if bd.shape != (n,):
-            raise ValueError(f"Bd: expected shape ({n},) [per unit delta_a/d], got {bd.shape}")
+            raise ParameterError(
+                "Bd", f"expected shape ({n},) [per unit delta_a/d], got {bd.shape}"
+            )
         if not (np.all(np.isfinite(ad)) and np.all(np.isfinite(bd))):
             raise ValueError("Ad, Bd: expected finite entries")
         t = self.sample_time_s
@@ -202,7 +207,7 @@ class RollYawModel:
             or isinstance(t, bool)
             or not (math.isfinite(t) and t > 0.0)
         ):
-            raise ValueError(f"sample_time_s: expected a finite value > 0 [s], got {t!r}")
+            raise ParameterError("sample_time_s", f"expected a finite value > 0 [s], got {t!r}")
         object.__setattr__(self, "Ad", _readonly(ad))
         object.__setattr__(self, "Bd", _readonly(bd))
         object.__setattr__(self, "sample_time_s", float(t))
@@ -270,10 +275,12 @@ def prediction_matrices(model: RollYawModel, horizon_steps: int) -> tuple[FloatA
     Slegers & Yakimenko (2011), eq. 36-38.
     """
     if isinstance(horizon_steps, bool) or not isinstance(horizon_steps, int | np.integer):
-        raise ValueError(f"horizon_steps: expected an integer [samples], got {horizon_steps!r}")
+        raise ParameterError(
+            "horizon_steps", f"expected an integer [samples], got {horizon_steps!r}"
+        )
     hp = int(horizon_steps)
     if hp < 1:
-        raise ValueError(f"horizon_steps: expected >= 1 [samples], got {hp}")
+        raise ParameterError("horizon_steps", f"expected >= 1 [samples], got {hp}")
     a = model.Ad
     b = model.Bd
     k_ca = np.empty((hp, N_ROLL_YAW_STATES))
@@ -392,12 +399,12 @@ class MpcController:
 
     def _check(self, state_est: FloatArray, psi_ref_rad: FloatArray) -> None:
         if state_est.shape != (N_ROLL_YAW_STATES,):
-            raise ValueError(
-                f"state_est: expected shape (4,) [phi, psi, p, r], got {state_est.shape}"
+            raise ParameterError(
+                "state_est", f"expected shape (4,) [phi, psi, p, r], got {state_est.shape}"
             )
         if psi_ref_rad.shape != (self._hp,):
-            raise ValueError(
-                f"psi_ref_rad: expected shape ({self._hp},) [rad], got {psi_ref_rad.shape}"
+            raise ParameterError(
+                "psi_ref_rad", f"expected shape ({self._hp},) [rad], got {psi_ref_rad.shape}"
             )
 
     def optimal_sequence(self, state_est: FloatArray, psi_ref_rad: FloatArray) -> FloatArray:

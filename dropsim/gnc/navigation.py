@@ -127,6 +127,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim.errors import ParameterError
+
 FloatArray = NDArray[np.float64]
 
 #: Measurement layout (``dropsim.truth.sensors``; repeated here, gnc cannot import truth).
@@ -221,13 +223,13 @@ class NavigationSettings:
             value = getattr(self, f.name)
             unit = f.name.rsplit("_", 1)[-1]
             if not isinstance(value, int | float) or isinstance(value, bool):
-                raise ValueError(f"{f.name}: expected a number [{unit}], got {value!r}")
+                raise ParameterError(f.name, f"expected a number [{unit}], got {value!r}")
             if not math.isfinite(value):
-                raise ValueError(f"{f.name}: expected a finite value [{unit}], got {value!r}")
+                raise ParameterError(f.name, f"expected a finite value [{unit}], got {value!r}")
             if f.name in strictly_positive and not value > 0.0:
-                raise ValueError(f"{f.name}: expected a value > 0 [{unit}], got {value!r}")
+                raise ParameterError(f.name, f"expected a value > 0 [{unit}], got {value!r}")
             if value < 0.0:
-                raise ValueError(f"{f.name}: expected a value >= 0 [{unit}], got {value!r}")
+                raise ParameterError(f.name, f"expected a value >= 0 [{unit}], got {value!r}")
             object.__setattr__(self, f.name, float(value))
 
     def wind_lag_s(self, dt_s: float, airspeed_h_mps: float) -> float:
@@ -537,16 +539,18 @@ class Navigator:
     ) -> None:
         wind = np.asarray(prior_wind_ned_mps, dtype=np.float64)
         if wind.shape != (2,) or not np.all(np.isfinite(wind)):
-            raise ValueError(f"prior_wind_ned_mps: expected 2 finite values [m/s], got {wind!r}")
+            raise ParameterError(
+                "prior_wind_ned_mps", f"expected 2 finite values [m/s], got {wind!r}"
+            )
         if not (math.isfinite(prior_airspeed_h_mps) and prior_airspeed_h_mps > 0.0):
-            raise ValueError(
-                f"prior_airspeed_h_mps: expected a finite value > 0 [m/s], "
-                f"got {prior_airspeed_h_mps!r}"
+            raise ParameterError(
+                "prior_airspeed_h_mps",
+                f"expected a finite value > 0 [m/s], got {prior_airspeed_h_mps!r}",
             )
         if not (math.isfinite(prior_sink_rate_mps) and prior_sink_rate_mps > 0.0):
-            raise ValueError(
-                f"prior_sink_rate_mps: expected a finite value > 0 [m/s], "
-                f"got {prior_sink_rate_mps!r}"
+            raise ParameterError(
+                "prior_sink_rate_mps",
+                f"expected a finite value > 0 [m/s], got {prior_sink_rate_mps!r}",
             )
         s = settings
         self._settings = s
@@ -671,8 +675,8 @@ class Navigator:
         Estimate
         """
         if len(measurement) != N_MEASUREMENTS:
-            raise ValueError(
-                f"measurement: expected shape ({N_MEASUREMENTS},), got {np.shape(measurement)}"
+            raise ParameterError(
+                "measurement", f"expected shape ({N_MEASUREMENTS},), got {np.shape(measurement)}"
             )
         t = float(time_s)
         m = np.asarray(measurement, dtype=np.float64)
@@ -681,7 +685,9 @@ class Navigator:
         if status != _OK:
             if status == _NOT_FINITE:
                 raise ValueError("update: non-finite time or measurement")
-            raise ValueError(f"time_s: expected > previous time {self._x[_X_T]!r} s, got {t!r}")
+            raise ParameterError(
+                "time_s", f"expected > previous time {self._x[_X_T]!r} s, got {t!r}"
+            )
         a, c, sink, var_n, var_e = out[14:].tolist()
         return Estimate(
             t,

@@ -58,7 +58,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-import dropsim
+from dropsim._version import __version__
+from dropsim.errors import ParameterError
 from dropsim.io.impacts_schema import DECLARED_IN, SCHEMA_VERSION, validate_impacts_schema
 
 if TYPE_CHECKING:
@@ -153,7 +154,7 @@ class CampaignIdentity:
             scenario_sha256=stored_identity_digest(scenario_text),
             root_seed=int(root_seed),
             n_drops=int(n_drops),
-            dropsim_version=dropsim.__version__,
+            dropsim_version=__version__,
         )
 
     def differences(self, other: CampaignIdentity) -> list[str]:
@@ -1087,12 +1088,12 @@ class PartStore:
             The part or the manifest cannot be written; the drops on disk are unchanged.
         """
         if not rows:
-            raise ValueError("rows: expected at least one row")
+            raise ParameterError("rows", "expected at least one row")
         ids = [int(r["drop_id"]) for r in rows]
         done = self.completed_ids()
         clash = sorted(set(ids) & done)
         if clash or len(set(ids)) != len(ids):
-            raise ValueError(f"rows: drop ids written twice: {clash or ids}")
+            raise ParameterError("rows", f"drop ids written twice: {clash or ids}")
         name = f"part-{min(ids):08d}-{max(ids):08d}.parquet"
         path = self.parts_dir / name
         try:
@@ -1220,7 +1221,7 @@ def read_impacts(path: Path) -> tuple[pd.DataFrame, ImpactsMetadata]:
     if meta.schema_version > SCHEMA_VERSION:
         raise ResultsError(
             f"{path}: schema version {meta.schema_version} is newer than this dropsim "
-            f"({dropsim.__version__}) reads ({SCHEMA_VERSION}); upgrade dropsim"
+            f"({__version__}) reads ({SCHEMA_VERSION}); upgrade dropsim"
         )
     problems = validate_impacts_schema(table.schema, str(path))
     if problems:

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim.errors import ParameterError
+
 FloatArray = NDArray[np.float64]
 
 
@@ -32,12 +34,12 @@ class ServoSettings:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.time_constant_s) and self.time_constant_s >= 0.0):
-            raise ValueError(
-                f"time_constant_s: expected a finite number >= 0 s, got {self.time_constant_s!r}"
+            raise ParameterError(
+                "time_constant_s", f"expected a finite number >= 0 s, got {self.time_constant_s!r}"
             )
         r = self.rate_limit_per_s
         if r is not None and not (math.isfinite(r) and r > 0.0):
-            raise ValueError(f"rate_limit_per_s: expected > 0 per s or null, got {r!r}")
+            raise ParameterError("rate_limit_per_s", f"expected > 0 per s or null, got {r!r}")
 
 
 class Servo:

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dropsim import _fixed_order
+from dropsim.errors import ParameterError
 
 FloatArray = NDArray[np.float64]
 
@@ -63,7 +64,7 @@ def isa_density_kgpm3(
     z = np.asarray(altitude_msl_m, dtype=np.float64)
     h = ISA_R0_M * z / (ISA_R0_M + z)  # geopotential altitude
     if np.any(h > ISA_TOP_M) or np.any(h < -5000.0):
-        raise ValueError("altitude_msl_m: the ISA is tabulated here from -5 km to 20 km")
+        raise ParameterError("altitude_msl_m", "the ISA is tabulated here from -5 km to 20 km")
     t11 = ISA_T0_K + ISA_LAPSE_KPM * ISA_TROPOPAUSE_M
     expo = -ISA_G0_MPS2 / (ISA_R_JPKGK * ISA_LAPSE_KPM)
     p11 = ISA_P0_PA * (t11 / ISA_T0_K) ** expo
@@ -133,37 +134,40 @@ class Atmosphere:
 
     def __post_init__(self) -> None:
         if self.model not in ("constant", "isa", "profile"):
-            raise ValueError(f"model: expected one of: constant, isa, profile, got {self.model!r}")
+            raise ParameterError(
+                "model", f"expected one of: constant, isa, profile, got {self.model!r}"
+            )
         self._check_profile()
         rho = self.density_kgpm3
         if not (math.isfinite(rho) and 0.01 <= rho <= 2.0):
-            raise ValueError(f"density_kgpm3: expected 0.01 to 2 kg/m^3, got {rho!r}")
+            raise ParameterError("density_kgpm3", f"expected 0.01 to 2 kg/m^3, got {rho!r}")
         dt = self.temperature_offset_K
         if not (math.isfinite(dt) and -60.0 <= dt <= 60.0):
-            raise ValueError(f"temperature_offset_K: expected -60 to 60 K, got {dt!r}")
+            raise ParameterError("temperature_offset_K", f"expected -60 to 60 K, got {dt!r}")
 
     def _check_profile(self) -> None:
         alt, rho = self.profile_altitude_m, self.profile_density_kgpm3
         if self.model != "profile":
             if alt or rho:
-                raise ValueError("profile_altitude_m: only a profile atmosphere has rows")
+                raise ParameterError("profile_altitude_m", "only a profile atmosphere has rows")
             return
         if not alt or len(alt) != len(rho):
-            raise ValueError(
-                "profile_altitude_m: expected one or more rows, as many as profile_density_kgpm3"
+            raise ParameterError(
+                "profile_altitude_m", "expected one or more rows, as many as profile_density_kgpm3"
             )
         if not all(math.isfinite(a) for a in alt) or alt[0] != 0.0:
-            raise ValueError(
-                f"profile_altitude_m: expected finite altitudes from the ground (0 m), got "
-                f"{alt[0]!r} first"
+            raise ParameterError(
+                "profile_altitude_m",
+                f"expected finite altitudes from the ground (0 m), got {alt[0]!r} first",
             )
         if any(not b > a for a, b in itertools.pairwise(alt)):
-            raise ValueError("profile_altitude_m: expected strictly increasing altitudes")
+            raise ParameterError("profile_altitude_m", "expected strictly increasing altitudes")
         lo, hi = PROFILE_DENSITY_RANGE_KGPM3
         for a, r in zip(alt, rho, strict=True):
             if not (math.isfinite(r) and lo <= r <= hi):
-                raise ValueError(
-                    f"profile_density_kgpm3: expected {lo:g} to {hi:g} kg/m^3, got {r!r} at {a:g} m"
+                raise ParameterError(
+                    "profile_density_kgpm3",
+                    f"expected {lo:g} to {hi:g} kg/m^3, got {r!r} at {a:g} m",
                 )
 
     def density_at_kgpm3(self, altitude_msl_m: float, *, ground_elevation_m: float = 0.0) -> float:

@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from dropsim.errors import ParameterError
+
 
 @dataclass(frozen=True, kw_only=True)
 class Deployment:
@@ -44,9 +46,9 @@ class Deployment:
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float):
-                raise ValueError(f"{name}: expected a number, got {v!r}")
+                raise ParameterError(name, f"expected a number, got {v!r}")
             if not (math.isfinite(v) and 0.0 <= v <= top):
-                raise ValueError(f"{name}: expected 0 to {top:g}, got {v!r}")
+                raise ParameterError(name, f"expected 0 to {top:g}, got {v!r}")
 
     def displacement(
         self, heading_rad: float, wind_north_mps: float, wind_east_mps: float, trim_vh_mps: float

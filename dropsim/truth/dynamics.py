@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dropsim import _fixed_order
+from dropsim.errors import ParameterError
 from dropsim.truth.parafoil import ParafoilParams, skew
 
 FloatArray = NDArray[np.float64]
@@ -81,14 +82,14 @@ class WindTable:
         for name in ("altitude_m", "north_mps", "east_mps"):
             arr = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
             if arr.ndim != 1 or arr.size == 0:
-                raise ValueError(f"{name}: expected a non-empty 1-D array")
+                raise ParameterError(name, "expected a non-empty 1-D array")
             if not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name}: expected finite values")
+                raise ParameterError(name, "expected finite values")
             object.__setattr__(self, name, arr)
         if not (self.altitude_m.size == self.north_mps.size == self.east_mps.size):
             raise ValueError("altitude_m, north_mps, east_mps: expected arrays of equal length")
         if np.any(np.diff(self.altitude_m) <= 0.0):
-            raise ValueError("altitude_m: expected strictly increasing altitudes")
+            raise ParameterError("altitude_m", "expected strictly increasing altitudes")
 
     @classmethod
     def uniform(cls, north_mps: float, east_mps: float) -> WindTable:
@@ -123,14 +124,14 @@ class DensityTable:
         for name in ("altitude_m", "density_kgpm3"):
             arr = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
             if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name}: expected a non-empty 1-D array of finite values")
+                raise ParameterError(name, "expected a non-empty 1-D array of finite values")
             object.__setattr__(self, name, arr)
         if self.altitude_m.size != self.density_kgpm3.size:
             raise ValueError("altitude_m, density_kgpm3: expected arrays of equal length")
         if np.any(np.diff(self.altitude_m) <= 0.0):
-            raise ValueError("altitude_m: expected strictly increasing altitudes")
+            raise ParameterError("altitude_m", "expected strictly increasing altitudes")
         if np.any(self.density_kgpm3 <= 0.0):
-            raise ValueError("density_kgpm3: expected > 0 kg/m^3")
+            raise ParameterError("density_kgpm3", "expected > 0 kg/m^3")
 
     @classmethod
     def constant(cls, density_kgpm3: float) -> DensityTable:
@@ -687,16 +688,16 @@ class Plant:
         if isinstance(delta_a, np.ndarray) and delta_a.ndim == 1:
             da_steps = np.ascontiguousarray(delta_a, dtype=np.float64)
             if da_steps.shape != (int(n_steps),):
-                raise ValueError(
-                    f"delta_a: expected one value per step ({n_steps}), got {da_steps.shape}"
+                raise ParameterError(
+                    "delta_a", f"expected one value per step ({n_steps}), got {da_steps.shape}"
                 )
         elif np.ndim(delta_a) == 0:
             da_steps = np.full(int(n_steps), float(delta_a))
         else:
             da_steps = np.ascontiguousarray(delta_a, dtype=np.float64)
             if da_steps.shape != (int(n_steps),):
-                raise ValueError(
-                    f"delta_a: expected one value per step ({n_steps}), got {da_steps.shape}"
+                raise ParameterError(
+                    "delta_a", f"expected one value per step ({n_steps}), got {da_steps.shape}"
                 )
         rho = self._density if density is None else density
         n_done = _propagate_kernel(
@@ -724,11 +725,13 @@ class Plant:
         """
         n = int(n_steps)
         if n < 1:
-            raise ValueError(f"n_steps: expected >= 1, got {n_steps!r}")
+            raise ParameterError("n_steps", f"expected >= 1, got {n_steps!r}")
         if out.dtype != np.float64 or out.ndim != 2 or out.shape[0] < n + 1:
-            raise ValueError(f"out: expected a float64 array of shape ({n + 1}, 12)")
+            raise ParameterError("out", f"expected a float64 array of shape ({n + 1}, 12)")
         if out.shape[1] != N_STATES or not out.flags.c_contiguous:
-            raise ValueError(f"out: expected a contiguous float64 array of shape ({n + 1}, 12)")
+            raise ParameterError(
+                "out", f"expected a contiguous float64 array of shape ({n + 1}, 12)"
+            )
         rho = self._density if density is None else density
         ds, dt = float(delta_s), float(dt_s)
         ralt, rhot, packed, kernel = (
@@ -1000,7 +1003,7 @@ def linearize_roll_yaw(
     Slegers & Yakimenko (2011), eq. (35); docs/model/plant.md#linearisation.
     """
     if not sample_time_s > 0.0:
-        raise ValueError(f"sample_time_s: expected > 0 s, got {sample_time_s!r}")
+        raise ParameterError("sample_time_s", f"expected > 0 s, got {sample_time_s!r}")
     x_trim = trim(params).state
     jac = _jacobian(Plant(params), x_trim, (IX_PHI, IX_PSI, IX_P, IX_R), with_brake=True)
     aug = np.zeros((5, 5))

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dropsim import _fixed_order
+from dropsim.errors import ParameterError
 
 FloatArray = NDArray[np.float64]
 
@@ -140,11 +141,11 @@ class ParafoilParams:
     def __post_init__(self) -> None:
         for name in _FLAGS:
             if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name}: expected true or false, got {getattr(self, name)!r}")
+                raise ParameterError(name, f"expected true or false, got {getattr(self, name)!r}")
         for name, options in _CHOICES.items():
             if getattr(self, name) not in options:
-                raise ValueError(
-                    f"{name}: expected one of {', '.join(options)}, got {getattr(self, name)!r}"
+                raise ParameterError(
+                    name, f"expected one of {', '.join(options)}, got {getattr(self, name)!r}"
                 )
         for f in fields(self):
             if f.name in _FLAGS or f.name in _CHOICES:
@@ -153,9 +154,9 @@ class ParafoilParams:
                 continue
             value = getattr(self, f.name)
             if not isinstance(value, int | float) or isinstance(value, bool):
-                raise ValueError(f"{f.name}: expected a number, got {value!r}")
+                raise ParameterError(f.name, f"expected a number, got {value!r}")
             if not math.isfinite(value):
-                raise ValueError(f"{f.name}: expected a finite number, got {value!r}")
+                raise ParameterError(f.name, f"expected a finite number, got {value!r}")
         positive = (
             "mass_kg",
             "canopy_area_m2",
@@ -170,41 +171,45 @@ class ParafoilParams:
         )
         for name in positive:
             if getattr(self, name) <= 0.0:
-                raise ValueError(f"{name}: expected > 0, got {getattr(self, name)!r}")
+                raise ParameterError(name, f"expected > 0, got {getattr(self, name)!r}")
         nonnegative = (
             "am_A_kg", "am_B_kg", "am_C_kg", "ai_P_kgm2", "ai_Q_kgm2", "ai_R_kgm2",
             "payload_drag_area_m2", "payload_CD0", "payload_CDa2",
         )  # fmt: skip
         for name in nonnegative:
             if getattr(self, name) < 0.0:
-                raise ValueError(f"{name}: expected >= 0, got {getattr(self, name)!r}")
+                raise ParameterError(name, f"expected >= 0, got {getattr(self, name)!r}")
         if abs(self.incidence_rad) >= math.pi / 2:
-            raise ValueError(
-                f"incidence_rad: expected |Gamma| < pi/2 rad, got {self.incidence_rad!r}"
+            raise ParameterError(
+                "incidence_rad", f"expected |Gamma| < pi/2 rad, got {self.incidence_rad!r}"
             )
         # Ixx, Iyy, Izz > 0: positive definite when the x-z minor is (Sylvester's criterion)
         if not self.Ixx_kgm2 * self.Izz_kgm2 - self.Ixz_kgm2 * self.Ixz_kgm2 > 0.0:
-            raise ValueError(
-                "Ixz_kgm2: inertia tensor [[Ixx,0,Ixz],[0,Iyy,0],[Ixz,0,Izz]] must be positive "
-                f"definite (Ixz^2 < Ixx Izz), got Ixz = {self.Ixz_kgm2!r} kg m^2"
+            raise ParameterError(
+                "Ixz_kgm2",
+                "inertia tensor [[Ixx,0,Ixz],[0,Iyy,0],[Ixz,0,Izz]] must be positive "
+                f"definite (Ixz^2 < Ixx Izz), got Ixz = {self.Ixz_kgm2!r} kg m^2",
             )
         if self.CD0 < 0.0:
-            raise ValueError(f"CD0: expected >= 0 (a drag, not a thrust), got {self.CD0!r}")
+            raise ParameterError("CD0", f"expected >= 0 (a drag, not a thrust), got {self.CD0!r}")
         if self.CDa2 < 0.0:
-            raise ValueError(f"CDa2: expected >= 0 (drag grows with alpha), got {self.CDa2!r}")
+            raise ParameterError(
+                "CDa2", f"expected >= 0 (drag grows with alpha), got {self.CDa2!r}"
+            )
         if self.brake_unit == "rad" and not (
             self.brake_max_rad is not None and self.brake_max_rad > 0.0
         ):
-            raise ValueError(
-                "brake_max_rad: expected > 0 rad (the full deflection) with brake_unit = rad, "
-                f"got {self.brake_max_rad!r}"
+            raise ParameterError(
+                "brake_max_rad",
+                "expected > 0 rad (the full deflection) with brake_unit = rad, "
+                f"got {self.brake_max_rad!r}",
             )
         if self.CLa <= 0.0:
-            raise ValueError(f"CLa: expected a positive lift slope, got {self.CLa!r}")
+            raise ParameterError("CLa", f"expected a positive lift slope, got {self.CLa!r}")
         if self.Cma >= 0.0:
-            raise ValueError(
-                "Cma: expected < 0 for a statically stable trim (alpha = -Cm0/Cma), "
-                f"got {self.Cma!r}"
+            raise ParameterError(
+                "Cma",
+                f"expected < 0 for a statically stable trim (alpha = -Cm0/Cma), got {self.Cma!r}",
             )
 
     # -- derived matrices -------------------------------------------------------------------
@@ -352,20 +357,20 @@ class MassPart:
         for f in fields(self):
             value = getattr(self, f.name)
             if not isinstance(value, int | float) or isinstance(value, bool):
-                raise ValueError(f"{f.name}: expected a number, got {value!r}")
+                raise ParameterError(f.name, f"expected a number, got {value!r}")
             if not math.isfinite(value):
-                raise ValueError(f"{f.name}: expected a finite number, got {value!r}")
+                raise ParameterError(f.name, f"expected a finite number, got {value!r}")
         if self.mass_kg <= 0.0:
-            raise ValueError(f"mass_kg: expected > 0 kg, got {self.mass_kg!r}")
+            raise ParameterError("mass_kg", f"expected > 0 kg, got {self.mass_kg!r}")
         for name in ("Ixx_kgm2", "Iyy_kgm2", "Izz_kgm2"):
             if getattr(self, name) < 0.0:
-                raise ValueError(f"{name}: expected >= 0 kg m^2, got {getattr(self, name)!r}")
+                raise ParameterError(name, f"expected >= 0 kg m^2, got {getattr(self, name)!r}")
 
     @classmethod
     def box(cls, *, mass_kg: float, x_m: float, z_m: float, size_m: tuple[float, ...]) -> MassPart:
         """A solid cuboid of edges (x, y, z) [m]: I_xx = m (y^2 + z^2) / 12 and so on."""
         if len(size_m) != 3 or not all(math.isfinite(s) and s >= 0.0 for s in size_m):
-            raise ValueError(f"box_m: expected three edges >= 0 m (x, y, z), got {size_m!r}")
+            raise ParameterError("box_m", f"expected three edges >= 0 m (x, y, z), got {size_m!r}")
         lx, ly, lz = size_m
         k = mass_kg / 12.0
         return cls(

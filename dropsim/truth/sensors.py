@@ -34,6 +34,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dropsim.errors import ParameterError
+
 FloatArray = NDArray[np.float64]
 
 #: Length of the state and of the measurement vector.
@@ -151,12 +153,16 @@ class SensorErrors:
             if value is None and f.name.startswith("heading_"):
                 continue
             if not isinstance(value, int | float) or isinstance(value, bool):
-                raise ValueError(f"{f.name}: expected a number [{unit}], got {value!r}")
+                raise ParameterError(f.name, f"expected a number [{unit}], got {value!r}")
             if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{f.name}: expected a finite value >= 0 [{unit}], got {value!r}")
+                raise ParameterError(
+                    f.name, f"expected a finite value >= 0 [{unit}], got {value!r}"
+                )
             object.__setattr__(self, f.name, float(value))
         if not self.sample_period_s > 0.0:
-            raise ValueError(f"sample_period_s: expected > 0 [s], got {self.sample_period_s!r}")
+            raise ParameterError(
+                "sample_period_s", f"expected > 0 [s], got {self.sample_period_s!r}"
+            )
         bias = _by_group(
             self.gps_bias_m,
             self.altitude_bias_m,
@@ -228,9 +234,9 @@ class SensorBiases:
     def __post_init__(self) -> None:
         v = np.asarray(self.values, dtype=np.float64)
         if v.shape != (N_CHANNELS,):
-            raise ValueError(f"values: expected shape ({N_CHANNELS},), got {v.shape}")
+            raise ParameterError("values", f"expected shape ({N_CHANNELS},), got {v.shape}")
         if not np.all(np.isfinite(v)):
-            raise ValueError("values: expected finite biases")
+            raise ParameterError("values", "expected finite biases")
         object.__setattr__(self, "values", _readonly(v))
 
     def __eq__(self, other: object) -> bool:
@@ -352,7 +358,7 @@ class SensorSampler:
         block: int = 64,
     ) -> None:
         if block < 1:
-            raise ValueError(f"block: expected >= 1 samples, got {block!r}")
+            raise ParameterError("block", f"expected >= 1 samples, got {block!r}")
         self._errors = errors
         self._biases = biases
         self._rng = rng

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dropsim import _fixed_order
+from dropsim.errors import ParameterError
 
 FloatArray = NDArray[np.float64]
 WindArrays = tuple[FloatArray, FloatArray, FloatArray]
@@ -63,29 +64,30 @@ class RampWind:
     def __post_init__(self) -> None:
         for name in ("speed_mps", "towards_rad", "ground_increment_mps"):
             if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"{name}: expected a finite number")
+                raise ParameterError(name, "expected a finite number")
         if self.speed_mps < 0.0:
-            raise ValueError(f"speed_mps: expected >= 0 m/s, got {self.speed_mps!r}")
+            raise ParameterError("speed_mps", f"expected >= 0 m/s, got {self.speed_mps!r}")
         if self.ramp_top_altitude_m is not None and not self.ramp_top_altitude_m > 0.0:
-            raise ValueError(
-                f"ramp_top_altitude_m: expected > 0 m or None, got {self.ramp_top_altitude_m!r}"
+            raise ParameterError(
+                "ramp_top_altitude_m", f"expected > 0 m or None, got {self.ramp_top_altitude_m!r}"
             )
         if self.ramp_top is None:
             fixed = self.ramp_top_altitude_m is not None
             object.__setattr__(self, "ramp_top", "altitude" if fixed else "guidance_tip")
         elif self.ramp_top not in ("altitude", "guidance_tip"):
-            raise ValueError(
-                f"ramp_top: expected 'altitude' or 'guidance_tip', got {self.ramp_top!r}"
+            raise ParameterError(
+                "ramp_top", f"expected 'altitude' or 'guidance_tip', got {self.ramp_top!r}"
             )
         elif self.ramp_top == "altitude" and self.ramp_top_altitude_m is None:
-            raise ValueError(
-                "ramp_top_altitude_m: expected the altitude where the ramp starts [m] with "
-                "ramp_top 'altitude'"
+            raise ParameterError(
+                "ramp_top_altitude_m",
+                "expected the altitude where the ramp starts [m] with ramp_top 'altitude'",
             )
         elif self.ramp_top == "guidance_tip" and self.ramp_top_altitude_m is not None:
-            raise ValueError(
-                "ramp_top_altitude_m: expected null with ramp_top 'guidance_tip' (the ramp "
-                f"then starts at the guidance's TIP), got {self.ramp_top_altitude_m!r}"
+            raise ParameterError(
+                "ramp_top_altitude_m",
+                "expected null with ramp_top 'guidance_tip' (the ramp "
+                f"then starts at the guidance's TIP), got {self.ramp_top_altitude_m!r}",
             )
 
     @property
@@ -147,14 +149,14 @@ class ProfileWind:
         for name in ("altitude_m", "speed_mps", "from_direction_rad"):
             arr = np.asarray(getattr(self, name), dtype=np.float64)
             if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name}: expected a non-empty 1-D array of finite numbers")
+                raise ParameterError(name, "expected a non-empty 1-D array of finite numbers")
             object.__setattr__(self, name, arr)
         if not (self.altitude_m.size == self.speed_mps.size == self.from_direction_rad.size):
             raise ValueError("altitude_m, speed_mps, from_direction_rad: expected equal lengths")
         if np.any(np.diff(self.altitude_m) <= 0.0):
-            raise ValueError("altitude_m: expected strictly increasing altitudes")
+            raise ParameterError("altitude_m", "expected strictly increasing altitudes")
         if np.any(self.speed_mps < 0.0):
-            raise ValueError("speed_mps: expected >= 0 m/s")
+            raise ParameterError("speed_mps", "expected >= 0 m/s")
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, ProfileWind):
@@ -312,13 +314,13 @@ class DrydenGusts:
     def __post_init__(self) -> None:
         w20 = self.w20_mps
         if w20 is not None and not (math.isfinite(w20) and 0.0 <= w20 <= MAX_W20_MPS):
-            raise ValueError(
-                f"w20_mps: expected 0 to {MAX_W20_MPS:g} m/s (severe is 23.1), got {w20!r}"
+            raise ParameterError(
+                "w20_mps", f"expected 0 to {MAX_W20_MPS:g} m/s (severe is 23.1), got {w20!r}"
             )
         step = self.altitude_step_m
         if not (math.isfinite(step) and MIN_GUST_STEP_M <= step <= 10.0):
-            raise ValueError(
-                f"altitude_step_m: expected {MIN_GUST_STEP_M:g} <= step <= 10 m, got {step!r}"
+            raise ParameterError(
+                "altitude_step_m", f"expected {MIN_GUST_STEP_M:g} <= step <= 10 m, got {step!r}"
             )
 
     @staticmethod
@@ -336,7 +338,7 @@ class DrydenGusts:
     def sigma_mps(self, altitude_m: FloatArray | float) -> FloatArray:
         """Intensity of each horizontal component, sigma_u = sigma_v [m/s]."""
         if self.w20_mps is None:
-            raise ValueError("w20_mps: not set (set the drop's surface wind in a copy first)")
+            raise ParameterError("w20_mps", "not set (set the drop's surface wind in a copy first)")
         h_ft = self._h_ft(np.asarray(altitude_m))
         return np.asarray(0.1 * self.w20_mps / _pow(0.177 + 0.000823 * h_ft, 0.4))
 
@@ -374,7 +376,7 @@ class DrydenGusts:
             ("sink_rate_mps", sink_rate_mps),
         ):
             if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name}: expected > 0, got {value!r}")
+                raise ParameterError(name, f"expected > 0, got {value!r}")
         n = math.ceil(top_altitude_m / self.altitude_step_m) + 1
         alt = np.arange(n, dtype=np.float64) * self.altitude_step_m
         ell = self.scale_length_m(alt) * sink_rate_mps / airspeed_mps

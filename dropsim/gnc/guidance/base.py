@@ -17,6 +17,7 @@ from typing import Any, ClassVar, Literal, Protocol, TypeVar, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim.errors import ParameterError
 from dropsim.frames import wrap_angle
 from dropsim.gnc.forecast import WindForecast
 from dropsim.gnc.navigation import Estimate
@@ -93,16 +94,20 @@ class GuidanceContext:
     def __post_init__(self) -> None:
         for name in ("target_north_m", "target_east_m", "assumed_wind_towards_rad"):
             if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"{name}: expected a finite number")
+                raise ParameterError(name, "expected a finite number")
         if not isinstance(self.horizon_steps, int) or self.horizon_steps < 1:
-            raise ValueError(f"horizon_steps: expected an integer >= 1, got {self.horizon_steps!r}")
+            raise ParameterError(
+                "horizon_steps", f"expected an integer >= 1, got {self.horizon_steps!r}"
+            )
         if not (math.isfinite(self.control_period_s) and self.control_period_s > 0.0):
-            raise ValueError(f"control_period_s: expected > 0 s, got {self.control_period_s!r}")
+            raise ParameterError(
+                "control_period_s", f"expected > 0 s, got {self.control_period_s!r}"
+            )
         if self.start not in ("release", "tip"):
-            raise ValueError(f"start: expected 'release' or 'tip', got {self.start!r}")
+            raise ParameterError("start", f"expected 'release' or 'tip', got {self.start!r}")
         if not self.wind_estimate_lag_s >= 0.0:  # inf allowed: an estimate that never follows
-            raise ValueError(
-                f"wind_estimate_lag_s: expected >= 0 s, got {self.wind_estimate_lag_s!r}"
+            raise ParameterError(
+                "wind_estimate_lag_s", f"expected >= 0 s, got {self.wind_estimate_lag_s!r}"
             )
 
     @property

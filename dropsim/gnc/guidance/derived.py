@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from dropsim.errors import ParameterError
 from dropsim.gnc import analytic
 from dropsim.gnc.guidance.common import CROSS_TRACK_TIME_CONSTANT_S, MAX_TAILWIND_FRACTION
 from dropsim.gnc.idvd import IdvdSettings
@@ -145,7 +146,7 @@ class _Profile:
         if not (self.alt.ndim == 1 and self.alt.shape == self.W.shape == self.cross.shape):
             raise ValueError("altitude_m, W_mps, W_cross_mps: expected 1-D arrays of one length")
         if self.alt.size == 0 or np.any(np.diff(self.alt) <= 0.0):
-            raise ValueError("altitude_m: expected increasing altitudes")
+            raise ParameterError("altitude_m", "expected increasing altitudes")
         if not (np.all(np.isfinite(self.W)) and np.all(np.isfinite(self.cross))):
             raise ValueError("W_mps, W_cross_mps: expected finite winds")
         self.Vh = Vh
@@ -246,10 +247,10 @@ def derive_pattern(
     """
     for name, value in (("Vh_mps", Vh_mps), ("Vv_mps", Vv_mps), ("turn_radius_m", turn_radius_m)):
         if not (math.isfinite(value) and value > 0.0):
-            raise ValueError(f"{name}: expected a finite number > 0, got {value!r}")
+            raise ParameterError(name, f"expected a finite number > 0, got {value!r}")
     if not (math.isfinite(release_altitude_m) and release_altitude_m > 0.0):
-        raise ValueError(
-            f"release_altitude_m: expected a finite number > 0, got {release_altitude_m!r}"
+        raise ParameterError(
+            "release_altitude_m", f"expected a finite number > 0, got {release_altitude_m!r}"
         )
     Vh, Vv, R = Vh_mps, Vv_mps, turn_radius_m
     prof = _Profile(altitude_m, W_mps, W_cross_mps, Vh)

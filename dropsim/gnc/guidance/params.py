@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
+from dropsim.errors import ParameterError
 from dropsim.gnc.idvd import IdvdSettings
 
 #: Orientation of the target frame (see :class:`PatternParams`).
@@ -33,21 +34,21 @@ def _require_positive(obj: object, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
         if not (math.isfinite(value) and value > 0.0):
-            raise ValueError(f"{name}: expected a finite number > 0, got {value!r}")
+            raise ParameterError(name, f"expected a finite number > 0, got {value!r}")
 
 
 def _require_nonnegative(obj: object, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
         if not (math.isfinite(value) and value >= 0.0):
-            raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
+            raise ParameterError(name, f"expected a finite number >= 0, got {value!r}")
 
 
 def _require_choice(obj: object, name: str, options: tuple[str, ...]) -> None:
     value = getattr(obj, name)
     if value not in options:
         expected = " or ".join(repr(o) for o in options)
-        raise ValueError(f"{name}: expected {expected}, got {value!r}")
+        raise ParameterError(name, f"expected {expected}, got {value!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -181,7 +182,7 @@ class GuidanceParams(PatternParams):
         super().__post_init__()
         _require_nonnegative(self, "exit_lead_s", "entry_lead_time_s", "entry_lead_gain")
         if not isinstance(self.n_updates, int) or self.n_updates < 0:
-            raise ValueError(f"n_updates: expected an integer >= 0, got {self.n_updates!r}")
+            raise ParameterError("n_updates", f"expected an integer >= 0, got {self.n_updates!r}")
         _require_choice(self, "fa_efficiency_reading", ("airspeed", "ground_distance"))
         _require_choice(self, "final_turn_side", ("left", "right", "best"))
         _require_choice(self, "drift_model", ("constant", "forecast"))

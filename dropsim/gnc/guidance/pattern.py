@@ -20,6 +20,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from dropsim.errors import ParameterError
 from dropsim.frames import target_to_ned
 from dropsim.gnc.guidance import backing, energy_management, final_approach, homing, min_miss
 from dropsim.gnc.guidance.base import (
@@ -170,9 +171,10 @@ class PatternLaw:
         self._forecast = None
         if getattr(params, "drift_model", "constant") == "forecast":
             if context.forecast is None:
-                raise ValueError(
-                    "drift_model: 'forecast' needs the forecast wind profile the flight "
-                    "software is given (GuidanceContext.forecast), and there is none"
+                raise ParameterError(
+                    "drift_model",
+                    "'forecast' needs the forecast wind profile the flight "
+                    "software is given (GuidanceContext.forecast), and there is none",
                 )
             self._forecast = context.forecast
         self._estimate_altitude_m = 0.0  # the altitude navigation's air data belong to

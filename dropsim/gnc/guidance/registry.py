@@ -13,6 +13,7 @@ import importlib
 import importlib.metadata
 from typing import Any
 
+from dropsim.errors import ParameterError
 from dropsim.gnc.guidance.constant_rate_turn import ConstantRateTurn
 from dropsim.gnc.guidance.slegers2011 import Slegers2011
 from dropsim.gnc.guidance.spiral import Spiral
@@ -42,9 +43,10 @@ def _check_law(cls: Any, name: str) -> type[Any]:
         or not isinstance(params, type)
         or not callable(getattr(cls, "update", None))
     ):
-        raise ValueError(
-            f"law: {name!r} is not a guidance law (expected a class with a Params dataclass "
-            "and an update(estimate) method, see docs/model/guidance-laws.md)"
+        raise ParameterError(
+            "law",
+            f"{name!r} is not a guidance law (expected a class with a Params dataclass "
+            "and an update(estimate) method, see docs/model/guidance-laws.md)",
         )
     return cls
 
@@ -65,20 +67,23 @@ def guidance_law(name: str) -> type[Any]:
         installed = entry_point_laws()
         if name not in installed:
             valid = ", ".join([*GUIDANCE_LAWS, *sorted(installed)])
-            raise ValueError(
-                f"law: unknown guidance law {name!r} (expected one of: {valid}; "
-                "or package.module:ClassName)"
+            raise ParameterError(
+                "law",
+                f"unknown guidance law {name!r} (expected one of: {valid}; "
+                "or package.module:ClassName)",
             )
         target = installed[name]
     module_name, _, attr = target.partition(":")
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
-        raise ValueError(f"law: cannot import module {module_name!r} of {name!r} ({exc})") from None
+        raise ParameterError(
+            "law", f"cannot import module {module_name!r} of {name!r} ({exc})"
+        ) from None
     try:
         obj = getattr(module, attr) if attr else None
     except AttributeError:
         obj = None
     if obj is None:
-        raise ValueError(f"law: module {module_name!r} has no class {attr!r}")
+        raise ParameterError("law", f"module {module_name!r} has no class {attr!r}")
     return _check_law(obj, name)

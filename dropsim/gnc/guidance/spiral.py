@@ -36,6 +36,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from dropsim.errors import ParameterError
 from dropsim.frames import wrap_angle
 from dropsim.gnc.guidance.base import (
     FloatArray,
@@ -81,10 +82,12 @@ class SpiralParams:
         for name in ("spiral_radius_m", "approach_altitude_m"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name}: expected a finite number > 0 or None, got {value!r}")
+                raise ParameterError(name, f"expected a finite number > 0 or None, got {value!r}")
         rate = self.max_turn_rate_radps
         if not (math.isfinite(rate) and rate > 0.0):
-            raise ValueError(f"max_turn_rate_radps: expected a finite number > 0, got {rate!r}")
+            raise ParameterError(
+                "max_turn_rate_radps", f"expected a finite number > 0, got {rate!r}"
+            )
 
 
 def course_heading(s: TargetFrameState, course_rad: float) -> float:
