@@ -1,4 +1,3 @@
-# ruff: noqa: E501  (the descriptions of MANUAL are one line each)
 """Sphinx extension of dropsim's docs: generated references and executed examples.
 
 At ``builder-inited`` it
@@ -11,7 +10,8 @@ At ``builder-inited`` it
   the compact example of ``docs/reference/scenario-keys.md`` and a few variants of it that
   reach every branch. Defaults, types, allowed values and descriptions come from the
   parameter dataclasses (their numpydoc ``Attributes``/``Parameters``); the few keys that no
-  dataclass mirrors are described in :data:`MANUAL` below. A key the reader accepts without
+  dataclass mirrors are described by the reader's module that owns them (its ``KEY_DOCS``,
+  gathered in :data:`MANUAL`). A key the reader accepts without
   a description, or a description of a key the reader no longer accepts, is a build warning
   (an error with ``-W``), so the reference cannot drift from the code.
 
@@ -122,340 +122,30 @@ def run_examples() -> list[str]:
 
 # -- key discovery ------------------------------------------------------------------------------
 
-#: Keys that no parameter dataclass mirrors: (section, key) -> (type, default, description).
-#: Section "" is the top level; "dist:<name>" a dispersion distribution's parameters.
-MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
-    ("", "schema_version"): (
-        "int",
-        "required",
-        "Version of the file format; this dropsim reads 1.",
-    ),
-    ("", "name"): (
-        "str",
-        "the file's stem",
-        "Name of the scenario; the default output directory is `results/<name>/`.",
-    ),
-    ("", "description"): ("str", "none", "Free text."),
-    ("", "sweep"): (
-        "mapping",
-        "none",
-        "What `dropsim sweep` flies by default: the grid and the laws ([sweeps](../guide/sweeps.md)); `dropsim run` ignores it.",
-    ),
-    ("sweep", "vary"): (
-        "mapping",
-        "none",
-        "Keys fixed at each grid value, as `KEY: START:STOP:N` (a string) or a list of values; a dispersed quantity's dispersion is removed. `wind_to_airspeed_ratio` is `wind.speed_mps` in units of the trim Vh. The command line's `--vary` replaces it.",
-    ),
-    ("sweep", "vary_mean"): (
-        "mapping",
-        "none",
-        "Dispersed quantities whose mean moves to each grid value, spread kept (same form as `vary`); the command line's `--vary-mean` replaces it.",
-    ),
-    ("sweep", "laws"): (
-        "mapping",
-        "the scenario's law",
-        "Label -> guidance keys that change the scenario's `guidance` (`{}`: as it is; `law:` another law, whose own keys only are kept; a label that is a law's name flies that law). The command line's `--law` picks labels or law names.",
-    ),
-    ("sweep", "drops"): ("int", "`campaign.drops`", "Drops per grid point and law; `--drops` overrides it."),
-    ("", "parafoil"): (
-        "variant, file or mapping",
-        "`slegers2011`",
-        "The vehicle: a variant name, a parafoil file (relative to this file, ending in `.yaml`), or a mapping of [vehicle keys](vehicle-keys.md) with `base` or `file` to start from.",
-    ),
-    ("", "target"): ("mapping", "required", "The target point, NED metres."),
-    ("", "release"): ("mapping", "required", "The nominal release point and heading."),
-    ("", "start"): (
-        "choice",
-        "`release`",
-        "`release` flies the whole drop; `tip` starts at the turn initiation point (the terminal runs of Fig. 7 and 8), with the release point as the TIP.",
-    ),
-    ("", "guidance"): (
-        "mapping",
-        "the paper's section 6",
-        "Guidance geometry and options ([guidance](../model/guidance.md)).",
-    ),
-    ("", "control"): ("mapping", "see below", "The yaw-tracking MPC ([MPC](../model/mpc.md))."),
-    ("", "navigation"): (
-        "mapping",
-        "see below",
-        "Tuning of the navigation filters ([navigation](../model/navigation.md)).",
-    ),
-    ("", "sensors"): (
-        "preset or mapping",
-        "`table1`",
-        "Sensor errors: `table1`, `none`, or a mapping with `preset` and changed fields ([sensors](../model/sensors.md)).",
-    ),
-    ("", "wind"): (
-        "mapping",
-        "required",
-        "The true mean wind and optional turbulence ([wind](../model/wind.md)).",
-    ),
-    ("", "prior"): ("mapping", "calm, trim glide", "What the flight software believes at release."),
-    ("", "dispersions"): (
-        "mapping",
-        "none",
-        "Per-drop random draws of the release point and the wind.",
-    ),
-    ("", "campaign"): ("mapping", "see below", "How many drops, from which root seed."),
-    ("", "simulation"): ("mapping", "see below", "Numerical settings of the closed loop."),
-    ("", "actuator"): (
-        "mapping",
-        "none (the brake follows the command at once)",
-        "The brake servo between the flight software's command and the canopy, truth side only ([vehicle files](vehicle.md#actuator)).",
-    ),
-    ("", "deployment"): (
-        "mapping",
-        "none (guided flight starts at the release point)",
-        "The canopy's opening between the aircraft's release and guided flight: forward throw, drift and height loss, truth side only ([planning the release](../guide/plan.md#release-and-deployment)).",
-    ),
-    ("target", "north_m"): ("float", "required", "North coordinate of the target [m]."),
-    ("target", "east_m"): ("float", "required", "East coordinate of the target [m]."),
-    ("release", "north_m"): ("float", "required", "North coordinate of the release point [m]."),
-    ("release", "east_m"): ("float", "required", "East coordinate of the release point [m]."),
-    ("release", "altitude_m"): (
-        "float",
-        "required",
-        "Release altitude above the target's ground [m], > 0.",
-    ),
-    ("release", "heading_deg"): ("float", "0", "Heading at release, clockwise from north [deg]."),
-    ("guidance", "law"): (
-        "str",
-        "`slegers2011`",
-        "The guidance law ([guidance laws](../model/guidance-laws.md)); the other `guidance` keys are its parameters, listed here for the default law.",
-    ),
-    ("guidance", "assumed_wind_towards_deg"): (
-        "float",
-        "the forecast's",
-        "Direction the prevailing wind is assumed to blow **towards**, clockwise from north [deg]; it orients the energy-management box and the target frame ([target frame](../model/guidance.md#target-frame)). Default: the direction of the scenario's wind at the release altitude.",
-    ),
-    ("guidance", "assumed_wind_from_deg"): (
-        "float",
-        "the forecast's",
-        "The same, as the meteorological direction it blows **from** [deg]; give one of the two.",
-    ),
-    ("wind", "towards_deg"): (
-        "float",
-        "required, or `from_deg`",
-        "Direction the ramp wind blows **towards**, clockwise from north [deg].",
-    ),
-    ("wind", "from_deg"): (
-        "float",
-        "required, or `towards_deg`",
-        "Direction it blows **from** (meteorological) [deg]; give one of the two.",
-    ),
-    ("control", "model"): (
-        "choice",
-        "`plant`",
-        "The MPC's linear roll/yaw model: `plant` linearises this parafoil at the control period; `paper_eq35` is the paper's eq. (35) with B / 0.221 ([roll-yaw model](../model/mpc.md#roll-yaw-model)).",
-    ),
-    ("sensors", "preset"): (
-        "choice",
-        "`table1`",
-        "The errors the listed fields change: `table1` (the paper's Table 1) or `none` (perfect sensors).",
-    ),
-    ("wind", "model"): (
-        "choice",
-        "required",
-        "`ramp` (the paper's section 6 wind; the keys below) or `profile` (a table, `table`).",
-    ),
-    ("wind", "gusts"): (
-        "`none` or mapping",
-        "none",
-        "Dryden turbulence added to the mean wind (`wind.gusts` below).",
-    ),
-    ("wind", "table"): (
-        "list of rows",
-        "required for `profile`",
-        "Rows `{altitude_m, speed_mps, from_deg}`, altitudes strictly increasing (`wind.table[]` below).",
-    ),
-    ("wind.table[]", "altitude_m"): ("float", "required", "Altitude above the ground [m], >= 0."),
-    ("wind.table[]", "speed_mps"): ("float", "required", "Wind speed [m/s], >= 0."),
-    ("wind.table[]", "from_deg"): (
-        "float",
-        "required",
-        "Direction the wind blows **from**, clockwise from north (meteorological) [deg].",
-    ),
-    ("wind.gusts", "model"): ("choice", "required", "The turbulence model."),
-    ("wind.gusts", "intensity"): (
-        "choice",
-        "one of `intensity`, `w20_mps`",
-        "`light`, `moderate`, `severe`: the handbook's W20 of 15 / 30 / 45 kt; `surface_wind`: each drop's own surface wind W + WF.",
-    ),
-    ("prior", "wind"): (
-        "choice or mapping",
-        "`forecast`",
-        "The wind the flight software starts from: `forecast` (the scenario's wind at the release altitude), `calm`, `true_wind` (the drop's true wind, an exact forecast), or `{speed_mps, towards_deg}` (or `from_deg`).",
-    ),
-    ("prior", "airspeed_h_mps"): (
-        "float or null",
-        "null",
-        "Vh the flight software plans with before it has measured it [m/s]; null: the parafoil's trim glide.",
-    ),
-    ("prior", "sink_rate_mps"): (
-        "float or null",
-        "null",
-        "Vv likewise [m/s]; null: the trim glide.",
-    ),
-    ("prior.wind", "speed_mps"): ("float", "0", "Forecast wind speed [m/s], >= 0."),
-    ("prior.wind", "towards_deg"): (
-        "float",
-        "one of the two",
-        "Direction the prior wind blows **towards**, clockwise from north [deg].",
-    ),
-    ("prior.wind", "from_deg"): (
-        "float",
-        "one of the two",
-        "Direction it blows **from** (meteorological) [deg].",
-    ),
-    ("dispersions", "release"): ("mapping", "none", "Offsets added to the nominal release point."),
-    ("dispersions", "wind"): (
-        "mapping",
-        "none",
-        "The true ramp wind of each drop (values, not offsets).",
-    ),
-    ("dispersions.release", "north_offset_m"): (
-        "distribution [m]",
-        "none",
-        "Offset of the release north of the nominal point.",
-    ),
-    ("dispersions.release", "east_offset_m"): ("distribution [m]", "none", "Offset east."),
-    ("dispersions.release", "altitude_offset_m"): (
-        "distribution [m]",
-        "none",
-        "Offset of the release altitude.",
-    ),
-    ("", "site"): (
-        "mapping",
-        "none",
-        "Geodetic NED origin: latitude_deg, longitude_deg (WGS84), elevation_m (above sea level).",
-    ),
-    ("", "atmosphere"): (
-        "mapping",
-        "vehicle's density",
-        "{model: constant, density_kgpm3}, {model: isa, temperature_offset_K} or "
-        "{model: profile, file | table} (docs/model/atmosphere-and-site.md).",
-    ),
-    ("target", "latitude_deg"): (
-        "float [deg]",
-        "none",
-        "WGS84 latitude of the target (needs a site).",
-    ),
-    ("target", "longitude_deg"): (
-        "float [deg]",
-        "none",
-        "WGS84 longitude of the target (needs a site).",
-    ),
-    ("target", "elevation_m"): (
-        "float [m]",
-        "site's",
-        "Elevation of the ground plane above sea level.",
-    ),
-    ("release", "latitude_deg"): (
-        "float [deg]",
-        "none",
-        "WGS84 latitude of the release (needs a site).",
-    ),
-    ("release", "longitude_deg"): (
-        "float [deg]",
-        "none",
-        "WGS84 longitude of the release (needs a site).",
-    ),
-    ("release", "bearing_deg"): (
-        "float [deg]",
-        "none",
-        "Bearing from the target to the release, clockwise from north.",
-    ),
-    ("release", "range_m"): ("float [m]", "none", "Distance from the target to the release."),
-    ("release", "altitude_agl_m"): (
-        "float [m]",
-        "none",
-        "Release altitude above the target's ground (= altitude_m).",
-    ),
-    ("release", "altitude_msl_m"): ("float [m]", "none", "Release altitude above mean sea level."),
-    ("wind", "file"): (
-        "path",
-        "none",
-        "CSV sounding, units in the header (docs/model/atmosphere-and-site.md).",
-    ),
-    ("dispersions", "forecast"): (
-        "mapping",
-        "none",
-        "Uncertainty of a profile forecast (docs/model/atmosphere-and-site.md).",
-    ),
-    ("dispersions.forecast", "speed_scale"): (
-        "distribution [1]",
-        "none",
-        "Factor on every speed of the profile, per drop.",
-    ),
-    ("dispersions.forecast", "rotation_deg"): (
-        "distribution [deg]",
-        "none",
-        "Clockwise rotation of every direction, per drop.",
-    ),
-    ("dispersions.forecast", "error_profile"): (
-        "gauss_markov [m/s]",
-        "none",
-        "Gauss-Markov error profile in altitude (std, correlation_length_m).",
-    ),
-    ("dispersions.wind", "speed_mps"): ("distribution [m/s]", "none", "W, the wind speed aloft."),
-    ("dispersions.wind", "towards_deg"): (
-        "distribution [deg]",
-        "none",
-        "The true direction the wind blows towards.",
-    ),
-    ("dispersions.wind", "from_deg"): (
-        "distribution [deg]",
-        "none",
-        "The same as the direction it blows from.",
-    ),
-    ("dispersions.wind", "ground_increment_mps"): (
-        "distribution [m/s]",
-        "none",
-        "WF, the increment of the ramp at the ground.",
-    ),
-    ("dispersions", "parafoil"): (
-        "mapping",
-        "none",
-        "Per-drop draws of the true parafoil (the flight software is not told them).",
-    ),
-    ("dispersions.parafoil", "mass_kg"): (
-        "distribution [kg]",
-        "none",
-        "The system mass of each drop, a truth-only dispersion.",
-    ),
-    ("dist:fixed", "value"): ("float", "required", "The value (a bare number means the same)."),
-    ("dist:normal", "mean"): ("float", "required", "Mean, in the unit of the key."),
-    ("dist:normal", "std"): ("float", "required", "Standard deviation, >= 0."),
-    ("dist:uniform", "low"): ("float", "required", "Lower bound."),
-    ("dist:uniform", "high"): ("float", "required", "Upper bound, >= low."),
-    ("parafoil", "base"): (
-        "variant or file",
-        "none (every required key given)",
-        "The parameter set the listed keys change: a variant name or a parafoil file (relative to the scenario, ending in `.yaml`). The old name `variant` is refused.",
-    ),
-    ("parafoil", "file"): (
-        "path",
-        "none",
-        "A parafoil file to start from (relative to the scenario), instead of `base`.",
-    ),
-    ("vehicle", "schema_version"): (
-        "int",
-        "required",
-        "Version of the file format; this dropsim reads 1.",
-    ),
-    ("vehicle", "name"): ("str", "none", "Name of the vehicle."),
-    ("vehicle", "description"): ("str", "none", "Free text."),
-    ("vehicle", "parts"): (
-        "mapping",
-        "none",
-        "Instead of `mass_kg` and the inertia keys: `payload` and `canopy`, each with `mass_kg` [kg], its centre `x_m`, `z_m` [m] from a reference point of your choice, and `box_m` (solid cuboid edges [m]), `Ixx_kgm2`..`Ixz_kgm2` [kg m²] about its own centre, or neither (a point mass). Every position in the file is then measured from that point ([parts](vehicle.md#parts)).",
-    ),
-    ("vehicle", "base"): (
-        "variant or file",
-        "none (every required key given)",
-        "The parameter set the listed keys change: a variant name or another parafoil file (relative to this one, ending in `.yaml`). The old name `variant` is refused.",
-    ),
-}
+def _manual() -> dict[tuple[str, str], tuple[str, str, str]]:
+    """The descriptions of the keys that no parameter dataclass mirrors, from the modules of
+    the reader that own them (``KEY_DOCS``): (section, key) -> (type, default, description).
+    Section "" is the top level; "dist:<name>" a dispersion distribution's parameters."""
+    from dropsim.io import scenario_reader
+    from dropsim.io.sections import (
+        control,
+        dispersions,
+        guidance,
+        placement,
+        sensors,
+        sweep,
+        vehicle,
+        wind,
+    )
+
+    out: dict[tuple[str, str], tuple[str, str, str]] = {}
+    for module in (scenario_reader, placement, guidance, control, sensors, wind, dispersions,
+                   sweep, vehicle):  # fmt: skip
+        out.update(module.KEY_DOCS)
+    return out
+
+
+MANUAL = _manual()
 
 #: Mapping sections that mirror a parameter dataclass: section -> (module, class, key renames).
 DATACLASS_SECTIONS: dict[str, tuple[str, str, dict[str, str]]] = {

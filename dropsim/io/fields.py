@@ -22,6 +22,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal, TypeVar
 
+from dropsim.errors import ParameterError
 from dropsim.frames import wrap_angle
 from dropsim.io.input_files import InputFiles
 from dropsim.io.safe_yaml import (
@@ -234,20 +235,21 @@ class FieldReader:
         return value
 
     def build(self, key: str, make: Callable[[], _T], fields: Mapping[str, str]) -> _T:
-        """Call a dataclass constructor; a ``ValueError`` naming a field is re-raised with
-        the field's dotted YAML key (``fields`` maps field names to keys)."""
+        """Call a dataclass constructor; a :class:`~dropsim.errors.ParameterError` of a
+        field in ``fields`` (field name -> dotted YAML key) is re-raised at that key, any
+        other ``ValueError`` at ``key``."""
         try:
             return make()
+        except ParameterError as exc:
+            yaml_key = fields.get(exc.field)
+            if yaml_key is None:
+                raise self.error(key, str(exc)) from None
+            note = ""
+            if exc.field.endswith(("_rad", "_radps")) and not yaml_key.endswith(exc.field):
+                note = " (checked after conversion from degrees to radians)"
+            raise self.error(yaml_key, exc.reason + note) from None
         except ValueError as exc:
-            message = str(exc)
-            head, sep, rest = message.partition(": ")
-            if sep and head in fields:
-                yaml_key = fields[head]
-                note = ""
-                if head.endswith(("_rad", "_radps")) and not yaml_key.endswith(head):
-                    note = " (checked after conversion from degrees to radians)"
-                raise self.error(yaml_key, rest + note) from None
-            raise self.error(key, message) from None
+            raise self.error(key, str(exc)) from None
 
 
 # -- dataclass sections ---------------------------------------------------------------------------

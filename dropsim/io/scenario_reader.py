@@ -391,3 +391,141 @@ def load_scenario(path: str | Path, *, plugins: Sequence[str] = ()) -> Scenario:
     p = Path(path)
     data, text = read_yaml(p)
     return parse_scenario(data, path=p, text=text, plugins=plugins)
+
+
+#: The text of the generated key reference (``docs/reference/scenario-keys.md``) for the
+#: keys of this section that no parameter dataclass mirrors: (section, key) -> (type,
+#: default, description); section "" is the top level, "dist:<name>" a distribution's.
+KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("", "schema_version"): (
+        "int",
+        "required",
+        "Version of the file format; this dropsim reads 1.",
+    ),
+    ("", "name"): (
+        "str",
+        "the file's stem",
+        "Name of the scenario; the default output directory is `results/<name>/`.",
+    ),
+    ("", "description"): (
+        "str",
+        "none",
+        "Free text.",
+    ),
+    ("", "sweep"): (
+        "mapping",
+        "none",
+        (
+            "What `dropsim sweep` flies by default: the grid and the laws "
+            "([sweeps](../guide/sweeps.md)); `dropsim run` ignores it."
+        ),
+    ),
+    ("", "parafoil"): (
+        "variant, file or mapping",
+        "`slegers2011`",
+        (
+            "The vehicle: a variant name, a parafoil file (relative to this file, ending in "
+            "`.yaml`), or a mapping of [vehicle keys](vehicle-keys.md) with `base` or `file` to"
+            " start from."
+        ),
+    ),
+    ("", "target"): (
+        "mapping",
+        "required",
+        "The target point, NED metres.",
+    ),
+    ("", "release"): (
+        "mapping",
+        "required",
+        "The nominal release point and heading.",
+    ),
+    ("", "start"): (
+        "choice",
+        "`release`",
+        (
+            "`release` flies the whole drop; `tip` starts at the turn initiation point (the "
+            "terminal runs of Fig. 7 and 8), with the release point as the TIP."
+        ),
+    ),
+    ("", "guidance"): (
+        "mapping",
+        "the paper's section 6",
+        "Guidance geometry and options ([guidance](../model/guidance.md)).",
+    ),
+    ("", "control"): (
+        "mapping",
+        "see below",
+        "The yaw-tracking MPC ([MPC](../model/mpc.md)).",
+    ),
+    ("", "navigation"): (
+        "mapping",
+        "see below",
+        "Tuning of the navigation filters ([navigation](../model/navigation.md)).",
+    ),
+    ("", "sensors"): (
+        "preset or mapping",
+        "`table1`",
+        (
+            "Sensor errors: `table1`, `none`, or a mapping with `preset` and changed fields "
+            "([sensors](../model/sensors.md))."
+        ),
+    ),
+    ("", "wind"): (
+        "mapping",
+        "required",
+        "The true mean wind and optional turbulence ([wind](../model/wind.md)).",
+    ),
+    ("", "prior"): (
+        "mapping",
+        "calm, trim glide",
+        "What the flight software believes at release.",
+    ),
+    ("", "dispersions"): (
+        "mapping",
+        "none",
+        "Per-drop random draws of the release point and the wind.",
+    ),
+    ("", "campaign"): (
+        "mapping",
+        "see below",
+        "How many drops, from which root seed.",
+    ),
+    ("", "simulation"): (
+        "mapping",
+        "see below",
+        "Numerical settings of the closed loop.",
+    ),
+    ("", "actuator"): (
+        "mapping",
+        "none (the brake follows the command at once)",
+        (
+            "The brake servo between the flight software's command and the canopy, truth side "
+            "only ([vehicle files](vehicle.md#actuator))."
+        ),
+    ),
+    ("", "deployment"): (
+        "mapping",
+        "none (guided flight starts at the release point)",
+        (
+            "The canopy's opening between the aircraft's release and guided flight: forward "
+            "throw, drift and height loss, truth side only ([planning the "
+            "release](../guide/plan.md#release-and-deployment))."
+        ),
+    ),
+    ("", "site"): (
+        "mapping",
+        "none",
+        (
+            "Geodetic NED origin: latitude_deg, longitude_deg (WGS84), elevation_m (above sea "
+            "level)."
+        ),
+    ),
+    ("", "atmosphere"): (
+        "mapping",
+        "vehicle's density",
+        (
+            "{model: constant, density_kgpm3}, {model: isa, temperature_offset_K} or {model: "
+            "profile, file | table} (docs/model/atmosphere-and-site.md)."
+        ),
+    ),
+}

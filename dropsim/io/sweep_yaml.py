@@ -77,11 +77,11 @@ def parse_axis(text: str, *, mean_only: bool = False) -> Axis:
     key, sep, spec = str(text).partition("=")
     key = key.strip()
     if not sep or not key or not spec.strip():
-        raise SweepError(f"{flag}: expected KEY=START:STOP:N, got {text!r}")
+        raise SweepError(flag, f"expected KEY=START:STOP:N, got {text!r}")
     try:
         return Axis(key=key, values=grid_values(spec.strip(), key), mean_only=mean_only)
     except SweepError as exc:
-        raise SweepError(f"{flag} {exc}") from None
+        raise SweepError(f"{flag} {exc.key}", exc.reason) from None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -174,7 +174,8 @@ def _set(data: dict[str, Any], key: str, value: float, where: str) -> None:
         if not isinstance(child, dict):
             path = ".".join(parts[: i + 1])
             raise SweepError(
-                f"{where}: cannot set {key}: {path} is {child!r} in the file, not a mapping of keys"
+                where,
+                f"cannot set {key}: {path} is {child!r} in the file, not a mapping of keys",
             )
         node = child
     leaf = parts[-1]
@@ -191,7 +192,7 @@ def _shift_mean(node: Any, value: float, where: str) -> Any:
     if isinstance(node, int | float) and not isinstance(node, bool):
         return value
     if not isinstance(node, Mapping):
-        raise SweepError(f"{where}: expected a distribution mapping, got {node!r}")
+        raise SweepError(where, f"expected a distribution mapping, got {node!r}")
     out = dict(node)
     kind = out.get("distribution")
     if kind == "normal":
@@ -204,8 +205,9 @@ def _shift_mean(node: Any, value: float, where: str) -> Any:
         out["value"] = value
     else:
         raise SweepError(
-            f"{where}: --vary-mean moves the mean of a normal, uniform or fixed distribution, "
-            f"not of {kind!r}"
+            where,
+            f"--vary-mean moves the mean of a normal, uniform or fixed distribution, "
+            f"not of {kind!r}",
         )
     return out
 
@@ -279,10 +281,10 @@ class SweepDesign:
         try:
             sc = parse_scenario(data, path=self.path, text=text, plugins=self.plugins)
         except ScenarioError as exc:
-            raise SweepError(f"{where}: {exc}") from None
+            raise SweepError(where, str(exc)) from None
         why = sc.truth_law_dependence()
         if why:
-            raise SweepError(f"{self.path}: a sweep needs a truth that no law changes: {why}")
+            raise SweepError(str(self.path), f"a sweep needs a truth that no law changes: {why}")
         return sc
 
     def _apply(self, data: dict[str, Any], axis: Axis, value: float, where: str) -> None:
@@ -292,7 +294,7 @@ class SweepDesign:
         found = _quantity(key)
         wind = self.base.nominal.wind
         if found is not None and found[0].winds and not isinstance(wind, found[0].winds):
-            raise SweepError(f"{where}: {_wrong_wind(axis, found[0])}")
+            raise SweepError(where, _wrong_wind(axis, found[0]))
         if not axis.mean_only:
             _set(data, key, value, where)
             if found is not None:
@@ -303,14 +305,15 @@ class SweepDesign:
                         group.pop(k, None)
             return
         if found is None:
-            raise SweepError(f"{where}: --vary-mean {axis.key}: not a dispersed quantity's key")
+            raise SweepError(where, f"--vary-mean {axis.key}: not a dispersed quantity's key")
         q, spellings = found
         group = (data.get("dispersions") or {}).get(q.group)
         given = [k for k in spellings if isinstance(group, dict) and k in group]
         if not given:
             raise SweepError(
-                f"{where}: --vary-mean {axis.key}: the scenario does not disperse it (no "
-                f"dispersions.{q.group}.{spellings[0]}); use --vary to fix it"
+                where,
+                f"--vary-mean {axis.key}: the scenario does not disperse it (no "
+                f"dispersions.{q.group}.{spellings[0]}); use --vary to fix it",
             )
         assert isinstance(group, dict)
         if q.group != "forecast":  # (a forecast's factors act on the profile: no nominal key)
@@ -360,14 +363,14 @@ def load_sweep(
     chosen_axes = tuple(axes) or (*section.get("vary", ()), *section.get("vary_mean", ()))
     if not chosen_axes:
         raise SweepError(
-            f"{p}: nothing to sweep: give --vary KEY=START:STOP:N (or the file's sweep.vary)"
+            str(p), "nothing to sweep: give --vary KEY=START:STOP:N (or the file's sweep.vary)"
         )
     keys = [("wind.speed_mps" if a.key == RATIO_KEY else a.key) for a in chosen_axes]
     if len(set(keys)) != len(keys):
-        raise SweepError(f"{p}: a key is swept twice ({', '.join(keys)})")
+        raise SweepError(str(p), f"a key is swept twice ({', '.join(keys)})")
     n_points = math.prod(len(a.values) for a in chosen_axes)
     if n_points > MAX_GRID_POINTS:
-        raise SweepError(f"{p}: at most {MAX_GRID_POINTS} grid points, got {n_points}")
+        raise SweepError(str(p), f"at most {MAX_GRID_POINTS} grid points, got {n_points}")
     guidance = data.get("guidance")
     base_law = (
         guidance.get("law", "slegers2011") if isinstance(guidance, Mapping) else "slegers2011"
@@ -375,9 +378,9 @@ def load_sweep(
     defined = section.get("laws", {})
     names = list(laws) or list(defined) or [base_law]
     if len(set(names)) != len(names):
-        raise SweepError(f"--law: a law is named twice ({', '.join(names)})")
+        raise SweepError("--law", f"a law is named twice ({', '.join(names)})")
     if len(names) > MAX_LAWS:
-        raise SweepError(f"--law: at most {MAX_LAWS} laws, got {len(names)}")
+        raise SweepError("--law", f"at most {MAX_LAWS} laws, got {len(names)}")
     variants = [_law_of(name, defined, base_law) for name in names]
     points = tuple(
         SweepPoint(index=i, values=tuple(zip((a.key for a in chosen_axes), combo, strict=True)))
@@ -410,7 +413,7 @@ def _law_of(name: str, defined: Mapping[str, Any], base_law: str) -> LawVariant:
         return law_variant(name, defined[name], base_law)
     if name not in GUIDANCE_LAWS:
         valid = ", ".join([*defined, *(n for n in GUIDANCE_LAWS if n not in defined)])
-        raise SweepError(f"--law {name}: not a law of sweep.laws nor a guidance law ({valid})")
+        raise SweepError(f"--law {name}", f"not a law of sweep.laws nor a guidance law ({valid})")
     return LawVariant(label=name, law=name, changes={})
 
 

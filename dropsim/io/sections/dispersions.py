@@ -90,3 +90,110 @@ def dispersions_section(r: FieldReader, node: Any, key: str) -> Dispersions:
 def dispersion_keys() -> dict[str, str]:
     """The dotted YAML key of every dispersed quantity, by field (for error messages)."""
     return {q.field: f"dispersions.{q.group}.{q.yaml_key}" for q in DISPERSED}
+
+
+#: The text of the generated key reference (``docs/reference/scenario-keys.md``) for the
+#: keys of this section that no parameter dataclass mirrors: (section, key) -> (type,
+#: default, description); section "" is the top level, "dist:<name>" a distribution's.
+KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("dispersions", "release"): (
+        "mapping",
+        "none",
+        "Offsets added to the nominal release point.",
+    ),
+    ("dispersions", "wind"): (
+        "mapping",
+        "none",
+        "The true ramp wind of each drop (values, not offsets).",
+    ),
+    ("dispersions.release", "north_offset_m"): (
+        "distribution [m]",
+        "none",
+        "Offset of the release north of the nominal point.",
+    ),
+    ("dispersions.release", "east_offset_m"): (
+        "distribution [m]",
+        "none",
+        "Offset east.",
+    ),
+    ("dispersions.release", "altitude_offset_m"): (
+        "distribution [m]",
+        "none",
+        "Offset of the release altitude.",
+    ),
+    ("dispersions", "forecast"): (
+        "mapping",
+        "none",
+        "Uncertainty of a profile forecast (docs/model/atmosphere-and-site.md).",
+    ),
+    ("dispersions.forecast", "speed_scale"): (
+        "distribution [1]",
+        "none",
+        "Factor on every speed of the profile, per drop.",
+    ),
+    ("dispersions.forecast", "rotation_deg"): (
+        "distribution [deg]",
+        "none",
+        "Clockwise rotation of every direction, per drop.",
+    ),
+    ("dispersions.forecast", "error_profile"): (
+        "gauss_markov [m/s]",
+        "none",
+        "Gauss-Markov error profile in altitude (std, correlation_length_m).",
+    ),
+    ("dispersions.wind", "speed_mps"): (
+        "distribution [m/s]",
+        "none",
+        "W, the wind speed aloft.",
+    ),
+    ("dispersions.wind", "towards_deg"): (
+        "distribution [deg]",
+        "none",
+        "The true direction the wind blows towards.",
+    ),
+    ("dispersions.wind", "from_deg"): (
+        "distribution [deg]",
+        "none",
+        "The same as the direction it blows from.",
+    ),
+    ("dispersions.wind", "ground_increment_mps"): (
+        "distribution [m/s]",
+        "none",
+        "WF, the increment of the ramp at the ground.",
+    ),
+    ("dispersions", "parafoil"): (
+        "mapping",
+        "none",
+        "Per-drop draws of the true parafoil (the flight software is not told them).",
+    ),
+    ("dispersions.parafoil", "mass_kg"): (
+        "distribution [kg]",
+        "none",
+        "The system mass of each drop, a truth-only dispersion.",
+    ),
+    ("dist:fixed", "value"): (
+        "float",
+        "required",
+        "The value (a bare number means the same).",
+    ),
+    ("dist:normal", "mean"): (
+        "float",
+        "required",
+        "Mean, in the unit of the key.",
+    ),
+    ("dist:normal", "std"): (
+        "float",
+        "required",
+        "Standard deviation, >= 0.",
+    ),
+    ("dist:uniform", "low"): (
+        "float",
+        "required",
+        "Lower bound.",
+    ),
+    ("dist:uniform", "high"): (
+        "float",
+        "required",
+        "Upper bound, >= low.",
+    ),
+}

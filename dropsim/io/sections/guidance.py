@@ -8,6 +8,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from dropsim.errors import ParameterError
 from dropsim.gnc.guidance import entry_point_laws, guidance_law
 from dropsim.io.fields import (
     FieldReader,
@@ -100,8 +101,8 @@ def guidance_section(
             )
     try:
         cls = guidance_law(law)
-    except ValueError as exc:
-        raise r.error(join_key(key, "law"), str(exc).removeprefix("law: ")) from None
+    except ParameterError as exc:
+        raise r.error(join_key(key, "law"), exc.reason) from None
     heading: float | None = None  # not given: the forecast's, decided by the caller
     if any(k in m for k in ("assumed_wind_towards_deg", "assumed_wind_from_deg")) or (
         "assumed_wind_heading_deg" in m
@@ -114,3 +115,70 @@ def guidance_section(
 def guidance_keys(cls: type) -> list[str]:
     """Every key of a ``guidance`` section flown by the law class ``cls``."""
     return section_keys(cls.Params, extra=_GUIDANCE_COMMON_KEYS)  # type: ignore[attr-defined]
+
+
+#: The text of the generated key reference (``docs/reference/scenario-keys.md``) for the
+#: keys of this section that no parameter dataclass mirrors: (section, key) -> (type,
+#: default, description); section "" is the top level, "dist:<name>" a distribution's.
+KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("guidance", "law"): (
+        "str",
+        "`slegers2011`",
+        (
+            "The guidance law ([guidance laws](../model/guidance-laws.md)); the other "
+            "`guidance` keys are its parameters, listed here for the default law."
+        ),
+    ),
+    ("guidance", "assumed_wind_towards_deg"): (
+        "float",
+        "the forecast's",
+        (
+            "Direction the prevailing wind is assumed to blow **towards**, clockwise from north"
+            " [deg]; it orients the energy-management box and the target frame ([target "
+            "frame](../model/guidance.md#target-frame)). Default: the direction of the "
+            "scenario's wind at the release altitude."
+        ),
+    ),
+    ("guidance", "assumed_wind_from_deg"): (
+        "float",
+        "the forecast's",
+        ("The same, as the meteorological direction it blows **from** [deg]; give one of the two."),
+    ),
+    ("prior", "wind"): (
+        "choice or mapping",
+        "`forecast`",
+        (
+            "The wind the flight software starts from: `forecast` (the scenario's wind at the "
+            "release altitude), `calm`, `true_wind` (the drop's true wind, an exact forecast), "
+            "or `{speed_mps, towards_deg}` (or `from_deg`)."
+        ),
+    ),
+    ("prior", "airspeed_h_mps"): (
+        "float or null",
+        "null",
+        (
+            "Vh the flight software plans with before it has measured it [m/s]; null: the "
+            "parafoil's trim glide."
+        ),
+    ),
+    ("prior", "sink_rate_mps"): (
+        "float or null",
+        "null",
+        "Vv likewise [m/s]; null: the trim glide.",
+    ),
+    ("prior.wind", "speed_mps"): (
+        "float",
+        "0",
+        "Forecast wind speed [m/s], >= 0.",
+    ),
+    ("prior.wind", "towards_deg"): (
+        "float",
+        "one of the two",
+        "Direction the prior wind blows **towards**, clockwise from north [deg].",
+    ),
+    ("prior.wind", "from_deg"): (
+        "float",
+        "one of the two",
+        "Direction it blows **from** (meteorological) [deg].",
+    ),
+}

@@ -190,3 +190,85 @@ def _bearing_and_range(
     if not 0.0 <= rng <= MAX_SITE_DISTANCE_M:
         raise r.error("release.range_m", f"expected 0 to {MAX_SITE_DISTANCE_M:g} m, got {rng!r}")
     return target[0] + rng * math.cos(bearing), target[1] + rng * math.sin(bearing)
+
+
+#: The text of the generated key reference (``docs/reference/scenario-keys.md``) for the
+#: keys of this section that no parameter dataclass mirrors: (section, key) -> (type,
+#: default, description); section "" is the top level, "dist:<name>" a distribution's.
+KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("target", "north_m"): (
+        "float",
+        "required",
+        "North coordinate of the target [m].",
+    ),
+    ("target", "east_m"): (
+        "float",
+        "required",
+        "East coordinate of the target [m].",
+    ),
+    ("release", "north_m"): (
+        "float",
+        "required",
+        "North coordinate of the release point [m].",
+    ),
+    ("release", "east_m"): (
+        "float",
+        "required",
+        "East coordinate of the release point [m].",
+    ),
+    ("release", "altitude_m"): (
+        "float",
+        "required",
+        "Release altitude above the target's ground [m], > 0.",
+    ),
+    ("release", "heading_deg"): (
+        "float",
+        "0",
+        "Heading at release, clockwise from north [deg].",
+    ),
+    ("target", "latitude_deg"): (
+        "float [deg]",
+        "none",
+        "WGS84 latitude of the target (needs a site).",
+    ),
+    ("target", "longitude_deg"): (
+        "float [deg]",
+        "none",
+        "WGS84 longitude of the target (needs a site).",
+    ),
+    ("target", "elevation_m"): (
+        "float [m]",
+        "site's",
+        "Elevation of the ground plane above sea level.",
+    ),
+    ("release", "latitude_deg"): (
+        "float [deg]",
+        "none",
+        "WGS84 latitude of the release (needs a site).",
+    ),
+    ("release", "longitude_deg"): (
+        "float [deg]",
+        "none",
+        "WGS84 longitude of the release (needs a site).",
+    ),
+    ("release", "bearing_deg"): (
+        "float [deg]",
+        "none",
+        "Bearing from the target to the release, clockwise from north.",
+    ),
+    ("release", "range_m"): (
+        "float [m]",
+        "none",
+        "Distance from the target to the release.",
+    ),
+    ("release", "altitude_agl_m"): (
+        "float [m]",
+        "none",
+        "Release altitude above the target's ground (= altitude_m).",
+    ),
+    ("release", "altitude_msl_m"): (
+        "float [m]",
+        "none",
+        "Release altitude above mean sea level.",
+    ),
+}

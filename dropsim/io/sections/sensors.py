@@ -25,3 +25,18 @@ def sensors_section(r: FieldReader, node: Any, key: str) -> SensorErrors:
     if "preset" in m:
         base = _sensor_preset(r, m["preset"], join_key(key, "preset"))
     return dataclass_section(r, SensorErrors, m, key, base=base, extra=("preset",))
+
+
+#: The text of the generated key reference (``docs/reference/scenario-keys.md``) for the
+#: keys of this section that no parameter dataclass mirrors: (section, key) -> (type,
+#: default, description); section "" is the top level, "dist:<name>" a distribution's.
+KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("sensors", "preset"): (
+        "choice",
+        "`table1`",
+        (
+            "The errors the listed fields change: `table1` (the paper's Table 1) or `none` "
+            "(perfect sensors)."
+        ),
+    ),
+}

@@ -13,6 +13,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from dropsim.errors import ParameterError
 from dropsim.gnc.guidance import GUIDANCE_LAWS, guidance_law
 from dropsim.io.fields import FieldReader
 from dropsim.io.sections.guidance import guidance_keys, guidance_section, law_allowed
@@ -45,7 +46,21 @@ _SWEEP_KEYS = ("laws", "vary", "vary_mean", "drops")
 
 
 class SweepError(ValueError):
-    """A sweep that cannot be set up; the message is one line."""
+    """A sweep that cannot be set up; ``str(error)`` is one line, ``<key>: <reason>``.
+
+    Attributes
+    ----------
+    key : str
+        Where: a dotted key of the file (``sweep.vary.wind.speed_mps``), an option
+        (``--law``) or the file itself.
+    reason : str
+        What was wrong and what was expected.
+    """
+
+    def __init__(self, key: str, reason: str) -> None:
+        self.key = key
+        self.reason = reason
+        super().__init__(f"{key}: {reason}")
 
 
 # -- grid --------------------------------------------------------------------------------------
@@ -74,16 +89,17 @@ class Axis:
     def __post_init__(self) -> None:
         if not isinstance(self.key, str) or not _KEY.fullmatch(self.key):
             raise SweepError(
-                f"{self.key!r}: expected a dotted scenario key such as wind.speed_mps "
-                f"(lower-case words joined by '.') or {RATIO_KEY}"
+                f"{self.key!r}",
+                f"expected a dotted scenario key such as wind.speed_mps "
+                f"(lower-case words joined by '.') or {RATIO_KEY}",
             )
         if not self.values:
-            raise SweepError(f"{self.key}: expected at least one grid value")
+            raise SweepError(self.key, "expected at least one grid value")
         for v in self.values:
             if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise SweepError(f"{self.key}: expected finite grid values, got {v!r}")
+                raise SweepError(self.key, f"expected finite grid values, got {v!r}")
         if len(set(self.values)) != len(self.values):
-            raise SweepError(f"{self.key}: the grid repeats a value")
+            raise SweepError(self.key, "the grid repeats a value")
 
     @property
     def column(self) -> str:
@@ -109,10 +125,10 @@ def grid_values(spec: str, key: str) -> tuple[float, ...]:
                 raise ValueError
             if n == 1:
                 if start != stop:
-                    raise SweepError(f"{key}: one grid value needs START = STOP, got {spec!r}")
+                    raise SweepError(key, f"one grid value needs START = STOP, got {spec!r}")
                 return (start,)
             if n > MAX_GRID_POINTS:
-                raise SweepError(f"{key}: at most {MAX_GRID_POINTS} grid values, got {n}")
+                raise SweepError(key, f"at most {MAX_GRID_POINTS} grid values, got {n}")
             step = (stop - start) / (n - 1)
             # printed to 12 significant digits so that 0:1.5:11 gives 0.15, not 0.15000000000000002
             return tuple(float(f"{start + i * step:.12g}") for i in range(n))
@@ -121,7 +137,7 @@ def grid_values(spec: str, key: str) -> tuple[float, ...]:
         raise
     except ValueError:
         raise SweepError(
-            f"{key}: expected START:STOP:N (N an integer >= 1) or a list V1,V2,..., got {spec!r}"
+            key, f"expected START:STOP:N (N an integer >= 1) or a list V1,V2,..., got {spec!r}"
         ) from None
 
 
@@ -158,9 +174,8 @@ def guidance_mapping(node: Any, law: LawVariant, plugins: Sequence[str] = ()) ->
         else:
             try:
                 accepted = set(guidance_keys(guidance_law(law.law)))
-            except ValueError as exc:
-                reason = str(exc).removeprefix("law: ")
-                raise SweepError(f"sweep.laws.{law.label}.law: {reason}") from None
+            except ParameterError as exc:
+                raise SweepError(f"sweep.laws.{law.label}.law", exc.reason) from None
         base = {k: v for k, v in base.items() if k in accepted}
     return {**base, **law.changes, "law": law.law}
 
@@ -168,15 +183,16 @@ def guidance_mapping(node: Any, law: LawVariant, plugins: Sequence[str] = ()) ->
 def law_variant(label: str, entry: Mapping[str, Any], base_law: str) -> LawVariant:
     law = entry.get("law", label if label in GUIDANCE_LAWS else base_law)
     if not isinstance(law, str):
-        raise SweepError(f"sweep.laws.{label}.law: expected a law's name, got {law!r}")
+        raise SweepError(f"sweep.laws.{label}.law", f"expected a law's name, got {law!r}")
     return LawVariant(label=label, law=law, changes={k: v for k, v in entry.items() if k != "law"})
 
 
 def check_label(label: Any, where: str) -> str:
     if not isinstance(label, str) or not _LABEL.fullmatch(label):
         raise SweepError(
-            f"{where}: a law's label must be a short name (letters, digits, '_' and '-', at most "
-            f"40 characters), got {label!r}"
+            where,
+            f"a law's label must be a short name (letters, digits, '_' and '-', at most "
+            f"40 characters), got {label!r}",
         )
     return label
 
@@ -193,12 +209,12 @@ def sweep_section(node: Any, where: str) -> dict[str, Any]:
     if node is None:
         return {}
     if not isinstance(node, Mapping):
-        raise SweepError(f"{where}: expected a mapping of keys, got {node!r}")
+        raise SweepError(where, f"expected a mapping of keys, got {node!r}")
     out: dict[str, Any] = {}
     for k in node:
         if k not in _SWEEP_KEYS:
             raise SweepError(
-                f"{where}.{k}: unknown key (expected one of: {', '.join(_SWEEP_KEYS)})"
+                f"{where}.{k}", f"unknown key (expected one of: {', '.join(_SWEEP_KEYS)})"
             )
     if node.get("laws") is not None:
         out["laws"] = _laws(node["laws"], f"{where}.laws")
@@ -208,7 +224,7 @@ def sweep_section(node: Any, where: str) -> dict[str, Any]:
     if "drops" in node:
         drops = node["drops"]
         if isinstance(drops, bool) or not isinstance(drops, int) or drops < 1:
-            raise SweepError(f"{where}.drops: expected an integer >= 1, got {drops!r}")
+            raise SweepError(f"{where}.drops", f"expected an integer >= 1, got {drops!r}")
         out["drops"] = drops
     return out
 
@@ -216,9 +232,9 @@ def sweep_section(node: Any, where: str) -> dict[str, Any]:
 def _laws(laws: Any, where: str) -> dict[str, dict[str, Any]]:
     """``sweep.laws`` (at ``where``): label -> the guidance keys the law changes."""
     if not isinstance(laws, Mapping) or not laws:
-        raise SweepError(f"{where}: expected a mapping of labels to guidance keys")
+        raise SweepError(where, "expected a mapping of labels to guidance keys")
     if len(laws) > MAX_LAWS:
-        raise SweepError(f"{where}: at most {MAX_LAWS} laws, got {len(laws)}")
+        raise SweepError(where, f"at most {MAX_LAWS} laws, got {len(laws)}")
     checked = {}
     for label, entry in laws.items():
         check_label(label, where)
@@ -226,7 +242,7 @@ def _laws(laws: Any, where: str) -> dict[str, dict[str, Any]]:
             entry = {}
         if not isinstance(entry, Mapping) or not all(isinstance(k, str) for k in entry):
             raise SweepError(
-                f"{where}.{label}: expected a mapping of guidance keys (or {{}}), got {entry!r}"
+                f"{where}.{label}", f"expected a mapping of guidance keys (or {{}}), got {entry!r}"
             )
         checked[label] = dict(entry)
     return checked
@@ -236,7 +252,7 @@ def _axes(grid: Any, where: str, mean_only: bool) -> list[Axis]:
     """``sweep.vary`` or ``sweep.vary_mean`` (at ``where``): key -> ``START:STOP:N`` or a
     list of values."""
     if not isinstance(grid, Mapping) or not grid:
-        raise SweepError(f"{where}: expected a mapping of keys to START:STOP:N")
+        raise SweepError(where, "expected a mapping of keys to START:STOP:N")
     axes = []
     for key, spec in grid.items():
         if isinstance(spec, list):
@@ -245,15 +261,15 @@ def _axes(grid: Any, where: str, mean_only: bool) -> list[Axis]:
             try:
                 values = grid_values(spec, str(key))
             except SweepError as exc:
-                raise SweepError(f"{where}.{exc}") from None
+                raise SweepError(f"{where}.{exc.key}", exc.reason) from None
         else:
             raise SweepError(
-                f"{where}.{key}: expected START:STOP:N or a list of values, got {spec!r}"
+                f"{where}.{key}", f"expected START:STOP:N or a list of values, got {spec!r}"
             )
         try:
             axes.append(Axis(key=str(key), values=values, mean_only=mean_only))
         except SweepError as exc:
-            raise SweepError(f"{where}: {exc}") from None
+            raise SweepError(where, str(exc)) from None
     return axes
 
 
@@ -270,5 +286,42 @@ def check_sweep_section(r: FieldReader, top: Mapping[str, Any], plugins: Sequenc
             merged = guidance_mapping(given, law_variant(label, entry, base_law), plugins)
             guidance_section(r, merged, f"sweep.laws.{label}", plugins)
     except SweepError as exc:
-        head, sep, rest = str(exc).partition(": ")
-        raise r.error(head if sep else "sweep", rest if sep else str(exc)) from None
+        raise r.error(exc.key, exc.reason) from None
+
+
+#: The text of the generated key reference (``docs/reference/scenario-keys.md``) for the
+#: keys of this section that no parameter dataclass mirrors: (section, key) -> (type,
+#: default, description); section "" is the top level, "dist:<name>" a distribution's.
+KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("sweep", "vary"): (
+        "mapping",
+        "none",
+        (
+            "Keys fixed at each grid value, as `KEY: START:STOP:N` (a string) or a list of "
+            "values; a dispersed quantity's dispersion is removed. `wind_to_airspeed_ratio` is "
+            "`wind.speed_mps` in units of the trim Vh. The command line's `--vary` replaces it."
+        ),
+    ),
+    ("sweep", "vary_mean"): (
+        "mapping",
+        "none",
+        (
+            "Dispersed quantities whose mean moves to each grid value, spread kept (same form "
+            "as `vary`); the command line's `--vary-mean` replaces it."
+        ),
+    ),
+    ("sweep", "laws"): (
+        "mapping",
+        "the scenario's law",
+        (
+            "Label -> guidance keys that change the scenario's `guidance` (`{}`: as it is; "
+            "`law:` another law, whose own keys only are kept; a label that is a law's name "
+            "flies that law). The command line's `--law` picks labels or law names."
+        ),
+    ),
+    ("sweep", "drops"): (
+        "int",
+        "`campaign.drops`",
+        "Drops per grid point and law; `--drops` overrides it.",
+    ),
+}

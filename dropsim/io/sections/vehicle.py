@@ -447,3 +447,57 @@ def derived_guidance(
         + f" ({derived.reason()})"
     )
     return guidance, (note,)
+
+
+#: The text of the generated key reference (``docs/reference/scenario-keys.md``) for the
+#: keys of this section that no parameter dataclass mirrors: (section, key) -> (type,
+#: default, description); section "" is the top level, "dist:<name>" a distribution's.
+KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("parafoil", "base"): (
+        "variant or file",
+        "none (every required key given)",
+        (
+            "The parameter set the listed keys change: a variant name or a parafoil file "
+            "(relative to the scenario, ending in `.yaml`). The old name `variant` is refused."
+        ),
+    ),
+    ("parafoil", "file"): (
+        "path",
+        "none",
+        "A parafoil file to start from (relative to the scenario), instead of `base`.",
+    ),
+    ("vehicle", "schema_version"): (
+        "int",
+        "required",
+        "Version of the file format; this dropsim reads 1.",
+    ),
+    ("vehicle", "name"): (
+        "str",
+        "none",
+        "Name of the vehicle.",
+    ),
+    ("vehicle", "description"): (
+        "str",
+        "none",
+        "Free text.",
+    ),
+    ("vehicle", "parts"): (
+        "mapping",
+        "none",
+        (
+            "Instead of `mass_kg` and the inertia keys: `payload` and `canopy`, each with "
+            "`mass_kg` [kg], its centre `x_m`, `z_m` [m] from a reference point of your choice,"
+            " and `box_m` (solid cuboid edges [m]), `Ixx_kgm2`..`Ixz_kgm2` [kg m²] about its "
+            "own centre, or neither (a point mass). Every position in the file is then measured"
+            " from that point ([parts](vehicle.md#parts))."
+        ),
+    ),
+    ("vehicle", "base"): (
+        "variant or file",
+        "none (every required key given)",
+        (
+            "The parameter set the listed keys change: a variant name or another parafoil file "
+            "(relative to this one, ending in `.yaml`). The old name `variant` is refused."
+        ),
+    ),
+}

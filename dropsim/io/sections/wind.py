@@ -218,3 +218,71 @@ def wind_section(
     r.check_keys(m, key, ("model", "table", "file", "gusts"), ())
     wind = _profile_source(r, m, key, ground_elevation_m)
     return wind, gusts, ()
+
+
+#: The text of the generated key reference (``docs/reference/scenario-keys.md``) for the
+#: keys of this section that no parameter dataclass mirrors: (section, key) -> (type,
+#: default, description); section "" is the top level, "dist:<name>" a distribution's.
+KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("wind", "towards_deg"): (
+        "float",
+        "required, or `from_deg`",
+        "Direction the ramp wind blows **towards**, clockwise from north [deg].",
+    ),
+    ("wind", "from_deg"): (
+        "float",
+        "required, or `towards_deg`",
+        "Direction it blows **from** (meteorological) [deg]; give one of the two.",
+    ),
+    ("wind", "model"): (
+        "choice",
+        "required",
+        "`ramp` (the paper's section 6 wind; the keys below) or `profile` (a table, `table`).",
+    ),
+    ("wind", "gusts"): (
+        "`none` or mapping",
+        "none",
+        "Dryden turbulence added to the mean wind (`wind.gusts` below).",
+    ),
+    ("wind", "table"): (
+        "list of rows",
+        "required for `profile`",
+        (
+            "Rows `{altitude_m, speed_mps, from_deg}`, altitudes strictly increasing "
+            "(`wind.table[]` below)."
+        ),
+    ),
+    ("wind.table[]", "altitude_m"): (
+        "float",
+        "required",
+        "Altitude above the ground [m], >= 0.",
+    ),
+    ("wind.table[]", "speed_mps"): (
+        "float",
+        "required",
+        "Wind speed [m/s], >= 0.",
+    ),
+    ("wind.table[]", "from_deg"): (
+        "float",
+        "required",
+        "Direction the wind blows **from**, clockwise from north (meteorological) [deg].",
+    ),
+    ("wind.gusts", "model"): (
+        "choice",
+        "required",
+        "The turbulence model.",
+    ),
+    ("wind.gusts", "intensity"): (
+        "choice",
+        "one of `intensity`, `w20_mps`",
+        (
+            "`light`, `moderate`, `severe`: the handbook's W20 of 15 / 30 / 45 kt; "
+            "`surface_wind`: each drop's own surface wind W + WF."
+        ),
+    ),
+    ("wind", "file"): (
+        "path",
+        "none",
+        "CSV sounding, units in the header (docs/model/atmosphere-and-site.md).",
+    ),
+}
