@@ -56,7 +56,7 @@ from dropsim.campaign.drops import impact_geodetic as impact_geodetic
 from dropsim.campaign.drops import run_drop as run_drop
 from dropsim.io import results as _results
 from dropsim.io.impacts_schema import impacts_schema
-from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, Scenario
+from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, MAX_ROOT_SEED_TEXT, Scenario
 from dropsim.sim import DropResult, FlightSetup
 
 # joblib says at import when this system cannot give worker processes their semaphores (no
@@ -657,7 +657,9 @@ def run_campaign(
         or not isinstance(root_seed, int)
         or not 0 <= root_seed <= MAX_ROOT_SEED
     ):
-        raise CampaignError(f"root_seed: expected 0 <= seed <= 2**63 - 1, got {root_seed!r}")
+        raise CampaignError(
+            f"root_seed: expected 0 <= seed <= {MAX_ROOT_SEED_TEXT}, got {root_seed!r}"
+        )
 
     out_dir = Path(out_dir)
     with _results.lock_folder(out_dir):

@@ -59,7 +59,7 @@ from dropsim.campaign.runner import (
 )
 from dropsim.campaign.stats import STATUS_COLUMN, X_COLUMN, Y_COLUMN, bootstrap_rng, landed_mask
 from dropsim.io import results as _results
-from dropsim.scenario import MAX_ROOT_SEED, Scenario
+from dropsim.scenario import MAX_ROOT_SEED, MAX_ROOT_SEED_TEXT, Scenario
 
 __all__ = [
     "DEFAULT_DROPS",
@@ -997,7 +997,7 @@ def run_tune(
             raise TuneError(f"{name}: expected an integer >= {least}, got {v!r}")
     for name, v in (("root_seed", root_seed), ("sampler_seed", sampler_seed)):
         if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= MAX_ROOT_SEED:
-            raise TuneError(f"{name}: expected an integer 0 to 2**63 - 1, got {v!r}")
+            raise TuneError(f"{name}: expected an integer 0 to {MAX_ROOT_SEED_TEXT}, got {v!r}")
     import optuna
 
     if backend == "loky" and jobs < 0:

@@ -88,14 +88,15 @@ def tune(
     improvement over the scenario's own values on drops of another root seed.
     """
     from dropsim.campaign import tune as _tune
+    from dropsim.scenario import MAX_ROOT_SEED, MAX_ROOT_SEED_TEXT
 
     for name, value, least in (("--drops", drops, 2), ("--trials", trials, 1),
                                ("--fresh-drops", fresh_drops, 2)):  # fmt: skip
         if value < least:
             fail(f"{name}: expected an integer >= {least}, got {value}")
     for flag, given in (("--seed", seed), ("--sampler-seed", sampler_seed)):
-        if given is not None and not 0 <= given <= 2**63 - 1:
-            fail(f"{flag}: expected an integer 0 to 2**63 - 1, got {given}")
+        if given is not None and not 0 <= given <= MAX_ROOT_SEED:
+            fail(f"{flag}: expected an integer 0 to {MAX_ROOT_SEED_TEXT}, got {given}")
     check_parallel(jobs, backend, scheduler)
 
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
