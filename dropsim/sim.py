@@ -21,7 +21,13 @@ from dropsim.errors import ParameterError
 from dropsim.frames import dcm_ned_to_body, ned_to_target, wrap_angle
 from dropsim.gnc.flight_software import FlightSoftware
 from dropsim.gnc.forecast import WindForecast
-from dropsim.gnc.guidance import GuidanceContext, GuidanceOutput, GuidanceParams, guidance_law
+from dropsim.gnc.guidance import (
+    GuidanceContext,
+    GuidanceOutput,
+    GuidanceParams,
+    ResolvedLaw,
+    resolve_law,
+)
 from dropsim.gnc.mpc import MpcController, MpcSettings, RollYawModel
 from dropsim.gnc.navigation import NavigationSettings, Navigator
 from dropsim.trajectory import Trajectory, TrajectoryRecorder
@@ -102,6 +108,10 @@ class SimSettings:
             )
 
 
+#: The default law of a drop, resolved once.
+_DEFAULT_LAW = resolve_law("slegers2011")
+
+
 @dataclass(frozen=True, kw_only=True)
 class DropConfig:
     """Everything one drop needs, as plain deterministic values (no distributions).
@@ -129,6 +139,12 @@ class DropConfig:
     guidance_law : str
         Name of the guidance law (``"slegers2011"``, another built-in law, or a law outside
         dropsim, see :func:`dropsim.gnc.guidance.guidance_law`).
+    law : ResolvedLaw
+        That law resolved (:func:`dropsim.gnc.guidance.resolve_law`), which the simulator
+        flies. A reader that resolved the name passes it; one that does not pass it, or
+        whose name differs from ``guidance_law`` (a copy with another law), is resolved here
+        from ``guidance_law``, once: copies made with :func:`dataclasses.replace` carry it
+        along. Not compared (the name is).
     guidance : object
         The law's parameters: an instance of its ``Params`` dataclass (for ``slegers2011``,
         :class:`~dropsim.gnc.guidance.GuidanceParams`).
@@ -185,6 +201,7 @@ class DropConfig:
     forecast_wind: RampWind | ProfileWind | None = None
     guidance_law: str = "slegers2011"
     guidance: Any = field(default_factory=GuidanceParams)
+    law: ResolvedLaw = field(default_factory=lambda: _DEFAULT_LAW, compare=False, repr=False)
     assumed_wind_towards_rad: float = 0.0
     control: MpcSettings = field(default_factory=MpcSettings)
     control_model: Literal["plant", "paper_eq35"] = "plant"
@@ -212,7 +229,9 @@ class DropConfig:
                 f"expected 0 < altitude <= {MAX_RELEASE_ALTITUDE_M:g} m "
                 f"above ground, got {self.release_altitude_m!r}",
             )
-        law = guidance_law(self.guidance_law)
+        if self.law.name != self.guidance_law:
+            object.__setattr__(self, "law", resolve_law(self.guidance_law))
+        law = self.law.cls
         if not isinstance(self.guidance, law.Params):
             raise ParameterError(
                 "guidance",
@@ -548,7 +567,7 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
         else WindForecast(*cfg.forecast_wind.arrays(None)),
         wind_estimate_lag_s=cfg.navigation.wind_lag_s(st.control_period_s, trim.Vh_mps),
     )
-    law = guidance_law(cfg.guidance_law)(cfg.guidance, context)
+    law = cfg.law.cls(cfg.guidance, context)
     fsw = FlightSoftware(navigator, law, controller)
     servo = None if cfg.actuator is None else Servo(cfg.actuator)
     n_sub = round(st.control_period_s / st.dt_s)

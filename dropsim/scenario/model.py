@@ -26,7 +26,7 @@ import numpy as np
 
 from dropsim.errors import ParameterError
 from dropsim.frames import Site
-from dropsim.gnc.guidance import guidance_law
+from dropsim.gnc.guidance import ResolvedLaw, resolve_law
 from dropsim.scenario.dispersions import (
     UNDRAWN,
     Dispersions,
@@ -275,20 +275,21 @@ class Scenario:
                     f"{self.gusts.altitude_step_m!r}",
                 )
 
-    def with_guidance_law(self, law: str, params: Any | None = None) -> Scenario:
+    def with_guidance_law(self, law: str | ResolvedLaw, params: Any | None = None) -> Scenario:
         """The same scenario flown by another guidance law (every drop keeps its sampled
         inputs: the law draws no random numbers).
 
         Parameters
         ----------
-        law : str
-            A law's name (see :func:`dropsim.gnc.guidance.guidance_law`).
+        law : str or ResolvedLaw
+            A law's name (see :func:`dropsim.gnc.guidance.guidance_law`), or the law resolved.
         params : object or None
             Its parameters (an instance of its ``Params``). ``None``: the law's defaults,
             except that fields it shares by name with the current law's parameters (the
             pattern's box, turn radius, options, ...) keep their current values.
         """
-        cls = guidance_law(law)
+        resolved = resolve_law(law) if isinstance(law, str) else law
+        cls = resolved.cls
         if params is None:
             current = self.nominal.guidance
             shared = {
@@ -297,7 +298,8 @@ class Scenario:
                 if f.init and hasattr(current, f.name)
             }
             params = cls.Params(**shared)
-        return replace(self, nominal=replace(self.nominal, guidance_law=law, guidance=params))
+        nominal = replace(self.nominal, guidance_law=resolved.name, law=resolved, guidance=params)
+        return replace(self, nominal=nominal)
 
     def truth_law_dependence(self) -> str:
         """Why the truth of this scenario's drops depends on the guidance law ('' when it

@@ -23,8 +23,10 @@ from dropsim.gnc.guidance.pattern import TRANSITIONS, PatternLaw, Transition
 from dropsim.gnc.guidance.registry import (
     ENTRY_POINT_GROUP,
     GUIDANCE_LAWS,
+    ResolvedLaw,
     entry_point_laws,
     guidance_law,
+    resolve_law,
 )
 from dropsim.gnc.guidance.slegers2011 import Slegers2011
 from dropsim.gnc.guidance.spiral import Spiral, SpiralParams
@@ -44,6 +46,7 @@ __all__ = [
     "PatternLaw",
     "PatternParams",
     "Phase",
+    "ResolvedLaw",
     "Slegers2011",
     "Spiral",
     "SpiralParams",
@@ -52,5 +55,6 @@ __all__ = [
     "TurnPlan",
     "entry_point_laws",
     "guidance_law",
+    "resolve_law",
     "target_state",
 ]
