@@ -79,6 +79,16 @@ def solve(a: ArrayLike, b: ArrayLike) -> FloatArray:
     r: Rows = (rhs[:, None] if vector else rhs).tolist()
     if len(r) != n:
         raise ValueError(f"solve: {n} equations but {len(r)} right-hand-side rows")
+    _eliminate(m, r)
+    x = _back_substitute(m, r)
+    out = np.array(x, dtype=np.float64)
+    return out[:, 0] if vector else out
+
+
+def _eliminate(m: Rows, r: Rows) -> None:
+    """Reduce ``m`` to upper-triangular form in place, with the same row operations on the
+    right-hand sides ``r`` (partial pivoting: the first largest ``|pivot|`` of a column)."""
+    n = len(m)
     for k in range(n):
         piv = k
         for i in range(k + 1, n):
@@ -101,6 +111,11 @@ def solve(a: ArrayLike, b: ArrayLike) -> FloatArray:
             ri = r[i]
             for j in range(len(ri)):
                 ri[j] -= f * pivot_rhs[j]
+
+
+def _back_substitute(m: Rows, r: Rows) -> Rows:
+    """The solution of the upper-triangular system ``m x = r``, row by row from the last."""
+    n = len(m)
     x: Rows = [[0.0] * len(r[0]) for _ in range(n)]
     for i in range(n - 1, -1, -1):
         row = m[i]
@@ -109,8 +124,7 @@ def solve(a: ArrayLike, b: ArrayLike) -> FloatArray:
             for k in range(i + 1, n):
                 s -= row[k] * x[k][j]
             x[i][j] = s / row[i]
-    out = np.array(x, dtype=np.float64)
-    return out[:, 0] if vector else out
+    return x
 
 
 def inv(a: ArrayLike) -> FloatArray:

@@ -361,3 +361,58 @@ def test_records_built_without_init_equal_the_dataclass() -> None:
     law = guidance_law("slegers2011")(P, GuidanceContext(target_north_m=0.0, target_east_m=0.0))
     got = law.update(est)
     assert set(vars(got)) == {f.name for f in dataclasses.fields(GuidanceOutput)}
+
+
+def test_the_registry_checks_the_protocol_not_a_likeness() -> None:
+    """A class that has ``Params`` and ``update`` but not the protocol's shape is refused:
+    ``Params`` not a dataclass, or a constructor that does not take (params, context)."""
+    from dropsim.gnc.guidance import registry
+
+    class NotADataclass:
+        pass
+
+    class ParamsNotADataclass:
+        Params = NotADataclass
+
+        def __init__(self, params: object, context: object) -> None: ...
+
+        def update(self, est: Estimate) -> None: ...
+
+    class NoContext:
+        Params = GuidanceParams
+
+        def __init__(self, params: object) -> None: ...
+
+        def update(self, est: Estimate) -> None: ...
+
+    for cls in (ParamsNotADataclass, NoContext):
+        with pytest.raises(ValueError, match="is not a guidance law") as caught:
+            registry._check_law(cls, cls.__name__)
+        assert caught.value.field == "law"  # type: ignore[attr-defined]
+    assert registry._check_law(Slegers2011, "slegers2011") is Slegers2011
+
+
+def test_a_law_is_resolved_once_per_scenario_not_per_drop(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The drop's configuration carries its law: sampling drops (a dataclasses.replace each)
+    and flying one look the name up no more (issue 22, item 4); a copy given another law's
+    name resolves that name."""
+    from pathlib import Path
+
+    import dropsim
+    from dropsim.gnc.guidance import SpiralParams, registry
+    from dropsim.sim import DropConfig, simulate_drop
+
+    fig7 = Path(__file__).resolve().parents[1] / "scenarios" / "slegers2011_fig7.yaml"
+    scenario = dropsim.load_scenario(fig7)
+    calls: list[str] = []
+    lookup = registry.guidance_law
+    monkeypatch.setattr(registry, "guidance_law", lambda name: calls.append(name) or lookup(name))
+    drops = [scenario.sample(0, k) for k in range(3)]
+    simulate_drop(drops[0].config, drops[0].rng)
+    assert calls == []
+    assert all(d.config.law.cls is Slegers2011 for d in drops)
+    spiral = dataclasses.replace(drops[0].config, guidance_law="spiral", guidance=SpiralParams())
+    assert calls == ["spiral"] and spiral.law.name == "spiral"
+    assert isinstance(spiral, DropConfig)

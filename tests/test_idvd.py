@@ -536,7 +536,8 @@ def test_bounded_minimum_is_scipys_bounded_search_to_the_last_bit() -> None:
     campaign's tables are compared bit for bit."""
     from scipy.optimize import minimize_scalar
 
-    from dropsim.gnc.idvd import _Problem, bounded_minimum
+    from dropsim.gnc.idvd import _Problem
+    from dropsim.gnc.idvd_search import bounded_minimum
 
     def check(f: Any, lo: float, hi: float, xatol: float, budget: int) -> None:
         ours = bounded_minimum(f, lo, hi, xatol=xatol, max_evaluations=budget)
@@ -579,7 +580,8 @@ def test_the_compiled_search_is_the_python_search_to_the_last_bit() -> None:
     airspeed, brackets that run out of budget and tight tolerances, it returns what
     bounded_minimum returns on the Python _Problem.cost (itself scipy's search to the last
     bit, above), and its cost equals the Python cost at random candidates."""
-    from dropsim.gnc.idvd import _cost_kernel, _Problem, bounded_minimum
+    from dropsim.gnc.idvd import _Problem
+    from dropsim.gnc.idvd_search import _cost_kernel, bounded_minimum
 
     rng = np.random.default_rng(7)
     settings = IdvdSettings()

@@ -289,7 +289,9 @@ _OK, _NOT_FINITE, _NOT_INCREASING = 0, 1, 2
 
 
 @numba.njit(cache=True, fastmath=False)
-def _nav_step(x, c, t, m, out):  # pragma: no cover - compiled
+def _nav_step(
+    x: FloatArray, c: FloatArray, t: float, m: FloatArray, out: FloatArray
+) -> int:  # pragma: no cover - compiled
     """One navigator update on state ``x`` with constants ``c``; writes ``out``; returns a
     status (``_OK``, ``_NOT_FINITE``, ``_NOT_INCREASING``). Arithmetic of Navigator.update."""
     gn = m[0]
@@ -371,7 +373,16 @@ def _nav_step(x, c, t, m, out):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, fastmath=False)
-def _fit_step(x, c, t, dt, gn, ge, psi, r_mean):  # pragma: no cover - compiled
+def _fit_step(
+    x: FloatArray,
+    c: FloatArray,
+    t: float,
+    dt: float,
+    gn: float,
+    ge: float,
+    psi: float,
+    r_mean: float,
+) -> None:  # pragma: no cover - compiled
     """One Kalman step of the circle fit (Navigator's module docstring), in place on ``x``."""
     dpsi = psi - x[_X_PREV + 3]
     if not -_PI < dpsi <= _PI:
@@ -585,11 +596,13 @@ class Navigator:
 
     @property
     def _theta(self) -> list[float]:
-        return self._x[_X_THETA : _X_THETA + 5].tolist()
+        theta: list[float] = self._x[_X_THETA : _X_THETA + 5].tolist()
+        return theta
 
     @property
     def _p(self) -> list[float]:
-        return self._x[_X_P : _X_P + 15].tolist()
+        p: list[float] = self._x[_X_P : _X_P + 15].tolist()
+        return p
 
     # -- control of the air-data estimation --------------------------------------------------
 

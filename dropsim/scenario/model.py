@@ -205,6 +205,15 @@ class Scenario:
     trim_Vv_mps: float = field(init=False, compare=False)
 
     def __post_init__(self) -> None:
+        self._check_name()
+        self._check_forecast_dispersions()
+        self._check_dispersed_release_and_mass()
+        glide = trim(self.nominal.parafoil)
+        object.__setattr__(self, "trim_Vh_mps", float(glide.Vh_mps))
+        object.__setattr__(self, "trim_Vv_mps", float(glide.Vv_mps))
+        self._check_gust_step()
+
+    def _check_name(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ParameterError("name", f"expected a non-empty string, got {self.name!r}")
         if not _SAFE_NAME.fullmatch(self.name):
@@ -215,6 +224,10 @@ class Scenario:
                 f"at most 100 characters; it names the folder results/<name>/), got "
                 f"{self.name[:60]!r}",
             )
+
+    def _check_forecast_dispersions(self) -> None:
+        """An ensemble draws its member (set here when not given) and needs a profile; every
+        quantity applies to the nominal's wind model."""
         d = self.dispersions
         if self.wind_ensemble:
             if not isinstance(self.nominal.wind, ProfileWind):
@@ -235,6 +248,11 @@ class Scenario:
                     f"this dispersion applies to {models} only, not to "
                     f"{words.get(type(self.nominal.wind), type(self.nominal.wind).__name__)}",
                 )
+
+    def _check_dispersed_release_and_mass(self) -> None:
+        """The dispersed release stays between the ground and the highest release, the
+        dispersed mass above zero (counting RELEASE_ALTITUDE_SIGMAS sigma for a normal)."""
+        d = self.dispersions
         alt = d.release_altitude_m
         assert alt is not None  # an offset quantity: Fixed(0) when not dispersed
         ceiling = _highest(alt, self.nominal.release_altitude_m)
@@ -260,9 +278,9 @@ class Scenario:
                 f"{_lowest(mass, 0.0):.6g} kg, counting {RELEASE_ALTITUDE_SIGMAS:g} sigma for a "
                 "normal); expected it to stay above 0 kg",
             )
-        glide = trim(self.nominal.parafoil)
-        object.__setattr__(self, "trim_Vh_mps", float(glide.Vh_mps))
-        object.__setattr__(self, "trim_Vv_mps", float(glide.Vv_mps))
+
+    def _check_gust_step(self) -> None:
+        """The gusts' altitude step resolves this parafoil's shortest correlation length."""
         if self.gusts is not None:
             step = DrydenGusts.max_step_m(
                 airspeed_mps=self.trim_airspeed_mps, sink_rate_mps=self.trim_Vv_mps

@@ -37,138 +37,56 @@ from numpy.typing import NDArray
 from dropsim import _fixed_order
 from dropsim.errors import ParameterError
 from dropsim.truth.parafoil import ParafoilParams, skew
+from dropsim.truth.plant_inputs import (
+    IX_D,
+    IX_E,
+    IX_N,
+    IX_P,
+    IX_PHI,
+    IX_PSI,
+    IX_Q,
+    IX_R,
+    IX_THETA,
+    IX_U,
+    IX_V,
+    IX_W,
+    MIN_AIRSPEED_MPS,
+    N_STATES,
+    P_EXACT,
+    P_MINV,
+    P_X,
+    X_AERO,
+    X_AX,
+    X_AZ,
+    X_CANOPY,
+    X_CDDS,
+    X_CG,
+    X_CLDS,
+    X_CLPHI,
+    X_CMDS,
+    X_MUNK,
+    X_PAY,
+    X_PCD0,
+    X_PCDA2,
+    X_PS,
+    X_PX,
+    X_PZ,
+    X_SG,
+    DensityTable,
+    WindTable,
+    pack_params,
+)
 
 FloatArray = NDArray[np.float64]
 
-N_STATES = 12
-#: Indices into the state vector.
-IX_N, IX_E, IX_D, IX_PHI, IX_THETA, IX_PSI, IX_U, IX_V, IX_W, IX_P, IX_Q, IX_R = range(12)
-#: Smallest airspeed used in the rate-damping scalings b/(2 Va), c/(2 Va) [m/s].
-MIN_AIRSPEED_MPS = 0.5
-
-# Layout of the packed parameter vector given to the compiled kernels.
-_P_SCALARS = 22  # m S b c rho g CD0 CDa2 CYb CL0 CLa Cm0 Cma Cmq Clb Clp Clr Clda Cnb Cnp Cnr Cnda
-_P_RBM = _P_SCALARS
-_P_IAM = _P_RBM + 3
-_P_IROT = _P_IAM + 9
-_P_MINV = _P_IROT + 9
-_P_EXACT = _P_MINV + 36
-# The optional model terms (ParafoilParams): flags and values, zero when off.
-_P_X = _P_EXACT + 1
-_X_AERO, _X_AX, _X_AZ = 0, 1, 2  # aerodynamic reference point on, its x and z [m]
-_X_CANOPY, _X_CG, _X_SG = 3, 4, 5  # canopy-axis aerodynamics on, cos and sin of incidence
-_X_PAY, _X_PS, _X_PCD0, _X_PCDA2, _X_PX, _X_PZ = 6, 7, 8, 9, 10, 11  # payload drag
-_X_MUNK, _X_CLPHI, _X_CLDS, _X_CDDS, _X_CMDS = 12, 13, 14, 15, 16
-_P_SIZE = _P_X + 17
-
-
-@dataclass(frozen=True)
-class WindTable:
-    """Piecewise-linear horizontal wind against altitude (held constant outside the table).
-
-    Parameters
-    ----------
-    altitude_m : ndarray, shape (n,)
-        Strictly increasing altitudes above the ground [m].
-    north_mps, east_mps : ndarray, shape (n,)
-        Air velocity components, NED, the direction the air moves towards [m/s].
-    """
-
-    altitude_m: FloatArray
-    north_mps: FloatArray
-    east_mps: FloatArray
-
-    def __post_init__(self) -> None:
-        for name in ("altitude_m", "north_mps", "east_mps"):
-            arr = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
-            if arr.ndim != 1 or arr.size == 0:
-                raise ParameterError(name, "expected a non-empty 1-D array")
-            if not np.all(np.isfinite(arr)):
-                raise ParameterError(name, "expected finite values")
-            object.__setattr__(self, name, arr)
-        if not (self.altitude_m.size == self.north_mps.size == self.east_mps.size):
-            raise ValueError("altitude_m, north_mps, east_mps: expected arrays of equal length")
-        if np.any(np.diff(self.altitude_m) <= 0.0):
-            raise ParameterError("altitude_m", "expected strictly increasing altitudes")
-
-    @classmethod
-    def uniform(cls, north_mps: float, east_mps: float) -> WindTable:
-        """A wind that is the same at every altitude [m/s]."""
-        return cls(np.array([0.0]), np.array([north_mps]), np.array([east_mps]))
-
-    def at(self, altitude_m: float) -> tuple[float, float]:
-        """Wind (north, east) at an altitude [m/s]."""
-        return (
-            float(np.interp(altitude_m, self.altitude_m, self.north_mps)),
-            float(np.interp(altitude_m, self.altitude_m, self.east_mps)),
-        )
-
-
-@dataclass(frozen=True)
-class DensityTable:
-    """Piecewise-linear air density against altitude above the ground (held constant outside
-    the table), the plant's per-step density input.
-
-    Parameters
-    ----------
-    altitude_m : ndarray, shape (n,)
-        Strictly increasing altitudes above the ground [m].
-    density_kgpm3 : ndarray, shape (n,)
-        Air density [kg/m^3] (> 0).
-    """
-
-    altitude_m: FloatArray
-    density_kgpm3: FloatArray
-
-    def __post_init__(self) -> None:
-        for name in ("altitude_m", "density_kgpm3"):
-            arr = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
-            if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
-                raise ParameterError(name, "expected a non-empty 1-D array of finite values")
-            object.__setattr__(self, name, arr)
-        if self.altitude_m.size != self.density_kgpm3.size:
-            raise ValueError("altitude_m, density_kgpm3: expected arrays of equal length")
-        if np.any(np.diff(self.altitude_m) <= 0.0):
-            raise ParameterError("altitude_m", "expected strictly increasing altitudes")
-        if np.any(self.density_kgpm3 <= 0.0):
-            raise ParameterError("density_kgpm3", "expected > 0 kg/m^3")
-
-    @classmethod
-    def constant(cls, density_kgpm3: float) -> DensityTable:
-        """The same density at every altitude [kg/m^3] (the paper's 1.225)."""
-        return cls(np.array([0.0]), np.array([float(density_kgpm3)]))
-
-    def at(self, altitude_m: float) -> float:
-        """Density at an altitude above the ground [kg/m^3]."""
-        return float(np.interp(altitude_m, self.altitude_m, self.density_kgpm3))
-
-
-def pack_params(params: ParafoilParams) -> FloatArray:
-    """Flatten the parameters and the inverted mass matrix for the compiled kernels."""
-    p = params
-    out = np.empty(_P_SIZE)
-    clda, cnda, clds, cdds, cmds = p.brake_derivatives()
-    out[:_P_SCALARS] = [
-        p.mass_kg, p.canopy_area_m2, p.span_m, p.chord_m, p.air_density_kgpm3, p.gravity_mps2,
-        p.CD0, p.CDa2, p.CYb, p.CL0, p.CLa, p.Cm0, p.Cma, p.Cmq,
-        p.Clb, p.Clp, p.Clr, clda, p.Cnb, p.Cnp, p.Cnr, cnda,
-    ]  # fmt: skip
-    out[_P_RBM:_P_IAM] = p.r_bm_m()
-    out[_P_IAM:_P_IROT] = p.apparent_mass_kg().ravel()
-    out[_P_IROT:_P_MINV] = (p.inertia_kgm2() + p.apparent_inertia_kgm2()).ravel()
-    out[_P_MINV:_P_EXACT] = _fixed_order.inv(p.mass_matrix()).ravel()
-    out[_P_EXACT] = 1.0 if p.exact_wind_apparent_mass else 0.0
-    x = out[_P_X:]
-    x[_X_AERO] = 1.0 if (p.aero_x_m != 0.0 or p.aero_z_m != 0.0) else 0.0
-    x[_X_AX], x[_X_AZ] = p.aero_x_m, p.aero_z_m
-    x[_X_CANOPY] = 1.0 if p.aero_axes == "canopy" else 0.0
-    x[_X_CG], x[_X_SG] = math.cos(p.incidence_rad), math.sin(p.incidence_rad)
-    x[_X_PAY] = 1.0 if p.payload_drag_area_m2 > 0.0 else 0.0
-    x[_X_PS], x[_X_PCD0], x[_X_PCDA2] = p.payload_drag_area_m2, p.payload_CD0, p.payload_CDa2
-    x[_X_PX], x[_X_PZ] = p.payload_x_m, p.payload_z_m
-    x[_X_MUNK] = 1.0 if p.munk_moment else 0.0
-    x[_X_CLPHI], x[_X_CLDS], x[_X_CDDS], x[_X_CMDS] = p.Clphi, clds, cdds, cmds
-    return out
+__all__ = [
+    "IX_D", "IX_E", "IX_N", "IX_P", "IX_PHI", "IX_PSI", "IX_Q", "IX_R", "IX_THETA", "IX_U",
+    "IX_V", "IX_W", "MIN_AIRSPEED_MPS", "N_STATES", "TRIM_AIRSPEED_RANGE_MPS",
+    "TURN_ATTITUDE_LIMIT_RAD", "DensityTable", "Plant", "SteadyTurn", "Trim", "TrimError",
+    "WindTable", "aero_angles", "compiled_kernels_cached", "lateral_eigenvalue",
+    "linearize_roll_yaw", "pack_params", "rhs_reference", "steady_turn", "trim", "trim_guess",
+    "vehicle_warnings",
+]  # fmt: skip
 
 
 # ---------------------------------------------------------------------------------------------
@@ -312,6 +230,9 @@ def rhs_reference(
 # ---------------------------------------------------------------------------------------------
 
 
+# Above the complexity bound of issue 22 (mccabe 15 > 12) on purpose: a compiled kernel, the
+# equations of motion with their optional terms in one function, so that numba compiles one
+# call per RK4 stage with its operations in a fixed order.
 @numba.njit(cache=True, fastmath=False)
 def _rhs_kernel(
     x: FloatArray,
@@ -326,7 +247,7 @@ def _rhs_kernel(
     m, S, b, c, g = P[0], P[1], P[2], P[3], P[5]  # P[4]: the vehicle's density, unused here
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
-    X = _P_X
+    X = P_X
     if da > 1.0:
         da = 1.0
     elif da < -1.0:
@@ -351,13 +272,13 @@ def _rhs_kernel(
     # point, in body or canopy axes (ParafoilParams aero_x_m, aero_z_m, aero_axes)
     xa, ya, za = ua, va_, wa
     pa, ra = p, r
-    ax, az = P[X + _X_AX], P[X + _X_AZ]
-    if P[X + _X_AERO] != 0.0:
+    ax, az = P[X + X_AX], P[X + X_AZ]
+    if P[X + X_AERO] != 0.0:
         xa = ua + q * az
         ya = va_ + (r * ax - p * az)
         za = wa - q * ax
-    canopy = P[X + _X_CANOPY] != 0.0
-    cg, sg = P[X + _X_CG], P[X + _X_SG]
+    canopy = P[X + X_CANOPY] != 0.0
+    cg, sg = P[X + X_CG], P[X + X_SG]
     if canopy:
         xa, za = cg * xa - sg * za, sg * xa + cg * za
         pa, ra = cg * p - sg * r, sg * p + cg * r
@@ -372,8 +293,8 @@ def _rhs_kernel(
     qS = 0.5 * rho * Va * Va * S
     ca, sa, cb = math.cos(alpha), math.sin(alpha), math.cos(beta)
     sb = sbeta
-    CL = P[9] + P[10] * alpha + P[X + _X_CLDS] * ds
-    CD = P[6] + P[7] * alpha * alpha + P[X + _X_CDDS] * ds
+    CL = P[9] + P[10] * alpha + P[X + X_CLDS] * ds
+    CD = P[6] + P[7] * alpha * alpha + P[X + X_CDDS] * ds
     CY = -P[8] * beta
     fx = qS * (-CD * ca * cb - CY * ca * sb + CL * sa)
     fy = qS * (-CD * sb + CY * cb)
@@ -381,25 +302,25 @@ def _rhs_kernel(
     vd = Va if Va > MIN_AIRSPEED_MPS else MIN_AIRSPEED_MPS
     mx = qS * b * (
         P[14] * beta + b / (2.0 * vd) * (P[15] * pa + P[16] * ra) + P[17] * da
-        + P[X + _X_CLPHI] * phi
+        + P[X + X_CLPHI] * phi
     )  # fmt: skip
-    my = qS * c * (P[11] + P[12] * alpha + c / (2.0 * vd) * P[13] * q + P[X + _X_CMDS] * ds)
+    my = qS * c * (P[11] + P[12] * alpha + c / (2.0 * vd) * P[13] * q + P[X + X_CMDS] * ds)
     mz = qS * b * (P[18] * beta + b / (2.0 * vd) * (P[19] * pa + P[20] * ra) + P[21] * da)
     if canopy:  # back to body axes
         fx, fz = cg * fx + sg * fz, -sg * fx + cg * fz
         mx, mz = cg * mx + sg * mz, -sg * mx + cg * mz
-    if P[X + _X_AERO] != 0.0:  # moment of the aerodynamic force about the mass centre
+    if P[X + X_AERO] != 0.0:  # moment of the aerodynamic force about the mass centre
         mx += -az * fy
         my += az * fx - ax * fz
         mz += ax * fy
-    if P[X + _X_PAY] != 0.0:  # payload drag against the payload's own air velocity
-        px_, pz_ = P[X + _X_PX], P[X + _X_PZ]
+    if P[X + X_PAY] != 0.0:  # payload drag against the payload's own air velocity
+        px_, pz_ = P[X + X_PX], P[X + X_PZ]
         bx = ua + q * pz_
         by = va_ + (r * px_ - p * pz_)
         bz = wa - q * px_
         ab = math.atan2(bz, bx)
         kd = (
-            -0.5 * rho * P[X + _X_PS] * (P[X + _X_PCD0] + P[X + _X_PCDA2] * ab * ab)
+            -0.5 * rho * P[X + X_PS] * (P[X + X_PCD0] + P[X + X_PCDA2] * ab * ab)
             * math.sqrt(bx * bx + by * by + bz * bz)
         )  # fmt: skip
         dx, dy, dz = kd * bx, kd * by, kd * bz
@@ -438,12 +359,12 @@ def _rhs_kernel(
     e3 = mx - (q * lz - r * ly) - (ry * ohz - rz * ohy)
     e4 = my - (r * lx - p * lz) - (rz * ohx - rx * ohz)
     e5 = mz - (p * ly - q * lx) - (rx * ohy - ry * ohx)
-    if P[X + _X_MUNK] != 0.0:  # Munk moment -v_M x (I_AM v_M)
+    if P[X + X_MUNK] != 0.0:  # Munk moment -v_M x (I_AM v_M)
         e3 -= vmy * hz - vmz * hy
         e4 -= vmz * hx - vmx * hz
         e5 -= vmx * hy - vmy * hx
     # docs/model/plant.md#exact-wind-apparent-mass: -I_AM (omega x W_body) and its moment
-    if P[_P_EXACT] != 0.0:
+    if P[P_EXACT] != 0.0:
         cx = q * wbz - r * wby
         cy_ = r * wbx - p * wbz
         cz = p * wby - q * wbx
@@ -457,7 +378,7 @@ def _rhs_kernel(
         e4 += rz * gx - rx * gz
         e5 += rx * gy - ry * gx
     for i in range(6):
-        k = _P_MINV + 6 * i
+        k = P_MINV + 6 * i
         out[6 + i] = (
             P[k] * e0
             + P[k + 1] * e1
@@ -489,13 +410,13 @@ def _interp(x: float, xp: FloatArray, fp: FloatArray) -> float:
     """
     n = xp.shape[0]
     if n == 1:
-        return fp[0]
+        return float(fp[0])
     if math.isnan(x):
         return x
     if x > xp[n - 1]:
-        return fp[n - 1]
+        return float(fp[n - 1])
     if x < xp[0]:
-        return fp[0]
+        return float(fp[0])
     # the largest j with xp[j] <= x (xp strictly increasing): what numba's search returns
     lo = 0
     hi = n
@@ -507,9 +428,9 @@ def _interp(x: float, xp: FloatArray, fp: FloatArray) -> float:
             hi = mid
     j = lo - 1
     if j == n - 1 or xp[j] == x:
-        return fp[j]
+        return float(fp[j])
     slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
-    res = slope * (x - xp[j]) + fp[j]
+    res: float = slope * (x - xp[j]) + fp[j]
     if math.isnan(res):
         res = slope * (x - xp[j + 1]) + fp[j + 1]
         if math.isnan(res) and fp[j] == fp[j + 1]:

@@ -139,6 +139,14 @@ class ParafoilParams:
     brake_sign: Literal["right_minus_left", "left_minus_right"] = "right_minus_left"
 
     def __post_init__(self) -> None:
+        self._check_types()
+        self._check_signs()
+        self._check_inertia()
+        self._check_aerodynamics()
+
+    def _check_types(self) -> None:
+        """Flags are booleans, choices among their options, every other field a finite
+        number (``brake_max_rad`` may be ``None``)."""
         for name in _FLAGS:
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(name, f"expected true or false, got {getattr(self, name)!r}")
@@ -157,28 +165,19 @@ class ParafoilParams:
                 raise ParameterError(f.name, f"expected a number, got {value!r}")
             if not math.isfinite(value):
                 raise ParameterError(f.name, f"expected a finite number, got {value!r}")
-        positive = (
-            "mass_kg",
-            "canopy_area_m2",
-            "span_m",
-            "chord_m",
-            "Ixx_kgm2",
-            "Iyy_kgm2",
-            "Izz_kgm2",
-            "brake_max_m",
-            "air_density_kgpm3",
-            "gravity_mps2",
-        )
-        for name in positive:
+
+    def _check_signs(self) -> None:
+        """Sizes, masses, inertias and the air are positive; apparent masses and the
+        payload's drag are not negative."""
+        for name in _POSITIVE:
             if getattr(self, name) <= 0.0:
                 raise ParameterError(name, f"expected > 0, got {getattr(self, name)!r}")
-        nonnegative = (
-            "am_A_kg", "am_B_kg", "am_C_kg", "ai_P_kgm2", "ai_Q_kgm2", "ai_R_kgm2",
-            "payload_drag_area_m2", "payload_CD0", "payload_CDa2",
-        )  # fmt: skip
-        for name in nonnegative:
+        for name in _NONNEGATIVE:
             if getattr(self, name) < 0.0:
                 raise ParameterError(name, f"expected >= 0, got {getattr(self, name)!r}")
+
+    def _check_inertia(self) -> None:
+        """The rigging angle below a right angle and the inertia tensor positive definite."""
         if abs(self.incidence_rad) >= math.pi / 2:
             raise ParameterError(
                 "incidence_rad", f"expected |Gamma| < pi/2 rad, got {self.incidence_rad!r}"
@@ -190,6 +189,9 @@ class ParafoilParams:
                 "inertia tensor [[Ixx,0,Ixz],[0,Iyy,0],[Ixz,0,Izz]] must be positive "
                 f"definite (Ixz^2 < Ixx Izz), got Ixz = {self.Ixz_kgm2!r} kg m^2",
             )
+
+    def _check_aerodynamics(self) -> None:
+        """A drag, a lift slope and a stable trim; a full deflection for a brake in rad."""
         if self.CD0 < 0.0:
             raise ParameterError("CD0", f"expected >= 0 (a drag, not a thrust), got {self.CD0!r}")
         if self.CDa2 < 0.0:
@@ -304,6 +306,16 @@ _CHOICES: dict[str, tuple[str, ...]] = {
     "brake_unit": ("fraction", "m", "rad"),
     "brake_sign": ("right_minus_left", "left_minus_right"),
 }
+#: Fields that must be > 0: sizes, the mass, the principal inertias, the air and gravity.
+_POSITIVE = (
+    "mass_kg", "canopy_area_m2", "span_m", "chord_m", "Ixx_kgm2", "Iyy_kgm2", "Izz_kgm2",
+    "brake_max_m", "air_density_kgpm3", "gravity_mps2",
+)  # fmt: skip
+#: Fields that must be >= 0: the apparent masses and inertias, the payload's drag.
+_NONNEGATIVE = (
+    "am_A_kg", "am_B_kg", "am_C_kg", "ai_P_kgm2", "ai_Q_kgm2", "ai_R_kgm2",
+    "payload_drag_area_m2", "payload_CD0", "payload_CDa2",
+)  # fmt: skip
 
 
 def skew(a: FloatArray) -> FloatArray:

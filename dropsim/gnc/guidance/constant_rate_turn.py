@@ -94,7 +94,8 @@ class ConstantRateTurn(PatternLaw):
         lead = idvd.turn_entry_lead_rad(s.Vh_mps, p.turn_radius_m, p.entry_lead_gain)
         psi = psi - np.where(elapsed < p.entry_lead_time_s, lead, 0.0)  # eq. (33)
         # keep the reference continuous with the current heading
-        return psi + 2.0 * math.pi * round((s.psi_rad - psi[0]) / (2.0 * math.pi))
+        refs: FloatArray = psi + 2.0 * math.pi * round((s.psi_rad - psi[0]) / (2.0 * math.pi))
+        return refs
 
     def final_turn_done(self, s: TargetFrameState) -> bool:
         return s.time_s - self._t0 >= self._duration

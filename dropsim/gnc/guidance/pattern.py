@@ -263,15 +263,7 @@ class PatternLaw:
         s = self.view(s_frame)
         if self._first:
             self._first = False
-            if self.phase is FINAL_TURN:
-                self._event("tip", s.time_s)
-                self.start_final_turn(s)
-            else:
-                self.em_leg = energy_management.first_leg(s, self.params)
-                if energy_management.below_zstart(s, self.params, self.drift(s)):
-                    self._event("em_skipped", s.time_s)
-                    self.phase = HOMING
-                    self._choose_homing_side(s)
+            self._start(s)
             if self._side != side:  # the side was chosen: the rest sees its view
                 side = self._side
                 s = self.view(s_frame)
@@ -287,13 +279,7 @@ class PatternLaw:
                     s = self.view(s_frame)
         psi = self._phase_law(s)
         chi = self._frame.heading_rad
-        if isinstance(psi, float):
-            refs = np.empty(self._hp)
-            refs.fill(self._side * psi + chi)
-        elif self._side == 1:
-            refs = psi + chi
-        else:
-            refs = chi - psi
+        refs = self._references(psi, chi)
         return frozen_record(
             GuidanceOutput,
             heading_refs_rad=refs,
@@ -304,6 +290,30 @@ class PatternLaw:
             freeze_air_data=self._freeze and self._after_tip(),
             brake_command=None,
         )
+
+    def _start(self, s: TargetFrameState) -> None:
+        """The first sample: a drop begun at the TIP starts its final turn; any other its
+        first energy-management leg, or homing when it starts below zstart already."""
+        if self.phase is FINAL_TURN:
+            self._event("tip", s.time_s)
+            self.start_final_turn(s)
+            return
+        self.em_leg = energy_management.first_leg(s, self.params)
+        if energy_management.below_zstart(s, self.params, self.drift(s)):
+            self._event("em_skipped", s.time_s)
+            self.phase = HOMING
+            self._choose_homing_side(s)
+
+    def _references(self, psi: float | FloatArray, chi: float) -> FloatArray:
+        """The horizon's heading references in NED [rad] from the phase law's headings
+        ``psi`` in the current side's view of the target frame of heading ``chi``."""
+        if isinstance(psi, float):
+            refs = np.empty(self._hp)
+            refs.fill(self._side * psi + chi)
+            return refs
+        if self._side == 1:
+            return psi + chi
+        return chi - psi
 
     def _after_tip(self) -> bool:
         return self.phase in _AFTER_TIP or (self.phase is MIN_MISS and self.min_miss_from_backing)
