@@ -27,3 +27,7 @@ class ParameterError(ValueError):
         super().__init__(f"{field}: {reason}")
         self.field = field
         self.reason = reason
+
+    def __reduce__(self) -> tuple[type[ParameterError], tuple[str, str]]:
+        # Rebuilt from its two fields, so that one raised in a worker process arrives whole.
+        return (type(self), (self.field, self.reason))
