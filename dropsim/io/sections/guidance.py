@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from dropsim.errors import ParameterError
-from dropsim.gnc.guidance import entry_point_laws, guidance_law
+from dropsim.gnc.guidance import GuidanceLaw, ResolvedLaw, entry_point_laws, resolve_law
 from dropsim.io.fields import (
     FieldReader,
     dataclass_section,
@@ -84,9 +84,9 @@ def law_allowed(name: str, plugins: Sequence[str]) -> bool:
 
 def guidance_section(
     r: FieldReader, node: Any, key: str, plugins: Sequence[str]
-) -> tuple[str, Any, float | None]:
-    """(law name, its parameters, assumed wind direction towards [rad] or ``None`` when the
-    file does not give one) of ``guidance:``."""
+) -> tuple[ResolvedLaw, Any, float | None]:
+    """(the law, resolved once here, its parameters, assumed wind direction towards [rad]
+    or ``None`` when the file does not give one) of ``guidance:``."""
     m = r.mapping(node, key, optional=True)
     law = "slegers2011"
     if "law" in m:
@@ -100,7 +100,7 @@ def guidance_section(
                 "of the group dropsim.guidance_laws",
             )
     try:
-        cls = guidance_law(law)
+        resolved = resolve_law(law)
     except ParameterError as exc:
         raise r.error(join_key(key, "law"), exc.reason) from None
     heading: float | None = None  # not given: the forecast's, decided by the caller
@@ -108,13 +108,13 @@ def guidance_section(
         "assumed_wind_heading_deg" in m
     ):
         heading = direction_value(r, m, key, "assumed_wind_")
-    params = dataclass_section(r, cls.Params, m, key, extra=_GUIDANCE_COMMON_KEYS)
-    return law, params, heading
+    params = dataclass_section(r, resolved.cls.Params, m, key, extra=_GUIDANCE_COMMON_KEYS)
+    return resolved, params, heading
 
 
-def guidance_keys(cls: type) -> list[str]:
+def guidance_keys(cls: type[GuidanceLaw]) -> list[str]:
     """Every key of a ``guidance`` section flown by the law class ``cls``."""
-    return section_keys(cls.Params, extra=_GUIDANCE_COMMON_KEYS)  # type: ignore[attr-defined]
+    return section_keys(cls.Params, extra=_GUIDANCE_COMMON_KEYS)
 
 
 #: The text of the generated key reference (``docs/reference/scenario-keys.md``) for the
