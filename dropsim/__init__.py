@@ -56,15 +56,15 @@ _PUBLIC: dict[str, str] = {
     "PlanRecord": "dropsim.trajectory",
     "CampaignSummary": "dropsim.campaign.runner",
     "Progress": "dropsim.campaign.runner",
-    "DispersionStats": "dropsim.campaign.stats",
-    "Ellipse": "dropsim.campaign.stats",
-    "RatioBin": "dropsim.campaign.stats",
-    "ErrorBudget": "dropsim.campaign.budget",
-    "BudgetRow": "dropsim.campaign.budget",
-    "ImpactsMetadata": "dropsim.io.results",
+    "DispersionStats": "dropsim.summaries",
+    "Ellipse": "dropsim.summaries",
+    "RatioBin": "dropsim.summaries",
+    "ErrorBudget": "dropsim.summaries",
+    "BudgetRow": "dropsim.summaries",
+    "ImpactsMetadata": "dropsim.io.impacts_table",
     # errors
     "ScenarioError": "dropsim.io.scenario_yaml",
-    "ResultsError": "dropsim.io.results",
+    "ResultsError": "dropsim.io.atomic",
     "CampaignError": "dropsim.campaign.runner",
     "CampaignInterrupted": "dropsim.campaign.runner",
 }
@@ -113,18 +113,18 @@ if TYPE_CHECKING:  # for type checkers and IDEs; at run time the names load lazi
         run_campaign,
         trajectory_frame,
     )
-    from dropsim.campaign.budget import BudgetRow, ErrorBudget
     from dropsim.campaign.runner import (
         CampaignError,
         CampaignInterrupted,
         CampaignSummary,
         Progress,
     )
-    from dropsim.campaign.stats import DispersionStats, Ellipse, RatioBin
-    from dropsim.io.results import ImpactsMetadata, ResultsError
+    from dropsim.io.atomic import ResultsError
+    from dropsim.io.impacts_table import ImpactsMetadata
     from dropsim.io.scenario_yaml import ScenarioError
     from dropsim.scenario import Scenario
     from dropsim.sim import DropResult, PhaseEvent
+    from dropsim.summaries import BudgetRow, DispersionStats, Ellipse, ErrorBudget, RatioBin
     from dropsim.trajectory import PlanRecord, Trajectory
 
 

@@ -18,12 +18,11 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from dropsim.campaign.budget import ErrorBudget
     from dropsim.campaign.runner import CampaignSummary, Progress
-    from dropsim.campaign.stats import DispersionStats
-    from dropsim.io.results import ImpactsMetadata
+    from dropsim.io.impacts_table import ImpactsMetadata
     from dropsim.scenario import Scenario
     from dropsim.sim import DropResult
+    from dropsim.summaries import DispersionStats, ErrorBudget
     from dropsim.trajectory import Trajectory
 
 PathLike = str | os.PathLike[str]
@@ -271,8 +270,8 @@ def read_impacts(path: PathLike) -> Impacts:
     >>> round(float(impacts.frame["miss_m"].max()), 2)  # largest miss [m]
     139.36
     """
-    from dropsim.io.results import IMPACTS
-    from dropsim.io.results import read_impacts as _read
+    from dropsim.io.impacts_table import IMPACTS
+    from dropsim.io.impacts_table import read_impacts as _read
 
     p = Path(path)
     frame, meta = _read(p)

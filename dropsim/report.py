@@ -24,10 +24,13 @@ import numpy as np
 import pandas as pd
 
 import dropsim
-from dropsim.campaign.stats import DispersionStats, campaign_stats
-from dropsim.io.results import IMPACTS, ImpactsMetadata, ResultsError, read_impacts, read_run_log
+from dropsim.campaign.stats import campaign_stats
+from dropsim.io.atomic import ResultsError
+from dropsim.io.campaign_folder import read_run_log
+from dropsim.io.impacts_table import IMPACTS, ImpactsMetadata, read_impacts
 from dropsim.io.scenario_yaml import name_and_wind_heading, resolved_part
 from dropsim.plots import cep_plot, miss_histogram
+from dropsim.summaries import DispersionStats, residual_share_line
 
 #: Drops listed in the "worst drops" table.
 N_WORST = 10
@@ -141,9 +144,9 @@ def read_budget(budget_dir: Path, meta: ImpactsMetadata, source: Path) -> Budget
         Not a budget directory, a variant missing or unreadable, or the budget of another
         scenario (a variant's resolved scenario is not the one this campaign's budget flies).
     """
-    from dropsim.campaign.budget import budget_variants, residual_share_line, verdict_lines
+    from dropsim.campaign.budget import budget_variants, verdict_lines
     from dropsim.campaign.runner import campaign_identity
-    from dropsim.io.results import stored_identity_digest
+    from dropsim.io.campaign_folder import stored_identity_digest
     from dropsim.io.scenario_yaml import ScenarioError, scenario_from_stored_text
 
     budget_dir = Path(budget_dir)
@@ -260,7 +263,7 @@ def build_report(
 
     Raises
     ------
-    ReportError, dropsim.io.results.ResultsError
+    ReportError, dropsim.io.atomic.ResultsError
         One line.
     """
     if about not in ("target", "mpi"):

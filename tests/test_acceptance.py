@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 
 from dropsim.campaign.runner import run_campaign
-from dropsim.io.results import read_impacts
+from dropsim.io.impacts_table import read_impacts
 from dropsim.io.scenario_yaml import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -27,7 +27,6 @@ from dropsim.campaign.budget import (
     SENSOR_PARTS,
     SOURCE_INPUTS,
     SOURCES,
-    ErrorBudget,
     Variant,
     budget_variants,
     run_budget,
@@ -36,9 +35,10 @@ from dropsim.campaign.budget import (
 )
 from dropsim.campaign.stats import campaign_stats
 from dropsim.cli import app
-from dropsim.io import results
+from dropsim.io.impacts_table import read_impacts
 from dropsim.io.scenario_yaml import load_scenario
 from dropsim.scenario import DISPERSED, Fixed, Normal, Scenario, Uniform
+from dropsim.summaries import ErrorBudget
 from dropsim.truth.wind import RampWind
 
 YAML = """\
@@ -284,7 +284,7 @@ def test_variant_source_text_names_the_variant(variants: dict[str, Variant]) -> 
 
 
 def table(budget: ErrorBudget, name: str) -> pd.DataFrame:
-    df, meta = results.read_impacts(budget.row(name).impacts_path)
+    df, meta = read_impacts(budget.row(name).impacts_path)
     assert meta.root_seed == SEED and meta.n_drops == N_DROPS
     return df.set_index("drop_id").sort_index()
 
@@ -293,7 +293,7 @@ def test_budget_rows_match_their_campaigns(budget: ErrorBudget, tmp_path: Path) 
     assert tuple(r.name for r in budget.rows) == NAMES
     for r in budget.rows:
         assert r.out_dir == budget.out_dir / r.name
-        df, meta = results.read_impacts(r.impacts_path)
+        df, meta = read_impacts(r.impacts_path)
         assert len(df) == N_DROPS and r.n_drops == N_DROPS
         stats = campaign_stats(df, meta.root_seed)
         assert (r.cep_m, r.cep_ci_low_m, r.cep_ci_high_m, r.r90_m) == (
@@ -405,7 +405,7 @@ def test_cli_budget_drops_and_seed_options(scenario_path: Path, tmp_path: Path) 
     )
     assert res.exit_code == 0, res.output
     assert "2 drops a variant  root seed 5" in res.stdout
-    _, meta = results.read_impacts(tmp_path / "without_sensor_gps_bias")
+    _, meta = read_impacts(tmp_path / "without_sensor_gps_bias")
     assert meta.n_drops == 2 and meta.root_seed == 5
 
 
@@ -501,7 +501,7 @@ def test_budget_of_a_sensor_only_scenario_flies_only_sensor_variants(tmp_path: P
     assert sorted(d.name for d in (tmp_path / "b").iterdir() if d.is_dir()) == sorted(names)
     # Nothing but the sensors differs between variants: the release and wind are the nominal.
     for r in result.rows:
-        df, _ = results.read_impacts(r.impacts_path)
+        df, _ = read_impacts(r.impacts_path)
         assert (df["release_north_m"] == -33.0).all() and (df["wind_speed_mps"] == 3.7).all()
 
 

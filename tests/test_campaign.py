@@ -32,7 +32,9 @@ from typer.testing import CliRunner
 from dropsim.campaign import drops, runner
 from dropsim.campaign.runner import CampaignInterrupted, Progress, run_campaign, run_drop
 from dropsim.cli import app
-from dropsim.io import results
+from dropsim.io.atomic import ResultsError
+from dropsim.io.campaign_folder import CampaignMismatchError
+from dropsim.io.impacts_table import read_impacts
 from dropsim.io.scenario_yaml import load_scenario
 from dropsim.scenario import SampledDrop, Scenario
 from dropsim.sim import DropConfig, DropResult
@@ -87,8 +89,8 @@ def reference(scenario: Scenario, tmp_path_factory: pytest.TempPathFactory) -> P
 
 def same_table(path: Path, reference: Path) -> None:
     """Equal content (NaN == NaN, exact floats) and the very same bytes on disk."""
-    a, meta_a = results.read_impacts(path)
-    b, meta_b = results.read_impacts(reference)
+    a, meta_a = read_impacts(path)
+    b, meta_b = read_impacts(reference)
     pd.testing.assert_frame_equal(a, b, check_exact=True)
     assert meta_a == meta_b
     assert path.read_bytes() == reference.read_bytes()
@@ -104,7 +106,7 @@ def rows_equal(a: dict[str, Any], b: dict[str, Any]) -> bool:
 
 
 def table_row(path: Path, drop_id: int) -> dict[str, Any]:
-    df, _ = results.read_impacts(path)
+    df, _ = read_impacts(path)
     rec = df[df["drop_id"] == drop_id].to_dict("records")
     assert len(rec) == 1
     return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in rec[0].items()}
@@ -114,7 +116,7 @@ def table_row(path: Path, drop_id: int) -> dict[str, Any]:
 
 
 def test_reference_table_layout(reference: Path, scenario: Scenario) -> None:
-    df, meta = results.read_impacts(reference)
+    df, meta = read_impacts(reference)
     assert df["drop_id"].tolist() == list(range(N_DROPS))
     assert (df["status"] == "landed").all()  # the fixture is benign: failures are injected
     assert list(df.columns[:4]) == ["drop_id", "seed", "root_seed", "drop_index"]
@@ -209,11 +211,11 @@ def test_resume_after_interrupt(scenario: Scenario, reference: Path, tmp_path: P
 
 def test_resume_refuses_another_campaign(scenario: Scenario, reference: Path) -> None:
     out = reference.parent
-    with pytest.raises(results.CampaignMismatchError, match="root_seed"):
+    with pytest.raises(CampaignMismatchError, match="root_seed"):
         run_campaign(
             scenario, n_drops=N_DROPS, root_seed=SEED + 1, jobs=1, out_dir=out, resume=True
         )
-    with pytest.raises(results.ResultsError, match="already holds a campaign"):
+    with pytest.raises(ResultsError, match="already holds a campaign"):
         run_campaign(scenario, n_drops=N_DROPS, root_seed=SEED, jobs=1, out_dir=out)
 
 
@@ -332,7 +334,7 @@ def resume_and_compare(scenario_path: Path, out: Path, kill_reference: Path) -> 
     res = CliRunner().invoke(app, ["run", *args, "--resume"])
     assert res.exit_code == 0, res.output
     assert f"flown now {KILL_DROPS - n_listed}" in res.stdout
-    df, _ = results.read_impacts(out / "impacts.parquet")
+    df, _ = read_impacts(out / "impacts.parquet")
     assert sorted(df["drop_id"]) == list(range(KILL_DROPS))  # each drop exactly once
     same_table(out / "impacts.parquet", kill_reference)
 
@@ -437,7 +439,7 @@ def test_raising_and_nan_drops_become_failure_rows(
 
     monkeypatch.setattr(drops, "simulate_drop", flaky)
     summary = run_campaign(scenario, n_drops=N_DROPS, root_seed=SEED, jobs=1, out_dir=tmp_path)
-    df, _ = results.read_impacts(summary.impacts_path)
+    df, _ = read_impacts(summary.impacts_path)
     assert df.loc[3, "status"] == "error"
     assert df.loc[3, "message"] == "RuntimeError: boom second line"
     assert df.loc[5, "status"] == "diverged"
@@ -474,7 +476,7 @@ def test_failures_in_loky_workers(scenario: Scenario, reference: Path, tmp_path:
     summary = run_campaign(
         faulty, n_drops=N_DROPS, root_seed=SEED, jobs=2, out_dir=tmp_path, chunk_size=2
     )
-    df, _ = results.read_impacts(summary.impacts_path)
+    df, _ = read_impacts(summary.impacts_path)
     assert df.loc[2, "status"] == "error"
     assert df.loc[2, "message"] == "sampling: ValueError: injected sampling fault"
     assert math.isnan(df.loc[2, "wind_speed_mps"])  # no inputs were drawn

@@ -25,7 +25,9 @@ from typer.testing import CliRunner
 from dropsim.campaign.runner import CampaignInterrupted, Progress, run_campaign
 from dropsim.campaign.stats import campaign_stats
 from dropsim.cli import app
-from dropsim.io import results
+from dropsim.io.campaign_folder import CampaignMismatchError
+from dropsim.io.impacts_table import read_impacts
+from dropsim.io.parts import is_unfinished_campaign, read_partial
 from dropsim.io.scenario_yaml import load_scenario
 from dropsim.scenario import Scenario
 
@@ -148,8 +150,8 @@ def test_comment_edit_resumes_and_changes_no_drop(
         reworded, n_drops=N_FULL, root_seed=SEED, jobs=1, out_dir=out, resume=True
     )
     assert summary.n_run == N_FULL - N_SMALL
-    a, meta = results.read_impacts(out)
-    b, _ = results.read_impacts(fresh)
+    a, meta = read_impacts(out)
+    b, _ = read_impacts(fresh)
     pd.testing.assert_frame_equal(a, b, check_exact=True)
     assert meta.scenario_text.startswith("schema_version: 1\nname: growth_test   # renamed")
 
@@ -174,11 +176,9 @@ def test_a_campaign_grows_but_does_not_shrink(
     scenario: Scenario, small: Path, tmp_path: Path
 ) -> None:
     out = copy_of(small, tmp_path)
-    with pytest.raises(
-        results.CampaignMismatchError, match="can grow, not shrink, so --drops 8 or more"
-    ):
+    with pytest.raises(CampaignMismatchError, match="can grow, not shrink, so --drops 8 or more"):
         run_campaign(scenario, n_drops=6, root_seed=SEED, jobs=1, out_dir=out, resume=True)
-    with pytest.raises(results.CampaignMismatchError, match="root_seed"):
+    with pytest.raises(CampaignMismatchError, match="root_seed"):
         run_campaign(scenario, n_drops=N_FULL, root_seed=SEED + 1, jobs=1, out_dir=out, resume=True)
 
 
@@ -201,7 +201,7 @@ def test_partial_statistics_equal_the_same_drops_of_the_full_table(
     kill leaves: a part is complete before the manifest lists it), and a finished 8-drop
     campaign stopped while growing to 12: `cep` on each labels the statistics partial, and
     they are those of the same drops taken from the fresh 12-drop table."""
-    full, meta = results.read_impacts(fresh)
+    full, meta = read_impacts(fresh)
     stopped = tmp_path / "stopped"
     with pytest.raises(CampaignInterrupted):
         run_campaign(
@@ -226,8 +226,8 @@ def test_partial_statistics_equal_the_same_drops_of_the_full_table(
             progress=interrupt_after(2),
         )
     for out, n_done in ((stopped, 6), (grown, 10)):
-        assert results.is_unfinished_campaign(out)
-        part, info = results.read_partial(out)
+        assert is_unfinished_campaign(out)
+        part, info = read_partial(out)
         assert (info.n_done, info.n_drops, info.root_seed) == (n_done, N_FULL, SEED)
         same = full[full["drop_id"].isin(part["drop_id"])].reset_index(drop=True)
         pd.testing.assert_frame_equal(part[list(same.columns)], same, check_exact=True)
@@ -237,7 +237,7 @@ def test_partial_statistics_equal_the_same_drops_of_the_full_table(
         expected = campaign_stats(same, meta.root_seed)
         assert stats_text(res) == expected.lines()
         assert expected.lines()[0].startswith(f"drops: {n_done}  landed: ")
-    assert not results.is_unfinished_campaign(small)
+    assert not is_unfinished_campaign(small)
     assert "PARTIAL" not in invoke("cep", str(small)).stdout
 
 

@@ -38,7 +38,15 @@ from dropsim.campaign.runner import (
     run_campaign,
 )
 from dropsim.cli import app
-from dropsim.io import results
+from dropsim.io.atomic import (
+    LOCK_FILE,
+    FolderLockedError,
+    ResultsError,
+    atomic_write,
+    is_temp_file,
+    lock_folder,
+)
+from dropsim.io.impacts_table import IMPACTS, environment_versions, read_impacts
 from dropsim.io.scenario_yaml import load_scenario
 from dropsim.scenario import SampledDrop, Scenario
 
@@ -221,7 +229,7 @@ def test_kill_9_of_the_parent_leaves_no_worker_and_frees_the_folder(
     args = [str(scenario_path), "--drops", str(KILL_DROPS), "--jobs", "1", "--out", str(out)]
     res = CliRunner().invoke(app, ["run", *args, "--resume"])
     assert res.exit_code == 0, res.output
-    df, _ = results.read_impacts(out / "impacts.parquet")
+    df, _ = read_impacts(out / "impacts.parquet")
     assert sorted(df["drop_id"]) == list(range(KILL_DROPS))
 
 
@@ -376,7 +384,7 @@ def test_worker_killed_mid_drop(
     summary = run_campaign(
         crashing, n_drops=N_DROPS, root_seed=SEED, jobs=2, out_dir=out, chunk_size=2
     )
-    df, _ = results.read_impacts(summary.impacts_path)
+    df, _ = read_impacts(summary.impacts_path)
     assert df["drop_id"].tolist() == list(range(N_DROPS))
     assert df.loc[5, "status"] == "error"
     assert df.loc[5, "message"].startswith(
@@ -397,7 +405,7 @@ def full_disk_at(
 ) -> None:
     """Make the ``nth`` atomic write of a ``kind`` file (part, manifest, impacts) fail as a
     full disk does (or raise ``exc``)."""
-    real = results.atomic_write
+    real = atomic_write
     seen = {"part": 0, "manifest": 0, "impacts": 0}
 
     def patched(path: Path, write: Callable[[IO[bytes]], object]) -> None:
@@ -414,7 +422,7 @@ def full_disk_at(
             return
         real(path, write)
 
-    monkeypatch.setattr(results, "atomic_write", patched)
+    monkeypatch.setattr("dropsim.io.parts.atomic_write", patched)
 
 
 @pytest.mark.parametrize(
@@ -452,7 +460,7 @@ def test_full_disk_at_each_write_step(
     else:  # the campaign could not start: nothing to claim
         assert "saved" not in line
     assert not (out / "impacts.parquet").exists()
-    assert not [p for p in out.rglob("*") if results.is_temp_file(p)]
+    assert not [p for p in out.rglob("*") if is_temp_file(p)]
     monkeypatch.undo()
     res = CliRunner().invoke(app, ["run", *args, "--resume"])
     assert res.exit_code == 0, res.output
@@ -513,14 +521,14 @@ def test_ctrl_c_swallowed_during_the_final_write_still_stops(
 ) -> None:
     """The press lands where Python swallows it, during the final write: the table is
     complete, and the command still says it was interrupted (not a silent exit 0)."""
-    real = results.atomic_write
+    real = atomic_write
 
     def patched(path: Path, write: Callable[[IO[bytes]], object]) -> None:
-        if Path(path).name == results.IMPACTS:
+        if Path(path).name == IMPACTS:
             _SigintInDel()
         real(path, write)
 
-    monkeypatch.setattr(results, "atomic_write", patched)
+    monkeypatch.setattr("dropsim.io.parts.atomic_write", patched)
     with pytest.raises(CampaignInterrupted, match="after the campaign finished") as err:
         run_campaign(scenario, n_drops=N_DROPS, root_seed=SEED, jobs=2, out_dir=tmp_path)
     assert str(tmp_path / "impacts.parquet") + " is complete" in str(err.value)
@@ -536,7 +544,7 @@ def lock_holder(tmp_path: Path) -> Iterator[Callable[[Path], subprocess.Popen[st
 
     def hold(folder: Path) -> subprocess.Popen[str]:
         code = (
-            "import sys, time; from dropsim.io.results import lock_folder\n"
+            "import sys, time; from dropsim.io.atomic import lock_folder\n"
             f"with lock_folder({str(folder)!r}):\n"
             "    print('locked', flush=True)\n"
             "    time.sleep(600)\n"
@@ -572,7 +580,7 @@ def test_two_campaigns_on_one_folder(
     assert res.exit_code == 3, res.output
     line = one_line(res.stderr)
     assert f"in use by another dropsim campaign (pid {holder.pid})" in line and str(out) in line
-    assert sorted(p.name for p in out.iterdir()) == [results.LOCK_FILE]  # nothing written
+    assert sorted(p.name for p in out.iterdir()) == [LOCK_FILE]  # nothing written
 
     table = out / "impacts.parquet"
     table.write_bytes(reference.read_bytes())
@@ -592,15 +600,15 @@ def test_budget_locks_its_folder(
 ) -> None:
     """The error budget writes a folder of campaigns: it takes that folder's lock too."""
     holder = lock_holder(tmp_path / "budget")
-    with pytest.raises(results.FolderLockedError, match=f"pid {holder.pid}"):
+    with pytest.raises(FolderLockedError, match=f"pid {holder.pid}"):
         run_budget(scenario, n_drops=2, root_seed=SEED, jobs=1, out_dir=tmp_path / "budget")
     assert not (tmp_path / "budget" / "all").exists()
 
 
 def test_lock_in_one_process_refuses_a_second_campaign(scenario: Scenario, tmp_path: Path) -> None:
     with (
-        results.lock_folder(tmp_path),
-        pytest.raises(results.FolderLockedError, match=f"pid {os.getpid()}"),
+        lock_folder(tmp_path),
+        pytest.raises(FolderLockedError, match=f"pid {os.getpid()}"),
     ):
         run_campaign(scenario, n_drops=2, root_seed=SEED, jobs=1, out_dir=tmp_path)
     run_campaign(scenario, n_drops=2, root_seed=SEED, jobs=1, out_dir=tmp_path)  # released
@@ -715,15 +723,15 @@ def test_table_missing_a_drop_without_parts_is_refused(
     scenario: Scenario, reference: Path, tmp_path: Path
 ) -> None:
     """A final table that lacks a drop (and no parts to rebuild it from) is not 'done'."""
-    df, meta = results.read_impacts(reference)
+    df, meta = read_impacts(reference)
     out = tmp_path / "out"
     out.mkdir()
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     table = pa.Table.from_pandas(df.iloc[:-1], preserve_index=False)
-    pq.write_table(table.replace_schema_metadata(meta.to_parquet_metadata()), out / results.IMPACTS)
-    with pytest.raises(results.ResultsError, match="holds 11 rows") as err:
+    pq.write_table(table.replace_schema_metadata(meta.to_parquet_metadata()), out / IMPACTS)
+    with pytest.raises(ResultsError, match="holds 11 rows") as err:
         run_campaign(scenario, n_drops=N_DROPS, root_seed=SEED, jobs=1, out_dir=out, resume=True)
     assert "\n" not in str(err.value)
 
@@ -735,7 +743,7 @@ def test_table_records_the_numerical_environment(reference: Path) -> None:
     import platform
     from importlib.metadata import version
 
-    _, meta = results.read_impacts(reference)
+    _, meta = read_impacts(reference)
     assert meta.python_version == platform.python_version()
     assert meta.numpy_version == version("numpy")
     assert meta.scipy_version == version("scipy")
@@ -774,7 +782,7 @@ def test_fly_records_versions_and_a_failed_write_is_exit_3(
     res = CliRunner().invoke(app, ["fly", str(scenario_path), "--out", str(out)])
     assert res.exit_code == 0, res.output
     meta = pq.read_schema(out / "trajectory.parquet").metadata
-    versions = results.environment_versions()
+    versions = environment_versions()
     assert {k: meta[k.encode()].decode() for k in versions} == versions
 
     def full(path: Path, write: object) -> None:

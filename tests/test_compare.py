@@ -20,7 +20,7 @@ from dropsim.campaign.compare import compare_tables, compared_rows, input_column
 from dropsim.campaign.runner import run_campaign
 from dropsim.campaign.stats import bootstrap_cep_ci, bootstrap_rng, cep
 from dropsim.cli import app
-from dropsim.io import results
+from dropsim.io.impacts_table import read_impacts
 from dropsim.io.scenario_yaml import load_scenario
 from dropsim.plots import comparison_plot
 
@@ -78,7 +78,7 @@ def table_other_seed(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_self_comparison_is_exactly_zero(table_a: Path) -> None:
-    df, meta = results.read_impacts(table_a)
+    df, meta = read_impacts(table_a)
     c = compare_tables(df, meta.root_seed, df, meta.root_seed)
     assert c.paired and c.unpaired_reason == "" and c.differing_inputs == ()
     assert c.n_landed_both == N_DROPS
@@ -98,8 +98,8 @@ def test_paired_design_change_has_the_right_sign(table_a: Path, table_b: Path) -
     """Guidance that lays the final turn and approach out along a wind 90 deg off the true one
     (3.7 m/s mean, 10 deg spread) misjudges the drift for the whole approach, so every drop
     lands farther: the paired difference B - A must be positive with an interval above zero."""
-    df_a, meta_a = results.read_impacts(table_a)
-    df_b, meta_b = results.read_impacts(table_b)
+    df_a, meta_a = read_impacts(table_a)
+    df_b, meta_b = read_impacts(table_b)
     c = compare_tables(df_a, meta_a.root_seed, df_b, meta_b.root_seed)
     assert c.paired, c.unpaired_reason
     assert c.n_landed_both == N_DROPS
@@ -117,8 +117,8 @@ def test_paired_design_change_has_the_right_sign(table_a: Path, table_b: Path) -
 
 
 def test_different_seeds_are_unpaired(table_a: Path, table_other_seed: Path) -> None:
-    df_a, meta_a = results.read_impacts(table_a)
-    df_c, meta_c = results.read_impacts(table_other_seed)
+    df_a, meta_a = read_impacts(table_a)
+    df_c, meta_c = read_impacts(table_other_seed)
     c = compare_tables(df_a, meta_a.root_seed, df_c, meta_c.root_seed)
     assert not c.paired
     assert "root seeds differ (11 and 12)" in c.unpaired_reason
@@ -130,7 +130,7 @@ def test_different_seeds_are_unpaired(table_a: Path, table_other_seed: Path) -> 
 
 
 def test_a_changed_input_is_named_and_failed_drops_are_left_out(table_a: Path) -> None:
-    df, meta = results.read_impacts(table_a)
+    df, meta = read_impacts(table_a)
     other = df.copy()
     other.loc[other["drop_id"] == 1, "wind_speed_mps"] += 0.5
     c = compare_tables(df, meta.root_seed, other, meta.root_seed)
@@ -147,7 +147,7 @@ def test_a_changed_input_is_named_and_failed_drops_are_left_out(table_a: Path) -
 
 
 def test_input_columns_are_the_sampled_ones(table_a: Path) -> None:
-    df, _ = results.read_impacts(table_a)
+    df, _ = read_impacts(table_a)
     cols = input_columns(list(df.columns))
     assert "release_north_m" in cols and "wind_towards_rad" in cols
     assert "sensor_bias_psi_rad" in cols
@@ -170,7 +170,7 @@ def test_cli_errors_are_one_line(table_a: Path, tmp_path: Path) -> None:
     assert result.exit_code == 2
     lines = result.output.strip().splitlines()
     assert len(lines) == 1 and str(missing) in lines[0] and "no such impacts file" in lines[0]
-    df, meta = results.read_impacts(table_a)
+    df, meta = read_impacts(table_a)
     bad = tmp_path / "nomiss.parquet"
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -207,13 +207,13 @@ def test_a_changed_sigma_pairs_with_its_columns_differing_by_design(
     (GPS 3 m instead of Table 1's) draw the same seed streams: every drop's release and wind
     are the same, its GPS biases the same normals times another sigma. They are paired, the
     GPS bias columns listed as differing by design; any other difference still unpairs."""
-    df_a, _ = results.read_impacts(table_a)
+    df_a, _ = read_impacts(table_a)
     path = tmp_path / "scenario.yaml"
     path.write_text(
         SMALL_YAML.replace("GUIDANCE", "").replace("sensors: table1", "sensors: {gps_bias_m: 3.0}")
     )
     run_campaign(load_scenario(path), n_drops=N_DROPS, root_seed=SEED, jobs=1, out_dir=tmp_path)
-    df_b, _ = results.read_impacts(tmp_path)
+    df_b, _ = read_impacts(tmp_path)
     gps = ("sensor_bias_gps_north_m", "sensor_bias_gps_east_m")
     unaware = compare_tables(df_a, SEED, df_b, SEED)  # (as before: every input compared)
     assert not unaware.paired and set(unaware.differing_inputs) == set(gps)

@@ -35,7 +35,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from dropsim.io.results import read_impacts
+from dropsim.io.impacts_table import read_impacts
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent

@@ -18,7 +18,8 @@ import pytest
 
 from dropsim.campaign import drops, runner
 from dropsim.io import impacts_schema as schema
-from dropsim.io.results import ResultsError, read_impacts
+from dropsim.io.atomic import ResultsError
+from dropsim.io.impacts_table import read_impacts
 from dropsim.io.scenario_yaml import load_scenario
 from dropsim.scenario import DISPERSED
 from dropsim.truth.sensors import MEASUREMENT_NAMES
@@ -100,7 +101,7 @@ def test_failed_rows_lack_only_inputs(monkeypatch: pytest.MonkeyPatch) -> None:
     assert declared - set(unsampled) <= inputs
     assert {"drop_id", "seed", "root_seed", "drop_index", "status", "miss_m"} <= set(unsampled)
     table = schema.impacts_schema(sc)
-    from dropsim.io.results import rows_to_table
+    from dropsim.io.impacts_table import rows_to_table
 
     t = rows_to_table([unsampled, flown], table)
     assert t.schema.names == table.names
@@ -108,7 +109,7 @@ def test_failed_rows_lack_only_inputs(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def test_undeclared_or_mistyped_row_values_are_refused() -> None:
-    from dropsim.io.results import rows_to_table
+    from dropsim.io.impacts_table import rows_to_table
 
     s = schema.impacts_schema(None)
     with pytest.raises(ValueError, match=r"'wind_heading_deg' is not declared.*impacts_schema"):

@@ -39,7 +39,8 @@ from typer.testing import CliRunner
 
 from dropsim.campaign.runner import run_campaign
 from dropsim.cli import app
-from dropsim.io import results
+from dropsim.io.campaign_folder import INPUT_INDEX, INPUTS, CampaignIdentity, stored_scenario
+from dropsim.io.impacts_table import read_impacts
 from dropsim.io.safe_yaml import MAX_FILE_BYTES
 from dropsim.io.scenario_yaml import (
     MAX_SOUNDING_BYTES,
@@ -144,9 +145,9 @@ def test_big_inputs_resume_after_an_interruption_and_export(
     summary = run_campaign(sc, n_drops=N_DROPS, root_seed=SEED, jobs=1, out_dir=out, resume=True)
     assert summary.n_run == 3
     same_table(out / "impacts.parquet", reference / "impacts.parquet")
-    with zipfile.ZipFile(out / results.INPUTS) as z:
+    with zipfile.ZipFile(out / INPUTS) as z:
         assert len(z.namelist()) == 1 + n_files  # the index and one copy of each file
-    assert (out / results.INPUTS).read_bytes() == (reference / results.INPUTS).read_bytes()
+    assert (out / INPUTS).read_bytes() == (reference / INPUTS).read_bytes()
 
     # A finished campaign extended by two drops, from the command line (refused before: the
     # stored text was unreadable).
@@ -165,8 +166,8 @@ def test_big_inputs_resume_after_an_interruption_and_export(
         geojson = tmp_path / "impacts.geojson"
         code, stdout, stderr = run_cli("export", str(moved), "--geojson", str(geojson))
         assert code == 0, stderr
-        _, meta = results.read_impacts(moved)
-        again = results.stored_scenario(moved, meta)
+        _, meta = read_impacts(moved)
+        again = stored_scenario(moved, meta)
     finally:
         hidden.rename(path.parent)
     doc = json.loads(geojson.read_text())
@@ -202,7 +203,7 @@ def test_big_sounding_resumes_after_kill_9(
     args = [str(big_sounding), "--drops", str(KILL_DROPS), "--jobs", "1", "--out", str(out)]
     code, _, stderr = run_cli("run", *args, "--resume")
     assert code == 0, stderr
-    df, _ = results.read_impacts(out)
+    df, _ = read_impacts(out)
     assert sorted(df["drop_id"]) == list(range(KILL_DROPS))
     code, _, stderr = run_cli("export", str(out), "--geojson", str(tmp_path / "x.geojson"))
     assert code == 0, stderr
@@ -261,7 +262,7 @@ def copy_member(archive: Path) -> str:
 
 def test_a_tampered_copy_is_refused_in_one_line(small: Path) -> None:
     out = small.parent / "out"
-    archive = out / results.INPUTS
+    archive = out / INPUTS
     member = copy_member(archive)
     rewrite_archive(archive, {member: SMALL_SOUNDING.replace("4.5", "9.5").encode()})
     for code, _, stderr in (resume(small), run_cli("cep", str(out))):
@@ -275,11 +276,11 @@ def test_a_tampered_copy_is_refused_in_one_line(small: Path) -> None:
 
 
 def test_an_edited_index_is_refused(small: Path) -> None:
-    archive = small.parent / "out" / results.INPUTS
+    archive = small.parent / "out" / INPUTS
     with zipfile.ZipFile(archive) as z:
-        index = json.loads(z.read(results.INPUT_INDEX))
+        index = json.loads(z.read(INPUT_INDEX))
     index["files"][0]["name"] = "other.csv"
-    rewrite_archive(archive, {results.INPUT_INDEX: json.dumps(index).encode()})
+    rewrite_archive(archive, {INPUT_INDEX: json.dumps(index).encode()})
     code, _, stderr = resume(small)
     assert code == 2
     assert one_line(stderr) == (
@@ -297,7 +298,7 @@ def test_a_changed_input_file_is_named_when_resume_is_refused(small: Path) -> No
 
 
 def test_a_missing_archive_is_refused(small: Path) -> None:
-    (small.parent / "out" / results.INPUTS).unlink()
+    (small.parent / "out" / INPUTS).unlink()
     code, _, stderr = resume(small)
     assert code == 2
     assert "inputs.zip: missing, so the copies of the scenario's 1 input files" in stderr
@@ -312,7 +313,7 @@ def test_the_interrupted_campaign_resumes_and_force_clears_the_copies(small: Pat
         "run", str(small), "--jobs", "1", "--out", str(out), "--force", "--drops", "1"
     )
     assert code == 0, stderr
-    with zipfile.ZipFile(out / results.INPUTS) as z:  # written anew for the new campaign
+    with zipfile.ZipFile(out / INPUTS) as z:  # written anew for the new campaign
         assert len(z.namelist()) == 2
 
 
@@ -324,11 +325,11 @@ def test_a_folder_from_before_input_files_is_refused_in_one_line(small: Path) ->
     manifest = out / "parts" / "manifest.json"
     doc = json.loads(manifest.read_text())
     doc["scenario"] = drop_identity_text(old)
-    doc["identity"]["scenario_sha256"] = results.CampaignIdentity.of(
+    doc["identity"]["scenario_sha256"] = CampaignIdentity.of(
         drop_identity_text(old), root_seed=SEED, n_drops=4
     ).scenario_sha256
     manifest.write_text(json.dumps(doc))
-    (out / results.INPUTS).unlink()
+    (out / INPUTS).unlink()
     code, _, stderr = resume(small)
     assert code == 2
     line = one_line(stderr)
@@ -396,7 +397,7 @@ def test_committed_campaign_resumes_as_it_is(tmp_path: Path) -> None:
     sc = load_scenario(path)
     assert sc.input_files == () and "input_files" not in scenario_to_text(sc)
     committed = ROOT / "results" / "slegers2011_montecarlo" / "impacts.parquet"
-    _, meta = results.read_impacts(committed)
+    _, meta = read_impacts(committed)
     assert meta.scenario_text == sc.source_text + "\n" + scenario_to_text(sc)
     out = tmp_path / "out"
     out.mkdir()
@@ -404,5 +405,5 @@ def test_committed_campaign_resumes_as_it_is(tmp_path: Path) -> None:
     code, stdout, stderr = run_cli("run", str(path), "--out", str(out), "--resume", "-j", "1")
     assert code == 0, stderr
     assert "flown now 0, found on disk 100" in stdout
-    assert not (out / results.INPUTS).exists()
+    assert not (out / INPUTS).exists()
     assert (out / "impacts.parquet").read_bytes() == committed.read_bytes()

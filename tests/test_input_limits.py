@@ -27,8 +27,9 @@ from typer.testing import CliRunner
 
 from dropsim.cli import _common, app
 from dropsim.io import safe_yaml
+from dropsim.io.campaign_folder import CampaignIdentity
 from dropsim.io.impacts_schema import impacts_schema
-from dropsim.io.results import CampaignIdentity, PartStore
+from dropsim.io.parts import PartStore
 from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 from dropsim.scenario import MAX_DROPS
 

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from dropsim import _numerics
-from dropsim.io.results import read_impacts
+from dropsim.io.impacts_table import read_impacts
 
 ROOT = Path(__file__).resolve().parents[1]
 X86_LINUX = sys.platform.startswith("linux") and os.uname().machine == "x86_64"

@@ -17,7 +17,7 @@ import pytest
 from matplotlib.text import Annotation
 
 from dropsim.campaign.stats import campaign_stats, radius_quantile
-from dropsim.io import results
+from dropsim.io.impacts_table import read_impacts, write_csv
 from dropsim.io.scenario_yaml import load_scenario
 from dropsim.plots import ZOOM_RADIUS_M, cep_plot, miss_histogram, trajectory_plot
 from dropsim.sim import simulate_drop
@@ -28,7 +28,7 @@ PAPER = ROOT / "results" / "slegers2011_montecarlo"
 
 @pytest.fixture(scope="module")
 def paper() -> tuple[pd.DataFrame, object]:
-    df, meta = results.read_impacts(PAPER)
+    df, meta = read_impacts(PAPER)
     return df, campaign_stats(df, meta.root_seed)
 
 
@@ -112,8 +112,8 @@ def test_trajectory_plot_zoom_and_wrapped_heading() -> None:
 
 
 def test_csv_in_degrees_without_duplicates(tmp_path: Path) -> None:
-    df, _ = results.read_impacts(PAPER)
-    path = results.write_csv(df, tmp_path / "impacts.csv")
+    df, _ = read_impacts(PAPER)
+    path = write_csv(df, tmp_path / "impacts.csv")
     back = pd.read_csv(path)
     assert not [c for c in back.columns if c.endswith(("_rad", "_radps"))]
     assert len(set(back.columns)) == len(back.columns) and "drop_index" not in back.columns

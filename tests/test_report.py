@@ -28,7 +28,7 @@ from typer.testing import CliRunner
 
 from dropsim.campaign.stats import campaign_stats
 from dropsim.cli import app
-from dropsim.io.results import read_impacts
+from dropsim.io.impacts_table import read_impacts
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "results" / "slegers2011_montecarlo"

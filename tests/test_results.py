@@ -17,15 +17,15 @@ import pyarrow.parquet as pq
 import pytest
 
 import dropsim
-from dropsim.io import results
-from dropsim.io.impacts_schema import impacts_schema
-from dropsim.io.results import (
+from dropsim.io.atomic import OutputError, ResultsError, atomic_write, is_temp_file
+from dropsim.io.campaign_folder import (
     CampaignIdentity,
     CampaignMismatchError,
-    ImpactsMetadata,
-    PartStore,
-    ResultsError,
+    stored_identity_digest,
 )
+from dropsim.io.impacts_schema import SCHEMA_VERSION, impacts_schema
+from dropsim.io.impacts_table import ImpactsMetadata, read_impacts, write_csv
+from dropsim.io.parts import MANIFEST, PartStore
 
 TEXT = "name: test\ncampaign: {n_drops: 6, root_seed: 3}\n"
 SCHEMA = impacts_schema(None)
@@ -41,7 +41,7 @@ def meta(n_drops: int = 6) -> ImpactsMetadata:
         root_seed=3,
         n_drops=n_drops,
         dropsim_version=dropsim.__version__,
-        schema_version=results.SCHEMA_VERSION,
+        schema_version=SCHEMA_VERSION,
     )
 
 
@@ -65,7 +65,7 @@ def test_atomic_write_keeps_old_file_when_writer_fails(tmp_path: Path) -> None:
         raise RuntimeError("disk on fire")
 
     with pytest.raises(RuntimeError):
-        results.atomic_write(target, broken)
+        atomic_write(target, broken)
     assert target.read_bytes() == b"old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.bin"]  # temp removed
 
@@ -78,10 +78,10 @@ def test_atomic_write_replaces_and_names_temp_files(tmp_path: Path) -> None:
         seen.extend(p for p in tmp_path.iterdir())
         f.write(b"new")  # type: ignore[attr-defined]
 
-    results.atomic_write(target, writer)
+    atomic_write(target, writer)
     assert target.read_bytes() == b"new"
     # While writing, only a temporary file in the same directory exists.
-    assert len(seen) == 1 and results.is_temp_file(seen[0]) and seen[0].parent == tmp_path
+    assert len(seen) == 1 and is_temp_file(seen[0]) and seen[0].parent == tmp_path
 
 
 # -- parts and manifest ----------------------------------------------------------------------
@@ -96,7 +96,7 @@ def test_manifest_lists_parts_and_ids(tmp_path: Path) -> None:
     assert doc["identity"]["root_seed"] == 3
     assert doc["identity"]["n_drops"] == 6
     assert doc["identity"]["dropsim_version"] == dropsim.__version__
-    assert doc["identity"]["scenario_sha256"] == results.stored_identity_digest(TEXT)
+    assert doc["identity"]["scenario_sha256"] == stored_identity_digest(TEXT)
     assert [p["drop_ids"] for p in doc["parts"]] == [[[4, 6]], [[0, 1], [2, 3]]]
     assert all((tmp_path / "parts" / p["file"]).is_file() for p in doc["parts"])
     assert store.missing_ids() == [1, 3]
@@ -119,10 +119,10 @@ def test_resume_fills_exactly_the_missing_drops(tmp_path: Path) -> None:
 
     again = PartStore(tmp_path, identity(), resume=True, schema=SCHEMA)
     assert again.missing_ids() == [2, 4, 5]
-    assert not any(results.is_temp_file(p) for p in [*parts.iterdir(), *tmp_path.iterdir()])
+    assert not any(is_temp_file(p) for p in [*parts.iterdir(), *tmp_path.iterdir()])
     again.write_part([row(5), row(2), row(4)])
     path = again.finalize(meta())
-    df, m = results.read_impacts(path)
+    df, m = read_impacts(path)
     assert df["drop_id"].tolist() == [0, 1, 2, 3, 4, 5]  # each exactly once, sorted
     assert df["status"].tolist() == ["landed"] * 6  # the unlisted 'bogus' part is ignored
     assert list(df.columns) == SCHEMA.names  # the declared columns, in their order
@@ -153,7 +153,7 @@ def test_existing_campaign_needs_resume(tmp_path: Path) -> None:
         (identity(text=TEXT.replace("name: test", "name: other")), "resolved scenario differs"),
         (
             CampaignIdentity(
-                scenario_sha256=results.stored_identity_digest(TEXT),
+                scenario_sha256=stored_identity_digest(TEXT),
                 root_seed=3,
                 n_drops=6,
                 dropsim_version="0.0.1",
@@ -221,7 +221,7 @@ def test_failure_rows_missing_inputs_get_nan(tmp_path: Path) -> None:
     store = PartStore(tmp_path, identity(n_drops=2), resume=False, schema=SCHEMA)
     store.write_part([{"drop_id": 1, "status": "error", "miss_m": math.nan}])
     store.write_part([row(0)])
-    df, _ = results.read_impacts(store.finalize(meta(n_drops=2)))
+    df, _ = read_impacts(store.finalize(meta(n_drops=2)))
     assert df["wind_speed_mps"].iloc[0] == 4.0
     assert math.isnan(df["wind_speed_mps"].iloc[1])
 
@@ -237,8 +237,8 @@ def test_metadata_round_trip_and_directory_argument(tmp_path: Path) -> None:
     assert raw[b"dropsim.scenario_text"] == TEXT.encode()
     assert raw[b"dropsim.root_seed"] == b"3"
     assert raw[b"dropsim.dropsim_version"] == dropsim.__version__.encode()
-    assert raw[b"dropsim.schema_version"] == str(results.SCHEMA_VERSION).encode()
-    df, m = results.read_impacts(tmp_path)  # a campaign directory works too
+    assert raw[b"dropsim.schema_version"] == str(SCHEMA_VERSION).encode()
+    df, m = read_impacts(tmp_path)  # a campaign directory works too
     assert len(df) == 6 and m.scenario_text == TEXT
 
 
@@ -260,7 +260,7 @@ def test_malformed_integer_metadata_names_key_and_range(
     raw[f"dropsim.{key}".encode()] = value
     pq.write_table(table.replace_schema_metadata(raw), path)
     with pytest.raises(ResultsError) as err:
-        results.read_impacts(path)
+        read_impacts(path)
     text = str(err.value)
     assert one_line(err.value) and f"metadata dropsim.{key}: expected an integer" in text
     assert repr(value.decode()) in text
@@ -268,7 +268,7 @@ def test_malformed_integer_metadata_names_key_and_range(
 
 def test_read_missing_file(tmp_path: Path) -> None:
     with pytest.raises(ResultsError, match="no such impacts file") as err:
-        results.read_impacts(tmp_path / "nope.parquet")
+        read_impacts(tmp_path / "nope.parquet")
     assert one_line(err.value)
 
 
@@ -277,7 +277,7 @@ def test_read_corrupt_file(tmp_path: Path, content: bytes) -> None:
     bad = tmp_path / "impacts.parquet"
     bad.write_bytes(content)
     with pytest.raises(ResultsError, match="not a readable Parquet file") as err:
-        results.read_impacts(bad)
+        read_impacts(bad)
     assert one_line(err.value)
 
 
@@ -287,7 +287,7 @@ def test_read_truncated_file(tmp_path: Path) -> None:
     path = store.finalize(meta())
     path.write_bytes(path.read_bytes()[:-100])
     with pytest.raises(ResultsError, match="not a readable Parquet file") as err:
-        results.read_impacts(path)
+        read_impacts(path)
     assert one_line(err.value)
 
 
@@ -295,7 +295,7 @@ def test_read_foreign_parquet(tmp_path: Path) -> None:
     path = tmp_path / "other.parquet"
     pd.DataFrame({"a": [1, 2]}).to_parquet(path)
     with pytest.raises(ResultsError, match="not a dropsim impacts table") as err:
-        results.read_impacts(path)
+        read_impacts(path)
     assert one_line(err.value)
 
 
@@ -306,21 +306,21 @@ def test_read_newer_schema(tmp_path: Path) -> None:
         root_seed=3,
         n_drops=1,
         dropsim_version="99.0",
-        schema_version=results.SCHEMA_VERSION + 1,
+        schema_version=SCHEMA_VERSION + 1,
     )
     table = pa.table({"drop_id": [0]}).replace_schema_metadata(newer.to_parquet_metadata())
     pq.write_table(table, path)
     with pytest.raises(ResultsError, match="newer"):
-        results.read_impacts(path)
+        read_impacts(path)
 
 
 def test_csv_export_round_trips_floats(tmp_path: Path) -> None:
     df = pd.DataFrame({"drop_id": [0, 1], "miss_m": [0.1 + 0.2, 1.0 / 3.0], "s": ["a", "b"]})
-    path = results.write_csv(df, tmp_path / "impacts.csv")
+    path = write_csv(df, tmp_path / "impacts.csv")
     back = pd.read_csv(path)
     pd.testing.assert_frame_equal(back, df)
     with pytest.raises(ResultsError, match="cannot write"):
-        results.write_csv(df, tmp_path / "no_such_dir" / "x.csv")
+        write_csv(df, tmp_path / "no_such_dir" / "x.csv")
 
 
 # -- verification against the manifest ------------------------------------------------------
@@ -351,15 +351,15 @@ def test_manifest_counts_only_what_it_wrote(
     """A failed manifest write leaves the store's count at what the manifest on disk lists."""
     store = PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
     store.write_part([row(0)])
-    real = results.atomic_write
+    real = atomic_write
 
     def full(path: Path, write: object) -> None:
-        if Path(path).name == results.MANIFEST:
+        if Path(path).name == MANIFEST:
             raise OSError(28, "No space left on device")
         real(path, write)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(results, "atomic_write", full)
-    with pytest.raises(results.OutputError, match=r"manifest.json: cannot write \(No space"):
+    monkeypatch.setattr("dropsim.io.parts.atomic_write", full)
+    with pytest.raises(OutputError, match=r"manifest.json: cannot write \(No space"):
         store.write_part([row(1), row(2)])
     assert store.completed_ids() == {0}
     monkeypatch.undo()

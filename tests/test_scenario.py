@@ -19,7 +19,7 @@ import yaml
 from typer.testing import CliRunner
 
 from dropsim.cli import app
-from dropsim.io import results
+from dropsim.io.campaign_folder import read_input_copies, write_input_copies
 from dropsim.io.scenario_yaml import (
     ScenarioError,
     load_parafoil,
@@ -192,8 +192,8 @@ def test_resolved_text_reads_back_to_the_same_scenario(path: Path, tmp_path: Pat
     text = scenario_to_text(s)
     if s.input_files:
         assert f"input_files: {{files: {len(s.input_files)}, sha256: " in text
-        results.write_input_copies(tmp_path, s.input_files)
-        copies = results.read_input_copies(tmp_path)
+        write_input_copies(tmp_path, s.input_files)
+        copies = read_input_copies(tmp_path)
         again = scenario_from_stored_text(text, str(tmp_path), copies=copies)
         assert again.input_files == s.input_files
     else:

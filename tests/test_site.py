@@ -128,11 +128,11 @@ def _resolved(sc: Scenario) -> str:
 
 def _stored_again(sc: Scenario, folder: Path) -> Scenario:
     """The scenario read back from its resolved text and a campaign folder's input copies."""
-    from dropsim.io import results
+    from dropsim.io.campaign_folder import read_input_copies, write_input_copies
 
     folder.mkdir()
-    results.write_input_copies(folder, sc.input_files)
-    copies = results.read_input_copies(folder)
+    write_input_copies(folder, sc.input_files)
+    copies = read_input_copies(folder)
     return scenario_from_stored_text(_resolved(sc), str(folder), copies=copies)
 
 

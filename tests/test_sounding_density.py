@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from dropsim.campaign.runner import run_drop
-from dropsim.io import results
+from dropsim.io.campaign_folder import read_input_copies, write_input_copies
 from dropsim.io.plausibility import check_scenario
 from dropsim.io.scenario_yaml import (
     ScenarioError,
@@ -140,9 +140,9 @@ def test_the_stored_scenario_keeps_the_profile(tmp_path: Path) -> None:
     assert "file: thermo.csv" in stored and "density_kgpm3" not in stored
     campaign = tmp_path / "campaign"
     campaign.mkdir()
-    results.write_input_copies(campaign, sc.input_files)
+    write_input_copies(campaign, sc.input_files)
     (tmp_path / "thermo.csv").unlink()
-    again = scenario_from_stored_text(stored, "stored", copies=results.read_input_copies(campaign))
+    again = scenario_from_stored_text(stored, "stored", copies=read_input_copies(campaign))
     assert again.nominal.atmosphere == sc.nominal.atmosphere
 
 

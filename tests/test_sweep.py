@@ -29,7 +29,7 @@ from dropsim.campaign.sweep import (
     run_sweep,
 )
 from dropsim.cli import app
-from dropsim.io.results import ResultsError
+from dropsim.io.atomic import ResultsError
 from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 from dropsim.io.sweep_yaml import RATIO_KEY, SweepError, load_sweep, parse_axis
 from dropsim.plots import sweep_plot

@@ -42,7 +42,7 @@ def test_the_committed_sweep_is_the_shipped_scenarios(table: tuple[pd.DataFrame,
     assert meta["axes"] == [{"key": RATIO_KEY, "values": grid, "mean_only": False}]
     assert [v["label"] for v in meta["laws"]] == LAWS and meta["n_drops"] == N_DROPS
     design = load_sweep(SCENARIO)
-    from dropsim.io.results import scenario_sha256
+    from dropsim.io.campaign_folder import scenario_sha256
 
     assert meta["scenario_sha256"] == scenario_sha256(design.text), (
         "scenarios/slegers2011_sweep.yaml changed since the sweep was committed: run "
@@ -95,7 +95,7 @@ SCALE_KEY = "dispersions.forecast.speed_scale"
 
 
 def test_the_committed_options_sweep_is_the_shipped_scenarios() -> None:
-    from dropsim.io.results import scenario_sha256
+    from dropsim.io.campaign_folder import scenario_sha256
 
     df, meta = read_sweep(OPTIONS_RESULTS / SWEEP_TABLE)
     _, summary_meta = read_sweep(OPTIONS_RESULTS / SUMMARY_TABLE)

@@ -29,7 +29,8 @@ from dropsim.campaign import tune as _tune
 from dropsim.campaign.compare import input_columns
 from dropsim.campaign.runner import CampaignInterrupted
 from dropsim.cli import app
-from dropsim.io.results import ResultsError, read_impacts
+from dropsim.io.atomic import ResultsError
+from dropsim.io.impacts_table import read_impacts
 from dropsim.io.scenario_yaml import load_scenario
 from dropsim.truth.dynamics import steady_turn, trim
 

@@ -41,10 +41,11 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from dropsim.campaign import stats as _stats
 from dropsim.campaign.runner import run_campaign
-from dropsim.io.results import lock_folder, read_impacts
+from dropsim.io.atomic import lock_folder
+from dropsim.io.impacts_table import read_impacts
 from dropsim.scenario import DISPERSED, Distribution, Fixed, Scenario
+from dropsim.summaries import BudgetRow, ErrorBudget
 from dropsim.truth.sensors import IM_PSI, MEASUREMENT_NAMES, SensorErrors
 
 __all__ = [
@@ -52,11 +53,8 @@ __all__ = [
     "SENSOR_PARTS",
     "SOURCES",
     "SOURCE_INPUTS",
-    "BudgetRow",
-    "ErrorBudget",
     "Variant",
     "budget_variants",
-    "residual_share_line",
     "run_budget",
     "scenario_sources",
     "sensors_with",
@@ -321,170 +319,6 @@ def budget_variants(scenario: Scenario) -> tuple[Variant, ...]:
     )
 
 
-@dataclass(frozen=True, kw_only=True)
-class BudgetRow:
-    """The campaign of one variant and its statistics.
-
-    Attributes
-    ----------
-    name, kind, source, label : str or None
-        As in ``dropsim.campaign.budget.Variant``.
-    out_dir : Path
-        The variant's campaign directory.
-    impacts_path : Path
-        Its ``impacts.parquet``.
-    n_drops, n_landed, n_failed : int
-        Drops of the campaign; landed drops (those in the statistics); the others.
-    failures : tuple of (str, int)
-        Failed drops by status.
-    cep_m : float
-        CEP about the target [m].
-    cep_ci_low_m, cep_ci_high_m : float
-        Percentile-bootstrap interval of the CEP [m], at level ``ci_level``.
-    ci_level : float
-        Level of that interval [-] (0.95).
-    mean_miss_m : float
-        Mean radial miss distance from the target of the landed drops [m].
-    r90_m : float
-        Radius about the target holding 90 % of the landed drops [m].
-    wall_time_s : float
-        Wall time of the variant's campaign [s].
-    stats : DispersionStats
-        Every statistic of the campaign (``dropsim.campaign.stats.campaign_stats``).
-    """
-
-    name: str
-    kind: str
-    source: str | None
-    label: str
-    out_dir: Path
-    impacts_path: Path
-    n_drops: int
-    n_landed: int
-    n_failed: int
-    failures: tuple[tuple[str, int], ...]
-    cep_m: float
-    cep_ci_low_m: float
-    cep_ci_high_m: float
-    ci_level: float
-    mean_miss_m: float
-    r90_m: float
-    wall_time_s: float
-    stats: _stats.DispersionStats
-
-
-@dataclass(frozen=True, kw_only=True)
-class ErrorBudget:
-    """Outcome of ``dropsim.campaign.budget.run_budget``: one row per variant.
-
-    Attributes
-    ----------
-    scenario_name : str
-    n_drops : int
-        Drops of every variant's campaign.
-    root_seed : int
-        Root seed shared by every variant.
-    out_dir : Path
-        Parent of the variants' directories.
-    rows : tuple of BudgetRow
-        In ``dropsim.campaign.budget.budget_variants`` order.
-    wall_time_s : float
-        Wall time of the whole budget [s].
-    verdict : tuple of str
-        The conclusions (``dropsim.campaign.budget.verdict_lines``): the largest source
-        alone and the largest reduction when removed, each difference with its paired
-        bootstrap interval.
-    """
-
-    scenario_name: str
-    n_drops: int
-    root_seed: int
-    out_dir: Path
-    rows: tuple[BudgetRow, ...]
-    wall_time_s: float
-    verdict: tuple[str, ...] = ()
-
-    def row(self, name: str) -> BudgetRow:
-        """The row of a variant by name (``"all"``, ``"alone_release"``, ...)."""
-        for r in self.rows:
-            if r.name == name:
-                return r
-        valid = ", ".join(r.name for r in self.rows)
-        raise KeyError(f"no variant {name!r} (expected one of: {valid})")
-
-    def _by_source(self, kind: str) -> dict[str, BudgetRow]:
-        return {r.source: r for r in self.rows if r.kind == kind and r.source is not None}
-
-    @property
-    def residual_cep_m(self) -> float:
-        """CEP of the ``none`` variant: the guidance's own residual [m]."""
-        return self.row("none").cep_m
-
-    @property
-    def all_cep_m(self) -> float:
-        """CEP of the scenario as it is [m] (``none``'s when it disperses nothing)."""
-        names = {r.name for r in self.rows}
-        return self.row("all" if "all" in names else "none").cep_m
-
-    def increment_m(self, source: str) -> float:
-        """CEP of ``alone_<source>`` minus the residual CEP [m]: what the source adds."""
-        return self.row(f"alone_{source}").cep_m - self.residual_cep_m
-
-    @property
-    def dominant_alone(self) -> str | None:
-        """The source whose ``alone`` variant has the largest CEP (``None``: no finite CEP)."""
-        alone = {s: r.cep_m for s, r in self._by_source("alone").items() if math.isfinite(r.cep_m)}
-        return max(alone, key=alone.__getitem__) if alone else None
-
-    @property
-    def dominant_removed(self) -> str | None:
-        """The source whose removal lowers the CEP most, i.e. whose ``without`` variant has
-        the smallest CEP (``None``: no finite CEP)."""
-        without = {
-            s: r.cep_m for s, r in self._by_source("without").items() if math.isfinite(r.cep_m)
-        }
-        return min(without, key=without.__getitem__) if without else None
-
-    def lines(self) -> list[str]:
-        """The budget as a text table, one variant a line, the residual first, each source
-        alone with its increment over the residual, and the conclusions (``verdict``)."""
-        pct = f"{100 * self.rows[0].ci_level:g} %" if self.rows else "95 %"
-        width = max([len("variant"), *(len(r.label) for r in self.rows)])
-        out = [
-            f"error budget: {self.scenario_name}  {self.n_drops} drops a variant  "
-            f"root seed {self.root_seed}",
-            f"{'variant':<{width}}  {'CEP [m]':>8}  {'over resid. [m]':>15}  "
-            f"{pct + ' CI [m]':>15}  {'mean miss [m]':>13}  {'R90 [m]':>8}  failures",
-        ]
-        residual = self.residual_cep_m
-        for r in self.rows:
-            ci = f"{r.cep_ci_low_m:.2f}-{r.cep_ci_high_m:.2f}"
-            detail = ", ".join(f"{s} {n}" for s, n in r.failures)
-            failed = f"{r.n_failed} ({detail})" if r.n_failed else "0"
-            over = f"{r.cep_m - residual:+.2f}" if r.kind == "alone" else ""
-            out.append(
-                f"{r.label:<{width}}  {r.cep_m:>8.2f}  {over:>15}  {ci:>15}  "
-                f"{r.mean_miss_m:>13.2f}  {r.r90_m:>8.2f}  {failed}"
-            )
-        share = residual_share_line(residual, self.all_cep_m)
-        out += [share] if share else []
-        out += list(self.verdict)
-        if len(self.rows) == 1:
-            out.append("the scenario disperses nothing: its CEP is the guidance's residual")
-        out.append("CEP, mean miss and R90 about the target, failed drops excluded")
-        return out
-
-
-def residual_share_line(residual_cep_m: float, all_cep_m: float) -> str:
-    """How much of the CEP with every source the guidance residual is ('' when undefined)."""
-    if not (math.isfinite(all_cep_m) and all_cep_m > 0.0 and math.isfinite(residual_cep_m)):
-        return ""
-    return (
-        f"guidance residual (no error at all): {residual_cep_m:.2f} m of the {all_cep_m:.2f} m "
-        f"CEP with every source ({100.0 * residual_cep_m / all_cep_m:.0f} %)"
-    )
-
-
 def verdict_lines(
     tables: Mapping[str, Any],
     ceps: Mapping[str, float],
@@ -618,9 +452,9 @@ def run_budget(
         Bad arguments, or a campaign that was interrupted
         (:class:`~dropsim.campaign.runner.CampaignInterrupted`; finished variants and drops
         are on disk, ``resume=True`` continues).
-    dropsim.io.results.ResultsError
+    dropsim.io.atomic.ResultsError
         A variant's directory holds a campaign and ``resume`` is false, or another campaign.
-    dropsim.io.results.FolderLockedError
+    dropsim.io.atomic.FolderLockedError
         Another process is writing ``out_dir`` (a budget) or one of its variants.
 
     References

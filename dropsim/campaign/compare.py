@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -42,6 +41,7 @@ from dropsim.campaign.stats import (
     landed_mask,
 )
 from dropsim.scenario import DISPERSED, Scenario
+from dropsim.summaries import CepDifference, Comparison, DropChange
 from dropsim.truth.sensors import MEASUREMENT_NAMES
 
 #: Columns every compared table must hold.
@@ -85,177 +85,6 @@ def design_columns(scenario_a: Scenario, scenario_b: Scenario) -> tuple[str, ...
     return tuple(out)
 
 
-@dataclass(frozen=True, kw_only=True)
-class DropChange:
-    """One drop's miss in both campaigns.
-
-    Attributes
-    ----------
-    drop_id : int
-        The drop id (the same drop in both, since the tables are paired).
-    miss_a_m, miss_b_m : float
-        Radial miss about the target in A and in B [m].
-    """
-
-    drop_id: int
-    miss_a_m: float
-    miss_b_m: float
-
-    @property
-    def difference_m(self) -> float:
-        """Miss in B minus miss in A [m]; negative when B lands closer."""
-        return self.miss_b_m - self.miss_a_m
-
-
-@dataclass(frozen=True, kw_only=True)
-class Comparison:
-    """Result of :func:`compare_tables` (B against A).
-
-    Attributes
-    ----------
-    paired : bool
-        Whether the tables are paired (same root seed, identical sampled inputs per common
-        drop id). The paired statistics below are NaN / empty when not.
-    unpaired_reason : str
-        Why they are not paired, one clause (empty when paired).
-    differing_inputs : tuple of str
-        Sampled input columns whose values differ for some common drop id.
-    by_design : tuple of str
-        Those of them that differ by design (the caller's ``by_design``: drawn from the same
-        streams with another distribution); the tables are paired despite them.
-    root_seed_a, root_seed_b : int
-        The tables' root seeds.
-    n_drops_a, n_drops_b : int
-        Rows of each table.
-    n_landed_a, n_landed_b : int
-        Landed drops of each table.
-    n_common : int
-        Drop ids present in both tables.
-    n_landed_both : int
-        Drop ids landed in both (the paired sample).
-    cep_a_m, cep_b_m : float
-        CEP about the target [m] of the compared drops: the drops landed in both when paired,
-        every landed drop of each table otherwise.
-    cep_a_ci_m, cep_b_ci_m : (float, float)
-        Percentile-bootstrap intervals of those CEPs [m].
-    ci_level : float
-        Level of every interval [-].
-    n_bootstrap : int
-        Resamples behind every interval.
-    mean_difference_m, median_difference_m : float
-        Mean and median of the per-drop miss difference B - A [m] (paired).
-    mean_difference_ci_m, median_difference_ci_m : (float, float)
-        Their bootstrap intervals [m].
-    share_closer : float
-        Fraction of the paired drops that land strictly closer in B [-].
-    share_farther : float
-        Fraction that land strictly farther in B [-] (the rest are ties).
-    cep_difference_m : float
-        CEP of B minus CEP of A on the paired drops [m].
-    cep_difference_ci_m : (float, float)
-        Its paired bootstrap interval (drop ids resampled jointly) [m].
-    top_changes : tuple of DropChange
-        The paired drops with the largest nonzero ``|B - A|`` (at most
-        :data:`N_TOP_CHANGES`), largest first, ties by drop id; empty when none changed.
-    mannwhitney_u : float
-        Mann-Whitney U statistic of B's landed misses against A's (unpaired), NaN when paired.
-    mannwhitney_p : float
-        Its two-sided p-value, NaN when paired.
-    """
-
-    paired: bool
-    unpaired_reason: str
-    differing_inputs: tuple[str, ...]
-    root_seed_a: int
-    root_seed_b: int
-    n_drops_a: int
-    n_drops_b: int
-    n_landed_a: int
-    n_landed_b: int
-    n_common: int
-    n_landed_both: int
-    cep_a_m: float
-    cep_b_m: float
-    cep_a_ci_m: tuple[float, float]
-    cep_b_ci_m: tuple[float, float]
-    ci_level: float
-    n_bootstrap: int
-    mean_difference_m: float = math.nan
-    mean_difference_ci_m: tuple[float, float] = (math.nan, math.nan)
-    median_difference_m: float = math.nan
-    median_difference_ci_m: tuple[float, float] = (math.nan, math.nan)
-    share_closer: float = math.nan
-    share_farther: float = math.nan
-    cep_difference_m: float = math.nan
-    cep_difference_ci_m: tuple[float, float] = (math.nan, math.nan)
-    top_changes: tuple[DropChange, ...] = ()
-    mannwhitney_u: float = math.nan
-    mannwhitney_p: float = math.nan
-    by_design: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        if self.paired == bool(self.unpaired_reason):
-            raise ValueError("unpaired_reason: expected a reason exactly when not paired")
-        if not 0.0 < self.ci_level < 1.0:
-            raise ValueError(f"ci_level: expected 0 < level < 1, got {self.ci_level!r}")
-
-    def lines(self) -> list[str]:
-        """Human-readable summary, one statistic a line (B - A throughout)."""
-        pct = f"{100 * self.ci_level:g} %"
-
-        def ci(v: tuple[float, float]) -> str:
-            return f"{pct} CI [{v[0]:+.2f}, {v[1]:+.2f}] m"
-
-        def ci_abs(v: tuple[float, float]) -> str:
-            return f"{pct} CI {v[0]:.2f}-{v[1]:.2f} m"
-
-        out = [
-            f"drops: A {self.n_drops_a} ({self.n_drops_a - self.n_landed_a} failed), "
-            f"B {self.n_drops_b} ({self.n_drops_b - self.n_landed_b} failed); "
-            f"{self.n_common} drop ids in both, {self.n_landed_both} landed in both",
-        ]
-        if self.paired:
-            same = (
-                "the same seed streams per drop id; differing by design: "
-                f"{', '.join(self.by_design)} (drawn with another distribution)"
-                if self.by_design
-                else "identical sampled inputs per drop id"
-            )
-            out += [
-                f"paired: root seed {self.root_seed_a}, {same}; "
-                f"statistics of the {self.n_landed_both} drops landed in both",
-                f"CEP about target: A {self.cep_a_m:.2f} m ({ci_abs(self.cep_a_ci_m)}), "
-                f"B {self.cep_b_m:.2f} m ({ci_abs(self.cep_b_ci_m)})",
-                f"CEP difference B - A: {self.cep_difference_m:+.2f} m "
-                f"({ci(self.cep_difference_ci_m)}, paired bootstrap of {self.n_bootstrap})",
-                f"miss difference B - A: mean {self.mean_difference_m:+.2f} m "
-                f"({ci(self.mean_difference_ci_m)}), median {self.median_difference_m:+.2f} m "
-                f"({ci(self.median_difference_ci_m)})",
-                f"closer in B: {100 * self.share_closer:.1f} % of drops, farther: "
-                f"{100 * self.share_farther:.1f} %, "
-                f"unchanged: {100 * (1 - self.share_closer - self.share_farther):.1f} %",
-                f"largest changes (top {len(self.top_changes)} by |B - A|):"
-                if self.top_changes
-                else "largest changes: none, every paired drop lands where it did",
-            ]
-            out += [
-                f"  drop {c.drop_id}: A {c.miss_a_m:.2f} m, B {c.miss_b_m:.2f} m, "
-                f"B - A {c.difference_m:+.2f} m"
-                for c in self.top_changes
-            ]
-        else:
-            out += [
-                f"not paired: {self.unpaired_reason}; comparing the distributions of the "
-                f"landed misses instead",
-                f"CEP about target: A {self.cep_a_m:.2f} m ({ci_abs(self.cep_a_ci_m)}, "
-                f"n={self.n_landed_a}), B {self.cep_b_m:.2f} m ({ci_abs(self.cep_b_ci_m)}, "
-                f"n={self.n_landed_b})",
-                f"Mann-Whitney U (two-sided) of the misses: U = {self.mannwhitney_u:.1f}, "
-                f"p = {self.mannwhitney_p:.3g}",
-            ]
-        return out
-
-
 def _columns(df: Any, name: str) -> dict[str, NDArray[Any]]:
     missing = [c for c in REQUIRED_COLUMNS if c not in df.columns]
     if missing:
@@ -292,7 +121,7 @@ def compare_tables(
     Parameters
     ----------
     df_a, df_b : pandas.DataFrame
-        Impacts tables (:func:`dropsim.io.results.read_impacts`); they need ``drop_id``,
+        Impacts tables (:func:`dropsim.io.impacts_table.read_impacts`); they need ``drop_id``,
         ``status``, ``miss_downwind_m`` and ``miss_crosswind_m``.
     root_seed_a, root_seed_b : int
         Their root seeds (file metadata).
@@ -445,31 +274,6 @@ def _paired_bootstrap(
     alpha = 1.0 - ci_level
     q = np.quantile(boot, [alpha / 2.0, 1.0 - alpha / 2.0], axis=1, method="linear")
     return tuple((float(q[0, k]), float(q[1, k])) for k in range(5))
-
-
-@dataclass(frozen=True, kw_only=True)
-class CepDifference:
-    """CEP(B) - CEP(A) on the drops landed in both, with its paired bootstrap interval.
-
-    Attributes
-    ----------
-    difference_m : float
-        CEP of B minus CEP of A [m] (NaN without a drop landed in both).
-    ci_m : (float, float)
-        Its percentile-bootstrap interval [m], drop ids resampled jointly.
-    n_drops : int
-        The drops landed in both.
-    """
-
-    difference_m: float
-    ci_m: tuple[float, float]
-    n_drops: int
-
-    @property
-    def resolved(self) -> bool:
-        """Whether the interval excludes 0 (B's CEP told apart from A's at its level)."""
-        lo, hi = self.ci_m
-        return bool(lo > 0.0 or hi < 0.0)
 
 
 def cep_difference(

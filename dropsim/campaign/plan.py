@@ -51,7 +51,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dropsim.campaign.runner import CampaignError, run_campaign, shared_dask_scheduler
-from dropsim.io import results as _results
+from dropsim.io.atomic import OutputError, atomic_write, file_sha256, json_safe, lock_folder
+from dropsim.io.campaign_folder import scenario_sha256
+from dropsim.io.impacts_table import read_impacts
 from dropsim.scenario import Scenario, forecast_wind_ned_mps, mean_wind_below_ned_mps
 from dropsim.truth.wind import RampWind
 
@@ -456,7 +458,7 @@ def anchor_ramp(
         resume=True,
         **run_kwargs,
     )
-    df, _ = _results.read_impacts(summary.impacts_path)
+    df, _ = read_impacts(summary.impacts_path)
     tips = df["tip_altitude_m"].to_numpy(dtype=float)
     tips = tips[np.isfinite(tips)]
     if tips.size == 0:
@@ -820,7 +822,7 @@ def _fly_point(
     n_run = 0
     df = None
     if table.is_file():
-        df, _ = _results.read_impacts(table)
+        df, _ = read_impacts(table)
         if len(df) < n_drops:
             df = None
     if df is None:
@@ -833,7 +835,7 @@ def _fly_point(
             **run_kwargs,
         )
         n_run = summary.n_run
-        df, _ = _results.read_impacts(summary.impacts_path)
+        df, _ = read_impacts(summary.impacts_path)
     df = df.iloc[:n_drops]
     status = df["status"].to_numpy(dtype=str)
     miss = df["miss_m"].to_numpy(dtype=float)
@@ -1355,13 +1357,13 @@ def _settings_doc(
     doc: dict[str, Any] = {
         "plan_version": PLAN_VERSION,
         "settings": asdict(settings),
-        "scenario_sha256": _results.scenario_sha256(drop_identity_text(scenario)),
+        "scenario_sha256": scenario_sha256(drop_identity_text(scenario)),
         "update": None,
     }
     if update is not None:
         doc["update"] = {
-            "from_plan_sha256": _results.file_sha256(Path(update.from_dir) / SUMMARY),
-            "wind_sha256": _results.file_sha256(Path(update.wind_file)),
+            "from_plan_sha256": file_sha256(Path(update.from_dir) / SUMMARY),
+            "wind_sha256": file_sha256(Path(update.wind_file)),
         }
     return doc
 
@@ -1461,16 +1463,16 @@ def plan_release(
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         text = json.dumps(doc, indent=1, sort_keys=True) + "\n"
-        _results.atomic_write(out_dir / SETTINGS, lambda f: f.write(text.encode()))
+        atomic_write(out_dir / SETTINGS, lambda f: f.write(text.encode()))
     except OSError as exc:
-        raise _results.OutputError(f"{out_dir / SETTINGS}: cannot write ({exc})") from None
+        raise OutputError(f"{out_dir / SETTINGS}: cannot write ({exc})") from None
     if backend == "loky" and jobs == -1:
         jobs = os.cpu_count() or 1
     regions: dict[str, Region] = {}
     modes = MODES if settings.unguided else ("guided",)
     report = None
     with (
-        _results.lock_folder(out_dir),
+        lock_folder(out_dir),
         shared_dask_scheduler(backend, scheduler, jobs) as shared,
     ):
         run_kwargs = {"jobs": jobs, "backend": backend, "scheduler": shared}
@@ -1638,7 +1640,7 @@ def plan_summary(result: PlanResult, update: WindUpdate | None = None) -> dict[s
         upd = {
             "from": str(update.from_dir),
             "wind_file": str(update.wind_file),
-            "wind_sha256": _results.file_sha256(update.wind_file),
+            "wind_sha256": file_sha256(update.wind_file),
             "old_carp": u.old_carp,
             "old_carp_now": _point_doc(u.old_carp_now),
             "distance_m": u.distance_m,
@@ -1666,7 +1668,7 @@ def points_digest(out_dir: Path, keys: Iterable[str]) -> str:
         path = Path(out_dir) / POINTS / key / "impacts.parquet"
         if not path.is_file():
             return ""
-        digest.update(f"{key} {_results.file_sha256(path)}\n".encode())
+        digest.update(f"{key} {file_sha256(path)}\n".encode())
     return digest.hexdigest()
 
 
@@ -1683,7 +1685,7 @@ def write_plan(result: PlanResult, scenario: Scenario, update: WindUpdate | None
     out = result.out_dir
     rows = plan_rows(result, scenario)
     table = pa.Table.from_pylist(rows)
-    summary = _results.json_safe(plan_summary(result, update))
+    summary = json_safe(plan_summary(result, update))
     meta = {b"dropsim_plan": json.dumps(summary, sort_keys=True, allow_nan=False).encode()}
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
     buffer = io.BytesIO()
@@ -1701,9 +1703,9 @@ def write_plan(result: PlanResult, scenario: Scenario, update: WindUpdate | None
         (out / SUMMARY, lambda f: f.write(text.encode())),
     ):
         try:
-            _results.atomic_write(path, write)
+            atomic_write(path, write)
         except OSError as exc:
-            raise _results.OutputError(f"{path}: cannot write ({exc})") from None
+            raise OutputError(f"{path}: cannot write ({exc})") from None
 
 
 def read_plan(out_dir: Path) -> dict[str, Any]:
@@ -1737,7 +1739,7 @@ def read_plan(out_dir: Path) -> dict[str, Any]:
     table = out_dir / TABLE
     if not isinstance(digests, dict) or not table.is_file():
         raise PlanError(f"{path}: no digests or no {TABLE}: not a complete plan (plan again)")
-    if _results.file_sha256(table) != digests.get(TABLE):
+    if file_sha256(table) != digests.get(TABLE):
         raise PlanError(f"{table}: does not match the digest in {SUMMARY} (edited or damaged)")
     import pyarrow.parquet as pq
 
@@ -1774,9 +1776,7 @@ def read_plan_of(scenario: Scenario, plan_dir: Path) -> dict[str, Any]:
         raise PlanError(f"{plan_dir / SETTINGS}: cannot read the plan's settings ({exc})") from None
     from dropsim.io.scenario_yaml import drop_identity_text
 
-    if settings_doc.get("scenario_sha256") != _results.scenario_sha256(
-        drop_identity_text(scenario)
-    ):
+    if settings_doc.get("scenario_sha256") != scenario_sha256(drop_identity_text(scenario)):
         what = (
             " (a re-plan after a new wind: give the scenario with that wind)"
             if doc.get("update")
@@ -1820,7 +1820,7 @@ def carp_check_line(plan_dir: Path, impacts_path: Path) -> str:
     doc = read_plan(plan_dir)
     radius = float(doc["settings"]["radius_m"])
     carp = doc["regions"]["guided"]["carp"]
-    df, _ = _results.read_impacts(impacts_path)
+    df, _ = read_impacts(impacts_path)
     landed = (df["status"] == "landed").to_numpy()
     within = int(np.sum(landed & (df["miss_m"].to_numpy(dtype=float) <= radius)))
     n = len(df)

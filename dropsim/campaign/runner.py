@@ -10,7 +10,7 @@ Drops are grouped into chunks (one joblib task each); chunks are submitted a few
 and each is written to disk as a Parquet part the moment it comes back
 (``return_as="generator_unordered"``), so the parent's memory holds a handful of chunks, not
 the campaign. When every drop is written the parts are assembled into
-``out_dir/impacts.parquet`` (see :mod:`dropsim.io.results`).
+``out_dir/impacts.parquet`` (see :mod:`dropsim.io.campaign_folder`).
 
 Failures stay at the single-drop boundary: an exception while sampling or flying a drop,
 and a "landed" result with a non-finite impact, become a row with status ``"error"`` or
@@ -21,7 +21,7 @@ the drop is known; a drop that kills its worker :data:`CRASH_ATTEMPTS` times alo
 an ``"error"`` row saying so (the same row however often the campaign is run).
 
 The process running the campaign holds the output folder's lock
-(:func:`dropsim.io.results.lock_folder`) from start to end. Its loky workers (and those of
+(:func:`dropsim.io.atomic.lock_folder`) from start to end. Its loky workers (and those of
 its private dask cluster) watch it and exit within :data:`WATCHDOG_PERIOD_S` seconds when it
 dies, so ``kill -9`` leaves no orphaned worker. SIGTERM and SIGHUP stop the campaign as
 Ctrl-C does, with its finished drops saved.
@@ -54,8 +54,11 @@ from dropsim.campaign.drops import (
 )
 from dropsim.campaign.drops import impact_geodetic as impact_geodetic
 from dropsim.campaign.drops import run_drop as run_drop
-from dropsim.io import results as _results
-from dropsim.io.impacts_schema import impacts_schema
+from dropsim.io.atomic import OutputError, lock_folder
+from dropsim.io.campaign_folder import CampaignIdentity, append_run_log, is_complete_table
+from dropsim.io.impacts_schema import SCHEMA_VERSION, impacts_schema
+from dropsim.io.impacts_table import IMPACTS, ImpactsMetadata, environment_versions, read_impacts
+from dropsim.io.parts import PartStore
 from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, Scenario
 from dropsim.sim import DropResult, FlightSetup
 
@@ -551,7 +554,7 @@ def _identity_text(scenario: Scenario) -> str:
 
 def campaign_identity(
     scenario: Scenario, *, root_seed: int, n_drops: int
-) -> tuple[_results.CampaignIdentity, str]:
+) -> tuple[CampaignIdentity, str]:
     """What a resumed campaign must share with the one on disk, and the resolved text.
 
     The scenario is compared resolved (every default explicit, the ``campaign`` defaults
@@ -563,7 +566,7 @@ def campaign_identity(
     from dropsim.io.scenario_yaml import drop_identity_text
 
     identity_text = drop_identity_text(scenario)
-    identity = _results.CampaignIdentity.of(identity_text, root_seed=root_seed, n_drops=n_drops)
+    identity = CampaignIdentity.of(identity_text, root_seed=root_seed, n_drops=n_drops)
     return identity, identity_text
 
 
@@ -606,7 +609,7 @@ def run_campaign(
         Address of a dask scheduler (``tcp://host:8786``); only with ``backend="dask"``.
     resume : bool
         Continue the campaign in ``out_dir``, running exactly the drops not yet written.
-        Refused (:class:`~dropsim.io.results.CampaignMismatchError`) when ``out_dir`` holds
+        Refused (:class:`~dropsim.io.campaign_folder.CampaignMismatchError`) when ``out_dir`` holds
         another campaign (resolved scenario, root seed, fewer drops or dropsim version; see
         :func:`campaign_identity`). With more drops than on disk, a finished campaign is
         extended by the next drop ids and its table equals a run of that many drops.
@@ -634,11 +637,11 @@ def run_campaign(
     CampaignError
         Bad arguments, an unusable dask scheduler, or workers that keep dying before they
         fly anything.
-    dropsim.io.results.FolderLockedError
+    dropsim.io.atomic.FolderLockedError
         Another process is writing ``out_dir``.
-    dropsim.io.results.OutputError
+    dropsim.io.atomic.OutputError
         ``out_dir`` cannot be created or its manifest cannot be written.
-    dropsim.io.results.ResultsError
+    dropsim.io.atomic.ResultsError
         ``out_dir`` already holds a campaign and ``resume`` is false, or holds another one.
     """
     t_start = time.perf_counter()
@@ -660,7 +663,7 @@ def run_campaign(
         raise CampaignError(f"root_seed: expected 0 <= seed <= 2**63 - 1, got {root_seed!r}")
 
     out_dir = Path(out_dir)
-    with _results.lock_folder(out_dir):
+    with lock_folder(out_dir):
         summary = _run_locked(
             scenario,
             n_drops=n_drops,
@@ -696,7 +699,7 @@ def _run_locked(
     """:func:`run_campaign` once the output folder's lock is held."""
     text = _identity_text(scenario)
     identity, identity_text = campaign_identity(scenario, root_seed=root_seed, n_drops=n_drops)
-    store = _results.PartStore(
+    store = PartStore(
         out_dir,
         identity,
         resume=resume,
@@ -707,7 +710,7 @@ def _run_locked(
     for line in store.rejected:
         if on_warning is not None:
             on_warning(line)
-    final = out_dir / _results.IMPACTS
+    final = out_dir / IMPACTS
     missing = store.missing_ids()
     jobs = effective_jobs(jobs, len(missing), backend)
     if NO_WORKERS_REASON and backend == "loky" and _n_workers(jobs) > 1:
@@ -775,7 +778,7 @@ def _run_locked(
             else "interrupted"
         )
         raise _interrupted(how, store, out_dir) from None
-    except _results.OutputError as exc:
+    except OutputError as exc:
         raise _interrupted(str(exc), store, out_dir, CampaignOutputError) from None
     except _WorkersKeepDying as exc:
         raise _interrupted(f"stopped: {exc}", store, out_dir) from None
@@ -790,7 +793,7 @@ def _run_locked(
         _log_run(
             out_dir, n_run=n_run, n_drops=n_drops, backend=backend, jobs=jobs, wall=wall_time_s
         )
-    df, _ = _results.read_impacts(final)
+    df, _ = read_impacts(final)
     summary_stats = _stats.campaign_stats(df, root_seed)
     return CampaignSummary(
         out_dir=out_dir,
@@ -805,14 +808,14 @@ def _run_locked(
     )
 
 
-def _metadata(text: str, root_seed: int, n_drops: int) -> _results.ImpactsMetadata:
-    return _results.ImpactsMetadata(
+def _metadata(text: str, root_seed: int, n_drops: int) -> ImpactsMetadata:
+    return ImpactsMetadata(
         scenario_text=text,
         root_seed=root_seed,
         n_drops=n_drops,
         dropsim_version=dropsim.__version__,
-        schema_version=_results.SCHEMA_VERSION,
-        **_results.environment_versions(),
+        schema_version=SCHEMA_VERSION,
+        **environment_versions(),
     )
 
 
@@ -946,22 +949,22 @@ def _log_run(
         "wall_time_s": round(wall, 3),
     }
     try:
-        _results.append_run_log(out_dir, entry)
+        append_run_log(out_dir, entry)
     except OSError:
         pass
 
 
 def _interrupted(
     what: str,
-    store: _results.PartStore,
+    store: PartStore,
     out_dir: Path,
     kind: type[CampaignInterrupted] = CampaignInterrupted,
 ) -> CampaignInterrupted:
     """The error of a stopped campaign; its count is what the manifest on disk lists."""
     n_done = len(store.completed_ids())
     n_drops = store.identity.n_drops
-    final = out_dir / _results.IMPACTS
-    if n_done == n_drops and _results.is_complete_table(final, store.identity):
+    final = out_dir / IMPACTS
+    if n_done == n_drops and is_complete_table(final, store.identity):
         # finished after all: the stop came during or after the final write
         return kind(
             f"{what} after the campaign finished: {final} is complete",

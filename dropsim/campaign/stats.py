@@ -32,11 +32,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from dropsim.summaries import DispersionStats, Ellipse, RatioBin
 
 FloatArray = NDArray[np.float64]
 
@@ -159,47 +160,6 @@ def chi2_2dof_scale(containment: float) -> float:
     return -2.0 * math.log1p(-containment)
 
 
-@dataclass(frozen=True, kw_only=True)
-class Ellipse:
-    """A covariance-based containment ellipse in the target frame.
-
-    Attributes
-    ----------
-    containment : float
-        Fraction of a bivariate normal population inside the ellipse [-].
-    center_x_m, center_y_m : float
-        Centre (the mean point of impact): down range and cross range [m].
-    semi_major_m, semi_minor_m : float
-        Semi-axes [m].
-    orientation_rad : float
-        Angle of the major axis from the down-range axis towards the cross-range axis,
-        in (-pi/2, pi/2] [rad].
-    """
-
-    containment: float
-    center_x_m: float
-    center_y_m: float
-    semi_major_m: float
-    semi_minor_m: float
-    orientation_rad: float
-
-    @property
-    def label(self) -> str:
-        """Legend text, e.g. ``"50 % ellipse"``."""
-        return f"{100.0 * self.containment:g} % ellipse"
-
-    def contains(self, x_m: ArrayLike, y_m: ArrayLike) -> NDArray[np.bool_]:
-        """Whether each point (down range, cross range) [m] lies inside (or on) the ellipse."""
-        dx = np.asarray(x_m, dtype=float) - self.center_x_m
-        dy = np.asarray(y_m, dtype=float) - self.center_y_m
-        c, s = math.cos(self.orientation_rad), math.sin(self.orientation_rad)
-        u = c * dx + s * dy
-        v = -s * dx + c * dy
-        a, b = self.semi_major_m, self.semi_minor_m
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.asarray((u / a) ** 2 + (v / b) ** 2 <= 1.0)
-
-
 def containment_ellipse(x_m: ArrayLike, y_m: ArrayLike, containment: float) -> Ellipse:
     """Ellipse holding ``containment`` of a bivariate normal fitted to the points.
 
@@ -249,29 +209,6 @@ def containment_ellipse(x_m: ArrayLike, y_m: ArrayLike, containment: float) -> E
     )
 
 
-@dataclass(frozen=True, kw_only=True)
-class RatioBin:
-    """CEP of the landed drops in one bin of wind-to-airspeed ratio.
-
-    Attributes
-    ----------
-    label : str
-        ``"<0.5"``, ``"0.5-0.75"``, ``"0.75-1.0"`` or ``">=1.0"``.
-    lower, upper : float
-        Bin edges [-], ``lower <= ratio < upper`` (infinite at the ends).
-    n_landed : int
-        Landed drops in the bin.
-    cep_m : float
-        CEP about the target of those drops [m]; NaN when the bin is empty.
-    """
-
-    label: str
-    lower: float
-    upper: float
-    n_landed: int
-    cep_m: float
-
-
 def cep_by_wind_ratio(radius_m: ArrayLike, wind_ratio: ArrayLike) -> tuple[RatioBin, ...]:
     """CEP in the bins <0.5, 0.5-0.75, 0.75-1.0 and >=1.0 of wind-to-airspeed ratio.
 
@@ -306,132 +243,6 @@ def cep_by_wind_ratio(radius_m: ArrayLike, wind_ratio: ArrayLike) -> tuple[Ratio
             )
         )
     return tuple(bins)
-
-
-@dataclass(frozen=True, kw_only=True)
-class DispersionStats:
-    """Summary statistics of a campaign's impacts (target frame, see module notes).
-
-    Attributes
-    ----------
-    n_drops : int
-        Rows in the table, landed or not.
-    n_landed : int
-        Drops included in the statistics.
-    failures : tuple of (str, int)
-        Count of excluded drops by status, sorted by status.
-    failure_policy : str
-        How failed drops are treated (``dropsim.campaign.stats.FAILURE_POLICY``).
-    interpolation : str
-        Quantile rule of every radius (``dropsim.campaign.stats.INTERPOLATION``).
-    cep_m : float
-        CEP about the target [m].
-    cep_ci_low_m, cep_ci_high_m : float
-        Percentile-bootstrap interval of the CEP [m].
-    ci_level : float
-        Level of that interval [-].
-    n_bootstrap : int
-        Resamples behind it.
-    mean_miss_m : float
-        Mean radial miss about the target of the landed drops [m].
-    r90_m, r95_m : float
-        Radii holding 90 % and 95 % of the impacts about the target [m].
-    mpi_x_m, mpi_y_m : float
-        Mean point of impact, down range and cross range of the target [m]; these are also
-        the mean miss along and across the assumed wind.
-    std_x_m, std_y_m : float
-        Standard deviation (``ddof=1``) of the miss along and across the assumed wind [m].
-    cep_mpi_m : float
-        CEP about the mean point of impact [m] (the precision part, bias removed).
-    r90_mpi_m, r95_mpi_m : float
-        Radii about the mean point of impact holding 90 % and 95 % of the impacts [m].
-    ellipses : tuple of Ellipse
-        Containment ellipses for ``dropsim.campaign.stats.ELLIPSE_CONTAINMENTS`` (50 % and 95 %).
-    by_wind_ratio : tuple of RatioBin
-        CEP by wind-to-airspeed ratio bin; empty when no ratio was given.
-    """
-
-    n_drops: int
-    n_landed: int
-    failures: tuple[tuple[str, int], ...]
-    failure_policy: str
-    interpolation: str
-    cep_m: float
-    cep_ci_low_m: float
-    cep_ci_high_m: float
-    ci_level: float
-    n_bootstrap: int
-    mean_miss_m: float
-    r90_m: float
-    r95_m: float
-    mpi_x_m: float
-    mpi_y_m: float
-    std_x_m: float
-    std_y_m: float
-    cep_mpi_m: float
-    ellipses: tuple[Ellipse, ...]
-    r90_mpi_m: float = math.nan
-    r95_mpi_m: float = math.nan
-    by_wind_ratio: tuple[RatioBin, ...]
-
-    @property
-    def n_failed(self) -> int:
-        """Number of drops excluded from the statistics."""
-        return self.n_drops - self.n_landed
-
-    def ellipse(self, containment: float) -> Ellipse:
-        """The ellipse of that containment (0.5 or 0.95)."""
-        for e in self.ellipses:
-            if math.isclose(e.containment, containment):
-                return e
-        raise KeyError(f"no {100 * containment:g} % ellipse; have {self.ellipses!r}")
-
-    def lines(self, *, about: str = "target") -> list[str]:
-        """Human-readable summary, one statistic a line.
-
-        Parameters
-        ----------
-        about : {"target", "mpi"}
-            Which CEP to put first.
-        """
-        if about not in ("target", "mpi"):
-            raise ValueError(f"about: expected 'target' or 'mpi', got {about!r}")
-        pct = f"{100 * self.ci_level:g} %"
-        cep_target = (
-            f"CEP about target: {self.cep_m:.2f} m "
-            f"({pct} CI {self.cep_ci_low_m:.2f}-{self.cep_ci_high_m:.2f} m, "
-            f"bootstrap of {self.n_bootstrap})"
-        )
-        cep_mpi = f"CEP about mean point of impact: {self.cep_mpi_m:.2f} m"
-        failed = ", ".join(f"{s} {n}" for s, n in self.failures) or "none"
-        out = [
-            f"drops: {self.n_drops}  landed: {self.n_landed}  failed: {self.n_failed} ({failed})",
-            f"failure policy: {self.failure_policy}",
-            *((cep_target, cep_mpi) if about == "target" else (cep_mpi, cep_target)),
-            f"R90: {self.r90_m:.2f} m  R95: {self.r95_m:.2f} m (about target)"
-            if about == "target"
-            else f"R90: {self.r90_mpi_m:.2f} m  R95: {self.r95_mpi_m:.2f} m (about mean point "
-            f"of impact; about target {self.r90_m:.2f} m, {self.r95_m:.2f} m)",
-            f"mean point of impact: {self.mpi_x_m:+.2f} m down range, "
-            f"{self.mpi_y_m:+.2f} m cross range",
-            f"miss along wind: mean {self.mpi_x_m:+.2f} m, std {self.std_x_m:.2f} m; "
-            f"across wind: mean {self.mpi_y_m:+.2f} m, std {self.std_y_m:.2f} m",
-        ]
-        for e in self.ellipses:
-            out.append(
-                f"{e.label}: semi-axes {e.semi_major_m:.2f} x {e.semi_minor_m:.2f} m, "
-                f"major axis {math.degrees(e.orientation_rad):+.1f} deg from down range"
-            )
-        if self.by_wind_ratio:
-            parts = [
-                f"{b.label}: {b.cep_m:.2f} m (n={b.n_landed})"
-                if b.n_landed
-                else f"{b.label}: - (n=0)"
-                for b in self.by_wind_ratio
-            ]
-            out.append("CEP by wind/airspeed ratio: " + "; ".join(parts))
-        out.append(f"radius quantiles: {self.interpolation}")
-        return out
 
 
 def landed_mask(status: ArrayLike, x_m: ArrayLike, y_m: ArrayLike) -> NDArray[np.bool_]:
@@ -581,7 +392,7 @@ def campaign_stats(df: Any, root_seed: int) -> DispersionStats:
     Parameters
     ----------
     df : pandas.DataFrame
-        The table of :func:`dropsim.io.results.read_impacts` (only its columns are read,
+        The table of :func:`dropsim.io.impacts_table.read_impacts` (only its columns are read,
         as numpy arrays).
     root_seed : int
         Its root seed (from the file metadata), which seeds the bootstrap.

@@ -33,7 +33,14 @@ import dropsim
 from dropsim.campaign import stats as _stats
 from dropsim.campaign.compare import compare_tables
 from dropsim.campaign.runner import CampaignSummary, Progress, run_campaign, shared_dask_scheduler
-from dropsim.io import results as _results
+from dropsim.io.atomic import ResultsError, atomic_write, lock_folder
+from dropsim.io.campaign_folder import (
+    check_folder_manifest,
+    read_described_table,
+    scenario_sha256,
+    write_described_table,
+)
+from dropsim.io.impacts_table import read_impacts
 from dropsim.io.sweep_yaml import RATIO_KEY, LawVariant, SweepDesign, SweepPoint
 from dropsim.sim import STATUSES
 
@@ -47,7 +54,7 @@ SWEEP_METADATA_KEY = "dropsim.sweep"
 _FORMAT = "dropsim-sweep/1"
 
 
-class SweepMismatchError(_results.ResultsError):
+class SweepMismatchError(ResultsError):
     """The output folder holds another sweep."""
 
 
@@ -130,7 +137,7 @@ def sweep_description(design: SweepDesign, *, root_seed: int) -> dict[str, Any]:
     return {
         "format": _FORMAT,
         "scenario_file": str(design.path),
-        "scenario_sha256": _results.scenario_sha256(design.text),
+        "scenario_sha256": scenario_sha256(design.text),
         "root_seed": int(root_seed),
         "axes": [
             {"key": a.key, "values": list(a.values), "mean_only": a.mean_only} for a in design.axes
@@ -141,7 +148,7 @@ def sweep_description(design: SweepDesign, *, root_seed: int) -> dict[str, Any]:
 
 
 def _check_manifest(out_dir: Path, description: dict[str, Any], *, resume: bool) -> None:
-    _results.check_folder_manifest(
+    check_folder_manifest(
         out_dir,
         SWEEP_MANIFEST,
         CAMPAIGNS_DIR,
@@ -156,7 +163,7 @@ def _check_manifest(out_dir: Path, description: dict[str, Any], *, resume: bool)
 
 def _write_json(path: Path, doc: dict[str, Any]) -> None:
     data = (json.dumps(doc, indent=1) + "\n").encode("utf-8")
-    _results.atomic_write(path, lambda f: f.write(data))
+    atomic_write(path, lambda f: f.write(data))
 
 
 def _x_value(design: SweepDesign, point: SweepPoint) -> float:
@@ -240,10 +247,10 @@ def read_sweep(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
 
     Raises
     ------
-    dropsim.io.results.ResultsError
+    dropsim.io.atomic.ResultsError
         Not readable, or not a sweep table.
     """
-    return _results.read_described_table(path, SWEEP_METADATA_KEY, "sweep table")
+    return read_described_table(path, SWEEP_METADATA_KEY, "sweep table")
 
 
 def run_sweep(
@@ -288,7 +295,7 @@ def run_sweep(
     dropsim.io.sweep_yaml.SweepError
         A point's scenario is not valid, or its truth depends on the law.
     dropsim.campaign.runner.CampaignInterrupted, dropsim.campaign.runner.CampaignError,
-    dropsim.io.results.ResultsError
+    dropsim.io.atomic.ResultsError
         As :func:`~dropsim.campaign.runner.run_campaign`; the campaigns done are kept.
     """
     t0 = time.perf_counter()
@@ -298,7 +305,7 @@ def run_sweep(
     description = sweep_description(design, root_seed=root_seed)
     n_run = 0
     with (
-        _results.lock_folder(out_dir),
+        lock_folder(out_dir),
         shared_dask_scheduler(backend, scheduler, jobs) as scheduler,
     ):
         _check_manifest(out_dir, description, resume=resume)
@@ -326,7 +333,7 @@ def run_sweep(
             n_run += summary.n_run
             if on_campaign is not None:
                 on_campaign(c, summary)
-            df, _ = _results.read_impacts(summary.impacts_path)
+            df, _ = read_impacts(summary.impacts_path)
             tables.append((c, df))
         frames = []
         for c, df in tables:
@@ -340,8 +347,8 @@ def run_sweep(
         meta = _metadata(design, root_seed, n_drops)
         table_path = out_dir / SWEEP_TABLE
         summary_path = out_dir / SUMMARY_TABLE
-        _results.write_described_table(table_path, table, meta)
-        _results.write_described_table(summary_path, summary_df, meta)
+        write_described_table(table_path, table, meta)
+        write_described_table(summary_path, summary_df, meta)
     return SweepResult(
         out_dir=out_dir,
         table_path=table_path,

@@ -58,7 +58,14 @@ from dropsim.campaign.runner import (
     shared_dask_scheduler,
 )
 from dropsim.campaign.stats import STATUS_COLUMN, X_COLUMN, Y_COLUMN, bootstrap_rng, landed_mask
-from dropsim.io import results as _results
+from dropsim.io.atomic import ResultsError, atomic_write, lock_folder
+from dropsim.io.campaign_folder import (
+    check_folder_manifest,
+    read_described_table,
+    scenario_sha256,
+    write_described_table,
+)
+from dropsim.io.impacts_table import read_impacts
 from dropsim.scenario import MAX_ROOT_SEED, Scenario
 
 __all__ = [
@@ -138,7 +145,7 @@ class TuneError(ValueError):
     """A search that cannot be set up (bad key, bounds or objective); the message is one line."""
 
 
-class TuneMismatchError(_results.ResultsError):
+class TuneMismatchError(ResultsError):
     """The output folder holds another search, or trials that do not replay."""
 
 
@@ -815,7 +822,7 @@ def tune_description(
     return {
         "format": _FORMAT,
         "scenario_file": str(design.path),
-        "scenario_sha256": _results.scenario_sha256(design.text),
+        "scenario_sha256": scenario_sha256(design.text),
         "params": [p.describe() for p in design.params],
         "objective": design.objective.name,
         "n_drops": int(n_drops),
@@ -832,7 +839,7 @@ def tune_description(
 
 
 def _check_manifest(out_dir: Path, description: dict[str, Any], *, resume: bool) -> None:
-    _results.check_folder_manifest(
+    check_folder_manifest(
         out_dir,
         TUNE_MANIFEST,
         TRIALS_DIR,
@@ -847,7 +854,7 @@ def _check_manifest(out_dir: Path, description: dict[str, Any], *, resume: bool)
 
 def _write_text(path: Path, text: str) -> None:
     data = text.encode("utf-8")
-    _results.atomic_write(path, lambda f: f.write(data))
+    atomic_write(path, lambda f: f.write(data))
 
 
 def _trials_frame(design: TuneDesign, trials: Sequence[TrialRecord]) -> pd.DataFrame:
@@ -866,7 +873,7 @@ def _write_trials(path: Path, df: pd.DataFrame, description: dict[str, Any]) -> 
         TUNE_METADATA_KEY.encode(): json.dumps(description).encode("utf-8"),
         b"dropsim.dropsim_version": dropsim.__version__.encode(),
     }
-    _results.write_described_table(path, df, meta)
+    write_described_table(path, df, meta)
 
 
 def read_trials(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
@@ -874,10 +881,10 @@ def read_trials(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
 
     Raises
     ------
-    dropsim.io.results.ResultsError
+    dropsim.io.atomic.ResultsError
         Not readable, or not a trials table.
     """
-    return _results.read_described_table(path, TUNE_METADATA_KEY, "trials table")
+    return read_described_table(path, TUNE_METADATA_KEY, "trials table")
 
 
 def _records(design: TuneDesign, df: pd.DataFrame) -> list[TrialRecord]:
@@ -987,7 +994,7 @@ def run_tune(
     TuneMismatchError
         ``resume`` and ``out_dir`` holds another search, or its trials do not replay.
     dropsim.campaign.runner.CampaignInterrupted, dropsim.campaign.runner.CampaignError,
-    dropsim.io.results.ResultsError
+    dropsim.io.atomic.ResultsError
         As :func:`~dropsim.campaign.runner.run_campaign`; the finished trials are kept.
     """
     t0 = time.perf_counter()
@@ -1029,14 +1036,14 @@ def run_tune(
             scheduler=scheduler, resume=True, progress=report, on_warning=on_warning,
         )  # fmt: skip
         n_run += summary.n_run
-        df, _ = _results.read_impacts(summary.impacts_path)
+        df, _ = read_impacts(summary.impacts_path)
         return misses(df)
 
     verbosity = optuna.logging.get_verbosity()
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     try:
         with (
-            _results.lock_folder(out_dir),
+            lock_folder(out_dir),
             shared_dask_scheduler(backend, scheduler, jobs) as scheduler,
         ):
             _check_manifest(out_dir, description, resume=resume)

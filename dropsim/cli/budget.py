@@ -22,7 +22,7 @@ from dropsim.cli._common import (
 )
 
 if TYPE_CHECKING:
-    from dropsim.campaign.budget import BudgetRow
+    from dropsim.summaries import BudgetRow
 
 #: Largest root seed (a signed 64-bit column of the results).
 _MAX_SEED = 2**63 - 1
@@ -83,7 +83,7 @@ def budget(
 
     from dropsim.campaign.budget import run_budget
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
-    from dropsim.io.results import OutputError, ResultsError
+    from dropsim.io.atomic import OutputError, ResultsError
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:

@@ -72,13 +72,9 @@ def cep(
             )
 
     from dropsim.campaign.stats import campaign_stats
-    from dropsim.io.results import (
-        ResultsError,
-        is_unfinished_campaign,
-        read_impacts,
-        read_partial,
-        write_csv,
-    )
+    from dropsim.io.atomic import ResultsError
+    from dropsim.io.impacts_table import read_impacts, write_csv
+    from dropsim.io.parts import is_unfinished_campaign, read_partial
 
     partial = ""
     try:

@@ -10,7 +10,7 @@ import typer
 from dropsim.cli._common import fail
 
 if TYPE_CHECKING:
-    from dropsim.io.results import ImpactsMetadata
+    from dropsim.io.impacts_table import ImpactsMetadata
 
 #: Exit code when an output cannot be written.
 EXIT_OUTPUT = 3
@@ -59,7 +59,8 @@ def compare(
     that change most. Other tables are compared as distributions (each CEP, Mann-Whitney U).
     """
     from dropsim.campaign.compare import compare_tables, compared_rows
-    from dropsim.io.results import ResultsError, read_impacts
+    from dropsim.io.atomic import ResultsError
+    from dropsim.io.impacts_table import read_impacts
 
     try:
         df_a, meta_a = read_impacts(a)

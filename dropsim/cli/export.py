@@ -170,8 +170,10 @@ def _site_text(site: Site) -> str:
 
 def _impact_layers(results: Path, site: str | None, trajectories: str | None, about: str) -> Any:
     from dropsim.campaign.stats import campaign_stats
+    from dropsim.io.atomic import ResultsError
+    from dropsim.io.campaign_folder import stored_scenario
+    from dropsim.io.impacts_table import read_impacts
     from dropsim.io.maps import impact_layers
-    from dropsim.io.results import ResultsError, read_impacts, stored_scenario
     from dropsim.io.scenario_yaml import ScenarioError
 
     try:

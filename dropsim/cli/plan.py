@@ -159,7 +159,7 @@ def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
         title=f"{scenario.name}: release at {nom.release_altitude_m:.0f} m, "
         f"p(miss <= {s.radius_m:g} m) >= {s.probability:g}",
     )
-    from dropsim.io.results import atomic_write
+    from dropsim.io.atomic import atomic_write
 
     atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
 
@@ -277,7 +277,7 @@ def plan(
         read_plan_of,
     )
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
-    from dropsim.io.results import OutputError, ResultsError
+    from dropsim.io.atomic import OutputError, ResultsError
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario, scenario_with_wind
 
     try:

@@ -35,7 +35,7 @@ def report(
     if about not in ("target", "mpi"):
         fail(f"--about: expected 'target' or 'mpi', got {about!r}")
 
-    from dropsim.io.results import ResultsError, atomic_write
+    from dropsim.io.atomic import ResultsError, atomic_write
     from dropsim.report import ReportError, build_report
 
     try:

@@ -204,7 +204,8 @@ def run(
         CampaignOutputError,
         run_campaign,
     )
-    from dropsim.io.results import OutputError, ResultsError, clear_campaign, lock_folder
+    from dropsim.io.atomic import OutputError, ResultsError, lock_folder
+    from dropsim.io.parts import clear_campaign
     from dropsim.io.scenario_yaml import ScenarioError, load_scenario
 
     try:

@@ -108,7 +108,7 @@ def sweep(
         summary_lines,
         x_label,
     )
-    from dropsim.io.results import OutputError, ResultsError
+    from dropsim.io.atomic import OutputError, ResultsError
     from dropsim.io.scenario_yaml import ScenarioError
     from dropsim.io.sweep_yaml import SweepError, load_sweep, parse_axis
 

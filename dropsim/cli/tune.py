@@ -99,7 +99,7 @@ def tune(
     check_parallel(jobs, backend, scheduler)
 
     from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
-    from dropsim.io.results import OutputError, ResultsError
+    from dropsim.io.atomic import OutputError, ResultsError
     from dropsim.io.scenario_yaml import ScenarioError
 
     try:

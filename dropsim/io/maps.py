@@ -3,8 +3,8 @@
 What goes on the map is first collected as :class:`MapLayers` in local NED coordinates
 (points, closed rings, 3-D lines, each with a colour and properties); :func:`geojson_document`
 and :func:`kml_text` then place them on the earth about a :class:`~dropsim.io.geodesy.Site`.
-The statistics are read by attribute (``dropsim.campaign.stats.DispersionStats`` fits), so
-this module does not import the campaign layer.
+The statistics are :class:`dropsim.summaries.DispersionStats`, computed by the campaign layer
+above this one.
 
 GeoJSON follows RFC 7946: WGS84, positions as ``[longitude, latitude, height]`` with the
 height above the ellipsoid, polygon exterior rings counter-clockwise, no ``crs`` member.
@@ -26,14 +26,15 @@ import unicodedata
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from dropsim.frames import target_to_ned
+from dropsim.io.atomic import json_safe as _json_value
 from dropsim.io.geodesy import Site, ned_to_geodetic
-from dropsim.io.results import json_safe as _json_value
+from dropsim.summaries import DispersionStats
 
 #: Decimal places of exported longitudes and latitudes: 1e-8 deg is about 1 mm.
 COORD_DECIMALS = 8
@@ -101,36 +102,6 @@ class MapLayers:
                 yield name, item
 
 
-class _EllipseLike(Protocol):
-    @property
-    def label(self) -> str: ...
-    @property
-    def center_x_m(self) -> float: ...
-    @property
-    def center_y_m(self) -> float: ...
-    @property
-    def semi_major_m(self) -> float: ...
-    @property
-    def semi_minor_m(self) -> float: ...
-    @property
-    def orientation_rad(self) -> float: ...
-
-
-class _StatsLike(Protocol):
-    @property
-    def cep_m(self) -> float: ...
-    @property
-    def cep_mpi_m(self) -> float: ...
-    @property
-    def r95_m(self) -> float: ...
-    @property
-    def mpi_x_m(self) -> float: ...
-    @property
-    def mpi_y_m(self) -> float: ...
-    @property
-    def ellipses(self) -> Sequence[_EllipseLike]: ...
-
-
 # -- colours ---------------------------------------------------------------------------------
 
 _RAMP = ((0.0, (26, 152, 80)), (0.5, (254, 224, 139)), (1.0, (215, 48, 39)))
@@ -168,7 +139,7 @@ def _circle(
 
 def impact_layers(
     df: pd.DataFrame,
-    stats: _StatsLike,
+    stats: DispersionStats,
     *,
     target_north_m: float,
     target_east_m: float,
@@ -182,7 +153,7 @@ def impact_layers(
     Parameters
     ----------
     df : pandas.DataFrame
-        An impacts table (:func:`dropsim.io.results.read_impacts`).
+        An impacts table (:func:`dropsim.io.impacts_table.read_impacts`).
     stats : DispersionStats
         Its statistics (target frame).
     target_north_m, target_east_m : float
@@ -658,6 +629,35 @@ def _kml_colour(rgb: str, alpha: int = 255) -> str:
     return f"{alpha:02x}{b}{g}{r}"
 
 
+def _kml_style(st: Any, kind: str, colour: str) -> Any:
+    """The simplekml style ``st`` set for an item of that kind and colour."""
+    if kind in ("ring", "cep", "ellipse", "bound"):
+        st.linestyle.color = _kml_colour(colour)
+        st.linestyle.width = 2
+        st.polystyle.fill = 0
+    elif kind == "trajectory":
+        st.linestyle.color = _kml_colour(colour)
+        st.linestyle.width = 2
+    else:
+        st.iconstyle.color = _kml_colour(colour)
+        st.iconstyle.scale = 0.6 if kind in ("impact", "event") else 1.1
+        st.iconstyle.icon.href = "http://maps.google.com/mapfiles/kml/shapes/placemark_circle.png"
+        st.labelstyle.scale = 0.0 if kind == "impact" else 0.9
+    return st
+
+
+def _kml_properties(obj: Any, properties: Mapping[str, Any]) -> None:
+    """An item's properties as its balloon and its extended data."""
+    # The balloon is HTML: each value is escaped as HTML text (so that markup in a message
+    # shows as text), and the whole as XML text.
+    balloon = "<br/>".join(
+        html.escape(_printable(f"{k}: {_describe(v)}")) for k, v in properties.items()
+    )
+    obj.description = _xml_text(balloon, printable=False)
+    for k, v in properties.items():
+        obj.extendeddata.newdata(name=_xml_text(str(k)), value=_xml_text(_describe(v)))
+
+
 def kml_text(layers: MapLayers, site: Site) -> str:
     """The layers as a KML 2.2 document (simplekml), one folder per layer group."""
     import simplekml
@@ -666,25 +666,9 @@ def kml_text(layers: MapLayers, site: Site) -> str:
     styles: dict[tuple[str, str], Any] = {}
 
     def style(kind: str, colour: str) -> Any:
-        key = (kind, colour)
-        if key not in styles:
-            st = simplekml.Style()
-            if kind in ("ring", "cep", "ellipse", "bound"):
-                st.linestyle.color = _kml_colour(colour)
-                st.linestyle.width = 2
-                st.polystyle.fill = 0
-            elif kind == "trajectory":
-                st.linestyle.color = _kml_colour(colour)
-                st.linestyle.width = 2
-            else:
-                st.iconstyle.color = _kml_colour(colour)
-                st.iconstyle.scale = 0.6 if kind in ("impact", "event") else 1.1
-                st.iconstyle.icon.href = (
-                    "http://maps.google.com/mapfiles/kml/shapes/placemark_circle.png"
-                )
-                st.labelstyle.scale = 0.0 if kind == "impact" else 0.9
-            styles[key] = st
-        return styles[key]
+        if (kind, colour) not in styles:
+            styles[(kind, colour)] = _kml_style(simplekml.Style(), kind, colour)
+        return styles[(kind, colour)]
 
     def degrees(north: Any, east: Any, alt: Any) -> list[tuple[float, float, float]]:
         lat, lon, _ = ned_to_geodetic(north, east, -np.asarray(alt, dtype=float), site)
@@ -722,14 +706,7 @@ def kml_text(layers: MapLayers, site: Site) -> str:
             obj.extrude = 0
         obj.style = style(item.kind, item.colour)
         if item.properties:
-            # The balloon is HTML: each value is escaped as HTML text (so that markup in a
-            # message shows as text), and the whole as XML text.
-            balloon = "<br/>".join(
-                html.escape(_printable(f"{k}: {_describe(v)}")) for k, v in item.properties.items()
-            )
-            obj.description = _xml_text(balloon, printable=False)
-            for k, v in item.properties.items():
-                obj.extendeddata.newdata(name=_xml_text(str(k)), value=_xml_text(_describe(v)))
+            _kml_properties(obj, item.properties)
     return str(kml.kml())
 
 

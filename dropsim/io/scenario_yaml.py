@@ -277,7 +277,7 @@ class _InputFiles:
     them.
 
     A scenario read from a campaign folder (``copies``) reads no file of its own: each name
-    is looked up among the folder's copies (``inputs.zip``, :mod:`dropsim.io.results`),
+    is looked up among the folder's copies (``inputs.zip``, :mod:`dropsim.io.campaign_folder`),
     which must hold it with the same digest.
 
     Parameters
@@ -360,7 +360,7 @@ class _InputFiles:
 
 class InputSource(Protocol):
     """Copies of a scenario's input files (a campaign folder's ``inputs.zip``,
-    :class:`dropsim.io.results.InputCopies`)."""
+    :class:`dropsim.io.campaign_folder.InputCopies`)."""
 
     @property
     def files(self) -> Sequence[InputFile]:
@@ -2469,7 +2469,7 @@ def scenario_from_stored_text(
         The file it came from, named in errors.
     copies : InputSource or None
         The campaign folder's copies of the scenario's input files
-        (:func:`dropsim.io.results.read_input_copies`): a scenario that names files
+        (:func:`dropsim.io.campaign_folder.read_input_copies`): a scenario that names files
         (``input_files`` in its resolved text) reads them from these, and they must be the
         files it recorded.
 

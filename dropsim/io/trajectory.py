@@ -11,7 +11,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 import dropsim
-from dropsim.io.results import atomic_write, environment_versions
+from dropsim.io.atomic import atomic_write
+from dropsim.io.impacts_table import environment_versions
 from dropsim.sim import DropResult
 from dropsim.trajectory import Trajectory
 
@@ -44,7 +45,7 @@ def trajectory_frame(result: DropResult | Trajectory) -> pd.DataFrame:
 
 def write_trajectory(path: Path, result: DropResult, *, description: Mapping[str, object]) -> Path:
     """Write the trajectory table atomically, with ``description`` (JSON) and the versions
-    of Python, numpy, scipy and numba (:func:`~dropsim.io.results.environment_versions`) in
+    of Python, numpy, scipy and numba (:func:`~dropsim.io.impacts_table.environment_versions`) in
     its metadata."""
     table = pa.Table.from_pandas(trajectory_frame(result), preserve_index=False)
     meta = {
