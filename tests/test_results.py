@@ -25,7 +25,7 @@ from dropsim.io.campaign_folder import (
 )
 from dropsim.io.impacts_schema import SCHEMA_VERSION, impacts_schema
 from dropsim.io.impacts_table import ImpactsMetadata, read_impacts, write_csv
-from dropsim.io.parts import MANIFEST, PartStore
+from dropsim.io.parts import MANIFEST, PartStore, is_unfinished_campaign, read_partial
 
 TEXT = "name: test\ncampaign: {n_drops: 6, root_seed: 3}\n"
 SCHEMA = impacts_schema(None)
@@ -214,6 +214,18 @@ def test_unreadable_manifest(tmp_path: Path) -> None:
     with pytest.raises(ResultsError, match="unreadable campaign manifest") as err:
         PartStore(tmp_path, identity(), resume=True, schema=SCHEMA)
     assert one_line(err.value)
+
+
+@pytest.mark.parametrize("text", ["{not json", "[1, 2]", '"a manifest"'])
+def test_unreadable_manifest_of_a_partial_campaign(tmp_path: Path, text: str) -> None:
+    """Reading an unfinished campaign (``dropsim cep`` on a folder still running) with a
+    manifest that is not a JSON mapping is a one-line error, not a traceback."""
+    PartStore(tmp_path, identity(), resume=False, schema=SCHEMA)
+    (tmp_path / "parts" / "manifest.json").write_text(text)
+    for read in (read_partial, is_unfinished_campaign):
+        with pytest.raises(ResultsError, match="unreadable campaign manifest") as err:
+            read(tmp_path)
+        assert one_line(err.value)
 
 
 def test_failure_rows_missing_inputs_get_nan(tmp_path: Path) -> None:

@@ -573,7 +573,7 @@ def _manifest_doc(out_dir: Path) -> dict[str, Any] | None:
     if not path.is_file():
         return None
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
         if doc.get("format") != _MANIFEST_FORMAT:
             raise ValueError(f"format {doc.get('format')!r}")
         doc["identity"] = CampaignIdentity(**doc["identity"])
@@ -581,7 +581,7 @@ def _manifest_doc(out_dir: Path) -> dict[str, Any] | None:
             _Part(file=str(p["file"]), drop_ids=tuple(_from_runs(p["drop_ids"])))
             for p in doc["parts"]
         ]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise ResultsError(f"{path}: unreadable campaign manifest ({exc})") from None
     return doc
 
