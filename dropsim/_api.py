@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from dropsim.errors import ParameterError
+
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.axes import Axes
@@ -132,9 +134,11 @@ def fly(
     from dropsim.sim import simulate_drop
 
     if isinstance(drop, bool) or not isinstance(drop, int) or drop < 0:
-        raise ValueError(f"drop: expected an index >= 0, got {drop!r}")
+        raise ParameterError("drop", f"expected an index >= 0, got {drop!r}")
     if perfect_sensors and not nominal:
-        raise ValueError("perfect_sensors: only with nominal=True (a campaign drop has its own)")
+        raise ParameterError(
+            "perfect_sensors", "only with nominal=True (a campaign drop has its own)"
+        )
     sc = _scenario(scenario)
     root = sc.campaign.root_seed if root_seed is None else root_seed
     if nominal:

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-import dropsim
+from dropsim._version import __version__
 from dropsim.campaign.stats import campaign_stats
 from dropsim.io.atomic import ResultsError
 from dropsim.io.campaign_folder import read_run_log
@@ -340,7 +340,7 @@ def _page(
     add(
         f'<p class="sub">dropsim campaign report: {stats.n_drops} drops, '
         f"{stats.n_landed} landed; generated {esc(generated)} by dropsim "
-        f"{esc(dropsim.__version__)}</p>"
+        f"{esc(__version__)}</p>"
     )
 
     add("<h2>Run</h2>")

@@ -22,6 +22,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dropsim.errors import ParameterError
+
 __all__ = [
     "BudgetRow",
     "CepDifference",
@@ -190,7 +192,7 @@ class DispersionStats:
             Which CEP to put first.
         """
         if about not in ("target", "mpi"):
-            raise ValueError(f"about: expected 'target' or 'mpi', got {about!r}")
+            raise ParameterError("about", f"expected 'target' or 'mpi', got {about!r}")
         pct = f"{100 * self.ci_level:g} %"
         cep_target = (
             f"CEP about target: {self.cep_m:.2f} m "
@@ -514,9 +516,9 @@ class Comparison:
 
     def __post_init__(self) -> None:
         if self.paired == bool(self.unpaired_reason):
-            raise ValueError("unpaired_reason: expected a reason exactly when not paired")
+            raise ParameterError("unpaired_reason", "expected a reason exactly when not paired")
         if not 0.0 < self.ci_level < 1.0:
-            raise ValueError(f"ci_level: expected 0 < level < 1, got {self.ci_level!r}")
+            raise ParameterError("ci_level", f"expected 0 < level < 1, got {self.ci_level!r}")
 
     def lines(self) -> list[str]:
         """Human-readable summary, one statistic a line (B - A throughout)."""

@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from dropsim.campaign.runner import run_campaign
+from dropsim.errors import ParameterError
 from dropsim.io.atomic import lock_folder
 from dropsim.io.impacts_table import read_impacts
 from dropsim.scenario import DISPERSED, Distribution, Fixed, Scenario
@@ -168,8 +169,8 @@ def scenario_sources(scenario: Scenario) -> tuple[str, ...]:
 def _check_sources(on: Collection[str]) -> frozenset[str]:
     unknown = sorted(set(on) - set(SOURCES))
     if unknown:
-        raise ValueError(
-            f"on: unknown error source {unknown[0]!r} (expected some of: {', '.join(SOURCES)})"
+        raise ParameterError(
+            "on", f"unknown error source {unknown[0]!r} (expected some of: {', '.join(SOURCES)})"
         )
     return frozenset(on)
 
@@ -277,7 +278,7 @@ def _variant(scenario: Scenario, kind: str, source: str | None) -> Variant:
         name, label = f"without_{source}", f"without {SOURCES[source]}"
         on = tuple(s for s in scenario_sources(scenario) if s != source)
     else:  # pragma: no cover - the callers below pass valid pairs only
-        raise ValueError(f"kind: unexpected {kind!r} with source {source!r}")
+        raise ParameterError("kind", f"unexpected {kind!r} with source {source!r}")
     sc = variant_scenario(scenario, on=on)
     note = (
         f"\n# dropsim budget variant {name!r}: sources on: {', '.join(on) or 'none'}\n"

@@ -40,6 +40,7 @@ from dropsim.campaign.stats import (
     cep,
     landed_mask,
 )
+from dropsim.errors import ParameterError
 from dropsim.scenario import DISPERSED, Scenario
 from dropsim.summaries import CepDifference, Comparison, DropChange
 from dropsim.truth.sensors import MEASUREMENT_NAMES
@@ -146,7 +147,7 @@ def compare_tables(
         A table is not an impacts table (a required column is missing) or repeats a drop id.
     """
     if n_bootstrap < 1:
-        raise ValueError(f"n_bootstrap: expected >= 1, got {n_bootstrap!r}")
+        raise ParameterError("n_bootstrap", f"expected >= 1, got {n_bootstrap!r}")
     a, b = _columns(df_a, name_a), _columns(df_b, name_b)
     ok_a = landed_mask(a[STATUS_COLUMN], a[X_COLUMN], a[Y_COLUMN])
     ok_b = landed_mask(b[STATUS_COLUMN], b[X_COLUMN], b[Y_COLUMN])

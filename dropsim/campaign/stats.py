@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dropsim.errors import ParameterError
 from dropsim.summaries import DispersionStats, Ellipse, RatioBin
 
 FloatArray = NDArray[np.float64]
@@ -71,11 +72,11 @@ def radius_quantile(radius_m: ArrayLike, q: float) -> float:
     """
     r = np.asarray(radius_m, dtype=float)
     if not 0.0 <= q <= 1.0:
-        raise ValueError(f"q: expected a fraction in [0, 1], got {q!r}")
+        raise ParameterError("q", f"expected a fraction in [0, 1], got {q!r}")
     if r.size == 0:
         return math.nan
     if not np.all(np.isfinite(r)):
-        raise ValueError("radius_m: contains non-finite values; exclude failed drops first")
+        raise ParameterError("radius_m", "contains non-finite values; exclude failed drops first")
     return float(np.quantile(r, q, method="linear"))
 
 
@@ -133,9 +134,9 @@ def bootstrap_cep_ci(
     """
     r = np.asarray(radius_m, dtype=float)
     if n_bootstrap < 1:
-        raise ValueError(f"n_bootstrap: expected >= 1, got {n_bootstrap!r}")
+        raise ParameterError("n_bootstrap", f"expected >= 1, got {n_bootstrap!r}")
     if not 0.0 < level < 1.0:
-        raise ValueError(f"level: expected 0 < level < 1, got {level!r}")
+        raise ParameterError("level", f"expected 0 < level < 1, got {level!r}")
     n = r.size
     if n < 2:
         return (math.nan, math.nan)
@@ -156,7 +157,7 @@ def chi2_2dof_scale(containment: float) -> float:
     For 2 degrees of freedom the chi-square quantile is closed-form: ``-2 ln(1 - p)``.
     """
     if not 0.0 < containment < 1.0:
-        raise ValueError(f"containment: expected 0 < p < 1, got {containment!r}")
+        raise ParameterError("containment", f"expected 0 < p < 1, got {containment!r}")
     return -2.0 * math.log1p(-containment)
 
 
@@ -227,7 +228,7 @@ def cep_by_wind_ratio(radius_m: ArrayLike, wind_ratio: ArrayLike) -> tuple[Ratio
     r = np.asarray(radius_m, dtype=float)
     w = np.asarray(wind_ratio, dtype=float)
     if r.shape != w.shape:
-        raise ValueError(f"wind_ratio: expected shape {r.shape}, got {w.shape}")
+        raise ParameterError("wind_ratio", f"expected shape {r.shape}, got {w.shape}")
     edges = (-math.inf, *WIND_RATIO_EDGES, math.inf)
     labels = ("<0.5", "0.5-0.75", "0.75-1.0", ">=1.0")
     bins = []
@@ -308,7 +309,7 @@ def dispersion_stats(
     if wind_ratio is not None:
         w = np.asarray(wind_ratio, dtype=float)
         if w.shape != x_all.shape:
-            raise ValueError(f"wind_ratio: expected shape {x_all.shape}, got {w.shape}")
+            raise ParameterError("wind_ratio", f"expected shape {x_all.shape}, got {w.shape}")
         by_ratio = cep_by_wind_ratio(r, w[ok])
     return DispersionStats(
         n_drops=int(x_all.size),

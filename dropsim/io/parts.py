@@ -25,6 +25,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from dropsim.errors import ParameterError
 from dropsim.io.atomic import (
     ResultsError,
     atomic_write,
@@ -474,12 +475,12 @@ class PartStore:
             The part or the manifest cannot be written; the drops on disk are unchanged.
         """
         if not rows:
-            raise ValueError("rows: expected at least one row")
+            raise ParameterError("rows", "expected at least one row")
         ids = [int(r["drop_id"]) for r in rows]
         done = self.completed_ids()
         clash = sorted(set(ids) & done)
         if clash or len(set(ids)) != len(ids):
-            raise ValueError(f"rows: drop ids written twice: {clash or ids}")
+            raise ParameterError("rows", f"drop ids written twice: {clash or ids}")
         name = f"part-{min(ids):08d}-{max(ids):08d}.parquet"
         path = self.parts_dir / name
         try:

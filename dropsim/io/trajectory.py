@@ -10,7 +10,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-import dropsim
+from dropsim._version import __version__
 from dropsim.io.atomic import atomic_write
 from dropsim.io.impacts_table import environment_versions
 from dropsim.sim import DropResult
@@ -49,7 +49,7 @@ def write_trajectory(path: Path, result: DropResult, *, description: Mapping[str
     its metadata."""
     table = pa.Table.from_pandas(trajectory_frame(result), preserve_index=False)
     meta = {
-        b"dropsim_version": dropsim.__version__.encode(),
+        b"dropsim_version": __version__.encode(),
         b"trajectory_schema_version": str(TRAJECTORY_SCHEMA_VERSION).encode(),
         b"drop": json.dumps(dict(description), default=str).encode(),
         b"events": json.dumps([ev.__dict__ for ev in result.events]).encode(),

@@ -9,12 +9,14 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
+from dropsim.errors import ParameterError
+
 
 def axes_of(ax: Axes | None, figsize: tuple[float, float]) -> tuple[Figure, Axes]:
     if ax is not None:
         fig = ax.get_figure(root=True)
         if not isinstance(fig, Figure):
-            raise ValueError("ax: expected axes that belong to a figure")
+            raise ParameterError("ax", "expected axes that belong to a figure")
         return fig, ax
     fig = Figure(figsize=figsize, layout="constrained")
     return fig, fig.add_subplot()

@@ -18,6 +18,7 @@ from matplotlib.patches import Circle
 from matplotlib.patches import Ellipse as EllipsePatch
 from numpy.typing import ArrayLike
 
+from dropsim.errors import ParameterError
 from dropsim.plots._common import axes_of, finite_pairs, north_arrow, target_frame_axes
 from dropsim.summaries import DispersionStats
 
@@ -79,7 +80,7 @@ def cep_plot(
     Slegers & Yakimenko (2011), section 6 and Fig. 9.
     """
     if about not in ("target", "mpi"):
-        raise ValueError(f"about: expected 'target' or 'mpi', got {about!r}")
+        raise ParameterError("about", f"expected 'target' or 'mpi', got {about!r}")
     x_all = np.asarray(downrange_m, dtype=float)
     y_all = np.asarray(crossrange_m, dtype=float)
     x, y = finite_pairs(x_all, y_all)
@@ -91,7 +92,7 @@ def cep_plot(
     else:
         c_all = np.asarray(colour_by, dtype=float)
         if c_all.shape != x_all.shape:
-            raise ValueError(f"colour_by: expected shape {x_all.shape}, got {c_all.shape}")
+            raise ParameterError("colour_by", f"expected shape {x_all.shape}, got {c_all.shape}")
         c = c_all[np.isfinite(x_all) & np.isfinite(y_all)]
         points = ax.scatter(
             y, x, c=c, s=16, cmap="viridis", alpha=0.9, linewidths=0, label="impacts", zorder=3
@@ -191,7 +192,7 @@ def miss_histogram(
     matplotlib.figure.Figure
     """
     if about not in ("target", "mpi"):
-        raise ValueError(f"about: expected 'target' or 'mpi', got {about!r}")
+        raise ParameterError("about", f"expected 'target' or 'mpi', got {about!r}")
     if about == "mpi":
         if downrange_m is None or crossrange_m is None:
             raise ValueError("about='mpi': expected downrange_m and crossrange_m")
