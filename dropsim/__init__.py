@@ -47,6 +47,7 @@ _PUBLIC: dict[str, str] = {
     "trajectory_frame": "dropsim._api",
     "impact_columns": "dropsim._api",
     "plot_impacts": "dropsim._api",
+    "summary_frame": "dropsim._api",
     # results and inputs
     "Impacts": "dropsim._api",
     "Scenario": "dropsim.scenario",
@@ -97,6 +98,7 @@ __all__ = [
     "plot_impacts",
     "read_impacts",
     "run_campaign",
+    "summary_frame",
     "trajectory_frame",
 ]
 
@@ -111,6 +113,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs; at run time the names load lazi
         plot_impacts,
         read_impacts,
         run_campaign,
+        summary_frame,
         trajectory_frame,
     )
     from dropsim.campaign.runner import (

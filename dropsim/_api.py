@@ -24,7 +24,7 @@ if TYPE_CHECKING:
     from dropsim.io.impacts_table import ImpactsMetadata
     from dropsim.scenario import Scenario
     from dropsim.sim import DropResult
-    from dropsim.summaries import DispersionStats, ErrorBudget
+    from dropsim.summaries import Comparison, DispersionStats, ErrorBudget
     from dropsim.trajectory import Trajectory
 
 PathLike = str | os.PathLike[str]
@@ -243,6 +243,10 @@ class Impacts:
     path: Path
     frame: pd.DataFrame
     metadata: ImpactsMetadata
+
+    def plot(self, *, about: str = "target", ax: Axes | None = None) -> Figure:
+        """:func:`plot_impacts` of this table: the impacts [m] with the CEP circle."""
+        return plot_impacts(self, about=about, ax=ax)
 
 
 def read_impacts(path: PathLike) -> Impacts:
@@ -497,4 +501,74 @@ def plot_impacts(
         dispersion_stats(table),
         about=about,
         ax=ax,
+    )
+
+
+def _row(result: object, skip: tuple[str, ...] = ()) -> dict[str, object]:
+    """The numbers, words and Nones of a result dataclass, an interval ``x_ci_m = (lo, hi)`` as
+    ``x_ci_low_m`` and ``x_ci_high_m``; tuples of anything else are left out."""
+    import dataclasses
+
+    row: dict[str, object] = {}
+    for f in dataclasses.fields(result):  # type: ignore[arg-type]
+        value = getattr(result, f.name)
+        if f.name in skip:
+            continue
+        if f.name.endswith("_ci_m") and isinstance(value, tuple):
+            row[f.name[:-2] + "_low_m"], row[f.name[:-2] + "_high_m"] = value
+        elif value is None or isinstance(value, bool | int | float | str):
+            row[f.name] = value
+    return row
+
+
+def summary_frame(result: DispersionStats | ErrorBudget | Comparison) -> pd.DataFrame:
+    """The result of an analysis as a DataFrame, to tabulate, join or save.
+
+    Parameters
+    ----------
+    result : DispersionStats or ErrorBudget or Comparison
+        From :func:`dispersion_stats`, :func:`error_budget`, or ``dropsim compare``'s
+        ``dropsim.campaign.compare.compare_tables``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        For statistics, one row: the counts, every radius [m] (``cep_m``, ``r90_m``,
+        ``cep_mpi_m``, ...), the mean point of impact [m], and each ellipse's semi-axes [m]
+        and orientation [rad] as ``ellipse_50_semi_major_m``, ...; for a budget, one row per
+        variant indexed by its name (``none``, ``alone_release``, ..., ``all``) with its
+        CEP and interval [m], mean miss and R90 [m] and wall time [s]; for a comparison, one
+        row of its counts and statistics [m], each interval as ``*_ci_low_m`` and
+        ``*_ci_high_m``. Units are in the column names.
+
+    Examples
+    --------
+    >>> import dropsim
+    >>> stats = dropsim.dispersion_stats("results/slegers2011_montecarlo")
+    >>> row = dropsim.summary_frame(stats).iloc[0]
+    >>> int(row["n_landed"]), round(float(row["cep_m"]), 2)  # CEP about the target [m]
+    (100, 15.51)
+    >>> round(float(row["ellipse_95_semi_major_m"]), 1) > round(float(row["r95_m"]), 1) / 2
+    True
+    """
+    import pandas as pd
+
+    from dropsim.summaries import Comparison, DispersionStats, ErrorBudget
+
+    if isinstance(result, ErrorBudget):
+        rows = [_row(r, skip=("out_dir", "impacts_path")) for r in result.rows]
+        return pd.DataFrame(rows).set_index("name")
+    if isinstance(result, DispersionStats):
+        row = _row(result, skip=("failure_policy", "interpolation"))
+        row["n_failed"] = result.n_failed
+        for e in result.ellipses:
+            key = f"ellipse_{100.0 * e.containment:g}"
+            row[f"{key}_semi_major_m"] = e.semi_major_m
+            row[f"{key}_semi_minor_m"] = e.semi_minor_m
+            row[f"{key}_orientation_rad"] = e.orientation_rad
+        return pd.DataFrame([row])
+    if isinstance(result, Comparison):
+        return pd.DataFrame([_row(result)])
+    raise ParameterError(
+        "result", f"expected DispersionStats, ErrorBudget or Comparison, got {type(result)!r}"
     )

@@ -107,7 +107,7 @@ class RatioBin:
 
 @dataclass(frozen=True, kw_only=True)
 class DispersionStats:
-    """Summary statistics of a campaign's impacts (target frame, :mod:`dropsim.campaign.stats`).
+    """Summary statistics of a campaign's impacts (target frame, ``dropsim.campaign.stats``).
 
     Attributes
     ----------

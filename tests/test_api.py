@@ -59,6 +59,25 @@ def test_reading_a_table_does_not_load_the_simulator_or_matplotlib() -> None:
     assert "pandas" in loaded and "numba" not in loaded and "matplotlib" not in loaded
 
 
+def test_summary_frame_holds_the_statistics() -> None:
+    """summary_frame: one row whose values are the statistics' own (no rounding, no
+    conversion), each ellipse flattened into its axes and orientation; another type is a
+    one-line error naming the argument."""
+    stats = dropsim.dispersion_stats("results/slegers2011_montecarlo")
+    row = dropsim.summary_frame(stats).iloc[0]
+    for name in ("n_drops", "n_landed", "cep_m", "cep_ci_low_m", "cep_ci_high_m", "r90_m",
+                 "r95_mpi_m", "mpi_x_m", "std_y_m", "n_bootstrap", "ci_level"):  # fmt: skip
+        assert row[name] == getattr(stats, name), name
+    assert row["n_failed"] == stats.n_failed == 0
+    for p in (0.5, 0.95):
+        e, key = stats.ellipse(p), f"ellipse_{100 * p:g}"
+        assert row[f"{key}_semi_major_m"] == e.semi_major_m
+        assert row[f"{key}_semi_minor_m"] == e.semi_minor_m
+        assert row[f"{key}_orientation_rad"] == e.orientation_rad
+    with pytest.raises(ValueError, match=r"^result: expected DispersionStats, ErrorBudget or"):
+        dropsim.summary_frame(stats.ellipses[0])  # type: ignore[arg-type]
+
+
 def test_every_public_name_resolves_and_unknown_names_fail() -> None:
     for name in dropsim.__all__:
         assert getattr(dropsim, name) is not None, name

@@ -22,6 +22,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
+import dropsim
 from dropsim.campaign.budget import (
     KINDS,
     SENSOR_PARTS,
@@ -308,6 +309,20 @@ def test_budget_rows_match_their_campaigns(budget: ErrorBudget, tmp_path: Path) 
         radial = np.hypot(landed["miss_downwind_m"], landed["miss_crosswind_m"])
         assert r.mean_miss_m == pytest.approx(float(radial.mean()), rel=1e-12)
         assert r.mean_miss_m == pytest.approx(float(landed["miss_m"].mean()), rel=1e-9)
+
+
+def test_summary_frame_has_a_row_per_variant(budget: ErrorBudget) -> None:
+    """dropsim.summary_frame of a budget: its variants in table order, indexed by name, with
+    each row's own CEP, interval and counts."""
+    frame = dropsim.summary_frame(budget)
+    assert list(frame.index) == [r.name for r in budget.rows]
+    for r in budget.rows:
+        got = frame.loc[r.name]
+        assert got["kind"] == r.kind and got["n_landed"] == r.n_landed
+        for col in ("cep_m", "cep_ci_low_m", "cep_ci_high_m", "r90_m", "wall_time_s"):
+            assert got[col] == getattr(r, col) or (
+                math.isnan(got[col]) and math.isnan(getattr(r, col))
+            )
 
 
 def test_named_streams_survive_switching_sources_off(budget: ErrorBudget) -> None:

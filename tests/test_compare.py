@@ -16,6 +16,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
+from dropsim import summary_frame
 from dropsim.campaign.compare import compare_tables, compared_rows, input_columns
 from dropsim.campaign.runner import run_campaign
 from dropsim.campaign.stats import bootstrap_cep_ci, bootstrap_rng, cep
@@ -114,6 +115,14 @@ def test_paired_design_change_has_the_right_sign(table_a: Path, table_b: Path) -
     r = compare_tables(df_b, meta_b.root_seed, df_a, meta_a.root_seed)
     assert r.mean_difference_m == -c.mean_difference_m
     assert r.share_closer == c.share_farther
+    # As a one-row DataFrame (dropsim.summary_frame): the numbers, each interval in two columns.
+    row = summary_frame(c).iloc[0]
+    assert row["cep_difference_m"] == c.cep_difference_m and bool(row["paired"])
+    assert (row["cep_difference_ci_low_m"], row["cep_difference_ci_high_m"]) == (
+        c.cep_difference_ci_m
+    )
+    assert (row["cep_a_ci_low_m"], row["cep_a_ci_high_m"]) == c.cep_a_ci_m
+    assert row["n_landed_both"] == N_DROPS and "top_changes" not in row.index
 
 
 def test_different_seeds_are_unpaired(table_a: Path, table_other_seed: Path) -> None:
