@@ -46,7 +46,7 @@ from dropsim.errors import ParameterError
 from dropsim.io.atomic import lock_folder
 from dropsim.io.impacts_table import read_impacts
 from dropsim.scenario import DISPERSED, Distribution, Fixed, Scenario
-from dropsim.summaries import BudgetRow, ErrorBudget
+from dropsim.summaries import BudgetRow, CepDifference, ErrorBudget
 from dropsim.truth.sensors import IM_PSI, MEASUREMENT_NAMES, SensorErrors
 
 __all__ = [
@@ -353,12 +353,12 @@ def verdict_lines(
 
     pct = f"{100 * ci_level:g} %"
 
-    def diff(a: str, b: str) -> Any:  # CEP(b) - CEP(a) on the drops landed in both
+    def diff(a: str, b: str) -> CepDifference:  # CEP(b) - CEP(a) on the drops landed in both
         return cep_difference(
             tables[a], tables[b], root_seed, n_bootstrap=n_bootstrap, ci_level=ci_level
         )
 
-    def shown(d: Any) -> str:
+    def shown(d: CepDifference) -> str:
         return f"{d.difference_m:+.2f} m, {pct} CI [{d.ci_m[0]:+.2f}, {d.ci_m[1]:+.2f}] m"
 
     def of_kind(kind: str) -> dict[str, float]:
@@ -397,7 +397,10 @@ def verdict_lines(
 
 
 def _ties(
-    top: str, ceps: Mapping[str, float], against: Callable[[str], Any], shown: Callable[[Any], str]
+    top: str,
+    ceps: Mapping[str, float],
+    against: Callable[[str], CepDifference],
+    shown: Callable[[CepDifference], str],
 ) -> list[str]:
     """The line naming the sources whose CEP cannot be told apart from ``top``'s."""
     close = [(s, against(s)) for s in ceps if s != top]
