@@ -204,8 +204,9 @@ def run(
         CampaignOutputError,
         run_campaign,
     )
+    from dropsim.io.atomic import OutputError, ResultsError, lock_folder
     from dropsim.io.fields import ScenarioError
-    from dropsim.io.results import OutputError, ResultsError, clear_campaign, lock_folder
+    from dropsim.io.parts import clear_campaign
     from dropsim.io.scenario_reader import load_scenario
 
     try:

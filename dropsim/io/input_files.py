@@ -28,7 +28,7 @@ class InputFiles:
     them.
 
     A scenario read from a campaign folder (``copies``) reads no file of its own: each name
-    is looked up among the folder's copies (``inputs.zip``, :mod:`dropsim.io.results`),
+    is looked up among the folder's copies (``inputs.zip``, :mod:`dropsim.io.campaign_folder`),
     which must hold it with the same digest.
 
     Parameters
@@ -111,7 +111,7 @@ class InputFiles:
 
 class InputSource(Protocol):
     """Copies of a scenario's input files (a campaign folder's ``inputs.zip``,
-    :class:`dropsim.io.results.InputCopies`)."""
+    :class:`dropsim.io.campaign_folder.InputCopies`)."""
 
     @property
     def files(self) -> Sequence[InputFile]:

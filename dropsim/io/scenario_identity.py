@@ -63,7 +63,7 @@ def scenario_from_stored_text(
         The file it came from, named in errors.
     copies : InputSource or None
         The campaign folder's copies of the scenario's input files
-        (:func:`dropsim.io.results.read_input_copies`): a scenario that names files
+        (:func:`dropsim.io.campaign_folder.read_input_copies`): a scenario that names files
         (``input_files`` in its resolved text) reads them from these, and they must be the
         files it recorded.
 
