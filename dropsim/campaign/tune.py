@@ -480,7 +480,8 @@ class TuneDesign:
 
     def guidance_mapping(self, values: Mapping[str, float | int]) -> dict[str, Any]:
         """The file's ``guidance`` section with ``values`` set (nested keys as mappings)."""
-        from dropsim.io.sweep_yaml import _set, _unshared
+        from dropsim.io.sweep_yaml import set_key as _set
+        from dropsim.io.sweep_yaml import unshared as _unshared
 
         data = {"guidance": _unshared(self.data.get("guidance") or {})}
         for key, value in values.items():
@@ -507,7 +508,7 @@ class TuneDesign:
             return built
         from dropsim.io.fields import ScenarioError
         from dropsim.io.scenario_reader import parse_scenario
-        from dropsim.io.sweep_yaml import _unshared
+        from dropsim.io.sweep_yaml import unshared as _unshared
 
         data = _unshared(self.data)
         data.pop("sweep", None)

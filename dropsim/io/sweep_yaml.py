@@ -62,6 +62,8 @@ __all__ = [
     "SweepPoint",
     "load_sweep",
     "parse_axis",
+    "set_key",
+    "unshared",
 ]
 
 
@@ -107,14 +109,14 @@ class SweepPoint:
 # -- the design --------------------------------------------------------------------------------
 
 
-def _unshared(node: Any) -> Any:
+def unshared(node: Any) -> Any:
     """A copy of a parsed document in which no two keys share a mapping or a list (YAML
     aliases do), so that setting one key changes no other; the reader bounds what aliases
     add, so the copy is bounded too."""
     if isinstance(node, Mapping):
-        return {k: _unshared(v) for k, v in node.items()}
+        return {k: unshared(v) for k, v in node.items()}
     if isinstance(node, list):
-        return [_unshared(v) for v in node]
+        return [unshared(v) for v in node]
     return node
 
 
@@ -162,7 +164,7 @@ def _other_spelling(leaf: str) -> str | None:
     return None
 
 
-def _set(data: dict[str, Any], key: str, value: float, where: str) -> None:
+def set_key(data: dict[str, Any], key: str, value: float, where: str) -> None:
     """Set the dotted ``key`` of the raw document (creating missing sections); a direction
     replaces its other spelling (``from_deg`` for ``towards_deg``)."""
     node: Any = data
@@ -268,7 +270,7 @@ class SweepDesign:
 
     def _build(self, point: SweepPoint, law: LawVariant) -> Scenario:
         where = f"{self.path}: sweep point {point.label()}, law {law.label}"
-        data = _unshared(self.data)
+        data = unshared(self.data)
         data.pop("sweep", None)
         data["guidance"] = guidance_mapping(data.get("guidance"), law, self.plugins)
         for axis, (_, value) in zip(self.axes, point.values, strict=True):
@@ -296,7 +298,7 @@ class SweepDesign:
         if found is not None and found[0].winds and not isinstance(wind, found[0].winds):
             raise SweepError(where, _wrong_wind(axis, found[0]))
         if not axis.mean_only:
-            _set(data, key, value, where)
+            set_key(data, key, value, where)
             if found is not None:
                 q, spellings = found
                 group = (data.get("dispersions") or {}).get(q.group)
@@ -317,7 +319,7 @@ class SweepDesign:
             )
         assert isinstance(group, dict)
         if q.group != "forecast":  # (a forecast's factors act on the profile: no nominal key)
-            _set(data, key, value, where)  # the nominal (and so a forecast prior) follows
+            set_key(data, key, value, where)  # the nominal (and so a forecast prior) follows
         if not q.offset:
             k = given[0]
             mean = value if k == key.rpartition(".")[2] else (value + 180.0) % 360.0
