@@ -132,7 +132,7 @@ def _measure_startup(repeats: int) -> list[dict[str, Any]]:
     """Worker start-up, each in a fresh interpreter, with the task a campaign sends."""
     import pickle
 
-    from dropsim.campaign import drops, runner
+    from dropsim.campaign import drops, parallel
     from dropsim.io.scenario_yaml import load_scenario
 
     scenario = load_scenario(SCENARIO)
@@ -141,7 +141,7 @@ def _measure_startup(repeats: int) -> list[dict[str, Any]]:
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         task = Path(tmp) / "task.pkl"
-        task.write_bytes(pickle.dumps((runner._run_chunk, scenario, seed, [0], setup)))
+        task.write_bytes(pickle.dumps((parallel._run_chunk, scenario, seed, [0], setup)))
         for _ in range(repeats):
             cmd = [sys.executable, __file__, "--startup-child", str(task)]
             done = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=tmp)

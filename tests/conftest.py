@@ -22,14 +22,14 @@ if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
 def local_clusters_started(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """The worker counts of the local dask clusters the campaign runner starts during the
     test, one entry per cluster (the clusters themselves start as usual)."""
-    from dropsim.campaign import runner
+    from dropsim.campaign import parallel
 
     started: list[int] = []
-    real = runner._start_local_cluster
+    real = parallel._start_local_cluster
 
     def counting(stack: Any, n_workers: int) -> Any:
         started.append(n_workers)
         return real(stack, n_workers)
 
-    monkeypatch.setattr(runner, "_start_local_cluster", counting)
+    monkeypatch.setattr(parallel, "_start_local_cluster", counting)
     return started

@@ -36,19 +36,19 @@ def main() -> None:
     elif order != "dropsim":
         raise SystemExit(f"ORDER: expected dropsim or numpy, got {order!r}")
     import dropsim
-    from dropsim.campaign import runner
+    from dropsim.campaign import parallel, runner
 
     if trap:
         sys.path.insert(0, str(HERE))
         import blas_trap
 
-        fly = runner._fly
+        fly = parallel.fly_drops
 
         def fly_trapped(*args: object, **kwargs: object) -> None:
             fly(*args, **kwargs)  # type: ignore[arg-type]
             blas_trap.remove()  # the drops are flown: the table's statistics may use BLAS
 
-        runner._fly = fly_trapped
+        parallel.fly_drops = fly_trapped
         print(f"BLAS/LAPACK entry points trapped: {blas_trap.install()}", flush=True)
     with runner.shared_dask_scheduler(backend, None, int(jobs)) as scheduler:  # one cluster
         for name in SCENARIOS:

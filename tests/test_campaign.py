@@ -29,7 +29,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from dropsim.campaign import drops, runner
+from dropsim.campaign import drops, parallel, runner
 from dropsim.campaign.runner import CampaignInterrupted, Progress, run_campaign, run_drop
 from dropsim.cli import app
 from dropsim.io import results
@@ -642,7 +642,7 @@ def test_worker_task_imports_no_table_plot_or_scipy_libraries(scenario: Scenario
 
     setup = drops.campaign_setup(scenario, SEED, 2)
     assert setup is not None
-    task = pickle.dumps((runner._run_chunk, scenario, SEED, [2], setup))
+    task = pickle.dumps((parallel._run_chunk, scenario, SEED, [2], setup))
     code = (
         "import pickle, sys\n"
         "fn, sc, seed, ids, setup = pickle.loads(sys.stdin.buffer.read())\n"
@@ -656,7 +656,7 @@ def test_worker_task_imports_no_table_plot_or_scipy_libraries(scenario: Scenario
     )
     heavy, rows = pickle.loads(done.stdout)
     assert heavy == []
-    assert runner._run_chunk.__module__ == "dropsim.campaign.drops"
+    assert parallel._run_chunk.__module__ == "dropsim.campaign.drops"
     assert rows_equal(rows[0], run_drop(scenario, SEED, 2))
 
 

@@ -30,7 +30,7 @@ import pytest
 from test_campaign import SMALL_YAML, rows_equal, same_table, table_row
 from typer.testing import CliRunner
 
-from dropsim.campaign import runner
+from dropsim.campaign import parallel, runner
 from dropsim.campaign.budget import run_budget
 from dropsim.campaign.runner import (
     CampaignInterrupted,
@@ -316,7 +316,7 @@ def test_out_of_memory_is_one_line_naming_the_limit(
     assert res.exit_code == 3 and "Traceback" not in res.output
     assert one_line(res.stderr).startswith("dropsim: error: out of memory (")
     monkeypatch.undo()
-    monkeypatch.setattr(runner, "_fly", no_memory)  # during a campaign: its saved drops kept
+    monkeypatch.setattr(parallel, "fly_drops", no_memory)  # during a campaign: drops kept
     with pytest.raises(CampaignInterrupted, match=r"stopped: out of memory \(.*--resume"):
         run_campaign(load_scenario(scenario_path), n_drops=3, root_seed=SEED, jobs=1,
                      out_dir=tmp_path / "run")  # fmt: skip
@@ -326,8 +326,8 @@ def test_worker_watchdog_exits_when_the_parent_is_not_ours() -> None:
     """The watchdog's own check, without processes: a worker started for a parent that is
     already gone (its parent pid differs) exits at once, with os._exit."""
     code = (
-        "import os; from dropsim.campaign.runner import _watch_parent;"
-        "_watch_parent(os.getppid() + 1); print('still here')"
+        "import os; from dropsim.campaign.parallel import watch_parent;"
+        "watch_parent(os.getppid() + 1); print('still here')"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 1 and "still here" not in out.stdout
@@ -367,7 +367,7 @@ def test_worker_killed_mid_drop(
     gives its very row, every other row is the uninterrupted one. Each worker death costs a
     restart of the workers (seconds of imports), so the test allows one death alone, not
     the default two; the rule is the same."""
-    monkeypatch.setattr(runner, "CRASH_ATTEMPTS", 1)
+    monkeypatch.setattr(parallel, "CRASH_ATTEMPTS", 1)
     fields = {f.name: getattr(scenario, f.name) for f in dataclasses.fields(scenario) if f.init}
     crashing = CrashingScenario(**fields, parent_pid=os.getpid(), crash_dir=str(tmp_path))
     out = tmp_path / "out"

@@ -200,7 +200,7 @@ MIN_ADDRESS_SPACE_BYTES = 5 * 2**29
 
 def out_of_memory_message() -> str:
     """One line for a command that ran out of memory, naming the limit when there is one."""
-    from dropsim.campaign.runner import out_of_memory_text
+    from dropsim.campaign.parallel import out_of_memory_text
 
     return (
         f"{out_of_memory_text()}; what was finished is saved: with more memory, run the same "
@@ -213,7 +213,7 @@ def stops_between_campaigns(what: str, out_dir: object) -> Iterator[None]:
     """For a command that flies several campaigns: Ctrl-C, SIGTERM or SIGHUP between two of
     them ends as during one (exit 130, one line, --resume), not with the signal's default
     (SIGTERM killed the process with no word)."""
-    from dropsim.campaign.runner import stop_signals
+    from dropsim.campaign.parallel import stop_signals
 
     stop = stop_signals()
     try:
@@ -236,7 +236,7 @@ def stops_between_campaigns(what: str, out_dir: object) -> Iterator[None]:
 def check_address_space(command: str) -> None:
     """Refuse to fly campaigns under too low a ``ulimit -v`` (called by run, plan, sweep and
     budget once their input is read, before anything is flown or written)."""
-    from dropsim.campaign.runner import address_space_limit_bytes
+    from dropsim.campaign.parallel import address_space_limit_bytes
 
     limit = address_space_limit_bytes()
     if limit is not None and limit < MIN_ADDRESS_SPACE_BYTES:
