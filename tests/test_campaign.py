@@ -609,7 +609,7 @@ def test_cli_cep_missing_corrupt_and_bad_about(reference: Path, tmp_path: Path) 
 def test_progress_bar_only_on_a_terminal() -> None:
     import io
 
-    from dropsim.cli.run import ProgressBar
+    from dropsim.cli._options import ProgressBar
 
     class Tty(io.StringIO):
         def isatty(self) -> bool:

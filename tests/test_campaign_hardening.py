@@ -132,7 +132,7 @@ def hold():
         time.sleep(0.05)
 
 if gate == "part":
-    import dropsim.cli.run as command
+    import dropsim.cli._options as command
     shown = command.ProgressBar.__call__
     def gated(self, p):
         shown(self, p)

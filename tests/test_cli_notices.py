@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from dropsim.cli import run as run_cli
+from dropsim.cli import _options as run_cli
 from dropsim.io.scenario_yaml import load_scenario
 from dropsim.sim import simulate_drop
 from dropsim.truth import dynamics

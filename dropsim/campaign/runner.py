@@ -158,6 +158,22 @@ class CampaignSummary:
         """Drops flown per second of wall time by this invocation [1/s]."""
         return self.n_run / self.wall_time_s if self.wall_time_s > 0 else math.nan
 
+    def lines(self, scenario_name: str) -> list[str]:
+        """The end-of-run summary: drops, failures, CEP with its interval, wall time, rate."""
+        s = self.stats
+        on_disk = self.n_drops - self.n_run
+        failed = ", ".join(f"{k} {n}" for k, n in s.failures) or "none"
+        pct = f"{100 * s.ci_level:g} %"
+        return [
+            f"scenario: {scenario_name}  root seed: {self.root_seed}  backend: {self.backend}",
+            f"drops: {self.n_drops} (flown now {self.n_run}, found on disk {on_disk})  "
+            f"failures: {self.n_failed} ({failed})",
+            f"CEP about target: {s.cep_m:.2f} m ({pct} CI {s.cep_ci_low_m:.2f}-"
+            f"{s.cep_ci_high_m:.2f} m) from {s.n_landed} landed drops; failed drops excluded",
+            f"wall time: {self.wall_time_s:.1f} s  ({self.drops_per_s:.1f} drops/s)",
+            f"impacts: {self.impacts_path}",
+        ]
+
 
 def _identity_text(scenario: Scenario) -> str:
     """The text that identifies a scenario: its source file (or its repr when built in code)

@@ -37,31 +37,40 @@ def _report_variant(done: int, total: int, row: BudgetRow) -> None:
     )
 
 
+_DropsOption = Annotated[
+    int | None,
+    typer.Option("--drops", help="Drops of each variant (default: the scenario's campaign.drops)."),
+]
+
+_SeedOption = Annotated[
+    int | None,
+    typer.Option("--seed", help="Root seed of every variant (default: campaign.seed)."),
+]
+
+_JobsOption = Annotated[
+    int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
+]
+
+_OutOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--out",
+        help="Parent of the variants' directories (default: results/<scenario>/budget/).",
+    ),
+]
+
+_ResumeOption = Annotated[
+    bool, typer.Option("--resume", help="Continue an interrupted budget in the directory.")
+]
+
+
 def budget(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.", show_default=False)],
-    drops: Annotated[
-        int | None,
-        typer.Option(
-            "--drops", help="Drops of each variant (default: the scenario's campaign.drops)."
-        ),
-    ] = None,
-    seed: Annotated[
-        int | None,
-        typer.Option("--seed", help="Root seed of every variant (default: campaign.seed)."),
-    ] = None,
-    jobs: Annotated[
-        int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
-    ] = -1,
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            "--out",
-            help="Parent of the variants' directories (default: results/<scenario>/budget/).",
-        ),
-    ] = None,
-    resume: Annotated[
-        bool, typer.Option("--resume", help="Continue an interrupted budget in the directory.")
-    ] = False,
+    drops: _DropsOption = None,
+    seed: _SeedOption = None,
+    jobs: _JobsOption = -1,
+    out: _OutOption = None,
+    resume: _ResumeOption = False,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     plugin: PluginOption = None,
 ) -> None:

@@ -23,36 +23,45 @@ def plot_format(plot: Path) -> str:
     return plot.suffix[1:].lower() or DEFAULT_PLOT_FORMAT
 
 
+_ResultsArgument = Annotated[
+    Path,
+    typer.Argument(
+        help="impacts.parquet written by 'dropsim run' (or its directory).",
+        show_default=False,
+    ),
+]
+
+_PlotOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--plot",
+        help="Write the dispersion plot here (PNG, PDF, SVG); a miss histogram goes "
+        "beside it as <name>_hist.<ext>.",
+    ),
+]
+
+_AboutOption = Annotated[
+    str,
+    typer.Option("--about", help="Centre of the plotted CEP circle: target or mpi."),
+]
+
+_CsvOption = Annotated[
+    Path | None,
+    typer.Option("--csv", help="Also export the impacts table as CSV (angles in degrees)."),
+]
+
+_ColourByRatioOption = Annotated[
+    bool,
+    typer.Option("--colour-by-ratio", help="Colour the plotted impacts by wind-to-airspeed ratio."),
+]
+
+
 def cep(
-    results: Annotated[
-        Path,
-        typer.Argument(
-            help="impacts.parquet written by 'dropsim run' (or its directory).",
-            show_default=False,
-        ),
-    ],
-    plot: Annotated[
-        Path | None,
-        typer.Option(
-            "--plot",
-            help="Write the dispersion plot here (PNG, PDF, SVG); a miss histogram goes "
-            "beside it as <name>_hist.<ext>.",
-        ),
-    ] = None,
-    about: Annotated[
-        str,
-        typer.Option("--about", help="Centre of the plotted CEP circle: target or mpi."),
-    ] = "target",
-    csv: Annotated[
-        Path | None,
-        typer.Option("--csv", help="Also export the impacts table as CSV (angles in degrees)."),
-    ] = None,
-    colour_by_ratio: Annotated[
-        bool,
-        typer.Option(
-            "--colour-by-ratio", help="Colour the plotted impacts by wind-to-airspeed ratio."
-        ),
-    ] = False,
+    results: _ResultsArgument,
+    plot: _PlotOption = None,
+    about: _AboutOption = "target",
+    csv: _CsvOption = None,
+    colour_by_ratio: _ColourByRatioOption = False,
 ) -> None:
     """Print the CEP (with bootstrap interval), R90, R95, mean point of impact, ellipses,
     along/across-wind misses and CEP by wind-to-airspeed ratio of a campaign.

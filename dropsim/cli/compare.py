@@ -36,19 +36,26 @@ def _by_design(meta_a: ImpactsMetadata, meta_b: ImpactsMetadata) -> tuple[str, .
     return design_columns(sa, sb)
 
 
+_AArgument = Annotated[
+    Path,
+    typer.Argument(help="Campaign A: impacts.parquet (or its directory).", show_default=False),
+]
+
+_BArgument = Annotated[
+    Path,
+    typer.Argument(help="Campaign B: impacts.parquet (or its directory).", show_default=False),
+]
+
+_PlotOption = Annotated[
+    Path | None,
+    typer.Option("--plot", help="Write the overlaid dispersion plot here (PNG, PDF, SVG)."),
+]
+
+
 def compare(
-    a: Annotated[
-        Path,
-        typer.Argument(help="Campaign A: impacts.parquet (or its directory).", show_default=False),
-    ],
-    b: Annotated[
-        Path,
-        typer.Argument(help="Campaign B: impacts.parquet (or its directory).", show_default=False),
-    ],
-    plot: Annotated[
-        Path | None,
-        typer.Option("--plot", help="Write the overlaid dispersion plot here (PNG, PDF, SVG)."),
-    ] = None,
+    a: _AArgument,
+    b: _BArgument,
+    plot: _PlotOption = None,
 ) -> None:
     """Compare campaign B with campaign A (differences are B - A).
 

@@ -91,41 +91,54 @@ def fly_lines(scenario: Scenario, root_seed: int, ids: list[int]) -> list[MapLin
     return lines
 
 
+_ResultsArgument = Annotated[
+    Path,
+    typer.Argument(
+        help="impacts.parquet of 'dropsim run' (or its directory), trajectory.parquet "
+        "of 'dropsim fly', or the folder of 'dropsim plan' (with --scenario).",
+        show_default=False,
+    ),
+]
+
+_GeojsonOption = Annotated[
+    Path | None, typer.Option("--geojson", help="Write an RFC 7946 GeoJSON file here.")
+]
+
+_SiteOption = Annotated[
+    str | None,
+    typer.Option(
+        "--site",
+        help="LAT,LON[,ELEV]: WGS84 position of the NED origin (degrees; ELEV metres "
+        "above the ellipsoid, default 0).",
+    ),
+]
+
+_TrajectoriesOption = Annotated[
+    str | None,
+    typer.Option(
+        "--trajectories",
+        help="Also draw these drops' 3-D trajectories (re-flown): ids like 3,17 or worst:N.",
+    ),
+]
+
+_AboutOption = Annotated[
+    str, typer.Option("--about", help="Centre of the CEP circle: target or mpi.")
+]
+
+_ScenarioOption = Annotated[
+    Path | None,
+    typer.Option("--scenario", help="The scenario a plan folder was made from."),
+]
+
+
 def export(
-    results: Annotated[
-        Path,
-        typer.Argument(
-            help="impacts.parquet of 'dropsim run' (or its directory), trajectory.parquet "
-            "of 'dropsim fly', or the folder of 'dropsim plan' (with --scenario).",
-            show_default=False,
-        ),
-    ],
+    results: _ResultsArgument,
     kml: Annotated[Path | None, typer.Option("--kml", help="Write a KML file here.")] = None,
-    geojson: Annotated[
-        Path | None, typer.Option("--geojson", help="Write an RFC 7946 GeoJSON file here.")
-    ] = None,
-    site: Annotated[
-        str | None,
-        typer.Option(
-            "--site",
-            help="LAT,LON[,ELEV]: WGS84 position of the NED origin (degrees; ELEV metres "
-            "above the ellipsoid, default 0).",
-        ),
-    ] = None,
-    trajectories: Annotated[
-        str | None,
-        typer.Option(
-            "--trajectories",
-            help="Also draw these drops' 3-D trajectories (re-flown): ids like 3,17 or worst:N.",
-        ),
-    ] = None,
-    about: Annotated[
-        str, typer.Option("--about", help="Centre of the CEP circle: target or mpi.")
-    ] = "target",
-    scenario: Annotated[
-        Path | None,
-        typer.Option("--scenario", help="The scenario a plan folder was made from."),
-    ] = None,
+    geojson: _GeojsonOption = None,
+    site: _SiteOption = None,
+    trajectories: _TrajectoriesOption = None,
+    about: _AboutOption = "target",
+    scenario: _ScenarioOption = None,
 ) -> None:
     """Put a campaign's impacts on a map: each drop's impact (coloured by miss, with its id,
     status and miss), the target, the CEP circle, the 50 % and 95 % ellipses and the mean

@@ -17,30 +17,42 @@ from dropsim.cli._common import (
     report_warnings,
 )
 
+_DropOption = Annotated[
+    int, typer.Option(help="Index of the campaign drop to fly (its dispersed inputs).")
+]
+
+_SeedOption = Annotated[
+    int | None, typer.Option(help="Campaign root seed (default: the scenario's).")
+]
+
+_NominalOption = Annotated[
+    bool, typer.Option("--nominal", help="Fly without dispersion of release and wind.")
+]
+
+_PerfectSensorsOption = Annotated[
+    bool,
+    typer.Option("--perfect-sensors", help="With --nominal: no sensor errors at all."),
+]
+
+_OutOption = Annotated[
+    Path | None,
+    typer.Option(help="Output directory (default: results/<scenario>/fly_<drop>/)."),
+]
+
+_ForceOption = Annotated[
+    bool,
+    typer.Option("--force", help="Replace the trajectory already in the output directory."),
+]
+
 
 def fly(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.")],
-    drop: Annotated[
-        int, typer.Option(help="Index of the campaign drop to fly (its dispersed inputs).")
-    ] = 0,
-    seed: Annotated[
-        int | None, typer.Option(help="Campaign root seed (default: the scenario's).")
-    ] = None,
-    nominal: Annotated[
-        bool, typer.Option("--nominal", help="Fly without dispersion of release and wind.")
-    ] = False,
-    perfect_sensors: Annotated[
-        bool,
-        typer.Option("--perfect-sensors", help="With --nominal: no sensor errors at all."),
-    ] = False,
-    out: Annotated[
-        Path | None,
-        typer.Option(help="Output directory (default: results/<scenario>/fly_<drop>/)."),
-    ] = None,
-    force: Annotated[
-        bool,
-        typer.Option("--force", help="Replace the trajectory already in the output directory."),
-    ] = False,
+    drop: _DropOption = 0,
+    seed: _SeedOption = None,
+    nominal: _NominalOption = False,
+    perfect_sensors: _PerfectSensorsOption = False,
+    out: _OutOption = None,
+    force: _ForceOption = False,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     plugin: PluginOption = None,
 ) -> None:

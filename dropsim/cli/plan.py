@@ -164,90 +164,123 @@ def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
     atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
 
 
+_RadiusMOption = Annotated[
+    float, typer.Option("--radius-m", help="Required radius about the target, in metres.")
+]
+
+_ProbabilityOption = Annotated[
+    float, typer.Option("--probability", help="Required probability of landing within it.")
+]
+
+_DropsPerPointOption = Annotated[
+    int,
+    typer.Option(
+        "--drops-per-point",
+        help="Most drops flown at a release point (M); a point stops after 10, 20, 40, ... "
+        "once its 95 % interval is wholly above or below --probability.",
+    ),
+]
+
+_HeadingOption = Annotated[
+    str,
+    typer.Option(
+        "--heading",
+        help="Release heading: into_wind (the forecast at the release altitude), "
+        "towards_target, or scenario (its release heading).",
+    ),
+]
+
+_RaysOption = Annotated[
+    int | None, typer.Option("--rays", hidden=True, help="Removed (plan version 2).")
+]
+
+_ResolutionMOption = Annotated[
+    float,
+    typer.Option(
+        "--resolution-m", help="Size of the search's finest cells (its lattice), in metres."
+    ),
+]
+
+_GridOption = Annotated[
+    float | None,
+    typer.Option(
+        "--grid",
+        help="Fly every node of a square grid of this step, in metres, over the reachable "
+        "region at --drops-per-point each, instead of the search (a check; many more drops).",
+    ),
+]
+
+_MaxDropsOption = Annotated[
+    int,
+    typer.Option(
+        "--max-drops",
+        help="Drops a mode flies at most; the search then stops, says how much of the "
+        "reachable region it explored, and exits 4.",
+    ),
+]
+
+_UnguidedOption = Annotated[
+    bool,
+    typer.Option("--unguided/--no-unguided", help="Also plan the unguided footprint."),
+]
+
+_UpdateWindOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--update-wind",
+        help="Re-plan --from a finished plan under a new wind: a sounding CSV, or a YAML "
+        "file with a wind section.",
+    ),
+]
+
+_FromDirOption = Annotated[
+    Path | None,
+    typer.Option("--from", help="The finished plan --update-wind re-plans."),
+]
+
+_SeedOption = Annotated[
+    int | None,
+    typer.Option("--seed", help="Root seed of every point (default: campaign.seed)."),
+]
+
+_OutOption = Annotated[
+    Path | None,
+    typer.Option("--out", help="Output directory (default: results/<scenario name>_plan/)."),
+]
+
+_JobsOption = Annotated[
+    int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
+]
+
+_ResumeOption = Annotated[
+    bool, typer.Option("--resume", help="Continue the plan in the output directory.")
+]
+
+_QuietOption = Annotated[
+    bool, typer.Option("--quiet", "-q", help="No progress lines; the summary only.")
+]
+
+
 def plan(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.", show_default=False)],
-    radius_m: Annotated[
-        float, typer.Option("--radius-m", help="Required radius about the target, in metres.")
-    ] = 50.0,
-    probability: Annotated[
-        float, typer.Option("--probability", help="Required probability of landing within it.")
-    ] = 0.9,
-    drops_per_point: Annotated[
-        int,
-        typer.Option(
-            "--drops-per-point",
-            help="Most drops flown at a release point (M); a point stops after 10, 20, 40, ... "
-            "once its 95 % interval is wholly above or below --probability.",
-        ),
-    ] = 50,
-    heading: Annotated[
-        str,
-        typer.Option(
-            "--heading",
-            help="Release heading: into_wind (the forecast at the release altitude), "
-            "towards_target, or scenario (its release heading).",
-        ),
-    ] = "into_wind",
-    rays: Annotated[
-        int | None, typer.Option("--rays", hidden=True, help="Removed (plan version 2).")
-    ] = None,
-    resolution_m: Annotated[
-        float,
-        typer.Option(
-            "--resolution-m", help="Size of the search's finest cells (its lattice), in metres."
-        ),
-    ] = 50.0,
-    grid: Annotated[
-        float | None,
-        typer.Option(
-            "--grid",
-            help="Fly every node of a square grid of this step, in metres, over the reachable "
-            "region at --drops-per-point each, instead of the search (a check; many more drops).",
-        ),
-    ] = None,
-    max_drops: Annotated[
-        int,
-        typer.Option(
-            "--max-drops",
-            help="Drops a mode flies at most; the search then stops, says how much of the "
-            "reachable region it explored, and exits 4.",
-        ),
-    ] = 20_000,
-    unguided: Annotated[
-        bool,
-        typer.Option("--unguided/--no-unguided", help="Also plan the unguided footprint."),
-    ] = True,
-    update_wind: Annotated[
-        Path | None,
-        typer.Option(
-            "--update-wind",
-            help="Re-plan --from a finished plan under a new wind: a sounding CSV, or a YAML "
-            "file with a wind section.",
-        ),
-    ] = None,
-    from_dir: Annotated[
-        Path | None,
-        typer.Option("--from", help="The finished plan --update-wind re-plans."),
-    ] = None,
-    seed: Annotated[
-        int | None,
-        typer.Option("--seed", help="Root seed of every point (default: campaign.seed)."),
-    ] = None,
-    out: Annotated[
-        Path | None,
-        typer.Option("--out", help="Output directory (default: results/<scenario name>_plan/)."),
-    ] = None,
-    jobs: Annotated[
-        int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
-    ] = -1,
+    radius_m: _RadiusMOption = 50.0,
+    probability: _ProbabilityOption = 0.9,
+    drops_per_point: _DropsPerPointOption = 50,
+    heading: _HeadingOption = "into_wind",
+    rays: _RaysOption = None,
+    resolution_m: _ResolutionMOption = 50.0,
+    grid: _GridOption = None,
+    max_drops: _MaxDropsOption = 20_000,
+    unguided: _UnguidedOption = True,
+    update_wind: _UpdateWindOption = None,
+    from_dir: _FromDirOption = None,
+    seed: _SeedOption = None,
+    out: _OutOption = None,
+    jobs: _JobsOption = -1,
     backend: BackendOption = "loky",
     scheduler: SchedulerOption = None,
-    resume: Annotated[
-        bool, typer.Option("--resume", help="Continue the plan in the output directory.")
-    ] = False,
-    quiet: Annotated[
-        bool, typer.Option("--quiet", "-q", help="No progress lines; the summary only.")
-    ] = False,
+    resume: _ResumeOption = False,
+    quiet: _QuietOption = False,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     plugin: PluginOption = None,
 ) -> None:

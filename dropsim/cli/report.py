@@ -9,24 +9,30 @@ import typer
 
 from dropsim.cli._common import fail
 
+_ResultsArgument = Annotated[
+    Path,
+    typer.Argument(
+        help="impacts.parquet written by 'dropsim run' (or its directory).",
+        show_default=False,
+    ),
+]
+
+_BudgetOption = Annotated[
+    Path | None,
+    typer.Option("--budget", help="An error budget's directory ('dropsim budget --out')."),
+]
+
+_AboutOption = Annotated[
+    str,
+    typer.Option("--about", help="Centre of the CEP drawn and listed first: target or mpi."),
+]
+
 
 def report(
-    results: Annotated[
-        Path,
-        typer.Argument(
-            help="impacts.parquet written by 'dropsim run' (or its directory).",
-            show_default=False,
-        ),
-    ],
+    results: _ResultsArgument,
     out: Annotated[Path, typer.Option("--out", help="The HTML file to write.", show_default=False)],
-    budget: Annotated[
-        Path | None,
-        typer.Option("--budget", help="An error budget's directory ('dropsim budget --out')."),
-    ] = None,
-    about: Annotated[
-        str,
-        typer.Option("--about", help="Centre of the CEP drawn and listed first: target or mpi."),
-    ] = "target",
+    budget: _BudgetOption = None,
+    about: _AboutOption = "target",
 ) -> None:
     """Write one HTML file (figures embedded, no external resource) with the resolved
     scenario, the statistics, the dispersion plot and histogram, the worst drops with their

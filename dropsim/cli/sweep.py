@@ -23,64 +23,84 @@ from dropsim.cli._common import (
     warn,
 )
 
+_VaryOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--vary",
+        help="KEY=START:STOP:N (or KEY=V1,V2,...): fix the scenario key at each value, "
+        "removing its dispersion; repeatable (a grid). wind_to_airspeed_ratio is "
+        "wind.speed_mps in units of the trim Vh.",
+        show_default=False,
+    ),
+]
+
+_VaryMeanOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--vary-mean",
+        help="KEY=START:STOP:N: move the mean of a dispersed quantity, keeping its spread.",
+        show_default=False,
+    ),
+]
+
+_LawOption = Annotated[
+    str | None,
+    typer.Option(
+        "--law",
+        help="Comma-separated laws: labels of the file's sweep.laws or guidance law names "
+        "(default: sweep.laws, else the scenario's law).",
+    ),
+]
+
+_DropsOption = Annotated[
+    int | None,
+    typer.Option(
+        "--drops", help="Drops per point and law (default: sweep.drops, else campaign.drops)."
+    ),
+]
+
+_SeedOption = Annotated[
+    int | None,
+    typer.Option("--seed", help="Root seed of every campaign (default: campaign.seed)."),
+]
+
+_JobsOption = Annotated[
+    int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
+]
+
+_OutOption = Annotated[
+    Path | None,
+    typer.Option("--out", help="Output directory (default: results/<scenario name>_sweep/)."),
+]
+
+_ResumeOption = Annotated[
+    bool, typer.Option("--resume", help="Continue the sweep in the output directory.")
+]
+
+_PlotOption = Annotated[
+    Path | None,
+    typer.Option("--plot", help="Where to write the CEP plot (default: OUT/cep_sweep.png)."),
+]
+
+_QuietOption = Annotated[
+    bool, typer.Option("--quiet", "-q", help="No notices, progress or table; errors only.")
+]
+
 
 def sweep(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.", show_default=False)],
-    vary: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--vary",
-            help="KEY=START:STOP:N (or KEY=V1,V2,...): fix the scenario key at each value, "
-            "removing its dispersion; repeatable (a grid). wind_to_airspeed_ratio is "
-            "wind.speed_mps in units of the trim Vh.",
-            show_default=False,
-        ),
-    ] = None,
-    vary_mean: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--vary-mean",
-            help="KEY=START:STOP:N: move the mean of a dispersed quantity, keeping its spread.",
-            show_default=False,
-        ),
-    ] = None,
-    law: Annotated[
-        str | None,
-        typer.Option(
-            "--law",
-            help="Comma-separated laws: labels of the file's sweep.laws or guidance law names "
-            "(default: sweep.laws, else the scenario's law).",
-        ),
-    ] = None,
-    drops: Annotated[
-        int | None,
-        typer.Option(
-            "--drops", help="Drops per point and law (default: sweep.drops, else campaign.drops)."
-        ),
-    ] = None,
-    seed: Annotated[
-        int | None,
-        typer.Option("--seed", help="Root seed of every campaign (default: campaign.seed)."),
-    ] = None,
-    jobs: Annotated[
-        int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
-    ] = -1,
-    out: Annotated[
-        Path | None,
-        typer.Option("--out", help="Output directory (default: results/<scenario name>_sweep/)."),
-    ] = None,
+    vary: _VaryOption = None,
+    vary_mean: _VaryMeanOption = None,
+    law: _LawOption = None,
+    drops: _DropsOption = None,
+    seed: _SeedOption = None,
+    jobs: _JobsOption = -1,
+    out: _OutOption = None,
     backend: BackendOption = "loky",
     scheduler: SchedulerOption = None,
-    resume: Annotated[
-        bool, typer.Option("--resume", help="Continue the sweep in the output directory.")
-    ] = False,
-    plot: Annotated[
-        Path | None,
-        typer.Option("--plot", help="Where to write the CEP plot (default: OUT/cep_sweep.png)."),
-    ] = None,
-    quiet: Annotated[
-        bool, typer.Option("--quiet", "-q", help="No notices, progress or table; errors only.")
-    ] = False,
+    resume: _ResumeOption = False,
+    plot: _PlotOption = None,
+    quiet: _QuietOption = False,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     plugin: PluginOption = None,
 ) -> None:

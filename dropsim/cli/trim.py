@@ -24,22 +24,31 @@ def _brakes(text: str) -> tuple[float, ...]:
     return tuple(values)
 
 
+_ParafoilOption = Annotated[
+    Path | None,
+    typer.Option(help="Parafoil YAML file (default: the paper's 2.3 kg system)."),
+]
+
+_VariantOption = Annotated[
+    str,
+    typer.Option(help="Named parafoil variant when no file is given."),
+]
+
+_SampleTimeOption = Annotated[
+    float, typer.Option(help="Sample time of the discrete roll/yaw model (s).")
+]
+
+_BrakeOption = Annotated[
+    str,
+    typer.Option(help="Asymmetric deflections delta_a/d of the steady turns, e.g. 0.2,0.42,1."),
+]
+
+
 def trim(
-    parafoil: Annotated[
-        Path | None,
-        typer.Option(help="Parafoil YAML file (default: the paper's 2.3 kg system)."),
-    ] = None,
-    variant: Annotated[
-        str,
-        typer.Option(help="Named parafoil variant when no file is given."),
-    ] = "slegers2011",
-    sample_time: Annotated[
-        float, typer.Option(help="Sample time of the discrete roll/yaw model (s).")
-    ] = 0.5,
-    brake: Annotated[
-        str,
-        typer.Option(help="Asymmetric deflections delta_a/d of the steady turns, e.g. 0.2,0.42,1."),
-    ] = "0.25,0.5,1.0",
+    parafoil: _ParafoilOption = None,
+    variant: _VariantOption = "slegers2011",
+    sample_time: _SampleTimeOption = 0.5,
+    brake: _BrakeOption = "0.25,0.5,1.0",
 ) -> None:
     """Print the trim glide, steady turns and the discrete roll/yaw model."""
     import math

@@ -22,59 +22,75 @@ from dropsim.cli._common import (
     warn,
 )
 
+_ParamsOption = Annotated[
+    str | None,
+    typer.Option(
+        "--params",
+        help="Comma-separated guidance keys to tune, each KEY or KEY=LOW:HIGH (default: "
+        "away_distance_m,cycle_distance_m,turn_radius_m,approach_time_s, bounds from the "
+        "vehicle and the release; docs/guide/tune.md).",
+        show_default=False,
+    ),
+]
+
+_ObjectiveOption = Annotated[
+    str,
+    typer.Option(
+        "--objective",
+        help="cep (minimise the CEP) or p_within:R (maximise the share within R m); a "
+        "drop that did not land counts as a miss beyond any radius.",
+    ),
+]
+
+_FreshDropsOption = Annotated[
+    int,
+    typer.Option(
+        "--fresh-drops", help="Drops of the fresh-seed check of the best values (paired)."
+    ),
+]
+
+_SeedOption = Annotated[
+    int | None,
+    typer.Option("--seed", help="Root seed of the trials' drops (default: campaign.seed)."),
+]
+
+_SamplerSeedOption = Annotated[int, typer.Option("--sampler-seed", help="Seed of the TPE sampler.")]
+
+_JobsOption = Annotated[
+    int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
+]
+
+_OutOption = Annotated[
+    Path | None,
+    typer.Option("--out", help="Output directory (default: results/<scenario name>_tune/)."),
+]
+
+_ResumeOption = Annotated[
+    bool, typer.Option("--resume", help="Continue the search in the output directory.")
+]
+
+_QuietOption = Annotated[
+    bool, typer.Option("--quiet", "-q", help="No notices or progress; the results only.")
+]
+
 
 def tune(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.", show_default=False)],
-    params: Annotated[
-        str | None,
-        typer.Option(
-            "--params",
-            help="Comma-separated guidance keys to tune, each KEY or KEY=LOW:HIGH (default: "
-            "away_distance_m,cycle_distance_m,turn_radius_m,approach_time_s, bounds from the "
-            "vehicle and the release; docs/guide/tune.md).",
-            show_default=False,
-        ),
-    ] = None,
-    objective: Annotated[
-        str,
-        typer.Option(
-            "--objective",
-            help="cep (minimise the CEP) or p_within:R (maximise the share within R m); a "
-            "drop that did not land counts as a miss beyond any radius.",
-        ),
-    ] = "cep",
+    params: _ParamsOption = None,
+    objective: _ObjectiveOption = "cep",
     drops: Annotated[int, typer.Option("--drops", help="Drops per trial (the same drops).")] = (
         100
     ),
     trials: Annotated[int, typer.Option("--trials", help="Trials (trial 0: the defaults).")] = 40,
-    fresh_drops: Annotated[
-        int,
-        typer.Option(
-            "--fresh-drops", help="Drops of the fresh-seed check of the best values (paired)."
-        ),
-    ] = 1000,
-    seed: Annotated[
-        int | None,
-        typer.Option("--seed", help="Root seed of the trials' drops (default: campaign.seed)."),
-    ] = None,
-    sampler_seed: Annotated[
-        int, typer.Option("--sampler-seed", help="Seed of the TPE sampler.")
-    ] = 0,
-    jobs: Annotated[
-        int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
-    ] = -1,
-    out: Annotated[
-        Path | None,
-        typer.Option("--out", help="Output directory (default: results/<scenario name>_tune/)."),
-    ] = None,
+    fresh_drops: _FreshDropsOption = 1000,
+    seed: _SeedOption = None,
+    sampler_seed: _SamplerSeedOption = 0,
+    jobs: _JobsOption = -1,
+    out: _OutOption = None,
     backend: BackendOption = "loky",
     scheduler: SchedulerOption = None,
-    resume: Annotated[
-        bool, typer.Option("--resume", help="Continue the search in the output directory.")
-    ] = False,
-    quiet: Annotated[
-        bool, typer.Option("--quiet", "-q", help="No notices or progress; the results only.")
-    ] = False,
+    resume: _ResumeOption = False,
+    quiet: _QuietOption = False,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     plugin: PluginOption = None,
 ) -> None:

@@ -15,12 +15,14 @@ from dropsim.cli._common import (
     report_warnings,
 )
 
+_PathArgument = Annotated[
+    Path,
+    typer.Argument(help="Scenario YAML file to check.", show_default=False),
+]
+
 
 def validate(
-    path: Annotated[
-        Path,
-        typer.Argument(help="Scenario YAML file to check.", show_default=False),
-    ],
+    path: _PathArgument,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     plugin: PluginOption = None,
 ) -> None:
