@@ -29,7 +29,7 @@ from typing import Any
 
 import pandas as pd
 
-import dropsim
+from dropsim._version import __version__
 from dropsim.campaign import stats as _stats
 from dropsim.campaign.compare import compare_tables
 from dropsim.campaign.runner import CampaignSummary, Progress, run_campaign, shared_dask_scheduler
@@ -231,7 +231,7 @@ def _metadata(design: SweepDesign, root_seed: int, n_drops: int) -> dict[bytes, 
     return {
         SWEEP_METADATA_KEY.encode(): json.dumps(doc).encode("utf-8"),
         b"dropsim.scenario_text": design.text.encode("utf-8"),
-        b"dropsim.dropsim_version": dropsim.__version__.encode(),
+        b"dropsim.dropsim_version": __version__.encode(),
     }
 
 
@@ -383,3 +383,33 @@ def summary_lines(summary: pd.DataFrame, design: SweepDesign) -> list[str]:
             f"{failed:6d}  {diff}"
         )
     return out
+
+
+def design_line(design: SweepDesign, *, n_drops: int, root_seed: int, out_dir: Path) -> str:
+    """What a sweep is about to fly: points, laws, drops, root seed, folder."""
+    n_campaigns = len(design.points) * len(design.laws)
+    return (
+        f"sweep: {len(design.points)} points x {len(design.laws)} laws "
+        f"({', '.join(v.label for v in design.laws)}) x {n_drops} drops = "
+        f"{n_campaigns * n_drops} drops, root seed {root_seed}, into {out_dir}"
+    )
+
+
+def campaign_line(c: SweepCampaign, s: CampaignSummary, n_campaigns: int) -> str:
+    """One finished campaign of a sweep: its point, law, CEP with interval and failures."""
+    st = s.stats
+    return (
+        f"[{c.index + 1:>{len(str(n_campaigns))}}/{n_campaigns}] {c.point.label()} "
+        f"{c.law.label}: CEP {st.cep_m:.2f} m ({st.cep_ci_low_m:.2f}-{st.cep_ci_high_m:.2f}), "
+        f"failed {st.n_failed}, flown now {s.n_run} in {s.wall_time_s:.1f} s"
+    )
+
+
+def result_lines(result: SweepResult, design: SweepDesign, plot_path: Path) -> list[str]:
+    """The end of a sweep: the table (:func:`summary_lines`), drops flown, where it is."""
+    return [
+        *summary_lines(result.summary, design),
+        f"drops flown now: {result.n_run} of {result.n_campaigns * result.n_drops}; "
+        f"wall time {result.wall_time_s:.1f} s",
+        f"table: {result.table_path}  summary: {result.summary_path}  plot: {plot_path}",
+    ]

@@ -2,26 +2,37 @@
 
 from __future__ import annotations
 
-import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from dropsim.cli._common import (
-    EXIT_INTERRUPTED,
     EXIT_OUTPUT_ERROR,
-    STRICT_HELP,
     BackendOption,
     PluginOption,
     SchedulerOption,
     check_address_space,
-    check_parallel,
     fail,
     report_warnings,
     stops_between_campaigns,
     warn,
 )
+from dropsim.cli._options import (
+    CampaignOptions,
+    Display,
+    JobsOption,
+    ScenarioArgument,
+    StrictOption,
+    exit_codes,
+    out_dir_of,
+    root_seed_of,
+)
+
+if TYPE_CHECKING:
+    from dropsim.campaign.sweep import SweepResult
+    from dropsim.io.sweep_yaml import SweepDesign
 
 _VaryOption = Annotated[
     list[str] | None,
@@ -64,10 +75,6 @@ _SeedOption = Annotated[
     typer.Option("--seed", help="Root seed of every campaign (default: campaign.seed)."),
 ]
 
-_JobsOption = Annotated[
-    int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
-]
-
 _OutOption = Annotated[
     Path | None,
     typer.Option("--out", help="Output directory (default: results/<scenario name>_sweep/)."),
@@ -88,20 +95,20 @@ _QuietOption = Annotated[
 
 
 def sweep(
-    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.", show_default=False)],
+    scenario: ScenarioArgument,
     vary: _VaryOption = None,
     vary_mean: _VaryMeanOption = None,
     law: _LawOption = None,
     drops: _DropsOption = None,
     seed: _SeedOption = None,
-    jobs: _JobsOption = -1,
+    jobs: JobsOption = -1,
     out: _OutOption = None,
     backend: BackendOption = "loky",
     scheduler: SchedulerOption = None,
     resume: _ResumeOption = False,
     plot: _PlotOption = None,
     quiet: _QuietOption = False,
-    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    strict: StrictOption = False,
     plugin: PluginOption = None,
 ) -> None:
     """Fly a campaign per grid point and law and write OUT/sweep.parquet, OUT/summary.parquet
@@ -114,90 +121,70 @@ def sweep(
     """
     if drops is not None and drops < 1:
         fail(f"--drops: expected an integer >= 1, got {drops}")
-    check_parallel(jobs, backend, scheduler)
-
-    from dropsim.campaign.runner import (
-        CampaignError,
-        CampaignInterrupted,
-        CampaignOutputError,
-        CampaignSummary,
+    options = CampaignOptions(
+        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet
     )
-    from dropsim.campaign.sweep import (
-        SweepCampaign,
-        run_sweep,
-        summary_lines,
-        x_label,
-    )
-    from dropsim.io.results import OutputError, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError
-    from dropsim.io.sweep_yaml import SweepError, load_sweep, parse_axis
+    from dropsim.campaign import sweep as _sweep
 
-    try:
-        axes = [parse_axis(v) for v in vary or ()]
-        axes += [parse_axis(v, mean_only=True) for v in vary_mean or ()]
-        laws = [s.strip() for s in law.split(",")] if law is not None else []
-        if any(not s for s in laws):
-            fail(f"--law: expected comma-separated names, got {law!r}")
-        design = load_sweep(scenario, axes=axes, laws=laws, plugins=plugin or ())
+    with exit_codes():
+        design = _design(scenario, vary, vary_mean, law, plugin)
         report_warnings(scenario, design.base, strict=strict)
-    except (SweepError, ScenarioError) as exc:
-        fail(str(exc))
     check_address_space("sweep")
-    base = design.base
+    base, show = design.base, Display(quiet)
     n_drops = drops or design.n_drops or base.campaign.n_drops
-    root_seed = base.campaign.root_seed if seed is None else seed
-    out_dir = Path("results") / f"{base.name}_sweep" if out is None else out
+    root_seed = root_seed_of(seed, base.campaign.root_seed)
+    out_dir = out_dir_of(out, f"{base.name}_sweep")
+    _show_notes(show, scenario, base.name, design.notes)
+    show.line(_sweep.design_line(design, n_drops=n_drops, root_seed=root_seed, out_dir=out_dir))
     n_campaigns = len(design.points) * len(design.laws)
-    if not quiet:
-        for note in design.notes:
-            if note.startswith("warning: "):
-                warn(f"{scenario}: {note.removeprefix('warning: ')}")
-            else:
-                print(f"{base.name}: {note}")
-        print(
-            f"sweep: {len(design.points)} points x {len(design.laws)} laws "
-            f"({', '.join(v.label for v in design.laws)}) x {n_drops} drops = "
-            f"{n_campaigns * n_drops} drops, root seed {root_seed}, into {out_dir}"
+    stopped = "sweep stopped in {exc.out_dir}: {exc}; the finished campaigns are kept"
+    with exit_codes(interrupted=stopped), stops_between_campaigns("sweep", out_dir):
+        result = _sweep.run_sweep(
+            design,
+            n_drops=n_drops,
+            root_seed=root_seed,
+            out_dir=out_dir,
+            on_campaign=lambda c, s: show.progress(_sweep.campaign_line(c, s, n_campaigns)),
+            on_warning=warn,
+            **options.keywords(),
         )
+    plot_path = out_dir / "cep_sweep.png" if plot is None else plot
+    _write_plot(result, design, f"{base.name}: {n_drops} drops per point and law", plot_path)
+    show.lines(_sweep.result_lines(result, design, plot_path))
 
-    def done(c: SweepCampaign, s: CampaignSummary) -> None:
-        if quiet:
-            return
-        st = s.stats
-        print(
-            f"[{c.index + 1:>{len(str(n_campaigns))}}/{n_campaigns}] {c.point.label()} "
-            f"{c.law.label}: CEP {st.cep_m:.2f} m ({st.cep_ci_low_m:.2f}-{st.cep_ci_high_m:.2f}), "
-            f"failed {st.n_failed}, flown now {s.n_run} in {s.wall_time_s:.1f} s",
-            flush=True,
-        )
 
-    try:
-        with stops_between_campaigns("sweep", out_dir):
-            result = run_sweep(
-                design,
-                n_drops=n_drops,
-                root_seed=root_seed,
-                jobs=jobs,
-                out_dir=out_dir,
-                backend=backend,
-                scheduler=scheduler,
-                resume=resume,
-                on_campaign=done,
-                on_warning=warn,
-            )
-    except SweepError as exc:
-        fail(str(exc))
-    except (CampaignOutputError, OutputError) as exc:
-        fail(str(exc), EXIT_OUTPUT_ERROR)
-    except CampaignInterrupted as exc:
-        print(
-            f"dropsim: sweep stopped in {exc.out_dir}: {exc}; the finished campaigns are kept",
-            file=sys.stderr,
-        )
-        raise typer.Exit(EXIT_INTERRUPTED) from None
-    except (CampaignError, ResultsError) as exc:
-        fail(str(exc))
+def _design(
+    scenario: Path,
+    vary: list[str] | None,
+    vary_mean: list[str] | None,
+    law: str | None,
+    plugin: list[str] | None,
+) -> SweepDesign:
+    """The sweep the arguments and the scenario's sweep section describe."""
+    from dropsim.io.sweep_yaml import load_sweep, parse_axis
 
+    axes = [parse_axis(v) for v in vary or ()]
+    axes += [parse_axis(v, mean_only=True) for v in vary_mean or ()]
+    laws = [s.strip() for s in law.split(",")] if law is not None else []
+    if any(not s for s in laws):
+        fail(f"--law: expected comma-separated names, got {law!r}")
+    return load_sweep(scenario, axes=axes, laws=laws, plugins=plugin or ())
+
+
+def _show_notes(show: Display, scenario: Path, name: str, notes: Sequence[str]) -> None:
+    """The design's notes: its warnings as warnings, the rest as ``<name>: <note>``."""
+    if show.quiet:
+        return
+    for note in notes:
+        if note.startswith("warning: "):
+            warn(f"{scenario}: {note.removeprefix('warning: ')}")
+        else:
+            print(f"{name}: {note}")
+
+
+def _write_plot(result: SweepResult, design: SweepDesign, title: str, path: Path) -> None:
+    """The plot of CEP against the swept value (exit 3 when it cannot be written)."""
+    from dropsim.campaign.sweep import x_label
     from dropsim.plots import sweep_plot
 
     s = result.summary
@@ -209,18 +196,9 @@ def sweep(
         list(s["law"]),
         x_label=x_label(design),
         failed_share=(1.0 - s["landed"] / s["drops"]).to_numpy(),
-        title=f"{base.name}: {n_drops} drops per point and law, common random numbers",
+        title=f"{title}, common random numbers",
     )
-    plot_path = out_dir / "cep_sweep.png" if plot is None else plot
     try:
-        fig.savefig(plot_path, dpi=150)
+        fig.savefig(path, dpi=150)
     except (OSError, ValueError) as exc:
-        fail(f"{plot_path}: cannot write the plot ({exc})", EXIT_OUTPUT_ERROR)
-    if not quiet:
-        for line in summary_lines(s, design):
-            print(line)
-        print(
-            f"drops flown now: {result.n_run} of {result.n_campaigns * result.n_drops}; "
-            f"wall time {result.wall_time_s:.1f} s"
-        )
-        print(f"table: {result.table_path}  summary: {result.summary_path}  plot: {plot_path}")
+        fail(f"{path}: cannot write the plot ({exc})", EXIT_OUTPUT_ERROR)
