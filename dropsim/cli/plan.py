@@ -12,22 +12,35 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from dropsim.cli._common import (
-    EXIT_INTERRUPTED,
     EXIT_NO_ANSWER,
     EXIT_OUTPUT_ERROR,
-    STRICT_HELP,
     BackendOption,
     PluginOption,
     SchedulerOption,
     check_address_space,
-    check_parallel,
     fail,
     report_warnings,
     stops_between_campaigns,
 )
+from dropsim.cli._options import (
+    CampaignOptions,
+    Display,
+    JobsOption,
+    ScenarioArgument,
+    StrictOption,
+    exit_codes,
+    out_dir_of,
+    root_seed_of,
+)
 
 if TYPE_CHECKING:
-    from dropsim.campaign.plan import PlanResult, PointResult, Region
+    from dropsim.campaign.plan import (
+        PlanResult,
+        PlanSettings,
+        PointResult,
+        Region,
+        WindUpdate,
+    )
     from dropsim.scenario import Scenario
 
 #: The plot a plan writes in its folder.
@@ -248,10 +261,6 @@ _OutOption = Annotated[
     typer.Option("--out", help="Output directory (default: results/<scenario name>_plan/)."),
 ]
 
-_JobsOption = Annotated[
-    int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
-]
-
 _ResumeOption = Annotated[
     bool, typer.Option("--resume", help="Continue the plan in the output directory.")
 ]
@@ -262,7 +271,7 @@ _QuietOption = Annotated[
 
 
 def plan(
-    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.", show_default=False)],
+    scenario: ScenarioArgument,
     radius_m: _RadiusMOption = 50.0,
     probability: _ProbabilityOption = 0.9,
     drops_per_point: _DropsPerPointOption = 50,
@@ -276,12 +285,12 @@ def plan(
     from_dir: _FromDirOption = None,
     seed: _SeedOption = None,
     out: _OutOption = None,
-    jobs: _JobsOption = -1,
+    jobs: JobsOption = -1,
     backend: BackendOption = "loky",
     scheduler: SchedulerOption = None,
     resume: _ResumeOption = False,
     quiet: _QuietOption = False,
-    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    strict: StrictOption = False,
     plugin: PluginOption = None,
 ) -> None:
     """Plan the release: the region from which the drop lands within --radius-m of the target
@@ -293,7 +302,34 @@ def plan(
     each point is a campaign in OUT/points/, so --resume continues a stopped plan. Exits 4 when
     a mode's search stopped at --max-drops.
     """
-    check_parallel(jobs, backend, scheduler)
+    options = CampaignOptions(
+        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet
+    )
+    _check_arguments(rays, update_wind, from_dir)
+    settings = _settings(
+        radius_m, probability, drops_per_point, heading, resolution_m, grid, max_drops, unguided,
+        seed,
+    )  # fmt: skip
+    from dropsim.io.scenario_yaml import load_scenario
+
+    with exit_codes():
+        sc = load_scenario(scenario, plugins=plugin or ())
+    report_warnings(scenario, sc, strict=strict)
+    sc, update = _wind_update(sc, scenario, update_wind, from_dir, plugin)
+    check_address_space("plan")
+    settings = replace(settings, root_seed=root_seed_of(seed, sc.campaign.root_seed))
+    out_dir = out_dir_of(out, f"{sc.name}_plan")
+    t0 = time.perf_counter()
+    result = _fly(sc, settings, scenario, out_dir, from_dir, update, options)
+    _write_plot(result, result.scenario or sc, out_dir / PLOT)
+    for line in plan_lines(result, settings, sc.name, out_dir, from_dir, t0):
+        print(line)
+    if result.stopped:
+        raise typer.Exit(EXIT_NO_ANSWER)
+
+
+def _check_arguments(rays: int | None, update_wind: Path | None, from_dir: Path | None) -> None:
+    """One-line errors (exit 2) for the removed --rays and for --update-wind without --from."""
     if rays is not None:
         fail(
             "--rays: removed: the plan now searches the whole reachable region on a lattice "
@@ -302,16 +338,21 @@ def plan(
     if (update_wind is None) != (from_dir is None):
         fail("--update-wind and --from: give both (the new wind and the plan it re-plans)")
 
-    from dropsim.campaign.plan import (
-        PlanError,
-        PlanSettings,
-        WindUpdate,
-        plan_release,
-        read_plan_of,
-    )
-    from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
-    from dropsim.io.results import OutputError, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario, scenario_with_wind
+
+def _settings(
+    radius_m: float,
+    probability: float,
+    drops_per_point: int,
+    heading: str,
+    resolution_m: float,
+    grid: float | None,
+    max_drops: int,
+    unguided: bool,
+    seed: int | None,
+) -> PlanSettings:
+    """The plan's settings; an error names the option (``--grid`` for ``grid_step_m``).
+    Then the one-line error (exit 2) for --seed."""
+    from dropsim.campaign.plan import PlanError, PlanSettings
 
     try:
         settings = PlanSettings(
@@ -329,91 +370,104 @@ def plan(
         fail(f"--{option.replace('_', '-')}:{rest}".replace("--grid-step-m", "--grid"))
     if seed is not None and not 0 <= seed <= 2**63 - 1:
         fail(f"--seed: expected 0 <= seed <= 2**63 - 1, got {seed}")
-    try:
-        sc = load_scenario(scenario, plugins=plugin or ())
-    except ScenarioError as exc:
-        fail(str(exc))
-    report_warnings(scenario, sc, strict=strict)
-    update = None
-    if update_wind is not None and from_dir is not None:
-        try:
-            read_plan_of(sc, from_dir)
-        except PlanError as exc:
-            fail(f"--from: {exc}")
-        try:
-            sc, notes = scenario_with_wind(scenario, update_wind, plugins=plugin or ())
-        except ScenarioError as exc:
-            fail(f"--update-wind: {exc}")
-        for note in notes:
-            print(f"dropsim: warning: {note}", file=sys.stderr)
-        update = WindUpdate(from_dir=from_dir, wind_file=update_wind)
-    check_address_space("plan")
-    settings = replace(settings, root_seed=sc.campaign.root_seed if seed is None else seed)
-    out_dir = Path("results") / f"{sc.name}_plan" if out is None else out
-    t0 = time.perf_counter()
+    return settings
 
-    def progress(line: str) -> None:
-        if not quiet:
-            print(line, file=sys.stderr, flush=True)
 
-    try:
-        with stops_between_campaigns("plan", out_dir):
+def _wind_update(
+    sc: Scenario,
+    scenario: Path,
+    update_wind: Path | None,
+    from_dir: Path | None,
+    plugin: list[str] | None,
+) -> tuple[Scenario, WindUpdate | None]:
+    """The scenario under ``--update-wind`` and the re-plan of ``--from`` (or no update)."""
+    if update_wind is None or from_dir is None:
+        return sc, None
+    from dropsim.campaign.plan import WindUpdate, read_plan_of
+    from dropsim.io.scenario_yaml import scenario_with_wind
+
+    with exit_codes(prefix="--from: "):
+        read_plan_of(sc, from_dir)
+    with exit_codes(prefix="--update-wind: "):
+        sc, notes = scenario_with_wind(scenario, update_wind, plugins=plugin or ())
+    for note in notes:
+        print(f"dropsim: warning: {note}", file=sys.stderr)
+    return sc, WindUpdate(from_dir=from_dir, wind_file=update_wind)
+
+
+def _fly(
+    sc: Scenario,
+    settings: PlanSettings,
+    scenario: Path,
+    out_dir: Path,
+    from_dir: Path | None,
+    update: WindUpdate | None,
+    options: CampaignOptions,
+) -> PlanResult:
+    """Fly the plan (its progress on stderr); a plan's error names its folder or the
+    scenario file."""
+    from dropsim.campaign.plan import PlanError, plan_release
+
+    show = Display(options.quiet)
+    with exit_codes(interrupted="plan {exc}"), stops_between_campaigns("plan", out_dir):
+        try:
             result = plan_release(
                 sc,
                 settings,
                 out_dir=out_dir,
-                jobs=jobs,
-                backend=backend,
-                scheduler=scheduler,
-                resume=resume,
-                progress=progress,
+                progress=show.progress_stderr,
                 update=update,
+                **options.keywords(),
             )
-    except PlanError as exc:
-        # a folder's problem names the folder; a scenario's, the scenario file
-        text = str(exc)
-        folders = [str(out_dir)] + ([] if from_dir is None else [str(from_dir)])
-        fail(text if any(text.startswith(f) for f in folders) else f"{scenario}: {text}")
-    except (CampaignOutputError, OutputError) as exc:
-        fail(str(exc), EXIT_OUTPUT_ERROR)
-    except CampaignInterrupted as exc:
-        print(f"dropsim: plan {exc}", file=sys.stderr)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
-    except (CampaignError, ResultsError) as exc:
-        fail(str(exc))
+        except PlanError as exc:
+            # a folder's problem names the folder; a scenario's, the scenario file
+            text = str(exc)
+            folders = [str(out_dir)] + ([] if from_dir is None else [str(from_dir)])
+            fail(text if any(text.startswith(f) for f in folders) else f"{scenario}: {text}")
+    return result
+
+
+def _write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
+    """:func:`write_plot`, exit 3 when it cannot be written."""
     try:
-        write_plot(result, result.scenario or sc, out_dir / PLOT)
+        write_plot(result, scenario, path)
     except OSError as exc:
-        fail(f"{out_dir / PLOT}: cannot write ({exc})", EXIT_OUTPUT_ERROR)
-    wall = time.perf_counter() - t0
-    s = settings
-    print(
-        f"plan: {sc.name}  R = {s.radius_m:g} m  P = {s.probability:g}  M = {s.drops_per_point} "
+        fail(f"{path}: cannot write ({exc})", EXIT_OUTPUT_ERROR)
+
+
+def plan_lines(
+    result: PlanResult,
+    s: PlanSettings,
+    name: str,
+    out_dir: Path,
+    from_dir: Path | None,
+    t0: float,
+) -> list[str]:
+    """What the command prints once the plan is flown (``t0``: its start, perf_counter)."""
+    wall_s = time.perf_counter() - t0
+    lines = [
+        f"plan: {name}  R = {s.radius_m:g} m  P = {s.probability:g}  M = {s.drops_per_point} "
         f"drops a point at most  heading {s.heading}  root seed {s.root_seed}"
-    )
+    ]
     if result.anchor is not None:
         a = result.anchor
-        print(
+        lines.append(
             f"wind ramp from {a.altitude_m:.1f} m at every point (the scenario starts it at each "
             f"drop's TIP): the median TIP of {a.tips} of {a.drops} drops at its own release, "
             f"{out_dir / 'anchor'}/"
         )
     for region in result.regions.values():
-        for line in region_lines(region, s.probability, s.max_drops):
-            print(line)
-    for region in result.regions.values():
-        print(spend_line(region))
+        lines += region_lines(region, s.probability, s.max_drops)
+    lines += [spend_line(region) for region in result.regions.values()]
     if result.update is not None:
-        for line in update_lines(result, from_dir):
-            print(line)
+        lines += update_lines(result, from_dir)
     n_points = sum(len(r.points) for r in result.regions.values())
-    print(
+    return [
+        *lines,
         f"drops: {result.n_drops} at {n_points} release points (flown now {result.n_flown}, "
-        f"found on disk {result.n_drops - result.n_flown}); wall time {wall:.1f} s"
-    )
-    print(f"table: {out_dir / 'plan.parquet'}  plot: {out_dir / PLOT}")
-    if result.stopped:
-        raise typer.Exit(EXIT_NO_ANSWER)
+        f"found on disk {result.n_drops - result.n_flown}); wall time {wall_s:.1f} s",
+        f"table: {out_dir / 'plan.parquet'}  plot: {out_dir / PLOT}",
+    ]
 
 
 def update_lines(result: PlanResult, from_dir: Path | None) -> list[str]:

@@ -2,25 +2,36 @@
 
 from __future__ import annotations
 
-import math
-import sys
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from dropsim.cli._common import (
-    EXIT_INTERRUPTED,
-    EXIT_OUTPUT_ERROR,
-    STRICT_HELP,
     BackendOption,
     PluginOption,
     SchedulerOption,
-    check_parallel,
     fail,
     report_warnings,
     warn,
 )
+from dropsim.cli._options import (
+    CampaignOptions,
+    Display,
+    JobsOption,
+    ScenarioArgument,
+    StrictOption,
+    exit_codes,
+    out_dir_of,
+    root_seed_of,
+)
+
+if TYPE_CHECKING:
+    from dropsim.campaign.tune import TrialRecord, TuneDesign, TuneResult
+
+_DropsOption = Annotated[int, typer.Option("--drops", help="Drops per trial (the same drops).")]
+_TrialsOption = Annotated[int, typer.Option("--trials", help="Trials (trial 0: the defaults).")]
 
 _ParamsOption = Annotated[
     str | None,
@@ -56,10 +67,6 @@ _SeedOption = Annotated[
 
 _SamplerSeedOption = Annotated[int, typer.Option("--sampler-seed", help="Seed of the TPE sampler.")]
 
-_JobsOption = Annotated[
-    int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
-]
-
 _OutOption = Annotated[
     Path | None,
     typer.Option("--out", help="Output directory (default: results/<scenario name>_tune/)."),
@@ -75,23 +82,21 @@ _QuietOption = Annotated[
 
 
 def tune(
-    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.", show_default=False)],
+    scenario: ScenarioArgument,
     params: _ParamsOption = None,
     objective: _ObjectiveOption = "cep",
-    drops: Annotated[int, typer.Option("--drops", help="Drops per trial (the same drops).")] = (
-        100
-    ),
-    trials: Annotated[int, typer.Option("--trials", help="Trials (trial 0: the defaults).")] = 40,
+    drops: _DropsOption = 100,
+    trials: _TrialsOption = 40,
     fresh_drops: _FreshDropsOption = 1000,
     seed: _SeedOption = None,
     sampler_seed: _SamplerSeedOption = 0,
-    jobs: _JobsOption = -1,
+    jobs: JobsOption = -1,
     out: _OutOption = None,
     backend: BackendOption = "loky",
     scheduler: SchedulerOption = None,
     resume: _ResumeOption = False,
     quiet: _QuietOption = False,
-    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    strict: StrictOption = False,
     plugin: PluginOption = None,
 ) -> None:
     """Search guidance values for the lowest CEP (or the highest share within a radius), one
@@ -104,119 +109,95 @@ def tune(
     improvement over the scenario's own values on drops of another root seed.
     """
     from dropsim.campaign import tune as _tune
+    from dropsim.campaign import tune_report as _report
 
-    for name, value, least in (("--drops", drops, 2), ("--trials", trials, 1),
-                               ("--fresh-drops", fresh_drops, 2)):  # fmt: skip
-        if value < least:
-            fail(f"{name}: expected an integer >= {least}, got {value}")
-    for flag, given in (("--seed", seed), ("--sampler-seed", sampler_seed)):
-        if given is not None and not 0 <= given <= 2**63 - 1:
-            fail(f"{flag}: expected an integer 0 to 2**63 - 1, got {given}")
-    check_parallel(jobs, backend, scheduler)
-
-    from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
-    from dropsim.io.results import OutputError, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError
-
-    try:
+    _check_counts(drops=drops, trials=trials, fresh_drops=fresh_drops)
+    _check_seeds(seed=seed, sampler_seed=sampler_seed)
+    options = CampaignOptions(
+        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet
+    )
+    with exit_codes():
         goal = _tune.parse_objective(objective)
         design = _tune.load_tune(
             scenario, params=_tune.parse_params(params), objective=goal, plugins=plugin or ()
         )
         report_warnings(scenario, design.base, strict=strict)
-    except (_tune.TuneError, ScenarioError) as exc:
-        fail(str(exc))
     base = design.base
-    root_seed = base.campaign.root_seed if seed is None else seed
-    out_dir = Path("results") / f"{base.name}_tune" if out is None else out
-    width = len(str(trials - 1))
-    if not quiet:
-        print(
-            f"tune: {trials} trials x {drops} drops, root seed {root_seed}, objective "
-            f"{goal.label}, TPE sampler seed {sampler_seed}, into {out_dir}"
-        )
-        for p in design.params:
-            print(
-                f"  {p.key}: {p.low:g} to {p.high:g} ({p.bounds_from}); the scenario's: "
-                f"{p.default:.4g}"
+    search = _Search(
+        design=design,
+        trials=trials,
+        drops=drops,
+        fresh_drops=fresh_drops,
+        root_seed=root_seed_of(seed, base.campaign.root_seed),
+        sampler_seed=sampler_seed,
+        out_dir=out_dir_of(out, f"{base.name}_tune"),
+    )
+    show = Display(quiet)
+    result = search.run(options, show)
+    print(_report.result_text(result, goal, n_drops=drops, name=base.name), end="")
+    show.line(_report.run_line(result))
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Search:
+    """The search the arguments ask for."""
+
+    design: TuneDesign
+    trials: int
+    drops: int
+    fresh_drops: int
+    root_seed: int
+    sampler_seed: int
+    out_dir: Path
+
+    def run(self, options: CampaignOptions, show: Display) -> TuneResult:
+        """Say what the search is, run it (a line per trial) and return its result."""
+        from dropsim.campaign import tune as _tune
+        from dropsim.campaign import tune_report as _report
+
+        goal = self.design.objective
+        show.lines(
+            _report.design_lines(
+                self.design,
+                n_trials=self.trials,
+                n_drops=self.drops,
+                root_seed=self.root_seed,
+                sampler_seed=self.sampler_seed,
+                out_dir=self.out_dir,
             )
-
-    def done(t: _tune.TrialRecord, flown_now: bool) -> None:
-        if quiet:
-            return
-        values = ", ".join(f"{k} {v:g}" for k, v in t.values.items())
-        tag = " (the scenario's values)" if t.is_defaults else ""
-        failed = f", {t.n_failed} failed" if t.n_failed else ""
-        found = "" if flown_now else " [on disk]"
-        print(
-            f"trial {t.trial:>{width}}: {values}: {goal.label} "
-            f"{goal.format(t.objective)}{failed}{tag}{found}",
-            flush=True,
         )
+        width = len(str(self.trials - 1))
 
-    try:
-        result = _tune.run_tune(
-            design,
-            n_drops=drops,
-            n_trials=trials,
-            root_seed=root_seed,
-            sampler_seed=sampler_seed,
-            fresh_drops=fresh_drops,
-            jobs=jobs,
-            out_dir=out_dir,
-            backend=backend,
-            scheduler=scheduler,
-            resume=resume,
-            on_trial=done,
-            on_warning=warn,
-        )
-    except _tune.TuneError as exc:
-        fail(str(exc))
-    except (CampaignOutputError, OutputError) as exc:
-        fail(str(exc), EXIT_OUTPUT_ERROR)
-    except CampaignInterrupted as exc:
-        print(
-            f"dropsim: tune stopped in {out_dir}: {exc}; the finished trials are kept",
-            file=sys.stderr,
-        )
-        raise typer.Exit(EXIT_INTERRUPTED) from None
-    except (CampaignError, ResultsError) as exc:
-        fail(str(exc))
+        def done(t: TrialRecord, flown_now: bool) -> None:
+            show.progress(_report.trial_line(t, goal, width=width, flown_now=flown_now))
 
-    best, f = result.best, result.fresh
+        stopped = f"tune stopped in {self.out_dir}: {{exc}}; the finished trials are kept"
+        with exit_codes(interrupted=stopped):
+            result = _tune.run_tune(
+                self.design,
+                n_drops=self.drops,
+                n_trials=self.trials,
+                root_seed=self.root_seed,
+                sampler_seed=self.sampler_seed,
+                fresh_drops=self.fresh_drops,
+                out_dir=self.out_dir,
+                on_trial=done,
+                on_warning=warn,
+                **options.keywords(),
+            )
+        return result
 
-    digits = 2 if goal.kind == "cep" else 3
 
-    def ci(v: tuple[float, float], sign: bool = False) -> str:
-        fmt = f"{'+' if sign else ''}.{digits}f"
-        return f"{100 * _tune.CI_LEVEL:g} % CI {v[0]:{fmt}} to {v[1]:{fmt}}"
+def _check_counts(*, drops: int, trials: int, fresh_drops: int) -> None:
+    """One-line errors (exit 2) for --drops, --trials and --fresh-drops."""
+    for name, value, least in (("--drops", drops, 2), ("--trials", trials, 1),
+                               ("--fresh-drops", fresh_drops, 2)):  # fmt: skip
+        if value < least:
+            fail(f"{name}: expected an integer >= {least}, got {value}")
 
-    for note in result.notes:
-        print(f"{base.name}: {note}")
-    print(
-        f"best: trial {best.trial} of {len(result.trials)}"
-        + (" (the scenario's own values)" if best.is_defaults else "")
-        + f"; {goal.label} {goal.format(best.objective)} "
-        f"({ci((best.objective_ci_low, best.objective_ci_high))}) on the {drops} tuning drops"
-    )
-    print(result.section, end="")
-    unit = goal.unit
-    print(
-        f"fresh drops (root seed {f.root_seed}, {f.n_drops} drops, paired): {goal.label} "
-        f"defaults {goal.format(f.defaults)} ({ci(f.defaults_ci)}), tuned "
-        f"{goal.format(f.tuned)} ({ci(f.tuned_ci)})"
-    )
-    diff = f"{f.difference:+.{digits}f}{unit}"
-    line = f"tuned - defaults: {diff} ({ci(f.difference_ci, sign=True)}, paired bootstrap)"
-    if math.isfinite(f.ratio):
-        line += (
-            f"; CEP(defaults) / CEP(tuned) {f.ratio:.3f} "
-            f"({100 * _tune.CI_LEVEL:g} % CI {f.ratio_ci[0]:.3f} to {f.ratio_ci[1]:.3f})"
-        )
-    print(line)
-    print(f"verdict: {f.verdict(goal)}")
-    if not quiet:
-        print(
-            f"drops flown now: {result.n_run}; wall time {result.wall_time_s:.1f} s; trials: "
-            f"{result.table_path}; guidance section: {result.guidance_path}"
-        )
+
+def _check_seeds(*, seed: int | None, sampler_seed: int) -> None:
+    """One-line errors (exit 2) for --seed and --sampler-seed."""
+    for flag, given in (("--seed", seed), ("--sampler-seed", sampler_seed)):
+        if given is not None and not 0 <= given <= 2**63 - 1:
+            fail(f"{flag}: expected an integer 0 to 2**63 - 1, got {given}")
