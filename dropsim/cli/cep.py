@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from dropsim.campaign.stats import DispersionStats
 
 #: Format of a plot whose file name has no extension (written to exactly that name).
 DEFAULT_PLOT_FORMAT = "png"
@@ -71,91 +77,127 @@ def cep(
     if about not in ("target", "mpi"):
         fail(f"--about: expected 'target' or 'mpi', got {about!r}")
     if plot is not None:
-        from matplotlib.figure import Figure
-
-        formats = Figure().canvas.get_supported_filetypes()
-        if plot_format(plot) not in formats:
-            fail(
-                f"--plot: unknown image format {plot.suffix!r} (expected one of: "
-                f"{', '.join('.' + f for f in sorted(formats))}; no extension gives PNG)"
-            )
-
+        _check_plot_format(plot)
     from dropsim.campaign.stats import campaign_stats
+
+    table = _read(results)
+    try:
+        stats = campaign_stats(table.df, table.root_seed)
+    except (KeyError, ValueError) as exc:
+        fail(f"{results}: {exc}")
+    print(table.heading)
+    if table.partial:
+        print(
+            f"{table.partial}: statistics of the drops finished so far (the campaign is unfinished)"
+        )
+    for line in stats.lines(about=about):
+        print(line)
+    if plot is not None:
+        _plot(table, stats, plot, about=about, colour_by_ratio=colour_by_ratio)
+    if csv is not None:
+        _write_csv(table.df, csv)
+
+
+def _check_plot_format(plot: Path) -> None:
+    """A one-line error (exit 2) for a plot file whose format matplotlib cannot write."""
+    from matplotlib.figure import Figure
+
+    formats = Figure().canvas.get_supported_filetypes()
+    if plot_format(plot) not in formats:
+        fail(
+            f"--plot: unknown image format {plot.suffix!r} (expected one of: "
+            f"{', '.join('.' + f for f in sorted(formats))}; no extension gives PNG)"
+        )
+
+
+@dataclass(frozen=True)
+class _Table:
+    """An impacts table (of a finished campaign or the drops so far of an unfinished one)."""
+
+    path: Path
+    df: pd.DataFrame
+    root_seed: int
+    scenario_text: str
+    heading: str
+    partial: str = ""  # "PARTIAL: n of N drops done" for an unfinished campaign
+
+
+def _read(results: Path) -> _Table:
+    """The impacts table at ``results`` and the line that introduces it."""
     from dropsim.io.results import (
         ResultsError,
         is_unfinished_campaign,
         read_impacts,
         read_partial,
-        write_csv,
     )
 
-    partial = ""
     try:
         if is_unfinished_campaign(results):
             df, part = read_partial(results)
             if not len(df):
                 fail(f"{results}: no drop finished yet (0 of {part.n_drops}); try again later")
-            root_seed, version = part.root_seed, part.dropsim_version
-            scenario_text = part.scenario_text
             partial = f"PARTIAL: {part.n_done} of {part.n_drops} drops done"
-            heading = f"impacts: {results}  ({partial}, root seed {root_seed}, dropsim {version})"
-        else:
-            df, meta = read_impacts(results)
-            root_seed = meta.root_seed
-            scenario_text = meta.scenario_text
             heading = (
-                f"impacts: {results}  ({meta.n_drops} drops, root seed {meta.root_seed}, "
-                f"dropsim {meta.dropsim_version})"
+                f"impacts: {results}  ({partial}, root seed {part.root_seed}, dropsim "
+                f"{part.dropsim_version})"
             )
+            return _Table(results, df, part.root_seed, part.scenario_text, heading, partial)
+        df, meta = read_impacts(results)
     except ResultsError as exc:
         fail(str(exc))
-    try:
-        stats = campaign_stats(df, root_seed)
-    except (KeyError, ValueError) as exc:
-        fail(f"{results}: {exc}")
-    print(heading)
-    if partial:
-        print(f"{partial}: statistics of the drops finished so far (the campaign is unfinished)")
-    for line in stats.lines(about=about):
-        print(line)
-    if plot is not None:
-        from dropsim.io.scenario_yaml import name_and_wind_heading
-        from dropsim.plots import cep_plot, miss_histogram
+    heading = (
+        f"impacts: {results}  ({meta.n_drops} drops, root seed {meta.root_seed}, "
+        f"dropsim {meta.dropsim_version})"
+    )
+    return _Table(results, df, meta.root_seed, meta.scenario_text, heading)
 
-        name, wind_heading = name_and_wind_heading(scenario_text)
-        if partial and name:
-            name = f"{name} ({partial.lower()})"
-        ratio_column = "wind_to_airspeed_ratio"
-        if colour_by_ratio and ratio_column not in df.columns:
-            fail(f"--colour-by-ratio: {results} has no {ratio_column} column")
-        hist = histogram_path(plot)
-        fmt = plot_format(plot)  # explicit: a name without extension is written as it is
-        x = df["miss_downwind_m"].to_numpy(dtype=float)
-        y = df["miss_crosswind_m"].to_numpy(dtype=float)
-        try:
-            cep_plot(
-                x,
-                y,
-                stats,
-                about=about,
-                scenario_name=name,
-                wind_towards_rad=wind_heading,
-                colour_by=df[ratio_column].to_numpy(dtype=float) if colour_by_ratio else None,
-            ).savefig(plot, dpi=150, format=fmt)
-            landed = df["status"].to_numpy() == "landed"
-            miss_histogram(
-                df["miss_m"].to_numpy()[landed],
-                stats,
-                about=about,
-                downrange_m=x[landed],
-                crossrange_m=y[landed],
-            ).savefig(hist, dpi=150, format=fmt)
-        except OSError as exc:
-            fail(f"{plot}: cannot write the plot ({exc.strerror or exc})", EXIT_OUTPUT_ERROR)
-        print(f"plot: {plot}  histogram: {hist}")
-    if csv is not None:
-        try:
-            write_csv(df, csv)
-        except ResultsError as exc:
-            fail(str(exc), EXIT_OUTPUT_ERROR)
-        print(f"csv: {csv}")
+
+def _plot(
+    table: _Table, stats: DispersionStats, plot: Path, *, about: str, colour_by_ratio: bool
+) -> None:
+    """The dispersion plot and the miss histogram beside it."""
+    from dropsim.io.scenario_yaml import name_and_wind_heading
+    from dropsim.plots import cep_plot, miss_histogram
+
+    df = table.df
+    name, wind_heading = name_and_wind_heading(table.scenario_text)
+    if table.partial and name:
+        name = f"{name} ({table.partial.lower()})"
+    ratio_column = "wind_to_airspeed_ratio"
+    if colour_by_ratio and ratio_column not in df.columns:
+        fail(f"--colour-by-ratio: {table.path} has no {ratio_column} column")
+    hist = histogram_path(plot)
+    fmt = plot_format(plot)  # explicit: a name without extension is written as it is
+    x = df["miss_downwind_m"].to_numpy(dtype=float)
+    y = df["miss_crosswind_m"].to_numpy(dtype=float)
+    try:
+        cep_plot(
+            x,
+            y,
+            stats,
+            about=about,
+            scenario_name=name,
+            wind_towards_rad=wind_heading,
+            colour_by=df[ratio_column].to_numpy(dtype=float) if colour_by_ratio else None,
+        ).savefig(plot, dpi=150, format=fmt)
+        landed = df["status"].to_numpy() == "landed"
+        miss_histogram(
+            df["miss_m"].to_numpy()[landed],
+            stats,
+            about=about,
+            downrange_m=x[landed],
+            crossrange_m=y[landed],
+        ).savefig(hist, dpi=150, format=fmt)
+    except OSError as exc:
+        fail(f"{plot}: cannot write the plot ({exc.strerror or exc})", EXIT_OUTPUT_ERROR)
+    print(f"plot: {plot}  histogram: {hist}")
+
+
+def _write_csv(df: pd.DataFrame, csv: Path) -> None:
+    from dropsim.io.results import ResultsError, write_csv
+
+    try:
+        write_csv(df, csv)
+    except ResultsError as exc:
+        fail(str(exc), EXIT_OUTPUT_ERROR)
+    print(f"csv: {csv}")

@@ -7,13 +7,15 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from dropsim.cli._common import fail
+from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
 
 if TYPE_CHECKING:
+    import pandas as pd
+
+    from dropsim.campaign.compare import Comparison
     from dropsim.io.results import ImpactsMetadata
 
-#: Exit code when an output cannot be written.
-EXIT_OUTPUT = 3
+    _Table = tuple[pd.DataFrame, ImpactsMetadata]
 
 
 def _by_design(meta_a: ImpactsMetadata, meta_b: ImpactsMetadata) -> tuple[str, ...]:
@@ -65,7 +67,7 @@ def compare(
     of drops closer in B, the CEP difference, each with a bootstrap interval, and the drops
     that change most. Other tables are compared as distributions (each CEP, Mann-Whitney U).
     """
-    from dropsim.campaign.compare import compare_tables, compared_rows
+    from dropsim.campaign.compare import compare_tables
     from dropsim.io.results import ResultsError, read_impacts
 
     try:
@@ -90,45 +92,52 @@ def compare(
     for line in result.lines():
         print(line)
     if plot is not None:
-        import math
+        _plot(plot, (df_a, meta_a), (df_b, meta_b), result)
 
-        import numpy as np
 
-        from dropsim.io.scenario_yaml import name_and_wind_heading
-        from dropsim.plots import comparison_plot
+def _plot(plot: Path, a: _Table, b: _Table, result: Comparison) -> None:
+    """The two dispersions on one plot, B's impacts in A's assumed-wind frame."""
+    import math
 
-        name_a, heading_a = name_and_wind_heading(meta_a.scenario_text)
-        name_b, heading_b = name_and_wind_heading(meta_b.scenario_text)
-        name_a, name_b = name_a or "A", name_b or "B"
-        if name_a == name_b:
-            name_a, name_b = f"A ({name_a})", f"B ({name_b})"
-        rows_a, rows_b = compared_rows(df_a, df_b, paired=result.paired)
-        what = "drops landed in both" if result.paired else "landed drops, unpaired"
-        xb = df_b["miss_downwind_m"].to_numpy(dtype=float)[rows_b]
-        yb = df_b["miss_crosswind_m"].to_numpy(dtype=float)[rows_b]
-        if heading_a is not None and heading_b is not None and heading_a != heading_b:
-            # Each table's misses are in its own assumed-wind frame: draw B in A's.
-            from dropsim.frames import ned_to_target, target_to_ned
+    import numpy as np
 
-            north, east = target_to_ned(xb, yb, 0.0, 0.0, heading_b)
-            xb, yb = (np.asarray(v) for v in ned_to_target(north, east, 0.0, 0.0, heading_a))
-            print(
-                f"plot: B's impacts redrawn in A's frame (assumed wind towards "
-                f"{math.degrees(heading_a):g} deg, B's towards {math.degrees(heading_b):g} deg)"
-            )
-        fig = comparison_plot(
-            df_a["miss_downwind_m"].to_numpy(dtype=float)[rows_a],
-            df_a["miss_crosswind_m"].to_numpy(dtype=float)[rows_a],
-            xb,
-            yb,
-            cep_a_m=result.cep_a_m,
-            cep_b_m=result.cep_b_m,
-            label_a=name_a,
-            label_b=name_b,
-            title=f"impact dispersion ({what})",
+    from dropsim.campaign.compare import compared_rows
+    from dropsim.io.scenario_yaml import name_and_wind_heading
+    from dropsim.plots import comparison_plot
+
+    (df_a, meta_a), (df_b, meta_b) = a, b
+    name_a, heading_a = name_and_wind_heading(meta_a.scenario_text)
+    name_b, heading_b = name_and_wind_heading(meta_b.scenario_text)
+    name_a, name_b = name_a or "A", name_b or "B"
+    if name_a == name_b:
+        name_a, name_b = f"A ({name_a})", f"B ({name_b})"
+    rows_a, rows_b = compared_rows(df_a, df_b, paired=result.paired)
+    what = "drops landed in both" if result.paired else "landed drops, unpaired"
+    xb = df_b["miss_downwind_m"].to_numpy(dtype=float)[rows_b]
+    yb = df_b["miss_crosswind_m"].to_numpy(dtype=float)[rows_b]
+    if heading_a is not None and heading_b is not None and heading_a != heading_b:
+        # Each table's misses are in its own assumed-wind frame: draw B in A's.
+        from dropsim.frames import ned_to_target, target_to_ned
+
+        north, east = target_to_ned(xb, yb, 0.0, 0.0, heading_b)
+        xb, yb = (np.asarray(v) for v in ned_to_target(north, east, 0.0, 0.0, heading_a))
+        print(
+            f"plot: B's impacts redrawn in A's frame (assumed wind towards "
+            f"{math.degrees(heading_a):g} deg, B's towards {math.degrees(heading_b):g} deg)"
         )
-        try:
-            fig.savefig(plot, dpi=150)
-        except (OSError, ValueError) as exc:
-            fail(f"{plot}: cannot write the plot ({exc})", code=EXIT_OUTPUT)
-        print(f"plot: {plot}")
+    fig = comparison_plot(
+        df_a["miss_downwind_m"].to_numpy(dtype=float)[rows_a],
+        df_a["miss_crosswind_m"].to_numpy(dtype=float)[rows_a],
+        xb,
+        yb,
+        cep_a_m=result.cep_a_m,
+        cep_b_m=result.cep_b_m,
+        label_a=name_a,
+        label_b=name_b,
+        title=f"impact dispersion ({what})",
+    )
+    try:
+        fig.savefig(plot, dpi=150)
+    except (OSError, ValueError) as exc:
+        fail(f"{plot}: cannot write the plot ({exc})", code=EXIT_OUTPUT_ERROR)
+    print(f"plot: {plot}")

@@ -151,20 +151,8 @@ def export(
         fail(f"--about: expected 'target' or 'mpi', got {about!r}")
 
     from dropsim.io.maps import MapError, write_maps
-    from dropsim.io.trajectory import is_trajectory_file
 
-    if results.is_dir() and (results / "plan.json").is_file():
-        if trajectories is not None:
-            fail("--trajectories: only for an impacts table (this is a release plan)")
-        layers, where = _plan_layers(results, scenario, site)
-    elif scenario is not None:
-        fail("--scenario: only for the folder of a release plan (dropsim plan)")
-    elif results.is_file() and is_trajectory_file(results):
-        if trajectories is not None:
-            fail("--trajectories: only for an impacts table (this is one drop's trajectory)")
-        layers, where = _trajectory_layers(results, site)
-    else:
-        layers, where = _impact_layers(results, site, trajectories, about)
+    layers, where = _layers(results, scenario, site, trajectories, about)
     try:
         written = [str(p) for p in write_maps(layers, where, geojson=geojson, kml=kml)]
     except MapError as exc:
@@ -172,6 +160,26 @@ def export(
     n = sum(1 for _ in layers.items())
     print(f"{layers.title}: {n} features at {_site_text(where)}")
     print("wrote " + " and ".join(written))
+
+
+def _layers(
+    results: Path, scenario: Path | None, site: str | None, trajectories: str | None, about: str
+) -> Any:
+    """The map's layers and its origin: of a release plan, one drop's trajectory or a
+    campaign's impacts, whichever ``results`` is."""
+    from dropsim.io.trajectory import is_trajectory_file
+
+    if results.is_dir() and (results / "plan.json").is_file():
+        if trajectories is not None:
+            fail("--trajectories: only for an impacts table (this is a release plan)")
+        return _plan_layers(results, scenario, site)
+    if scenario is not None:
+        fail("--scenario: only for the folder of a release plan (dropsim plan)")
+    if results.is_file() and is_trajectory_file(results):
+        if trajectories is not None:
+            fail("--trajectories: only for an impacts table (this is one drop's trajectory)")
+        return _trajectory_layers(results, site)
+    return _impact_layers(results, site, trajectories, about)
 
 
 def _site_text(site: Site) -> str:

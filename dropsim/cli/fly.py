@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -16,6 +17,10 @@ from dropsim.cli._common import (
     report_nominal_warnings,
     report_warnings,
 )
+
+if TYPE_CHECKING:
+    from dropsim.scenario import SampledDrop, Scenario
+    from dropsim.sim import DropResult
 
 _DropOption = Annotated[
     int, typer.Option(help="Index of the campaign drop to fly (its dispersed inputs).")
@@ -69,12 +74,7 @@ def fly(
         fail(f"--drop: expected an index 0 to {MAX_DROPS - 1} (10^8 drops at most), got {drop}")
     if perfect_sensors and not nominal:
         fail("--perfect-sensors: only with --nominal (a campaign drop has its own sensors)")
-
-    import math
-
     from dropsim.io.scenario_yaml import load_scenario
-    from dropsim.io.trajectory import write_trajectory
-    from dropsim.plots import trajectory_plot
     from dropsim.sim import simulate_drop
 
     try:
@@ -82,16 +82,47 @@ def fly(
     except ValueError as exc:
         fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
-    try:
-        root = sc.campaign.root_seed if seed is None else seed
-        if nominal:
-            sampled = sc.nominal_drop(sensor_errors=not perfect_sensors, root_seed=root)
-        else:
-            sampled = sc.sample(root, drop)
-    except ValueError as exc:
-        fail(str(exc))
+    root = sc.campaign.root_seed if seed is None else seed
+    sampled = _sample(sc, root, None if nominal else drop, perfect_sensors=perfect_sensors)
     label = "nominal" if nominal else f"drop{drop}"
     out_dir = out if out is not None else Path("results") / sc.name / f"fly_{label}"
+    _make_room(out_dir, force=force)
+    result = simulate_drop(sampled.config, sampled.rng, record=True)
+    # the drop just flown is the one the warnings judge when it is the campaign's nominal
+    is_nominal = nominal and not perfect_sensors and root == sc.campaign.root_seed
+    report_nominal_warnings(scenario, sc, strict=strict, result=result if is_nominal else None)
+    what = "nominal drop" if nominal else f"drop {drop} of root seed {root}"
+    sensors = "perfect sensors" if perfect_sensors else "sensors as configured"
+    for line in (*(f"{sc.name}: {n}" for n in sc.notes), f"{sc.name}: {what} ({sensors})"):
+        print(line)
+    for line in event_lines(result):
+        print(line)
+    if result.trajectory is None or len(result.trajectory) == 0:
+        print("  no trajectory recorded")  # a drop that failed at once: done, nothing to write
+        return
+    description = {
+        "scenario": str(scenario),
+        "root_seed": root,
+        "drop": drop,
+        "nominal": nominal,
+        "perfect_sensors": perfect_sensors,
+    }
+    _write(out_dir, sc, sampled, result, description, title=f"{sc.name}: {what}")
+    # A drop that did not land is a result (its status and reason are printed): exit 0.
+
+
+def _sample(sc: Scenario, root: int, drop: int | None, *, perfect_sensors: bool) -> SampledDrop:
+    """Drop ``drop`` of the campaign of root seed ``root``, or the nominal drop (None)."""
+    try:
+        if drop is None:
+            return sc.nominal_drop(sensor_errors=not perfect_sensors, root_seed=root)
+        return sc.sample(root, drop)
+    except ValueError as exc:
+        fail(str(exc))
+
+
+def _make_room(out_dir: Path, *, force: bool) -> None:
+    """Create ``out_dir``, refusing to replace a trajectory flown before unless ``force``."""
     there = [
         out_dir / n for n in ("trajectory.parquet", "trajectory.png") if (out_dir / n).exists()
     ]
@@ -105,36 +136,41 @@ def fly(
     except OSError as exc:
         fail(f"--out: cannot create {out_dir}: {exc.strerror}", EXIT_OUTPUT_ERROR)
 
-    result = simulate_drop(sampled.config, sampled.rng, record=True)
-    # the drop just flown is the one the warnings judge when it is the campaign's nominal
-    is_nominal = nominal and not perfect_sensors and root == sc.campaign.root_seed
-    report_nominal_warnings(scenario, sc, strict=strict, result=result if is_nominal else None)
-    what = "nominal drop" if nominal else f"drop {drop} of root seed {root}"
-    sensors = "perfect sensors" if perfect_sensors else "sensors as configured"
-    for note in sc.notes:
-        print(f"{sc.name}: {note}")
-    print(f"{sc.name}: {what} ({sensors})")
-    print(f"  {'event':<11} {'time[s]':>8} {'north[m]':>9} {'east[m]':>9} {'alt[m]':>8}")
-    for ev in result.events:
-        print(
-            f"  {ev.name:<11} {ev.time_s:8.1f} {ev.north_m:9.1f} {ev.east_m:9.1f} "
-            f"{ev.altitude_m:8.1f}"
-        )
+
+def event_lines(result: DropResult) -> list[str]:
+    """The drop's phase events as a table, then its miss (or why it did not land)."""
+    lines = [f"  {'event':<11} {'time[s]':>8} {'north[m]':>9} {'east[m]':>9} {'alt[m]':>8}"]
+    lines += [
+        f"  {ev.name:<11} {ev.time_s:8.1f} {ev.north_m:9.1f} {ev.east_m:9.1f} {ev.altitude_m:8.1f}"
+        for ev in result.events
+    ]
     if result.status == "landed":
-        print(
+        lines.append(
             f"  miss {result.miss_m:.2f} m ({result.miss_downwind_m:+.2f} m along, "
             f"{result.miss_crosswind_m:+.2f} m across the assumed wind); ground speed "
             f"{result.impact_ground_speed_mps:.2f} m/s, heading "
             f"{math.degrees(result.impact_heading_rad) % 360:.0f} deg"
         )
     else:
-        print(f"  {result.status}: {result.message}")
+        lines.append(f"  {result.status}: {result.message}")
+    return lines
+
+
+def _write(
+    out_dir: Path,
+    sc: Scenario,
+    sampled: SampledDrop,
+    result: DropResult,
+    arguments: dict[str, object],
+    *,
+    title: str,
+) -> None:
+    """Write the trajectory table (described by ``arguments`` and the result) and its plot."""
+    from dropsim.io.trajectory import write_trajectory
+    from dropsim.plots import trajectory_plot
+
     description: dict[str, object] = {
-        "scenario": str(scenario),
-        "root_seed": root,
-        "drop": drop,
-        "nominal": nominal,
-        "perfect_sensors": perfect_sensors,
+        **arguments,
         "target_north_m": sampled.config.target_north_m,
         "target_east_m": sampled.config.target_east_m,
         **result.as_row(),
@@ -145,9 +181,6 @@ def fly(
             "longitude_deg": math.degrees(sc.site.longitude_rad),
             "height_m": sc.site.height_m,
         }
-    if result.trajectory is None or len(result.trajectory) == 0:
-        print("  no trajectory recorded")  # a drop that failed at once: done, nothing to write
-        return
     table = out_dir / "trajectory.parquet"
     try:
         write_trajectory(table, result, description=description)
@@ -157,13 +190,14 @@ def fly(
     box = {  # the energy-management box of the paper's pattern, if the law flies one
         k: getattr(g, k, None) for k in ("away_distance_m", "cycle_distance_m", "turn_radius_m")
     }
+    assert result.trajectory is not None
     fig = trajectory_plot(
         result.trajectory,
         [(e.name, e.time_s, e.north_m, e.east_m, e.altitude_m) for e in result.events],
         **box,
         target_north_m=sampled.config.target_north_m,
         target_east_m=sampled.config.target_east_m,
-        title=f"{sc.name}: {what}, miss {result.miss_m:.1f} m",
+        title=f"{title}, miss {result.miss_m:.1f} m",
     )
     png = out_dir / "trajectory.png"
     try:
@@ -171,4 +205,3 @@ def fly(
     except OSError as exc:
         fail(f"{png}: cannot write ({exc.strerror or exc})", EXIT_OUTPUT_ERROR)
     print(f"  wrote {table} and {png}")
-    # A drop that did not land is a result (its status and reason are printed): exit 0.
