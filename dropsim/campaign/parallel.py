@@ -277,15 +277,17 @@ def _start_local_cluster(stack: ExitStack, n_workers: int) -> Any:
     ``stack``."""
     import logging
 
-    from dask.distributed import LocalCluster
+    from dask.distributed import LocalCluster as _LocalCluster
 
+    # distributed declares no types for its constructors: the cluster is an opaque object here
+    new_cluster: Callable[..., Any] = _LocalCluster
     # Worker processes inherit an ignored SIGINT (and Python then installs no
     # KeyboardInterrupt handler in them), so a terminal's Ctrl-C, sent to the whole process
     # group, stops the campaign in this process only, without tracebacks from every worker.
     # Ctrl-C is therefore ignored while the cluster starts.
     with _sigint_ignored():
         return stack.enter_context(
-            LocalCluster(
+            new_cluster(
                 n_workers=n_workers,
                 threads_per_worker=1,
                 processes=True,
@@ -336,12 +338,14 @@ def dask_context(scheduler: str | None, n_workers: int) -> AbstractContextManage
     import logging
 
     try:
-        from dask.distributed import Client
+        from dask.distributed import Client as _Client
     except ImportError as exc:  # pragma: no cover - dask is an optional dependency
         raise CampaignError(
             f"backend 'dask' needs dask[distributed] ({exc}); pip install 'dropsim[dask]'"
         ) from None
 
+    # distributed declares no types for its constructors: the client is an opaque object here
+    new_client: Callable[..., Any] = _Client
     stack = ExitStack()
     # Tearing a cluster down while results are in flight (after Ctrl-C) makes distributed and
     # tornado log connection errors from their event loop; the campaign has already said
@@ -357,10 +361,10 @@ def dask_context(scheduler: str | None, n_workers: int) -> AbstractContextManage
     try:
         if scheduler:
             # The connect timeout is dask's own setting (distributed.comm.timeouts.connect).
-            client = stack.enter_context(Client(scheduler))
+            client = stack.enter_context(new_client(scheduler))
         else:
             cluster = _start_local_cluster(stack, n_workers)
-            client = stack.enter_context(Client(cluster))
+            client = stack.enter_context(new_client(cluster))
             client.register_plugin(_quiet_worker_plugin(), name="dropsim-quiet-shutdown")
         stack.callback(set_levels, [logging.CRITICAL + 1] * len(noisy))
         stack.enter_context(joblib.parallel_config(backend="dask", client=client))
@@ -383,9 +387,10 @@ def backend_context(
         return dask_context(scheduler, n_workers)
     if NO_WORKERS_REASON:
         return nullcontext()
-    return joblib.parallel_config(
+    loky: AbstractContextManager[Any] = joblib.parallel_config(
         backend="loky", initializer=_init_loky_worker, initargs=(os.getpid(),)
     )
+    return loky
 
 
 # -- one drop -----------------------------------------------------------------------------------

@@ -56,7 +56,7 @@ from dropsim.campaign.parallel import out_of_memory_text as out_of_memory_text
 from dropsim.campaign.parallel import shared_dask_scheduler as shared_dask_scheduler
 from dropsim.campaign.parallel import stop_signals as stop_signals
 from dropsim.io import results as _results
-from dropsim.io.impacts_schema import impacts_schema
+from dropsim.io.impacts_schema import SCHEMA_VERSION, impacts_schema
 from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, Scenario
 
 
@@ -343,7 +343,9 @@ def _run_locked(
             on_warning(line)
     final = out_dir / _results.IMPACTS
     missing = store.missing_ids()
-    jobs = _workers_here(effective_jobs(jobs, len(missing), backend), backend, missing, on_warning)
+    jobs = _workers_here(
+        effective_jobs(jobs, len(missing), backend), backend, len(missing), on_warning
+    )
     n_workers = max(1, _parallel.worker_count(jobs))
     size = chunk_size or default_chunk_size(len(missing), n_workers)
     tally = _Tally(n_drops=n_drops, n_missing=len(missing), progress=progress)
@@ -394,12 +396,12 @@ def _run_locked(
 
 
 def _workers_here(
-    jobs: int, backend: str, missing: list[int], on_warning: Callable[[str], None] | None
+    jobs: int, backend: str, n_missing: int, on_warning: Callable[[str], None] | None
 ) -> int:
     """``jobs``, or 1 when this system cannot start loky workers (joblib would fall back to
     threads, with a warning of its own); says so once when drops are to be flown."""
     if NO_WORKERS_REASON and backend == "loky" and _parallel.worker_count(jobs) > 1:
-        if missing and on_warning is not None:
+        if n_missing and on_warning is not None:
             on_warning(
                 f"no worker processes on this system ({NO_WORKERS_REASON}): the drops are "
                 "flown in this process"
@@ -466,7 +468,7 @@ def _metadata(text: str, root_seed: int, n_drops: int) -> _results.ImpactsMetada
         root_seed=root_seed,
         n_drops=n_drops,
         dropsim_version=__version__,
-        schema_version=_results.SCHEMA_VERSION,
+        schema_version=SCHEMA_VERSION,
         **_results.environment_versions(),
     )
 

@@ -351,7 +351,8 @@ class TuneDesign:
         data = {"guidance": _unshared(self.data.get("guidance") or {})}
         for key, value in values.items():
             _set(data, f"guidance.{key}", value, str(self.path))
-        return data["guidance"]
+        section: dict[str, Any] = data["guidance"]
+        return section
 
     def section_text(self, values: Mapping[str, float | int]) -> str:
         """A ready ``guidance:`` section (YAML) with ``values`` set."""
