@@ -57,15 +57,19 @@ from dropsim.campaign.runner import (
     run_campaign,
     shared_dask_scheduler,
 )
-from dropsim.campaign.stats import bootstrap_rng
 from dropsim.campaign.tune_objective import CI_LEVEL as CI_LEVEL
 from dropsim.campaign.tune_objective import N_BOOTSTRAP as N_BOOTSTRAP
 from dropsim.campaign.tune_objective import Objective as Objective
 from dropsim.campaign.tune_objective import TuneError as TuneError
-from dropsim.campaign.tune_objective import _bootstrap, _median_counting_failures
+from dropsim.campaign.tune_objective import _median_counting_failures
 from dropsim.campaign.tune_objective import misses as misses
 from dropsim.campaign.tune_objective import objective_ci as objective_ci
 from dropsim.campaign.tune_objective import parse_objective as parse_objective
+from dropsim.campaign.tune_records import FreshCheck as FreshCheck
+from dropsim.campaign.tune_records import TrialProgress as TrialProgress
+from dropsim.campaign.tune_records import TrialRecord as TrialRecord
+from dropsim.campaign.tune_records import TuneResult as TuneResult
+from dropsim.campaign.tune_records import fresh_check as fresh_check
 from dropsim.io import results as _results
 from dropsim.scenario import MAX_ROOT_SEED, Scenario
 
@@ -488,188 +492,6 @@ def fresh_root_seed(root_seed: int) -> int:
     return int(word) & MAX_ROOT_SEED
 
 
-# -- records ---------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, kw_only=True)
-class TrialRecord:
-    """One finished trial (a row of the trials table).
-
-    Attributes
-    ----------
-    trial : int
-    values : dict
-        The tuned keys' values flown.
-    is_defaults : bool
-        The scenario's own values (trial 0, when inside the bounds).
-    objective, objective_ci_low, objective_ci_high : float
-        The objective of its drops and its bootstrap interval.
-    cep_m : float
-        Median radial miss, failed drops counted beyond any radius [m].
-    n_landed, n_failed : int
-    """
-
-    trial: int
-    values: dict[str, float | int]
-    is_defaults: bool
-    objective: float
-    objective_ci_low: float
-    objective_ci_high: float
-    cep_m: float
-    n_landed: int
-    n_failed: int
-
-    def row(self) -> dict[str, Any]:
-        return {
-            "trial": self.trial,
-            **self.values,
-            "is_defaults": self.is_defaults,
-            "objective": self.objective,
-            "objective_ci_low": self.objective_ci_low,
-            "objective_ci_high": self.objective_ci_high,
-            "cep_m": self.cep_m,
-            "n_landed": self.n_landed,
-            "n_failed": self.n_failed,
-        }
-
-
-@dataclass(frozen=True, kw_only=True)
-class FreshCheck:
-    """The tuned values against the defaults on fresh drops (tuned minus defaults).
-
-    Attributes
-    ----------
-    root_seed : int
-        The fresh root seed.
-    n_drops : int
-        Drops of each campaign (the same drop ids: paired).
-    defaults, tuned : float
-        The objective of each on those drops.
-    defaults_ci, tuned_ci : (float, float)
-        Their bootstrap intervals.
-    difference, difference_ci : float, (float, float)
-        tuned - defaults and its paired bootstrap interval (drop ids resampled jointly).
-    ratio, ratio_ci : float, (float, float)
-        For the CEP: defaults / tuned (above 1: the tuned values are better) and its paired
-        interval; NaN for ``p_within``.
-    """
-
-    root_seed: int
-    n_drops: int
-    defaults: float
-    tuned: float
-    defaults_ci: tuple[float, float]
-    tuned_ci: tuple[float, float]
-    difference: float
-    difference_ci: tuple[float, float]
-    ratio: float = math.nan
-    ratio_ci: tuple[float, float] = (math.nan, math.nan)
-
-    def verdict(self, objective: Objective) -> str:
-        """One sentence: whether the paired interval shows the tuned values better, worse, or
-        neither, on the fresh drops."""
-        low, high = self.difference_ci
-        better, worse = (high < 0, low > 0) if objective.minimize else (low > 0, high < 0)
-        if self.difference == 0.0 and low == high == 0.0:
-            return "the tuned values are the defaults: no difference"
-        if better:
-            return "the tuned values are better than the defaults on the fresh drops"
-        if worse:
-            return (
-                "the tuned values are WORSE than the defaults on the fresh drops: the search "
-                "fitted its drops; keep the defaults, or tune with more drops"
-            )
-        return (
-            "on the fresh drops the tuned values are not shown better than the defaults (the "
-            "interval holds 0)"
-        )
-
-
-def fresh_check(
-    objective: Objective, miss_defaults: NDArray[np.float64], miss_tuned: NDArray[np.float64],
-    root_seed: int,
-) -> FreshCheck:  # fmt: skip
-    """Paired comparison of two campaigns of the same drops (misses by drop id)."""
-    n = miss_defaults.size
-    if miss_tuned.size != n:
-        raise ValueError("miss_tuned: expected the same drops as miss_defaults")
-    d, t = objective.value(miss_defaults), objective.value(miss_tuned)
-
-    def ci(f: Callable[[NDArray[np.int64]], NDArray[np.float64]]) -> tuple[float, float]:
-        return _bootstrap(f, n, bootstrap_rng(root_seed))  # the same resamples for every one
-
-    ov = objective.values
-    out = FreshCheck(
-        root_seed=root_seed,
-        n_drops=n,
-        defaults=d,
-        tuned=t,
-        defaults_ci=ci(lambda i: ov(miss_defaults[i])),
-        tuned_ci=ci(lambda i: ov(miss_tuned[i])),
-        difference=t - d,
-        difference_ci=ci(lambda i: ov(miss_tuned[i]) - ov(miss_defaults[i])),
-    )
-    if objective.kind == "cep":
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out = dataclasses.replace(
-                out,
-                ratio=d / t if t > 0 else math.nan,
-                ratio_ci=ci(lambda i: ov(miss_defaults[i]) / ov(miss_tuned[i])),
-            )
-    return out
-
-
-@dataclass(frozen=True, kw_only=True)
-class TrialProgress:
-    """What a running search reports: the campaign it is flying and that campaign's progress.
-
-    Attributes
-    ----------
-    what : str
-        ``"trial 3"``, ``"fresh defaults"`` or ``"fresh tuned"``.
-    n_trials : int
-    progress : Progress
-    """
-
-    what: str
-    n_trials: int
-    progress: Progress
-
-
-@dataclass(frozen=True, kw_only=True)
-class TuneResult:
-    """Outcome of :func:`run_tune`.
-
-    Attributes
-    ----------
-    out_dir, table_path, guidance_path : Path
-        The folder, the trials table and the tuned ``guidance:`` section (YAML).
-    trials : tuple of TrialRecord
-        Every trial, in order.
-    best : TrialRecord
-        The best trial on the tuning drops (the first of equals).
-    section : str
-        The best values as a ready ``guidance:`` section (YAML).
-    fresh : FreshCheck
-    n_run : int
-        Drops flown by this invocation.
-    wall_time_s : float
-    notes : tuple of str
-        What the search did that the user should know (defaults outside the bounds).
-    """
-
-    out_dir: Path
-    table_path: Path
-    guidance_path: Path
-    trials: tuple[TrialRecord, ...]
-    best: TrialRecord
-    section: str
-    fresh: FreshCheck
-    n_run: int
-    wall_time_s: float
-    notes: tuple[str, ...] = ()
-
-
 # -- the folder ---------------------------------------------------------------------------------
 
 
@@ -858,13 +680,7 @@ def run_tune(
         As :func:`~dropsim.campaign.runner.run_campaign`; the finished trials are kept.
     """
     t0 = time.perf_counter()
-    for name, v, least in (("n_drops", n_drops, 2), ("n_trials", n_trials, 1),
-                           ("fresh_drops", fresh_drops, 2)):  # fmt: skip
-        if isinstance(v, bool) or not isinstance(v, int) or v < least:
-            raise TuneError(f"{name}: expected an integer >= {least}, got {v!r}")
-    for name, v in (("root_seed", root_seed), ("sampler_seed", sampler_seed)):
-        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= MAX_ROOT_SEED:
-            raise TuneError(f"{name}: expected an integer 0 to 2**63 - 1, got {v!r}")
+    _check_run_arguments(n_drops, n_trials, fresh_drops, root_seed, sampler_seed)
     import optuna
 
     if backend == "loky" and jobs < 0:
@@ -876,129 +692,212 @@ def run_tune(
     description = tune_description(
         design, n_drops=n_drops, root_seed=root_seed, sampler_seed=sampler_seed
     )
-    objective = design.objective
+    search = _Search(
+        design=design, out_dir=out_dir, description=description, n_drops=n_drops,
+        n_trials=n_trials, root_seed=root_seed,
+        flights=_Flights(jobs=jobs, backend=backend, scheduler=scheduler, n_trials=n_trials,
+                         progress=progress, on_warning=on_warning),
+    )  # fmt: skip
     notes = []
-    enqueue = _defaults_inside(design)
-    if not enqueue:
+    if not search.enqueue:
         notes.append("the scenario's own values are outside the bounds: no trial flies them")
-    table_path = out_dir / TRIALS_TABLE
-    n_run = 0
-
-    def fly(sc: Scenario, n: int, seed: int, folder: Path, what: str) -> NDArray[np.float64]:
-        nonlocal n_run
-
-        def report(p: Progress) -> None:
-            if progress is not None:
-                progress(TrialProgress(what=what, n_trials=n_trials, progress=p))
-
-        summary: CampaignSummary = run_campaign(
-            sc, n_drops=n, root_seed=seed, jobs=jobs, out_dir=folder, backend=backend,
-            scheduler=scheduler, resume=True, progress=report, on_warning=on_warning,
-        )  # fmt: skip
-        n_run += summary.n_run
-        df, _ = _results.read_impacts(summary.impacts_path)
-        return misses(df)
-
     verbosity = optuna.logging.get_verbosity()
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     try:
         with (
             _results.lock_folder(out_dir),
-            shared_dask_scheduler(backend, scheduler, jobs) as scheduler,
+            shared_dask_scheduler(backend, scheduler, jobs) as search.flights.scheduler,
         ):
             _check_manifest(out_dir, description, resume=resume)
             _write_text(out_dir / TUNE_MANIFEST, json.dumps(description, indent=1) + "\n")
-            done: list[TrialRecord] = []
-            if table_path.exists():
-                df, meta = read_trials(table_path)
-                if {k: v for k, v in meta.items() if k != "scenario_file"} != {
-                    k: v for k, v in description.items() if k != "scenario_file"
-                }:
-                    raise TuneMismatchError(f"{table_path}: trials of another search")
-                done = _records(design, df)
-            study = _study(design, sampler_seed)
-            if enqueue:
-                study.enqueue_trial(design.defaults)
-            dists = _distributions(design)
-            trials: list[TrialRecord] = []
-            width = max(4, len(str(n_trials - 1)))
-            for k in range(n_trials):
-                ask = study.ask(dists)
-                is_defaults = enqueue and k == 0
-                values = (
-                    design.defaults
-                    if is_defaults
-                    else {p.key: p.round(ask.params[p.key]) for p in design.params}
-                )
-                if k < len(done):
-                    record = done[k]
-                    if record.values != values or record.is_defaults != is_defaults:
-                        raise TuneMismatchError(
-                            f"{table_path}: trial {k} does not replay (recorded "
-                            f"{record.values}, the sampler now asks {values}); the search "
-                            "cannot be continued in this folder"
-                        )
-                    fresh_now = False
-                else:
-                    sc = design.scenario(values, f"trial {k}")
-                    miss = fly(
-                        sc,
-                        n_drops,
-                        root_seed,
-                        out_dir / TRIALS_DIR / f"t{k:0{width}d}",
-                        f"trial {k}",
-                    )
-                    value = objective.value(miss)
-                    low, high = objective_ci(objective, miss, root_seed)
-                    landed = int(np.count_nonzero(np.isfinite(miss)))
-                    record = TrialRecord(
-                        trial=k, values=values, is_defaults=is_defaults, objective=value,
-                        objective_ci_low=low, objective_ci_high=high,
-                        cep_m=float(_median_counting_failures(miss)), n_landed=landed,
-                        n_failed=int(miss.size - landed),
-                    )  # fmt: skip
-                    done.append(record)
-                    _write_trials(table_path, _trials_frame(design, done), description)
-                    fresh_now = True
-                study.tell(ask, record.objective)  # inf (most drops failed) is allowed
-                trials.append(record)
-                if on_trial is not None:
-                    on_trial(record, fresh_now)
-            # the best of the first n_trials trials (a folder may hold more)
-            best = trials[0]
-            for t in trials[1:]:
-                if objective.better(t.objective, best.objective):
-                    best = t
-            seed = fresh_root_seed(root_seed)
-            fresh = out_dir / FRESH_DIR
-            miss_d = fly(design.base, fresh_drops, seed, fresh / "defaults", "fresh defaults")
-            tuned_sc = design.scenario(best.values, f"trial {best.trial}")
-            miss_t = (
-                miss_d
-                if best.is_defaults
-                else fly(
-                    tuned_sc, fresh_drops, seed, fresh / f"t{best.trial:0{width}d}", "fresh tuned"
-                )
-            )
-            check = fresh_check(objective, miss_d, miss_t, seed)
+            trials = search.trials(sampler_seed, on_trial)
+            best = search.best(trials)
+            check = search.fresh(best, fresh_drops)
             section = design.section_text(best.values)
             guidance_path = out_dir / TUNED_GUIDANCE
             _write_text(
                 guidance_path,
-                f"# dropsim tune of {design.path}: trial {best.trial}, {objective.label} "
-                f"{objective.format(best.objective)} on the tuning drops\n" + section,
+                f"# dropsim tune of {design.path}: trial {best.trial}, {design.objective.label} "
+                f"{design.objective.format(best.objective)} on the tuning drops\n" + section,
             )
     finally:
         optuna.logging.set_verbosity(verbosity)
     return TuneResult(
         out_dir=out_dir,
-        table_path=table_path,
+        table_path=search.table_path,
         guidance_path=guidance_path,
         trials=tuple(trials),
         best=best,
         section=section,
         fresh=check,
-        n_run=n_run,
+        n_run=search.flights.n_run,
         wall_time_s=time.perf_counter() - t0,
         notes=tuple(notes),
     )
+
+
+def _check_run_arguments(
+    n_drops: int, n_trials: int, fresh_drops: int, root_seed: int, sampler_seed: int
+) -> None:
+    """:class:`TuneError` for counts and seeds out of their ranges."""
+    for name, v, least in (("n_drops", n_drops, 2), ("n_trials", n_trials, 1),
+                           ("fresh_drops", fresh_drops, 2)):  # fmt: skip
+        if isinstance(v, bool) or not isinstance(v, int) or v < least:
+            raise TuneError(f"{name}: expected an integer >= {least}, got {v!r}")
+    for name, v in (("root_seed", root_seed), ("sampler_seed", sampler_seed)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= MAX_ROOT_SEED:
+            raise TuneError(f"{name}: expected an integer 0 to 2**63 - 1, got {v!r}")
+
+
+@dataclass(kw_only=True)
+class _Flights:
+    """The campaigns of a search (trials and fresh drops), and the drops they flew now."""
+
+    jobs: int
+    backend: str
+    scheduler: str | None
+    n_trials: int
+    progress: Callable[[TrialProgress], None] | None
+    on_warning: Callable[[str], None] | None
+    n_run: int = 0
+
+    def fly(self, sc: Scenario, n: int, seed: int, folder: Path, what: str) -> NDArray[np.float64]:
+        """Fly (or resume) the campaign in ``folder``; its misses, in drop order."""
+        progress = self.progress
+
+        def report(p: Progress) -> None:
+            if progress is not None:
+                progress(TrialProgress(what=what, n_trials=self.n_trials, progress=p))
+
+        summary: CampaignSummary = run_campaign(
+            sc, n_drops=n, root_seed=seed, jobs=self.jobs, out_dir=folder, backend=self.backend,
+            scheduler=self.scheduler, resume=True, progress=report, on_warning=self.on_warning,
+        )  # fmt: skip
+        self.n_run += summary.n_run
+        df, _ = _results.read_impacts(summary.impacts_path)
+        return misses(df)
+
+
+@dataclass(kw_only=True)
+class _Search:
+    """One search: its trials (replayed from the folder, then flown) and its fresh check."""
+
+    design: TuneDesign
+    out_dir: Path
+    description: dict[str, Any]
+    n_drops: int
+    n_trials: int
+    root_seed: int
+    flights: _Flights
+
+    @property
+    def enqueue(self) -> bool:
+        """Whether trial 0 flies the scenario's own values."""
+        return _defaults_inside(self.design)
+
+    @property
+    def table_path(self) -> Path:
+        return self.out_dir / TRIALS_TABLE
+
+    @property
+    def width(self) -> int:
+        """Digits of a trial's folder name."""
+        return max(4, len(str(self.n_trials - 1)))
+
+    def recorded(self) -> list[TrialRecord]:
+        """The trials on disk (of this very search)."""
+        if not self.table_path.exists():
+            return []
+        df, meta = read_trials(self.table_path)
+        if {k: v for k, v in meta.items() if k != "scenario_file"} != {
+            k: v for k, v in self.description.items() if k != "scenario_file"
+        }:
+            raise TuneMismatchError(f"{self.table_path}: trials of another search")
+        return _records(self.design, df)
+
+    def trials(
+        self, sampler_seed: int, on_trial: Callable[[TrialRecord, bool], None] | None
+    ) -> list[TrialRecord]:
+        """The first ``n_trials`` trials, each told to the sampler: those on disk replayed
+        (the sampler must ask for the very values recorded), the rest flown and written."""
+        design = self.design
+        done = self.recorded()
+        study = _study(design, sampler_seed)
+        if self.enqueue:
+            study.enqueue_trial(design.defaults)
+        dists = _distributions(design)
+        trials: list[TrialRecord] = []
+        for k in range(self.n_trials):
+            ask = study.ask(dists)
+            is_defaults = self.enqueue and k == 0
+            values = (
+                design.defaults
+                if is_defaults
+                else {p.key: p.round(ask.params[p.key]) for p in design.params}
+            )
+            flown_now = k >= len(done)
+            if flown_now:
+                done.append(self.fly_trial(k, values, is_defaults))
+                _write_trials(self.table_path, _trials_frame(design, done), self.description)
+            record = done[k]
+            self.check_replay(record, k, values, is_defaults)
+            study.tell(ask, record.objective)  # inf (most drops failed) is allowed
+            trials.append(record)
+            if on_trial is not None:
+                on_trial(record, flown_now)
+        return trials
+
+    def check_replay(
+        self, record: TrialRecord, k: int, values: dict[str, float | int], is_defaults: bool
+    ) -> None:
+        """:class:`TuneMismatchError` when a recorded trial is not what the sampler asks."""
+        if record.values != values or record.is_defaults != is_defaults:
+            raise TuneMismatchError(
+                f"{self.table_path}: trial {k} does not replay (recorded "
+                f"{record.values}, the sampler now asks {values}); the search "
+                "cannot be continued in this folder"
+            )
+
+    def fly_trial(self, k: int, values: dict[str, float | int], is_defaults: bool) -> TrialRecord:
+        """Fly trial ``k`` with ``values`` on the search's drops; its record."""
+        objective = self.design.objective
+        miss = self.flights.fly(
+            self.design.scenario(values, f"trial {k}"),
+            self.n_drops,
+            self.root_seed,
+            self.out_dir / TRIALS_DIR / f"t{k:0{self.width}d}",
+            f"trial {k}",
+        )
+        low, high = objective_ci(objective, miss, self.root_seed)
+        landed = int(np.count_nonzero(np.isfinite(miss)))
+        return TrialRecord(
+            trial=k, values=values, is_defaults=is_defaults, objective=objective.value(miss),
+            objective_ci_low=low, objective_ci_high=high,
+            cep_m=float(_median_counting_failures(miss)), n_landed=landed,
+            n_failed=int(miss.size - landed),
+        )  # fmt: skip
+
+    def best(self, trials: Sequence[TrialRecord]) -> TrialRecord:
+        """The best of ``trials`` (the first of equals; a folder may hold more trials)."""
+        best = trials[0]
+        for t in trials[1:]:
+            if self.design.objective.better(t.objective, best.objective):
+                best = t
+        return best
+
+    def fresh(self, best: TrialRecord, fresh_drops: int) -> FreshCheck:
+        """The defaults and the best values on ``fresh_drops`` drops of the fresh root seed."""
+        design = self.design
+        seed = fresh_root_seed(self.root_seed)
+        fresh = self.out_dir / FRESH_DIR
+        fly = self.flights.fly
+        miss_d = fly(design.base, fresh_drops, seed, fresh / "defaults", "fresh defaults")
+        tuned_sc = design.scenario(best.values, f"trial {best.trial}")
+        miss_t = (
+            miss_d
+            if best.is_defaults
+            else fly(
+                tuned_sc, fresh_drops, seed, fresh / f"t{best.trial:0{self.width}d}", "fresh tuned"
+            )
+        )
+        return fresh_check(design.objective, miss_d, miss_t, seed)

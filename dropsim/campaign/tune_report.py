@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING
 from dropsim.campaign.tune_objective import CI_LEVEL, Objective
 
 if TYPE_CHECKING:
-    from dropsim.campaign.tune import TrialRecord, TuneDesign, TuneResult
+    from dropsim.campaign.tune import TuneDesign
+    from dropsim.campaign.tune_records import TrialRecord, TuneResult
 
 
 def design_lines(

@@ -28,7 +28,8 @@ from dropsim.cli._options import (
 )
 
 if TYPE_CHECKING:
-    from dropsim.campaign.tune import TrialRecord, TuneDesign, TuneResult
+    from dropsim.campaign.tune import TuneDesign
+    from dropsim.campaign.tune_records import TrialRecord, TuneResult
 
 _DropsOption = Annotated[int, typer.Option("--drops", help="Drops per trial (the same drops).")]
 _TrialsOption = Annotated[int, typer.Option("--trials", help="Trials (trial 0: the defaults).")]
