@@ -42,6 +42,21 @@ JobsOption = Annotated[
 StrictOption = Annotated[bool, typer.Option("--strict", help=STRICT_HELP)]
 
 
+def out_option(folder: str) -> Any:
+    """``--out`` of a command whose output goes to ``results/<folder>/`` by default."""
+    return typer.Option("--out", help=f"Output directory (default: results/{folder}/).")
+
+
+def seed_option(of: str) -> Any:
+    """``--seed``: the root seed of ``of`` (the campaigns of a command)."""
+    return typer.Option("--seed", help=f"Root seed of {of} (default: campaign.seed).")
+
+
+def resume_option(what: str) -> Any:
+    """``--resume``: continue the ``what`` (a sweep, a plan, ...) in the output directory."""
+    return typer.Option("--resume", help=f"Continue the {what} in the output directory.")
+
+
 @dataclass(frozen=True, kw_only=True)
 class CampaignOptions:
     """The keywords every command that flies campaigns passes to the library.

@@ -9,16 +9,21 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from dropsim.cli._common import (
-    EXIT_INTERRUPTED,
-    EXIT_OUTPUT_ERROR,
     MAX_DROPS,
-    STRICT_HELP,
     PluginOption,
     check_address_space,
-    check_parallel,
     fail,
     report_warnings,
     stops_between_campaigns,
+)
+from dropsim.cli._options import (
+    CampaignOptions,
+    JobsOption,
+    ScenarioArgument,
+    StrictOption,
+    exit_codes,
+    root_seed_of,
+    seed_option,
 )
 
 if TYPE_CHECKING:
@@ -42,14 +47,7 @@ _DropsOption = Annotated[
     typer.Option("--drops", help="Drops of each variant (default: the scenario's campaign.drops)."),
 ]
 
-_SeedOption = Annotated[
-    int | None,
-    typer.Option("--seed", help="Root seed of every variant (default: campaign.seed)."),
-]
-
-_JobsOption = Annotated[
-    int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
-]
+_SeedOption = Annotated[int | None, seed_option("every variant")]
 
 _OutOption = Annotated[
     Path | None,
@@ -65,13 +63,13 @@ _ResumeOption = Annotated[
 
 
 def budget(
-    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.", show_default=False)],
+    scenario: ScenarioArgument,
     drops: _DropsOption = None,
     seed: _SeedOption = None,
-    jobs: _JobsOption = -1,
+    jobs: JobsOption = -1,
     out: _OutOption = None,
     resume: _ResumeOption = False,
-    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    strict: StrictOption = False,
     plugin: PluginOption = None,
 ) -> None:
     """Error budget: the guidance residual (no error), each source alone, each removed, all.
@@ -88,38 +86,25 @@ def budget(
         fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
     if seed is not None and not 0 <= seed <= _MAX_SEED:
         fail(f"--seed: expected 0 <= seed <= 2**63 - 1, got {seed}")
-    check_parallel(jobs)
-
+    options = CampaignOptions(jobs=jobs, resume=resume)
     from dropsim.campaign.budget import run_budget
-    from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
-    from dropsim.io.results import OutputError, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+    from dropsim.io.scenario_yaml import load_scenario
 
-    try:
+    with exit_codes():
         sc = load_scenario(scenario, plugins=plugin or ())
-    except ScenarioError as exc:
-        fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
     check_address_space("budget")
     out_dir = Path("results") / sc.name / "budget" if out is None else out
-    try:
-        with stops_between_campaigns("budget", out_dir):
-            result = run_budget(
-                sc,
-                n_drops=sc.campaign.n_drops if drops is None else drops,
-                root_seed=sc.campaign.root_seed if seed is None else seed,
-                jobs=jobs,
-                out_dir=out_dir,
-                resume=resume,
-                on_variant=_report_variant,
-            )
-    except (CampaignOutputError, OutputError) as exc:
-        fail(str(exc), EXIT_OUTPUT_ERROR)
-    except CampaignInterrupted as exc:
-        print(f"dropsim: {exc}", file=sys.stderr)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
-    except (CampaignError, ResultsError) as exc:
-        fail(str(exc))
+    with exit_codes(), stops_between_campaigns("budget", out_dir):
+        result = run_budget(
+            sc,
+            n_drops=sc.campaign.n_drops if drops is None else drops,
+            root_seed=root_seed_of(seed, sc.campaign.root_seed),
+            jobs=options.jobs,
+            out_dir=out_dir,
+            resume=options.resume,
+            on_variant=_report_variant,
+        )
     for line in result.lines():
         print(line)
     print(f"wall time: {result.wall_time_s:.1f} s  campaigns: {result.out_dir}/<variant>/")

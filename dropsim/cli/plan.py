@@ -30,7 +30,10 @@ from dropsim.cli._options import (
     StrictOption,
     exit_codes,
     out_dir_of,
+    out_option,
+    resume_option,
     root_seed_of,
+    seed_option,
 )
 
 if TYPE_CHECKING:
@@ -251,19 +254,11 @@ _FromDirOption = Annotated[
     typer.Option("--from", help="The finished plan --update-wind re-plans."),
 ]
 
-_SeedOption = Annotated[
-    int | None,
-    typer.Option("--seed", help="Root seed of every point (default: campaign.seed)."),
-]
+_SeedOption = Annotated[int | None, seed_option("every point")]
 
-_OutOption = Annotated[
-    Path | None,
-    typer.Option("--out", help="Output directory (default: results/<scenario name>_plan/)."),
-]
+_OutOption = Annotated[Path | None, out_option("<scenario name>_plan")]
 
-_ResumeOption = Annotated[
-    bool, typer.Option("--resume", help="Continue the plan in the output directory.")
-]
+_ResumeOption = Annotated[bool, resume_option("plan")]
 
 _QuietOption = Annotated[
     bool, typer.Option("--quiet", "-q", help="No progress lines; the summary only.")

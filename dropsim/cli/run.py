@@ -25,6 +25,7 @@ from dropsim.cli._options import (
     StrictOption,
     exit_codes,
     out_dir_of,
+    out_option,
     root_seed_of,
 )
 
@@ -51,10 +52,7 @@ _JobsOption = Annotated[
     ),
 ]
 
-_OutOption = Annotated[
-    Path | None,
-    typer.Option("--out", help="Output directory (default: results/<scenario name>/)."),
-]
+_OutOption = Annotated[Path | None, out_option("<scenario name>")]
 
 _ResumeOption = Annotated[
     bool,

@@ -27,7 +27,10 @@ from dropsim.cli._options import (
     StrictOption,
     exit_codes,
     out_dir_of,
+    out_option,
+    resume_option,
     root_seed_of,
+    seed_option,
 )
 
 if TYPE_CHECKING:
@@ -70,19 +73,11 @@ _DropsOption = Annotated[
     ),
 ]
 
-_SeedOption = Annotated[
-    int | None,
-    typer.Option("--seed", help="Root seed of every campaign (default: campaign.seed)."),
-]
+_SeedOption = Annotated[int | None, seed_option("every campaign")]
 
-_OutOption = Annotated[
-    Path | None,
-    typer.Option("--out", help="Output directory (default: results/<scenario name>_sweep/)."),
-]
+_OutOption = Annotated[Path | None, out_option("<scenario name>_sweep")]
 
-_ResumeOption = Annotated[
-    bool, typer.Option("--resume", help="Continue the sweep in the output directory.")
-]
+_ResumeOption = Annotated[bool, resume_option("sweep")]
 
 _PlotOption = Annotated[
     Path | None,

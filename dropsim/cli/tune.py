@@ -24,7 +24,10 @@ from dropsim.cli._options import (
     StrictOption,
     exit_codes,
     out_dir_of,
+    out_option,
+    resume_option,
     root_seed_of,
+    seed_option,
 )
 
 if TYPE_CHECKING:
@@ -61,21 +64,13 @@ _FreshDropsOption = Annotated[
     ),
 ]
 
-_SeedOption = Annotated[
-    int | None,
-    typer.Option("--seed", help="Root seed of the trials' drops (default: campaign.seed)."),
-]
+_SeedOption = Annotated[int | None, seed_option("the trials' drops")]
 
 _SamplerSeedOption = Annotated[int, typer.Option("--sampler-seed", help="Seed of the TPE sampler.")]
 
-_OutOption = Annotated[
-    Path | None,
-    typer.Option("--out", help="Output directory (default: results/<scenario name>_tune/)."),
-]
+_OutOption = Annotated[Path | None, out_option("<scenario name>_tune")]
 
-_ResumeOption = Annotated[
-    bool, typer.Option("--resume", help="Continue the search in the output directory.")
-]
+_ResumeOption = Annotated[bool, resume_option("search")]
 
 _QuietOption = Annotated[
     bool, typer.Option("--quiet", "-q", help="No notices or progress; the results only.")
