@@ -9,7 +9,7 @@ Prints, for ``scenarios/slegers2011_montecarlo.yaml``:
   first task (which imports what a worker imports) to its first row, less one drop, and the
   peak resident memory of such a worker;
 - with ``--crossover``, the wall time of small campaigns at ``--jobs 1`` and ``--jobs 2``,
-  which sets ``runner.MIN_DROPS_FOR_WORKERS`` (below it, ``--jobs -1`` runs in one process);
+  which sets ``parallel.MIN_DROPS_FOR_WORKERS`` (below it, ``--jobs -1`` runs in one process);
 - peak resident memory of the campaign process and of its largest worker for 1,000 and
   10,000 drops, showing that the parent's memory does not grow with the campaign beyond the
   impacts table (chunks are written to disk as they arrive).
@@ -205,7 +205,7 @@ def main() -> None:
         )
 
     if args.crossover:
-        print("\nsmall campaigns, wall time (sets runner.MIN_DROPS_FOR_WORKERS):")
+        print("\nsmall campaigns, wall time (sets parallel.MIN_DROPS_FOR_WORKERS):")
         for n in (50, 100, 150, 200, 400):
             one, two = _measure(n, 1), _measure(n, 2)
             print(

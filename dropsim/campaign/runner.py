@@ -17,14 +17,18 @@ and a "landed" result with a non-finite impact, become a row with status ``"erro
 ``"diverged"`` and the message; the campaign goes on. So does a worker process that dies
 (SIGKILL from the out-of-memory killer, SIGSEGV): the drops it may have been flying are
 flown again one a task, then those that still kill a worker alone, one at a time, so that
-the drop is known; a drop that kills its worker :data:`CRASH_ATTEMPTS` times alone becomes
+the drop is known; a drop that kills its worker
+:data:`~dropsim.campaign.parallel.CRASH_ATTEMPTS` times alone becomes
 an ``"error"`` row saying so (the same row however often the campaign is run).
 
 The process running the campaign holds the output folder's lock
 (:func:`dropsim.io.results.lock_folder`) from start to end. Its loky workers (and those of
-its private dask cluster) watch it and exit within :data:`WATCHDOG_PERIOD_S` seconds when it
-dies, so ``kill -9`` leaves no orphaned worker. SIGTERM and SIGHUP stop the campaign as
-Ctrl-C does, with its finished drops saved.
+its private dask cluster) watch it and exit within
+:data:`~dropsim.campaign.parallel.WATCHDOG_PERIOD_S` seconds when it dies, so ``kill -9``
+leaves no orphaned worker. SIGTERM and SIGHUP stop the campaign as Ctrl-C does, with its
+finished drops saved. That plumbing (workers, dask, the watchdog, the stop signals, the
+retries after a worker's death) is :mod:`dropsim.campaign.parallel`; this module owns the
+campaign's folder, its identity and its summary.
 """
 
 from __future__ import annotations

@@ -28,9 +28,9 @@ app = typer.Typer(
 
 def _print_version(value: bool) -> None:
     if value:
-        import dropsim
+        from dropsim._version import __version__
 
-        print(f"dropsim {dropsim.__version__}")
+        print(f"dropsim {__version__}")
         raise typer.Exit(0)
 
 
