@@ -30,7 +30,7 @@ from dropsim.io import safe_yaml
 from dropsim.io.impacts_schema import impacts_schema
 from dropsim.io.results import CampaignIdentity, PartStore
 from dropsim.io.scenario_yaml import ScenarioError, load_scenario
-from dropsim.scenario import MAX_DROPS
+from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED
 
 ROOT = Path(__file__).resolve().parents[1]
 MONTE_CARLO = ROOT / "scenarios" / "slegers2011_montecarlo.yaml"
@@ -246,6 +246,12 @@ def test_gust_step_has_a_lower_bound(tmp_path: Path, step: float, word: str) -> 
         load_scenario(_write(tmp_path, data))
     assert ": wind.gusts.altitude_step_m: " in str(info.value)
     assert word in str(info.value)
+
+
+def test_the_parsers_root_seed_bound_is_the_scenarios() -> None:
+    """The commands check --seed against the root-seed bound of the scenario model (repeated
+    in the CLI so that its checks import no numerical core)."""
+    assert _common.MAX_ROOT_SEED == MAX_ROOT_SEED == 2**63 - 1
 
 
 def test_drop_count_is_bounded_and_no_campaign_size_list(tmp_path: Path) -> None:

@@ -62,6 +62,9 @@ _PARSER_ERRORS = _parser_error_types()
 #: Most drops of a campaign (dropsim.scenario.MAX_DROPS, repeated here so that the parser's
 #: checks need not import the numerical core; tests/test_input_limits.py checks they agree).
 MAX_DROPS = 10**8
+#: Largest root seed (dropsim.scenario.MAX_ROOT_SEED, a signed 64-bit column of the results;
+#: repeated for the same reason, checked by the same test).
+MAX_ROOT_SEED = 2**63 - 1
 #: Longest message printed [characters]; anything longer is cut (values are cut before).
 _MAX_MESSAGE = 2000
 

@@ -10,6 +10,7 @@ import typer
 
 from dropsim.cli._common import (
     MAX_DROPS,
+    MAX_ROOT_SEED,
     PluginOption,
     check_address_space,
     fail,
@@ -28,9 +29,6 @@ from dropsim.cli._options import (
 
 if TYPE_CHECKING:
     from dropsim.campaign.budget import BudgetRow
-
-#: Largest root seed (a signed 64-bit column of the results).
-_MAX_SEED = 2**63 - 1
 
 
 def _report_variant(done: int, total: int, row: BudgetRow) -> None:
@@ -84,7 +82,7 @@ def budget(
     """
     if drops is not None and not 1 <= drops <= MAX_DROPS:
         fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
-    if seed is not None and not 0 <= seed <= _MAX_SEED:
+    if seed is not None and not 0 <= seed <= MAX_ROOT_SEED:
         fail(f"--seed: expected 0 <= seed <= 2**63 - 1, got {seed}")
     options = CampaignOptions(jobs=jobs, resume=resume)
     from dropsim.campaign.budget import run_budget

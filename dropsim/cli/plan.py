@@ -14,6 +14,7 @@ import typer
 from dropsim.cli._common import (
     EXIT_NO_ANSWER,
     EXIT_OUTPUT_ERROR,
+    MAX_ROOT_SEED,
     BackendOption,
     PluginOption,
     SchedulerOption,
@@ -363,7 +364,7 @@ def _settings(
     except PlanError as exc:
         option, _, rest = str(exc).partition(":")
         fail(f"--{option.replace('_', '-')}:{rest}".replace("--grid-step-m", "--grid"))
-    if seed is not None and not 0 <= seed <= 2**63 - 1:
+    if seed is not None and not 0 <= seed <= MAX_ROOT_SEED:
         fail(f"--seed: expected 0 <= seed <= 2**63 - 1, got {seed}")
     return settings
 

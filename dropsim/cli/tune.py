@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from dropsim.cli._common import (
+    MAX_ROOT_SEED,
     BackendOption,
     PluginOption,
     SchedulerOption,
@@ -195,5 +196,5 @@ def _check_counts(*, drops: int, trials: int, fresh_drops: int) -> None:
 def _check_seeds(*, seed: int | None, sampler_seed: int) -> None:
     """One-line errors (exit 2) for --seed and --sampler-seed."""
     for flag, given in (("--seed", seed), ("--sampler-seed", sampler_seed)):
-        if given is not None and not 0 <= given <= 2**63 - 1:
+        if given is not None and not 0 <= given <= MAX_ROOT_SEED:
             fail(f"{flag}: expected an integer 0 to 2**63 - 1, got {given}")
