@@ -29,7 +29,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from dropsim.campaign import drops, runner
+from dropsim.campaign import drops, parallel, runner
 from dropsim.campaign.runner import CampaignInterrupted, Progress, run_campaign, run_drop
 from dropsim.cli import app
 from dropsim.io.atomic import ResultsError
@@ -611,7 +611,7 @@ def test_cli_cep_missing_corrupt_and_bad_about(reference: Path, tmp_path: Path) 
 def test_progress_bar_only_on_a_terminal() -> None:
     import io
 
-    from dropsim.cli.run import ProgressBar
+    from dropsim.cli._options import ProgressBar
 
     class Tty(io.StringIO):
         def isatty(self) -> bool:
@@ -644,7 +644,7 @@ def test_worker_task_imports_no_table_plot_or_scipy_libraries(scenario: Scenario
 
     setup = drops.campaign_setup(scenario, SEED, 2)
     assert setup is not None
-    task = pickle.dumps((runner._run_chunk, scenario, SEED, [2], setup))
+    task = pickle.dumps((parallel._run_chunk, scenario, SEED, [2], setup))
     code = (
         "import pickle, sys\n"
         "fn, sc, seed, ids, setup = pickle.loads(sys.stdin.buffer.read())\n"
@@ -658,7 +658,7 @@ def test_worker_task_imports_no_table_plot_or_scipy_libraries(scenario: Scenario
     )
     heavy, rows = pickle.loads(done.stdout)
     assert heavy == []
-    assert runner._run_chunk.__module__ == "dropsim.campaign.drops"
+    assert parallel._run_chunk.__module__ == "dropsim.campaign.drops"
     assert rows_equal(rows[0], run_drop(scenario, SEED, 2))
 
 
