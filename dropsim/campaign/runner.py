@@ -65,6 +65,7 @@ from dropsim.io.impacts_schema import SCHEMA_VERSION, impacts_schema
 from dropsim.io.impacts_table import IMPACTS, ImpactsMetadata, environment_versions, read_impacts
 from dropsim.io.parts import PartStore
 from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, MAX_ROOT_SEED_TEXT, Scenario
+from dropsim.summaries import DispersionStats
 
 
 class CampaignInterrupted(CampaignError):
@@ -158,7 +159,7 @@ class CampaignSummary:
     root_seed: int
     backend: str
     wall_time_s: float
-    stats: _stats.DispersionStats
+    stats: DispersionStats
 
     @property
     def drops_per_s(self) -> float:

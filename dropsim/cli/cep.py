@@ -13,7 +13,7 @@ from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
 if TYPE_CHECKING:
     import pandas as pd
 
-    from dropsim.campaign.stats import DispersionStats
+    from dropsim.summaries import DispersionStats
 
 #: Format of a plot whose file name has no extension (written to exactly that name).
 DEFAULT_PLOT_FORMAT = "png"

@@ -12,8 +12,8 @@ from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
 if TYPE_CHECKING:
     import pandas as pd
 
-    from dropsim.campaign.compare import Comparison
     from dropsim.io.impacts_table import ImpactsMetadata
+    from dropsim.summaries import Comparison
 
     _Table = tuple[pd.DataFrame, ImpactsMetadata]
 
