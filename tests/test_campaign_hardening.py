@@ -140,7 +140,7 @@ if gate == "part":
             hold()
     command.ProgressBar.__call__ = gated
 else:
-    import dropsim.campaign.plan as plan, dropsim.campaign.sweep as sweep
+    import dropsim.campaign.plan.fly as plan, dropsim.campaign.sweep as sweep
     for module in (plan, sweep):
         def gated(*a, _real=module.run_campaign, **k):
             _real(*a, **k)

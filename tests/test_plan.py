@@ -30,7 +30,6 @@ from typer.testing import CliRunner
 from dropsim.campaign.plan import (
     PlanError,
     PlanSettings,
-    _settings_doc,
     decided,
     kinematic_estimate,
     outline_rings,
@@ -39,6 +38,7 @@ from dropsim.campaign.plan import (
     stages,
     wilson_interval,
 )
+from dropsim.campaign.plan.files import settings_doc
 from dropsim.campaign.runner import run_campaign
 from dropsim.cli import app
 from dropsim.io.scenario_yaml import load_scenario
@@ -314,7 +314,7 @@ def test_refinement_finds_the_dense_grids_boundary_with_fewer_drops(
     settings = PlanSettings(resolution_m=step_m, **common)
     (tmp_path / "s").mkdir()
     shutil.copytree(tmp_path / "g" / "points", tmp_path / "s" / "points")
-    doc = _settings_doc(sc, settings, None)  # a plan folder with the grid's points in it
+    doc = settings_doc(sc, settings, None)  # a plan folder with the grid's points in it
     (tmp_path / "s" / "plan_settings.json").write_text(json.dumps(doc))
     search = plan_release(sc, settings, out_dir=tmp_path / "s", jobs=1, resume=True).regions[
         "guided"

@@ -1,0 +1,171 @@
+"""The plan: :func:`plan_release` searches each mode and writes the plan's folder."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from dropsim.campaign.plan.bound import check_plannable, kinematic_estimate
+from dropsim.campaign.plan.files import check_folder, read_plan, settings_doc, write_plan
+from dropsim.campaign.plan.fly import Flyer, anchor_ramp
+from dropsim.campaign.plan.lattice import plan_lattice
+from dropsim.campaign.plan.points import MODES, SETTINGS, PlanError, PlanSettings
+from dropsim.campaign.plan.region import PlanResult, Region, region_of, wind_axis_rad
+from dropsim.campaign.plan.replan import (
+    UpdateReport,
+    WindUpdate,
+    array_prior,
+    lattice_of,
+    prior_from_plan,
+)
+from dropsim.campaign.plan.search import Search
+from dropsim.campaign.runner import shared_dask_scheduler
+from dropsim.io import results as _results
+from dropsim.scenario import Scenario
+
+
+def plan_release(
+    scenario: Scenario,
+    settings: PlanSettings,
+    *,
+    out_dir: Path,
+    jobs: int = -1,
+    backend: str = "loky",
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: Callable[[str], None] | None = None,
+    update: WindUpdate | None = None,
+) -> PlanResult:
+    """Plan the release: the LAR, its CARP and the unguided footprint; write the table.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A scenario whose truth does not depend on the guidance law (:func:`check_plannable`).
+    settings : PlanSettings
+    out_dir : Path
+        The plan's folder: ``points/`` (one campaign folder per release point),
+        ``plan.parquet`` (one row per point, :func:`plan_rows`), ``plan.json``
+        (the regions, :func:`plan_summary`).
+    jobs, backend, scheduler
+        As for :func:`dropsim.campaign.runner.run_campaign`. With loky and more than one
+        job, the points of a stage are flown side by side, one a worker.
+    resume : bool
+        Continue the plan in ``out_dir`` (same scenario and settings); points on disk are
+        read, not flown again, and the search takes the same path.
+    progress : callable or None
+        Called with a one-line message after each point.
+    update : WindUpdate or None
+        Re-plan the finished plan in ``update.from_dir`` under the scenario's (new) wind:
+        the same lattice, its old CARP and old boundary cells flown first, then only where
+        the decisions changed (:class:`Search`).
+
+    Raises
+    ------
+    PlanError
+        A scenario it cannot plan, a folder holding another plan, an old plan it cannot read.
+    CampaignInterrupted, CampaignOutputError, ...
+        As raised by the campaign of a point (its drops are saved; ``resume`` continues).
+    """
+    check_plannable(scenario)
+    out_dir = Path(out_dir)
+    old_doc = None
+    if update is not None:
+        old_doc = read_plan(update.from_dir)
+        old_res = old_doc["settings"].get("resolution_m")
+        if old_doc["settings"].get("grid_step_m") is not None or old_res != settings.resolution_m:
+            raise PlanError(
+                f"{update.from_dir}: a plan of resolution {old_res!r} m"
+                f"{' (a dense grid)' if old_doc['settings'].get('grid_step_m') else ''}; a "
+                f"re-plan keeps its lattice: give --resolution-m {old_res!r}"
+            )
+        if settings.grid_step_m is not None:
+            raise PlanError("grid_step_m: a re-plan searches; it does not fly a dense grid")
+    doc = settings_doc(scenario, settings, update)
+    check_folder(out_dir, doc, resume=resume)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        text = json.dumps(doc, indent=1, sort_keys=True) + "\n"
+        _results.atomic_write(out_dir / SETTINGS, lambda f: f.write(text.encode()))
+    except OSError as exc:
+        raise _results.OutputError(f"{out_dir / SETTINGS}: cannot write ({exc})") from None
+    if backend == "loky" and jobs == -1:
+        jobs = os.cpu_count() or 1
+    regions: dict[str, Region] = {}
+    modes = MODES if settings.unguided else ("guided",)
+    report = None
+    with (
+        _results.lock_folder(out_dir),
+        shared_dask_scheduler(backend, scheduler, jobs) as shared,
+    ):
+        run_kwargs = {"jobs": jobs, "backend": backend, "scheduler": shared}
+        scenario, anchor = anchor_ramp(scenario, settings, out_dir, run_kwargs)
+        if anchor is not None and progress is not None:
+            progress(anchor.line())
+        flyer = Flyer(scenario, settings, out_dir, run_kwargs, progress)
+        axis = wind_axis_rad(scenario)
+        for mode in modes:
+            est = kinematic_estimate(scenario, settings, mode)
+            old_region = None if old_doc is None else old_doc["regions"].get(mode)
+            if old_region is None or not old_region.get("polygons"):  # nothing to start from
+                lattice = plan_lattice(est, settings)
+                search = Search(flyer, mode, est, lattice, None)
+                leaves = search.run()
+                old_node = None
+            else:
+                lattice = plan_lattice(
+                    est,
+                    settings,
+                    like=lattice_of(old_region["lattice"], update.from_dir),  # type: ignore[union-attr]
+                )
+                search = Search(
+                    flyer,
+                    mode,
+                    est,
+                    lattice,
+                    array_prior(
+                        prior_from_plan(
+                            old_region,
+                            lattice,
+                            est.centre_north_m - old_region["bound"]["centre_north_m"],
+                            est.centre_east_m - old_region["bound"]["centre_east_m"],
+                        )
+                    ),
+                )
+                seeds = []
+                old_node = None
+                carp = old_region.get("carp")
+                if isinstance(carp, dict):
+                    old_node = (
+                        round((carp["north_m"] - lattice.origin_north_m) / lattice.step_m),
+                        round((carp["east_m"] - lattice.origin_east_m) / lattice.step_m),
+                    )
+                    seeds.append(old_node)
+                leaves = search.run(seeds)
+            regions[mode] = region_of(search, leaves, scenario, axis)
+            if mode == "guided" and old_doc is not None:
+                old_carp = (old_doc["regions"].get("guided") or {}).get("carp")
+                now = None if old_node is None else search.known.get(old_node)
+                new = regions[mode].carp
+                dist = math.nan
+                if isinstance(old_carp, dict) and new is not None:
+                    dist = math.hypot(
+                        new.north_m - old_carp["north_m"], new.east_m - old_carp["east_m"]
+                    )
+                report = UpdateReport(old_carp=old_carp, old_carp_now=now, distance_m=dist)
+        result = PlanResult(
+            settings=settings,
+            regions=regions,
+            wind_axis_rad=axis,
+            n_drops=sum(r.n_drops for r in regions.values()),
+            n_flown=flyer.n_flown,
+            out_dir=out_dir,
+            scenario=scenario,
+            anchor=anchor,
+            update=report,
+        )
+        write_plan(result, scenario, update)
+    return result
