@@ -23,10 +23,48 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from dropsim.campaign.plan import Region
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios" / "own_drop_1500m.yaml"
 NEW_WIND = ROOT / "scenarios" / "soundings" / "own_drop_1500m_plus1mps_rot20.csv"
+
+
+def _segments(region: Region) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """Every edge of a region's outline (outer rings and holes): rows (n1, e1, n2, e2) [m]."""
+    rows = []
+    for poly in region.polygons:
+        rings = [(poly["north_m"], poly["east_m"])]
+        rings += [(h["north_m"], h["east_m"]) for h in poly["holes"]]
+        for north, east in rings:
+            for k in range(len(north)):
+                rows.append((north[k - 1], east[k - 1], north[k], east[k]))
+    return np.array(rows, dtype=float).reshape(-1, 4)
+
+
+def _farthest_m(a: Region, b: Region) -> float:
+    """The farthest any point of a's outline lies from b's outline [m] (a's edges sampled at a
+    quarter of a step)."""
+    sa, sb = _segments(a), _segments(b)
+    if len(sa) == 0 or len(sb) == 0:
+        return math.inf if len(sa) != len(sb) else 0.0
+    step = a.lattice.step_m / 4.0
+    pts = []
+    for n1, e1, n2, e2 in sa:
+        k = max(1, math.ceil(math.hypot(n2 - n1, e2 - e1) / step))
+        t = np.arange(k) / k
+        pts.append(np.column_stack([n1 + t * (n2 - n1), e1 + t * (e2 - e1)]))
+    p = np.concatenate(pts)
+    d = sb[:, 2:] - sb[:, :2]
+    rel = p[:, None, :] - sb[None, :, :2]
+    t = np.clip((rel * d).sum(-1) / np.maximum((d * d).sum(-1), 1e-12), 0.0, 1.0)
+    gap = rel - t[..., None] * d
+    return float(np.sqrt((gap * gap).sum(-1)).min(axis=1).max())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,10 +76,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--old", type=Path, default=None, help="an old plan made with these settings"
     )
+    parser.add_argument(
+        "--fresh",
+        type=Path,
+        default=None,
+        help="a fresh plan of the new wind made with these settings (read, not flown: its wall "
+        "time is then the reading time)",
+    )
     parser.add_argument("--keep", type=Path, default=None, help="keep the plans here")
     args = parser.parse_args(argv)
 
-    from dropsim.campaign.plan import PlanSettings, WindUpdate, plan_release
+    from dropsim.campaign.plan import PlanSettings, WindUpdate, kinematic_estimate, plan_release
+    from dropsim.campaign.plan.replan import drift_change_bound_m
+    from dropsim.cli.plan import spend_line
     from dropsim.io.scenario_yaml import load_scenario, scenario_with_wind
 
     scenario = load_scenario(SCENARIO)
@@ -71,7 +118,13 @@ def main(argv: list[str] | None = None) -> int:
         )
         t_replan = time.perf_counter() - t0
         t0 = time.perf_counter()
-        fresh = plan_release(new_scenario, settings, out_dir=base / "fresh", jobs=args.jobs)
+        fresh = plan_release(
+            new_scenario,
+            settings,
+            out_dir=base / "fresh" if args.fresh is None else args.fresh,
+            jobs=args.jobs,
+            resume=args.fresh is not None,
+        )
         t_fresh = time.perf_counter() - t0
     print(f"scenario: {SCENARIO.relative_to(ROOT)}  new wind: {NEW_WIND.relative_to(ROOT)}")
     print(
@@ -88,7 +141,27 @@ def main(argv: list[str] | None = None) -> int:
             f"{100 * g.explored_fraction:.0f} % flown ({100 * g.carried_fraction:.0f} % carried), "
             f"stop {g.stop_reason}; CARP {where}"
         )
-    ratio = replan.regions["guided"].n_drops / max(fresh.regions["guided"].n_drops, 1)
+        print(f"  {spend_line(g)}")
+    r, f = replan.regions["guided"], fresh.regions["guided"]
+    print(
+        f"re-plan against the fresh plan: area {r.area_m2 / 1e6:.3f} against "
+        f"{f.area_m2 / 1e6:.3f} km^2 ({100 * (r.area_m2 / max(f.area_m2, 1.0) - 1):+.1f} %); "
+        f"outlines at most {_farthest_m(r, f):.0f} m (re-plan's from the fresh plan's) and "
+        f"{_farthest_m(f, r):.0f} m (fresh from re-plan) apart; lattice step "
+        f"{settings.resolution_m:g} m"
+    )
+    shift = math.hypot(
+        f.estimate.centre_north_m - r.lattice.origin_north_m,
+        f.estimate.centre_east_m - r.lattice.origin_east_m,
+    )
+    bound = drift_change_bound_m(
+        scenario, new_scenario, kinematic_estimate(scenario, settings, "guided").descent_time_s
+    )
+    print(
+        f"the bound moved {shift:.0f} m with the new wind; a descent's drift can change by at "
+        f"most {bound:.0f} m more (T max|dw(h) - mean dw|)"
+    )
+    ratio = r.n_drops / max(f.n_drops, 1)
     print(
         f"re-plan / fresh: {ratio:.2f} of the drops, "
         f"{t_replan / max(t_fresh, 1e-9):.2f} of the wall time"

@@ -21,8 +21,9 @@ in short:
   ``resolution_m`` covers the disc; its coarse grid (every ``2^k``-th node, about
   :data:`COARSE_CELLS` cells across the disc) is flown first, then every cell whose corners
   disagree (p >= P at some, not at others), or whose corners all fail but one's interval
-  reaches P, is split in four, down to cells of ``resolution_m`` (:class:`~dropsim.campaign.plan.search.Search`). Regions
-  wider than one coarse cell are found, however many.
+  reaches P, is split in four, down to cells of ``resolution_m``
+  (:class:`~dropsim.campaign.plan.search.Search`). Regions (and holes) that hold a disc of
+  diameter sqrt(2) times the coarse spacing hold a coarse node and are found, however many.
 * Each lattice node's decision is its p (flown) or the bilinear interpolation of its cell's
   corners (a cell not split: its corners agree); the LAR is the union of the lattice squares
   of the nodes with p >= P, its area their number times ``resolution_m^2``, its boundary the

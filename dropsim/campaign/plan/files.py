@@ -183,6 +183,7 @@ def plan_summary(result: PlanResult, update: WindUpdate | None = None) -> dict[s
             "old_carp": u.old_carp,
             "old_carp_now": point_doc(u.old_carp_now),
             "distance_m": u.distance_m,
+            "band_m": u.band_m,
         }
     return {
         "plan_version": PLAN_VERSION,

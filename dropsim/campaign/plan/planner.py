@@ -7,6 +7,7 @@ import math
 import os
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from dropsim.campaign.plan.bound import check_plannable, kinematic_estimate
 from dropsim.campaign.plan.files import check_folder, read_plan, settings_doc, write_plan
@@ -14,13 +15,7 @@ from dropsim.campaign.plan.fly import Flyer, anchor_ramp
 from dropsim.campaign.plan.lattice import plan_lattice
 from dropsim.campaign.plan.points import MODES, SETTINGS, PlanError, PlanSettings
 from dropsim.campaign.plan.region import PlanResult, Region, region_of, wind_axis_rad
-from dropsim.campaign.plan.replan import (
-    UpdateReport,
-    WindUpdate,
-    array_prior,
-    lattice_of,
-    prior_from_plan,
-)
+from dropsim.campaign.plan.replan import UpdateReport, WindUpdate, replan_search
 from dropsim.campaign.plan.search import Search
 from dropsim.campaign.runner import shared_dask_scheduler
 from dropsim.io import results as _results
@@ -110,52 +105,19 @@ def plan_release(
         for mode in modes:
             est = kinematic_estimate(scenario, settings, mode)
             old_region = None if old_doc is None else old_doc["regions"].get(mode)
-            if old_region is None or not old_region.get("polygons"):  # nothing to start from
-                lattice = plan_lattice(est, settings)
-                search = Search(flyer, mode, est, lattice, None)
+            old_node, band = None, math.nan
+            if update is None or old_region is None or not old_region.get("polygons"):
+                # nothing to start from: a plan
+                search = Search(flyer, mode, est, plan_lattice(est, settings), None)
                 leaves = search.run()
-                old_node = None
             else:
-                lattice = plan_lattice(
-                    est,
-                    settings,
-                    like=lattice_of(old_region["lattice"], update.from_dir),  # type: ignore[union-attr]
+                search, old_node, band = replan_search(
+                    flyer, mode, est, old_region, update.from_dir
                 )
-                search = Search(
-                    flyer,
-                    mode,
-                    est,
-                    lattice,
-                    array_prior(
-                        prior_from_plan(
-                            old_region,
-                            lattice,
-                            est.centre_north_m - old_region["bound"]["centre_north_m"],
-                            est.centre_east_m - old_region["bound"]["centre_east_m"],
-                        )
-                    ),
-                )
-                seeds = []
-                old_node = None
-                carp = old_region.get("carp")
-                if isinstance(carp, dict):
-                    old_node = (
-                        round((carp["north_m"] - lattice.origin_north_m) / lattice.step_m),
-                        round((carp["east_m"] - lattice.origin_east_m) / lattice.step_m),
-                    )
-                    seeds.append(old_node)
-                leaves = search.run(seeds)
+                leaves = search.run([] if old_node is None else [old_node])
             regions[mode] = region_of(search, leaves, scenario, axis)
             if mode == "guided" and old_doc is not None:
-                old_carp = (old_doc["regions"].get("guided") or {}).get("carp")
-                now = None if old_node is None else search.known.get(old_node)
-                new = regions[mode].carp
-                dist = math.nan
-                if isinstance(old_carp, dict) and new is not None:
-                    dist = math.hypot(
-                        new.north_m - old_carp["north_m"], new.east_m - old_carp["east_m"]
-                    )
-                report = UpdateReport(old_carp=old_carp, old_carp_now=now, distance_m=dist)
+                report = _update_report(old_doc, search, old_node, regions[mode], band)
         result = PlanResult(
             settings=settings,
             regions=regions,
@@ -169,3 +131,20 @@ def plan_release(
         )
         write_plan(result, scenario, update)
     return result
+
+
+def _update_report(
+    old_doc: dict[str, Any],
+    search: Search,
+    old_node: tuple[int, int] | None,
+    region: Region,
+    band_m: float,
+) -> UpdateReport:
+    """A re-plan's old and new guided CARP, p at the old one now, their distance."""
+    old_carp = (old_doc["regions"].get("guided") or {}).get("carp")
+    now = None if old_node is None else search.known.get(old_node)
+    new = region.carp
+    dist = math.nan
+    if isinstance(old_carp, dict) and new is not None:
+        dist = math.hypot(new.north_m - old_carp["north_m"], new.east_m - old_carp["east_m"])
+    return UpdateReport(old_carp=old_carp, old_carp_now=now, distance_m=dist, band_m=band_m)

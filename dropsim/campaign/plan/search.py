@@ -6,6 +6,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Sequence
 
+import numpy as np
+from numpy.typing import NDArray
+
 from dropsim.campaign.plan.bound import KinematicEstimate
 from dropsim.campaign.plan.fly import Flyer
 from dropsim.campaign.plan.lattice import Lattice, reachable_mask
@@ -24,8 +27,10 @@ class Search:
         est: KinematicEstimate,
         lattice: Lattice,
         prior: Prior | None,
+        near: NDArray[np.bool_] | None = None,
     ) -> None:
         self.flyer = flyer
+        self.near = near
         self.mode = mode
         self.est = est
         self.lattice = lattice
@@ -64,12 +69,20 @@ class Search:
 
     def classify(self, cell: tuple[int, int, int]) -> str:
         """``inside``, ``outside`` (settled), ``split`` (corners disagree, or all fail and
-        one's interval reaches P), ``carried`` (a re-plan's cell below the coarse grid whose
-        corners disagree as the old plan's did) or ``unknown`` (a corner not known)."""
+        one's interval reaches P), ``carried`` (a re-plan's cell whose flown corners all agree
+        with the old plan and that holds some of its boundary: the old plan's decisions inside
+        it are kept) or ``unknown`` (a corner not known)."""
         values = [self.value(*c) for c in self.corners(cell)]
         if any(v is None for v in values):
             return "unknown"
         inside = [v is not None and v >= self.P for v in values]
+        if self.prior is not None and self._agrees(cell):
+            # a re-plan refines only where a decision changed: a cell whose flown corners all
+            # agree with the old plan keeps the old plan's decisions, its boundary included
+            # (the old plan split it as far as it needed, under the old wind)
+            if self.holds_old_boundary(cell):
+                return "carried"
+            return "inside" if all(inside) else "outside"
         if all(inside):
             return "inside"
         could = any(
@@ -77,17 +90,37 @@ class Search:
         )
         if not any(inside) and not could:
             return "outside"
-        if self.prior is not None and cell[2] < self.lattice.coarse:
-            # a re-plan refines only where a decision changed: a cell whose flown corners all
-            # agree with the old plan keeps the old plan's boundary inside it
-            prior = self.prior
-            if all(
-                (self.known[c].p >= self.P) == (prior(*c) >= self.P)
-                for c in self.corners(cell)
-                if c in self.known
-            ) and not (could and not any(inside)):
-                return "carried"
         return "split"
+
+    def _agrees(self, cell: tuple[int, int, int]) -> bool:
+        """Whether every flown corner of a cell has the old plan's decision."""
+        assert self.prior is not None
+        prior = self.prior
+        return all(
+            (self.known[c].p >= self.P) == (prior(*c) >= self.P)
+            for c in self.corners(cell)
+            if c in self.known
+        )
+
+    def holds_old_boundary(self, cell: tuple[int, int, int]) -> bool:
+        """Whether the old plan's decisions (moved with the bound) differ among a cell's
+        lattice nodes, its edges included: the cell holds some of the old region's boundary."""
+        assert self.prior is not None
+        i, j, s = cell
+        states = {
+            self.value(i + di, j + dj) >= self.P  # type: ignore[operator]
+            for di in range(s + 1)
+            for dj in range(s + 1)
+        }
+        return len(states) > 1
+
+    def _near(self, cell: tuple[int, int, int]) -> bool:
+        """Whether a cell has a node within a re-plan's band about the old boundary."""
+        if self.near is None:
+            return False
+        h = self.lattice.half
+        i, j, s = cell
+        return bool(self.near[i + h : i + h + s + 1, j + h : j + h + s + 1].any())
 
     def coarse_cells(self) -> list[tuple[int, int, int]]:
         h, c = self.lattice.half, self.lattice.coarse
@@ -140,16 +173,16 @@ class Search:
         self, cells: list[tuple[int, int, int]], seeds: Sequence[tuple[int, int]]
     ) -> None:
         """A re-plan's first points and its search for changed decisions on the coarse grid:
-        the seeds (the old CARP) and the corners of the cells whose old decisions disagree (the
-        old region's boundary cells), then, while a node flown disagrees with the old plan,
-        the coarse nodes about it, and the corners of every cell whose decisions disagree."""
+        the seeds (the old CARP) and the corners of the cells that hold some of the old
+        region's boundary (:meth:`holds_old_boundary`) or come within the band ``near`` of it,
+        then, while a node flown disagrees
+        with the old plan, the coarse nodes about it, and the corners of every cell to split."""
         assert self.prior is not None
         prior = self.prior
         c = self.lattice.coarse
         first = set(seeds)
         for cell in cells:
-            states = {prior(*n) >= self.P for n in self.corners(cell) if self.reachable(*n)}
-            if len(states) > 1:
+            if self.holds_old_boundary(cell) or self._near(cell):
                 first.update(self.corners(cell))
         if not self.fly(sorted(first), -1):
             return
