@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,9 +17,15 @@ import pytest
 from dropsim.campaign.plan import KinematicEstimate, Lattice, PlanSettings, PointResult
 from dropsim.campaign.plan.lattice import plan_lattice, region_polygons
 from dropsim.campaign.plan.region import node_field
-from dropsim.campaign.plan.replan import array_prior, prior_from_plan
+from dropsim.campaign.plan.replan import (
+    array_prior,
+    drift_change_bound_m,
+    near_boundary,
+    prior_from_plan,
+)
 from dropsim.campaign.plan.search import Search
 
+ROOT = Path(__file__).resolve().parents[1]
 Field = Callable[[float, float], bool]
 
 
@@ -67,12 +74,16 @@ def bound(centre_north_m: float, centre_east_m: float, radius_m: float) -> Kinem
 
 
 def search(
-    field: Field, est: KinematicEstimate, lattice: Lattice | None = None, prior: object = None
+    field: Field,
+    est: KinematicEstimate,
+    lattice: Lattice | None = None,
+    prior: object = None,
+    near: np.ndarray | None = None,
 ) -> tuple[Search, np.ndarray, FieldFlyer]:
     """Run the search; returns it, the decision at every node and the flyer."""
     flyer = FieldFlyer(field, SETTINGS)
     lat = plan_lattice(est, SETTINGS) if lattice is None else lattice
-    s = Search(flyer, "guided", est, lat, prior)  # type: ignore[arg-type]
+    s = Search(flyer, "guided", est, lat, prior, near)  # type: ignore[arg-type]
     leaves = s.run()
     inside = (node_field(s, leaves) >= SETTINGS.probability) & s.reach
     return s, inside, flyer
@@ -83,8 +94,8 @@ def test_an_island_holding_a_disc_of_the_coarse_cells_diagonal_is_always_found()
     sqrt(2) C (C the coarse grid's spacing) holds a coarse node (no point is farther than
     C / sqrt(2) from one), so the cells about that node are split and the feature is found,
     wherever it lies (found: some of its nodes decided inside, none outside it; its edge is
-    traced only where it crosses a split cell); a disc a third of that wide, placed between coarse nodes, is not (the
-    limit is real)."""
+    traced only where it crosses a split cell); a disc a third of that wide, placed between
+    coarse nodes, is not (the limit is real)."""
     est = bound(0.0, 0.0, 2000.0)
     lat = plan_lattice(est, SETTINGS)
     spacing = lat.coarse * lat.step_m
@@ -132,9 +143,10 @@ def test_a_re_plan_of_a_moved_region_flies_its_boundary_cells_and_keeps_the_rest
         "bound": {"centre_north_m": 0.0, "centre_east_m": 0.0},
     }
     lat = plan_lattice(new_est, SETTINGS, like=old.lattice)
-    prior = array_prior(prior_from_plan(old_doc, lat, dn, de))
+    values = prior_from_plan(old_doc, lat, dn, de)
+    near = near_boundary(values, lat.step_m, 200.0)  # a band of 200 m about the old boundary
     new_field = region(dn, de)
-    re, re_inside, re_flyer = search(new_field, new_est, lat, prior)
+    _, re_inside, re_flyer = search(new_field, new_est, lat, array_prior(values), near)
     _, _, fresh_flyer = search(new_field, new_est)
     north, east = lat.grids()
     truth = ((north - dn) / 900.0) ** 2 + ((east - de) / 500.0) ** 2 <= 1.0
@@ -142,3 +154,25 @@ def test_a_re_plan_of_a_moved_region_flies_its_boundary_cells_and_keeps_the_rest
     assert not np.any((re_inside != truth) & (edge > 1.5 * lat.step_m))
     print(f"re-plan {re_flyer.flown} nodes, fresh {fresh_flyer.flown}")
     assert re_flyer.flown <= fresh_flyer.flown / 2
+
+
+def test_the_drift_change_bound_is_zero_for_the_same_wind_and_below_the_whole_change() -> None:
+    """drift_change_bound_m: no change, no bound; the own drop's sounding 1 m/s stronger and
+    veered 20 deg changes more at the top than at the ground, so the bound is above 0 and at
+    most T times the largest change of the wind at an altitude (less its mean)."""
+    from dropsim.io.scenario_yaml import load_scenario, scenario_with_wind
+    from dropsim.scenario import forecast_wind_ned_mps
+
+    path = ROOT / "scenarios" / "own_drop_1500m.yaml"
+    old = load_scenario(path)
+    new, _ = scenario_with_wind(
+        path, ROOT / "scenarios/soundings/own_drop_1500m_plus1mps_rot20.csv"
+    )
+    assert drift_change_bound_m(old, old, 300.0) == 0.0
+    bound = drift_change_bound_m(old, new, 300.0)
+    largest = max(
+        math.hypot(*np.subtract(forecast_wind_ned_mps(new.nominal.wind, z),
+                                forecast_wind_ned_mps(old.nominal.wind, z)))
+        for z in np.linspace(0.0, 1500.0, 31)
+    )  # fmt: skip
+    assert 0.0 < bound <= 2.0 * 300.0 * largest
