@@ -9,10 +9,12 @@ drops and the wall time of each, their ratio, and the old and new CARP, their di
 the old CARP under the new wind. The guided mode only (the unguided bound is a small disc).
 
 The settings default to a coarse, cheap plan (M = 10 drops a point, 250 m lattice, at most
-2,000 drops a mode) so that the three plans take minutes on two shared cores; the derived
-guidance values are those of this checkout.
+10,000 drops a mode: the own drop's plan needs about 2,600) so that the three plans take
+tens of minutes on two shared cores; the derived guidance values are those of this checkout.
+It also compares the two regions (area, and how far each outline lies from the other) and
+prints the bound on the drift's change the re-plan's band uses.
 
-Run:  python benchmarks/replan.py [--jobs 2] [--old PLAN_DIR] [--keep DIR]
+Run:  python benchmarks/replan.py [--jobs 2] [--old PLAN_DIR] [--fresh PLAN_DIR] [--keep DIR]
 """
 
 from __future__ import annotations
@@ -72,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--drops-per-point", type=int, default=10)
     parser.add_argument("--resolution-m", type=float, default=250.0)
-    parser.add_argument("--max-drops", type=int, default=2000)
+    parser.add_argument("--max-drops", type=int, default=10_000)
     parser.add_argument(
         "--old", type=Path, default=None, help="an old plan made with these settings"
     )
