@@ -91,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     from dropsim.campaign.plan import PlanSettings, WindUpdate, kinematic_estimate, plan_release
     from dropsim.campaign.plan.replan import drift_change_bound_m
     from dropsim.cli.plan import spend_line
-    from dropsim.io.scenario_yaml import load_scenario, scenario_with_wind
+    from dropsim.io.scenario_identity import scenario_with_wind
+    from dropsim.io.scenario_reader import load_scenario
 
     scenario = load_scenario(SCENARIO)
     settings = PlanSettings(

@@ -160,7 +160,8 @@ def test_the_drift_change_bound_is_zero_for_the_same_wind_and_below_the_whole_ch
     """drift_change_bound_m: no change, no bound; the own drop's sounding 1 m/s stronger and
     veered 20 deg changes more at the top than at the ground, so the bound is above 0 and at
     most T times the largest change of the wind at an altitude (less its mean)."""
-    from dropsim.io.scenario_yaml import load_scenario, scenario_with_wind
+    from dropsim.io.scenario_identity import scenario_with_wind
+    from dropsim.io.scenario_reader import load_scenario
     from dropsim.scenario import forecast_wind_ned_mps
 
     path = ROOT / "scenarios" / "own_drop_1500m.yaml"

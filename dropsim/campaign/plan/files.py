@@ -28,25 +28,27 @@ from dropsim.campaign.plan.points import (
 )
 from dropsim.campaign.plan.region import PlanResult
 from dropsim.campaign.plan.replan import WindUpdate
-from dropsim.io import results as _results
+from dropsim.io.atomic import OutputError, atomic_write, file_sha256, json_safe
+from dropsim.io.campaign_folder import scenario_sha256
+from dropsim.io.impacts_table import read_impacts
 from dropsim.scenario import Scenario
 
 
 def settings_doc(
     scenario: Scenario, settings: PlanSettings, update: WindUpdate | None
 ) -> dict[str, Any]:
-    from dropsim.io.scenario_yaml import drop_identity_text
+    from dropsim.io.scenario_identity import drop_identity_text
 
     doc: dict[str, Any] = {
         "plan_version": PLAN_VERSION,
         "settings": asdict(settings),
-        "scenario_sha256": _results.scenario_sha256(drop_identity_text(scenario)),
+        "scenario_sha256": scenario_sha256(drop_identity_text(scenario)),
         "update": None,
     }
     if update is not None:
         doc["update"] = {
-            "from_plan_sha256": _results.file_sha256(Path(update.from_dir) / SUMMARY),
-            "wind_sha256": _results.file_sha256(Path(update.wind_file)),
+            "from_plan_sha256": file_sha256(Path(update.from_dir) / SUMMARY),
+            "wind_sha256": file_sha256(Path(update.wind_file)),
         }
     return doc
 
@@ -179,7 +181,7 @@ def plan_summary(result: PlanResult, update: WindUpdate | None = None) -> dict[s
         upd = {
             "from": str(update.from_dir),
             "wind_file": str(update.wind_file),
-            "wind_sha256": _results.file_sha256(update.wind_file),
+            "wind_sha256": file_sha256(update.wind_file),
             "old_carp": u.old_carp,
             "old_carp_now": point_doc(u.old_carp_now),
             "distance_m": u.distance_m,
@@ -208,7 +210,7 @@ def points_digest(out_dir: Path, keys: Iterable[str]) -> str:
         path = Path(out_dir) / POINTS / key / "impacts.parquet"
         if not path.is_file():
             return ""
-        digest.update(f"{key} {_results.file_sha256(path)}\n".encode())
+        digest.update(f"{key} {file_sha256(path)}\n".encode())
     return digest.hexdigest()
 
 
@@ -225,7 +227,7 @@ def write_plan(result: PlanResult, scenario: Scenario, update: WindUpdate | None
     out = result.out_dir
     rows = plan_rows(result, scenario)
     table = pa.Table.from_pylist(rows)
-    summary = _results.json_safe(plan_summary(result, update))
+    summary = json_safe(plan_summary(result, update))
     meta = {b"dropsim_plan": json.dumps(summary, sort_keys=True, allow_nan=False).encode()}
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
     buffer = io.BytesIO()
@@ -243,9 +245,9 @@ def write_plan(result: PlanResult, scenario: Scenario, update: WindUpdate | None
         (out / SUMMARY, lambda f: f.write(text.encode())),
     ):
         try:
-            _results.atomic_write(path, write)
+            atomic_write(path, write)
         except OSError as exc:
-            raise _results.OutputError(f"{path}: cannot write ({exc})") from None
+            raise OutputError(f"{path}: cannot write ({exc})") from None
 
 
 def read_plan(out_dir: Path) -> dict[str, Any]:
@@ -279,7 +281,7 @@ def read_plan(out_dir: Path) -> dict[str, Any]:
     table = out_dir / TABLE
     if not isinstance(digests, dict) or not table.is_file():
         raise PlanError(f"{path}: no digests or no {TABLE}: not a complete plan (plan again)")
-    if _results.file_sha256(table) != digests.get(TABLE):
+    if file_sha256(table) != digests.get(TABLE):
         raise PlanError(f"{table}: does not match the digest in {SUMMARY} (edited or damaged)")
     import pyarrow.parquet as pq
 
@@ -314,11 +316,9 @@ def read_plan_of(scenario: Scenario, plan_dir: Path) -> dict[str, Any]:
         settings_doc = json.loads((plan_dir / SETTINGS).read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise PlanError(f"{plan_dir / SETTINGS}: cannot read the plan's settings ({exc})") from None
-    from dropsim.io.scenario_yaml import drop_identity_text
+    from dropsim.io.scenario_identity import drop_identity_text
 
-    if settings_doc.get("scenario_sha256") != _results.scenario_sha256(
-        drop_identity_text(scenario)
-    ):
+    if settings_doc.get("scenario_sha256") != scenario_sha256(drop_identity_text(scenario)):
         what = (
             " (a re-plan after a new wind: give the scenario with that wind)"
             if doc.get("update")
@@ -362,7 +362,7 @@ def carp_check_line(plan_dir: Path, impacts_path: Path) -> str:
     doc = read_plan(plan_dir)
     radius = float(doc["settings"]["radius_m"])
     carp = doc["regions"]["guided"]["carp"]
-    df, _ = _results.read_impacts(impacts_path)
+    df, _ = read_impacts(impacts_path)
     landed = (df["status"] == "landed").to_numpy()
     within = int(np.sum(landed & (df["miss_m"].to_numpy(dtype=float) <= radius)))
     n = len(df)

@@ -30,7 +30,7 @@ from dropsim.campaign.plan.points import (
     stages,
 )
 from dropsim.campaign.runner import run_campaign
-from dropsim.io import results as _results
+from dropsim.io.impacts_table import read_impacts
 from dropsim.scenario import Scenario
 from dropsim.truth.wind import RampWind
 
@@ -95,7 +95,7 @@ def anchor_ramp(
         resume=True,
         **run_kwargs,
     )
-    df, _ = _results.read_impacts(summary.impacts_path)
+    df, _ = read_impacts(summary.impacts_path)
     tips = df["tip_altitude_m"].to_numpy(dtype=float)
     tips = tips[np.isfinite(tips)]
     if tips.size == 0:
@@ -127,7 +127,7 @@ def fly_point(
     n_run = 0
     df = None
     if table.is_file():
-        df, _ = _results.read_impacts(table)
+        df, _ = read_impacts(table)
         if len(df) < n_drops:
             df = None
     if df is None:
@@ -140,7 +140,7 @@ def fly_point(
             **run_kwargs,
         )
         n_run = summary.n_run
-        df, _ = _results.read_impacts(summary.impacts_path)
+        df, _ = read_impacts(summary.impacts_path)
     df = df.iloc[:n_drops]
     status = df["status"].to_numpy(dtype=str)
     miss = df["miss_m"].to_numpy(dtype=float)

@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from dropsim.campaign.parallel import shared_dask_scheduler
 from dropsim.campaign.plan.bound import check_plannable, kinematic_estimate
 from dropsim.campaign.plan.files import check_folder, read_plan, settings_doc, write_plan
 from dropsim.campaign.plan.fly import Flyer, anchor_ramp
@@ -17,8 +18,7 @@ from dropsim.campaign.plan.points import MODES, SETTINGS, PlanError, PlanSetting
 from dropsim.campaign.plan.region import PlanResult, Region, region_of, wind_axis_rad
 from dropsim.campaign.plan.replan import UpdateReport, WindUpdate, replan_search
 from dropsim.campaign.plan.search import Search
-from dropsim.campaign.runner import shared_dask_scheduler
-from dropsim.io import results as _results
+from dropsim.io.atomic import OutputError, atomic_write, lock_folder
 from dropsim.scenario import Scenario
 
 
@@ -84,16 +84,16 @@ def plan_release(
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         text = json.dumps(doc, indent=1, sort_keys=True) + "\n"
-        _results.atomic_write(out_dir / SETTINGS, lambda f: f.write(text.encode()))
+        atomic_write(out_dir / SETTINGS, lambda f: f.write(text.encode()))
     except OSError as exc:
-        raise _results.OutputError(f"{out_dir / SETTINGS}: cannot write ({exc})") from None
+        raise OutputError(f"{out_dir / SETTINGS}: cannot write ({exc})") from None
     if backend == "loky" and jobs == -1:
         jobs = os.cpu_count() or 1
     regions: dict[str, Region] = {}
     modes = MODES if settings.unguided else ("guided",)
     report = None
     with (
-        _results.lock_folder(out_dir),
+        lock_folder(out_dir),
         shared_dask_scheduler(backend, scheduler, jobs) as shared,
     ):
         run_kwargs = {"jobs": jobs, "backend": backend, "scheduler": shared}

@@ -28,7 +28,7 @@ class WindUpdate:
     """A re-plan: the old plan's folder, and the file of the new wind (named in the new plan).
 
     The scenario given to :func:`plan_release` is the one with the new wind
-    (:func:`dropsim.io.scenario_yaml.scenario_with_wind`); the old plan must be of the same
+    (:func:`dropsim.io.scenario_identity.scenario_with_wind`); the old plan must be of the same
     scenario with its old wind (the command checks it) and of the same resolution."""
 
     from_dir: Path
@@ -118,8 +118,10 @@ def drift_change_bound_m(old: Scenario, new: Scenario, descent_time_s: float) ->
 def old_plan_scenario(from_dir: Path, region_doc: dict[str, Any]) -> Scenario | None:
     """The scenario an old plan's points flew (its old wind), read from the stored text of its
     CARP's campaign (or its best point's); None when the folder has no such point."""
-    from dropsim.io.results import ResultsError, read_impacts
-    from dropsim.io.scenario_yaml import ScenarioError, scenario_from_stored_text
+    from dropsim.io.atomic import ResultsError
+    from dropsim.io.fields import ScenarioError
+    from dropsim.io.impacts_table import read_impacts
+    from dropsim.io.scenario_identity import scenario_from_stored_text
 
     for what in ("carp", "best"):
         point = region_doc.get(what)
