@@ -38,12 +38,12 @@ def main(argv: list[str] | None = None) -> int:
 
     from dropsim.campaign.plan import (
         PlanSettings,
-        _settings_doc,
         plan_lattice,
         plan_release,
         points_in_ring,
         read_plan,
     )
+    from dropsim.campaign.plan.files import settings_doc
     from dropsim.io.scenario_reader import load_scenario
 
     scenario = load_scenario(SCENARIO)
@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
         out.mkdir()
         if args.points is not None:
             shutil.copytree(args.points, out / "points")
-        doc = _settings_doc(scenario, settings, None)
+        doc = settings_doc(scenario, settings, None)
         (out / "plan_settings.json").write_text(json.dumps(doc))
         t0 = time.perf_counter()
         result = plan_release(scenario, settings, out_dir=out, jobs=args.jobs, resume=True)

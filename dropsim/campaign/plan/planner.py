@@ -56,7 +56,7 @@ def plan_release(
     update : WindUpdate or None
         Re-plan the finished plan in ``update.from_dir`` under the scenario's (new) wind:
         the same lattice, its old CARP and old boundary cells flown first, then only where
-        the decisions changed (:class:`Search`).
+        the decisions changed (:func:`~dropsim.campaign.plan.replan.replan_search`).
 
     Raises
     ------
