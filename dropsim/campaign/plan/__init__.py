@@ -34,8 +34,11 @@ in short:
 
 The same plan flown with the ``unguided`` law (no control: the canopy glides on its release
 heading) gives the unguided footprint. :func:`plan_release` with ``update`` re-plans a finished
-plan after a new wind (:class:`WindUpdate`): it flies the old CARP and the old region's
-boundary cells first and searches only where the decisions changed.
+plan after a new wind (:class:`WindUpdate`): its prior is the old region moved with the
+bound; it flies the old CARP and the corners of the coarse cells that hold the moved old
+boundary or lie within the drift-change bound of it first, keeps the old decisions in every
+cell whose flown corners agree with them, and refines only where a decision changed
+(:func:`~dropsim.campaign.plan.replan.replan_search`).
 """
 
 from dropsim.campaign.plan.bound import (
