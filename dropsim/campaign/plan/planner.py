@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from dropsim.campaign.parallel import shared_dask_scheduler
-from dropsim.campaign.plan.bound import check_plannable, kinematic_estimate
+from dropsim.campaign.plan.bound import KinematicEstimate, check_plannable, kinematic_estimate
 from dropsim.campaign.plan.files import check_folder, read_plan, settings_doc, write_plan
 from dropsim.campaign.plan.fly import Flyer, anchor_ramp
 from dropsim.campaign.plan.lattice import plan_lattice
@@ -67,26 +67,10 @@ def plan_release(
     """
     check_plannable(scenario)
     out_dir = Path(out_dir)
-    old_doc = None
-    if update is not None:
-        old_doc = read_plan(update.from_dir)
-        old_res = old_doc["settings"].get("resolution_m")
-        if old_doc["settings"].get("grid_step_m") is not None or old_res != settings.resolution_m:
-            raise PlanError(
-                f"{update.from_dir}: a plan of resolution {old_res!r} m"
-                f"{' (a dense grid)' if old_doc['settings'].get('grid_step_m') else ''}; a "
-                f"re-plan keeps its lattice: give --resolution-m {old_res!r}"
-            )
-        if settings.grid_step_m is not None:
-            raise PlanError("grid_step_m: a re-plan searches; it does not fly a dense grid")
+    old_doc = None if update is None else _old_plan(update, settings)
     doc = settings_doc(scenario, settings, update)
     check_folder(out_dir, doc, resume=resume)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        text = json.dumps(doc, indent=1, sort_keys=True) + "\n"
-        atomic_write(out_dir / SETTINGS, lambda f: f.write(text.encode()))
-    except OSError as exc:
-        raise OutputError(f"{out_dir / SETTINGS}: cannot write ({exc})") from None
+    _write_settings(out_dir, doc)
     if backend == "loky" and jobs == -1:
         jobs = os.cpu_count() or 1
     regions: dict[str, Region] = {}
@@ -105,16 +89,9 @@ def plan_release(
         for mode in modes:
             est = kinematic_estimate(scenario, settings, mode)
             old_region = None if old_doc is None else old_doc["regions"].get(mode)
-            old_node, band = None, math.nan
-            if update is None or old_region is None or not old_region.get("polygons"):
-                # nothing to start from: a plan
-                search = Search(flyer, mode, est, plan_lattice(est, settings), None)
-                leaves = search.run()
-            else:
-                search, old_node, band = replan_search(
-                    flyer, mode, est, old_region, update.from_dir
-                )
-                leaves = search.run([] if old_node is None else [old_node])
+            search, leaves, old_node, band = _search_mode(
+                flyer, mode, est, settings, old_region, update
+            )
             regions[mode] = region_of(search, leaves, scenario, axis)
             if mode == "guided" and old_doc is not None:
                 report = _update_report(old_doc, search, old_node, regions[mode], band)
@@ -131,6 +108,51 @@ def plan_release(
         )
         write_plan(result, scenario, update)
     return result
+
+
+def _search_mode(
+    flyer: Flyer,
+    mode: str,
+    est: KinematicEstimate,
+    settings: PlanSettings,
+    old_region: dict[str, Any] | None,
+    update: WindUpdate | None,
+) -> tuple[Search, list[tuple[tuple[int, int, int], str]], tuple[int, int] | None, float]:
+    """One mode's search: a plan, or a re-plan from the old region when there is one.
+
+    Returns the search, its leaves, the old CARP's node (re-plan only) and the
+    drift-change band [m] (NaN for a plan)."""
+    if update is None or old_region is None or not old_region.get("polygons"):
+        # nothing to start from: a plan
+        search = Search(flyer, mode, est, plan_lattice(est, settings), None)
+        return search, search.run(), None, math.nan
+    search, old_node, band = replan_search(flyer, mode, est, old_region, update.from_dir)
+    return search, search.run([] if old_node is None else [old_node]), old_node, band
+
+
+def _old_plan(update: WindUpdate, settings: PlanSettings) -> dict[str, Any]:
+    """The plan a re-plan starts from; refused when its lattice is not this one's."""
+    old_doc = read_plan(update.from_dir)
+    old_res = old_doc["settings"].get("resolution_m")
+    if old_doc["settings"].get("grid_step_m") is not None or old_res != settings.resolution_m:
+        raise PlanError(
+            f"{update.from_dir}: a plan of resolution {old_res!r} m"
+            f"{' (a dense grid)' if old_doc['settings'].get('grid_step_m') else ''}; a "
+            f"re-plan keeps its lattice: give --resolution-m {old_res!r}"
+        )
+    if settings.grid_step_m is not None:
+        raise PlanError("grid_step_m: a re-plan searches; it does not fly a dense grid")
+    return old_doc
+
+
+def _write_settings(out_dir: Path, doc: dict[str, Any]) -> None:
+    """The plan's settings file, written before the first drop (what resume checks)."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        text = json.dumps(doc, indent=1, sort_keys=True) + "\n"
+        atomic_write(out_dir / SETTINGS, lambda f: f.write(text.encode()))
+    except OSError as exc:
+        raise OutputError(f"{out_dir / SETTINGS}: cannot write ({exc})") from None
 
 
 def _update_report(
