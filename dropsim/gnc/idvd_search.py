@@ -76,7 +76,7 @@ def _direction(d: float) -> float:
 # Above the complexity bound of issue 22 (mccabe 16 > 12) on purpose: the IDVD's search is
 # one golden-section/parabolic loop whose branches are fmin's, kept whole so that it reads
 # against Forsythe et al. step by step and matches scipy's arithmetic to the last bit.
-def bounded_minimum(
+def bounded_minimum(  # noqa: C901 - the IDVD search, kept whole (above)
     f: Callable[[float], float],
     lo: float,
     hi: float,
@@ -246,7 +246,7 @@ def _direction_kernel(d: float) -> float:  # pragma: no cover - compiled
 # loop of bounded_minimum with the cost inlined, in one function so that numba compiles one
 # call with the operations in the order of the Python versions.
 @numba.njit(cache=True, fastmath=False)
-def _minimize_kernel(
+def _minimize_kernel(  # noqa: C901 - a numba kernel (above)
     c0: FloatArray,
     c1: FloatArray,
     c2: FloatArray,

@@ -234,7 +234,7 @@ def rhs_reference(
 # equations of motion with their optional terms in one function, so that numba compiles one
 # call per RK4 stage with its operations in a fixed order.
 @numba.njit(cache=True, fastmath=False)
-def _rhs_kernel(
+def _rhs_kernel(  # noqa: C901 - a numba kernel (above)
     x: FloatArray,
     da: float,
     ds: float,
