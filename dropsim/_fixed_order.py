@@ -173,7 +173,7 @@ def pairwise_sum(values: ArrayLike) -> float:
     """The sum of a 1-D float64 array, added in the order of ``np.sum`` (numpy's pairwise
     summation: blocks of up to 128 split in halves, eight running sums inside a block),
     written out so that it cannot depend on how numpy is built or dispatched; equal to
-    ``np.sum`` bit for bit (tests/test_fixed_order.py)."""
+    ``np.sum`` bit for bit (tests/unit/test_fixed_order.py)."""
     v = np.asarray(values, dtype=np.float64).ravel().tolist()
     return 0.0 + _pairwise(v, 0, len(v))  # np.add.reduce: its identity plus the block sums
 

@@ -8,7 +8,7 @@ a dictionary of arrays.
 
 Adding a signal is one line in ``dropsim.sim._record`` (a keyword of
 :meth:`TrajectoryRecorder.add`, its unit in its name) and one entry in ``SIGNALS`` (its
-meaning); ``tests/test_trajectory.py`` fails until both agree. The trajectory table and the
+meaning); ``tests/unit/test_trajectory.py`` fails until both agree. The trajectory table and the
 documentation follow from them.
 
 This module sits beside :mod:`dropsim.sim` (numpy only): it is part of the numerical core.

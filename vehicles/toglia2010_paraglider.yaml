@@ -5,7 +5,7 @@
 #   Tables 1 and 2.
 # Entered as printed, in the report's own terms (docs/reference/vehicle.md says how each
 # maps). Its published behaviour, read off the 6-DoF curves of the report's figures, is what
-# tests/test_vehicles.py checks: glide ratio about 3.9 (Fig. 8b), pitch about +6 deg at trim
+# tests/unit/test_vehicles.py checks: glide ratio about 3.9 (Fig. 8b), pitch about +6 deg at trim
 # (Fig. 9b), a steady spiral of about 53 m radius at delta_a = 20 deg (Fig. 10a).
 schema_version: 1
 name: toglia2010_paraglider

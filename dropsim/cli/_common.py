@@ -60,7 +60,8 @@ def _parser_error_types() -> tuple[type[Exception], ...]:
 
 _PARSER_ERRORS = _parser_error_types()
 #: Most drops of a campaign (dropsim.scenario.MAX_DROPS, repeated here so that the parser's
-#: checks need not import the numerical core; tests/test_input_limits.py checks they agree).
+#: checks need not import the numerical core; tests/integration/test_input_limits.py checks
+#: they agree).
 MAX_DROPS = 10**8
 #: Largest root seed (dropsim.scenario.MAX_ROOT_SEED, a signed 64-bit column of the results;
 #: repeated for the same reason, checked by the same test).

@@ -585,7 +585,7 @@ class _Problem:
         """:func:`~dropsim.gnc.idvd_search.bounded_minimum` of :meth:`cost` on ``[lo, hi]``,
         compiled: the search and the cost in one call of :func:`_minimize_kernel`, with the
         operations of the Python versions in their order, so the same optimum to the last bit
-        (tests/test_idvd.py)."""
+        (tests/unit/test_idvd.py)."""
         if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
             raise ParameterError("bounds", f"expected finite lo <= hi, got ({lo!r}, {hi!r})")
         x, fx, status, n = _minimize_kernel(

@@ -95,7 +95,7 @@ def bounded_minimum(  # noqa: C901 - the IDVD search, kept whole (above)
 
     The operations, their order and the tie rules are those of
     ``scipy.optimize.minimize_scalar(method="bounded")``, so the optimum is the same to the
-    last bit (tests/test_idvd.py compares the two); without scipy's option handling and
+    last bit (tests/unit/test_idvd.py compares the two); without scipy's option handling and
     numpy scalars it costs a seventh per iteration, and a worker need not import
     ``scipy.optimize`` to plan a turn.
 
@@ -189,7 +189,7 @@ def bounded_minimum(  # noqa: C901 - the IDVD search, kept whole (above)
 # those of dropsim.gnc.idvd._Problem.cost (with _node_lists and _march) and of bounded_minimum,
 # and calls the
 # C library's hypot, cos, sqrt and atan2 as numpy and Python do: the same bits, checked by
-# tests/test_idvd.py against the Python versions.
+# tests/unit/test_idvd.py against the Python versions.
 
 
 @numba.njit(cache=True, fastmath=False)

@@ -115,7 +115,7 @@ class MpcSettings:
       hard enough to keep up with a 10-20 deg/s turn.
     * On the plant (truth state fed back), a 90 deg heading step settles within 2 deg in
       3.5 s with 0.25 deg of overshoot; the brake sits at its limit for the first 3 s and then
-      comes off smoothly (``tests/test_mpc.py``). A final-turn-like reference (pi in 17.3 s,
+      comes off smoothly (``tests/unit/test_mpc.py``). A final-turn-like reference (pi in 17.3 s,
       10.4 deg/s, the R = 37.5 m turn) is tracked with a mean lag of 0.2 deg and at most
       1.2 deg at the kinks where the reference starts and stops turning. With r / q = 0.5 the
       mean lag is 1.3 deg and the peak is 6.8 deg.

@@ -66,7 +66,7 @@ would inflate it exponentially there ("wind-up").
   along-heading
   air velocity drops, roughly as r^2 (0.03 m/s at 10 deg/s, 0.28 m/s at full brake). With
   perfect sensors, these leave at most 0.05 m/s of wind error and 0.025 m/s of Vh error through
-  a sequence of left and right turns up to full brake (``tests/test_navigation.py``). An
+  a sequence of left and right turns up to full brake (``tests/unit/test_navigation.py``). An
   along-heading term ``e r^2`` was tried; it gained less than 0.01 m/s, so it was left out.
 * Vh = hypot(a, c) is the airspeed of straight flight: the constant Vh of the kinematic model,
   and the one the final approach flies. The plant's horizontal airspeed in a turn is at most
@@ -265,7 +265,7 @@ class NavigationSettings:
 # transcription of the update as plain float arithmetic in the same order, compiled without
 # fast-math (no reassociation, no fused multiply-add) and with the same libm sin, cos and expm1
 # as Python's math module, so its results are those of the same code run by the interpreter to
-# the last bit (tests/test_navigation.py keeps a Python reference and compares them).
+# the last bit (tests/unit/test_navigation.py keeps a Python reference and compares them).
 
 _X_THETA = 0  # a, c, W_n, W_e, d
 _X_P = 5  # the 15 upper-triangle elements of the fit's covariance, row by row

@@ -116,7 +116,7 @@ def ned_point_to_geodetic(
     offset), then ECEF to geodetic by the fixed-point iteration of the latitude
     ``phi = atan2(z, p (1 - e^2 N / (N + h)))`` (Heiskanen & Moritz, Physical Geodesy, 1967,
     eq. 5-27), :data:`_LATITUDE_ITERATIONS` times. Agrees with pymap3d's closed form to
-    round-off (tests/test_site.py).
+    round-off (tests/unit/test_site.py).
 
     Returns
     -------

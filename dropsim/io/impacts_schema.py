@@ -10,7 +10,7 @@ checks that it is current).
 To add a column: compute it where the row is made (a drop's sampled inputs in
 ``Scenario.sample``, its outcome in ``DropResult.as_row``, the seed columns in the runner),
 then add one :class:`Column` to :data:`IMPACT_COLUMNS`, where it should appear in the file.
-``tests/test_impacts_schema.py`` fails until the rows and the declaration agree, and a
+``tests/unit/test_impacts_schema.py`` fails until the rows and the declaration agree, and a
 campaign refuses to write an undeclared column. Renaming a column or changing its meaning
 also bumps :data:`SCHEMA_VERSION`. Then run ``python -m dropsim.io.impacts_schema`` to
 rewrite the docs page.
@@ -483,7 +483,7 @@ def columns_markdown() -> str:
         "# The impacts table",
         "",
         "<!-- Written by `python -m dropsim.io.impacts_schema` from the declaration in",
-        f"     {DECLARED_IN}; tests/test_impacts_schema.py checks it is current. -->",
+        f"     {DECLARED_IN}; tests/unit/test_impacts_schema.py checks it is current. -->",
         "",
         "`dropsim run` writes `impacts.parquet`, one row per drop, sorted by `drop_id`. A",
         "failed drop is a row too: its `status` and `message` say why, and its outcome columns",
@@ -520,7 +520,7 @@ def columns_markdown() -> str:
         "outcome in `DropResult.as_row`), then declare it, once, as a `Column` in",
         f"`IMPACT_COLUMNS` in `{DECLARED_IN}` (its type, unit, meaning and place",
         "in the file). A campaign refuses to write a column that is not declared, and",
-        "`tests/test_impacts_schema.py` fails until the rows and the declaration agree.",
+        "`tests/unit/test_impacts_schema.py` fails until the rows and the declaration agree.",
         "Renaming a column or changing its meaning also bumps `SCHEMA_VERSION` there. Then",
         "rewrite this page with `python -m dropsim.io.impacts_schema`.",
         "",

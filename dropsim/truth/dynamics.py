@@ -406,7 +406,7 @@ def _interp(x: float, xp: FloatArray, fp: FloatArray) -> float:
     altitude gives NaN, a node hit exactly gives its value, and a NaN from one side is
     retried from the other. So a drop flies bit for bit as it did through ``np.interp``,
     which allocated an array on every call (8 calls per RK4 step). Tested equal to
-    ``np.interp`` on edge cases and random points (tests/test_dynamics.py).
+    ``np.interp`` on edge cases and random points (tests/unit/test_dynamics.py).
     """
     n = xp.shape[0]
     if n == 1:

@@ -147,7 +147,7 @@ def frozen_record(cls: type[_R], /, **fields: Any) -> _R:
     ``frozen=True``), six times the cost of filling the instance's ``__dict__`` at once; the
     loop builds two such records every control period. The result is the same object
     (equal, frozen, ``dataclasses.replace`` works). Only for dataclasses without
-    ``__post_init__`` and with every field given (tests/test_guidance_laws.py checks both
+    ``__post_init__`` and with every field given (tests/unit/test_guidance_laws.py checks both
     for the records built so).
     """
     obj = object.__new__(cls)
