@@ -391,7 +391,15 @@ class ErrorBudget:
 
 
 def residual_share_line(residual_cep_m: float, all_cep_m: float) -> str:
-    """How much of the CEP with every source the guidance residual is ('' when undefined)."""
+    """How much of the CEP with every source the guidance residual is ('' when undefined).
+
+    Parameters
+    ----------
+    residual_cep_m : float
+        The CEP with no error source dispersed, the guidance residual [m].
+    all_cep_m : float
+        The CEP with every source dispersed [m].
+    """
     if not (math.isfinite(all_cep_m) and all_cep_m > 0.0 and math.isfinite(residual_cep_m)):
         return ""
     return (

@@ -130,6 +130,13 @@ def sensors_with(sensors: SensorErrors, parts: Collection[str]) -> SensorErrors:
     Every sigma of a part not listed is zero; the heading and the attitude are separated
     through ``heading_bias_rad`` / ``heading_noise_rad``. With every part on it is
     ``sensors`` itself; with none, :meth:`SensorErrors.none` (same sample period).
+
+    Parameters
+    ----------
+    sensors : SensorErrors
+        The scenario's sensor errors.
+    parts : collection of str
+        The names of the :data:`SENSOR_PARTS` left on.
     """
     keep = set(parts)
     if keep >= set(SENSOR_PARTS):
@@ -162,6 +169,11 @@ def scenario_sources(scenario: Scenario) -> tuple[str, ...]:
     A registry source counts when one of its quantities has a distribution of non-zero
     width; a sensor part when one of its sigmas is above zero; the gusts when the scenario
     has turbulence of non-zero intensity. The others would only repeat ``none``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario whose dispersions, sensor errors and gusts are read.
     """
     return tuple(s for s in SOURCES if _source_disperses(scenario, s))
 

@@ -220,6 +220,11 @@ def _numeric_keys(cls: type, prefix: str = "") -> dict[str, tuple[tuple[str, ...
 def parse_params(text: str | None) -> list[tuple[str, tuple[float, float] | None]]:
     """``KEY,KEY=LOW:HIGH,...`` (the command line's ``--params``) as (key, bounds or None).
 
+    Parameters
+    ----------
+    text : str or None
+        The option's value; None for no option.
+
     Raises
     ------
     TuneError
@@ -496,7 +501,13 @@ def load_tune(
 
 def fresh_root_seed(root_seed: int) -> int:
     """The root seed of the fresh-seed check: drawn from ``[root_seed, "FRSH"]``, so it is
-    neither the tuning seed nor any drop's stream."""
+    neither the tuning seed nor any drop's stream.
+
+    Parameters
+    ----------
+    root_seed : int
+        The search's root seed.
+    """
     word = np.random.SeedSequence([int(root_seed), _FRESH_WORD]).generate_state(1, np.uint64)[0]
     return int(word) & MAX_ROOT_SEED
 
@@ -507,7 +518,19 @@ def fresh_root_seed(root_seed: int) -> int:
 def tune_description(
     design: TuneDesign, *, n_drops: int, root_seed: int, sampler_seed: int
 ) -> dict[str, Any]:
-    """What identifies a search (``OUT/tune.json`` and the trials table's metadata)."""
+    """What identifies a search (``OUT/tune.json`` and the trials table's metadata).
+
+    Parameters
+    ----------
+    design : TuneDesign
+        The search's scenario, tuned keys and objective (:func:`load_tune`).
+    n_drops : int
+        Drops per trial.
+    root_seed : int
+        Root seed of every trial's drops.
+    sampler_seed : int
+        Seed of the TPE sampler.
+    """
     import optuna
 
     return {
@@ -569,6 +592,11 @@ def _write_trials(path: Path, df: pd.DataFrame, description: dict[str, Any]) -> 
 
 def read_trials(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     """A trials table and its search's description.
+
+    Parameters
+    ----------
+    path : Path
+        The trials table, ``OUT/trials.parquet``.
 
     Raises
     ------
@@ -663,11 +691,14 @@ def run_tune(
         Seed of the TPE sampler.
     fresh_drops : int
         Drops of each of the two fresh-seed campaigns (defaults, tuned).
-    jobs, backend, scheduler
+    jobs : int
         As for :func:`dropsim.campaign.runner.run_campaign`, for every campaign, except that
         ``jobs=-1`` uses every core even for campaigns of few drops (the workers are started
         once for the whole search).
     out_dir : Path
+        The search's folder: ``trials.parquet``, ``tune.json`` and a folder per campaign.
+    backend, scheduler : str, str or None
+        As for :func:`dropsim.campaign.runner.run_campaign`, for every campaign.
     resume : bool
         Continue the search in ``out_dir`` (the same search: scenario text, search space,
         objective, drops, root seed, sampler and its seed); more trials than on disk extend it.

@@ -361,12 +361,10 @@ def coefficients(
 
     Parameters
     ----------
-    p0, pf : float
-        Coordinate at the start and end [m].
-    dp0, dpf : float
-        Its first derivative at the start and end [m/s].
-    ddp0, ddpf : float
-        Its second derivative at the start and end [m/s^2].
+    p0, dp0, ddp0 : float
+        Coordinate [m], its first [m/s] and its second derivative [m/s^2] at the start.
+    pf, dpf, ddpf : float
+        The same at the end.
     tau_f : float
         Virtual arc length [s].
 

@@ -118,6 +118,13 @@ def ned_point_to_geodetic(
     eq. 5-27), :data:`_LATITUDE_ITERATIONS` times. Agrees with pymap3d's closed form to
     round-off (tests/unit/test_site.py).
 
+    Parameters
+    ----------
+    north_m, east_m, down_m : float
+        The point about the site, NED [m].
+    site : Site
+        The site: its latitude, longitude and elevation.
+
     Returns
     -------
     (latitude_rad, longitude_rad, height_m) : tuple of float

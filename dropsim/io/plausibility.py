@@ -84,6 +84,13 @@ class ScenarioWarning:
     """One finding: the dotted key of the scenario file and what is probably wrong.
 
     ``str(warning)`` is one line, ``<key>: <message>``.
+
+    Attributes
+    ----------
+    key : str
+        The dotted key of the scenario file the finding is about.
+    message : str
+        What is probably wrong, one line.
     """
 
     key: str

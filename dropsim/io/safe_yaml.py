@@ -75,7 +75,15 @@ class YamlFileError(ValueError):
 
 
 def cut(text: str, limit: int = MAX_ECHO) -> str:
-    """``text`` on one line, cut to at most ``limit`` characters (an ellipsis marks a cut)."""
+    """``text`` on one line, cut to at most ``limit`` characters (an ellipsis marks a cut).
+
+    Parameters
+    ----------
+    text : str
+        Any text; its line breaks and runs of white space become single spaces.
+    limit : int
+        The most characters returned.
+    """
     one = " ".join(str(text).split())
     return one if len(one) <= limit else one[: max(0, limit - 3)] + "..."
 
@@ -93,6 +101,17 @@ def read_text_file(
     The file is opened without blocking (a FIFO does not wait for a writer) and checked to
     be a regular file before a byte is read; at most ``max_bytes + 1`` bytes are read, so a
     file that grows while being read is still refused.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    max_bytes : int
+        The largest size accepted [bytes].
+    what : str
+        What the file is, for the messages (``expected a <what>``).
+    limit : str
+        The name of the bound ``max_bytes`` is, for the message of a file too large.
 
     Raises
     ------
@@ -285,6 +304,13 @@ def parse_yaml(text: str) -> Any:
 
 def read_yaml_file(path: Path, *, what: str = "YAML file") -> tuple[Any, str]:
     """Read and parse a YAML file within the limits of this module.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    what : str
+        What the file is, for the messages (``expected a <what>``).
 
     Returns
     -------

@@ -70,6 +70,13 @@ __all__ = [
 def parse_axis(text: str, *, mean_only: bool = False) -> Axis:
     """An :class:`Axis` from the command line's ``KEY=START:STOP:N`` (or ``KEY=V1,V2,...``).
 
+    Parameters
+    ----------
+    text : str
+        The option's value.
+    mean_only : bool
+        The axis sets only the mean of a dispersed quantity (``--vary-mean``).
+
     Raises
     ------
     SweepError
@@ -112,7 +119,13 @@ class SweepPoint:
 def unshared(node: Any) -> Any:
     """A copy of a parsed document in which no two keys share a mapping or a list (YAML
     aliases do), so that setting one key changes no other; the reader bounds what aliases
-    add, so the copy is bounded too."""
+    add, so the copy is bounded too.
+
+    Parameters
+    ----------
+    node : object
+        The parsed document.
+    """
     if isinstance(node, Mapping):
         return {k: unshared(v) for k, v in node.items()}
     if isinstance(node, list):
@@ -166,7 +179,19 @@ def _other_spelling(leaf: str) -> str | None:
 
 def set_key(data: dict[str, Any], key: str, value: float, where: str) -> None:
     """Set the dotted ``key`` of the raw document (creating missing sections); a direction
-    replaces its other spelling (``from_deg`` for ``towards_deg``)."""
+    replaces its other spelling (``from_deg`` for ``towards_deg``).
+
+    Parameters
+    ----------
+    data : dict
+        The raw document, changed in place.
+    key : str
+        The dotted key.
+    value : float
+        Its value.
+    where : str
+        The key the error of a key that cannot be set is placed at.
+    """
     node: Any = data
     parts = key.split(".")
     for i, part in enumerate(parts[:-1]):

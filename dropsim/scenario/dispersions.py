@@ -482,7 +482,21 @@ def apply_dispersions(
     d: Dispersions, draft: DropDraft, seed: int, index: int, *, group: str | None = None
 ) -> None:
     """Draw every quantity ``d`` sets (of one group, or all) from its own grandchild stream
-    and apply it to the draft."""
+    and apply it to the draft.
+
+    Parameters
+    ----------
+    d : Dispersions
+        The scenario's dispersions.
+    draft : DropDraft
+        The drop being drawn, changed in place.
+    seed : int
+        The campaign's root seed.
+    index : int
+        The drop's index.
+    group : str or None
+        The group of quantities to draw (:attr:`DispersedQuantity.group`), or None for all.
+    """
     for q, dist in d.items():
         if dist is None or (group is not None and q.group != group):
             continue

@@ -81,7 +81,13 @@ class Normal:
 
 @dataclass(frozen=True, kw_only=True)
 class Uniform:
-    """Uniform distribution on [low, high], in the unit of the quantity it disperses."""
+    """Uniform distribution on [low, high], in the unit of the quantity it disperses.
+
+    Attributes
+    ----------
+    low, high : float
+        The ends of the interval, ``low <= high``.
+    """
 
     low: float
     high: float
@@ -122,7 +128,13 @@ class Uniform:
 
 @dataclass(frozen=True, kw_only=True)
 class Fixed:
-    """A value without uncertainty; it draws nothing from the generator."""
+    """A value without uncertainty; it draws nothing from the generator.
+
+    Attributes
+    ----------
+    value : float
+        The value, in the unit of the quantity it sets.
+    """
 
     value: float
 

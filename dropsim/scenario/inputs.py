@@ -44,7 +44,13 @@ class InputFile:
 
 def input_files_digest(files: Sequence[InputFile]) -> str:
     """SHA-256 (hex) of a scenario's input files: of their keys, names and digests, in the
-    order the scenario names them (the one digest its resolved text records)."""
+    order the scenario names them (the one digest its resolved text records).
+
+    Parameters
+    ----------
+    files : sequence of InputFile
+        The scenario's input files.
+    """
     listing = [[f.key, f.name, f.sha256] for f in files]
     canonical = json.dumps(listing, separators=(",", ":"), ensure_ascii=False)
     return hashlib.sha256(canonical.encode("utf-8")).hexdigest()

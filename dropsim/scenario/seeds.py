@@ -70,7 +70,13 @@ def _short_int(n: object) -> str:
 
 
 def check_n_drops(n_drops: int) -> int:
-    """``n_drops`` as an ``int`` if it is a count of drops, 1 to :data:`MAX_DROPS`."""
+    """``n_drops`` as an ``int`` if it is a count of drops, 1 to :data:`MAX_DROPS`.
+
+    Parameters
+    ----------
+    n_drops : int
+        The value to check.
+    """
     n = n_drops
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= MAX_DROPS:
         raise ParameterError(
@@ -80,7 +86,13 @@ def check_n_drops(n_drops: int) -> int:
 
 
 def check_root_seed(seed: int) -> int:
-    """``seed`` as an ``int`` if it is a root seed, 0 to :data:`MAX_ROOT_SEED`."""
+    """``seed`` as an ``int`` if it is a root seed, 0 to :data:`MAX_ROOT_SEED`.
+
+    Parameters
+    ----------
+    seed : int
+        The value to check.
+    """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
         raise ParameterError("root_seed", f"expected an integer, got {seed!r}")
     if not 0 <= seed <= MAX_ROOT_SEED:
@@ -91,7 +103,13 @@ def check_root_seed(seed: int) -> int:
 
 
 def check_drop_index(drop_index: int) -> int:
-    """``drop_index`` as an ``int`` if it is a drop's index (>= 0)."""
+    """``drop_index`` as an ``int`` if it is a drop's index (>= 0).
+
+    Parameters
+    ----------
+    drop_index : int
+        The value to check.
+    """
     if isinstance(drop_index, bool) or not isinstance(drop_index, int | np.integer):
         raise ParameterError("drop_index", f"expected an integer, got {drop_index!r}")
     if drop_index < 0:
@@ -129,7 +147,15 @@ def stream_seed(root_seed: int, drop_index: int, stream: str) -> np.random.SeedS
 
 
 def seed_text(root_seed: int, drop_index: int) -> str:
-    """The description of a drop's seed sequence written in its ``seed`` column."""
+    """The description of a drop's seed sequence written in its ``seed`` column.
+
+    Parameters
+    ----------
+    root_seed : int
+        The campaign's root seed.
+    drop_index : int
+        The drop's index.
+    """
     return f"SeedSequence({root_seed}, spawn_key=({drop_index},))"
 
 
@@ -137,6 +163,18 @@ def quantity_rng(
     root_seed: int, drop_index: int, stream: str, quantity: int
 ) -> np.random.Generator:
     """The generator of one dispersed quantity of one drop: the ``quantity``-th grandchild of
-    the drop's ``stream``."""
+    the drop's ``stream``.
+
+    Parameters
+    ----------
+    root_seed : int
+        The campaign's root seed.
+    drop_index : int
+        The drop's index.
+    stream : str
+        The name of the drop's stream (a key of :data:`STREAMS`).
+    quantity : int
+        The quantity's index in its stream.
+    """
     ss = np.random.SeedSequence(root_seed, spawn_key=(drop_index, STREAMS[stream], quantity))
     return np.random.default_rng(ss)

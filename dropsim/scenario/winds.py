@@ -21,7 +21,15 @@ __all__ = [
 
 
 def wind_at_ned_mps(wind: RampWind | ProfileWind, altitude_m: float) -> tuple[float, float]:
-    """Wind at an altitude before the turn initiation point, NED [m/s]."""
+    """Wind at an altitude before the turn initiation point, NED [m/s].
+
+    Parameters
+    ----------
+    wind : RampWind or ProfileWind
+        The scenario's nominal wind.
+    altitude_m : float
+        The altitude above the target [m].
+    """
     alt, north, east = wind.arrays(None)
     return float(np.interp(altitude_m, alt, north)), float(np.interp(altitude_m, alt, east))
 
@@ -33,6 +41,13 @@ def forecast_wind_ned_mps(wind: RampWind | ProfileWind, altitude_m: float) -> tu
     turn initiation point); for a profile, the table interpolated in components at the
     release. (A scenario file's default prior wind and assumed wind direction are the mean
     wind below the release, :func:`mean_wind_below_ned_mps`.)
+
+    Parameters
+    ----------
+    wind : RampWind or ProfileWind
+        The scenario's nominal wind.
+    altitude_m : float
+        The altitude above the target [m].
     """
     return wind_at_ned_mps(wind, altitude_m)
 

@@ -124,6 +124,8 @@ def rhs_reference(
     delta_s : float
         Normalised symmetric brake delta_s / d [-], clipped to [0, 1] (acts only through
         ``CLds``, ``CDds``, ``Cmds``).
+    air_density_kgpm3 : float or None
+        Air density [kg/m^3]; None for the vehicle's ``air_density_kgpm3``.
 
     Returns
     -------

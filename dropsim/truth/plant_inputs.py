@@ -131,7 +131,13 @@ class DensityTable:
 
 
 def pack_params(params: ParafoilParams) -> FloatArray:
-    """Flatten the parameters and the inverted mass matrix for the compiled kernels."""
+    """Flatten the parameters and the inverted mass matrix for the compiled kernels.
+
+    Parameters
+    ----------
+    params : ParafoilParams
+        The vehicle.
+    """
     p = params
     out = np.empty(P_SIZE)
     clda, cnda, clds, cdds, cmds = p.brake_derivatives()

@@ -113,7 +113,15 @@ class Axis:
 
 
 def grid_values(spec: str, key: str) -> tuple[float, ...]:
-    """``START:STOP:N`` (N values, ends included) or ``V1,V2,...``."""
+    """``START:STOP:N`` (N values, ends included) or ``V1,V2,...``.
+
+    Parameters
+    ----------
+    spec : str
+        The grid as written.
+    key : str
+        The dotted key of the grid, for the message.
+    """
     try:
         if ":" in spec:
             parts = spec.split(":")
@@ -165,7 +173,17 @@ class LawVariant:
 
 def guidance_mapping(node: Any, law: LawVariant, plugins: Sequence[str] = ()) -> dict[str, Any]:
     """The guidance section of a law variant: the file's keys that the law reads, then the
-    variant's changes."""
+    variant's changes.
+
+    Parameters
+    ----------
+    node : object
+        The scenario file's ``guidance`` section (anything but a mapping counts as empty).
+    law : LawVariant
+        The law variant.
+    plugins : sequence of str
+        The modules allowed to provide guidance laws.
+    """
     base = dict(node) if isinstance(node, Mapping) else {}
     base_law = base.get("law", "slegers2011")
     if law.law != base_law:
@@ -181,6 +199,27 @@ def guidance_mapping(node: Any, law: LawVariant, plugins: Sequence[str] = ()) ->
 
 
 def law_variant(label: str, entry: Mapping[str, Any], base_law: str) -> LawVariant:
+    """The law variant a ``sweep.laws`` entry describes.
+
+    Parameters
+    ----------
+    label : str
+        The entry's label; a law's own name flies that law unless the entry names another.
+    entry : mapping
+        The entry's guidance keys; ``law`` names the law.
+    base_law : str
+        The scenario's own law, flown by an entry of another label that names no law.
+
+    Returns
+    -------
+    LawVariant
+        The label, the law and the keys it changes.
+
+    Raises
+    ------
+    SweepError
+        ``law`` is not a law's name.
+    """
     law = entry.get("law", label if label in GUIDANCE_LAWS else base_law)
     if not isinstance(law, str):
         raise SweepError(f"sweep.laws.{label}.law", f"expected a law's name, got {law!r}")
@@ -188,6 +227,25 @@ def law_variant(label: str, entry: Mapping[str, Any], base_law: str) -> LawVaria
 
 
 def check_label(label: Any, where: str) -> str:
+    """``label`` if it is a law variant's label: a short name of letters, digits, ``_`` and ``-``.
+
+    Parameters
+    ----------
+    label : object
+        The label as the file gives it.
+    where : str
+        The dotted key of the label, for the message.
+
+    Returns
+    -------
+    str
+        The label.
+
+    Raises
+    ------
+    SweepError
+        Not a string, or not a short name.
+    """
     if not isinstance(label, str) or not _LABEL.fullmatch(label):
         raise SweepError(
             where,
@@ -200,6 +258,13 @@ def check_label(label: Any, where: str) -> str:
 def sweep_section(node: Any, where: str) -> dict[str, Any]:
     """The ``sweep`` section of a scenario file, checked: ``laws`` (label -> guidance keys),
     ``vary`` and ``vary_mean`` (key -> ``START:STOP:N`` or a list of values) and ``drops``.
+
+    Parameters
+    ----------
+    node : object
+        The section as parsed.
+    where : str
+        The dotted key of the section, for the messages.
 
     Raises
     ------
@@ -275,7 +340,17 @@ def _axes(grid: Any, where: str, mean_only: bool) -> list[Axis]:
 
 def check_sweep_section(r: FieldReader, top: Mapping[str, Any], plugins: Sequence[str]) -> None:
     """Check ``sweep:`` (docs/guide/sweeps.md#the-sweep-section), each law's guidance keys
-    included, so that ``dropsim validate`` finds its mistakes before a sweep flies."""
+    included, so that ``dropsim validate`` finds its mistakes before a sweep flies.
+
+    Parameters
+    ----------
+    r : FieldReader
+        The reader of the scenario file, which places an error at its key.
+    top : mapping
+        The scenario file's document.
+    plugins : sequence of str
+        The modules allowed to provide guidance laws.
+    """
     m = r.mapping(top["sweep"], "sweep", optional=True)
     r.check_keys(m, "sweep", ("laws", "vary", "vary_mean", "drops"), ())
     try:
