@@ -361,12 +361,10 @@ def coefficients(
 
     Parameters
     ----------
-    p0, pf : float
-        Coordinate at the start and end [m].
-    dp0, dpf : float
-        Its first derivative at the start and end [m/s].
-    ddp0, ddpf : float
-        Its second derivative at the start and end [m/s^2].
+    p0, dp0, ddp0 : float
+        Coordinate [m], its first [m/s] and its second derivative [m/s^2] at the start.
+    pf, dpf, ddpf : float
+        The same at the end.
     tau_f : float
         Virtual arc length [s].
 
@@ -585,7 +583,7 @@ class _Problem:
         """:func:`~dropsim.gnc.idvd_search.bounded_minimum` of :meth:`cost` on ``[lo, hi]``,
         compiled: the search and the cost in one call of :func:`_minimize_kernel`, with the
         operations of the Python versions in their order, so the same optimum to the last bit
-        (tests/test_idvd.py)."""
+        (tests/unit/test_idvd.py)."""
         if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
             raise ParameterError("bounds", f"expected finite lo <= hi, got ({lo!r}, {hi!r})")
         x, fx, status, n = _minimize_kernel(

@@ -124,6 +124,8 @@ def rhs_reference(
     delta_s : float
         Normalised symmetric brake delta_s / d [-], clipped to [0, 1] (acts only through
         ``CLds``, ``CDds``, ``Cmds``).
+    air_density_kgpm3 : float or None
+        Air density [kg/m^3]; None for the vehicle's ``air_density_kgpm3``.
 
     Returns
     -------
@@ -234,7 +236,7 @@ def rhs_reference(
 # equations of motion with their optional terms in one function, so that numba compiles one
 # call per RK4 stage with its operations in a fixed order.
 @numba.njit(cache=True, fastmath=False)
-def _rhs_kernel(
+def _rhs_kernel(  # noqa: C901 - a numba kernel (above)
     x: FloatArray,
     da: float,
     ds: float,
@@ -406,7 +408,7 @@ def _interp(x: float, xp: FloatArray, fp: FloatArray) -> float:
     altitude gives NaN, a node hit exactly gives its value, and a NaN from one side is
     retried from the other. So a drop flies bit for bit as it did through ``np.interp``,
     which allocated an array on every call (8 calls per RK4 step). Tested equal to
-    ``np.interp`` on edge cases and random points (tests/test_dynamics.py).
+    ``np.interp`` on edge cases and random points (tests/unit/test_dynamics.py).
     """
     n = xp.shape[0]
     if n == 1:
