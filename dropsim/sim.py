@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -30,6 +31,7 @@ from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.deployment import Deployment
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorBiases, SensorErrors, SensorSampler
+from dropsim.truth.terrain import Terrain, TerrainExtentError
 from dropsim.truth.wind import GustProfile, ProfileWind, RampWind, with_gusts
 
 FloatArray = NDArray[np.float64]
@@ -166,6 +168,12 @@ class DropConfig:
         The canopy's opening between the aircraft's release (the ``release_*`` point) and
         guided flight (truth side; ``None``: guided flight starts at the release point, at
         trim, as the paper's runs do).
+    terrain : Terrain or None
+        The ground under the vehicle, heights above the site's ground (``ground_elevation_m``)
+        on a grid (``None``: the flat ground ``down = 0``). The drop ends where its path
+        meets it; a path that leaves the grid is an error. Guidance, wind and air density
+        keep the site's ground as their altitude origin
+        (``docs/model/atmosphere-and-site.md#terrain``).
     """
 
     parafoil: ParafoilParams = field(default_factory=ParafoilParams)
@@ -198,6 +206,7 @@ class DropConfig:
     sim: SimSettings = field(default_factory=SimSettings)
     actuator: ServoSettings | None = None
     deployment: Deployment | None = None
+    terrain: Terrain | None = None
 
     def __post_init__(self) -> None:
         if not (
@@ -522,6 +531,14 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
     density = density_table(cfg)
     w0n, w0e = wind_table.at(cfg.release_altitude_m)
     state = release_state(cfg, w0n, w0e)
+    terrain = cfg.terrain
+    if terrain is not None:
+        try:
+            clearance_m = terrain.clearance_m(state)
+        except TerrainExtentError as exc:
+            return _failed("error", f"at release: {exc}", [])
+        if not clearance_m > 0.0:
+            return _failed("error", "terrain: guided flight starts at or below the ground", [])
     navigator = Navigator(
         cfg.navigation,
         prior_wind_ned_mps=cfg.prior_wind_ned_mps or (0.0, 0.0),
@@ -546,6 +563,8 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
     n_sub = round(st.control_period_s / st.dt_s)
     buf = np.empty((n_sub + 1, dynamics.N_STATES))
     step = plant.stepper(n_sub, st.dt_s, buf, density=density)
+    one = np.empty((2, dynamics.N_STATES))  # a single step, below the site's ground
+    step_one = plant.stepper(1, st.dt_s, one, density=density)
     held = np.empty(n_sub)  # the brake held over the period, one value per RK4 step
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
     tip_seen = False
@@ -574,12 +593,20 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
         else:
             applied = servo.deliver(brake, n_sub, st.dt_s)
         n_done = step(state, applied, wind_table)
-        states = buf
-        new = states[n_done]
+        if terrain is None or not _state_ok(buf[n_done].tolist()):
+            grounded = bool(buf[n_done, dynamics.IX_D] >= 0.0)
+        else:
+            try:
+                n_done, grounded = _over_terrain(
+                    terrain, buf, n_done, applied, step_one, one, wind_table
+                )
+            except TerrainExtentError as exc:
+                return _failed("error", f"t = {t:.1f} s: {exc}", events)
+        new = buf[n_done]
         if not _state_ok(new.tolist()):
             return _failed("diverged", f"plant state diverged at t = {t:.1f} s", events)
-        if new[dynamics.IX_D] >= 0.0:  # the step that reached the ground is the last written
-            prev = states[n_done - 1]
+        if grounded:  # the step that reached the ground is the last written
+            prev = buf[n_done - 1]
             return _impact(
                 cfg, prev, new, t + (n_done - 1) * st.dt_s, st.dt_s, events, rec if record else None
             )
@@ -592,6 +619,37 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
                 f"still airborne at {-state[dynamics.IX_D]:.0f} m after {st.max_time_s:.0f} s",
                 events,
             )
+
+
+def _over_terrain(
+    terrain: Terrain,
+    buf: FloatArray,
+    n_done: int,
+    applied: FloatArray,
+    step_one: Callable[[FloatArray, FloatArray, dynamics.WindTable], int],
+    one: FloatArray,
+    wind_table: dynamics.WindTable,
+) -> tuple[int, bool]:
+    """The period's last row and whether it is on the terrain, from the plant's steps in
+    ``buf`` (rows 0 to ``n_done`` written).
+
+    The plant stops at the site's ground (``down >= 0``); where the terrain lies below it the
+    period goes on one step at a time (``step_one`` writes its step in ``one[1]``), with the
+    brake each step had, until the terrain or the period's end. Each step is the same
+    arithmetic as in the plant's own loop.
+    """
+    contact = terrain.first_contact(buf, n_done)
+    if contact is not None:
+        return contact, True
+    n_sub = applied.shape[0]
+    k = n_done
+    while k < n_sub:
+        step_one(buf[k], applied[k : k + 1], wind_table)
+        buf[k + 1] = one[1]
+        k += 1
+        if terrain.first_contact(buf[k - 1 :], 1) is not None:
+            return k, True
+    return k, False
 
 
 def _event(name: str, time_s: float, state: FloatArray) -> PhaseEvent:
@@ -618,8 +676,11 @@ def _impact(
     events: list[PhaseEvent],
     rec: TrajectoryRecorder | None,
 ) -> DropResult:
-    z0, z1 = prev[dynamics.IX_D], new[dynamics.IX_D]
-    f = -z0 / (z1 - z0) if z1 != z0 else 1.0
+    if cfg.terrain is None:
+        z0, z1 = prev[dynamics.IX_D], new[dynamics.IX_D]
+        f = -z0 / (z1 - z0) if z1 != z0 else 1.0
+    else:
+        f = cfg.terrain.crossing(prev, new)
     point = prev + f * (new - prev)
     t_imp = t_prev + f * dt
     vn = (new[dynamics.IX_N] - prev[dynamics.IX_N]) / dt
