@@ -212,7 +212,7 @@ def _inner(side_a: FloatArray, side_b: FloatArray) -> tuple[float, float]:
 def _pixels_to_ned(
     src: Any, r: FloatArray, c: FloatArray, site: Site, rasterio: Any
 ) -> tuple[FloatArray, FloatArray]:
-    xs, ys = src.transform * (c, r)
+    xs, ys = _apply(src.transform, c, r)
     lon, lat = rasterio.warp.transform(src.crs, "EPSG:4326", list(xs), list(ys))
     heights = np.full(len(lat), site.height_m)
     n, e, _ = geodetic_to_ned(np.radians(lat), np.radians(lon), heights, site)
@@ -226,8 +226,13 @@ def _ned_to_pixels(
     xs, ys = rasterio.warp.transform(
         "EPSG:4326", src.crs, list(np.degrees(lon)), list(np.degrees(lat))
     )
-    c, r = ~src.transform * (np.asarray(xs), np.asarray(ys))
+    c, r = _apply(~src.transform, np.asarray(xs), np.asarray(ys))
     return np.asarray(r), np.asarray(c)
+
+
+def _apply(t: Any, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """An affine transform's map of the points (x, y) (its six coefficients, a to f)."""
+    return t.a * x + t.b * y + t.c, t.d * x + t.e * y + t.f
 
 
 def _bilinear_pixels(band: FloatArray, r: FloatArray, c: FloatArray) -> FloatArray:
