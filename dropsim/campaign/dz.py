@@ -1,0 +1,132 @@
+"""Where a campaign's impacts fell in its drop zone: p(inside the boundary), p(in each
+hazard), p(in any hazard) and p(inside and clear of every hazard), each with its Wilson
+score interval (:func:`dropsim.campaign.plan.wilson_interval`, the plan's).
+
+Every proportion is over all the campaign's drops: a drop that did not land (timeout,
+diverged, error) is inside nothing, so it counts against p(inside) and p(inside and clear),
+and it is not counted in a hazard (the summary says how many did not land). The geometry is
+:mod:`dropsim.io.dz_polygons`'s. See ``docs/guide/terrain-and-drop-zone.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from dropsim.campaign.plan import CI_LEVEL, wilson_interval
+from dropsim.io.dz_polygons import DropZone, DropZoneOutcome
+
+
+@dataclass(frozen=True)
+class AreaProbability:
+    """The share of drops that fell in an area, with its Wilson interval.
+
+    Attributes
+    ----------
+    label : str
+        What the area is (``inside the boundary``, ``in hazard <file>``, ...).
+    count, drops : int
+        Drops in the area, and all the campaign's drops.
+    low, high : float
+        The Wilson score interval at ``CI_LEVEL`` (95 %).
+    """
+
+    label: str
+    count: int
+    drops: int
+    low: float
+    high: float
+
+    @property
+    def p(self) -> float:
+        """The proportion (NaN for no drops)."""
+        return self.count / self.drops if self.drops else float("nan")
+
+    def line(self) -> str:
+        """One line: ``p(<label>) = 0.930 (95 % CI 0.886-0.958; 186 of 200 drops)``."""
+        return (
+            f"p({self.label}) = {self.p:.3f} ({CI_LEVEL:.0%} CI {self.low:.3f}-{self.high:.3f}; "
+            f"{self.count} of {self.drops} drops)"
+        )
+
+
+def _probability(label: str, hits: np.ndarray) -> AreaProbability:
+    count, drops = int(np.sum(hits)), int(hits.size)
+    low, high = wilson_interval(count, drops)
+    return AreaProbability(label=label, count=count, drops=drops, low=low, high=high)
+
+
+@dataclass(frozen=True)
+class DropZoneSummary:
+    """A campaign's impacts against its drop zone.
+
+    Attributes
+    ----------
+    drops, landed : int
+        All drops, and those that landed.
+    inside : AreaProbability
+        Inside the boundary (or on its edge).
+    hazards : tuple of AreaProbability
+        In each hazard (or on its edge), in the scenario's order.
+    any_hazard : AreaProbability
+        In at least one hazard.
+    good : AreaProbability
+        Inside the boundary and clear of every hazard (``dropsim plan --criterion dz``).
+    """
+
+    drops: int
+    landed: int
+    inside: AreaProbability
+    hazards: tuple[AreaProbability, ...]
+    any_hazard: AreaProbability
+    good: AreaProbability
+
+    def lines(self) -> list[str]:
+        """The summary, one line per proportion."""
+        out = [self.inside.line(), *(h.line() for h in self.hazards)]
+        if self.hazards:
+            out += [self.any_hazard.line(), self.good.line()]
+        if self.landed < self.drops:
+            out.append(
+                f"({self.drops - self.landed} of {self.drops} drops did not land: inside nothing)"
+            )
+        return out
+
+
+def drop_zone_outcome(zone: DropZone, impacts: pd.DataFrame) -> DropZoneOutcome:
+    """Per drop of an impacts table: inside the boundary, in each hazard (a drop that did
+    not land: in nothing)."""
+    landed = impacts["status"].to_numpy(dtype=str) == "landed"
+    north = np.where(landed, impacts["impact_north_m"].to_numpy(dtype=float), np.nan)
+    east = np.where(landed, impacts["impact_east_m"].to_numpy(dtype=float), np.nan)
+    return zone.outcome(north, east)
+
+
+def drop_zone_summary(
+    zone: DropZone, impacts: pd.DataFrame, hazard_names: Sequence[str] | None = None
+) -> DropZoneSummary:
+    """The proportions of a campaign's drops inside the boundary and in the hazards.
+
+    Parameters
+    ----------
+    zone : DropZone
+    impacts : pandas.DataFrame
+        An impacts table (``status``, ``impact_north_m``, ``impact_east_m``).
+    hazard_names : sequence of str, optional
+        How to name the hazards (default: their files' names).
+    """
+    outcome = drop_zone_outcome(zone, impacts)
+    names = list(hazard_names) if hazard_names is not None else [h.name for h in zone.hazards]
+    return DropZoneSummary(
+        drops=len(impacts),
+        landed=int(np.sum(impacts["status"].to_numpy(dtype=str) == "landed")),
+        inside=_probability("inside the boundary", outcome.inside),
+        hazards=tuple(
+            _probability(f"in hazard {n}", h) for n, h in zip(names, outcome.in_hazard, strict=True)
+        ),
+        any_hazard=_probability("in any hazard", outcome.in_any_hazard),
+        good=_probability("inside and clear of every hazard", outcome.good),
+    )
