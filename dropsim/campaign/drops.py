@@ -26,6 +26,7 @@ from dropsim.sim import (
 
 if TYPE_CHECKING:
     from dropsim.frames import Site
+    from dropsim.truth.terrain import Terrain
 
 
 def _seed_columns(root_seed: int, drop_id: int) -> dict[str, Any]:
@@ -79,12 +80,26 @@ def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]
             failed = DropResult.failure("diverged", "landed with a non-finite impact point")
             result_row = failed.as_row()
     row.update(result_row)
+    terrain = scenario.nominal.terrain
+    ground_m = 0.0  # the impact's height above the site's ground: 0 on the flat ground
+    if terrain is not None:
+        ground_m = _terrain_height(terrain, row["impact_north_m"], row["impact_east_m"])
+        row["impact_ground_elevation_m"] = scenario.nominal.ground_elevation_m + ground_m
     if scenario.site is not None:
         down = scenario.site.height_m - scenario.nominal.ground_elevation_m  # the ground plane
+        if terrain is not None:
+            down -= ground_m
         row.update(
             impact_geodetic(scenario.site, row["impact_north_m"], row["impact_east_m"], down)
         )
     return row
+
+
+def _terrain_height(terrain: Terrain, north_m: float, east_m: float) -> float:
+    """The terrain's height above the site's ground at an impact [m] (NaN: not landed)."""
+    if not (math.isfinite(north_m) and math.isfinite(east_m)):
+        return math.nan
+    return terrain.height_at(north_m, east_m)
 
 
 def impact_geodetic(

@@ -78,6 +78,10 @@ CONDITIONS: Mapping[str, tuple[str, Callable[[Scenario], bool]]] = MappingProxyT
             "the scenario places its drop zone on the Earth (site:)",
             lambda scenario: scenario.site is not None,
         ),
+        "terrain": (
+            "the scenario has a terrain (site.terrain)",
+            lambda scenario: scenario.nominal.terrain is not None,
+        ),
         **{
             f"forecast_{name}": (
                 f"the scenario disperses its forecast's {what} (dispersions.forecast)",
@@ -363,6 +367,15 @@ IMPACT_COLUMNS: tuple[Column, ...] = (
         "geodetic longitude (WGS84, positive east) of the impact point; NaN unless landed",
         "outcome",
         present_when="site",
+    ),
+    Column(
+        "impact_ground_elevation_m",
+        "float64",
+        "m",
+        "elevation above mean sea level of the terrain at the impact point (the site's "
+        "elevation plus the terrain's height there); NaN unless landed",
+        "outcome",
+        present_when="terrain",
     ),
 )
 

@@ -17,10 +17,12 @@ Two formats, told apart by their first bytes:
   the ground's elevation above mean sea level at that node [m]. Lines starting with ``#``
   are comments.
 
-Elevations become heights above the site's ground (the file's elevation minus the site's
-``elevation_m``), so that a terrain at the site's elevation is 0 everywhere, exactly. A node
-without data (GeoTIFF ``nodata``, NaN, an empty cell) is an error: the ground there would be
-unknown. See ``docs/guide/terrain-and-drop-zone.md``.
+:func:`read_elevations` gives the file's elevations on the NED grid (a
+:class:`~dropsim.truth.terrain.Terrain` whose heights are above mean sea level);
+:func:`terrain_above` makes them heights above the drop's ground (the frame's ``down = 0``,
+at ``ground_elevation_m``), so that a terrain at that elevation is 0 everywhere, exactly. A
+node without data (GeoTIFF ``nodata``, NaN, an empty cell) is an error: the ground there
+would be unknown. See ``docs/guide/terrain-and-drop-zone.md``.
 """
 
 from __future__ import annotations
@@ -56,8 +58,22 @@ def is_geotiff(data: bytes) -> bool:
     return data[:4] in _TIFF_MAGIC
 
 
-def read_terrain(data: bytes, name: str, site: Site, site_elevation_m: float) -> Terrain:
-    """The terrain a file's bytes describe, in the NED frame of ``site``.
+def read_terrain(data: bytes, name: str, site: Site, ground_elevation_m: float) -> Terrain:
+    """The terrain a file's bytes describe, heights above ``ground_elevation_m``
+    (:func:`read_elevations` then :func:`terrain_above`)."""
+    return terrain_above(read_elevations(data, name, site), ground_elevation_m, name)
+
+
+def terrain_above(elevations: Terrain, ground_elevation_m: float, name: str) -> Terrain:
+    """Elevations [m above mean sea level] made heights above the drop's ground [m]."""
+    try:
+        return elevations.minus(ground_elevation_m)
+    except ValueError as exc:
+        raise TerrainFileError(f"{name}: {exc}") from None
+
+
+def read_elevations(data: bytes, name: str, site: Site) -> Terrain:
+    """The elevations a file's bytes describe, on a north/east grid about ``site``.
 
     Parameters
     ----------
@@ -67,8 +83,11 @@ def read_terrain(data: bytes, name: str, site: Site, site_elevation_m: float) ->
         The file's name, for messages.
     site : Site
         The NED origin.
-    site_elevation_m : float
-        The site's ground elevation above mean sea level [m] (the frame's ``down = 0``).
+
+    Returns
+    -------
+    Terrain
+        Heights above mean sea level [m] (the file's), NED about the site.
 
     Raises
     ------
@@ -80,7 +99,7 @@ def read_terrain(data: bytes, name: str, site: Site, site_elevation_m: float) ->
     else:
         north, east, elevation = _plain_grid(data, name)
     try:
-        return Terrain(north_m=north, east_m=east, height_m=elevation - site_elevation_m)
+        return Terrain(north_m=north, east_m=east, height_m=elevation)
     except ValueError as exc:
         raise TerrainFileError(f"{name}: {exc}") from None
 

@@ -30,7 +30,7 @@ FloatArray = NDArray[np.float64]
 #: Most grid nodes a terrain may have (4 million, 32 MB of heights): a 60 km square at 30 m.
 #: Every worker of a campaign receives the whole grid.
 MAX_TERRAIN_NODES = 4_000_000
-#: Heights a terrain may have above or below the site's ground [m] (the Earth's relief).
+#: Heights a terrain may have above or below its datum [m] (the Earth's relief).
 MAX_RELIEF_M = 9_000.0
 #: A crossing is refined until the path is within this of the ground [m]: far below a
 #: terrain file's own accuracy, far above the round-off of a plane (about 1e-12 m).
@@ -102,7 +102,7 @@ class Terrain:
             raise ValueError("height_m: expected finite heights (no missing-data nodes)")
         if np.any(np.abs(height) > MAX_RELIEF_M):
             raise ValueError(
-                f"height_m: expected heights within {MAX_RELIEF_M:g} m of the site's ground"
+                f"height_m: expected heights within {MAX_RELIEF_M:g} m of the datum"
             )
         for name, arr in (("north_m", north), ("east_m", east), ("height_m", height)):
             arr.flags.writeable = False
@@ -165,7 +165,7 @@ class Terrain:
         -------
         ndarray, shape (k,)
             The bilinear interpolation of the cell's four nodes. A plane is reproduced to
-            round-off; a constant grid gives that constant exactly.
+            round-off; a cell whose nodes are equal gives their value exactly.
         """
         north = np.asarray(north_m, dtype=np.float64)
         east = np.asarray(east_m, dtype=np.float64)
@@ -178,9 +178,10 @@ class Terrain:
         t = (north - n0) / (n1 - n0)
         u = (east - e0) / (e1 - e0)
         h = self.height_m
-        return (1.0 - t) * ((1.0 - u) * h[i, j] + u * h[i, j + 1]) + t * (
-            (1.0 - u) * h[i + 1, j] + u * h[i + 1, j + 1]
-        )
+        # as a + t (b - a): equal nodes give their value exactly (a level cell is level)
+        south = h[i, j] + u * (h[i, j + 1] - h[i, j])
+        north_side = h[i + 1, j] + u * (h[i + 1, j + 1] - h[i + 1, j])
+        return np.asarray(south + t * (north_side - south), dtype=np.float64)
 
     def height_at(self, north_m: float, east_m: float) -> float:
         """Ground height above the site's ground at one point [m]; outside the grid a
@@ -254,6 +255,11 @@ class Terrain:
                 side = -1
             f = lo + (hi - lo) * (g0 / (g0 - g1))
         return f
+
+    def minus(self, datum_m: float) -> Terrain:
+        """The same grid with ``datum_m`` subtracted from every height (heights above
+        another datum: a file's elevations above the frame's ground)."""
+        return Terrain(north_m=self.north_m, east_m=self.east_m, height_m=self.height_m - datum_m)
 
     def clearance_m(self, state: FloatArray) -> float:
         """Height of a state above the ground under it [m]; outside the grid a
