@@ -35,7 +35,7 @@ import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -53,6 +53,9 @@ from dropsim.truth.sensors import (
     draw_biases,
 )
 from dropsim.truth.wind import DrydenGusts, GustProfile, ProfileWind, RampWind
+
+if TYPE_CHECKING:  # the drop zone is the io layer's (shapely); no drop depends on it
+    from dropsim.io.dz_polygons import DropZone
 
 __all__ = [
     "DISPERSED",
@@ -1152,6 +1155,10 @@ class Scenario:
     site : Site or None
         The geodetic position of the NED origin (``None``: a drop zone placed nowhere); with
         it the impacts table gains the impact latitude and longitude.
+    drop_zone : DropZone or None
+        The drop zone's boundary and hazards (``dz:``), for the statistics, the report, the
+        maps and ``dropsim plan --criterion dz``; no drop depends on it. Not compared: its
+        files enter the scenario's identity as input files.
     wind_ensemble : tuple of ProfileWind
         A forecast ensemble: each drop's true wind (before the other forecast quantities)
         is one member, drawn by the ``forecast_member`` quantity (set automatically); the
@@ -1181,6 +1188,7 @@ class Scenario:
     gust_intensity_dispersions: Dispersions | None = None
     site: Site | None = None
     wind_ensemble: tuple[ProfileWind, ...] = ()
+    drop_zone: DropZone | None = field(default=None, compare=False, repr=False)
     source_text: str = field(default="", compare=False, repr=False)
     input_files: tuple[InputFile, ...] = field(default=(), compare=False, repr=False)
     from_files: tuple[FromFiles, ...] = field(default=(), compare=False, repr=False)

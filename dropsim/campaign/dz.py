@@ -130,3 +130,40 @@ def drop_zone_summary(
         any_hazard=_probability("in any hazard", outcome.in_any_hazard),
         good=_probability("inside and clear of every hazard", outcome.good),
     )
+
+
+# -- the plan's criteria ------------------------------------------------------------------------
+
+#: What a plan counts as a success: within the radius of the target, or inside the drop
+#: zone's boundary and clear of every hazard.
+CRITERIA = ("radius", "dz")
+
+
+def successes(zone: DropZone | None, impacts: pd.DataFrame, criterion: str, radius_m: float) -> int:
+    """The drops of an impacts table that meet a plan's criterion (a drop that did not land
+    meets none).
+
+    Parameters
+    ----------
+    zone : DropZone or None
+        The scenario's drop zone (needed for ``criterion="dz"``).
+    impacts : pandas.DataFrame
+    criterion : {"radius", "dz"}
+    radius_m : float
+        The required radius about the target [m] (``criterion="radius"``).
+    """
+    if criterion == "dz":
+        if zone is None:
+            raise ValueError("criterion: 'dz' needs the scenario's drop zone (dz: boundary)")
+        return int(np.sum(drop_zone_outcome(zone, impacts).good))
+    landed = impacts["status"].to_numpy(dtype=str) == "landed"
+    return int(np.sum(landed & (impacts["miss_m"].to_numpy(dtype=float) <= radius_m)))
+
+
+def reach_radius_m(zone: DropZone, target_north_m: float, target_east_m: float) -> float:
+    """The farthest point of the boundary from the target [m]: the radius a plan for the
+    drop zone adds to its search's bound where a plan for a radius adds that radius."""
+    rings = zone.boundary.rings_ned
+    return max(
+        float(np.max(np.hypot(r[:, 0] - target_north_m, r[:, 1] - target_east_m))) for r in rings
+    )

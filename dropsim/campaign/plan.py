@@ -123,6 +123,9 @@ class PlanSettings:
         Also plan the unguided footprint.
     root_seed : int
         Root seed of every point's campaign (the same at every point).
+    criterion : {"radius", "dz"}
+        What a drop must do: land within ``radius_m`` of the target, or inside the scenario's
+        drop-zone boundary and clear of every hazard (:mod:`dropsim.campaign.dz`).
     """
 
     radius_m: float = 50.0
@@ -134,8 +137,11 @@ class PlanSettings:
     max_drops: int = DEFAULT_MAX_DROPS
     unguided: bool = True
     root_seed: int = 0
+    criterion: str = "radius"
 
     def __post_init__(self) -> None:
+        if self.criterion not in ("radius", "dz"):
+            raise PlanError(f"criterion: expected 'radius' or 'dz', got {self.criterion!r}")
         if not (math.isfinite(self.radius_m) and self.radius_m > 0.0):
             raise PlanError(f"radius_m: expected a radius > 0 m, got {self.radius_m!r}")
         if not (math.isfinite(self.probability) and 0.0 < self.probability < 1.0):
@@ -371,7 +377,7 @@ def kinematic_estimate(scenario: Scenario, settings: PlanSettings, mode: str) ->
         cn, ce = new_n, new_e
         if done:
             break
-    radius = margin + settings.radius_m + (0.0 if fixed_heading else reach)
+    radius = margin + _criterion_radius_m(scenario, settings) + (0.0 if fixed_heading else reach)
     return KinematicEstimate(
         descent_time_s=t,
         glide_reach_m=reach,
@@ -382,6 +388,19 @@ def kinematic_estimate(scenario: Scenario, settings: PlanSettings, mode: str) ->
         centre_east_m=ce,
         radius_m=radius,
     )
+
+
+def _criterion_radius_m(scenario: Scenario, settings: PlanSettings) -> float:
+    """How far from the target a success may land: the radius, or the drop zone's farthest
+    boundary point."""
+    if settings.criterion == "radius":
+        return settings.radius_m
+    from dropsim.campaign.dz import reach_radius_m
+
+    if scenario.drop_zone is None:
+        raise PlanError("criterion: 'dz' plans for a drop zone; the scenario has no dz: section")
+    nom = scenario.nominal
+    return reach_radius_m(scenario.drop_zone, nom.target_north_m, nom.target_east_m)
 
 
 # -- scenarios the planner flies --------------------------------------------------------------
@@ -810,12 +829,16 @@ def _fly_point(
     folder: Path,
     n_drops: int,
     root_seed: int,
-    radius_m: float,
+    criterion: tuple[str, float],
     run_kwargs: dict[str, Any],
 ) -> tuple[tuple[int, int, int, int, int, int, float], int]:
     """The first ``n_drops`` drops of a point's campaign (flown now, or read from its table
     when it holds as many): ``(drops, within, landed, timeout, diverged, error, median miss)``
-    and the drops flown now. A campaign's first n drops are the campaign of n drops."""
+    and the drops flown now; ``within`` counts the drops that meet ``criterion`` (its name
+    and the radius, :func:`dropsim.campaign.dz.successes`). A campaign's first n drops are
+    the campaign of n drops."""
+    from dropsim.campaign.dz import successes
+
     table = folder / "impacts.parquet"
     n_run = 0
     df = None
@@ -840,7 +863,7 @@ def _fly_point(
     landed = status == "landed"
     counts = (
         len(df),
-        int(np.sum(landed & (miss <= radius_m))),
+        successes(scenario.drop_zone, df, *criterion),
         int(np.sum(landed)),
         int(np.sum(status == "timeout")),
         int(np.sum(status == "diverged")),
@@ -934,7 +957,7 @@ class _Flyer:
                     self.out_dir / POINTS / key,
                     n_stage,
                     s.root_seed,
-                    s.radius_m,
+                    (s.criterion, s.radius_m),
                 )
                 for key, _, _, north, east, heading in tasks
             ]
