@@ -172,6 +172,15 @@ class PlanSettings:
         return self.resolution_m if self.grid_step_m is None else self.grid_step_m
 
 
+def settings_dict(settings: PlanSettings) -> dict[str, Any]:
+    """The settings as a plan's files record them; the default criterion (``radius``) is
+    left out, so that a plan made before there were criteria records the same settings."""
+    out = asdict(settings)
+    if settings.criterion == "radius":
+        del out["criterion"]
+    return out
+
+
 # -- statistics of one point ------------------------------------------------------------------
 
 
@@ -1377,7 +1386,7 @@ def _settings_doc(
 
     doc: dict[str, Any] = {
         "plan_version": PLAN_VERSION,
-        "settings": asdict(settings),
+        "settings": settings_dict(settings),
         "scenario_sha256": _results.scenario_sha256(drop_identity_text(scenario)),
         "update": None,
     }
@@ -1668,7 +1677,7 @@ def plan_summary(result: PlanResult, update: WindUpdate | None = None) -> dict[s
         }
     return {
         "plan_version": PLAN_VERSION,
-        "settings": asdict(s),
+        "settings": settings_dict(s),
         "stages": list(stages(s.drops_per_point)) if s.grid_step_m is None else [s.drops_per_point],
         "ci_level": CI_LEVEL,
         "wind_axis_rad": result.wind_axis_rad,

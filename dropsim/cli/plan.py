@@ -157,7 +157,11 @@ def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
         wind_east_mps=we,
         release_altitude_m=nom.release_altitude_m,
         title=f"{scenario.name}: release at {nom.release_altitude_m:.0f} m, "
-        f"p(miss <= {s.radius_m:g} m) >= {s.probability:g}",
+        + (
+            f"p(miss <= {s.radius_m:g} m) >= {s.probability:g}"
+            if s.criterion == "radius"
+            else f"p(inside the DZ, clear of hazards) >= {s.probability:g}"
+        ),
     )
     from dropsim.io.results import atomic_write
 
@@ -172,6 +176,14 @@ def plan(
     probability: Annotated[
         float, typer.Option("--probability", help="Required probability of landing within it.")
     ] = 0.9,
+    criterion: Annotated[
+        str,
+        typer.Option(
+            "--criterion",
+            help="What a drop must do: radius (land within --radius-m of the target) or dz "
+            "(inside the scenario's dz.boundary and clear of every dz.hazards).",
+        ),
+    ] = "radius",
     drops_per_point: Annotated[
         int,
         typer.Option(
@@ -290,6 +302,7 @@ def plan(
             grid_step_m=grid,
             max_drops=max_drops,
             unguided=unguided,
+            criterion=criterion,
         )
     except PlanError as exc:
         option, _, rest = str(exc).partition(":")
@@ -354,8 +367,9 @@ def plan(
         fail(f"{out_dir / PLOT}: cannot write ({exc})", EXIT_OUTPUT_ERROR)
     wall = time.perf_counter() - t0
     s = settings
+    wanted = f"R = {s.radius_m:g} m" if s.criterion == "radius" else "inside the DZ, clear"
     print(
-        f"plan: {sc.name}  R = {s.radius_m:g} m  P = {s.probability:g}  M = {s.drops_per_point} "
+        f"plan: {sc.name}  {wanted}  P = {s.probability:g}  M = {s.drops_per_point} "
         f"drops a point at most  heading {s.heading}  root seed {s.root_seed}"
     )
     if result.anchor is not None:
