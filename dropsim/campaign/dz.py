@@ -11,13 +11,15 @@ and it is not counted in a hazard (the summary says how many did not land). The 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from dropsim.campaign.plan import CI_LEVEL, wilson_interval
-from dropsim.io.dz_polygons import DropZone, DropZoneOutcome
+from dropsim.io.dz_polygons import Area, DropZone, DropZoneOutcome
 
 
 @dataclass(frozen=True)
@@ -167,3 +169,82 @@ def reach_radius_m(zone: DropZone, target_north_m: float, target_east_m: float) 
     return max(
         float(np.max(np.hypot(r[:, 0] - target_north_m, r[:, 1] - target_east_m))) for r in rings
     )
+
+
+# -- a campaign's drop zone, as its folder records it ---------------------------------------------
+
+
+def names_drop_zone(scenario_text: str) -> bool:
+    """Whether a table's stored scenario has a ``dz:`` section (without building it)."""
+    from dropsim.io.safe_yaml import YamlFileError, parse_yaml
+    from dropsim.io.scenario_yaml import resolved_part
+
+    part = resolved_part(scenario_text)
+    if part is None:
+        return False
+    try:
+        data = parse_yaml(part)
+    except YamlFileError:
+        return False  # the scenario's own reader says what is wrong, where it is read
+    return isinstance(data, dict) and "dz" in data
+
+
+def stored_drop_zone(results: Path, scenario_text: str) -> DropZone | None:
+    """The drop zone of a campaign's stored scenario, read from the copies its folder keeps
+    of the polygon files (``None`` when it has no ``dz:`` section).
+
+    Raises
+    ------
+    dropsim.io.scenario_yaml.ScenarioError, dropsim.io.results.ResultsError
+        The stored scenario or its copies cannot be read (one line).
+    """
+    if not names_drop_zone(scenario_text):
+        return None
+    from dropsim.io.results import read_input_copies
+    from dropsim.io.scenario_yaml import scenario_from_stored_text
+
+    path = Path(results)
+    copies = read_input_copies(path if path.is_dir() else path.parent)
+    return scenario_from_stored_text(scenario_text, str(results), copies=copies).drop_zone
+
+
+# -- maps ------------------------------------------------------------------------------------------
+
+#: Colours of the drawn boundary and hazards (maps and plots).
+BOUNDARY_COLOUR = "#2ca02c"
+HAZARD_COLOUR = "#d62728"
+
+
+def _rings(area: Area, colour: str, kind: str, properties: dict[str, Any]) -> list[Any]:
+    from dropsim.io.maps import MapRing
+
+    return [
+        MapRing(
+            name=area.name,
+            north_m=ring[:, 0],
+            east_m=ring[:, 1],
+            colour=colour,
+            kind=kind,
+            properties=properties,
+        )
+        for ring in area.rings_ned
+    ]
+
+
+def with_drop_zone_layer(layers: Any, zone: DropZone, summary: DropZoneSummary) -> Any:
+    """A campaign's map (:class:`dropsim.io.maps.MapLayers`) with a ``drop zone`` folder: the
+    boundary and each hazard as outlines, each with its proportion and interval."""
+
+    def props(pr: AreaProbability) -> dict[str, Any]:
+        return {
+            "p": pr.p,
+            "ci_low": pr.low,
+            "ci_high": pr.high,
+            "drops": pr.drops,
+            "line": pr.line(),
+        }
+
+    items = _rings(zone.boundary, BOUNDARY_COLOUR, "dz_boundary", props(summary.inside))
+    for area, pr in zip(zone.hazards, summary.hazards, strict=True):
+        items += _rings(area, HAZARD_COLOUR, "dz_hazard", props(pr))
+    return replace(layers, folders=(*layers.folders, ("drop zone", tuple(items))))

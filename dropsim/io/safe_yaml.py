@@ -87,6 +87,28 @@ def read_text_file(
     limit: str = "dropsim.io.safe_yaml.MAX_FILE_BYTES",
 ) -> str:
     """The UTF-8 text of a regular file of at most ``max_bytes`` bytes (``limit`` names that
+    bound in the message of a file too large): :func:`read_bytes_file`, decoded.
+
+    Raises
+    ------
+    YamlFileError
+        Missing, a directory, not a regular file, too large, unreadable or not UTF-8.
+    """
+    data = read_bytes_file(path, max_bytes=max_bytes, what=what, limit=limit)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise YamlFileError("", f"not UTF-8 text (byte {exc.start})") from None
+
+
+def read_bytes_file(
+    path: Path,
+    *,
+    max_bytes: int = MAX_FILE_BYTES,
+    what: str = "file",
+    limit: str = "dropsim.io.safe_yaml.MAX_FILE_BYTES",
+) -> bytes:
+    """The bytes of a regular file of at most ``max_bytes`` bytes (``limit`` names that
     bound in the message of a file too large).
 
     The file is opened without blocking (a FIFO does not wait for a writer) and checked to
@@ -96,7 +118,7 @@ def read_text_file(
     Raises
     ------
     YamlFileError
-        Missing, a directory, not a regular file, too large, unreadable or not UTF-8.
+        Missing, a directory, not a regular file, too large or unreadable.
     """
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
@@ -135,10 +157,7 @@ def read_text_file(
         raise YamlFileError("", f"cannot read the file ({exc.strerror or exc})") from None
     finally:
         os.close(fd)
-    try:
-        return b"".join(chunks).decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise YamlFileError("", f"not UTF-8 text (byte {exc.start})") from None
+    return b"".join(chunks)
 
 
 def _too_large(max_bytes: int, limit: str = "dropsim.io.safe_yaml.MAX_FILE_BYTES") -> str:

@@ -56,7 +56,7 @@ import types
 import typing
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Literal, Protocol, TypeVar
+from typing import Any, Literal, Protocol, TypeVar, overload
 
 import numpy as np
 import yaml
@@ -78,6 +78,7 @@ from dropsim.io.safe_yaml import (
     YamlFileError,
     cut,
     parse_yaml,
+    read_bytes_file,
     read_text_file,
     read_yaml_file,
 )
@@ -304,6 +305,54 @@ class _InputFiles:
     ) -> tuple[Path, str]:
         """The path read (for messages) and the UTF-8 text of the file ``written`` names at
         ``key``; a file that cannot be read is a :class:`ScenarioError` at that key."""
+        return self._read(r, written, key, max_bytes=max_bytes, what=what, limit=limit, text=True)
+
+    def read_bytes(
+        self, r: _Reader, written: str, key: str, *, max_bytes: int, what: str, limit: str
+    ) -> tuple[Path, bytes]:
+        """:meth:`read_text` for a binary file (a GeoTIFF): the path read and its bytes."""
+        path, data = self._read(
+            r, written, key, max_bytes=max_bytes, what=what, limit=limit, text=False
+        )
+        return path, data
+
+    @overload
+    def _read(
+        self,
+        r: _Reader,
+        written: str,
+        key: str,
+        *,
+        max_bytes: int,
+        what: str,
+        limit: str,
+        text: Literal[True],
+    ) -> tuple[Path, str]: ...
+
+    @overload
+    def _read(
+        self,
+        r: _Reader,
+        written: str,
+        key: str,
+        *,
+        max_bytes: int,
+        what: str,
+        limit: str,
+        text: Literal[False],
+    ) -> tuple[Path, bytes]: ...
+
+    def _read(
+        self,
+        r: _Reader,
+        written: str,
+        key: str,
+        *,
+        max_bytes: int,
+        what: str,
+        limit: str,
+        text: bool,
+    ) -> tuple[Path, str | bytes]:
         name = self.name_of(written, r.rel_dir)
         if self.source is not None and self.copies is not None:
             expected = self.copies.get(name)
@@ -322,24 +371,27 @@ class _InputFiles:
                 )
             if len(data) > max_bytes:
                 raise r.error(key, f"{what} {path}: larger than {max_bytes} bytes ({limit})")
-            try:
-                text = data.decode("utf-8")
-            except UnicodeDecodeError as exc:
-                raise r.error(key, f"{what} {path}: not UTF-8 text (byte {exc.start})") from None
+            shown = str(path)
         else:
             path = Path(written) if Path(written).is_absolute() else r.base_dir / written
             try:
-                text = read_text_file(path, max_bytes=max_bytes, what=what, limit=limit)
+                data = read_bytes_file(path, max_bytes=max_bytes, what=what, limit=limit)
             except YamlFileError as exc:
                 raise r.error(key, f"{what} {cut(str(path), 200)}: {exc.reason}") from None
-            data = text.encode("utf-8")  # the file's very bytes: it decoded as strict UTF-8
             digest = hashlib.sha256(data).hexdigest()
+            shown = cut(str(path), 200)
+        content: str | bytes = data
+        if text:
+            try:
+                content = data.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise r.error(key, f"{what} {shown}: not UTF-8 text (byte {exc.start})") from None
         self.files.append(
             InputFile(
                 key=r.scope + key, name=name, sha256=digest, size_bytes=len(data), path=str(path)
             )
         )
-        return path, text
+        return path, content
 
     def csv_names(self, r: _Reader, written: str, key: str) -> tuple[Path, list[str]]:
         """The folder ``written`` names at ``key`` (for messages) and the names of its
