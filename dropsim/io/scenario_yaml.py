@@ -72,6 +72,7 @@ from dropsim.gnc.guidance.derived import (
 )
 from dropsim.gnc.mpc import MpcSettings
 from dropsim.gnc.navigation import NavigationSettings
+from dropsim.io.dz_section import dz_section, ground_and_terrain, read_site_terrain, terrain_record
 from dropsim.io.geodesy import geodetic_to_ned
 from dropsim.io.safe_yaml import (
     MAX_FILE_BYTES,
@@ -117,6 +118,7 @@ from dropsim.truth.parafoil import (
     combine_parts,
 )
 from dropsim.truth.sensors import SensorErrors
+from dropsim.truth.terrain import Terrain
 from dropsim.truth.wind import (
     DRYDEN_INTENSITIES_W20_MPS,
     DrydenGusts,
@@ -149,6 +151,7 @@ _TOP_KEYS = (
     "description",
     "parafoil",
     "site",
+    "dz",
     "atmosphere",
     "target",
     "release",
@@ -1048,12 +1051,13 @@ class _Placement:
     release_east_m: float
     release_altitude_m: float
     release_heading_rad: float
+    terrain: Terrain | None = None
 
 
 def _site_section(r: _Reader, node: Any, key: str) -> Site:
     m = r.mapping(node, key)
     names = ("latitude_deg", "longitude_deg", "elevation_m")
-    r.check_keys(m, key, names, names)
+    r.check_keys(m, key, (*names, "terrain"), names)
     v = {k: r.number(m[k], _join(key, k)) for k in names}
     return r.build(
         key,
@@ -1128,6 +1132,11 @@ def _placement(r: _Reader, top: Mapping[str, Any]) -> _Placement:
     target = _horizontal(r, tm, "target", site, height)
     if target is None:
         raise r.error("target.north_m", "missing required key (or latitude_deg/longitude_deg)")
+    terrain = None
+    if site is not None and "terrain" in top["site"]:
+        elevations = read_site_terrain(r, top["site"]["terrain"], "site.terrain", site)
+        given = elevation if "elevation_m" in tm else None
+        elevation, terrain = ground_and_terrain(r, elevations, target, given)
     rm = r.mapping(top["release"], "release")
     r.check_keys(
         rm,
@@ -1191,6 +1200,7 @@ def _placement(r: _Reader, top: Mapping[str, Any]) -> _Placement:
         release_east_m=release[1],
         release_altitude_m=altitude,
         release_heading_rad=r.number(rm.get("heading_deg", 0.0), "release.heading_deg") * _DEG,
+        terrain=terrain,
     )
 
 
@@ -2059,6 +2069,12 @@ def _parse(
     vehicle = _parafoil_section(r, top.get("parafoil"), "parafoil")
     parafoil = vehicle.params
     place = _placement(r, top)
+    if place.terrain is not None:
+        from_files.append(terrain_record(top["site"]["terrain"], place.terrain))
+    drop_zone = None
+    if "dz" in top:
+        drop_zone, dz_record = dz_section(r, top["dz"], place.site)
+        from_files.append(dz_record)
     target = {"north_m": place.target_north_m, "east_m": place.target_east_m}
     release = {
         "north_m": place.release_north_m,
@@ -2161,6 +2177,7 @@ def _parse(
             sim=sim,
             actuator=actuator,
             deployment=deployment,
+            terrain=place.terrain,
         ),
         {
             "release_altitude_m": "release.altitude_m",
@@ -2182,6 +2199,7 @@ def _parse(
                 gusts=gusts,
                 site=place.site,
                 wind_ensemble=ensemble,
+                drop_zone=drop_zone,
                 source_text=text,
                 input_files=tuple(inputs.files if copies is None else copies.files),
                 from_files=tuple(from_files),
@@ -2326,6 +2344,16 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
             longitude_deg=math.degrees(site.longitude_rad),
             elevation_m=site.height_m,
         )
+        if nom.terrain is not None:
+            named = _file_keys(scenario, "site", nom.terrain)
+            if named is None:
+                raise ValueError("terrain: a terrain not read from a file cannot be written")
+            out["site"].update(named)
+    if scenario.drop_zone is not None:
+        named = _file_keys(scenario, "dz", scenario.drop_zone)
+        if named is None:
+            raise ValueError("dz: a drop zone not read from files cannot be written")
+        out["dz"] = _Flow(**named)
     if nom.atmosphere is not None:
         a = nom.atmosphere
         named = _file_keys(scenario, "atmosphere", a)
