@@ -8,8 +8,9 @@ west of it:
   to 4600 m, east -5400 to 1600 m), ground rising 2 % towards the west (towards the
   release, 3 km west of the target) with a 30 m hill 800 m west of the target;
 * ``scenarios/dz/example_site_boundary.geojson``: the cleared area, about 700 m by 450 m;
-* ``scenarios/dz/example_site_road.geojson``: a 16 m road across it 150 m east of the target;
-* ``scenarios/dz/example_site_shed.kml``: a 40 m by 30 m shed 60 m west of the target.
+* ``scenarios/dz/example_site_road.geojson``: a 12 m road across it 38 m east (downwind) of
+  the target;
+* ``scenarios/dz/example_site_shed.kml``: a 25 m by 30 m shed 20 m south-west of it.
 
 Run from the repository's root: ``python benchmarks/example_site_terrain.py``.
 """
@@ -94,8 +95,8 @@ def main() -> None:
     (ROOT / "scenarios/dz").mkdir(exist_ok=True)
     (ROOT / "scenarios/terrain/example_site_terrain.csv").write_text(terrain_csv())
     boundary = [(-230.0, -380.0), (-220.0, 340.0), (200.0, 360.0), (240.0, -120.0), (150.0, -390.0)]
-    road = [(-260.0, 142.0), (-260.0, 158.0), (260.0, 158.0), (260.0, 142.0)]
-    shed = [(-55.0, -80.0), (-55.0, -40.0), (-25.0, -40.0), (-25.0, -80.0)]
+    road = [(-260.0, 38.0), (-260.0, 50.0), (260.0, 50.0), (260.0, 38.0)]
+    shed = [(-45.0, -40.0), (-45.0, -10.0), (-20.0, -10.0), (-20.0, -40.0)]
     files = {
         "scenarios/dz/example_site_boundary.geojson": geojson("cleared area", lonlat(boundary)),
         "scenarios/dz/example_site_road.geojson": geojson("road", lonlat(road)),

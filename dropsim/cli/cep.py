@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
+
+if TYPE_CHECKING:
+    from dropsim.io.dz_polygons import DropZone
 
 #: Format of a plot whose file name has no extension (written to exactly that name).
 DEFAULT_PLOT_FORMAT = "png"
@@ -21,6 +24,19 @@ def histogram_path(plot: Path) -> Path:
 def plot_format(plot: Path) -> str:
     """The image format of a plot file: its extension, or PNG for a name without one."""
     return plot.suffix[1:].lower() or DEFAULT_PLOT_FORMAT
+
+
+def drop_zone_of(results: Path, scenario_text: str) -> DropZone | None:
+    """The campaign's drop zone (``dz:``), from its folder's copies of the polygon files;
+    a stored scenario or copies that cannot be read fail with one line."""
+    from dropsim.campaign.dz import stored_drop_zone
+    from dropsim.io.results import ResultsError
+    from dropsim.io.scenario_yaml import ScenarioError
+
+    try:
+        return stored_drop_zone(results, scenario_text)
+    except (ScenarioError, ResultsError) as exc:
+        fail(f"dz: {exc}")
 
 
 def cep(
@@ -109,6 +125,12 @@ def cep(
         print(f"{partial}: statistics of the drops finished so far (the campaign is unfinished)")
     for line in stats.lines(about=about):
         print(line)
+    zone = drop_zone_of(results, scenario_text)
+    if zone is not None:
+        from dropsim.campaign.dz import drop_zone_summary
+
+        for line in drop_zone_summary(zone, df).lines():
+            print(line)
     if plot is not None:
         from dropsim.io.scenario_yaml import name_and_wind_heading
         from dropsim.plots import cep_plot, miss_histogram
