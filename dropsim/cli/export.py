@@ -200,6 +200,10 @@ def _impact_layers(results: Path, site: str | None, trajectories: str | None, ab
         title=f"{sc.name}: {stats.n_landed} of {stats.n_drops} landed, CEP {stats.cep_m:.1f} m",
         trajectories=lines,
     )
+    if sc.drop_zone is not None:
+        from dropsim.campaign.dz import drop_zone_summary, with_drop_zone_layer
+
+        layers = with_drop_zone_layer(layers, sc.drop_zone, drop_zone_summary(sc.drop_zone, df))
     return layers, where
 
 
