@@ -4,9 +4,10 @@ Made up for the example (docs/guide/terrain-and-drop-zone.md), about the site of
 scenarios/example_site.yaml (47.0 N, 8.0 E, 420 m) and its target 1200 m north and 300 m
 west of it:
 
-* ``scenarios/terrain/example_site_terrain.csv``: the plain grid (200 m nodes, north -2000
-  to 4600 m, east -5400 to 1600 m), ground rising 2 % towards the west (towards the
-  release, 3 km west of the target) with a 30 m hill 800 m west of the target;
+* ``scenarios/terrain/example_site_terrain.csv``: the plain grid (200 m nodes, north -3000
+  to 5600 m, east -6400 to 2600 m: every release a plan searches), ground rising 2 %
+  towards the west (towards the release, 3 km west of the target) with a 30 m hill 800 m
+  west of the target;
 * ``scenarios/dz/example_site_boundary.geojson``: the cleared area, about 700 m by 450 m;
 * ``scenarios/dz/example_site_road.geojson``: a 12 m road across it 38 m east (downwind) of
   the target;
@@ -40,8 +41,8 @@ def elevation_m(north: np.ndarray, east: np.ndarray) -> np.ndarray:
 
 
 def terrain_csv() -> str:
-    north = np.arange(-2000.0, 4600.0 + 1.0, 200.0)
-    east = np.arange(-5400.0, 1600.0 + 1.0, 200.0)
+    north = np.arange(-3000.0, 5600.0 + 1.0, 200.0)
+    east = np.arange(-6400.0, 2600.0 + 1.0, 200.0)
     n, e = np.meshgrid(north, east, indexing="ij")
     z = elevation_m(n, e)
     lines = [
