@@ -1,0 +1,161 @@
+"""A scenario with a terrain file, a drop-zone boundary and two hazards, end to end through
+the CLI (issue 26, "done means"): it runs, ``dropsim cep`` reports p inside and p in each
+hazard, the map has the polygons, ``dropsim plan --criterion dz`` plans for them, and the
+files are the campaign's input files (digest and copy). The shipped example is
+scenarios/example_site_dz.yaml (benchmarks/example_site_terrain.py writes its files)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from dropsim.campaign.dz import drop_zone_summary
+from dropsim.cli import app
+from dropsim.io.results import read_input_copies
+from dropsim.io.scenario_yaml import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "scenarios" / "example_site_dz.yaml"
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("dz") / "run"
+    res = runner.invoke(
+        app, ["run", str(EXAMPLE), "--drops", "12", "--jobs", "1", "--out", str(out)]
+    )
+    assert res.exit_code == 0, res.stderr
+    return out
+
+
+@pytest.mark.slow
+def test_the_drops_end_on_the_terrain_and_the_table_says_its_elevation(campaign: Path) -> None:
+    sc = load_scenario(EXAMPLE)
+    terrain = sc.nominal.terrain
+    assert terrain is not None
+    df = pd.read_parquet(campaign / "impacts.parquet")
+    assert (df["status"] == "landed").all()
+    ground = sc.nominal.ground_elevation_m + terrain.heights(
+        df["impact_north_m"].to_numpy(), df["impact_east_m"].to_numpy()
+    )
+    assert np.array_equal(df["impact_ground_elevation_m"].to_numpy(), ground)
+    # the ground is the terrain's under the target (no target.elevation_m in the scenario)
+    at_target = terrain.height_at(sc.nominal.target_north_m, sc.nominal.target_east_m)
+    assert abs(at_target) < 1e-9  # round-off of the subtraction
+    assert 420.0 < sc.nominal.ground_elevation_m < 425.0
+
+
+@pytest.mark.slow
+def test_cep_reports_p_inside_and_in_each_hazard(campaign: Path) -> None:
+    res = runner.invoke(app, ["cep", str(campaign)])
+    assert res.exit_code == 0, res.stderr
+    lines = res.stdout.splitlines()
+    zone = load_scenario(EXAMPLE).drop_zone
+    assert zone is not None
+    s = drop_zone_summary(zone, pd.read_parquet(campaign / "impacts.parquet"))
+    assert s.lines() == lines[-len(s.lines()) :]
+    assert any(ln.startswith("p(inside the boundary) = ") for ln in lines)
+    hazards = [ln for ln in lines if ln.startswith("p(in hazard ")]
+    assert [h.split(")")[0] for h in hazards] == [
+        "p(in hazard dz/example_site_road.geojson",
+        "p(in hazard dz/example_site_shed.kml",
+    ]
+
+
+@pytest.mark.slow
+def test_the_files_are_the_campaigns_input_files(campaign: Path) -> None:
+    copies = read_input_copies(campaign)
+    assert copies is not None
+    named = {f.key: f.name for f in copies.files}
+    assert named["site.terrain"] == "terrain/example_site_terrain.csv"
+    assert named["dz.boundary"] == "dz/example_site_boundary.geojson"
+    assert named["dz.hazards[1]"] == "dz/example_site_shed.kml"
+    # cep reads the polygons from the folder's copies, not from the scenario's folder
+    moved = campaign.parent / "moved"
+    shutil.copytree(campaign, moved)
+    res = runner.invoke(app, ["cep", str(moved)])
+    assert res.exit_code == 0 and "p(in hazard dz/example_site_shed.kml)" in res.stdout
+
+
+@pytest.mark.slow
+def test_the_map_draws_the_boundary_and_the_hazards(campaign: Path) -> None:
+    path = campaign / "map.geojson"
+    res = runner.invoke(app, ["export", str(campaign), "--geojson", str(path)])
+    assert res.exit_code == 0, res.stderr
+    doc = json.loads(path.read_text())
+    dz = [f for f in doc["features"] if f["properties"].get("folder") == "drop zone"]
+    assert [f["properties"]["kind"] for f in dz] == ["dz_boundary", "dz_hazard", "dz_hazard"]
+    assert all(f["geometry"]["type"] == "Polygon" for f in dz)
+    assert dz[0]["properties"]["line"].startswith("p(inside the boundary) = ")
+
+
+@pytest.mark.slow
+def test_plan_with_the_dz_criterion(tmp_path: Path) -> None:
+    out = tmp_path / "plan"
+    args = ["plan", str(EXAMPLE), "--criterion", "dz", "--probability", "0.8"]
+    args += ["--drops-per-point", "10", "--resolution-m", "1000", "--max-drops", "30"]
+    args += ["--no-unguided", "--jobs", "1", "--out", str(out), "-q"]
+    res = runner.invoke(app, args)
+    assert res.exit_code in (0, 4), res.stderr  # 4: stopped at --max-drops (a small budget)
+    assert "inside the DZ, clear  P = 0.8" in res.stdout
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["settings"]["criterion"] == "dz"
+    # each point's successes are its drops inside the boundary and clear of every hazard
+    zone = load_scenario(EXAMPLE).drop_zone
+    assert zone is not None
+    table = pd.read_parquet(out / "plan.parquet")
+    assert len(table) >= 1
+    for row in table.to_dict("records"):
+        df = pd.read_parquet(out / "points" / row["point"] / "impacts.parquet")
+        assert row["within"] == drop_zone_summary(zone, df.iloc[: row["drops"]]).good.count
+
+
+def test_criterion_dz_without_a_drop_zone_is_a_one_line_error() -> None:
+    res = runner.invoke(
+        app, ["plan", str(ROOT / "scenarios" / "example_site.yaml"), "--criterion", "dz"]
+    )
+    assert res.exit_code == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "criterion: 'dz' plans for a drop zone" in lines[0], lines
+
+
+def test_an_unknown_criterion_is_a_one_line_error() -> None:
+    res = runner.invoke(app, ["plan", str(EXAMPLE), "--criterion", "circle"])
+    assert res.exit_code == 2
+    assert res.stderr.strip() == (
+        "dropsim: error: --criterion: expected 'radius' or 'dz', got 'circle'"
+    )
+
+
+def test_a_dz_without_a_site_and_a_missing_file_are_one_line_errors(tmp_path: Path) -> None:
+    base = EXAMPLE.read_text()
+    no_site = base.replace("  terrain: terrain/example_site_terrain.csv\n", "")
+    no_site = no_site.replace(
+        "site:\n  latitude_deg: 47.0\n  longitude_deg: 8.0\n  elevation_m: 420.0\n", ""
+    )
+    no_site = no_site.replace(
+        "target: {latitude_deg: 47.0107934, longitude_deg: 7.9960550}",
+        "target: {north_m: 1200.0, east_m: -300.0}",
+    )
+    path = tmp_path / "no_site.yaml"
+    path.write_text(no_site)
+    shutil.copytree(ROOT / "scenarios" / "dz", tmp_path / "dz")
+    shutil.copytree(ROOT / "scenarios" / "soundings", tmp_path / "soundings")
+    res = runner.invoke(app, ["validate", str(path)])
+    assert res.exit_code == 2
+    assert res.stderr.strip().endswith(
+        "dz: drop-zone polygons are in latitude and longitude: they need a site (site:)"
+    )
+    missing = tmp_path / "missing.yaml"
+    missing.write_text(base.replace("dz/example_site_shed.kml", "dz/nowhere.kml"))
+    shutil.copytree(ROOT / "scenarios" / "terrain", tmp_path / "terrain")
+    res = runner.invoke(app, ["validate", str(missing)])
+    assert res.exit_code == 2
+    assert "dz.hazards[1]: polygon file" in res.stderr and "file not found" in res.stderr
