@@ -327,7 +327,14 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
     ("", "site"): (
         "mapping",
         "none",
-        "Geodetic NED origin: latitude_deg, longitude_deg (WGS84), elevation_m (above sea level).",
+        "Geodetic NED origin: latitude_deg, longitude_deg (WGS84), elevation_m (above sea level); "
+        "terrain: a GeoTIFF or plain-grid elevation file (docs/guide/terrain-and-drop-zone.md).",
+    ),
+    ("", "dz"): (
+        "mapping",
+        "none",
+        "The drop zone: boundary (a GeoJSON or KML polygon file) and hazards (a list of them); "
+        "needs a site (docs/guide/terrain-and-drop-zone.md).",
     ),
     ("", "atmosphere"): (
         "mapping",
