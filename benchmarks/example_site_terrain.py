@@ -13,11 +13,14 @@ west of it:
   the target;
 * ``scenarios/dz/example_site_shed.kml``: a 25 m by 30 m shed 20 m south-west of it.
 
-Run from the repository's root: ``python benchmarks/example_site_terrain.py``.
+Run from the repository's root: ``python benchmarks/example_site_terrain.py``; with
+``--figure RUN`` (a campaign folder of the scenario) it draws the guide's map instead,
+``docs/guide/terrain-and-drop-zone.png``.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from pathlib import Path
@@ -91,7 +94,29 @@ def kml(name: str, ring: list[list[float]]) -> str:
     )
 
 
+def figure(run: Path) -> None:
+    """The guide's map from a campaign of scenarios/example_site_dz.yaml."""
+    from dropsim.campaign.dz import drop_zone_summary
+    from dropsim.io.results import read_impacts, stored_scenario
+    from dropsim.report import drop_zone_figure
+
+    df, meta = read_impacts(run)
+    scenario = stored_scenario(run, meta)
+    assert scenario.drop_zone is not None
+    summary = drop_zone_summary(scenario.drop_zone, df)
+    fig = drop_zone_figure(scenario, df, [h.line() for h in summary.hazards])
+    out = ROOT / "docs/guide/terrain-and-drop-zone.png"
+    fig.savefig(out, dpi=90)
+    print(f"wrote {out.relative_to(ROOT)}")
+
+
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--figure", type=Path, help="draw the guide's map from this campaign")
+    args = parser.parse_args()
+    if args.figure is not None:
+        figure(args.figure)
+        return
     (ROOT / "scenarios/terrain").mkdir(exist_ok=True)
     (ROOT / "scenarios/dz").mkdir(exist_ok=True)
     (ROOT / "scenarios/terrain/example_site_terrain.csv").write_text(terrain_csv())

@@ -271,6 +271,7 @@ def build_report(
     budget = read_budget(budget_dir, meta, results) if budget_dir is not None else None
     stats = campaign_stats(df, meta.root_seed)
     name, wind_heading = name_and_wind_heading(meta.scenario_text)
+    dz_html = drop_zone_html(results, meta, df)
     return _page(
         df,
         meta,
@@ -281,6 +282,56 @@ def build_report(
         about=about,
         budget=budget,
         n_worst=n_worst,
+        drop_zone=dz_html,
+    )
+
+
+def drop_zone_figure(scenario: Any, df: pd.DataFrame, lines: Sequence[str]) -> Any:
+    """The drop-zone map of a campaign (:func:`dropsim.plots_dz.drop_zone_plot`): its
+    boundary, hazards (labelled by ``lines``, their summary lines), terrain and impacts."""
+    from dropsim.plots_dz import drop_zone_plot
+
+    zone, nom = scenario.drop_zone, scenario.nominal
+    t = nom.terrain
+    terrain = None if t is None else (t.north_m, t.east_m, t.height_m + nom.ground_elevation_m)
+    landed = df["status"].to_numpy() == "landed"
+    return drop_zone_plot(
+        zone.boundary.rings_ned,
+        [(line, h.rings_ned) for line, h in zip(lines, zone.hazards, strict=True)],
+        impact_north_m=np.where(landed, df["impact_north_m"].to_numpy(dtype=float), np.nan),
+        impact_east_m=np.where(landed, df["impact_east_m"].to_numpy(dtype=float), np.nan),
+        target_north_m=nom.target_north_m,
+        target_east_m=nom.target_east_m,
+        terrain=terrain,
+        title=f"{scenario.name}: impacts on the drop zone",
+    )
+
+
+def drop_zone_html(results: Path, meta: ImpactsMetadata, df: pd.DataFrame) -> str:
+    """The report's drop-zone section ('' for a campaign without ``dz:``): the proportions
+    and the map, from the polygons the campaign folder keeps."""
+    from dropsim.campaign.dz import drop_zone_summary, names_drop_zone
+
+    if not names_drop_zone(meta.scenario_text):
+        return ""
+    from dropsim.io.results import stored_scenario
+    from dropsim.io.scenario_yaml import ScenarioError
+
+    try:
+        scenario = stored_scenario(results, meta)
+    except ScenarioError as exc:
+        raise ReportError(f"dz: {exc}") from None
+    if scenario.drop_zone is None:  # pragma: no cover - names_drop_zone said it has one
+        return ""
+    summary = drop_zone_summary(scenario.drop_zone, df)
+    labels = [h.line() for h in summary.hazards]
+    fig = _png_data_uri(drop_zone_figure(scenario, df, labels))
+    items = "".join(f"<li>{html.escape(line)}</li>" for line in summary.lines())
+    return (
+        f"<h2>Drop zone</h2><ul>{items}</ul>"
+        f'<figure><img src="{fig}" alt="impacts on the drop zone" width="560">'
+        "<figcaption>Impacts on the drop zone seen from above (north up), the boundary "
+        "(green), the hazards (red) and the terrain's contours.</figcaption></figure>"
     )
 
 
@@ -295,6 +346,7 @@ def _page(
     about: str,
     budget: Budget | None,
     n_worst: int,
+    drop_zone: str = "",
 ) -> str:
     esc = html.escape
     x = df["miss_downwind_m"].to_numpy(dtype=float)
@@ -384,6 +436,9 @@ def _page(
         f"<p class='sub'>{esc(stats.failure_policy)}. Radius quantiles: "
         f"{esc(stats.interpolation)}.</p>"
     )
+
+    if drop_zone:
+        add(drop_zone)
 
     add(f"<h2>Worst {min(n_worst, stats.n_landed)} drops and their inputs</h2>")
     head, rows = _worst_rows(df, n_worst)

@@ -159,3 +159,13 @@ def test_a_dz_without_a_site_and_a_missing_file_are_one_line_errors(tmp_path: Pa
     res = runner.invoke(app, ["validate", str(missing)])
     assert res.exit_code == 2
     assert "dz.hazards[1]: polygon file" in res.stderr and "file not found" in res.stderr
+
+
+@pytest.mark.slow
+def test_the_report_has_the_drop_zone_section(campaign: Path) -> None:
+    from dropsim.report import build_report
+
+    text = build_report(campaign)
+    assert "<h2>Drop zone</h2>" in text
+    assert "p(in hazard dz/example_site_shed.kml) = " in text
+    assert 'alt="impacts on the drop zone"' in text

@@ -19,7 +19,13 @@ import numpy as np
 import pandas as pd
 
 from dropsim.campaign.plan import CI_LEVEL, wilson_interval
-from dropsim.io.dz_polygons import Area, DropZone, DropZoneOutcome
+from dropsim.io.dz_polygons import (
+    BOUNDARY_COLOUR,
+    HAZARD_COLOUR,
+    Area,
+    DropZone,
+    DropZoneOutcome,
+)
 
 
 @dataclass(frozen=True)
@@ -209,10 +215,6 @@ def stored_drop_zone(results: Path, scenario_text: str) -> DropZone | None:
 
 
 # -- maps ------------------------------------------------------------------------------------------
-
-#: Colours of the drawn boundary and hazards (maps and plots).
-BOUNDARY_COLOUR = "#2ca02c"
-HAZARD_COLOUR = "#d62728"
 
 
 def _rings(area: Area, colour: str, kind: str, properties: dict[str, Any]) -> list[Any]:

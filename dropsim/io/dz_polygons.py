@@ -30,6 +30,9 @@ from dropsim.io.geodesy import geodetic_to_ned
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
+#: Colours of a drawn boundary and hazards (maps and plots).
+BOUNDARY_COLOUR = "#2ca02c"
+HAZARD_COLOUR = "#d62728"
 #: Largest polygon file read [bytes].
 MAX_POLYGON_FILE_BYTES = 16 * 1024 * 1024
 EXTRA_HINT = "install dropsim's terrain extra: pip install 'dropsim[terrain]'"
