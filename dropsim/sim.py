@@ -532,13 +532,7 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
     w0n, w0e = wind_table.at(cfg.release_altitude_m)
     state = release_state(cfg, w0n, w0e)
     terrain = cfg.terrain
-    if terrain is not None:
-        try:
-            clearance_m = terrain.clearance_m(state)
-        except TerrainExtentError as exc:
-            return _failed("error", f"at release: {exc}", [])
-        if not clearance_m > 0.0:
-            return _failed("error", "terrain: guided flight starts at or below the ground", [])
+    _check_release_over_terrain(terrain, state)
     navigator = Navigator(
         cfg.navigation,
         prior_wind_ned_mps=cfg.prior_wind_ned_mps or (0.0, 0.0),
@@ -593,23 +587,17 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
         else:
             applied = servo.deliver(brake, n_sub, st.dt_s)
         n_done = step(state, applied, wind_table)
-        if terrain is None or not _state_ok(buf[n_done].tolist()):
-            grounded = bool(buf[n_done, dynamics.IX_D] >= 0.0)
-        else:
-            try:
-                n_done, grounded = _over_terrain(
-                    terrain, buf, n_done, applied, step_one, one, wind_table
-                )
-            except TerrainExtentError as exc:
-                return _failed("error", f"t = {t:.1f} s: {exc}", events)
+        n_done, where = _period_end(terrain, buf, n_done, applied, (step_one, one, wind_table))
         new = buf[n_done]
         if not _state_ok(new.tolist()):
             return _failed("diverged", f"plant state diverged at t = {t:.1f} s", events)
-        if grounded:  # the step that reached the ground is the last written
+        if where == _GROUND:  # the step that reached the ground is the last written
             prev = buf[n_done - 1]
             return _impact(
                 cfg, prev, new, t + (n_done - 1) * st.dt_s, st.dt_s, events, rec if record else None
             )
+        if where != _AIR:  # the path left the terrain's grid
+            return _failed("error", f"t = {t:.1f} s: {where}", events)
         state = new.copy()
         n_periods += 1
         t = n_periods * st.control_period_s
@@ -619,6 +607,45 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
                 f"still airborne at {-state[dynamics.IX_D]:.0f} m after {st.max_time_s:.0f} s",
                 events,
             )
+
+
+_GROUND, _AIR = "ground", "air"
+
+
+def _check_release_over_terrain(terrain: Terrain | None, state: FloatArray) -> None:
+    """Guided flight must start inside the terrain's grid and above its ground (a
+    ``ValueError`` otherwise, the drop's error row)."""
+    if terrain is None:
+        return
+    try:
+        clearance_m = terrain.clearance_m(state)
+    except TerrainExtentError as exc:
+        raise TerrainExtentError(f"at release: {exc}") from None
+    if not clearance_m > 0.0:
+        raise ValueError(
+            f"terrain: guided flight starts {-clearance_m:.1f} m below the ground under it "
+            "(expected a release above the terrain)"
+        )
+
+
+def _period_end(
+    terrain: Terrain | None,
+    buf: FloatArray,
+    n_done: int,
+    applied: FloatArray,
+    single_step: tuple[Callable[[FloatArray, FloatArray, dynamics.WindTable], int], FloatArray,
+                       dynamics.WindTable],
+) -> tuple[int, str]:  # fmt: skip
+    """The period's last row in ``buf`` and where it is: ``"ground"``, ``"air"``, or why the
+    path cannot go on (it left the terrain's grid). Without a terrain, the plant's own test
+    ``down >= 0`` on its last step."""
+    if terrain is None or not _state_ok(buf[n_done].tolist()):
+        return n_done, _GROUND if buf[n_done, dynamics.IX_D] >= 0.0 else _AIR
+    try:
+        n, grounded = _over_terrain(terrain, buf, n_done, applied, *single_step)
+    except TerrainExtentError as exc:
+        return n_done, str(exc)
+    return n, _GROUND if grounded else _AIR
 
 
 def _over_terrain(

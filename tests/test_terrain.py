@@ -156,18 +156,16 @@ def test_a_path_leaving_the_terrain_is_an_error_row() -> None:
     assert math.isnan(result.impact_north_m)
 
 
-def test_a_release_outside_the_terrain_is_an_error_row() -> None:
+def test_a_release_outside_the_terrain_or_below_it_is_an_error() -> None:
+    """Raised as a ValueError, as a deployment that opens below the ground is: the campaign
+    makes it the drop's error row with its one-line message."""
     small = Terrain.flat(0.0, (-100.0, 100.0), (-100.0, 100.0))
-    result = fly(dataclasses.replace(DropConfig(), terrain=small))
-    assert result.status == "error"
-    assert result.message.startswith("at release: terrain: the point north -760.0 m")
-
-
-def test_a_release_below_the_terrain_is_an_error_row() -> None:
+    message = r"^at release: terrain: the point north -760\.0 m"
+    with pytest.raises(TerrainExtentError, match=message):
+        fly(dataclasses.replace(DropConfig(), terrain=small))
     high = Terrain.flat(800.0, BOX, BOX)
-    result = fly(dataclasses.replace(DropConfig(), terrain=high))
-    assert result.status == "error"
-    assert "at or below the ground" in result.message
+    with pytest.raises(ValueError, match=r"guided flight starts 100\.0 m below the ground"):
+        fly(dataclasses.replace(DropConfig(), terrain=high))
 
 
 def test_bilinear_reproduces_a_plane_and_checks_its_grid() -> None:

@@ -10,7 +10,7 @@ import typer
 from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
 
 if TYPE_CHECKING:
-    from dropsim.io.dz_polygons import DropZone
+    import pandas as pd
 
 #: Format of a plot whose file name has no extension (written to exactly that name).
 DEFAULT_PLOT_FORMAT = "png"
@@ -26,17 +26,19 @@ def plot_format(plot: Path) -> str:
     return plot.suffix[1:].lower() or DEFAULT_PLOT_FORMAT
 
 
-def drop_zone_of(results: Path, scenario_text: str) -> DropZone | None:
-    """The campaign's drop zone (``dz:``), from its folder's copies of the polygon files;
-    a stored scenario or copies that cannot be read fail with one line."""
-    from dropsim.campaign.dz import stored_drop_zone
+def drop_zone_lines(results: Path, scenario_text: str, df: pd.DataFrame) -> list[str]:
+    """The p lines of a campaign with a drop zone (``dz:``; none without), from its folder's
+    copies of the polygon files; a stored scenario or copies that cannot be read fail with
+    one line."""
+    from dropsim.campaign.dz import drop_zone_summary, stored_drop_zone
     from dropsim.io.results import ResultsError
     from dropsim.io.scenario_yaml import ScenarioError
 
     try:
-        return stored_drop_zone(results, scenario_text)
+        zone = stored_drop_zone(results, scenario_text)
     except (ScenarioError, ResultsError) as exc:
         fail(f"dz: {exc}")
+    return [] if zone is None else drop_zone_summary(zone, df).lines()
 
 
 def cep(
@@ -123,14 +125,8 @@ def cep(
     print(heading)
     if partial:
         print(f"{partial}: statistics of the drops finished so far (the campaign is unfinished)")
-    for line in stats.lines(about=about):
+    for line in [*stats.lines(about=about), *drop_zone_lines(results, scenario_text, df)]:
         print(line)
-    zone = drop_zone_of(results, scenario_text)
-    if zone is not None:
-        from dropsim.campaign.dz import drop_zone_summary
-
-        for line in drop_zone_summary(zone, df).lines():
-            print(line)
     if plot is not None:
         from dropsim.io.scenario_yaml import name_and_wind_heading
         from dropsim.plots import cep_plot, miss_histogram

@@ -101,9 +101,7 @@ class Terrain:
         if not np.all(np.isfinite(height)):
             raise ValueError("height_m: expected finite heights (no missing-data nodes)")
         if np.any(np.abs(height) > MAX_RELIEF_M):
-            raise ValueError(
-                f"height_m: expected heights within {MAX_RELIEF_M:g} m of the datum"
-            )
+            raise ValueError(f"height_m: expected heights within {MAX_RELIEF_M:g} m of the datum")
         for name, arr in (("north_m", north), ("east_m", east), ("height_m", height)):
             arr.flags.writeable = False
             object.__setattr__(self, name, arr)
