@@ -117,13 +117,14 @@ def test_plan_with_the_dz_criterion(tmp_path: Path) -> None:
         assert row["within"] == drop_zone_summary(zone, df.iloc[: row["drops"]]).good.count
 
 
-def test_criterion_dz_without_a_drop_zone_is_a_one_line_error() -> None:
-    res = runner.invoke(
-        app, ["plan", str(ROOT / "scenarios" / "example_site.yaml"), "--criterion", "dz"]
-    )
+def test_criterion_dz_without_a_drop_zone_is_a_one_line_error(tmp_path: Path) -> None:
+    out = tmp_path / "plan"
+    path = ROOT / "scenarios" / "example_site.yaml"
+    res = runner.invoke(app, ["plan", str(path), "--criterion", "dz", "--out", str(out)])
     assert res.exit_code == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "criterion: 'dz' plans for a drop zone" in lines[0], lines
+    assert not out.exists()  # refused before the plan's folder is made
 
 
 def test_an_unknown_criterion_is_a_one_line_error() -> None:

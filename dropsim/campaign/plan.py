@@ -399,6 +399,9 @@ def kinematic_estimate(scenario: Scenario, settings: PlanSettings, mode: str) ->
     )
 
 
+_NO_DROP_ZONE = "criterion: 'dz' plans for a drop zone; the scenario has no dz: section"
+
+
 def _criterion_radius_m(scenario: Scenario, settings: PlanSettings) -> float:
     """How far from the target a success may land: the radius, or the drop zone's farthest
     boundary point."""
@@ -407,7 +410,7 @@ def _criterion_radius_m(scenario: Scenario, settings: PlanSettings) -> float:
     from dropsim.campaign.dz import reach_radius_m
 
     if scenario.drop_zone is None:
-        raise PlanError("criterion: 'dz' plans for a drop zone; the scenario has no dz: section")
+        raise PlanError(_NO_DROP_ZONE)
     nom = scenario.nominal
     return reach_radius_m(scenario.drop_zone, nom.target_north_m, nom.target_east_m)
 
@@ -1475,6 +1478,8 @@ def plan_release(
         As raised by the campaign of a point (its drops are saved; ``resume`` continues).
     """
     check_plannable(scenario)
+    if settings.criterion == "dz" and scenario.drop_zone is None:
+        raise PlanError(_NO_DROP_ZONE)
     out_dir = Path(out_dir)
     old_doc = None
     if update is not None:
