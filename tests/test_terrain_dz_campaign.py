@@ -170,3 +170,20 @@ def test_the_report_has_the_drop_zone_section(campaign: Path) -> None:
     assert "<h2>Drop zone</h2>" in text
     assert "p(in hazard dz/example_site_shed.kml) = " in text
     assert 'alt="impacts on the drop zone"' in text
+
+
+def test_a_target_elevation_off_the_terrain_is_warned_about(tmp_path: Path) -> None:
+    from dropsim.io.plausibility import check_scenario
+
+    for sub in ("dz", "terrain", "soundings"):
+        shutil.copytree(ROOT / "scenarios" / sub, tmp_path / sub)
+    text = EXAMPLE.read_text().replace(
+        "longitude_deg: 7.9960550}", "longitude_deg: 7.9960550, elevation_m: 430.0}"
+    )
+    (tmp_path / "off.yaml").write_text(text)
+    warnings = [str(w) for w in check_scenario(load_scenario(tmp_path / "off.yaml"))]
+    assert any(
+        w.startswith("target.elevation_m: 430 m, 8.8 m above the terrain under the target")
+        for w in warnings
+    ), warnings
+    assert check_scenario(load_scenario(EXAMPLE)) == []  # the terrain's own: no warning

@@ -215,9 +215,40 @@ def check_scenario(scenario: Scenario) -> list[ScenarioWarning]:
             )
         )
     out.extend(_density_warnings(scenario))
+    out.extend(_terrain_warnings(scenario))
     findings = (*scenario.vehicle_warnings, *_vehicle_findings(nom.flown_parafoil))
     out.extend(ScenarioWarning(key="parafoil", message=m) for m in findings)
     return out
+
+
+#: A target's elevation this far from the terrain under it is warned about [m].
+MAX_TARGET_ABOVE_TERRAIN_M = 1.0
+
+
+def _terrain_warnings(scenario: Scenario) -> list[ScenarioWarning]:
+    """A ``target.elevation_m`` away from the terrain under the target: guidance aims at the
+    target's elevation, the drops end on the terrain."""
+    nom = scenario.nominal
+    if nom.terrain is None:
+        return []
+    try:
+        height = nom.terrain.height_at(nom.target_north_m, nom.target_east_m)
+    except ValueError:  # the reader has refused a target outside the terrain
+        return []
+    if abs(height) <= MAX_TARGET_ABOVE_TERRAIN_M:
+        return []
+    return [
+        ScenarioWarning(
+            key="target.elevation_m",
+            message=(
+                f"{nom.ground_elevation_m:g} m, {abs(height):.1f} m "
+                f"{'below' if height > 0 else 'above'} the terrain under the target "
+                f"({nom.ground_elevation_m + height:.1f} m): guidance aims at the target's "
+                "elevation and the drops end on the terrain (leave it out to take the "
+                "terrain's)"
+            ),
+        )
+    ]
 
 
 def _density_warnings(scenario: Scenario) -> list[ScenarioWarning]:
