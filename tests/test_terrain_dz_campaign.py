@@ -187,3 +187,36 @@ def test_a_target_elevation_off_the_terrain_is_warned_about(tmp_path: Path) -> N
         for w in warnings
     ), warnings
     assert check_scenario(load_scenario(EXAMPLE)) == []  # the terrain's own: no warning
+
+
+def test_a_geotiff_terrain_is_a_binary_input_file_read_back_from_its_copy(tmp_path: Path) -> None:
+    """site.terrain naming a GeoTIFF: read through the input files as bytes, its digest
+    recorded, and the resolved scenario rebuilt from the campaign folder's copy."""
+    from test_terrain import geotiff, north_up
+
+    from dropsim.io.results import write_input_copies
+    from dropsim.io.scenario_yaml import scenario_from_stored_text, scenario_to_text
+
+    # a plane 421 m + 1 % northwards (the sounding starts at 420 m) over the example's area
+    lons, lats = np.linspace(7.90, 8.02, 121), np.linspace(47.04, 46.97, 71)
+    rows = 421.0 + 0.01 * (lats[:, None] - 47.0107934) * 111_200.0 + 0.0 * lons[None, :]
+    data = geotiff("EPSG:4326", north_up(7.90 - 0.0005, 47.04 + 0.0005, 0.001, 0.001), rows)
+    for sub in ("dz", "soundings"):
+        shutil.copytree(ROOT / "scenarios" / sub, tmp_path / sub)
+    (tmp_path / "dem.tif").write_bytes(data)
+    text = EXAMPLE.read_text().replace("terrain/example_site_terrain.csv", "dem.tif")
+    (tmp_path / "tif.yaml").write_text(text)
+    sc = load_scenario(tmp_path / "tif.yaml")
+    assert sc.nominal.terrain is not None
+    assert abs(sc.nominal.ground_elevation_m - 421.0) < 0.05  # the plane under the target
+    (f,) = [f for f in sc.input_files if f.key == "site.terrain"]
+    assert f.name == "dem.tif" and f.size_bytes == len(data)
+    folder = tmp_path / "campaign"
+    folder.mkdir()
+    write_input_copies(folder, sc.input_files)
+    (tmp_path / "dem.tif").unlink()  # the copy is what is read back
+    again = scenario_from_stored_text(
+        scenario_to_text(sc), str(folder), copies=read_input_copies(folder)
+    )
+    assert again.nominal.terrain == sc.nominal.terrain
+    assert again.nominal.ground_elevation_m == sc.nominal.ground_elevation_m
