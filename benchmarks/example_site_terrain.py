@@ -97,7 +97,8 @@ def kml(name: str, ring: list[list[float]]) -> str:
 def figure(run: Path) -> None:
     """The guide's map from a campaign of scenarios/example_site_dz.yaml."""
     from dropsim.campaign.dz import drop_zone_summary
-    from dropsim.io.results import read_impacts, stored_scenario
+    from dropsim.io.campaign_folder import stored_scenario
+    from dropsim.io.impacts_table import read_impacts
     from dropsim.report import drop_zone_figure
 
     df, meta = read_impacts(run)

@@ -33,7 +33,7 @@ from dropsim import _numerics
 
 _numerics.pin()  # before numpy is imported (a second line of defence: see dropsim._numerics)
 
-__version__ = "0.2.0"
+from dropsim._version import __version__  # noqa: E402 (after the pin)
 
 #: Public name -> the module that defines it (loaded on first access).
 _PUBLIC: dict[str, str] = {
@@ -47,6 +47,7 @@ _PUBLIC: dict[str, str] = {
     "trajectory_frame": "dropsim._api",
     "impact_columns": "dropsim._api",
     "plot_impacts": "dropsim._api",
+    "summary_frame": "dropsim._api",
     # results and inputs
     "Impacts": "dropsim._api",
     "Scenario": "dropsim.scenario",
@@ -56,15 +57,15 @@ _PUBLIC: dict[str, str] = {
     "PlanRecord": "dropsim.trajectory",
     "CampaignSummary": "dropsim.campaign.runner",
     "Progress": "dropsim.campaign.runner",
-    "DispersionStats": "dropsim.campaign.stats",
-    "Ellipse": "dropsim.campaign.stats",
-    "RatioBin": "dropsim.campaign.stats",
-    "ErrorBudget": "dropsim.campaign.budget",
-    "BudgetRow": "dropsim.campaign.budget",
-    "ImpactsMetadata": "dropsim.io.results",
+    "DispersionStats": "dropsim.summaries",
+    "Ellipse": "dropsim.summaries",
+    "RatioBin": "dropsim.summaries",
+    "ErrorBudget": "dropsim.summaries",
+    "BudgetRow": "dropsim.summaries",
+    "ImpactsMetadata": "dropsim.io.impacts_table",
     # errors
-    "ScenarioError": "dropsim.io.scenario_yaml",
-    "ResultsError": "dropsim.io.results",
+    "ScenarioError": "dropsim.io.fields",
+    "ResultsError": "dropsim.io.atomic",
     "CampaignError": "dropsim.campaign.runner",
     "CampaignInterrupted": "dropsim.campaign.runner",
 }
@@ -97,6 +98,7 @@ __all__ = [
     "plot_impacts",
     "read_impacts",
     "run_campaign",
+    "summary_frame",
     "trajectory_frame",
 ]
 
@@ -111,20 +113,21 @@ if TYPE_CHECKING:  # for type checkers and IDEs; at run time the names load lazi
         plot_impacts,
         read_impacts,
         run_campaign,
+        summary_frame,
         trajectory_frame,
     )
-    from dropsim.campaign.budget import BudgetRow, ErrorBudget
     from dropsim.campaign.runner import (
         CampaignError,
         CampaignInterrupted,
         CampaignSummary,
         Progress,
     )
-    from dropsim.campaign.stats import DispersionStats, Ellipse, RatioBin
-    from dropsim.io.results import ImpactsMetadata, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError
+    from dropsim.io.atomic import ResultsError
+    from dropsim.io.fields import ScenarioError
+    from dropsim.io.impacts_table import ImpactsMetadata
     from dropsim.scenario import Scenario
     from dropsim.sim import DropResult, PhaseEvent
+    from dropsim.summaries import BudgetRow, DispersionStats, Ellipse, ErrorBudget, RatioBin
     from dropsim.trajectory import PlanRecord, Trajectory
 
 

@@ -23,11 +23,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-import dropsim
-from dropsim.campaign.stats import DispersionStats, campaign_stats
-from dropsim.io.results import IMPACTS, ImpactsMetadata, ResultsError, read_impacts, read_run_log
-from dropsim.io.scenario_yaml import name_and_wind_heading, resolved_part
+from dropsim._version import __version__
+from dropsim.campaign.stats import campaign_stats
+from dropsim.io.atomic import ResultsError
+from dropsim.io.campaign_folder import read_run_log
+from dropsim.io.impacts_table import IMPACTS, ImpactsMetadata, read_impacts
+from dropsim.io.scenario_identity import name_and_wind_heading, resolved_part
 from dropsim.plots import cep_plot, miss_histogram
+from dropsim.summaries import DispersionStats, residual_share_line
 
 #: Drops listed in the "worst drops" table.
 N_WORST = 10
@@ -141,10 +144,11 @@ def read_budget(budget_dir: Path, meta: ImpactsMetadata, source: Path) -> Budget
         Not a budget directory, a variant missing or unreadable, or the budget of another
         scenario (a variant's resolved scenario is not the one this campaign's budget flies).
     """
-    from dropsim.campaign.budget import budget_variants, residual_share_line, verdict_lines
+    from dropsim.campaign.budget import budget_variants, verdict_lines
     from dropsim.campaign.runner import campaign_identity
-    from dropsim.io.results import stored_identity_digest
-    from dropsim.io.scenario_yaml import ScenarioError, scenario_from_stored_text
+    from dropsim.io.campaign_folder import stored_identity_digest
+    from dropsim.io.fields import ScenarioError
+    from dropsim.io.scenario_identity import scenario_from_stored_text
 
     budget_dir = Path(budget_dir)
     if not budget_dir.is_dir():
@@ -260,7 +264,7 @@ def build_report(
 
     Raises
     ------
-    ReportError, dropsim.io.results.ResultsError
+    ReportError, dropsim.io.atomic.ResultsError
         One line.
     """
     if about not in ("target", "mpi"):
@@ -287,9 +291,9 @@ def build_report(
 
 
 def drop_zone_figure(scenario: Any, df: pd.DataFrame, lines: Sequence[str]) -> Any:
-    """The drop-zone map of a campaign (:func:`dropsim.plots_dz.drop_zone_plot`): its
+    """The drop-zone map of a campaign (:func:`dropsim.plots.dz.drop_zone_plot`): its
     boundary, hazards (labelled by ``lines``, their summary lines), terrain and impacts."""
-    from dropsim.plots_dz import drop_zone_plot
+    from dropsim.plots.dz import drop_zone_plot
 
     zone, nom = scenario.drop_zone, scenario.nominal
     t = nom.terrain
@@ -314,8 +318,8 @@ def drop_zone_html(results: Path, meta: ImpactsMetadata, df: pd.DataFrame) -> st
 
     if not names_drop_zone(meta.scenario_text):
         return ""
-    from dropsim.io.results import stored_scenario
-    from dropsim.io.scenario_yaml import ScenarioError
+    from dropsim.io.campaign_folder import stored_scenario
+    from dropsim.io.fields import ScenarioError
 
     try:
         scenario = stored_scenario(results, meta)
@@ -389,7 +393,7 @@ def _page(
     add(
         f'<p class="sub">dropsim campaign report: {stats.n_drops} drops, '
         f"{stats.n_landed} landed; generated {esc(generated)} by dropsim "
-        f"{esc(dropsim.__version__)}</p>"
+        f"{esc(__version__)}</p>"
     )
 
     add("<h2>Run</h2>")

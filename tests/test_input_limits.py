@@ -27,10 +27,12 @@ from typer.testing import CliRunner
 
 from dropsim.cli import _common, app
 from dropsim.io import safe_yaml
+from dropsim.io.campaign_folder import CampaignIdentity
+from dropsim.io.fields import ScenarioError
 from dropsim.io.impacts_schema import impacts_schema
-from dropsim.io.results import CampaignIdentity, PartStore
-from dropsim.io.scenario_yaml import ScenarioError, load_scenario
-from dropsim.scenario import MAX_DROPS
+from dropsim.io.parts import PartStore
+from dropsim.io.scenario_reader import load_scenario
+from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED
 
 ROOT = Path(__file__).resolve().parents[1]
 MONTE_CARLO = ROOT / "scenarios" / "slegers2011_montecarlo.yaml"
@@ -248,6 +250,12 @@ def test_gust_step_has_a_lower_bound(tmp_path: Path, step: float, word: str) -> 
     assert word in str(info.value)
 
 
+def test_the_parsers_root_seed_bound_is_the_scenarios() -> None:
+    """The commands check --seed against the root-seed bound of the scenario model (repeated
+    in the CLI so that its checks import no numerical core)."""
+    assert _common.MAX_ROOT_SEED == MAX_ROOT_SEED == 2**63 - 1
+
+
 def test_drop_count_is_bounded_and_no_campaign_size_list(tmp_path: Path) -> None:
     """``--drops 1000000000000`` (and ``campaign.drops``) is refused at the documented
     maximum of 10^8, and the drops still to fly of a 10^8-drop campaign are runs of ids,
@@ -439,12 +447,12 @@ def test_internal_error_shows_traceback_and_asks_for_a_report(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """An unexpected exception is a bug: its traceback, one line asking for a report, exit 1."""
-    import dropsim.io.scenario_yaml as scenario_yaml
+    import dropsim.io.scenario_reader as scenario_reader
 
     def broken(path: object, **kwargs: object) -> None:
         raise ZeroDivisionError("a deliberate bug")
 
-    monkeypatch.setattr(scenario_yaml, "load_scenario", broken)
+    monkeypatch.setattr(scenario_reader, "load_scenario", broken)
     res = runner.invoke(app, ["validate", str(MONTE_CARLO)])
     assert res.exit_code == 1
     assert "Traceback" in res.output and "ZeroDivisionError: a deliberate bug" in res.output

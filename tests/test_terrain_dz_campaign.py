@@ -17,8 +17,8 @@ from typer.testing import CliRunner
 
 from dropsim.campaign.dz import drop_zone_summary
 from dropsim.cli import app
-from dropsim.io.results import read_input_copies
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.campaign_folder import read_input_copies
+from dropsim.io.scenario_reader import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "scenarios" / "example_site_dz.yaml"
@@ -194,8 +194,9 @@ def test_a_geotiff_terrain_is_a_binary_input_file_read_back_from_its_copy(tmp_pa
     recorded, and the resolved scenario rebuilt from the campaign folder's copy."""
     from test_terrain import geotiff, north_up
 
-    from dropsim.io.results import write_input_copies
-    from dropsim.io.scenario_yaml import scenario_from_stored_text, scenario_to_text
+    from dropsim.io.campaign_folder import write_input_copies
+    from dropsim.io.scenario_identity import scenario_from_stored_text
+    from dropsim.io.scenario_writer import scenario_to_text
 
     # a plane 421 m + 1 % northwards (the sounding starts at 420 m) over the example's area
     lons, lats = np.linspace(7.90, 8.02, 121), np.linspace(47.04, 46.97, 71)

@@ -183,7 +183,7 @@ def reach_radius_m(zone: DropZone, target_north_m: float, target_east_m: float) 
 def names_drop_zone(scenario_text: str) -> bool:
     """Whether a table's stored scenario has a ``dz:`` section (without building it)."""
     from dropsim.io.safe_yaml import YamlFileError, parse_yaml
-    from dropsim.io.scenario_yaml import resolved_part
+    from dropsim.io.scenario_identity import resolved_part
 
     part = resolved_part(scenario_text)
     if part is None:
@@ -201,13 +201,13 @@ def stored_drop_zone(results: Path, scenario_text: str) -> DropZone | None:
 
     Raises
     ------
-    dropsim.io.scenario_yaml.ScenarioError, dropsim.io.results.ResultsError
+    dropsim.io.fields.ScenarioError, dropsim.io.atomic.ResultsError
         The stored scenario or its copies cannot be read (one line).
     """
     if not names_drop_zone(scenario_text):
         return None
-    from dropsim.io.results import read_input_copies
-    from dropsim.io.scenario_yaml import scenario_from_stored_text
+    from dropsim.io.campaign_folder import read_input_copies
+    from dropsim.io.scenario_identity import scenario_from_stored_text
 
     path = Path(results)
     copies = read_input_copies(path if path.is_dir() else path.parent)

@@ -91,41 +91,54 @@ def fly_lines(scenario: Scenario, root_seed: int, ids: list[int]) -> list[MapLin
     return lines
 
 
+_ResultsArgument = Annotated[
+    Path,
+    typer.Argument(
+        help="impacts.parquet of 'dropsim run' (or its directory), trajectory.parquet "
+        "of 'dropsim fly', or the folder of 'dropsim plan' (with --scenario).",
+        show_default=False,
+    ),
+]
+
+_GeojsonOption = Annotated[
+    Path | None, typer.Option("--geojson", help="Write an RFC 7946 GeoJSON file here.")
+]
+
+_SiteOption = Annotated[
+    str | None,
+    typer.Option(
+        "--site",
+        help="LAT,LON[,ELEV]: WGS84 position of the NED origin (degrees; ELEV metres "
+        "above the ellipsoid, default 0).",
+    ),
+]
+
+_TrajectoriesOption = Annotated[
+    str | None,
+    typer.Option(
+        "--trajectories",
+        help="Also draw these drops' 3-D trajectories (re-flown): ids like 3,17 or worst:N.",
+    ),
+]
+
+_AboutOption = Annotated[
+    str, typer.Option("--about", help="Centre of the CEP circle: target or mpi.")
+]
+
+_ScenarioOption = Annotated[
+    Path | None,
+    typer.Option("--scenario", help="The scenario a plan folder was made from."),
+]
+
+
 def export(
-    results: Annotated[
-        Path,
-        typer.Argument(
-            help="impacts.parquet of 'dropsim run' (or its directory), trajectory.parquet "
-            "of 'dropsim fly', or the folder of 'dropsim plan' (with --scenario).",
-            show_default=False,
-        ),
-    ],
+    results: _ResultsArgument,
     kml: Annotated[Path | None, typer.Option("--kml", help="Write a KML file here.")] = None,
-    geojson: Annotated[
-        Path | None, typer.Option("--geojson", help="Write an RFC 7946 GeoJSON file here.")
-    ] = None,
-    site: Annotated[
-        str | None,
-        typer.Option(
-            "--site",
-            help="LAT,LON[,ELEV]: WGS84 position of the NED origin (degrees; ELEV metres "
-            "above the ellipsoid, default 0).",
-        ),
-    ] = None,
-    trajectories: Annotated[
-        str | None,
-        typer.Option(
-            "--trajectories",
-            help="Also draw these drops' 3-D trajectories (re-flown): ids like 3,17 or worst:N.",
-        ),
-    ] = None,
-    about: Annotated[
-        str, typer.Option("--about", help="Centre of the CEP circle: target or mpi.")
-    ] = "target",
-    scenario: Annotated[
-        Path | None,
-        typer.Option("--scenario", help="The scenario a plan folder was made from."),
-    ] = None,
+    geojson: _GeojsonOption = None,
+    site: _SiteOption = None,
+    trajectories: _TrajectoriesOption = None,
+    about: _AboutOption = "target",
+    scenario: _ScenarioOption = None,
 ) -> None:
     """Put a campaign's impacts on a map: each drop's impact (coloured by miss, with its id,
     status and miss), the target, the CEP circle, the 50 % and 95 % ellipses and the mean
@@ -138,20 +151,8 @@ def export(
         fail(f"--about: expected 'target' or 'mpi', got {about!r}")
 
     from dropsim.io.maps import MapError, write_maps
-    from dropsim.io.trajectory import is_trajectory_file
 
-    if results.is_dir() and (results / "plan.json").is_file():
-        if trajectories is not None:
-            fail("--trajectories: only for an impacts table (this is a release plan)")
-        layers, where = _plan_layers(results, scenario, site)
-    elif scenario is not None:
-        fail("--scenario: only for the folder of a release plan (dropsim plan)")
-    elif results.is_file() and is_trajectory_file(results):
-        if trajectories is not None:
-            fail("--trajectories: only for an impacts table (this is one drop's trajectory)")
-        layers, where = _trajectory_layers(results, site)
-    else:
-        layers, where = _impact_layers(results, site, trajectories, about)
+    layers, where = _layers(results, scenario, site, trajectories, about)
     try:
         written = [str(p) for p in write_maps(layers, where, geojson=geojson, kml=kml)]
     except MapError as exc:
@@ -159,6 +160,26 @@ def export(
     n = sum(1 for _ in layers.items())
     print(f"{layers.title}: {n} features at {_site_text(where)}")
     print("wrote " + " and ".join(written))
+
+
+def _layers(
+    results: Path, scenario: Path | None, site: str | None, trajectories: str | None, about: str
+) -> Any:
+    """The map's layers and its origin: of a release plan, one drop's trajectory or a
+    campaign's impacts, whichever ``results`` is."""
+    from dropsim.io.trajectory import is_trajectory_file
+
+    if results.is_dir() and (results / "plan.json").is_file():
+        if trajectories is not None:
+            fail("--trajectories: only for an impacts table (this is a release plan)")
+        return _plan_layers(results, scenario, site)
+    if scenario is not None:
+        fail("--scenario: only for the folder of a release plan (dropsim plan)")
+    if results.is_file() and is_trajectory_file(results):
+        if trajectories is not None:
+            fail("--trajectories: only for an impacts table (this is one drop's trajectory)")
+        return _trajectory_layers(results, site)
+    return _impact_layers(results, site, trajectories, about)
 
 
 def _site_text(site: Site) -> str:
@@ -170,9 +191,11 @@ def _site_text(site: Site) -> str:
 
 def _impact_layers(results: Path, site: str | None, trajectories: str | None, about: str) -> Any:
     from dropsim.campaign.stats import campaign_stats
+    from dropsim.io.atomic import ResultsError
+    from dropsim.io.campaign_folder import stored_scenario
+    from dropsim.io.fields import ScenarioError
+    from dropsim.io.impacts_table import read_impacts
     from dropsim.io.maps import impact_layers
-    from dropsim.io.results import ResultsError, read_impacts, stored_scenario
-    from dropsim.io.scenario_yaml import ScenarioError
 
     try:
         df, meta = read_impacts(results)
@@ -209,8 +232,9 @@ def _impact_layers(results: Path, site: str | None, trajectories: str | None, ab
 
 def _plan_layers(folder: Path, scenario_path: Path | None, site: str | None) -> Any:
     from dropsim.campaign.plan import PlanError, read_plan_of
+    from dropsim.io.fields import ScenarioError
     from dropsim.io.maps import plan_layers
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     if scenario_path is None:
         fail(f"{folder}: a release plan; pass --scenario FILE, the scenario it was made from")

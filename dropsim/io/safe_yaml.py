@@ -13,7 +13,7 @@ Every scenario, parafoil or other input file goes through :func:`read_yaml_file`
   of an anchor inside itself.
 
 Problems are a :class:`YamlFileError` with a location (``line 3, column 5``, or '') and a
-reason of one short line; :mod:`dropsim.io.scenario_yaml` turns it into its
+reason of one short line; :mod:`dropsim.io.fields` turns it into its
 ``ScenarioError``. The limits are documented in ``docs/reference/exit-codes.md#input-limits``.
 """
 
@@ -23,6 +23,7 @@ import errno
 import os
 import re
 import stat
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -109,7 +110,7 @@ def read_bytes_file(
     limit: str = "dropsim.io.safe_yaml.MAX_FILE_BYTES",
 ) -> bytes:
     """The bytes of a regular file of at most ``max_bytes`` bytes (``limit`` names that
-    bound in the message of a file too large).
+    bound in the message of a file too large; a GeoTIFF is read so).
 
     The file is opened without blocking (a FIFO does not wait for a writer) and checked to
     be a regular file before a byte is read; at most ``max_bytes + 1`` bytes are read, so a
@@ -120,43 +121,55 @@ def read_bytes_file(
     YamlFileError
         Missing, a directory, not a regular file, too large or unreadable.
     """
-    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    fd = _open_without_waiting(path, what)
     try:
-        fd = os.open(path, flags)
-    except FileNotFoundError:
-        raise YamlFileError("", "file not found") from None
-    except IsADirectoryError:
-        raise YamlFileError("", f"is a directory, expected a {what}") from None
-    except OSError as exc:
-        raise YamlFileError("", f"cannot read the file ({exc.strerror or exc})") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        if stat.S_ISDIR(mode):
-            raise YamlFileError("", f"is a directory, expected a {what}")
-        if not stat.S_ISREG(mode):
-            kind = "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
-            raise YamlFileError("", f"is {kind}, not a regular file; expected a {what}")
-        if os.fstat(fd).st_size > max_bytes:
-            raise YamlFileError("", _too_large(max_bytes, limit))
-        chunks: list[bytes] = []
-        size = 0
-        while size <= max_bytes:
-            try:
-                chunk = os.read(fd, max_bytes + 1 - size)
-            except BlockingIOError:  # pragma: no cover - a regular file does not block
-                continue
-            if not chunk:
-                break
-            chunks.append(chunk)
-            size += len(chunk)
-        if size > max_bytes:
-            raise YamlFileError("", _too_large(max_bytes, limit))
+        return _read_regular_file(fd, max_bytes=max_bytes, what=what, limit=limit)
     except OSError as exc:
         if exc.errno == errno.EISDIR:
             raise YamlFileError("", f"is a directory, expected a {what}") from None
         raise YamlFileError("", f"cannot read the file ({exc.strerror or exc})") from None
     finally:
         os.close(fd)
+
+
+def _open_without_waiting(path: Path, what: str) -> int:
+    """A read-only descriptor of ``path``, opened without blocking (a FIFO does not wait
+    for a writer)."""
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        return os.open(path, flags)
+    except FileNotFoundError:
+        raise YamlFileError("", "file not found") from None
+    except IsADirectoryError:
+        raise YamlFileError("", f"is a directory, expected a {what}") from None
+    except OSError as exc:
+        raise YamlFileError("", f"cannot read the file ({exc.strerror or exc})") from None
+
+
+def _read_regular_file(fd: int, *, max_bytes: int, what: str, limit: str) -> bytes:
+    """At most ``max_bytes`` bytes of the regular file open at ``fd``: anything else, or a
+    larger file (even one that grows while it is read), is refused."""
+    mode = os.fstat(fd).st_mode
+    if stat.S_ISDIR(mode):
+        raise YamlFileError("", f"is a directory, expected a {what}")
+    if not stat.S_ISREG(mode):
+        kind = "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
+        raise YamlFileError("", f"is {kind}, not a regular file; expected a {what}")
+    if os.fstat(fd).st_size > max_bytes:
+        raise YamlFileError("", _too_large(max_bytes, limit))
+    chunks: list[bytes] = []
+    size = 0
+    while size <= max_bytes:
+        try:
+            chunk = os.read(fd, max_bytes + 1 - size)
+        except BlockingIOError:  # pragma: no cover - a regular file does not block
+            continue
+        if not chunk:
+            break
+        chunks.append(chunk)
+        size += len(chunk)
+    if size > max_bytes:
+        raise YamlFileError("", _too_large(max_bytes, limit))
     return b"".join(chunks)
 
 
@@ -190,7 +203,8 @@ class _Loader(yaml.SafeLoader):
         super().fetch_flow_collection_start(TokenClass)
 
     def compose_node(self, parent: Any, index: Any) -> Any:
-        mark = self.peek_event().start_mark
+        peek_event: Callable[[], Any] = self.peek_event  # (untyped in the stubs)
+        mark = peek_event().start_mark
         if self.check_event(yaml.AliasEvent):
             node = super().compose_node(parent, index)
             size = self._sizes.get(id(node))

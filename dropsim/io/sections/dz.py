@@ -1,4 +1,5 @@
-"""The scenario keys of the ground as it is: ``site.terrain`` and the ``dz`` section.
+"""The ``dz`` section, and the terrain helpers of ``site.terrain`` (read in
+:mod:`dropsim.io.sections.placement`): the ground as it is.
 
 ``site: {..., terrain: FILE}`` names an elevation model (:mod:`dropsim.io.terrain`: a GeoTIFF
 or the plain grid). With it the drop's ground (the frame's ``down = 0``, which guidance aims
@@ -18,10 +19,8 @@ they were given. See ``docs/guide/terrain-and-drop-zone.md``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import replace
-from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 from dropsim.frames import Site
 from dropsim.io.dz_polygons import MAX_POLYGON_FILE_BYTES, Area, DropZone, PolygonFileError
@@ -35,40 +34,28 @@ from dropsim.io.terrain import (
 from dropsim.scenario import FromFiles
 from dropsim.truth.terrain import Terrain, TerrainExtentError
 
+if TYPE_CHECKING:
+    from dropsim.io.fields import FieldReader
+
 #: Most hazard files of a drop zone.
 MAX_HAZARDS = 100
 #: The top-level keys of the ``dz`` section.
 DZ_KEYS = ("boundary", "hazards")
 
-
-class _Inputs(Protocol):
-    def read_bytes(
-        self, r: Any, written: str, key: str, *, max_bytes: int, what: str, limit: str
-    ) -> tuple[Path, bytes]: ...
-
-
-class Reader(Protocol):
-    """What these keys need of the scenario's field reader."""
-
-    @property
-    def inputs(self) -> _Inputs: ...
-
-    def error(self, key: str, reason: str) -> Exception: ...
-
-    def mapping(self, value: Any, key: str, *, optional: bool = False) -> dict[str, Any]: ...
-
-    def check_keys(
-        self,
-        m: Mapping[str, Any],
-        key: str,
-        allowed: tuple[str, ...],
-        required: tuple[str, ...],
-    ) -> None: ...
-
-    def string(self, value: Any, key: str) -> str: ...
+#: The key reference's text for the keys no parameter dataclass mirrors.
+KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("", "dz"): (
+        "mapping",
+        "none",
+        (
+            "The drop zone: boundary (a GeoJSON or KML polygon file) and hazards (a list of "
+            "them); needs a site ([terrain and drop zone](../guide/terrain-and-drop-zone.md))."
+        ),
+    ),
+}
 
 
-def read_site_terrain(r: Reader, written: Any, key: str, site: Site) -> Terrain:
+def read_site_terrain(r: FieldReader, written: Any, key: str, site: Site) -> Terrain:
     """The elevations (above mean sea level) of the file ``site.terrain`` names, on a grid
     about the site."""
     name = r.string(written, key)
@@ -87,7 +74,7 @@ def read_site_terrain(r: Reader, written: Any, key: str, site: Site) -> Terrain:
 
 
 def ground_and_terrain(
-    r: Reader,
+    r: FieldReader,
     elevations: Terrain,
     target: tuple[float, float],
     target_elevation_m: float | None,
@@ -115,7 +102,7 @@ def terrain_record(name: Any, terrain: Terrain) -> FromFiles:
     return FromFiles(section="site", keys={"terrain": name}, value=terrain)
 
 
-def _area(r: Reader, written: Any, key: str, site: Site) -> Area:
+def _area(r: FieldReader, written: Any, key: str, site: Site) -> Area:
     name = r.string(written, key)
     path, data = r.inputs.read_bytes(
         r,
@@ -132,7 +119,7 @@ def _area(r: Reader, written: Any, key: str, site: Site) -> Area:
     return replace(area, name=name)  # named as the scenario names it
 
 
-def dz_section(r: Reader, node: Any, site: Site | None) -> tuple[DropZone, FromFiles]:
+def dz_section(r: FieldReader, node: Any, site: Site | None) -> tuple[DropZone, FromFiles]:
     """The ``dz`` section: the drop zone and the record that writes it back as given."""
     m = r.mapping(node, "dz")
     r.check_keys(m, "dz", DZ_KEYS, ("boundary",))

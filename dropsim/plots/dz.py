@@ -1,8 +1,7 @@
 """The drop-zone map: the boundary, the hazards, the terrain's contours and the impacts, in
 the site's NED frame seen from above (east to the right, north up).
 
-(Its home is the ``dropsim.plots`` package once ``plots.py`` has become one; a module of its
-own meanwhile.) Takes plain arrays and returns the figure; never shows or saves.
+Takes plain arrays and returns the figure; never shows or saves.
 """
 
 from __future__ import annotations
