@@ -404,6 +404,12 @@ def kinematic_estimate(scenario: Scenario, settings: PlanSettings, mode: str) ->
 _NO_DROP_ZONE = "criterion: 'dz' plans for a drop zone; the scenario has no dz: section"
 
 
+def _check_criterion(scenario: Scenario, settings: PlanSettings) -> None:
+    """Refuse ``criterion="dz"`` for a scenario without a drop zone."""
+    if settings.criterion == "dz" and scenario.drop_zone is None:
+        raise PlanError(_NO_DROP_ZONE)
+
+
 def _criterion_radius_m(scenario: Scenario, settings: PlanSettings) -> float:
     """How far from the target a success may land: the radius, or the drop zone's farthest
     boundary point."""
@@ -1480,8 +1486,7 @@ def plan_release(
         As raised by the campaign of a point (its drops are saved; ``resume`` continues).
     """
     check_plannable(scenario)
-    if settings.criterion == "dz" and scenario.drop_zone is None:
-        raise PlanError(_NO_DROP_ZONE)
+    _check_criterion(scenario, settings)
     out_dir = Path(out_dir)
     old_doc = None
     if update is not None:
