@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 
 import numpy as np
 import pandas as pd
@@ -145,3 +146,15 @@ def test_the_summary_counts_each_area_with_the_wilson_interval() -> None:
     assert lines[0].startswith("p(inside the boundary) = 0.800 (95% CI ")
     assert lines[1].startswith("p(in hazard road.geojson) = 0.100")
     assert lines[-1] == "(1 of 10 drops did not land: inside nothing)"
+
+
+def test_without_shapely_a_polygon_file_is_a_one_line_error_naming_the_extra(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setitem(sys.modules, "shapely", None)  # import shapely raises ImportError
+    with pytest.raises(PolygonFileError) as info:
+        read_area(geojson(square(0.0, 0.0, 100.0)), "b.geojson", SITE)
+    assert str(info.value) == (
+        "b.geojson: drop-zone polygons need shapely: install dropsim's terrain extra: "
+        "pip install 'dropsim[terrain]'"
+    )

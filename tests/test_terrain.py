@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -313,3 +314,16 @@ def test_a_flat_geotiff_at_the_site_elevation_is_zero_to_the_bit() -> None:
     data = geotiff("EPSG:4326", north_up(7.95, 47.05, 0.001, 0.001), np.full((100, 100), 420.0))
     terrain = read_terrain(data, "dem.tif", SITE, 420.0)
     assert not np.any(terrain.height_m)
+
+
+def test_without_rasterio_a_geotiff_is_a_one_line_error_naming_the_extra(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    data = geotiff("EPSG:4326", north_up(7.95, 47.05, 0.001, 0.001), np.full((10, 10), 420.0))
+    monkeypatch.setitem(sys.modules, "rasterio", None)  # import rasterio raises ImportError
+    with pytest.raises(TerrainFileError) as info:
+        read_terrain(data, "dem.tif", SITE, 420.0)
+    assert str(info.value) == (
+        "dem.tif: reading a GeoTIFF needs rasterio: install dropsim's terrain extra: "
+        "pip install 'dropsim[terrain]'"
+    )
