@@ -179,6 +179,7 @@ def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
             if s.criterion == "radius"
             else f"p(inside the DZ, clear of hazards) >= {s.probability:g}"
         ),
+        success="" if s.criterion == "radius" else "inside the DZ, clear",
     )
     from dropsim.io.atomic import atomic_write
 

@@ -55,6 +55,7 @@ def plan_plot(
     release_altitude_m: float,
     title: str = "",
     ax: Axes | None = None,
+    success: str = "",
 ) -> Figure:
     """The launch acceptability region on a map: the bound searched, every point flown
     coloured by its p and shaped by its outcome, each region's outline, the target, the CARP
@@ -83,6 +84,9 @@ def plan_plot(
         Top of the wind bands [m].
     title : str
     ax : Axes or None
+    success : str
+        What a success is, for the labels, when it is not a miss within ``radius_m`` (e.g.
+        ``"inside the DZ, clear"``, ``dropsim plan --criterion dz``: then no circle is drawn).
 
     Returns
     -------
@@ -105,9 +109,10 @@ def plan_plot(
         elif isinstance(best, dict):
             _best(ax, mode, best, handles)
     ax.plot(target_east_m, target_north_m, marker="*", ms=18, color="gold", mec="k", zorder=5)
-    ax.add_patch(
-        Circle((target_east_m, target_north_m), radius_m, fill=False, color="k", lw=1.0, zorder=5)
-    )
+    if not success:
+        ax.add_patch(
+            Circle((target_east_m, target_north_m), radius_m, fill=False, color="k", lw=1, zorder=5)
+        )
     handles.append(
         Line2D(
             [],
@@ -117,7 +122,7 @@ def plan_plot(
             color="gold",
             mec="k",
             ls="",
-            label=f"target, R = {radius_m:g} m",
+            label="target" if success else f"target, R = {radius_m:g} m",
         )
     )
     ax.set_aspect("equal", adjustable="datalim")
@@ -127,7 +132,8 @@ def plan_plot(
     if colour_scale is not None:
         cbar = fig.colorbar(colour_scale, ax=ax, shrink=0.8, pad=0.02)
         cbar.set_label(
-            f"p(miss <= {radius_m:g} m) of each point flown (at most {drops_per_point} drops)\n"
+            f"p({success or f'miss <= {radius_m:g} m'}) of each point flown (at most "
+            f"{drops_per_point} drops)\n"
             "o: interval above P, X: below, s: undecided; blank: not flown"
         )
     # the wind by altitude band, as arrows in the upper left corner (towards where it blows)
