@@ -130,6 +130,7 @@ def _manual() -> dict[tuple[str, str], tuple[str, str, str]]:
     from dropsim.io.sections import (
         control,
         dispersions,
+        dz,
         guidance,
         placement,
         sensors,
@@ -140,7 +141,7 @@ def _manual() -> dict[tuple[str, str], tuple[str, str, str]]:
 
     out: dict[tuple[str, str], tuple[str, str, str]] = {}
     for module in (scenario_reader, placement, guidance, control, sensors, wind, dispersions,
-                   sweep, vehicle):  # fmt: skip
+                   sweep, vehicle, dz):  # fmt: skip
         out.update(module.KEY_DOCS)
     return out
 

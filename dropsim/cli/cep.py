@@ -90,12 +90,27 @@ def cep(
         print(
             f"{table.partial}: statistics of the drops finished so far (the campaign is unfinished)"
         )
-    for line in stats.lines(about=about):
+    for line in [*stats.lines(about=about), *_drop_zone_lines(table)]:
         print(line)
     if plot is not None:
         _plot(table, stats, plot, about=about, colour_by_ratio=colour_by_ratio)
     if csv is not None:
         _write_csv(table.df, csv)
+
+
+def _drop_zone_lines(table: _Table) -> list[str]:
+    """The p lines of a campaign with a drop zone (``dz:``; none without), from its folder's
+    copies of the polygon files; a stored scenario or copies that cannot be read fail with
+    one line."""
+    from dropsim.campaign.dz import drop_zone_summary, stored_drop_zone
+    from dropsim.io.atomic import ResultsError
+    from dropsim.io.fields import ScenarioError
+
+    try:
+        zone = stored_drop_zone(table.path, table.scenario_text)
+    except (ScenarioError, ResultsError) as exc:
+        fail(f"dz: {exc}")
+    return [] if zone is None else drop_zone_summary(zone, table.df).lines()
 
 
 def _check_plot_format(plot: Path) -> None:

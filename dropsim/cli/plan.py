@@ -174,7 +174,12 @@ def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
         wind_east_mps=we,
         release_altitude_m=nom.release_altitude_m,
         title=f"{scenario.name}: release at {nom.release_altitude_m:.0f} m, "
-        f"p(miss <= {s.radius_m:g} m) >= {s.probability:g}",
+        + (
+            f"p(miss <= {s.radius_m:g} m) >= {s.probability:g}"
+            if s.criterion == "radius"
+            else f"p(inside the DZ, clear of hazards) >= {s.probability:g}"
+        ),
+        success="" if s.criterion == "radius" else "inside the DZ, clear",
     )
     from dropsim.io.atomic import atomic_write
 
@@ -187,6 +192,15 @@ _RadiusMOption = Annotated[
 
 _ProbabilityOption = Annotated[
     float, typer.Option("--probability", help="Required probability of landing within it.")
+]
+
+_CriterionOption = Annotated[
+    str,
+    typer.Option(
+        "--criterion",
+        help="What a drop must do: radius (land within --radius-m of the target) or dz "
+        "(inside the scenario's dz.boundary and clear of every dz.hazards).",
+    ),
 ]
 
 _DropsPerPointOption = Annotated[
@@ -270,6 +284,7 @@ def plan(
     scenario: ScenarioArgument,
     radius_m: _RadiusMOption = 50.0,
     probability: _ProbabilityOption = 0.9,
+    criterion: _CriterionOption = "radius",
     drops_per_point: _DropsPerPointOption = 50,
     heading: _HeadingOption = "into_wind",
     rays: _RaysOption = None,
@@ -304,7 +319,7 @@ def plan(
     _check_arguments(rays, update_wind, from_dir)
     settings = _settings(
         radius_m, probability, drops_per_point, heading, resolution_m, grid, max_drops, unguided,
-        seed,
+        seed, criterion,
     )  # fmt: skip
     from dropsim.io.scenario_reader import load_scenario
 
@@ -345,6 +360,7 @@ def _settings(
     max_drops: int,
     unguided: bool,
     seed: int | None,
+    criterion: str = "radius",
 ) -> PlanSettings:
     """The plan's settings; an error names the option (``--grid`` for ``grid_step_m``).
     Then the one-line error (exit 2) for --seed."""
@@ -360,6 +376,7 @@ def _settings(
             grid_step_m=grid,
             max_drops=max_drops,
             unguided=unguided,
+            criterion=criterion,
         )
     except PlanError as exc:
         option, _, rest = str(exc).partition(":")
@@ -441,8 +458,9 @@ def plan_lines(
 ) -> list[str]:
     """What the command prints once the plan is flown (``t0``: its start, perf_counter)."""
     wall_s = time.perf_counter() - t0
+    wanted = f"R = {s.radius_m:g} m" if s.criterion == "radius" else "inside the DZ, clear"
     lines = [
-        f"plan: {name}  R = {s.radius_m:g} m  P = {s.probability:g}  M = {s.drops_per_point} "
+        f"plan: {name}  {wanted}  P = {s.probability:g}  M = {s.drops_per_point} "
         f"drops a point at most  heading {s.heading}  root seed {s.root_seed}"
     ]
     if result.anchor is not None:

@@ -96,7 +96,29 @@ def read_text_file(
     limit: str = "dropsim.io.safe_yaml.MAX_FILE_BYTES",
 ) -> str:
     """The UTF-8 text of a regular file of at most ``max_bytes`` bytes (``limit`` names that
-    bound in the message of a file too large).
+    bound in the message of a file too large): :func:`read_bytes_file`, decoded.
+
+    Raises
+    ------
+    YamlFileError
+        Missing, a directory, not a regular file, too large, unreadable or not UTF-8.
+    """
+    data = read_bytes_file(path, max_bytes=max_bytes, what=what, limit=limit)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise YamlFileError("", f"not UTF-8 text (byte {exc.start})") from None
+
+
+def read_bytes_file(
+    path: Path,
+    *,
+    max_bytes: int = MAX_FILE_BYTES,
+    what: str = "file",
+    limit: str = "dropsim.io.safe_yaml.MAX_FILE_BYTES",
+) -> bytes:
+    """The bytes of a regular file of at most ``max_bytes`` bytes (``limit`` names that
+    bound in the message of a file too large; a GeoTIFF is read so).
 
     The file is opened without blocking (a FIFO does not wait for a writer) and checked to
     be a regular file before a byte is read; at most ``max_bytes + 1`` bytes are read, so a
@@ -116,21 +138,17 @@ def read_text_file(
     Raises
     ------
     YamlFileError
-        Missing, a directory, not a regular file, too large, unreadable or not UTF-8.
+        Missing, a directory, not a regular file, too large or unreadable.
     """
     fd = _open_without_waiting(path, what)
     try:
-        data = _read_regular_file(fd, max_bytes=max_bytes, what=what, limit=limit)
+        return _read_regular_file(fd, max_bytes=max_bytes, what=what, limit=limit)
     except OSError as exc:
         if exc.errno == errno.EISDIR:
             raise YamlFileError("", f"is a directory, expected a {what}") from None
         raise YamlFileError("", f"cannot read the file ({exc.strerror or exc})") from None
     finally:
         os.close(fd)
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise YamlFileError("", f"not UTF-8 text (byte {exc.start})") from None
 
 
 def _open_without_waiting(path: Path, what: str) -> int:

@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import Any, Literal, TypeVar
 
 from dropsim.gnc.navigation import NavigationSettings
+from dropsim.io.dz_polygons import DropZone
 from dropsim.io.fields import (
     INPUT_FILES_KEY,
     FieldReader,
@@ -61,6 +62,7 @@ from dropsim.io.sections.atmosphere import atmosphere_section
 from dropsim.io.sections.campaign import campaign_section
 from dropsim.io.sections.control import control_section
 from dropsim.io.sections.dispersions import dispersion_keys, dispersions_section
+from dropsim.io.sections.dz import dz_section, terrain_record
 from dropsim.io.sections.guidance import PriorSection, guidance_section, prior_section
 from dropsim.io.sections.placement import Placement, placement_section
 from dropsim.io.sections.sensors import sensors_section
@@ -90,6 +92,7 @@ _TOP_KEYS = (
     "description",
     "parafoil",
     "site",
+    "dz",
     "atmosphere",
     "target",
     "release",
@@ -163,6 +166,7 @@ def parse_scenario_document(
     name = _scenario_name(r, top, path)
     vehicle = parafoil_section(r, top.get("parafoil"), "parafoil")
     place = placement_section(r, top)
+    drop_zone = _terrain_and_drop_zone(r, top, place, from_files)
     atmosphere = _atmosphere(r, top, place, from_files)
     start = r.choice(top["start"], "start", ("release", "tip")) if "start" in top else "release"
     law, guidance, assumed_heading = guidance_section(r, top.get("guidance"), "guidance", plugins)
@@ -213,6 +217,7 @@ def parse_scenario_document(
             sim=sim,
             actuator=actuator,
             deployment=deployment,
+            terrain=place.terrain,
         ),
         {
             "release_altitude_m": "release.altitude_m",
@@ -234,6 +239,7 @@ def parse_scenario_document(
                 gusts=gusts,
                 site=place.site,
                 wind_ensemble=ensemble,
+                drop_zone=drop_zone,
                 source_text=text,
                 input_files=tuple(inputs.files if copies is None else copies.files),
                 from_files=tuple(from_files),
@@ -360,6 +366,20 @@ def _check_profiles_cover(
 
 #: The keys of a section that name its data's files (written as the scenario wrote them).
 _FILE_KEYS = ("file", "members")
+
+
+def _terrain_and_drop_zone(
+    r: FieldReader, top: Mapping[str, Any], place: Placement, from_files: list[FromFiles]
+) -> DropZone | None:
+    """The ``dz`` section's drop zone (``None`` without one); the terrain's and the drop
+    zone's files recorded in ``from_files``, so that the resolved text names them."""
+    if place.terrain is not None:
+        from_files.append(terrain_record(top["site"]["terrain"], place.terrain))
+    if "dz" not in top:
+        return None
+    drop_zone, record = dz_section(r, top["dz"], place.site)
+    from_files.append(record)
+    return drop_zone
 
 
 def _from_files(section: str, node: Mapping[str, Any], value: object) -> FromFiles:
@@ -518,7 +538,8 @@ KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
         "none",
         (
             "Geodetic NED origin: latitude_deg, longitude_deg (WGS84), elevation_m (above sea "
-            "level)."
+            "level); terrain: a GeoTIFF or plain-grid elevation file ([terrain and drop "
+            "zone](../guide/terrain-and-drop-zone.md))."
         ),
     ),
     ("", "atmosphere"): (

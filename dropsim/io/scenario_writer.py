@@ -119,7 +119,10 @@ def scenario_mapping(scenario: Scenario) -> dict[str, Any]:
             latitude_deg=math.degrees(site.latitude_rad),
             longitude_deg=math.degrees(site.longitude_rad),
             elevation_m=site.height_m,
+            **_named_files(scenario, "site", nom.terrain),
         )
+    if scenario.drop_zone is not None:
+        out["dz"] = _Flow(**_named_files(scenario, "dz", scenario.drop_zone))
     if nom.atmosphere is not None:
         out["atmosphere"] = _atmosphere_yaml(scenario, nom.atmosphere)
     out["target"] = _Flow(north_m=nom.target_north_m, east_m=nom.target_east_m)
@@ -222,6 +225,17 @@ def _dispersions_yaml(scenario: Scenario) -> dict[str, Any]:
         if dist is not None and not q.from_wind_section:  # not dispersed: not written
             disp.setdefault(q.group, {})[q.yaml_key] = _distribution_to_yaml(dist, q.factor)
     return disp
+
+
+def _named_files(scenario: Scenario, section: str, value: object | None) -> dict[str, Any]:
+    """The keys naming the files a terrain (``site``) or a drop zone (``dz``) was read
+    from, as written; none for ``None``. Such a value has no other form in a scenario."""
+    if value is None:
+        return {}
+    named = _file_keys(scenario, section, value)
+    if named is None:
+        raise ValueError(f"{section}: a value not read from its files cannot be written")
+    return named
 
 
 def _file_keys(scenario: Scenario, section: str, value: object) -> dict[str, Any] | None:

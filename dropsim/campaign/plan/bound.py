@@ -123,7 +123,7 @@ def kinematic_estimate(scenario: Scenario, settings: PlanSettings, mode: str) ->
         cn, ce = new_n, new_e
         if done:
             break
-    radius = margin + settings.radius_m + (0.0 if fixed_heading else reach)
+    radius = margin + _criterion_radius_m(scenario, settings) + (0.0 if fixed_heading else reach)
     return KinematicEstimate(
         descent_time_s=t,
         glide_reach_m=reach,
@@ -170,3 +170,25 @@ def scenario_at(scenario: Scenario, north_m: float, east_m: float, heading_rad: 
 def point_key(mode: str, north_m: float, east_m: float) -> str:
     """Folder name of a release point (to the centimetre)."""
     return f"{mode}_n{north_m:+.2f}_e{east_m:+.2f}"
+
+
+_NO_DROP_ZONE = "criterion: 'dz' plans for a drop zone; the scenario has no dz: section"
+
+
+def check_criterion(scenario: Scenario, settings: PlanSettings) -> None:
+    """Refuse ``criterion="dz"`` for a scenario without a drop zone."""
+    if settings.criterion == "dz" and scenario.drop_zone is None:
+        raise PlanError(_NO_DROP_ZONE)
+
+
+def _criterion_radius_m(scenario: Scenario, settings: PlanSettings) -> float:
+    """How far from the target a success may land: the radius, or the drop zone's farthest
+    boundary point."""
+    if settings.criterion == "radius":
+        return settings.radius_m
+    from dropsim.campaign.dz import reach_radius_m
+
+    if scenario.drop_zone is None:
+        raise PlanError(_NO_DROP_ZONE)
+    nom = scenario.nominal
+    return reach_radius_m(scenario.drop_zone, nom.target_north_m, nom.target_east_m)

@@ -23,6 +23,7 @@ from dropsim.campaign.plan.points import (
     PlanError,
     PlanSettings,
     PointResult,
+    settings_dict,
     stages,
     wilson_interval,
 )
@@ -41,7 +42,7 @@ def settings_doc(
 
     doc: dict[str, Any] = {
         "plan_version": PLAN_VERSION,
-        "settings": asdict(settings),
+        "settings": settings_dict(settings),
         "scenario_sha256": scenario_sha256(drop_identity_text(scenario)),
         "update": None,
     }
@@ -189,7 +190,7 @@ def plan_summary(result: PlanResult, update: WindUpdate | None = None) -> dict[s
         }
     return {
         "plan_version": PLAN_VERSION,
-        "settings": asdict(s),
+        "settings": settings_dict(s),
         "stages": list(stages(s.drops_per_point)) if s.grid_step_m is None else [s.drops_per_point],
         "ci_level": CI_LEVEL,
         "wind_axis_rad": result.wind_axis_rad,

@@ -117,12 +117,16 @@ def fly_point(
     folder: Path,
     n_drops: int,
     root_seed: int,
-    radius_m: float,
+    criterion: tuple[str, float],
     run_kwargs: dict[str, Any],
 ) -> tuple[tuple[int, int, int, int, int, int, float], int]:
     """The first ``n_drops`` drops of a point's campaign (flown now, or read from its table
     when it holds as many): ``(drops, within, landed, timeout, diverged, error, median miss)``
-    and the drops flown now. A campaign's first n drops are the campaign of n drops."""
+    and the drops flown now; ``within`` counts the drops that meet ``criterion`` (its name
+    and the radius, :func:`dropsim.campaign.dz.successes`). A campaign's first n drops are
+    the campaign of n drops."""
+    from dropsim.campaign.dz import successes
+
     table = folder / "impacts.parquet"
     n_run = 0
     df = None
@@ -147,7 +151,7 @@ def fly_point(
     landed = status == "landed"
     counts = (
         len(df),
-        int(np.sum(landed & (miss <= radius_m))),
+        successes(scenario.drop_zone, df, *criterion),
         int(np.sum(landed)),
         int(np.sum(status == "timeout")),
         int(np.sum(status == "diverged")),
@@ -264,7 +268,7 @@ class Flyer:
                 self.out_dir / POINTS / key,
                 n_stage,
                 s.root_seed,
-                s.radius_m,
+                (s.criterion, s.radius_m),
             )
             for key, _, _, north, east, heading in tasks
         ]

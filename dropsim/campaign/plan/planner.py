@@ -10,7 +10,12 @@ from pathlib import Path
 from typing import Any
 
 from dropsim.campaign.parallel import shared_dask_scheduler
-from dropsim.campaign.plan.bound import KinematicEstimate, check_plannable, kinematic_estimate
+from dropsim.campaign.plan.bound import (
+    KinematicEstimate,
+    check_criterion,
+    check_plannable,
+    kinematic_estimate,
+)
 from dropsim.campaign.plan.files import check_folder, read_plan, settings_doc, write_plan
 from dropsim.campaign.plan.fly import Flyer, anchor_ramp
 from dropsim.campaign.plan.lattice import plan_lattice
@@ -66,6 +71,7 @@ def plan_release(
         As raised by the campaign of a point (its drops are saved; ``resume`` continues).
     """
     check_plannable(scenario)
+    check_criterion(scenario, settings)
     out_dir = Path(out_dir)
     old_doc = None if update is None else _old_plan(update, settings)
     doc = settings_doc(scenario, settings, update)

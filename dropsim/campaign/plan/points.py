@@ -4,7 +4,8 @@ interval, the stages a point is flown in)."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -79,6 +80,9 @@ class PlanSettings:
         Also plan the unguided footprint.
     root_seed : int
         Root seed of every point's campaign (the same at every point).
+    criterion : {"radius", "dz"}
+        What a drop must do: land within ``radius_m`` of the target, or inside the scenario's
+        drop-zone boundary and clear of every hazard (:mod:`dropsim.campaign.dz`).
     """
 
     radius_m: float = 50.0
@@ -90,8 +94,11 @@ class PlanSettings:
     max_drops: int = DEFAULT_MAX_DROPS
     unguided: bool = True
     root_seed: int = 0
+    criterion: str = "radius"
 
     def __post_init__(self) -> None:
+        if self.criterion not in ("radius", "dz"):
+            raise PlanError(f"criterion: expected 'radius' or 'dz', got {self.criterion!r}")
         if not (math.isfinite(self.radius_m) and self.radius_m > 0.0):
             raise PlanError(f"radius_m: expected a radius > 0 m, got {self.radius_m!r}")
         if not (math.isfinite(self.probability) and 0.0 < self.probability < 1.0):
@@ -123,6 +130,15 @@ class PlanSettings:
 
 
 # -- statistics of one point ------------------------------------------------------------------
+
+
+def settings_dict(settings: PlanSettings) -> dict[str, Any]:
+    """The settings as a plan's files record them; the default criterion (``radius``) is
+    left out, so that a plan made before there were criteria records the same settings."""
+    out = asdict(settings)
+    if settings.criterion == "radius":
+        del out["criterion"]
+    return out
 
 
 def wilson_interval(successes: int, n: int, z: float = _Z) -> tuple[float, float]:

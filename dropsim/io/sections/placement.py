@@ -10,6 +10,8 @@ from typing import Any
 from dropsim.frames import Site
 from dropsim.io.fields import DEG, FieldReader, join_key
 from dropsim.io.geodesy import geodetic_to_ned
+from dropsim.io.sections.dz import ground_and_terrain, read_site_terrain
+from dropsim.truth.terrain import Terrain
 
 
 @dataclasses.dataclass(frozen=True)
@@ -22,12 +24,13 @@ class Placement:
     release_east_m: float
     release_altitude_m: float
     release_heading_rad: float
+    terrain: Terrain | None = None
 
 
 def _site_section(r: FieldReader, node: Any, key: str) -> Site:
     m = r.mapping(node, key)
     names = ("latitude_deg", "longitude_deg", "elevation_m")
-    r.check_keys(m, key, names, names)
+    r.check_keys(m, key, (*names, "terrain"), names)
     v = {k: r.number(m[k], join_key(key, k)) for k in names}
     return r.build(
         key,
@@ -87,9 +90,16 @@ MAX_SITE_DISTANCE_M = 50_000.0
 def placement_section(r: FieldReader, top: Mapping[str, Any]) -> Placement:
     """Site, target and release: NED offsets (the paper's), geodetic positions about a
     site, or the release as a bearing and range from the target; altitudes above the
-    ground (``altitude_m`` = ``altitude_agl_m``) or above sea level."""
+    ground (``altitude_m`` = ``altitude_agl_m``) or above sea level. With ``site.terrain``
+    the ground is the terrain's elevation under the target unless ``target.elevation_m``
+    gives it (:mod:`dropsim.io.sections.dz`)."""
     site = _site_section(r, top["site"], "site") if "site" in top else None
     target, elevation = _target(r, top["target"], site)
+    terrain = None
+    if site is not None and "terrain" in top["site"]:
+        elevations = read_site_terrain(r, top["site"]["terrain"], "site.terrain", site)
+        given = elevation if "elevation_m" in top["target"] else None
+        elevation, terrain = ground_and_terrain(r, elevations, target, given)
     height = elevation if elevation is not None else 0.0
     rm = r.mapping(top["release"], "release")
     r.check_keys(
@@ -120,6 +130,7 @@ def placement_section(r: FieldReader, top: Mapping[str, Any]) -> Placement:
         release_east_m=release[1],
         release_altitude_m=altitude,
         release_heading_rad=r.number(rm.get("heading_deg", 0.0), "release.heading_deg") * DEG,
+        terrain=terrain,
     )
 
 
