@@ -24,7 +24,7 @@ from dropsim.campaign.plan import POINTS, read_plan_of
 from dropsim.campaign.release_window import ReleaseWindow, plan_window
 from dropsim.io.geodesy import Site, ned_to_geodetic
 from dropsim.io.grid_refs import GridRef, grid_ref
-from dropsim.report import _png_data_uri, _table
+from dropsim.report import _table
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -157,7 +157,7 @@ def card_map(
     )
     ax = fig.axes[0]
     bound = doc["regions"]["guided"]["bound"]
-    handles = draw_run_in(ax, window, 0.8 * float(bound["radius_m"]))
+    handles = draw_run_in(ax, window, 1.2 * float(bound["radius_m"]))
     legend = ax.get_legend()
     old = list(legend.legend_handles) if legend is not None else []
     ax.legend(
@@ -177,6 +177,25 @@ _MAP_COLUMNS = (
     ("p", "p"),
     ("outcome", "outcome"),
 )
+
+
+def _png_uri(fig: Figure) -> str:
+    """The figure as an inline PNG, cropped to its drawing (the card has no room to spare)."""
+    import base64
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _pairs(rows: list[list[str]]) -> str:
+    """A two-column table of names and values, without a header row; cells are escaped."""
+    body = "".join(
+        f'<tr><th class="l">{html.escape(k)}</th><td class="l">{html.escape(v)}</td></tr>'
+        for k, v in rows
+    )
+    return f"<table>{body}</table>"
 
 
 def carp_dispersion(plan_dir: Path, carp_key: str) -> Dispersion | None:
@@ -244,7 +263,7 @@ def briefing_card(
 
     nom = scenario.nominal
     fig = card_map(scenario, plan_dir, doc, window)
-    uri = _png_data_uri(fig, dpi=100)
+    uri = _png_uri(fig)
     import matplotlib.pyplot as plt
 
     plt.close(fig)
@@ -276,12 +295,13 @@ h1 { font-size: 14pt; margin: 0 0 2mm 0; }
 h2 { font-size: 11pt; margin: 3mm 0 1mm 0; border-bottom: 1px solid #999; }
 table { border-collapse: collapse; width: 100%; }
 th, td { border: 1px solid #bbb; padding: 1mm 2mm; text-align: right; }
-th { background: #eee; }
+th { background: #eee; font-weight: normal; }
 td.l, th.l { text-align: left; }
 .big td { font-size: 11pt; font-family: monospace; }
 .cols { display: flex; gap: 4mm; }
 .cols > div { flex: 1; }
 img { width: 100%; max-height: 150mm; object-fit: contain; }
+@media print { img { max-height: 118mm; } h2 { margin-top: 2mm; } }
 .note { color: #444; font-size: 8.5pt; }
 """
 
@@ -352,12 +372,12 @@ def card_html(card: BriefingCard) -> str:
         "<h2>Release points</h2>",
         _positions_table(card),
         '<div class="cols"><div><h2>Run-in</h2>',
-        _table(["", ""], run_in, left=2),
+        _pairs(run_in),
         "</div><div><h2>Winds used</h2>",
-        _table(["", ""], [list(r) for r in card.winds], left=2),
+        _pairs([list(r) for r in card.winds]),
         "</div></div>",
         "<h2>Expected outcome</h2>",
-        _table(["", ""], outcome, left=2),
+        _pairs(outcome),
         "<h2>Map</h2>",
         f'<img src="{card.map_uri}" alt="LAR, run-in track and release window">',
         "</body></html>",

@@ -18,6 +18,7 @@ COMMANDS = (
     ("dropsim.cli.report", "report"),
     ("dropsim.cli.compare", "compare"),
     ("dropsim.cli.plan", "plan"),
+    ("dropsim.cli.brief", "brief"),
     ("dropsim.cli.sweep", "sweep"),
     ("dropsim.cli.tune", "tune"),
 )
