@@ -26,6 +26,7 @@ from dropsim.io.scenario_yaml import load_scenario
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "scenarios" / "run_in_example.yaml"
 runner = CliRunner()
+pytestmark = pytest.mark.slow
 
 
 def _scenario_text(deployment: bool = True) -> str:

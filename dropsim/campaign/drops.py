@@ -15,7 +15,7 @@ import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-from dropsim.scenario import Scenario, seed_text
+from dropsim.scenario import SampledDrop, Scenario, seed_text
 from dropsim.sim import (
     DropResult,
     FlightSetup,
@@ -67,9 +67,18 @@ def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]
     except Exception as exc:
         row.update(DropResult.failure("error", f"sampling: {_one_line(exc)}").as_row())
         return row
+    return fly_sampled(scenario, row, sampled)[0]
+
+
+def fly_sampled(
+    scenario: Scenario, row: dict[str, Any], sampled: SampledDrop, *, record: bool = False
+) -> tuple[dict[str, Any], DropResult | None]:
+    """Fly a sampled drop and complete its ``row`` (:func:`run_drop`); also the result
+    (``None`` when the flight raised). Never raises."""
     row.update(sampled.inputs)
+    result = None
     try:
-        result = simulate_drop(sampled.config, sampled.rng)
+        result = simulate_drop(sampled.config, sampled.rng, record=record)
         result_row = result.as_row()
     except Exception as exc:
         result_row = DropResult.failure("error", _one_line(exc)).as_row()
@@ -84,7 +93,7 @@ def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]
         row.update(
             impact_geodetic(scenario.site, row["impact_north_m"], row["impact_east_m"], down)
         )
-    return row
+    return row, result
 
 
 def impact_geodetic(

@@ -1,0 +1,247 @@
+"""Several bundles a pass: a stick of N bundles released T seconds apart along the run-in.
+
+A pass is one draw of the scenario (:meth:`dropsim.scenario.Scenario.sample` at the pass's
+index): its wind, gusts, vehicle and aircraft errors (the release dispersion) are shared by
+every bundle of the pass. Bundle ``k`` (0-based) leaves the aircraft ``k T`` seconds after the
+first, so its release point is the pass's moved by ``k T`` times the aircraft's ground velocity
+(its airspeed along the release heading plus the pass's wind at the release altitude, without
+gusts), at the same altitude and heading; each bundle then opens from its own release point and
+flies with its own sensor errors: its ``sensor_biases`` and ``sensor_noise`` streams are
+children of the pass's (``spawn_key`` extended by ``k``), and bundle 0 keeps the pass's own, so
+that a stick of one bundle is today's drop, bit for bit.
+
+The bundles of a pass are flown in one task, recorded, and the closest approach of any two of
+their canopies in the air (on the pass's clock, each canopy from the end of its opening to its
+impact) is a column of each of the pass's rows.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dropsim.errors import ParameterError
+from dropsim.scenario import SampledDrop, Scenario, stream_seed
+from dropsim.truth.sensors import MEASUREMENT_NAMES, draw_biases
+
+FloatArray = NDArray[np.float64]
+
+#: Most bundles in one pass.
+MAX_BUNDLES = 50
+#: Longest interval between two bundles [s].
+MAX_INTERVAL_S = 60.0
+#: Columns a bundled campaign's rows add (present when the scenario gives ``bundles``).
+BUNDLE_COLUMNS = ("pass_id", "bundle", "pass_closest_approach_m")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Bundles:
+    """A stick released on every pass (scenario section ``bundles``).
+
+    Attributes
+    ----------
+    count : int
+        Bundles a pass (1 to :data:`MAX_BUNDLES`).
+    interval_s : float
+        Time between two bundles leaving the aircraft [s] (0 to :data:`MAX_INTERVAL_S`;
+        0 only for a stick of one).
+    """
+
+    count: int = 1
+    interval_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        n = self.count
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_BUNDLES:
+            raise ParameterError("count", f"expected an integer from 1 to {MAX_BUNDLES}, got {n!r}")
+        t = self.interval_s
+        if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
+            raise ParameterError("interval_s", f"expected a number of seconds, got {t!r}")
+        if not (0.0 < t <= MAX_INTERVAL_S or (t == 0.0 and n == 1)):
+            raise ParameterError(
+                "interval_s", f"expected more than 0 to {MAX_INTERVAL_S:g} s, got {t!r}"
+            )
+
+    def drop_id(self, pass_id: int, bundle: int) -> int:
+        """The row's ``drop_id``: ``pass_id * count + bundle``."""
+        return pass_id * self.count + bundle
+
+    def pass_of(self, drop_id: int) -> tuple[int, int]:
+        """``(pass_id, bundle)`` of a row's ``drop_id``."""
+        return divmod(drop_id, self.count)
+
+
+def aircraft_airspeed_mps(scenario: Scenario) -> float:
+    """The aircraft's true airspeed of a scenario's run-in [m/s].
+
+    Raises
+    ------
+    ParameterError
+        No ``deployment`` section (no aircraft speed).
+    """
+    dep = scenario.nominal.deployment
+    if dep is None:
+        raise ParameterError(
+            "deployment.aircraft_speed_mps",
+            "bundles need the aircraft's speed (the scenario has no deployment section)",
+        )
+    return float(dep.aircraft_speed_mps)
+
+
+def release_offset_m(
+    sampled: SampledDrop, airspeed_mps: float, delay_s: float
+) -> tuple[float, float]:
+    """How far the aircraft has flown ``delay_s`` after the pass's first release, NED [m]:
+    its airspeed along the release heading plus the pass's wind (without gusts) at the
+    release altitude, times the delay."""
+    cfg = sampled.config
+    alt, wn, we = cfg.wind.arrays(None)
+    h = cfg.release_altitude_m
+    vn = airspeed_mps * math.cos(cfg.release_heading_rad) + float(np.interp(h, alt, wn))
+    ve = airspeed_mps * math.sin(cfg.release_heading_rad) + float(np.interp(h, alt, we))
+    return vn * delay_s, ve * delay_s
+
+
+def _child(root_seed: int, pass_id: int, stream: str, bundle: int) -> np.random.SeedSequence:
+    parent = stream_seed(root_seed, pass_id, stream)
+    return np.random.SeedSequence(parent.entropy, spawn_key=(*parent.spawn_key, bundle))
+
+
+def bundle_drop(
+    scenario: Scenario,
+    sampled: SampledDrop,
+    *,
+    root_seed: int,
+    pass_id: int,
+    bundle: int,
+    interval_s: float,
+    airspeed_mps: float,
+) -> SampledDrop:
+    """Bundle ``bundle`` of the pass ``sampled`` (bundle 0 is the pass itself, untouched)."""
+    if bundle == 0:
+        return sampled
+    dn, de = release_offset_m(sampled, airspeed_mps, bundle * interval_s)
+    cfg = sampled.config
+    biases = draw_biases(
+        cfg.sensors, np.random.default_rng(_child(root_seed, pass_id, "sensor_biases", bundle))
+    )
+    config = replace(
+        cfg,
+        release_north_m=cfg.release_north_m + dn,
+        release_east_m=cfg.release_east_m + de,
+        sensor_biases=biases,
+    )
+    inputs: dict[str, float | int | str] = dict(sampled.inputs)
+    inputs["release_north_m"] = config.release_north_m
+    inputs["release_east_m"] = config.release_east_m
+    for name, value in zip(MEASUREMENT_NAMES, biases.values, strict=True):
+        inputs[f"sensor_bias_{name}"] = float(value)
+    rng = np.random.default_rng(_child(root_seed, pass_id, "sensor_noise", bundle))
+    return SampledDrop(config=config, rng=rng, inputs=inputs)
+
+
+def closest_approach_m(tracks: list[tuple[FloatArray, FloatArray] | None]) -> float:
+    """The smallest distance between any two canopies in the air at the same time [m].
+
+    Parameters
+    ----------
+    tracks : list of (time, position) or None
+        Per bundle: times on the pass's clock [s], shape ``(n,)``, increasing, and positions
+        NED [m], shape ``(n, 3)``; ``None`` for a bundle that has no flight to compare.
+
+    Returns
+    -------
+    float
+        NaN when no two canopies were in the air together.
+    """
+    best = math.inf
+    for a in range(len(tracks)):
+        for b in range(a + 1, len(tracks)):
+            ta, tb = tracks[a], tracks[b]
+            if ta is None or tb is None:
+                continue
+            best = min(best, _pair_closest_m(ta, tb))
+    return best if math.isfinite(best) else math.nan
+
+
+def _pair_closest_m(a: tuple[FloatArray, FloatArray], b: tuple[FloatArray, FloatArray]) -> float:
+    lo, hi = max(a[0][0], b[0][0]), min(a[0][-1], b[0][-1])
+    if not lo <= hi:
+        return math.inf
+    times = np.union1d(a[0], b[0])
+    times = times[(times >= lo) & (times <= hi)]
+    gap = np.zeros_like(times)
+    for k in range(3):
+        gap += (np.interp(times, a[0], a[1][:, k]) - np.interp(times, b[0], b[1][:, k])) ** 2
+    return float(np.sqrt(gap.min())) if times.size else math.inf
+
+
+def pass_track(
+    sampled: SampledDrop, result: Any, delay_s: float
+) -> tuple[FloatArray, FloatArray] | None:
+    """A bundle's canopy on the pass's clock: its recorded trajectory's times (from the end of
+    its opening) moved by its release delay and the opening time, and its NED positions."""
+    tr = result.trajectory
+    if tr is None or not len(tr.time_s):
+        return None
+    dep = sampled.config.deployment
+    opening = 0.0 if dep is None else float(dep.opening_time_s)
+    return np.asarray(tr.time_s, float) + delay_s + opening, np.asarray(tr.state[:, :3], float)
+
+
+def run_pass(
+    scenario: Scenario, bundles: Bundles, root_seed: int, pass_id: int
+) -> list[dict[str, Any]]:
+    """Sample and fly every bundle of one pass; their rows, in bundle order. Never raises.
+
+    Each row is :func:`dropsim.campaign.drops.run_drop`'s for its bundle, with ``drop_id``
+    :meth:`Bundles.drop_id`, ``drop_index`` the pass's (the seed's index), and
+    :data:`BUNDLE_COLUMNS`. A stick of one flies without recording: its row is today's
+    drop's plus those columns.
+    """
+    from dropsim.campaign.drops import _seed_columns, fly_sampled, run_drop
+    from dropsim.sim import DropResult
+
+    def columns(bundle: int) -> dict[str, Any]:
+        return {"drop_id": bundles.drop_id(pass_id, bundle), "pass_id": pass_id, "bundle": bundle}
+
+    if bundles.count == 1:
+        return [
+            {
+                **run_drop(scenario, root_seed, pass_id),
+                **columns(0),
+                "pass_closest_approach_m": math.nan,
+            }
+        ]
+    rows: list[dict[str, Any]] = []
+    tracks: list[tuple[FloatArray, FloatArray] | None] = []
+    try:
+        first = scenario.sample(root_seed, pass_id)
+        airspeed = aircraft_airspeed_mps(scenario)
+    except Exception as exc:
+        failed = DropResult.failure("error", f"sampling: {type(exc).__name__}: {exc}").as_row()
+        return [
+            {
+                **_seed_columns(root_seed, pass_id),
+                **failed,
+                **columns(k),
+                "pass_closest_approach_m": math.nan,
+            }
+            for k in range(bundles.count)
+        ]
+    for k in range(bundles.count):
+        sampled = bundle_drop(
+            scenario, first, root_seed=root_seed, pass_id=pass_id, bundle=k,
+            interval_s=bundles.interval_s, airspeed_mps=airspeed,
+        )  # fmt: skip
+        row, result = fly_sampled(scenario, _seed_columns(root_seed, pass_id), sampled, record=True)
+        rows.append({**row, **columns(k)})
+        tracks.append(
+            None if result is None else pass_track(sampled, result, k * bundles.interval_s)
+        )
+    closest = closest_approach_m(tracks)
+    return [{**row, "pass_closest_approach_m": closest} for row in rows]
