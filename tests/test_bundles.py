@@ -137,3 +137,32 @@ def test_bad_bundles_name_their_field(count: int, interval: float, field: str) -
     with pytest.raises(ParameterError) as err:
         Bundles(count=count, interval_s=interval)
     assert err.value.field == field
+
+
+def test_stick_statistics_on_a_table_of_known_values() -> None:
+    import pandas as pd
+
+    from dropsim.campaign.plan import wilson_interval
+    from dropsim.campaign.stick_stats import stick_lines, stick_stats
+
+    # three passes of two bundles, track due east: pass 0 both within 50 m (spread 30 m),
+    # pass 1 bundle 1 at 80 m (spread 100 m), pass 2 bundle 0 did not land (no spread)
+    df = pd.DataFrame(
+        {
+            "pass_id": [0, 0, 1, 1, 2, 2],
+            "bundle": [0, 1, 0, 1, 0, 1],
+            "status": ["landed", "landed", "landed", "landed", "timeout", "landed"],
+            "miss_m": [10.0, 20.0, 20.0, 80.0, math.nan, 5.0],
+            "impact_north_m": [0.0, 0.0, 0.0, 0.0, math.nan, 0.0],
+            "impact_east_m": [-10.0, 20.0, -20.0, 80.0, math.nan, 5.0],
+            "pass_closest_approach_m": [12.0, 12.0, 4.0, 4.0, math.nan, math.nan],
+        }
+    )
+    s = stick_stats(df, 50.0, math.pi / 2)
+    assert (s.n_passes, s.all_within) == (3, 1)
+    assert (s.p_all_ci_low, s.p_all_ci_high) == wilson_interval(1, 3)
+    assert [b.within for b in s.bundles] == [2, 2]
+    assert [b.n_landed for b in s.bundles] == [2, 3]
+    assert s.spread_median_m == pytest.approx(65.0, abs=1e-12)  # of 30 and 100
+    assert s.closest_min_m == 4.0
+    assert "every bundle within 50 m on 1 of 3 passes" in stick_lines(s)[-1]
