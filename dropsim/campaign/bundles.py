@@ -18,7 +18,7 @@ impact) is a column of each of the pass's rows.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -26,53 +26,24 @@ from numpy.typing import NDArray
 
 from dropsim.errors import ParameterError
 from dropsim.scenario import SampledDrop, Scenario, stream_seed
+from dropsim.truth.aircraft import Bundles
 from dropsim.truth.sensors import MEASUREMENT_NAMES, draw_biases
+
+__all__ = [
+    "BUNDLE_COLUMNS",
+    "Bundles",
+    "aircraft_airspeed_mps",
+    "bundle_drop",
+    "closest_approach_m",
+    "pass_track",
+    "release_offset_m",
+    "run_pass",
+]
 
 FloatArray = NDArray[np.float64]
 
-#: Most bundles in one pass.
-MAX_BUNDLES = 50
-#: Longest interval between two bundles [s].
-MAX_INTERVAL_S = 60.0
 #: Columns a bundled campaign's rows add (present when the scenario gives ``bundles``).
 BUNDLE_COLUMNS = ("pass_id", "bundle", "pass_closest_approach_m")
-
-
-@dataclass(frozen=True, kw_only=True)
-class Bundles:
-    """A stick released on every pass (scenario section ``bundles``).
-
-    Attributes
-    ----------
-    count : int
-        Bundles a pass (1 to :data:`MAX_BUNDLES`).
-    interval_s : float
-        Time between two bundles leaving the aircraft [s] (0 to :data:`MAX_INTERVAL_S`;
-        0 only for a stick of one).
-    """
-
-    count: int = 1
-    interval_s: float = 1.0
-
-    def __post_init__(self) -> None:
-        n = self.count
-        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_BUNDLES:
-            raise ParameterError("count", f"expected an integer from 1 to {MAX_BUNDLES}, got {n!r}")
-        t = self.interval_s
-        if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
-            raise ParameterError("interval_s", f"expected a number of seconds, got {t!r}")
-        if not (0.0 < t <= MAX_INTERVAL_S or (t == 0.0 and n == 1)):
-            raise ParameterError(
-                "interval_s", f"expected more than 0 to {MAX_INTERVAL_S:g} s, got {t!r}"
-            )
-
-    def drop_id(self, pass_id: int, bundle: int) -> int:
-        """The row's ``drop_id``: ``pass_id * count + bundle``."""
-        return pass_id * self.count + bundle
-
-    def pass_of(self, drop_id: int) -> tuple[int, int]:
-        """``(pass_id, bundle)`` of a row's ``drop_id``."""
-        return divmod(drop_id, self.count)
 
 
 def aircraft_airspeed_mps(scenario: Scenario) -> float:
