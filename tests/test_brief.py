@@ -96,7 +96,7 @@ def test_card_of_another_scenario_or_without_a_speed_is_one_line(
     bare = tmp_path / "bare.yaml"
     bare.write_text(_scenario_text(deployment=False))
     with pytest.raises(WindowError, match=r"^deployment.aircraft_speed_mps: a run-in needs"):
-        scenario_run_in(load_scenario(bare))
+        scenario_run_in(load_scenario(bare), 0.0)
 
 
 def test_card_renders_in_headless_chromium(planned: tuple[Path, Path], tmp_path: Path) -> None:

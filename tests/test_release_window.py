@@ -186,3 +186,20 @@ def test_a_track_that_misses_the_lar_is_an_error() -> None:
             wind_north_mps=0.0,
             wind_east_mps=0.0,
         )
+
+
+def test_stick_stretch_leaves_room_for_the_last_bundle() -> None:
+    from dropsim.campaign.release_window import stick_stretch
+
+    w = release_window(
+        _region(_rectangle(-4, 4, -2, 6)),
+        _points([], 0.0),
+        RunIn(heading_rad=0.0, airspeed_mps=50.0),
+        wind_north_mps=0.0,
+        wind_east_mps=0.0,
+    )
+    # 3 bundles 2 s apart at 50 m/s: the stick is 200 m long; the window is -225..225 m
+    assert stick_stretch(w, 3, 2.0) == pytest.approx((-225.0, 25.0), abs=1e-9)
+    assert stick_stretch(w, 1, 0.0) == (w.enter_m, w.leave_m)
+    assert stick_stretch(w, 10, 1.0) == pytest.approx((-225.0, -225.0), abs=1e-9)  # just fits
+    assert stick_stretch(w, 11, 1.0) is None

@@ -445,30 +445,30 @@ def plan_points(plan_dir: Path, mode: str = "guided") -> dict[str, list[Any]]:
     return {c: [table[c][k] for k in keep] for c in _POINT_COLUMNS}
 
 
-def scenario_run_in(scenario: Scenario) -> RunIn:
-    """The scenario's run-in: its release heading and the aircraft's speed of its
-    ``deployment`` section, through the plan's CARP.
+def scenario_run_in(scenario: Scenario, heading_rad: float) -> RunIn:
+    """The scenario's run-in on ``heading_rad`` (the plan's release heading): the aircraft's
+    speed of its ``deployment`` section, through the plan's CARP.
 
     Raises
     ------
     WindowError
         A scenario without a ``deployment`` section (no aircraft speed).
     """
-    nom = scenario.nominal
-    if nom.deployment is None:
+    dep = scenario.nominal.deployment
+    if dep is None:
         raise WindowError(
             "deployment.aircraft_speed_mps: a run-in needs the aircraft's speed (the scenario "
             "has no deployment section)"
         )
-    return RunIn(
-        heading_rad=nom.release_heading_rad, airspeed_mps=nom.deployment.aircraft_speed_mps
-    )
+    return RunIn(heading_rad=heading_rad, airspeed_mps=dep.aircraft_speed_mps)
 
 
 def plan_window(
     scenario: Scenario, plan_dir: Path, doc: Mapping[str, Any] | None = None
 ) -> ReleaseWindow:
-    """The release window of the scenario's run-in across its finished plan's guided LAR
+    """The release window of the scenario's run-in across its finished plan's guided LAR: on
+    the plan's release heading (``--heading scenario``: the scenario's ``release.heading_deg``;
+    ``into_wind``: into the forecast wind), at the aircraft's speed, through the CARP
     (``doc``: the plan's summary when already read, :func:`~dropsim.campaign.plan.read_plan_of`).
 
     Raises
@@ -483,15 +483,27 @@ def plan_window(
     region = doc.get("regions", {}).get("guided")
     if not isinstance(region, Mapping):
         raise WindowError(f"{plan_dir}: the plan has no guided region")
+    carp = region.get("carp")
+    if not isinstance(carp, Mapping):
+        raise WindowError(f"{plan_dir}: the plan's guided LAR is empty: it has no CARP, no window")
     nom = scenario.nominal
     wn, we = forecast_wind_ned_mps(nom.wind, nom.release_altitude_m)
+    run_in = scenario_run_in(scenario, float(carp["heading_rad"]))
     return release_window(
-        region,
-        plan_points(plan_dir),
-        scenario_run_in(scenario),
-        wind_north_mps=wn,
-        wind_east_mps=we,
+        region, plan_points(plan_dir), run_in, wind_north_mps=wn, wind_east_mps=we
     )
+
+
+def stick_stretch(
+    window: ReleaseWindow, count: int, interval_s: float
+) -> tuple[float, float] | None:
+    """Where the first bundle of a stick of ``count`` bundles ``interval_s`` apart may leave
+    so that the last leaves inside the window too: ``(enter_m, leave_m - (count - 1)
+    interval_s v_g)`` along the track [m]; ``None`` when the stick is longer than the window."""
+    length = (count - 1) * interval_s * window.ground_speed_mps
+    if length > window.length_m:
+        return None
+    return window.enter_m, window.leave_m - length
 
 
 def window_line(window: ReleaseWindow) -> str:
