@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dropsim.campaign.plan import POINTS, read_plan_of
-from dropsim.campaign.release_window import ReleaseWindow, plan_window
+from dropsim.campaign.release_window import ReleaseWindow, plan_window, stick_stretch
 from dropsim.io.geodesy import Site, ned_to_geodetic
 from dropsim.io.grid_refs import GridRef, grid_ref
 from dropsim.report import _table
@@ -81,6 +81,7 @@ class BriefingCard:
     winds: tuple[tuple[str, str], ...]
     dispersion: Dispersion | None
     map_uri: str
+    stick: tuple[int, float, tuple[float, float] | None] | None = None
 
 
 def draw_run_in(ax: Axes, window: ReleaseWindow, span_m: float) -> list[Any]:
@@ -285,7 +286,19 @@ def briefing_card(
         winds=winds_used(scenario, wind_time),
         dispersion=carp_dispersion(plan_dir, str(carp["point"])),
         map_uri=uri,
+        stick=_stick(scenario, window),
     )
+
+
+def _stick(
+    scenario: Scenario, window: ReleaseWindow
+) -> tuple[int, float, tuple[float, float] | None] | None:
+    """The scenario's stick (``bundles``): count, interval and where its first bundle may
+    leave (:func:`~dropsim.campaign.release_window.stick_stretch`); ``None`` without one."""
+    sticks = getattr(scenario, "bundles", None)
+    if sticks is None:
+        return None
+    return sticks.count, sticks.interval_s, stick_stretch(window, sticks.count, sticks.interval_s)
 
 
 _CSS = """
@@ -336,6 +349,18 @@ def card_html(card: BriefingCard) -> str:
         ],
         ["window length", f"{w.length_m:.0f} m, {w.duration_s:.1f} s"],
     ]
+    if card.stick is not None:
+        n, t, first = card.stick
+        length = (n - 1) * t * w.ground_speed_mps
+        run_in.append(
+            [
+                f"stick: {n} bundles {t:g} s apart ({length:.0f} m)",
+                "longer than the window"
+                if first is None
+                else f"first bundle out between {first[0]:+.0f} and {first[1]:+.0f} m "
+                f"({first[0] / w.ground_speed_mps:+.1f} to {first[1] / w.ground_speed_mps:+.1f} s)",
+            ]
+        )
     best = w.best
     outcome = [
         [
