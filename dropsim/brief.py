@@ -156,9 +156,15 @@ def card_map(
         release_altitude_m=nom.release_altitude_m,
         title=f"{scenario.name}: run-in and release window",
     )
+    add_run_in(fig, window, float(doc["regions"]["guided"]["bound"]["radius_m"]))
+    return fig
+
+
+def add_run_in(fig: Figure, window: ReleaseWindow, bound_radius_m: float) -> None:
+    """Draw the run-in and its window on a plan's map (:func:`dropsim.plots.plan_plot`'s
+    figure), across the bound searched, and add them to its legend."""
     ax = fig.axes[0]
-    bound = doc["regions"]["guided"]["bound"]
-    handles = draw_run_in(ax, window, 1.2 * float(bound["radius_m"]))
+    handles = draw_run_in(ax, window, 1.2 * bound_radius_m)
     legend = ax.get_legend()
     old = list(legend.legend_handles) if legend is not None else []
     ax.legend(
@@ -169,7 +175,6 @@ def card_map(
         fontsize=8,
         framealpha=0.9,
     )
-    return fig
 
 
 _MAP_COLUMNS = (

@@ -43,6 +43,7 @@ from dropsim import _fixed_order
 from dropsim.frames import Site, wrap_angle
 from dropsim.gnc.guidance import guidance_law
 from dropsim.sim import MAX_RELEASE_ALTITUDE_M, DropConfig
+from dropsim.truth.aircraft import Bundles
 from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.dynamics import trim
 from dropsim.truth.parafoil import ParafoilParams, with_mass
@@ -1156,6 +1157,9 @@ class Scenario:
         A forecast ensemble: each drop's true wind (before the other forecast quantities)
         is one member, drawn by the ``forecast_member`` quantity (set automatically); the
         nominal wind, the forecast the flight software is told, is then their mean.
+    bundles : Bundles or None
+        A stick a pass (scenario section ``bundles``; :mod:`dropsim.campaign.bundles`):
+        each drop of a campaign is then a pass of ``count`` bundles (``None``: one).
     gust_intensity_dispersions : Dispersions or None
         The dispersions whose wind sets a surface-wind gust intensity (``None``: this
         scenario's own). An error budget's variants keep the full scenario's here, so that
@@ -1181,6 +1185,7 @@ class Scenario:
     gust_intensity_dispersions: Dispersions | None = None
     site: Site | None = None
     wind_ensemble: tuple[ProfileWind, ...] = ()
+    bundles: Bundles | None = None
     source_text: str = field(default="", compare=False, repr=False)
     input_files: tuple[InputFile, ...] = field(default=(), compare=False, repr=False)
     from_files: tuple[FromFiles, ...] = field(default=(), compare=False, repr=False)

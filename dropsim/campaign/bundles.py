@@ -18,6 +18,7 @@ impact) is a column of each of the pass's rows.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -216,3 +217,29 @@ def run_pass(
         )
     closest = closest_approach_m(tracks)
     return [{**row, "pass_closest_approach_m": closest} for row in rows]
+
+
+def run_chunk_of_passes(
+    scenario: Scenario, bundles: Bundles, root_seed: int, drop_ids: Sequence[int]
+) -> list[dict[str, Any]]:
+    """The rows of these ``drop_ids`` (bundles), in the order given: each pass they belong to
+    flown once (a chunk of whole passes flies each pass once; a lone bundle, as a campaign
+    retries one after a worker died, flies its whole pass for its one row)."""
+    wanted = [int(i) for i in drop_ids]
+    rows: dict[int, dict[str, Any]] = {}
+    for pass_id in dict.fromkeys(bundles.pass_of(i)[0] for i in wanted):
+        for row in run_pass(scenario, bundles, root_seed, pass_id):
+            rows[int(row["drop_id"])] = row
+    return [rows[i] for i in wanted]
+
+
+def bundle_crash_row(
+    bundles: Bundles, row: dict[str, Any], sampled_inputs: dict[str, Any] | None
+) -> dict[str, Any]:
+    """A crashed bundle's row (:func:`dropsim.campaign.runner.crash_row`): the seed columns of
+    its pass, its pass's inputs when they could be drawn, and the bundle columns."""
+    drop_id = int(row["drop_id"])
+    pass_id, bundle = bundles.pass_of(drop_id)
+    out = {**row, "drop_index": pass_id, **(sampled_inputs or {})}
+    out.update(drop_id=drop_id, pass_id=pass_id, bundle=bundle, pass_closest_approach_m=math.nan)
+    return out

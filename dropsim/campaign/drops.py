@@ -123,6 +123,10 @@ def _run_chunk(
     campaign process's trims and MPC gains, :func:`campaign_setup`) is installed first."""
     if setup is not None:
         install_flight_setup(setup)
+    if scenario.bundles is not None:  # rows are bundles: fly each pass once, in one task
+        from dropsim.campaign.bundles import run_chunk_of_passes
+
+        return run_chunk_of_passes(scenario, scenario.bundles, root_seed, drop_ids)
     return [run_drop(scenario, root_seed, int(i)) for i in drop_ids]
 
 

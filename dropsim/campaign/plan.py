@@ -474,7 +474,10 @@ def anchor_ramp(
 
 
 def mode_scenario(scenario: Scenario, mode: str) -> Scenario:
-    """The scenario a mode flies: as given (guided), or with the ``unguided`` law."""
+    """The scenario a mode flies: as given (guided), or with the ``unguided`` law; one
+    bundle a pass (a stick's LAR is its bundles' release points': the window places it)."""
+    if scenario.bundles is not None:
+        scenario = replace(scenario, bundles=None)
     if mode == "guided":
         return scenario
     return scenario.with_guidance_law("unguided")

@@ -522,3 +522,28 @@ def window_line(window: ReleaseWindow) -> str:
             f"{best.p_ci_low:.2f}-{best.p_ci_high:.2f}, {best.drops} drops)"
         )
     return text
+
+
+def window_report(scenario: Scenario, plan_dir: Path) -> tuple[ReleaseWindow | None, list[str]]:
+    """What ``dropsim plan`` prints of the window: nothing for a scenario without an aircraft
+    speed (no ``deployment``), else the window's line (:func:`window_line`) and, with
+    ``bundles``, where the stick's first bundle may leave, or why there is no window."""
+    if scenario.nominal.deployment is None:
+        return None, []
+    try:
+        window = plan_window(scenario, plan_dir)
+    except WindowError as exc:
+        return None, [f"no release window: {exc}"]
+    lines = [window_line(window)]
+    sticks = scenario.bundles
+    if sticks is not None:
+        first = stick_stretch(window, sticks.count, sticks.interval_s)
+        what = f"stick of {sticks.count} bundles {sticks.interval_s:g} s apart"
+        lines.append(
+            f"{what}: longer than the window"
+            if first is None
+            else f"{what}: first bundle out from {first[0]:+.0f} to {first[1]:+.0f} m "
+            f"({first[0] / window.ground_speed_mps:+.1f} to "
+            f"{first[1] / window.ground_speed_mps:+.1f} s) from the CARP"
+        )
+    return window, lines

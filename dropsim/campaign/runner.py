@@ -221,11 +221,17 @@ def crash_row(scenario: Scenario, root_seed: int, drop_id: int, how: str) -> dic
         The seed columns, the drop's sampled inputs (drawn here: sampling is pure) and a
         failure with status ``"error"``.
     """
-    row = _seed_columns(root_seed, drop_id)
+    sticks = scenario.bundles
+    index = drop_id if sticks is None else sticks.pass_of(drop_id)[0]  # a bundle: its pass
+    row = _seed_columns(root_seed, index)
     try:
-        row.update(scenario.sample(root_seed, drop_id).inputs)
+        row.update(scenario.sample(root_seed, index).inputs)
     except Exception:  # the drop's own row would say why; here the crash is the news
         pass
+    if sticks is not None:
+        from dropsim.campaign.bundles import bundle_crash_row
+
+        row = bundle_crash_row(sticks, {**row, "drop_id": drop_id}, None)
     message = (
         f"worker process died flying this drop alone (exit {how}, attempts alone: "
         f"{CRASH_ATTEMPTS}); out of memory or a crash in compiled code"
@@ -659,6 +665,8 @@ def run_campaign(
     ):
         raise CampaignError(f"root_seed: expected 0 <= seed <= 2**63 - 1, got {root_seed!r}")
 
+    if scenario.bundles is not None:  # a row a bundle: n_drops passes of count bundles
+        n_drops *= scenario.bundles.count
     out_dir = Path(out_dir)
     with _results.lock_folder(out_dir):
         summary = _run_locked(
@@ -719,6 +727,8 @@ def _run_locked(
         jobs = 1  # (joblib would fall back to threads, with a warning of its own)
     n_workers = max(1, _n_workers(jobs))
     size = chunk_size or default_chunk_size(len(missing), n_workers)
+    if scenario.bundles is not None:  # whole passes a chunk
+        size = scenario.bundles.count * math.ceil(size / scenario.bundles.count)
     n_run = 0
     n_failed_run = 0
     t_run = time.perf_counter()

@@ -17,7 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from dropsim.campaign.plan import wilson_interval
+from dropsim.campaign.plan import PlanSettings, wilson_interval
+
+#: The radius a stick is judged by when no plan gives one (the plan's default) [m].
+DEFAULT_RADIUS_M = PlanSettings().radius_m
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -143,3 +146,32 @@ def stick_lines(s: StickStats) -> list[str]:
         f"canopies: smallest {s.closest_min_m:.1f} m, 5 % of passes below {s.closest_p05_m:.1f} m"
     )
     return lines
+
+
+def campaign_stick_lines(
+    scenario: Any, impacts_path: Any, radius_m: float = DEFAULT_RADIUS_M
+) -> list[str]:
+    """The stick statistics of a finished bundled campaign, as printed lines, along the
+    ground track of the scenario's run-in (its release heading at the aircraft's speed in the
+    forecast wind at the release altitude)."""
+    from dropsim.campaign.bundles import aircraft_airspeed_mps
+    from dropsim.campaign.release_window import ground_track
+    from dropsim.io.results import read_impacts
+    from dropsim.scenario import forecast_wind_ned_mps
+
+    nom = scenario.nominal
+    wn, we = forecast_wind_ned_mps(nom.wind, nom.release_altitude_m)
+    track, _ = ground_track(nom.release_heading_rad, aircraft_airspeed_mps(scenario), wn, we)
+    df, _ = read_impacts(impacts_path)
+    return stick_lines(stick_stats(df, radius_m, track))
+
+
+def stick_lines_of_run(scenario: Any, impacts_path: Any, plan_dir: Any = None) -> list[str]:
+    """:func:`campaign_stick_lines` at the radius of the plan a campaign was released from
+    (``dropsim run --plan``), or :data:`DEFAULT_RADIUS_M`."""
+    radius = DEFAULT_RADIUS_M
+    if plan_dir is not None:
+        from dropsim.campaign.plan import read_plan
+
+        radius = float(read_plan(plan_dir)["settings"]["radius_m"])
+    return campaign_stick_lines(scenario, impacts_path, radius)

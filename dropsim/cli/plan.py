@@ -28,6 +28,7 @@ from dropsim.cli._common import (
 
 if TYPE_CHECKING:
     from dropsim.campaign.plan import PlanResult, PointResult, Region
+    from dropsim.campaign.release_window import ReleaseWindow
     from dropsim.scenario import Scenario
 
 #: The plot a plan writes in its folder.
@@ -124,8 +125,11 @@ def spend_line(region: Region) -> str:
     )
 
 
-def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
-    """Draw the plan's map (see :func:`dropsim.plots.plan_plot`) and save it."""
+def write_plot(
+    result: PlanResult, scenario: Scenario, path: Path, window: ReleaseWindow | None = None
+) -> None:
+    """Draw the plan's map (see :func:`dropsim.plots.plan_plot`), with the run-in's track
+    and release window when there is one (:func:`dropsim.brief.add_run_in`), and save it."""
     import numpy as np
 
     from dropsim.campaign.plan import plan_summary
@@ -159,6 +163,10 @@ def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
         title=f"{scenario.name}: release at {nom.release_altitude_m:.0f} m, "
         f"p(miss <= {s.radius_m:g} m) >= {s.probability:g}",
     )
+    if window is not None:
+        from dropsim.brief import add_run_in
+
+        add_run_in(fig, window, float(doc["regions"]["guided"]["bound"]["radius_m"]))
     from dropsim.io.results import atomic_write
 
     atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
@@ -348,8 +356,11 @@ def plan(
         raise typer.Exit(EXIT_INTERRUPTED) from None
     except (CampaignError, ResultsError) as exc:
         fail(str(exc))
+    from dropsim.campaign.release_window import window_report
+
+    window, window_lines = window_report(sc, out_dir)
     try:
-        write_plot(result, result.scenario or sc, out_dir / PLOT)
+        write_plot(result, result.scenario or sc, out_dir / PLOT, window)
     except OSError as exc:
         fail(f"{out_dir / PLOT}: cannot write ({exc})", EXIT_OUTPUT_ERROR)
     wall = time.perf_counter() - t0
@@ -368,6 +379,8 @@ def plan(
     for region in result.regions.values():
         for line in region_lines(region, s.probability, s.max_drops):
             print(line)
+    for line in window_lines:
+        print(line)
     for region in result.regions.values():
         print(spend_line(region))
     if result.update is not None:

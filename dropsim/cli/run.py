@@ -270,3 +270,8 @@ def run(
             from dropsim.campaign.plan import carp_check_line
 
             print(carp_check_line(plan_dir, summary.impacts_path))
+        if sc.bundles is not None:
+            from dropsim.campaign.stick_stats import stick_lines_of_run
+
+            for line in stick_lines_of_run(sc, summary.impacts_path, plan_dir):
+                print(line)

@@ -78,6 +78,10 @@ CONDITIONS: Mapping[str, tuple[str, Callable[[Scenario], bool]]] = MappingProxyT
             "the scenario places its drop zone on the Earth (site:)",
             lambda scenario: scenario.site is not None,
         ),
+        "bundles": (
+            "the scenario releases a stick of bundles a pass (bundles:)",
+            lambda scenario: scenario.bundles is not None,
+        ),
         **{
             f"forecast_{name}": (
                 f"the scenario disperses its forecast's {what} (dispersions.forecast)",
@@ -347,6 +351,32 @@ IMPACT_COLUMNS: tuple[Column, ...] = (
         "RMS over altitude of the Gauss-Markov wind error profile drawn for the drop's truth",
         "input",
         present_when="forecast_error_profile",
+    ),
+    Column(
+        "pass_id",
+        "int64",
+        "1",
+        "the pass (one draw of wind, gusts, vehicle and release errors) the bundle was released "
+        "on; drop_id is pass_id times the bundles a pass plus bundle",
+        "drop",
+        present_when="bundles",
+    ),
+    Column(
+        "bundle",
+        "int64",
+        "1",
+        "the bundle's place in its pass's stick (0 first out)",
+        "drop",
+        present_when="bundles",
+    ),
+    Column(
+        "pass_closest_approach_m",
+        "float64",
+        "m",
+        "closest approach of any two canopies of the pass in the air, the same on each of its "
+        "rows; NaN when no two flew at once",
+        "outcome",
+        present_when="bundles",
     ),
     Column(
         "impact_latitude_deg",

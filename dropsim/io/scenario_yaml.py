@@ -101,6 +101,7 @@ from dropsim.scenario import (
 )
 from dropsim.sim import DropConfig, SimSettings
 from dropsim.truth.actuator import ServoSettings
+from dropsim.truth.aircraft import Bundles
 from dropsim.truth.atmosphere import (
     PROFILE_DENSITY_RANGE_KGPM3,
     Atmosphere,
@@ -163,6 +164,7 @@ _TOP_KEYS = (
     "simulation",
     "actuator",
     "deployment",
+    "bundles",
     "sweep",
 )
 _REQUIRED_TOP_KEYS = ("target", "release", "wind")
@@ -625,6 +627,18 @@ def _dataclass_section(
         complete: Any = base
         return r.build(key, lambda: dataclasses.replace(complete, **values), _field_keys(cls, key))
     return r.build(key, lambda: cls(**values), _field_keys(cls, key))
+
+
+def _bundles_section(r: _Reader, node: Any, deployment: Deployment | None) -> Bundles:
+    """``bundles: {count, interval_s}``: a stick needs the aircraft's speed (deployment)."""
+    bundles = _dataclass_section(r, Bundles, node, "bundles")
+    if deployment is None:
+        raise r.error(
+            "bundles",
+            "a stick is released from an aircraft: give its speed and the canopies' opening "
+            "(deployment: {aircraft_speed_mps, opening_time_s, altitude_loss_m})",
+        )
+    return bundles
 
 
 # -- parafoil -------------------------------------------------------------------------------------
@@ -2081,6 +2095,9 @@ def _parse(
     deployment = None
     if top.get("deployment") is not None:  # the canopy's opening; absent: guided from release
         deployment = _dataclass_section(r, Deployment, top["deployment"], "deployment")
+    bundles = None
+    if top.get("bundles") is not None:  # a stick a pass; absent: one bundle
+        bundles = _bundles_section(r, top["bundles"], deployment)
 
     nominal = r.build(
         "",
@@ -2130,6 +2147,7 @@ def _parse(
                 gusts=gusts,
                 site=place.site,
                 wind_ensemble=ensemble,
+                bundles=bundles,
                 source_text=text,
                 input_files=tuple(inputs.files if copies is None else copies.files),
                 from_files=tuple(from_files),
@@ -2353,6 +2371,8 @@ def _scenario_mapping(scenario: Scenario) -> dict[str, Any]:
         out["actuator"] = _Flow(_dataclass_to_yaml(nom.actuator))
     if nom.deployment is not None:
         out["deployment"] = _Flow(_dataclass_to_yaml(nom.deployment))
+    if scenario.bundles is not None:
+        out["bundles"] = _Flow(_dataclass_to_yaml(scenario.bundles))
     if scenario.input_files:
         out[INPUT_FILES_KEY] = _Flow(
             files=len(scenario.input_files), sha256=input_files_digest(scenario.input_files)
