@@ -208,6 +208,11 @@ MANUAL: dict[tuple[str, str], tuple[str, str, str]] = {
         "none (guided flight starts at the release point)",
         "The canopy's opening between the aircraft's release and guided flight: forward throw, drift and height loss, truth side only ([planning the release](../guide/plan.md#release-and-deployment)).",
     ),
+    ("", "bundles"): (
+        "mapping",
+        "none (one bundle a pass)",
+        "A stick of bundles released one after the other on each pass, sharing its wind and aircraft errors; needs `deployment` ([run-in and sticks](../guide/run-in-and-briefing.md#a-stick-of-bundles-a-pass)).",
+    ),
     ("target", "north_m"): ("float", "required", "North coordinate of the target [m]."),
     ("target", "east_m"): ("float", "required", "East coordinate of the target [m]."),
     ("release", "north_m"): ("float", "required", "North coordinate of the release point [m]."),
@@ -470,6 +475,7 @@ DATACLASS_SECTIONS: dict[str, tuple[str, str, dict[str, str]]] = {
     "simulation": ("dropsim.sim", "SimSettings", {}),
     "actuator": ("dropsim.truth.actuator", "ServoSettings", {}),
     "deployment": ("dropsim.truth.deployment", "Deployment", {}),
+    "bundles": ("dropsim.truth.aircraft", "Bundles", {}),
     "parafoil": ("dropsim.truth.parafoil", "ParafoilParams", {}),
     "vehicle": ("dropsim.truth.parafoil", "ParafoilParams", {}),
 }
@@ -500,6 +506,7 @@ SCENARIO_SECTIONS: dict[str, str] = {
     "simulation": "simulation",
     "actuator": "actuator",
     "deployment": "deployment",
+    "bundles": "bundles",
     "sweep": "sweep",
     "parafoil": "parafoil (inline)",
 }
