@@ -1158,7 +1158,7 @@ class Scenario:
         is one member, drawn by the ``forecast_member`` quantity (set automatically); the
         nominal wind, the forecast the flight software is told, is then their mean.
     bundles : Bundles or None
-        A stick a pass (scenario section ``bundles``; :mod:`dropsim.campaign.bundles`):
+        A stick a pass (scenario section ``bundles``; ``dropsim.campaign.bundles``):
         each drop of a campaign is then a pass of ``count`` bundles (``None``: one).
     gust_intensity_dispersions : Dispersions or None
         The dispersions whose wind sets a surface-wind gust intensity (``None``: this

@@ -1,7 +1,8 @@
 # A crew's run-in: the aircraft flies heading 100 deg at 65 m/s true airspeed, 1220 m above
-# sea level (800 m above the drop zone), into a sounding from 265-285 deg; the canopy opens
-# 3 s after release. `dropsim plan --heading scenario` finds the LAR for releases on this
-# heading, and `dropsim brief` gives the window of the run-in across it
+# sea level (800 m above the drop zone), with a sounding from 250-290 deg behind it, and
+# releases a stick of three bundles one second apart; each canopy opens 3 s after leaving.
+# `dropsim plan --heading scenario` finds the LAR for releases on this heading, `dropsim brief`
+# gives the window of the run-in across it and `dropsim run` flies the sticks
 # (docs/guide/run-in-and-briefing.md). Illustrative: site, sounding and errors made up.
 schema_version: 1
 name: run_in_example
@@ -18,6 +19,9 @@ release: {bearing_deg: 280.0, range_m: 1500.0, altitude_msl_m: 1220.0, heading_d
 
 # The aircraft's true airspeed and the canopy's opening.
 deployment: {aircraft_speed_mps: 65.0, opening_time_s: 3.0, altitude_loss_m: 30.0}
+
+# Three bundles a pass, one second apart (--drops counts passes).
+bundles: {count: 3, interval_s: 1.0}
 
 atmosphere: {model: isa, temperature_offset_K: 0.0}
 sensors: table1

@@ -3,7 +3,8 @@ bundles of a pass share its wind and aircraft errors, are released ``k T`` apart
 aircraft's ground track, and fly with their own sensor streams; the closest approach of two
 canopies is a closed-form distance on straight tracks.
 
-The scenario is the run-in example lowered to 250 m above the ground (a few seconds a pass).
+The scenario is the run-in example (three bundles a pass) lowered to 250 m above the ground
+(a few seconds a pass); the functions below are given their stick explicitly.
 """
 
 from __future__ import annotations
@@ -166,3 +167,33 @@ def test_stick_statistics_on_a_table_of_known_values() -> None:
     assert s.spread_median_m == pytest.approx(65.0, abs=1e-12)  # of 30 and 100
     assert s.closest_min_m == 4.0
     assert "every bundle within 50 m on 1 of 3 passes" in stick_lines(s)[-1]
+
+
+@pytest.mark.slow
+def test_a_bundled_campaign_is_the_same_for_any_chunking_and_on_resume(
+    scenario, tmp_path: Path
+) -> None:  # type: ignore[no-untyped-def]
+    import dataclasses
+
+    import pyarrow.parquet as pq
+
+    from dropsim.campaign.runner import run_campaign
+
+    sticks = dataclasses.replace(scenario, bundles=Bundles(count=3, interval_s=1.0))
+    a = run_campaign(sticks, n_drops=3, root_seed=SEED, jobs=1, out_dir=tmp_path / "a")
+    b = run_campaign(
+        sticks, n_drops=3, root_seed=SEED, jobs=1, out_dir=tmp_path / "b", chunk_size=1
+    )
+    ta, tb = pq.read_table(a.impacts_path), pq.read_table(b.impacts_path)
+    assert ta.num_rows == 9 and ta.equals(tb)
+    assert ta.column("pass_id").to_pylist() == [0, 0, 0, 1, 1, 1, 2, 2, 2]
+    assert ta.column("bundle").to_pylist() == [0, 1, 2] * 3
+    # grown by one pass on resume: the first three passes' rows unchanged
+    c = run_campaign(sticks, n_drops=4, root_seed=SEED, jobs=1, out_dir=tmp_path / "a", resume=True)
+    tc = pq.read_table(c.impacts_path)
+    assert tc.num_rows == 12 and tc.slice(0, 9).equals(ta)
+    # the same scenario without bundles writes none of the bundle columns
+    bare = dataclasses.replace(scenario, bundles=None)
+    plain = run_campaign(bare, n_drops=2, root_seed=SEED, jobs=1, out_dir=tmp_path / "p")
+    names = pq.read_table(plain.impacts_path).column_names
+    assert not {"pass_id", "bundle", "pass_closest_approach_m"} & set(names)
