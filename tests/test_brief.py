@@ -41,6 +41,10 @@ def _scenario_text(deployment: bool = True) -> str:
     return text
 
 
+def _without_bundles(text: str) -> str:
+    return re.sub(r"^bundles:.*$", "", text, flags=re.M)
+
+
 @pytest.fixture(scope="module")
 def planned(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     folder = tmp_path_factory.mktemp("brief")
@@ -78,6 +82,10 @@ def test_card_positions_are_the_plans_through_the_mgrs_library(
     assert f"{window.enter_m:+.0f} m, {window.enter_s:+.1f} s" in page
     assert f"{window.leave_m:+.0f} m, {window.leave_s:+.1f} s" in page
     assert "670 m MSL, 250 m AGL" in page
+    # the example's stick: 3 bundles 1 s apart, its first bundle out early enough for the last
+    first = (window.enter_m, window.leave_m - 2.0 * window.ground_speed_mps)
+    assert "stick: 3 bundles 1 s apart" in page
+    assert f"first bundle out between {first[0]:+.0f} and {first[1]:+.0f} m" in page
     # self-contained: the only image is inline, nothing is fetched
     assert re.findall(r'src="([a-z]+):', page) == ["data"]
     assert "http" not in page.replace("http-equiv", "")
@@ -95,6 +103,10 @@ def test_card_of_another_scenario_or_without_a_speed_is_one_line(
     assert "Traceback" not in res.output and len(res.output.strip().splitlines()) == 1
     bare = tmp_path / "bare.yaml"
     bare.write_text(_scenario_text(deployment=False))
+    res = runner.invoke(app, ["validate", str(bare)])  # a stick needs the aircraft's speed
+    assert res.exit_code == 2
+    assert f"{bare}: bundles: a stick is released from an aircraft" in res.output
+    bare.write_text(_without_bundles(_scenario_text(deployment=False)))
     with pytest.raises(WindowError, match=r"^deployment.aircraft_speed_mps: a run-in needs"):
         scenario_run_in(load_scenario(bare), 0.0)
 
