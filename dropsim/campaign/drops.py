@@ -78,7 +78,11 @@ def fly_sampled(
     row.update(sampled.inputs)
     result = None
     try:
-        result = simulate_drop(sampled.config, sampled.rng, record=record)
+        # (without recording called as before: tests stand in for simulate_drop)
+        if record:
+            result = simulate_drop(sampled.config, sampled.rng, record=True)
+        else:
+            result = simulate_drop(sampled.config, sampled.rng)
         result_row = result.as_row()
     except Exception as exc:
         result_row = DropResult.failure("error", _one_line(exc)).as_row()
