@@ -209,7 +209,7 @@ def carp_dispersion(plan_dir: Path, carp_key: str) -> Dispersion | None:
     (:func:`dropsim.campaign.stats.campaign_stats`; ``None`` when the point's table is not in
     the folder)."""
     from dropsim.campaign.stats import campaign_stats
-    from dropsim.io.results import read_impacts
+    from dropsim.io.impacts_table import read_impacts
 
     path = Path(plan_dir) / POINTS / carp_key / "impacts.parquet"
     if not path.is_file():
@@ -417,7 +417,7 @@ def card_html(card: BriefingCard) -> str:
 
 def write_card(card: BriefingCard, path: Path) -> Path:
     """Write the card's page atomically."""
-    from dropsim.io.results import atomic_write
+    from dropsim.io.atomic import atomic_write
 
     text = card_html(card).encode("utf-8")
     atomic_write(Path(path), lambda f: f.write(text))

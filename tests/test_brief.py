@@ -21,7 +21,7 @@ from typer.testing import CliRunner
 
 from dropsim.campaign.release_window import WindowError, plan_window, scenario_run_in
 from dropsim.cli import app
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "scenarios" / "run_in_example.yaml"

@@ -24,7 +24,7 @@ from dropsim.campaign.bundles import (
 )
 from dropsim.campaign.drops import run_drop
 from dropsim.errors import ParameterError
-from dropsim.io.scenario_yaml import load_scenario
+from dropsim.io.scenario_reader import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "scenarios" / "run_in_example.yaml"

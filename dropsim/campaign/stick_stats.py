@@ -156,7 +156,7 @@ def campaign_stick_lines(
     forecast wind at the release altitude)."""
     from dropsim.campaign.bundles import aircraft_airspeed_mps
     from dropsim.campaign.release_window import ground_track
-    from dropsim.io.results import read_impacts
+    from dropsim.io.impacts_table import read_impacts
     from dropsim.scenario import forecast_wind_ned_mps
 
     nom = scenario.nominal

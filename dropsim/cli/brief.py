@@ -43,8 +43,9 @@ def brief(
     from dropsim.brief import briefing_card, write_card
     from dropsim.campaign.plan import PlanError
     from dropsim.cli.export import resolve_site
+    from dropsim.io.fields import ScenarioError
     from dropsim.io.grid_refs import GridRefError
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     try:
         sc = load_scenario(scenario)

@@ -9,23 +9,26 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from dropsim.cli._common import (
-    EXIT_INTERRUPTED,
-    EXIT_OUTPUT_ERROR,
     MAX_DROPS,
-    STRICT_HELP,
+    MAX_ROOT_SEED,
     PluginOption,
     check_address_space,
-    check_parallel,
     fail,
     report_warnings,
     stops_between_campaigns,
 )
+from dropsim.cli._options import (
+    CampaignOptions,
+    JobsOption,
+    ScenarioArgument,
+    StrictOption,
+    exit_codes,
+    root_seed_of,
+    seed_option,
+)
 
 if TYPE_CHECKING:
-    from dropsim.campaign.budget import BudgetRow
-
-#: Largest root seed (a signed 64-bit column of the results).
-_MAX_SEED = 2**63 - 1
+    from dropsim.summaries import BudgetRow
 
 
 def _report_variant(done: int, total: int, row: BudgetRow) -> None:
@@ -37,32 +40,34 @@ def _report_variant(done: int, total: int, row: BudgetRow) -> None:
     )
 
 
+_DropsOption = Annotated[
+    int | None,
+    typer.Option("--drops", help="Drops of each variant (default: the scenario's campaign.drops)."),
+]
+
+_SeedOption = Annotated[int | None, seed_option("every variant")]
+
+_OutOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--out",
+        help="Parent of the variants' directories (default: results/<scenario>/budget/).",
+    ),
+]
+
+_ResumeOption = Annotated[
+    bool, typer.Option("--resume", help="Continue an interrupted budget in the directory.")
+]
+
+
 def budget(
-    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.", show_default=False)],
-    drops: Annotated[
-        int | None,
-        typer.Option(
-            "--drops", help="Drops of each variant (default: the scenario's campaign.drops)."
-        ),
-    ] = None,
-    seed: Annotated[
-        int | None,
-        typer.Option("--seed", help="Root seed of every variant (default: campaign.seed)."),
-    ] = None,
-    jobs: Annotated[
-        int, typer.Option("--jobs", "-j", help="Worker processes; -1 uses every core.")
-    ] = -1,
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            "--out",
-            help="Parent of the variants' directories (default: results/<scenario>/budget/).",
-        ),
-    ] = None,
-    resume: Annotated[
-        bool, typer.Option("--resume", help="Continue an interrupted budget in the directory.")
-    ] = False,
-    strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
+    scenario: ScenarioArgument,
+    drops: _DropsOption = None,
+    seed: _SeedOption = None,
+    jobs: JobsOption = -1,
+    out: _OutOption = None,
+    resume: _ResumeOption = False,
+    strict: StrictOption = False,
     plugin: PluginOption = None,
 ) -> None:
     """Error budget: the guidance residual (no error), each source alone, each removed, all.
@@ -77,40 +82,27 @@ def budget(
     """
     if drops is not None and not 1 <= drops <= MAX_DROPS:
         fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
-    if seed is not None and not 0 <= seed <= _MAX_SEED:
+    if seed is not None and not 0 <= seed <= MAX_ROOT_SEED:
         fail(f"--seed: expected 0 <= seed <= 2**63 - 1, got {seed}")
-    check_parallel(jobs)
-
+    options = CampaignOptions(jobs=jobs, resume=resume)
     from dropsim.campaign.budget import run_budget
-    from dropsim.campaign.runner import CampaignError, CampaignInterrupted, CampaignOutputError
-    from dropsim.io.results import OutputError, ResultsError
-    from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
-    try:
+    with exit_codes():
         sc = load_scenario(scenario, plugins=plugin or ())
-    except ScenarioError as exc:
-        fail(str(exc))
     report_warnings(scenario, sc, strict=strict)
     check_address_space("budget")
     out_dir = Path("results") / sc.name / "budget" if out is None else out
-    try:
-        with stops_between_campaigns("budget", out_dir):
-            result = run_budget(
-                sc,
-                n_drops=sc.campaign.n_drops if drops is None else drops,
-                root_seed=sc.campaign.root_seed if seed is None else seed,
-                jobs=jobs,
-                out_dir=out_dir,
-                resume=resume,
-                on_variant=_report_variant,
-            )
-    except (CampaignOutputError, OutputError) as exc:
-        fail(str(exc), EXIT_OUTPUT_ERROR)
-    except CampaignInterrupted as exc:
-        print(f"dropsim: {exc}", file=sys.stderr)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
-    except (CampaignError, ResultsError) as exc:
-        fail(str(exc))
+    with exit_codes(), stops_between_campaigns("budget", out_dir):
+        result = run_budget(
+            sc,
+            n_drops=sc.campaign.n_drops if drops is None else drops,
+            root_seed=root_seed_of(seed, sc.campaign.root_seed),
+            jobs=options.jobs,
+            out_dir=out_dir,
+            resume=options.resume,
+            on_variant=_report_variant,
+        )
     for line in result.lines():
         print(line)
     print(f"wall time: {result.wall_time_s:.1f} s  campaigns: {result.out_dir}/<variant>/")

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +34,22 @@ from typing import Any
 
 import yaml
 
+from dropsim.gnc.guidance import GUIDANCE_LAWS
+from dropsim.io.fields import ScenarioError
+from dropsim.io.scenario_reader import load_scenario, parse_scenario, read_scenario_data
+from dropsim.io.sections.sweep import (
+    MAX_GRID_POINTS,
+    MAX_LAWS,
+    RATIO_KEY,
+    Axis,
+    LawVariant,
+    SweepError,
+    check_label,
+    grid_values,
+    guidance_mapping,
+    law_variant,
+    sweep_section,
+)
 from dropsim.scenario import DISPERSED, DispersedQuantity, Scenario
 
 __all__ = [
@@ -47,98 +62,9 @@ __all__ = [
     "SweepPoint",
     "load_sweep",
     "parse_axis",
+    "set_key",
+    "unshared",
 ]
-
-#: The pseudo-key of the wind speed in units of the trim horizontal airspeed, W / Vh.
-RATIO_KEY = "wind_to_airspeed_ratio"
-#: Most grid points of one sweep (all axes together).
-MAX_GRID_POINTS = 10_000
-#: Most laws of one sweep.
-MAX_LAWS = 50
-_KEY = re.compile(r"[a-z][a-z0-9_]*(\.[a-z][a-z0-9_]*)*")
-_LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_\-]{0,39}")
-_SWEEP_KEYS = ("laws", "vary", "vary_mean", "drops")
-
-
-class SweepError(ValueError):
-    """A sweep that cannot be set up; the message is one line."""
-
-
-# -- grid ----------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, kw_only=True)
-class Axis:
-    """One swept key and its grid values.
-
-    Attributes
-    ----------
-    key : str
-        A dotted scenario key (``wind.speed_mps``) or :data:`RATIO_KEY`; values are in the
-        key's own unit (degrees for a ``_deg`` key).
-    values : tuple of float
-        The grid, in order.
-    mean_only : bool
-        False: the key is fixed at each value (``--vary``); True: a dispersed quantity's
-        mean is moved to it (``--vary-mean``).
-    """
-
-    key: str
-    values: tuple[float, ...]
-    mean_only: bool = False
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.key, str) or not _KEY.fullmatch(self.key):
-            raise SweepError(
-                f"{self.key!r}: expected a dotted scenario key such as wind.speed_mps "
-                f"(lower-case words joined by '.') or {RATIO_KEY}"
-            )
-        if not self.values:
-            raise SweepError(f"{self.key}: expected at least one grid value")
-        for v in self.values:
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise SweepError(f"{self.key}: expected finite grid values, got {v!r}")
-        if len(set(self.values)) != len(self.values):
-            raise SweepError(f"{self.key}: the grid repeats a value")
-
-    @property
-    def column(self) -> str:
-        """The sweep table's column of this axis's value: ``point_<key>``."""
-        return f"point_{self.key}"
-
-    @property
-    def flag(self) -> str:
-        """The command-line option that sets such an axis."""
-        return "--vary-mean" if self.mean_only else "--vary"
-
-
-def _grid_values(spec: str, key: str) -> tuple[float, ...]:
-    """``START:STOP:N`` (N values, ends included) or ``V1,V2,...``."""
-    try:
-        if ":" in spec:
-            parts = spec.split(":")
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, n_text = float(parts[0]), float(parts[1]), parts[2].strip()
-            n = int(n_text)
-            if str(n) != n_text.lstrip("+") or n < 1:
-                raise ValueError
-            if n == 1:
-                if start != stop:
-                    raise SweepError(f"{key}: one grid value needs START = STOP, got {spec!r}")
-                return (start,)
-            if n > MAX_GRID_POINTS:
-                raise SweepError(f"{key}: at most {MAX_GRID_POINTS} grid values, got {n}")
-            step = (stop - start) / (n - 1)
-            # printed to 12 significant digits so that 0:1.5:11 gives 0.15, not 0.15000000000000002
-            return tuple(float(f"{start + i * step:.12g}") for i in range(n))
-        return tuple(float(v) for v in spec.split(","))
-    except SweepError:
-        raise
-    except ValueError:
-        raise SweepError(
-            f"{key}: expected START:STOP:N (N an integer >= 1) or a list V1,V2,..., got {spec!r}"
-        ) from None
 
 
 def parse_axis(text: str, *, mean_only: bool = False) -> Axis:
@@ -153,11 +79,11 @@ def parse_axis(text: str, *, mean_only: bool = False) -> Axis:
     key, sep, spec = str(text).partition("=")
     key = key.strip()
     if not sep or not key or not spec.strip():
-        raise SweepError(f"{flag}: expected KEY=START:STOP:N, got {text!r}")
+        raise SweepError(flag, f"expected KEY=START:STOP:N, got {text!r}")
     try:
-        return Axis(key=key, values=_grid_values(spec.strip(), key), mean_only=mean_only)
+        return Axis(key=key, values=grid_values(spec.strip(), key), mean_only=mean_only)
     except SweepError as exc:
-        raise SweepError(f"{flag} {exc}") from None
+        raise SweepError(f"{flag} {exc.key}", exc.reason) from None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -180,36 +106,17 @@ class SweepPoint:
         return " ".join(f"{k}={v:g}" for k, v in self.values)
 
 
-@dataclass(frozen=True, kw_only=True)
-class LawVariant:
-    """A law flown at every grid point: a label and the guidance keys it changes.
-
-    Attributes
-    ----------
-    label : str
-        The ``law`` column of the sweep table.
-    law : str
-        The guidance law's registered name.
-    changes : mapping
-        Guidance keys (the file's spelling) that replace the scenario's own.
-    """
-
-    label: str
-    law: str
-    changes: Mapping[str, Any]
-
-
 # -- the design --------------------------------------------------------------------------------
 
 
-def _unshared(node: Any) -> Any:
+def unshared(node: Any) -> Any:
     """A copy of a parsed document in which no two keys share a mapping or a list (YAML
     aliases do), so that setting one key changes no other; the reader bounds what aliases
     add, so the copy is bounded too."""
     if isinstance(node, Mapping):
-        return {k: _unshared(v) for k, v in node.items()}
+        return {k: unshared(v) for k, v in node.items()}
     if isinstance(node, list):
-        return [_unshared(v) for v in node]
+        return [unshared(v) for v in node]
     return node
 
 
@@ -257,7 +164,7 @@ def _other_spelling(leaf: str) -> str | None:
     return None
 
 
-def _set(data: dict[str, Any], key: str, value: float, where: str) -> None:
+def set_key(data: dict[str, Any], key: str, value: float, where: str) -> None:
     """Set the dotted ``key`` of the raw document (creating missing sections); a direction
     replaces its other spelling (``from_deg`` for ``towards_deg``)."""
     node: Any = data
@@ -269,7 +176,8 @@ def _set(data: dict[str, Any], key: str, value: float, where: str) -> None:
         if not isinstance(child, dict):
             path = ".".join(parts[: i + 1])
             raise SweepError(
-                f"{where}: cannot set {key}: {path} is {child!r} in the file, not a mapping of keys"
+                where,
+                f"cannot set {key}: {path} is {child!r} in the file, not a mapping of keys",
             )
         node = child
     leaf = parts[-1]
@@ -286,7 +194,7 @@ def _shift_mean(node: Any, value: float, where: str) -> Any:
     if isinstance(node, int | float) and not isinstance(node, bool):
         return value
     if not isinstance(node, Mapping):
-        raise SweepError(f"{where}: expected a distribution mapping, got {node!r}")
+        raise SweepError(where, f"expected a distribution mapping, got {node!r}")
     out = dict(node)
     kind = out.get("distribution")
     if kind == "normal":
@@ -299,8 +207,9 @@ def _shift_mean(node: Any, value: float, where: str) -> Any:
         out["value"] = value
     else:
         raise SweepError(
-            f"{where}: --vary-mean moves the mean of a normal, uniform or fixed distribution, "
-            f"not of {kind!r}"
+            where,
+            f"--vary-mean moves the mean of a normal, uniform or fixed distribution, "
+            f"not of {kind!r}",
         )
     return out
 
@@ -360,12 +269,10 @@ class SweepDesign:
         return built
 
     def _build(self, point: SweepPoint, law: LawVariant) -> Scenario:
-        from dropsim.io.scenario_yaml import ScenarioError, parse_scenario
-
         where = f"{self.path}: sweep point {point.label()}, law {law.label}"
-        data = _unshared(self.data)
+        data = unshared(self.data)
         data.pop("sweep", None)
-        data["guidance"] = _guidance_mapping(data.get("guidance"), law, self.plugins)
+        data["guidance"] = guidance_mapping(data.get("guidance"), law, self.plugins)
         for axis, (_, value) in zip(self.axes, point.values, strict=True):
             self._apply(data, axis, value, where)
         header = (
@@ -376,10 +283,10 @@ class SweepDesign:
         try:
             sc = parse_scenario(data, path=self.path, text=text, plugins=self.plugins)
         except ScenarioError as exc:
-            raise SweepError(f"{where}: {exc}") from None
+            raise SweepError(where, str(exc)) from None
         why = sc.truth_law_dependence()
         if why:
-            raise SweepError(f"{self.path}: a sweep needs a truth that no law changes: {why}")
+            raise SweepError(str(self.path), f"a sweep needs a truth that no law changes: {why}")
         return sc
 
     def _apply(self, data: dict[str, Any], axis: Axis, value: float, where: str) -> None:
@@ -389,9 +296,9 @@ class SweepDesign:
         found = _quantity(key)
         wind = self.base.nominal.wind
         if found is not None and found[0].winds and not isinstance(wind, found[0].winds):
-            raise SweepError(f"{where}: {_wrong_wind(axis, found[0])}")
+            raise SweepError(where, _wrong_wind(axis, found[0]))
         if not axis.mean_only:
-            _set(data, key, value, where)
+            set_key(data, key, value, where)
             if found is not None:
                 q, spellings = found
                 group = (data.get("dispersions") or {}).get(q.group)
@@ -400,130 +307,23 @@ class SweepDesign:
                         group.pop(k, None)
             return
         if found is None:
-            raise SweepError(f"{where}: --vary-mean {axis.key}: not a dispersed quantity's key")
+            raise SweepError(where, f"--vary-mean {axis.key}: not a dispersed quantity's key")
         q, spellings = found
         group = (data.get("dispersions") or {}).get(q.group)
         given = [k for k in spellings if isinstance(group, dict) and k in group]
         if not given:
             raise SweepError(
-                f"{where}: --vary-mean {axis.key}: the scenario does not disperse it (no "
-                f"dispersions.{q.group}.{spellings[0]}); use --vary to fix it"
+                where,
+                f"--vary-mean {axis.key}: the scenario does not disperse it (no "
+                f"dispersions.{q.group}.{spellings[0]}); use --vary to fix it",
             )
         assert isinstance(group, dict)
         if q.group != "forecast":  # (a forecast's factors act on the profile: no nominal key)
-            _set(data, key, value, where)  # the nominal (and so a forecast prior) follows
+            set_key(data, key, value, where)  # the nominal (and so a forecast prior) follows
         if not q.offset:
             k = given[0]
             mean = value if k == key.rpartition(".")[2] else (value + 180.0) % 360.0
             group[k] = _shift_mean(group[k], mean, f"{where}: dispersions.{q.group}.{k}")
-
-
-def _guidance_mapping(node: Any, law: LawVariant, plugins: Sequence[str] = ()) -> dict[str, Any]:
-    """The guidance section of a law variant: the file's keys that the law reads, then the
-    variant's changes."""
-    from dropsim.gnc.guidance import guidance_law
-    from dropsim.io.scenario_yaml import _law_allowed, guidance_keys
-
-    base = dict(node) if isinstance(node, Mapping) else {}
-    base_law = base.get("law", "slegers2011")
-    if law.law != base_law:
-        if ":" in law.law and not _law_allowed(law.law, plugins):
-            accepted: set[str] = set()  # not imported: the scenario reader says how to allow it
-        else:
-            try:
-                accepted = set(guidance_keys(guidance_law(law.law)))
-            except ValueError as exc:
-                reason = str(exc).removeprefix("law: ")
-                raise SweepError(f"sweep.laws.{law.label}.law: {reason}") from None
-        base = {k: v for k, v in base.items() if k in accepted}
-    return {**base, **law.changes, "law": law.law}
-
-
-def _variant(label: str, entry: Mapping[str, Any], base_law: str) -> LawVariant:
-    from dropsim.gnc.guidance import GUIDANCE_LAWS
-
-    law = entry.get("law", label if label in GUIDANCE_LAWS else base_law)
-    if not isinstance(law, str):
-        raise SweepError(f"sweep.laws.{label}.law: expected a law's name, got {law!r}")
-    return LawVariant(label=label, law=law, changes={k: v for k, v in entry.items() if k != "law"})
-
-
-def _check_label(label: Any, where: str) -> str:
-    if not isinstance(label, str) or not _LABEL.fullmatch(label):
-        raise SweepError(
-            f"{where}: a law's label must be a short name (letters, digits, '_' and '-', at most "
-            f"40 characters), got {label!r}"
-        )
-    return label
-
-
-def sweep_section(node: Any, where: str) -> dict[str, Any]:
-    """The ``sweep`` section of a scenario file, checked: ``laws`` (label -> guidance keys),
-    ``vary`` and ``vary_mean`` (key -> ``START:STOP:N`` or a list of values) and ``drops``.
-
-    Raises
-    ------
-    SweepError
-        ``"<key>: <what was expected>"`` (the caller adds the file).
-    """
-    if node is None:
-        return {}
-    if not isinstance(node, Mapping):
-        raise SweepError(f"{where}: expected a mapping of keys, got {node!r}")
-    out: dict[str, Any] = {}
-    for k in node:
-        if k not in _SWEEP_KEYS:
-            raise SweepError(
-                f"{where}.{k}: unknown key (expected one of: {', '.join(_SWEEP_KEYS)})"
-            )
-    laws = node.get("laws")
-    if laws is not None:
-        if not isinstance(laws, Mapping) or not laws:
-            raise SweepError(f"{where}.laws: expected a mapping of labels to guidance keys")
-        if len(laws) > MAX_LAWS:
-            raise SweepError(f"{where}.laws: at most {MAX_LAWS} laws, got {len(laws)}")
-        checked = {}
-        for label, entry in laws.items():
-            _check_label(label, f"{where}.laws")
-            if entry is None:
-                entry = {}
-            if not isinstance(entry, Mapping) or not all(isinstance(k, str) for k in entry):
-                raise SweepError(
-                    f"{where}.laws.{label}: expected a mapping of guidance keys (or {{}}), "
-                    f"got {entry!r}"
-                )
-            checked[label] = dict(entry)
-        out["laws"] = checked
-    for name, mean_only in (("vary", False), ("vary_mean", True)):
-        grid = node.get(name)
-        if grid is None:
-            continue
-        if not isinstance(grid, Mapping) or not grid:
-            raise SweepError(f"{where}.{name}: expected a mapping of keys to START:STOP:N")
-        axes = []
-        for key, spec in grid.items():
-            if isinstance(spec, list):
-                values = tuple(spec)
-            elif isinstance(spec, str):
-                try:
-                    values = _grid_values(spec, str(key))
-                except SweepError as exc:
-                    raise SweepError(f"{where}.{name}.{exc}") from None
-            else:
-                raise SweepError(
-                    f"{where}.{name}.{key}: expected START:STOP:N or a list of values, got {spec!r}"
-                )
-            try:
-                axes.append(Axis(key=str(key), values=values, mean_only=mean_only))
-            except SweepError as exc:
-                raise SweepError(f"{where}.{name}: {exc}") from None
-        out[name] = axes
-    if "drops" in node:
-        drops = node["drops"]
-        if isinstance(drops, bool) or not isinstance(drops, int) or drops < 1:
-            raise SweepError(f"{where}.drops: expected an integer >= 1, got {drops!r}")
-        out["drops"] = drops
-    return out
 
 
 def load_sweep(
@@ -556,10 +356,8 @@ def load_sweep(
 
     Raises
     ------
-    SweepError, dropsim.io.scenario_yaml.ScenarioError
+    SweepError, dropsim.io.fields.ScenarioError
     """
-    from dropsim.io.scenario_yaml import load_scenario, read_scenario_data
-
     p = Path(path)
     base = load_scenario(p, plugins=plugins)
     data, text = read_scenario_data(p)
@@ -567,14 +365,14 @@ def load_sweep(
     chosen_axes = tuple(axes) or (*section.get("vary", ()), *section.get("vary_mean", ()))
     if not chosen_axes:
         raise SweepError(
-            f"{p}: nothing to sweep: give --vary KEY=START:STOP:N (or the file's sweep.vary)"
+            str(p), "nothing to sweep: give --vary KEY=START:STOP:N (or the file's sweep.vary)"
         )
     keys = [("wind.speed_mps" if a.key == RATIO_KEY else a.key) for a in chosen_axes]
     if len(set(keys)) != len(keys):
-        raise SweepError(f"{p}: a key is swept twice ({', '.join(keys)})")
+        raise SweepError(str(p), f"a key is swept twice ({', '.join(keys)})")
     n_points = math.prod(len(a.values) for a in chosen_axes)
     if n_points > MAX_GRID_POINTS:
-        raise SweepError(f"{p}: at most {MAX_GRID_POINTS} grid points, got {n_points}")
+        raise SweepError(str(p), f"at most {MAX_GRID_POINTS} grid points, got {n_points}")
     guidance = data.get("guidance")
     base_law = (
         guidance.get("law", "slegers2011") if isinstance(guidance, Mapping) else "slegers2011"
@@ -582,53 +380,15 @@ def load_sweep(
     defined = section.get("laws", {})
     names = list(laws) or list(defined) or [base_law]
     if len(set(names)) != len(names):
-        raise SweepError(f"--law: a law is named twice ({', '.join(names)})")
+        raise SweepError("--law", f"a law is named twice ({', '.join(names)})")
     if len(names) > MAX_LAWS:
-        raise SweepError(f"--law: at most {MAX_LAWS} laws, got {len(names)}")
-    variants = []
-    for name in names:
-        _check_label(name, "--law")
-        if name in defined:
-            variants.append(_variant(name, defined[name], base_law))
-        else:
-            from dropsim.gnc.guidance import GUIDANCE_LAWS
-
-            if name not in GUIDANCE_LAWS:
-                valid = ", ".join([*defined, *(n for n in GUIDANCE_LAWS if n not in defined)])
-                raise SweepError(
-                    f"--law {name}: not a law of sweep.laws nor a guidance law ({valid})"
-                )
-            variants.append(LawVariant(label=name, law=name, changes={}))
+        raise SweepError("--law", f"at most {MAX_LAWS} laws, got {len(names)}")
+    variants = [_law_of(name, defined, base_law) for name in names]
     points = tuple(
         SweepPoint(index=i, values=tuple(zip((a.key for a in chosen_axes), combo, strict=True)))
         for i, combo in enumerate(itertools.product(*(a.values for a in chosen_axes)))
     )
-    notes = []
-    for axis in chosen_axes:
-        key = "wind.speed_mps" if axis.key == RATIO_KEY else axis.key
-        unit = f" (x Vh = {base.trim_Vh_mps:.4g} m/s)" if axis.key == RATIO_KEY else ""
-        found = _quantity(key)
-        disp = (data.get("dispersions") or {}).get(found[0].group) if found else None
-        given = [k for k in (found[1] if found else ()) if isinstance(disp, dict) and k in disp]
-        if not axis.mean_only and given:
-            notes.append(
-                f"{axis.key}{unit}: fixed at each grid value; its dispersion "
-                f"dispersions.{found[0].group}.{given[0]} {_describe_dist(disp[given[0]])} "  # type: ignore[index]
-                "is removed"
-            )
-        elif axis.mean_only:
-            notes.append(f"{axis.key}{unit}: the mean of its dispersion moves, its spread stays")
-        prior = data.get("prior")
-        if (
-            key.startswith("wind.")
-            and isinstance(prior, Mapping)
-            and isinstance(prior.get("wind"), Mapping)
-        ):
-            notes.append(
-                f"warning: prior.wind is fixed in the file ({_describe_dist(prior['wind'])}): "
-                "the flight software's forecast does not follow the swept wind (prior: {wind: "
-                "forecast} would)"
-            )
+    notes = [line for axis in chosen_axes for line in _axis_notes(axis, data, base)]
     design = SweepDesign(
         path=p,
         text=text,
@@ -645,3 +405,45 @@ def load_sweep(
         for variant in design.laws:
             design.scenario(point, variant)
     return design
+
+
+def _law_of(name: str, defined: Mapping[str, Any], base_law: str) -> LawVariant:
+    """The law ``name`` of ``--law`` (or of the file): a label of ``sweep.laws`` or a
+    registered law."""
+    check_label(name, "--law")
+    if name in defined:
+        return law_variant(name, defined[name], base_law)
+    if name not in GUIDANCE_LAWS:
+        valid = ", ".join([*defined, *(n for n in GUIDANCE_LAWS if n not in defined)])
+        raise SweepError(f"--law {name}", f"not a law of sweep.laws nor a guidance law ({valid})")
+    return LawVariant(label=name, law=name, changes={})
+
+
+def _axis_notes(axis: Axis, data: Mapping[str, Any], base: Scenario) -> list[str]:
+    """What sweeping ``axis`` changes besides its values, one line each."""
+    notes = []
+    key = "wind.speed_mps" if axis.key == RATIO_KEY else axis.key
+    unit = f" (x Vh = {base.trim_Vh_mps:.4g} m/s)" if axis.key == RATIO_KEY else ""
+    found = _quantity(key)
+    disp = (data.get("dispersions") or {}).get(found[0].group) if found else None
+    given = [k for k in (found[1] if found else ()) if isinstance(disp, dict) and k in disp]
+    if not axis.mean_only and given:
+        notes.append(
+            f"{axis.key}{unit}: fixed at each grid value; its dispersion "
+            f"dispersions.{found[0].group}.{given[0]} {_describe_dist(disp[given[0]])} "  # type: ignore[index]
+            "is removed"
+        )
+    elif axis.mean_only:
+        notes.append(f"{axis.key}{unit}: the mean of its dispersion moves, its spread stays")
+    prior = data.get("prior")
+    if (
+        key.startswith("wind.")
+        and isinstance(prior, Mapping)
+        and isinstance(prior.get("wind"), Mapping)
+    ):
+        notes.append(
+            f"warning: prior.wind is fixed in the file ({_describe_dist(prior['wind'])}): "
+            "the flight software's forecast does not follow the swept wind (prior: {wind: "
+            "forecast} would)"
+        )
+    return notes
