@@ -25,9 +25,9 @@ class Bundles:
     Attributes
     ----------
     count : int
-        Bundles a pass (1 to :data:`MAX_BUNDLES`).
+        Bundles a pass (1 to 50, :data:`MAX_BUNDLES`).
     interval_s : float
-        Time between two bundles leaving the aircraft [s] (more than 0 up to
+        Time between two bundles leaving the aircraft [s] (more than 0 up to 60,
         :data:`MAX_INTERVAL_S`; 0 allowed for a stick of one).
     """
 
