@@ -161,6 +161,7 @@ DATACLASS_SECTIONS: dict[str, tuple[str, str, dict[str, str]]] = {
     "simulation": ("dropsim.sim", "SimSettings", {}),
     "actuator": ("dropsim.truth.actuator", "ServoSettings", {}),
     "deployment": ("dropsim.truth.deployment", "Deployment", {}),
+    "bundles": ("dropsim.truth.aircraft", "Bundles", {}),
     "parafoil": ("dropsim.truth.parafoil", "ParafoilParams", {}),
     "vehicle": ("dropsim.truth.parafoil", "ParafoilParams", {}),
 }
@@ -191,6 +192,7 @@ SCENARIO_SECTIONS: dict[str, str] = {
     "simulation": "simulation",
     "actuator": "actuator",
     "deployment": "deployment",
+    "bundles": "bundles",
     "sweep": "sweep",
     "parafoil": "parafoil (inline)",
 }

@@ -15,7 +15,7 @@ import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-from dropsim.scenario import Scenario, seed_text
+from dropsim.scenario import SampledDrop, Scenario, seed_text
 from dropsim.sim import (
     DropResult,
     FlightSetup,
@@ -68,9 +68,22 @@ def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]
     except Exception as exc:
         row.update(DropResult.failure("error", f"sampling: {_one_line(exc)}").as_row())
         return row
+    return fly_sampled(scenario, row, sampled)[0]
+
+
+def fly_sampled(
+    scenario: Scenario, row: dict[str, Any], sampled: SampledDrop, *, record: bool = False
+) -> tuple[dict[str, Any], DropResult | None]:
+    """Fly a sampled drop and complete its ``row`` (:func:`run_drop`); also the result
+    (``None`` when the flight raised). Never raises."""
     row.update(sampled.inputs)
+    result = None
     try:
-        result = simulate_drop(sampled.config, sampled.rng)
+        # (without recording called as before: tests stand in for simulate_drop)
+        if record:
+            result = simulate_drop(sampled.config, sampled.rng, record=True)
+        else:
+            result = simulate_drop(sampled.config, sampled.rng)
         result_row = result.as_row()
     except Exception as exc:
         result_row = DropResult.failure("error", _one_line(exc)).as_row()
@@ -92,7 +105,7 @@ def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]
         row.update(
             impact_geodetic(scenario.site, row["impact_north_m"], row["impact_east_m"], down)
         )
-    return row
+    return row, result
 
 
 def _terrain_height(terrain: Terrain, north_m: float, east_m: float) -> float:
@@ -129,6 +142,10 @@ def _run_chunk(
     campaign process's trims and MPC gains, :func:`campaign_setup`) is installed first."""
     if setup is not None:
         install_flight_setup(setup)
+    if scenario.bundles is not None:  # rows are bundles: fly each pass once, in one task
+        from dropsim.campaign.bundles import run_chunk_of_passes
+
+        return run_chunk_of_passes(scenario, scenario.bundles, root_seed, drop_ids)
     return [run_drop(scenario, root_seed, int(i)) for i in drop_ids]
 
 

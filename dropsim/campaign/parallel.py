@@ -413,11 +413,17 @@ def crash_row(scenario: Scenario, root_seed: int, drop_id: int, how: str) -> dic
         The seed columns, the drop's sampled inputs (drawn here: sampling is pure) and a
         failure with status ``"error"``.
     """
-    row = _seed_columns(root_seed, drop_id)
+    sticks = scenario.bundles
+    index = drop_id if sticks is None else sticks.pass_of(drop_id)[0]  # a bundle: its pass
+    row = _seed_columns(root_seed, index)
     try:
-        row.update(scenario.sample(root_seed, drop_id).inputs)
+        row.update(scenario.sample(root_seed, index).inputs)
     except Exception:  # the drop's own row would say why; here the crash is the news
         pass
+    if sticks is not None:
+        from dropsim.campaign.bundles import bundle_crash_row
+
+        row = bundle_crash_row(sticks, {**row, "drop_id": drop_id}, None)
     message = (
         f"worker process died flying this drop alone (exit {how}, attempts alone: "
         f"{CRASH_ATTEMPTS}); out of memory or a crash in compiled code"

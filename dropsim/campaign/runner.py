@@ -303,6 +303,8 @@ def run_campaign(
             f"root_seed: expected 0 <= seed <= {MAX_ROOT_SEED_TEXT}, got {root_seed!r}"
         )
 
+    if scenario.bundles is not None:  # a row a bundle: n_drops passes of count bundles
+        n_drops *= scenario.bundles.count
     out_dir = Path(out_dir)
     with lock_folder(out_dir):
         summary = _run_locked(
@@ -358,6 +360,8 @@ def _run_locked(
     )
     n_workers = max(1, _parallel.worker_count(jobs))
     size = chunk_size or default_chunk_size(len(missing), n_workers)
+    if scenario.bundles is not None:  # whole passes a chunk
+        size = scenario.bundles.count * math.ceil(size / scenario.bundles.count)
     tally = _Tally(n_drops=n_drops, n_missing=len(missing), progress=progress)
 
     def save(rows: list[dict[str, Any]]) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -45,6 +46,7 @@ if TYPE_CHECKING:
         Region,
         WindUpdate,
     )
+    from dropsim.campaign.release_window import ReleaseWindow
     from dropsim.scenario import Scenario
 
 #: The plot a plan writes in its folder.
@@ -141,8 +143,11 @@ def spend_line(region: Region) -> str:
     )
 
 
-def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
-    """Draw the plan's map (see :func:`dropsim.plots.plan_plot`) and save it."""
+def write_plot(
+    result: PlanResult, scenario: Scenario, path: Path, window: ReleaseWindow | None = None
+) -> None:
+    """Draw the plan's map (see :func:`dropsim.plots.plan_plot`), with the run-in's track
+    and release window when there is one (:func:`dropsim.brief.add_run_in`), and save it."""
     import numpy as np
 
     from dropsim.campaign.plan import plan_summary
@@ -181,6 +186,10 @@ def write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
         ),
         success="" if s.criterion == "radius" else "inside the DZ, clear",
     )
+    if window is not None:
+        from dropsim.brief import add_run_in
+
+        add_run_in(fig, window, float(doc["regions"]["guided"]["bound"]["radius_m"]))
     from dropsim.io.atomic import atomic_write
 
     atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110, bbox_inches="tight"))
@@ -321,6 +330,7 @@ def plan(
         radius_m, probability, drops_per_point, heading, resolution_m, grid, max_drops, unguided,
         seed, criterion,
     )  # fmt: skip
+    from dropsim.campaign.release_window import window_report
     from dropsim.io.scenario_reader import load_scenario
 
     with exit_codes():
@@ -332,8 +342,9 @@ def plan(
     out_dir = out_dir_of(out, f"{sc.name}_plan")
     t0 = time.perf_counter()
     result = _fly(sc, settings, scenario, out_dir, from_dir, update, options)
-    _write_plot(result, result.scenario or sc, out_dir / PLOT)
-    for line in plan_lines(result, settings, sc.name, out_dir, from_dir, t0):
+    window, window_lines = window_report(sc, out_dir)  # the run-in's window, if it has one
+    _write_plot(result, result.scenario or sc, out_dir / PLOT, window)
+    for line in plan_lines(result, settings, sc.name, out_dir, from_dir, t0, window_lines):
         print(line)
     if result.stopped:
         raise typer.Exit(EXIT_NO_ANSWER)
@@ -440,10 +451,12 @@ def _fly(
     return result
 
 
-def _write_plot(result: PlanResult, scenario: Scenario, path: Path) -> None:
+def _write_plot(
+    result: PlanResult, scenario: Scenario, path: Path, window: ReleaseWindow | None
+) -> None:
     """:func:`write_plot`, exit 3 when it cannot be written."""
     try:
-        write_plot(result, scenario, path)
+        write_plot(result, scenario, path, window)
     except OSError as exc:
         fail(f"{path}: cannot write ({exc})", EXIT_OUTPUT_ERROR)
 
@@ -455,8 +468,10 @@ def plan_lines(
     out_dir: Path,
     from_dir: Path | None,
     t0: float,
+    window_lines: Sequence[str] = (),
 ) -> list[str]:
-    """What the command prints once the plan is flown (``t0``: its start, perf_counter)."""
+    """What the command prints once the plan is flown (``t0``: its start, perf_counter;
+    ``window_lines``: the run-in's window, after the regions)."""
     wall_s = time.perf_counter() - t0
     wanted = f"R = {s.radius_m:g} m" if s.criterion == "radius" else "inside the DZ, clear"
     lines = [
@@ -472,6 +487,7 @@ def plan_lines(
         )
     for region in result.regions.values():
         lines += region_lines(region, s.probability, s.max_drops)
+    lines += window_lines
     lines += [spend_line(region) for region in result.regions.values()]
     if result.update is not None:
         lines += update_lines(result, from_dir)

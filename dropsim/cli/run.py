@@ -146,6 +146,10 @@ def run(
         from dropsim.campaign.plan import carp_check_line
 
         show.line(carp_check_line(plan_dir, summary.impacts_path))
+    if sc.bundles is not None:
+        from dropsim.campaign.stick_stats import stick_lines_of_run
+
+        show.lines(stick_lines_of_run(sc, summary.impacts_path, plan_dir))
 
 
 def _check_release(

@@ -59,6 +59,8 @@ from dropsim.io.fields import (
 )
 from dropsim.io.input_files import InputFiles, InputSource
 from dropsim.io.sections.atmosphere import atmosphere_section
+from dropsim.io.sections.bundles import KEY_DOC as BUNDLES_KEY_DOC
+from dropsim.io.sections.bundles import bundles_section
 from dropsim.io.sections.campaign import campaign_section
 from dropsim.io.sections.control import control_section
 from dropsim.io.sections.dispersions import dispersion_keys, dispersions_section
@@ -108,6 +110,7 @@ _TOP_KEYS = (
     "simulation",
     "actuator",
     "deployment",
+    "bundles",
     "sweep",
 )
 _REQUIRED_TOP_KEYS = ("target", "release", "wind")
@@ -188,6 +191,7 @@ def parse_scenario_document(
     # the release)
     actuator = _optional_section(r, top, "actuator", ServoSettings)
     deployment = _optional_section(r, top, "deployment", Deployment)
+    bundles = bundles_section(r, top, deployment)  # a stick a pass; absent: one bundle
 
     nominal = r.build(
         "",
@@ -240,6 +244,7 @@ def parse_scenario_document(
                 site=place.site,
                 wind_ensemble=ensemble,
                 drop_zone=drop_zone,
+                bundles=bundles,
                 source_text=text,
                 input_files=tuple(inputs.files if copies is None else copies.files),
                 from_files=tuple(from_files),
@@ -533,6 +538,7 @@ KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
             "release](../guide/plan.md#release-and-deployment))."
         ),
     ),
+    ("", "bundles"): BUNDLES_KEY_DOC,
     ("", "site"): (
         "mapping",
         "none",

@@ -152,6 +152,8 @@ def scenario_mapping(scenario: Scenario) -> dict[str, Any]:
         out["actuator"] = _Flow(_dataclass_to_yaml(nom.actuator))
     if nom.deployment is not None:
         out["deployment"] = _Flow(_dataclass_to_yaml(nom.deployment))
+    if scenario.bundles is not None:
+        out["bundles"] = _Flow(_dataclass_to_yaml(scenario.bundles))
     if scenario.input_files:
         out[INPUT_FILES_KEY] = _Flow(
             files=len(scenario.input_files), sha256=input_files_digest(scenario.input_files)

@@ -44,6 +44,7 @@ from dropsim.scenario.seeds import (
 )
 from dropsim.scenario.winds import wind_at_ned_mps
 from dropsim.sim import MAX_RELEASE_ALTITUDE_M, DropConfig
+from dropsim.truth.aircraft import Bundles
 from dropsim.truth.dynamics import trim
 from dropsim.truth.sensors import (
     MEASUREMENT_NAMES,
@@ -178,6 +179,9 @@ class Scenario:
         A forecast ensemble: each drop's true wind (before the other forecast quantities)
         is one member, drawn by the ``forecast_member`` quantity (set automatically); the
         nominal wind, the forecast the flight software is told, is then their mean.
+    bundles : Bundles or None
+        A stick a pass (scenario section ``bundles``; ``dropsim.campaign.bundles``):
+        each drop of a campaign is then a pass of ``count`` bundles (``None``: one).
     gust_intensity_dispersions : Dispersions or None
         The dispersions whose wind sets a surface-wind gust intensity (``None``: this
         scenario's own). An error budget's variants keep the full scenario's here, so that
@@ -204,6 +208,7 @@ class Scenario:
     site: Site | None = None
     wind_ensemble: tuple[ProfileWind, ...] = ()
     drop_zone: DropZone | None = field(default=None, compare=False, repr=False)
+    bundles: Bundles | None = None
     source_text: str = field(default="", compare=False, repr=False)
     input_files: tuple[InputFile, ...] = field(default=(), compare=False, repr=False)
     from_files: tuple[FromFiles, ...] = field(default=(), compare=False, repr=False)
