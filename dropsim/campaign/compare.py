@@ -158,20 +158,9 @@ def compare_tables(
     inputs_a, inputs_b = input_columns(list(a)), input_columns(list(b))
     differing = tuple(c for c in inputs_a if c in inputs_b and not _same_values(a[c][ia], b[c][ib]))
     designed = tuple(c for c in differing if c in by_design)
-    only_one = tuple(sorted(set(inputs_a) ^ set(inputs_b)))
-    reasons = []
-    if int(root_seed_a) != int(root_seed_b):
-        reasons.append(f"root seeds differ ({root_seed_a} and {root_seed_b})")
-    if common.size == 0:
-        reasons.append("no drop id in common")
-    if len(designed) < len(differing):
-        reasons.append(
-            f"sampled inputs differ in {', '.join(c for c in differing if c not in designed)}"
-        )
-    if only_one:
-        reasons.append(f"sampled inputs recorded in one table only: {', '.join(only_one)}")
-    if not inputs_a or not inputs_b:
-        reasons.append("no sampled input columns to check the pairing")
+    reasons = _unpaired_reasons(
+        root_seed_a, root_seed_b, common, differing, designed, inputs_a, inputs_b
+    )
     paired = not reasons
     base: dict[str, Any] = {
         "paired": paired,
@@ -191,41 +180,106 @@ def compare_tables(
     both = ok_a[ia] & ok_b[ib]
     n_both = int(np.count_nonzero(both))
     if not paired:
-        from scipy.stats import mannwhitneyu
-
-        ra, rb = miss_a[ok_a], miss_b[ok_b]
-        if ra.size and rb.size:
-            test = mannwhitneyu(rb, ra, alternative="two-sided")
-            u, p = float(test.statistic), float(test.pvalue)
-        else:
-            u = p = math.nan
-        return Comparison(
-            **base,
-            n_landed_both=n_both,
-            cep_a_m=cep(ra),
-            cep_b_m=cep(rb),
-            cep_a_ci_m=bootstrap_cep_ci(
-                ra, bootstrap_rng(root_seed_a), n_bootstrap=n_bootstrap, level=ci_level
-            ),
-            cep_b_ci_m=bootstrap_cep_ci(
-                rb, bootstrap_rng(root_seed_b), n_bootstrap=n_bootstrap, level=ci_level
-            ),
-            mannwhitney_u=u,
-            mannwhitney_p=p,
+        return _unpaired_comparison(
+            base,
+            n_both,
+            miss_a[ok_a],
+            miss_b[ok_b],
+            root_seed_a,
+            root_seed_b,
+            n_bootstrap,
+            ci_level,
         )
+    return _paired_comparison(
+        base,
+        n_both,
+        common[both],
+        miss_a[ia][both],
+        miss_b[ib][both],
+        root_seed_a,
+        n_bootstrap,
+        ci_level,
+    )
 
-    ids = common[both]
-    ra, rb = miss_a[ia][both], miss_b[ib][both]
+
+def _unpaired_reasons(
+    root_seed_a: int,
+    root_seed_b: int,
+    common: NDArray[Any],
+    differing: tuple[str, ...],
+    designed: tuple[str, ...],
+    inputs_a: Sequence[str],
+    inputs_b: Sequence[str],
+) -> list[str]:
+    """Why two tables are not paired drop by drop (empty when they are)."""
+    only_one = tuple(sorted(set(inputs_a) ^ set(inputs_b)))
+    reasons = []
+    if int(root_seed_a) != int(root_seed_b):
+        reasons.append(f"root seeds differ ({root_seed_a} and {root_seed_b})")
+    if common.size == 0:
+        reasons.append("no drop id in common")
+    if len(designed) < len(differing):
+        reasons.append(
+            f"sampled inputs differ in {', '.join(c for c in differing if c not in designed)}"
+        )
+    if only_one:
+        reasons.append(f"sampled inputs recorded in one table only: {', '.join(only_one)}")
+    if not inputs_a or not inputs_b:
+        reasons.append("no sampled input columns to check the pairing")
+    return reasons
+
+
+def _unpaired_comparison(
+    base: dict[str, Any],
+    n_both: int,
+    ra: NDArray[np.float64],
+    rb: NDArray[np.float64],
+    root_seed_a: int,
+    root_seed_b: int,
+    n_bootstrap: int,
+    ci_level: float,
+) -> Comparison:
+    """The comparison of unpaired tables from the misses ``ra``, ``rb`` of their landed drops:
+    each CEP with its own bootstrap interval and a Mann-Whitney U test."""
+    from scipy.stats import mannwhitneyu
+
+    if ra.size and rb.size:
+        test = mannwhitneyu(rb, ra, alternative="two-sided")
+        u, p = float(test.statistic), float(test.pvalue)
+    else:
+        u = p = math.nan
+    return Comparison(
+        **base,
+        n_landed_both=n_both,
+        cep_a_m=cep(ra),
+        cep_b_m=cep(rb),
+        cep_a_ci_m=bootstrap_cep_ci(
+            ra, bootstrap_rng(root_seed_a), n_bootstrap=n_bootstrap, level=ci_level
+        ),
+        cep_b_ci_m=bootstrap_cep_ci(
+            rb, bootstrap_rng(root_seed_b), n_bootstrap=n_bootstrap, level=ci_level
+        ),
+        mannwhitney_u=u,
+        mannwhitney_p=p,
+    )
+
+
+def _paired_comparison(
+    base: dict[str, Any],
+    n_both: int,
+    ids: NDArray[Any],
+    ra: NDArray[np.float64],
+    rb: NDArray[np.float64],
+    root_seed_a: int,
+    n_bootstrap: int,
+    ci_level: float,
+) -> Comparison:
+    """The comparison of paired tables from the misses ``ra``, ``rb`` of the drops ``ids``
+    that landed in both: the paired differences with their bootstrap intervals."""
     d = rb - ra
     n = d.size
     mean_ci, median_ci, cep_diff_ci, cep_a_ci, cep_b_ci = _paired_bootstrap(
         ra, rb, bootstrap_rng(root_seed_a), n_bootstrap, ci_level
-    )
-    changed = [k for k in range(n) if d[k] != 0.0]
-    order = sorted(changed, key=lambda k: (-abs(float(d[k])), int(ids[k])))
-    top = tuple(
-        DropChange(drop_id=int(ids[k]), miss_a_m=float(ra[k]), miss_b_m=float(rb[k]))
-        for k in order[:N_TOP_CHANGES]
     )
     return Comparison(
         **base,
@@ -242,7 +296,20 @@ def compare_tables(
         share_farther=float(np.mean(d > 0.0)) if n else math.nan,
         cep_difference_m=cep(rb) - cep(ra) if n else math.nan,
         cep_difference_ci_m=cep_diff_ci,
-        top_changes=top,
+        top_changes=_top_changes(ids, ra, rb),
+    )
+
+
+def _top_changes(
+    ids: NDArray[Any], ra: NDArray[np.float64], rb: NDArray[np.float64]
+) -> tuple[DropChange, ...]:
+    """The drops whose miss changed most (largest ``|rb - ra|`` first, ties by drop id)."""
+    d = rb - ra
+    changed = [k for k in range(d.size) if d[k] != 0.0]
+    order = sorted(changed, key=lambda k: (-abs(float(d[k])), int(ids[k])))
+    return tuple(
+        DropChange(drop_id=int(ids[k]), miss_a_m=float(ra[k]), miss_b_m=float(rb[k]))
+        for k in order[:N_TOP_CHANGES]
     )
 
 
