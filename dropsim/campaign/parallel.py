@@ -468,25 +468,13 @@ def fly_drops(
     setup = campaign_setup(scenario, root_seed, missing[0]) if missing else None
     while pending or retry or alone:
         ctrl_c.check()
-        if alone:
-            ids, chunk = alone[:1], 1
-        elif retry:
-            ids, chunk = retry, 1
-        else:
-            ids, chunk = pending, size
+        ids, chunk = _next_round(pending, retry, alone, size)
         death, saved, in_flight = _fly_round(
             scenario, root_seed, ids, chunk, n_jobs, save, ctrl_c, setup
         )
         done = saved | set(in_flight)
         if alone:
-            drop_id = alone[0]
-            if death is not None:
-                deaths[drop_id] = deaths.get(drop_id, 0) + 1
-                if deaths[drop_id] >= CRASH_ATTEMPTS:
-                    save([crash_row(scenario, root_seed, drop_id, how_it_died(death))])
-                    saved = {drop_id}
-            if drop_id in saved:
-                alone.pop(0)
+            saved = _settle_alone(scenario, root_seed, alone, deaths, death, saved, save)
         elif retry:
             retry = [i for i in retry if i not in done]
             alone.extend(sorted(in_flight))
@@ -494,16 +482,59 @@ def fly_drops(
             pending = [i for i in pending if i not in done]
             # with one drop a task already, the suspects are flown alone at once
             (alone if chunk == 1 else retry).extend(sorted(in_flight))
-        if death is None:
-            fruitless = 0
-        elif saved or in_flight:
-            fruitless = 0
-        else:
-            fruitless += 1
-            if fruitless >= MAX_FRUITLESS_CRASHES:
-                raise WorkersKeepDying(
-                    f"worker processes keep dying without flying a drop ({_one_line(death)})"
-                )
+        fruitless = _count_fruitless(fruitless, death, saved, in_flight)
+
+
+def _next_round(
+    pending: list[int], retry: list[int], alone: list[int], size: int
+) -> tuple[list[int], int]:
+    """The ids of the next round and their chunk size: the first suspect to fly alone, else
+    the retries one a task, else the pending drops in chunks of ``size``."""
+    if alone:
+        return alone[:1], 1
+    if retry:
+        return retry, 1
+    return pending, size
+
+
+def _settle_alone(
+    scenario: Scenario,
+    root_seed: int,
+    alone: list[int],
+    deaths: dict[int, int],
+    death: BaseException | None,
+    saved: set[int],
+    save: Callable[[list[dict[str, Any]]], None],
+) -> set[int]:
+    """After the round of the suspect ``alone[0]``: count its worker death, save its
+    :func:`crash_row` once it has killed :data:`CRASH_ATTEMPTS` workers, and take it off
+    ``alone`` once saved. Returns the ids saved in the round."""
+    drop_id = alone[0]
+    if death is not None:
+        deaths[drop_id] = deaths.get(drop_id, 0) + 1
+        if deaths[drop_id] >= CRASH_ATTEMPTS:
+            save([crash_row(scenario, root_seed, drop_id, how_it_died(death))])
+            saved = {drop_id}
+    if drop_id in saved:
+        alone.pop(0)
+    return saved
+
+
+def _count_fruitless(
+    fruitless: int, death: BaseException | None, saved: set[int], in_flight: list[int]
+) -> int:
+    """The number of worker deaths in a row that flew no drop, after this round; raises
+    :class:`WorkersKeepDying` when it reaches :data:`MAX_FRUITLESS_CRASHES`."""
+    if death is None:
+        return 0
+    if saved or in_flight:
+        return 0
+    fruitless += 1
+    if fruitless >= MAX_FRUITLESS_CRASHES:
+        raise WorkersKeepDying(
+            f"worker processes keep dying without flying a drop ({_one_line(death)})"
+        )
+    return fruitless
 
 
 def _fly_round(
