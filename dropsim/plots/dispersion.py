@@ -16,7 +16,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from matplotlib.patches import Ellipse as EllipsePatch
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from dropsim.errors import ParameterError
 from dropsim.plots._common import axes_of, finite_pairs, north_arrow, target_frame_axes
@@ -85,19 +85,7 @@ def cep_plot(
     y_all = np.asarray(crossrange_m, dtype=float)
     x, y = finite_pairs(x_all, y_all)
     fig, ax = axes_of(ax, (7.2, 6.4) if colour_by is not None else (6.4, 6.4))
-    if colour_by is None:
-        ax.scatter(
-            y, x, s=14, color="tab:blue", alpha=0.75, linewidths=0, label="impacts", zorder=3
-        )
-    else:
-        c_all = np.asarray(colour_by, dtype=float)
-        if c_all.shape != x_all.shape:
-            raise ParameterError("colour_by", f"expected shape {x_all.shape}, got {c_all.shape}")
-        c = c_all[np.isfinite(x_all) & np.isfinite(y_all)]
-        points = ax.scatter(
-            y, x, c=c, s=16, cmap="viridis", alpha=0.9, linewidths=0, label="impacts", zorder=3
-        )
-        fig.colorbar(points, ax=ax, shrink=0.8, label=colour_label)
+    _impacts(fig, ax, x_all, y_all, x, y, colour_by, colour_label)
     ax.plot(0.0, 0.0, marker="+", color="black", ms=14, mew=2, ls="", label="target", zorder=4)
     has_mpi = math.isfinite(stats.mpi_x_m) and math.isfinite(stats.mpi_y_m)
     if has_mpi:
@@ -112,6 +100,51 @@ def cep_plot(
             label="mean point of impact",
             zorder=4,
         )
+    _cep_circle(ax, stats, about, has_mpi)
+    if ellipses:
+        _ellipses(ax, stats)
+    target_frame_axes(ax)
+    if wind_towards_rad is not None and math.isfinite(wind_towards_rad):
+        north_arrow(ax, wind_towards_rad)
+    default = f"impact dispersion ({stats.n_landed} of {stats.n_drops} landed)"
+    ax.set_title(
+        title or (f"{scenario_name}: {default}" if scenario_name else default.capitalize())
+    )
+    # "best" placement costs O(points); past a few thousand impacts a fixed corner is used.
+    ax.legend(loc="best" if x.size <= 2000 else "upper left", fontsize="small", framealpha=0.9)
+    return fig
+
+
+def _impacts(
+    fig: Figure,
+    ax: Axes,
+    x_all: NDArray[np.float64],
+    y_all: NDArray[np.float64],
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    colour_by: ArrayLike | None,
+    colour_label: str,
+) -> None:
+    """The finite impacts ``x``, ``y`` (of ``x_all``, ``y_all``) as points, in one colour or
+    coloured by ``colour_by`` with a colour bar."""
+    if colour_by is None:
+        ax.scatter(
+            y, x, s=14, color="tab:blue", alpha=0.75, linewidths=0, label="impacts", zorder=3
+        )
+        return
+    c_all = np.asarray(colour_by, dtype=float)
+    if c_all.shape != x_all.shape:
+        raise ParameterError("colour_by", f"expected shape {x_all.shape}, got {c_all.shape}")
+    c = c_all[np.isfinite(x_all) & np.isfinite(y_all)]
+    points = ax.scatter(
+        y, x, c=c, s=16, cmap="viridis", alpha=0.9, linewidths=0, label="impacts", zorder=3
+    )
+    fig.colorbar(points, ax=ax, shrink=0.8, label=colour_label)
+
+
+def _cep_circle(ax: Axes, stats: DispersionStats, about: str, has_mpi: bool) -> None:
+    """The CEP circle about the target or the mean point of impact, labelled with its
+    radius (and its interval about the target), when it can be drawn."""
     if about == "target":
         center, radius = (0.0, 0.0), stats.cep_m
         what = f"CEP = {stats.cep_m:.1f} m"
@@ -125,37 +158,31 @@ def cep_plot(
         ax.add_patch(
             Circle(center, radius, fill=False, color="black", lw=1.8, label=what, zorder=2)
         )
-    if ellipses:
-        styles = ("--", ":", "-.")
-        for e, ls in zip(stats.ellipses, styles * 3, strict=False):
-            if not (math.isfinite(e.semi_major_m) and math.isfinite(e.semi_minor_m)):
-                continue
-            # The major axis is orientation_rad from down range (vertical) towards cross range
-            # (horizontal); matplotlib measures the width axis from the horizontal.
-            ax.add_patch(
-                EllipsePatch(
-                    (e.center_y_m, e.center_x_m),
-                    width=2.0 * e.semi_major_m,
-                    height=2.0 * e.semi_minor_m,
-                    angle=90.0 - math.degrees(e.orientation_rad),
-                    fill=False,
-                    color="tab:red",
-                    ls=ls,
-                    lw=1.2,
-                    label=f"{e.label} (about MPI)",
-                    zorder=2,
-                )
+
+
+def _ellipses(ax: Axes, stats: DispersionStats) -> None:
+    """The containment ellipses of ``stats`` with finite axes (about the mean point of
+    impact)."""
+    styles = ("--", ":", "-.")
+    for e, ls in zip(stats.ellipses, styles * 3, strict=False):
+        if not (math.isfinite(e.semi_major_m) and math.isfinite(e.semi_minor_m)):
+            continue
+        # The major axis is orientation_rad from down range (vertical) towards cross range
+        # (horizontal); matplotlib measures the width axis from the horizontal.
+        ax.add_patch(
+            EllipsePatch(
+                (e.center_y_m, e.center_x_m),
+                width=2.0 * e.semi_major_m,
+                height=2.0 * e.semi_minor_m,
+                angle=90.0 - math.degrees(e.orientation_rad),
+                fill=False,
+                color="tab:red",
+                ls=ls,
+                lw=1.2,
+                label=f"{e.label} (about MPI)",
+                zorder=2,
             )
-    target_frame_axes(ax)
-    if wind_towards_rad is not None and math.isfinite(wind_towards_rad):
-        north_arrow(ax, wind_towards_rad)
-    default = f"impact dispersion ({stats.n_landed} of {stats.n_drops} landed)"
-    ax.set_title(
-        title or (f"{scenario_name}: {default}" if scenario_name else default.capitalize())
-    )
-    # "best" placement costs O(points); past a few thousand impacts a fixed corner is used.
-    ax.legend(loc="best" if x.size <= 2000 else "upper left", fontsize="small", framealpha=0.9)
-    return fig
+        )
 
 
 def miss_histogram(
