@@ -362,28 +362,8 @@ def load_sweep(
     base = load_scenario(p, plugins=plugins)
     data, text = read_scenario_data(p)
     section = sweep_section(data.get("sweep"), "sweep")
-    chosen_axes = tuple(axes) or (*section.get("vary", ()), *section.get("vary_mean", ()))
-    if not chosen_axes:
-        raise SweepError(
-            str(p), "nothing to sweep: give --vary KEY=START:STOP:N (or the file's sweep.vary)"
-        )
-    keys = [("wind.speed_mps" if a.key == RATIO_KEY else a.key) for a in chosen_axes]
-    if len(set(keys)) != len(keys):
-        raise SweepError(str(p), f"a key is swept twice ({', '.join(keys)})")
-    n_points = math.prod(len(a.values) for a in chosen_axes)
-    if n_points > MAX_GRID_POINTS:
-        raise SweepError(str(p), f"at most {MAX_GRID_POINTS} grid points, got {n_points}")
-    guidance = data.get("guidance")
-    base_law = (
-        guidance.get("law", "slegers2011") if isinstance(guidance, Mapping) else "slegers2011"
-    )
-    defined = section.get("laws", {})
-    names = list(laws) or list(defined) or [base_law]
-    if len(set(names)) != len(names):
-        raise SweepError("--law", f"a law is named twice ({', '.join(names)})")
-    if len(names) > MAX_LAWS:
-        raise SweepError("--law", f"at most {MAX_LAWS} laws, got {len(names)}")
-    variants = [_law_of(name, defined, base_law) for name in names]
+    chosen_axes = _chosen_axes(p, section, axes)
+    variants = _chosen_laws(data, section, laws)
     points = tuple(
         SweepPoint(index=i, values=tuple(zip((a.key for a in chosen_axes), combo, strict=True)))
         for i, combo in enumerate(itertools.product(*(a.values for a in chosen_axes)))
@@ -405,6 +385,42 @@ def load_sweep(
         for variant in design.laws:
             design.scenario(point, variant)
     return design
+
+
+def _chosen_axes(p: Path, section: Mapping[str, Any], axes: Sequence[Axis]) -> tuple[Axis, ...]:
+    """The grid's axes: ``axes`` (the command line's), else the file's ``sweep.vary`` and
+    ``sweep.vary_mean``; refused when empty, when a key is swept twice or past
+    :data:`MAX_GRID_POINTS`."""
+    chosen_axes = tuple(axes) or (*section.get("vary", ()), *section.get("vary_mean", ()))
+    if not chosen_axes:
+        raise SweepError(
+            str(p), "nothing to sweep: give --vary KEY=START:STOP:N (or the file's sweep.vary)"
+        )
+    keys = [("wind.speed_mps" if a.key == RATIO_KEY else a.key) for a in chosen_axes]
+    if len(set(keys)) != len(keys):
+        raise SweepError(str(p), f"a key is swept twice ({', '.join(keys)})")
+    n_points = math.prod(len(a.values) for a in chosen_axes)
+    if n_points > MAX_GRID_POINTS:
+        raise SweepError(str(p), f"at most {MAX_GRID_POINTS} grid points, got {n_points}")
+    return chosen_axes
+
+
+def _chosen_laws(
+    data: Mapping[str, Any], section: Mapping[str, Any], laws: Sequence[str]
+) -> list[LawVariant]:
+    """The laws to fly: ``laws`` (``--law``), else every label of ``sweep.laws``, else the
+    scenario's own law; refused when one is named twice or past :data:`MAX_LAWS`."""
+    guidance = data.get("guidance")
+    base_law = (
+        guidance.get("law", "slegers2011") if isinstance(guidance, Mapping) else "slegers2011"
+    )
+    defined = section.get("laws", {})
+    names = list(laws) or list(defined) or [base_law]
+    if len(set(names)) != len(names):
+        raise SweepError("--law", f"a law is named twice ({', '.join(names)})")
+    if len(names) > MAX_LAWS:
+        raise SweepError("--law", f"at most {MAX_LAWS} laws, got {len(names)}")
+    return [_law_of(name, defined, base_law) for name in names]
 
 
 def _law_of(name: str, defined: Mapping[str, Any], base_law: str) -> LawVariant:
