@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from dropsim.io.fields import FieldReader, describe_value, direction_hint, join_key, short_repr
@@ -11,6 +11,7 @@ from dropsim.scenario import (
     DISPERSED,
     DISPERSION_GROUPS,
     DISTRIBUTIONS,
+    DispersedQuantity,
     Dispersions,
     Distribution,
     Fixed,
@@ -60,31 +61,50 @@ def dispersions_section(r: FieldReader, node: Any, key: str) -> Dispersions:
         gkey = join_key(key, group)
         g = r.mapping(m.get(group), gkey, optional=True)
         rows = [q for q in DISPERSED if q.group == group and not q.from_wind_section]
+        _check_group_keys(r, g, gkey, rows)
         for q in rows:
-            for old in q.refused_keys:
-                if old in g:
-                    raise r.error(join_key(gkey, old), direction_hint(""))
-            if q.from_key and q.yaml_key in g and q.from_key in g:
-                raise r.error(
-                    join_key(gkey, q.from_key),
-                    f"give either {q.yaml_key} or {q.from_key}, not both",
-                )
-        allowed = [k for q in rows for k in (q.yaml_key, q.from_key) if k]
-        r.check_keys(g, gkey, allowed, ())
-        for q in rows:
-            if q.yaml_key in g:
-                qkey = join_key(gkey, q.yaml_key)
-                dist = _distribution(r, g[q.yaml_key], qkey, q.factor)
-                if not isinstance(dist, q.accepts):
-                    names = ", ".join(n for n, (c, _) in DISTRIBUTIONS.items() if c in q.accepts)
-                    raise r.error(qkey, f"expected a distribution of: {names}")
+            dist = _quantity_distribution(r, g, gkey, q)
+            if dist is not None:
                 values[q.field] = dist
-            elif q.from_key and q.from_key in g:
-                dist = _distribution(r, g[q.from_key], join_key(gkey, q.from_key), q.factor)
-                if not isinstance(dist, q.accepts):
-                    raise r.error(join_key(gkey, q.from_key), "expected a scalar distribution")
-                values[q.field] = dist.shifted(math.pi)  # towards = from + 180 deg
     return Dispersions(**values)
+
+
+def _check_group_keys(
+    r: FieldReader, g: Mapping[str, Any], gkey: str, rows: Sequence[DispersedQuantity]
+) -> None:
+    """Refuse in the group ``g`` a key of ``rows`` that is no longer read, a direction given
+    both ways, and any key that is not one of theirs."""
+    for q in rows:
+        for old in q.refused_keys:
+            if old in g:
+                raise r.error(join_key(gkey, old), direction_hint(""))
+        if q.from_key and q.yaml_key in g and q.from_key in g:
+            raise r.error(
+                join_key(gkey, q.from_key),
+                f"give either {q.yaml_key} or {q.from_key}, not both",
+            )
+    allowed = [k for q in rows for k in (q.yaml_key, q.from_key) if k]
+    r.check_keys(g, gkey, allowed, ())
+
+
+def _quantity_distribution(
+    r: FieldReader, g: Mapping[str, Any], gkey: str, q: DispersedQuantity
+) -> Distribution | None:
+    """The distribution of ``q`` in the group ``g`` (a direction given as ``from_key``
+    turned to the way it points), or None when the group does not give it."""
+    if q.yaml_key in g:
+        qkey = join_key(gkey, q.yaml_key)
+        dist = _distribution(r, g[q.yaml_key], qkey, q.factor)
+        if not isinstance(dist, q.accepts):
+            names = ", ".join(n for n, (c, _) in DISTRIBUTIONS.items() if c in q.accepts)
+            raise r.error(qkey, f"expected a distribution of: {names}")
+        return dist
+    if q.from_key and q.from_key in g:
+        dist = _distribution(r, g[q.from_key], join_key(gkey, q.from_key), q.factor)
+        if not isinstance(dist, q.accepts):
+            raise r.error(join_key(gkey, q.from_key), "expected a scalar distribution")
+        return dist.shifted(math.pi)  # towards = from + 180 deg
+    return None
 
 
 def dispersion_keys() -> dict[str, str]:
