@@ -7,7 +7,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -221,34 +221,56 @@ def scenario_with_wind(
     data, _ = read_yaml(p)
     if not isinstance(data, dict):
         return parse_scenario(data, path=p), []  # its own error
-    if w.suffix.lower() == ".csv":
-        if not w.is_file():
-            raise ScenarioError(str(w), "", "no such sounding file (expected a CSV file)")
-        section: Any = {"model": "profile", "file": str(w.resolve())}
-    else:
-        doc, _ = read_yaml(w)
-        section = doc.get("wind") if isinstance(doc, dict) and "wind" in doc else doc
-        if not isinstance(section, dict) or "model" not in section:
-            raise ScenarioError(
-                str(w), "wind", "expected a wind section (a mapping with model: ...)"
-            )
-        section = dict(section)
-        if section.get("file") is not None:  # relative to the wind file's folder
-            section["file"] = str((w.parent / str(section["file"])).resolve())
+    section = _wind_section_of(w)
     old = data.get("wind")
     if isinstance(old, dict) and "gusts" in old and "gusts" not in section:
         section["gusts"] = old["gusts"]
     changed = dict(data)
     changed["wind"] = section
-    notes = []
     dispersions = data.get("dispersions")
     if isinstance(dispersions, dict) and isinstance(dispersions.get("wind"), dict):
-        group = {}
-        for key, dist in dispersions["wind"].items():
-            if isinstance(dist, dict) and "mean" in dist and key in section:
-                dist = {**dist, "mean": section[key]}
-            group[key] = dist
-        changed["dispersions"] = {**dispersions, "wind": group}
+        changed["dispersions"] = {
+            **dispersions,
+            "wind": _wind_group_following(dispersions["wind"], section),
+        }
+    notes = _own_wind_notes(p, data)
+    text = yaml.safe_dump(changed, sort_keys=False)
+    return parse_scenario(changed, path=p, text=text, plugins=plugins), notes
+
+
+def _wind_section_of(w: Path) -> dict[str, Any]:
+    """The new wind section of :func:`scenario_with_wind` from ``w``: a sounding CSV as a
+    profile, or a YAML file's ``wind`` section (or the section itself) with its ``file``
+    made absolute."""
+    if w.suffix.lower() == ".csv":
+        if not w.is_file():
+            raise ScenarioError(str(w), "", "no such sounding file (expected a CSV file)")
+        return {"model": "profile", "file": str(w.resolve())}
+    doc, _ = read_yaml(w)
+    section = doc.get("wind") if isinstance(doc, dict) and "wind" in doc else doc
+    if not isinstance(section, dict) or "model" not in section:
+        raise ScenarioError(str(w), "wind", "expected a wind section (a mapping with model: ...)")
+    section = dict(section)
+    if section.get("file") is not None:  # relative to the wind file's folder
+        section["file"] = str((w.parent / str(section["file"])).resolve())
+    return section
+
+
+def _wind_group_following(group: dict[str, Any], section: Mapping[str, Any]) -> dict[str, Any]:
+    """``dispersions.wind`` with the ``mean`` of each distribution whose key the new wind
+    ``section`` gives set to that value."""
+    followed = {}
+    for key, dist in group.items():
+        if isinstance(dist, dict) and "mean" in dist and key in section:
+            dist = {**dist, "mean": section[key]}
+        followed[key] = dist
+    return followed
+
+
+def _own_wind_notes(p: Path, data: Mapping[str, Any]) -> list[str]:
+    """A line for each wind the scenario ``p`` states itself, which a new forecast does not
+    change: the guidance's assumed wind and the prior wind."""
+    notes = []
     guidance = data.get("guidance")
     if isinstance(guidance, dict) and any(k.startswith("assumed_wind_") for k in guidance):
         notes.append(
@@ -258,5 +280,4 @@ def scenario_with_wind(
     prior = data.get("prior")
     if isinstance(prior, dict) and isinstance(prior.get("wind"), dict):
         notes.append(f"{p}: prior.wind is the scenario's own, not the forecast: kept")
-    text = yaml.safe_dump(changed, sort_keys=False)
-    return parse_scenario(changed, path=p, text=text, plugins=plugins), notes
+    return notes
