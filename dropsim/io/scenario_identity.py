@@ -221,7 +221,20 @@ def scenario_with_wind(
     data, _ = read_yaml(p)
     if not isinstance(data, dict):
         return parse_scenario(data, path=p), []  # its own error
-    section = _wind_section_of(w)
+    if w.suffix.lower() == ".csv":
+        if not w.is_file():
+            raise ScenarioError(str(w), "", "no such sounding file (expected a CSV file)")
+        section: Any = {"model": "profile", "file": str(w.resolve())}
+    else:
+        doc, _ = read_yaml(w)
+        section = doc.get("wind") if isinstance(doc, dict) and "wind" in doc else doc
+        if not isinstance(section, dict) or "model" not in section:
+            raise ScenarioError(
+                str(w), "wind", "expected a wind section (a mapping with model: ...)"
+            )
+        section = dict(section)
+        if section.get("file") is not None:  # relative to the wind file's folder
+            section["file"] = str((w.parent / str(section["file"])).resolve())
     old = data.get("wind")
     if isinstance(old, dict) and "gusts" in old and "gusts" not in section:
         section["gusts"] = old["gusts"]
@@ -236,24 +249,6 @@ def scenario_with_wind(
     notes = _own_wind_notes(p, data)
     text = yaml.safe_dump(changed, sort_keys=False)
     return parse_scenario(changed, path=p, text=text, plugins=plugins), notes
-
-
-def _wind_section_of(w: Path) -> dict[str, Any]:
-    """The new wind section of :func:`scenario_with_wind` from ``w``: a sounding CSV as a
-    profile, or a YAML file's ``wind`` section (or the section itself) with its ``file``
-    made absolute."""
-    if w.suffix.lower() == ".csv":
-        if not w.is_file():
-            raise ScenarioError(str(w), "", "no such sounding file (expected a CSV file)")
-        return {"model": "profile", "file": str(w.resolve())}
-    doc, _ = read_yaml(w)
-    section = doc.get("wind") if isinstance(doc, dict) and "wind" in doc else doc
-    if not isinstance(section, dict) or "model" not in section:
-        raise ScenarioError(str(w), "wind", "expected a wind section (a mapping with model: ...)")
-    section = dict(section)
-    if section.get("file") is not None:  # relative to the wind file's folder
-        section["file"] = str((w.parent / str(section["file"])).resolve())
-    return section
 
 
 def _wind_group_following(group: dict[str, Any], section: Mapping[str, Any]) -> dict[str, Any]:
