@@ -21,6 +21,8 @@ COMMANDS = (
     ("dropsim.cli.sweep", "sweep"),
     ("dropsim.cli.tune", "tune"),
 )
+#: (module, name) of the command groups: each module's ``app`` is a typer app of subcommands.
+GROUPS = (("dropsim.cli.weather", "weather"),)
 
 
 def register(app: typer.Typer) -> None:
@@ -28,3 +30,5 @@ def register(app: typer.Typer) -> None:
     for module_name, func_name in COMMANDS:
         module = importlib.import_module(module_name)
         app.command(name=func_name)(getattr(module, func_name))
+    for module_name, group_name in GROUPS:
+        app.add_typer(importlib.import_module(module_name).app, name=group_name)
