@@ -128,47 +128,114 @@ def _find(ds: Any, what: str) -> str | None:
     return next((n for n in names if n in ds.data_vars), None)
 
 
-@contextlib.contextmanager
-def _open_grib(path: Path) -> Iterator[tuple[Any, Any | None]]:
-    """The dataset of the level type that carries u and v, and the surface one (or None)."""
-    xr = _xarray()
-    with tempfile.TemporaryDirectory(prefix="dropsim-cfgrib-") as idx:
-        kwargs = {
-            "indexpath": str(Path(idx) / "{short_hash}.idx"),
+#: GRIB short names of each quantity; heights above ground also have the fixed-height wind
+#: parameters (10 m and 100 m), which ecCodes names apart from ``u`` and ``v``.
+_GRIB_SHORT_NAMES: Mapping[str, tuple[str, ...]] = {
+    "u": ("u",),
+    "v": ("v",),
+    "t": ("t",),
+    "z": ("z",),
+    "gh": ("gh",),
+    "pres": ("pres",),
+}
+_GRIB_FIXED_HEIGHTS: Mapping[str, tuple[str, ...]] = {"u": ("10u", "100u"), "v": ("10v", "100v")}
+
+
+class _GribFile:
+    """Opens the messages of one file, a level type and a short name at a time; every
+    opening shares one index of the file (in a temporary folder)."""
+
+    def __init__(self, path: Path, index_dir: str) -> None:
+        self.path = path
+        self.xr = _xarray()
+        self.kwargs = {
+            "indexpath": str(Path(index_dir) / "{short_hash}.idx"),
             "errors": "raise",
             "values_dtype": np.dtype("float64"),
         }
-        opened: list[Any] = []
+        self.opened: list[Any] = []
 
-        def level(type_of_level: str) -> Any:
-            try:
-                ds = xr.open_dataset(
-                    path,
-                    engine="cfgrib",
-                    decode_timedelta=True,
-                    backend_kwargs={**kwargs, "filter_by_keys": {"typeOfLevel": type_of_level}},
-                )
-            except Exception as exc:  # cfgrib/ecCodes raise many kinds for a bad file
-                raise WeatherFileError(path, f"GRIB: {_cfgrib_reason(exc)}") from None
-            opened.append(ds)
-            return ds
+    def open(self, type_of_level: str, short_name: str) -> Any | None:
+        """The one variable of these messages, with its level as a dimension (or None)."""
+        keys = {"typeOfLevel": type_of_level, "shortName": short_name}
+        try:
+            ds = self.xr.open_dataset(
+                self.path,
+                engine="cfgrib",
+                decode_timedelta=True,
+                backend_kwargs={**self.kwargs, "filter_by_keys": keys},
+            )
+        except Exception as exc:  # cfgrib/ecCodes raise many kinds for a bad file
+            raise WeatherFileError(self.path, f"GRIB: {_cfgrib_reason(exc)}") from None
+        self.opened.append(ds)
+        if len(ds.data_vars) != 1:
+            return None
+        var = next(iter(ds.data_vars.values()))
+        if (
+            type_of_level != "surface"
+            and type_of_level in ds.coords
+            and type_of_level not in var.dims
+        ):
+            var = var.expand_dims(type_of_level)
+        return var
 
+    def quantity(self, type_of_level: str, what: str) -> Any | None:
+        """A quantity on a level type, its pieces (10 m, 100 m, the rest) joined."""
+        names = _GRIB_SHORT_NAMES[what]
+        if type_of_level == "heightAboveGround":
+            names = names + _GRIB_FIXED_HEIGHTS.get(what, ())
+        pieces = [v for v in (self.open(type_of_level, n) for n in names) if v is not None]
+        if not pieces:
+            return None
+        joined = pieces[0] if len(pieces) == 1 else self.xr.concat(pieces, dim=type_of_level)
+        return joined.sortby(type_of_level).rename(what)
+
+    def close(self) -> None:
+        for ds in self.opened:
+            ds.close()
+
+
+@contextlib.contextmanager
+def _open_grib(path: Path) -> Iterator[tuple[Any, Any | None]]:
+    """The wind's level type as one dataset (u, v and what else is on the same levels), and
+    the surface fields (or None)."""
+    with tempfile.TemporaryDirectory(prefix="dropsim-cfgrib-") as idx:
+        grib = _GribFile(path, idx)
         try:
             found: dict[str, tuple[bool, bool]] = {}
-            wind = None
             for t in GRIB_LEVEL_TYPES:
-                ds = level(t)
-                has = (_find(ds, "u") is not None, _find(ds, "v") is not None)
-                found[t] = has
-                if all(has):
-                    wind = ds
-                    break
-            if wind is None:
-                raise WeatherFileError(path, _no_wind_reason(found))
-            yield wind, level("surface")
+                u, v = grib.quantity(t, "u"), grib.quantity(t, "v")
+                found[t] = (u is not None, v is not None)
+                if u is not None and v is not None:
+                    yield _grib_levels(grib, t, u, v), _grib_surface(grib)
+                    return
+            raise WeatherFileError(path, _no_wind_reason(found))
         finally:
-            for ds in opened:
-                ds.close()
+            grib.close()
+
+
+def _same_grid(a: Any, b: Any) -> bool:
+    return bool(a.dims == b.dims and all(a[d].equals(b[d]) for d in a.dims))
+
+
+def _grib_levels(grib: _GribFile, type_of_level: str, u: Any, v: Any) -> Any:
+    if not _same_grid(u, v):
+        raise WeatherFileError(
+            grib.path,
+            f"u on {dict(u.sizes)} but v on {dict(v.sizes)} (expected the two wind components "
+            "on the same levels and grid)",
+        )
+    others = (grib.quantity(type_of_level, q) for q in ("t", "z", "gh", "pres"))
+    same = [a for a in others if a is not None and _same_grid(a, u)]
+    return grib.xr.merge([u, v, *same], compat="override", join="exact")
+
+
+def _grib_surface(grib: _GribFile) -> Any | None:
+    for name in ("orog", "z"):
+        var = grib.open("surface", name)
+        if var is not None:
+            return var.to_dataset()
+    return None
 
 
 def _cfgrib_reason(exc: Exception) -> str:
@@ -541,12 +608,8 @@ def _ground(
     if surface is not None:
         orog, z = _find(surface, "orog"), _find(surface, "z")
         name = orog or z
-        if name is not None:
-            picks = {d: sel.picks[d] for d in (axes.lat, axes.lon) if d in surface[name].dims}
-            g = _at_site(
-                path, surface[name], dataclasses.replace(axes), _Selection(picks, sel.members)
-            )
-            g = g.reshape(g.shape[0], -1)[:, 0]
+        if name is not None and axes.level not in surface[name].dims:  # not z on the levels
+            g = _at_site(path, surface[name], axes, sel).reshape(-1)
             return (g if orog else geometric_from_geopotential_m(g)), "the file's orography"
     if req.ground_elevation_m is None:
         raise WeatherFileError(
