@@ -9,8 +9,7 @@ must reproduce them exactly (to rounding: 1e-9 relative); the values are stored 
 
 from __future__ import annotations
 
-import math
-from datetime import UTC, datetime, timedelta
+from datetime import datetime, timedelta
 from pathlib import Path
 
 import numpy as np
@@ -19,9 +18,9 @@ import pytest
 pytest.importorskip("xarray")
 pytest.importorskip("cfgrib")
 
-from weather_files import RUN, write_grib2  # noqa: E402
+from weather_files import RUN, write_grib2
 
-from dropsim.io.weather import (  # noqa: E402
+from dropsim.io.weather import (
     GriddedRequest,
     WeatherFileError,
     geometric_from_geopotential_height_m,
@@ -348,24 +347,31 @@ def test_a_200_MB_file_decodes_only_the_messages_it_needs(tmp_path: Path) -> Non
     child = (
         "import resource, sys\n"
         "from datetime import datetime, UTC\n"
+        "import cfgrib.messages, xarray\n"
         "from dropsim.io.weather import GriddedRequest, read_gridded_profile\n"
-        "import xarray, cfgrib\n"
+        "decoded = []\n"
+        "get = cfgrib.messages.Message.message_get\n"
+        "def counting(self, key, *args, **kwargs):\n"
+        "    if key == 'values':\n"
+        "        decoded.append(1)\n"
+        "    return get(self, key, *args, **kwargs)\n"
+        "cfgrib.messages.Message.message_get = counting\n"
         "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
         "p = read_gridded_profile(sys.argv[1], GriddedRequest(47.1, 8.3, "
         "datetime(2026, 12, 24, 21, tzinfo=UTC)))\n"
         "after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
-        "print((after - before) * 1024, float(p.u_mps[0, 0]))\n"
+        "print((after - before) * 1024, len(decoded), float(p.u_mps[0, 0]))\n"
     )
     out = subprocess.run(
         [sys.executable, "-c", child, str(path)], capture_output=True, text=True, check=True
     ).stdout.split()
-    grown, u = float(out[0]), float(out[1])
+    grown, decoded, u = float(out[0]), int(out[1]), float(out[2])
     assert u == pytest.approx(
         float(field_global("u", np.array(47.1), np.array(8.3), 1000.0, 9.0, 0))
     )
-    assert grown < 0.25 * size, (
-        f"peak memory grew by {grown / 1e6:.0f} MB for a {size / 1e6:.0f} MB file"
-    )
+    # the 9 h step's u, v and z on 4 levels: 12 of the 96 messages
+    assert decoded == 12
+    assert grown < 0.5 * size, f"peak memory grew by {grown / 1e6:.0f} MB for {size / 1e6:.0f} MB"
 
 
 def field_global(name: str, lat, lon, level: float, step: float, m: int):

@@ -4,7 +4,7 @@ netCDF through xarray, and Wyoming and EOL cls soundings as text."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
@@ -99,3 +99,79 @@ def _message(
 
 def valid_time(step_h: float) -> datetime:
     return RUN + timedelta(hours=step_h)
+
+
+#: The columns and units of the University of Wyoming's "Text: List" sounding.
+WYOMING_COLUMNS = ("PRES", "HGHT", "TEMP", "DWPT", "RELH", "MIXR", "DRCT", "SKNT", "THTA")
+WYOMING_UNITS = ("hPa", "m", "C", "C", "%", "g/kg", "deg", "knot", "K")
+
+
+def wyoming_text(
+    rows: Sequence[Sequence[float | None]],
+    *,
+    columns: Sequence[str] = WYOMING_COLUMNS,
+    units: Sequence[str] = WYOMING_UNITS,
+) -> str:
+    """A Wyoming listing as its web page has it (seven-character right-aligned columns,
+    blank where missing) of ``rows`` (one value or None per column)."""
+
+    def cell(v: float | None) -> str:
+        if v is None:
+            return " " * 7
+        return f"{v:7.1f}" if v != int(v) or abs(v) > 999 else f"{int(v):7d}"
+
+    dashes = "-" * (7 * len(columns))
+    lines = [
+        "<HTML><TITLE>University of Wyoming - Radiosonde Data</TITLE>",
+        '<BODY BGCOLOR="white">',
+        "<H2>06610 Payerne Observations at 12Z 24 Dec 2026</H2>",
+        "<PRE>",
+        dashes,
+        "".join(f"{c:>7}" for c in columns),
+        "".join(f"{u:>7}" for u in units),
+        dashes,
+        *("".join(cell(v) for v in row) for row in rows),
+        "</PRE><H3>Station information and sounding indices</H3><PRE>",
+        "                         Station identifier: 06610",
+        "                             Station number: 6610",
+        "                           Observation time: 261224/1200",
+        "                           Station latitude: 46.81",
+        "                          Station longitude: 6.94",
+        "                          Station elevation: 491.0",
+        "</PRE>",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+#: The columns and units of an NCAR EOL dropsonde "cls" file.
+CLS_COLUMNS = (
+    "Time Press Temp Dewpt RH Ucmp Vcmp spd dir Wcmp Lon Lat Ele Azi Alt Qp Qt Qrh Qu Qv QdZ"
+).split()
+CLS_UNITS = "sec mb C C % m/s m/s m/s deg m/s deg deg deg deg m code code code code code code"
+
+
+def cls_text(rows: Sequence[Mapping[str, float]], *, units: str = CLS_UNITS) -> str:
+    """An EOL cls dropsonde file of ``rows`` (column -> value; the others get their
+    missing-value sentinels)."""
+    missing = {"Press": 9999.0, "Ucmp": 9999.0, "Vcmp": 9999.0, "Alt": 99999.0, "Lon": 9999.0}
+    header = [
+        "Data Type:                         AVAPS SOUNDING DATA, Channel 1/Descending",
+        "Project ID:                        DROPSIM-TEST",
+        "Release Site Type/Site ID:         Test aircraft/D20261224_120000_P.1",
+        "Release Location (lon,lat,alt):    008 00.00'E, 47 00.00'N, 8.000, 47.000, 3000.0",
+        "UTC Release Time (y,m,d,h,m,s):    2026, 12, 24, 12:00:00",
+        "Sonde Id/Sonde Type:               000000000/RD41",
+        "Reference Launch Data Source/Time: IWGADTS Format (IWG1)/12:00:00",
+        "System Operator/Comments:          none",
+        "Post Processing Comments:          Aspen Version 4.0",
+        "/",
+        "/",
+        "/",
+        " ".join(f"{c:>6}" for c in CLS_COLUMNS),
+        " ".join(f"{u:>6}" for u in units.split()),
+        " ".join("-" * 6 for _ in CLS_COLUMNS),
+    ]
+    body = [
+        " ".join(f"{row.get(c, missing.get(c, 999.0)):6.1f}" for c in CLS_COLUMNS) for row in rows
+    ]
+    return "\n".join(header + body) + "\n"
