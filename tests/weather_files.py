@@ -28,6 +28,7 @@ def write_grib2(
     names: Sequence[str] = ("u", "v", "t", "z"),
     type_of_level: str = "isobaricInhPa",
     surface: dict[str, float] | None = None,
+    run: datetime = RUN,
 ) -> Path:
     """A GRIB2 file of ``names`` on a regular latitude/longitude grid: one message per
     name, level, step and member, values ``field(name, lat, lon, level, step_h, member)``
@@ -41,10 +42,12 @@ def write_grib2(
                 for name in names:
                     for level in levels:
                         values = field(name, lat, lon, float(level), float(step), member or 0)
-                        _message(f, name, type_of_level, level, step, member, lats, lons, values)
+                        _message(
+                            f, name, type_of_level, level, step, member, lats, lons, values, run
+                        )
                 for name, value in (surface or {}).items():
                     values = np.full(lat.shape, value)
-                    _message(f, name, "surface", 0, step, member, lats, lons, values)
+                    _message(f, name, "surface", 0, step, member, lats, lons, values, run)
     return path
 
 
@@ -58,6 +61,7 @@ def _message(
     lats: Sequence[float],
     lons: Sequence[float],
     values: np.ndarray,
+    run: datetime,
 ) -> None:
     import eccodes
 
@@ -81,8 +85,8 @@ def _message(
         }
         for key, value in grid.items():
             eccodes.codes_set(h, key, value)
-        eccodes.codes_set(h, "dataDate", int(RUN.strftime("%Y%m%d")))
-        eccodes.codes_set(h, "dataTime", int(RUN.strftime("%H%M")))
+        eccodes.codes_set(h, "dataDate", int(run.strftime("%Y%m%d")))
+        eccodes.codes_set(h, "dataTime", int(run.strftime("%H%M")))
         eccodes.codes_set(h, "typeOfLevel", type_of_level)
         if type_of_level != "surface":
             eccodes.codes_set(h, "level", int(level))

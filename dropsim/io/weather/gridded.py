@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import hashlib
 import math
 import tempfile
 from collections.abc import Iterator, Mapping, Sequence
@@ -149,7 +150,8 @@ class _GribFile:
         self.path = path
         self.xr = _xarray()
         self.kwargs = {
-            "indexpath": str(Path(index_dir) / "{short_hash}.idx"),
+            # one index per input file (several files may share the folder)
+            "indexpath": str(Path(index_dir) / f"{hashlib.sha1(bytes(path)).hexdigest()[:16]}.idx"),
             "errors": "raise",
             "values_dtype": np.dtype("float64"),
         }
