@@ -90,7 +90,7 @@ def test_wyoming_unknown_unit(tmp_path: Path) -> None:
 def test_wyoming_truncated(tmp_path: Path) -> None:
     text = wyoming_text(ROWS)
     path = tmp_path / "cut.txt"
-    path.write_text(text[: text.index("    958")])
+    path.write_text(text[: text.index("  958.0")])
     with pytest.raises(WeatherFileError, match=r"0 level\(s\) with a height and a wind"):
         read_sounding(path)
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -16,89 +17,11 @@ RUN = datetime(2026, 12, 24, 12, 0, tzinfo=UTC)
 Field = Callable[[str, np.ndarray, np.ndarray, float, float, int], np.ndarray]
 
 
-def write_grib2(
-    path: Path,
-    field: Field,
-    *,
-    lats: Sequence[float],
-    lons: Sequence[float],
-    levels: Sequence[float],
-    steps_h: Sequence[int] = (0,),
-    members: Sequence[int] | None = None,
-    names: Sequence[str] = ("u", "v", "t", "z"),
-    type_of_level: str = "isobaricInhPa",
-    surface: dict[str, float] | None = None,
-    run: datetime = RUN,
-) -> Path:
-    """A GRIB2 file of ``names`` on a regular latitude/longitude grid: one message per
-    name, level, step and member, values ``field(name, lat, lon, level, step_h, member)``
-    (``lat``, ``lon`` as 2-D arrays). ``lats`` north to south, ``lons`` west to east, evenly
-    spaced. ``surface``: constant surface fields (``{"orog": 420.0}``)."""
+def write_grib2(path: Path, field: Field, *, run: datetime = RUN, **grid: Any) -> Path:
+    """:func:`dropsim.io.weather.synthetic.write_grib2`, run at :data:`RUN` by default."""
+    from dropsim.io.weather.synthetic import write_grib2 as write
 
-    lat, lon = np.meshgrid(np.asarray(lats, float), np.asarray(lons, float), indexing="ij")
-    with path.open("wb") as f:
-        for member in members if members is not None else [None]:
-            for step in steps_h:
-                for name in names:
-                    for level in levels:
-                        values = field(name, lat, lon, float(level), float(step), member or 0)
-                        _message(
-                            f, name, type_of_level, level, step, member, lats, lons, values, run
-                        )
-                for name, value in (surface or {}).items():
-                    values = np.full(lat.shape, value)
-                    _message(f, name, "surface", 0, step, member, lats, lons, values, run)
-    return path
-
-
-def _message(
-    f: object,
-    name: str,
-    type_of_level: str,
-    level: float,
-    step: int,
-    member: int | None,
-    lats: Sequence[float],
-    lons: Sequence[float],
-    values: np.ndarray,
-    run: datetime,
-) -> None:
-    import eccodes
-
-    h = eccodes.codes_grib_new_from_samples("regular_ll_pl_grib2")
-    try:
-        if member is not None:
-            eccodes.codes_set(h, "productDefinitionTemplateNumber", 1)
-            eccodes.codes_set(h, "typeOfEnsembleForecast", 3)
-            eccodes.codes_set(h, "numberOfForecastsInEnsemble", 10)
-            eccodes.codes_set(h, "perturbationNumber", member)
-        grid = {
-            "Ni": len(lons),
-            "Nj": len(lats),
-            "latitudeOfFirstGridPointInDegrees": lats[0],
-            "latitudeOfLastGridPointInDegrees": lats[-1],
-            "longitudeOfFirstGridPointInDegrees": lons[0],
-            "longitudeOfLastGridPointInDegrees": lons[-1],
-            "iDirectionIncrementInDegrees": abs(lons[1] - lons[0]),
-            "jDirectionIncrementInDegrees": abs(lats[1] - lats[0]),
-            "jScansPositively": 0,
-        }
-        for key, value in grid.items():
-            eccodes.codes_set(h, key, value)
-        eccodes.codes_set(h, "dataDate", int(run.strftime("%Y%m%d")))
-        eccodes.codes_set(h, "dataTime", int(run.strftime("%H%M")))
-        eccodes.codes_set(h, "typeOfLevel", type_of_level)
-        if type_of_level != "surface":
-            eccodes.codes_set(h, "level", int(level))
-        eccodes.codes_set(h, "shortName", name)
-        eccodes.codes_set(h, "stepUnits", 1)
-        eccodes.codes_set(h, "forecastTime", int(step))
-        eccodes.codes_set(h, "packingType", "grid_ieee")
-        eccodes.codes_set(h, "precision", 2)
-        eccodes.codes_set_values(h, np.ascontiguousarray(values, dtype=np.float64).ravel())
-        eccodes.codes_write(h, f)
-    finally:
-        eccodes.codes_release(h)
+    return write(path, field, run=run, **grid)
 
 
 def valid_time(step_h: float) -> datetime:
@@ -119,10 +42,10 @@ def wyoming_text(
     """A Wyoming listing as its web page has it (seven-character right-aligned columns,
     blank where missing) of ``rows`` (one value or None per column)."""
 
-    def cell(v: float | None) -> str:
-        if v is None:
-            return " " * 7
-        return f"{v:7.1f}" if v != int(v) or abs(v) > 999 else f"{int(v):7d}"
+    formats = {"HGHT": "7.0f", "RELH": "7.0f", "DRCT": "7.0f", "SKNT": "7.0f", "MIXR": "7.2f"}
+
+    def cell(column: str, v: float | None) -> str:
+        return " " * 7 if v is None else format(v, formats.get(column, "7.1f"))
 
     dashes = "-" * (7 * len(columns))
     lines = [
@@ -134,7 +57,7 @@ def wyoming_text(
         "".join(f"{c:>7}" for c in columns),
         "".join(f"{u:>7}" for u in units),
         dashes,
-        *("".join(cell(v) for v in row) for row in rows),
+        *("".join(cell(c, v) for c, v in zip(columns, row, strict=True)) for row in rows),
         "</PRE><H3>Station information and sounding indices</H3><PRE>",
         "                         Station identifier: 06610",
         "                             Station number: 6610",
