@@ -41,21 +41,41 @@ forecast = write_grib2(
     run=datetime(2026, 12, 24, 12, tzinfo=UTC),
 )
 shown = dropsim(
-    "weather", "show", str(forecast), "--site", "47.0,8.0", "--time", "2026-12-24T13:30Z",
-    "--member", "1", "--out", str(out / "forecast_member1.csv"),
-    "--plot", str(out / "forecast_profile.png"),
+    "weather",
+    "show",
+    str(forecast),
+    "--site",
+    "47.0,8.0",
+    "--time",
+    "2026-12-24T13:30Z",
+    "--member",
+    "1",
+    "--out",
+    str(out / "forecast_member1.csv"),
+    "--plot",
+    str(out / "forecast_profile.png"),
 )
 dropsim(
-    "weather", "show", str(forecast), "--site", "47.0,8.0", "--time", "2026-12-24T13:30Z",
-    "--out", str(out / "forecast_members"), "--plot", str(out / "forecast_members.png"),
+    "weather",
+    "show",
+    str(forecast),
+    "--site",
+    "47.0,8.0",
+    "--time",
+    "2026-12-24T13:30Z",
+    "--out",
+    str(out / "forecast_members"),
+    "--plot",
+    str(out / "forecast_members.png"),
 )
-(out / "weather_show.txt").write_text(
+shown_text = (
     "$ dropsim weather show forecast.grib2 --site 47.0,8.0 --time 2026-12-24T13:30Z "
     "--member 1 --out forecast_member1.csv --plot forecast_profile.png\n"
-    + shown.replace(str(out) + "/", "")
+    + shown
     + "\n$ head -5 forecast_member1.csv\n"
     + "".join((out / "forecast_member1.csv").read_text().splitlines(keepends=True)[:5])
 )
+(out / "weather_show.txt").write_text(shown_text.replace(str(out) + "/", ""))
 wyoming = dropsim("weather", "show", "docs/examples/weather/wyoming_example.txt")
 (out / "weather_wyoming.txt").write_text(
     "$ dropsim weather show docs/examples/weather/wyoming_example.txt\n" + wyoming

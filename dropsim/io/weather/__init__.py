@@ -27,7 +27,12 @@ from dropsim.io.weather.profile import (
     sounding_csv_text,
     standard_altitude_from_pressure_m,
 )
-from dropsim.io.weather.soundings import SOUNDING_FORMATS, detect_sounding_format, read_sounding
+from dropsim.io.weather.soundings import (
+    SOUNDING_FORMATS,
+    detect_sounding_format,
+    parse_sounding,
+    read_sounding,
+)
 
 __all__ = [
     "SOUNDING_FORMATS",
@@ -39,6 +44,7 @@ __all__ = [
     "geometric_from_geopotential_m",
     "gridded_time_range",
     "is_gridded_file",
+    "parse_sounding",
     "read_gridded_profile",
     "read_sounding",
     "read_weather_profile",

@@ -92,7 +92,12 @@ def read_sounding(path: str | Path, fmt: str | None = None) -> WeatherProfile:
         A file that is not such a sounding, a unit it does not know, too few levels.
     """
     p = Path(path)
-    text = _read_text(p)
+    return parse_sounding(_read_text(p), p, fmt)
+
+
+def parse_sounding(text: str, source: str | Path, fmt: str | None = None) -> WeatherProfile:
+    """:func:`read_sounding` of a file's text (``source`` names it in messages)."""
+    p = Path(source)
     found = detect_sounding_format(text)
     if fmt is None:
         if found is None:
