@@ -19,6 +19,7 @@ from weather_files import write_grib2, wyoming_text
 import dropsim
 from dropsim.cli import app
 from dropsim.io.weather import GriddedRequest, read_gridded_profile, utc_time
+from dropsim.io.weather.scenario_winds import member_winds
 
 runner = CliRunner()
 ROOT = Path(__file__).resolve().parents[1]
@@ -84,6 +85,10 @@ def test_show_prints_and_writes_a_sounding_the_scenario_reads_back(
         wind.from_direction_rad[1:], want.from_deg[0][above] * (math.pi / 180)
     )
     assert s.nominal.atmosphere.model == "profile"
+    # the library's conversion of a member to a profile wind gives the same bits
+    direct = member_winds(want, ground)[0]
+    for name in ("altitude_m", "speed_mps", "from_direction_rad"):
+        np.testing.assert_array_equal(getattr(direct, name), getattr(wind, name), err_msg=name)
 
 
 def test_show_every_member_writes_an_ensemble_folder(tmp_path: Path, grib: Path) -> None:
