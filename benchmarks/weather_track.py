@@ -79,7 +79,8 @@ def column(grib: Path, north_m: float, east_m: float, out: Path) -> Path:
 def scenario_text(csv: Path) -> str:
     text = (ROOT / "scenarios" / "own_drop_1500m.yaml").read_text()
     head, rest = text.split("\nwind:\n", 1)
-    return f"{head}\nwind: {{model: profile, file: {csv}}}\n{rest[rest.index(chr(10) + 'dispersions:') :]}"
+    tail = rest[rest.index("\ndispersions:") :]
+    return f"{head}\nwind: {{model: profile, file: {csv}}}\n{tail}"
 
 
 def main() -> None:
@@ -115,14 +116,16 @@ def main() -> None:
             s = np.loadtxt(csv, delimiter=",", comments="#", skiprows=3)[:, 1]
             print(
                 f"{label:18s} column speed {s.min():.3f}-{s.max():.3f} m/s: nominal miss "
-                f"{nominal.miss_m:.2f} m, CEP {st.cep_m:.2f} m, MPI {st.mpi_x_m:+.2f} m down, "
+                f"{nominal.miss_m:.2f} m, CEP {st.cep_m:.2f} m "
+                f"[{st.cep_ci_low_m:.2f}, {st.cep_ci_high_m:.2f}], MPI {st.mpi_x_m:+.2f} m down, "
                 f"{st.mpi_y_m:+.2f} m cross ({summary.n_failed} failed of {summary.n_drops})"
             )
         base = rows[0]
         for label, miss, cep, x, y in rows[1:]:
             print(
                 f"{label} vs site: CEP {cep - base[2]:+.2f} m, MPI moved "
-                f"{math.hypot(x - base[3], y - base[4]):.2f} m, nominal miss {miss - base[1]:+.2f} m"
+                f"{math.hypot(x - base[3], y - base[4]):.2f} m, "
+                f"nominal miss {miss - base[1]:+.2f} m"
             )
 
 
