@@ -36,7 +36,12 @@ def test_wyoming(tmp_path: Path) -> None:
     p = read_sounding(path)
     rows = ROWS[1:]
     hght = np.array([r[1] for r in rows], float)
-    np.testing.assert_allclose(p.altitude_msl_m[0], geometric_from_geopotential_height_m(hght))
+    # geopotential heights to geometric altitudes, but the surface row (HGHT 491, the
+    # station's elevation) stays at the station's elevation
+    assert p.altitude_msl_m[0, 0] == 491.0
+    np.testing.assert_allclose(
+        p.altitude_msl_m[0, 1:], geometric_from_geopotential_height_m(hght[1:])
+    )
     speed = np.array([r[7] for r in rows], float) * KT
     np.testing.assert_allclose(p.speed_mps[0], speed, rtol=1e-12)
     np.testing.assert_allclose(p.from_deg[0], [r[6] for r in rows], rtol=1e-12)

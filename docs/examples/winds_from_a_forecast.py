@@ -3,6 +3,7 @@
 height), its profile at a site with `dropsim weather show`, and a Wyoming sounding."""
 
 import sys
+import tempfile
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -79,4 +80,25 @@ shown_text = (
 wyoming = dropsim("weather", "show", "docs/examples/weather/wyoming_example.txt")
 (out / "weather_wyoming.txt").write_text(
     "$ dropsim weather show docs/examples/weather/wyoming_example.txt\n" + wyoming
+)
+
+# A scenario flown from the forecast: the own drop's scenario with the forecast's wind (an
+# ensemble of its three members) and its temperature and pressure as the atmosphere.
+text = Path("scenarios/own_drop_1500m.yaml").read_text()
+head, rest = text.split("\nwind:\n", 1)
+head = head.replace(
+    "atmosphere: {model: isa, temperature_offset_K: 0.0}",
+    'atmosphere: {model: profile, file: forecast.grib2, time_utc: "2026-12-24T13:30Z"}',
+)
+scenario = out / "forecast_drop.yaml"
+scenario.write_text(
+    head
+    + '\nwind: {model: gridded, file: forecast.grib2, time_utc: "2026-12-24T13:30Z"}\n'
+    + rest[rest.index("\ndispersions:") :]
+)
+with tempfile.TemporaryDirectory() as tmp:
+    flown = dropsim("run", str(scenario), "--drops", "10", "--jobs", "1", "--out", tmp)
+    flown = flown.replace(tmp, "results/forecast_drop")
+(out / "weather_run.txt").write_text(
+    "$ dropsim run forecast_drop.yaml --drops 10\n" + flown.replace(str(out) + "/", "")
 )

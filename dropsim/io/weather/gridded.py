@@ -91,14 +91,23 @@ def _magic(path: Path) -> str:
             head = f.read(8)
     except OSError as exc:
         raise WeatherFileError(path, f"cannot be read ({exc.strerror or exc})") from None
-    if head.startswith(b"GRIB"):
-        return "grib"
-    if head[:3] == b"CDF" or head.startswith(b"\x89HDF\r\n\x1a\n"):
-        return "netcdf"
+    kind = starts_like_a_forecast(head)
+    if kind:
+        return kind
     shown = head.decode("latin-1", errors="replace")
     raise WeatherFileError(
         path, f"not a GRIB or netCDF file (it starts with {shown!r}; expected GRIB, CDF or HDF5)"
     )
+
+
+def starts_like_a_forecast(head: bytes) -> str:
+    """``"grib"``, ``"netcdf"`` (netCDF 3 or HDF5-based netCDF 4) or ``""`` from a file's
+    first eight bytes."""
+    if head.startswith(b"GRIB"):
+        return "grib"
+    if head[:3] == b"CDF" or head.startswith(b"\x89HDF\r\n\x1a\n"):
+        return "netcdf"
+    return ""
 
 
 def is_gridded_file(path: str | Path) -> bool:

@@ -190,7 +190,10 @@ def _wyoming_table(
     return spans, units, rows
 
 
-def _wyoming_station(text: str) -> tuple[float, float, datetime | None]:
+def _wyoming_station(text: str) -> tuple[float, float, datetime | None, float]:
+    """The station's latitude, longitude [deg], the observation time and the station's
+    elevation [m] (NaN where the listing does not say)."""
+
     def number(label: str) -> float:
         m = re.search(rf"{label}:\s*(-?[\d.]+)", text)
         return float(m.group(1)) if m else math.nan
@@ -199,7 +202,12 @@ def _wyoming_station(text: str) -> tuple[float, float, datetime | None]:
     m = re.search(r"Observation time:\s*(\d{6}/\d{4})", text)
     if m:
         when = datetime.strptime(m.group(1), "%y%m%d/%H%M").replace(tzinfo=UTC)
-    return number("Station latitude"), number("Station longitude"), when
+    return (
+        number("Station latitude"),
+        number("Station longitude"),
+        when,
+        number("Station elevation"),
+    )
 
 
 def _read_wyoming(path: Path, text: str) -> WeatherProfile:
@@ -230,10 +238,12 @@ def _read_wyoming(path: Path, text: str) -> WeatherProfile:
     if np.any((drct < 0.0) | (drct > 360.0)):
         raise WeatherFileError(path, "DRCT outside 0-360 deg")
     u, v = -speed * np.sin(np.radians(drct)), -speed * np.cos(np.radians(drct))
-    # HGHT is a geopotential height [gpm]: to a geometric altitude like a forecast's.
+    # HGHT is a geopotential height [gpm]: to a geometric altitude like a forecast's; the
+    # surface row's HGHT is the station's elevation, a geometric one, and is kept as it is.
+    lat, lon, when, elevation = _wyoming_station(text)
     alt = geometric_from_geopotential_height_m(table[:, 0] * f_h)
+    alt = np.where(table[:, 0] * f_h == elevation, elevation, alt)
     a, u, v, (t, p), notes = _levels(path, alt, u, v, (table[:, 3] * t_a + t_b, table[:, 4] * f_p))
-    lat, lon, when = _wyoming_station(text)
     return WeatherProfile(
         source=str(path),
         latitude_deg=lat,
