@@ -378,3 +378,27 @@ def field_global(name: str, lat, lon, level: float, step: float, m: int):
     if name == "z":
         return G0 * (H0[level] + 0.0 * lat + 0.001 * lon)
     return field(name, lat, lon, level, step, m)
+
+
+def test_model_levels_with_geopotential_height(tmp_path: Path) -> None:
+    """Hybrid (model) levels: the heights from their own geopotential height field."""
+
+    def model(name: str, lat, lon, level, step, m):
+        h = 100.0 * level + 0.0 * lat  # level 1 at 100 gpm ... level 4 at 400 gpm
+        return {"u": 2.0 + level + 0 * lat, "v": -1.0 + 0 * lat, "gh": h}[name]
+
+    path = write_grib2(
+        tmp_path / "hybrid.grib2",
+        model,
+        lats=LATS,
+        lons=LONS,
+        levels=(4, 3, 2, 1),
+        names=("u", "v", "gh"),
+        type_of_level="hybrid",
+    )
+    p = read_gridded_profile(path, GriddedRequest(47.2, 7.7, None))
+    np.testing.assert_allclose(
+        p.altitude_msl_m[0], geometric_from_geopotential_height_m(np.array([100.0, 200, 300, 400]))
+    )
+    np.testing.assert_allclose(p.u_mps[0], [3.0, 4.0, 5.0, 6.0])
+    assert p.pressure_Pa is None and p.heights_from == "geopotential height"
