@@ -28,7 +28,7 @@ from typer.testing import CliRunner
 
 from dropsim.campaign.stats import campaign_stats
 from dropsim.cli import app
-from dropsim.io.results import read_impacts
+from dropsim.io.impacts_table import read_impacts
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "results" / "slegers2011_montecarlo"
@@ -112,7 +112,7 @@ simulation: {max_time_s: 300.0}
 def budget_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A budget as `dropsim budget` writes it (one campaign directory per variant)."""
     from dropsim.campaign.budget import run_budget
-    from dropsim.io.scenario_yaml import load_scenario
+    from dropsim.io.scenario_reader import load_scenario
 
     d = tmp_path_factory.mktemp("budget")
     (d / "budget.yaml").write_text(BUDGET_YAML)

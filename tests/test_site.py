@@ -12,8 +12,10 @@ import pytest
 
 from dropsim.campaign.runner import run_drop
 from dropsim.frames import Site
+from dropsim.io.fields import ScenarioError
 from dropsim.io.geodesy import geodetic_to_ned, ned_to_geodetic
-from dropsim.io.scenario_yaml import ScenarioError, load_scenario, scenario_from_stored_text
+from dropsim.io.scenario_identity import scenario_from_stored_text
+from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import DISPERSED_BY_FIELD, STREAMS, Fixed, GaussMarkov, Scenario
 from dropsim.truth import dynamics
 from dropsim.truth.atmosphere import Atmosphere, isa_density_kgpm3
@@ -121,18 +123,18 @@ def test_geodetic_target_bearing_range_release_and_msl_altitude(tmp_path: Path) 
 
 
 def _resolved(sc: Scenario) -> str:
-    from dropsim.io.scenario_yaml import scenario_to_text
+    from dropsim.io.scenario_writer import scenario_to_text
 
     return scenario_to_text(sc)
 
 
 def _stored_again(sc: Scenario, folder: Path) -> Scenario:
     """The scenario read back from its resolved text and a campaign folder's input copies."""
-    from dropsim.io import results
+    from dropsim.io.campaign_folder import read_input_copies, write_input_copies
 
     folder.mkdir()
-    results.write_input_copies(folder, sc.input_files)
-    copies = results.read_input_copies(folder)
+    write_input_copies(folder, sc.input_files)
+    copies = read_input_copies(folder)
     return scenario_from_stored_text(_resolved(sc), str(folder), copies=copies)
 
 

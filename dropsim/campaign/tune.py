@@ -43,22 +43,41 @@ import typing
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import pandas as pd
 import yaml
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-import dropsim
+from dropsim._version import __version__
 from dropsim.campaign.runner import (
     CampaignSummary,
     Progress,
     run_campaign,
     shared_dask_scheduler,
 )
-from dropsim.campaign.stats import STATUS_COLUMN, X_COLUMN, Y_COLUMN, bootstrap_rng, landed_mask
-from dropsim.io import results as _results
+from dropsim.campaign.tune_objective import CI_LEVEL as CI_LEVEL
+from dropsim.campaign.tune_objective import N_BOOTSTRAP as N_BOOTSTRAP
+from dropsim.campaign.tune_objective import Objective as Objective
+from dropsim.campaign.tune_objective import TuneError as TuneError
+from dropsim.campaign.tune_objective import _median_counting_failures
+from dropsim.campaign.tune_objective import misses as misses
+from dropsim.campaign.tune_objective import objective_ci as objective_ci
+from dropsim.campaign.tune_objective import parse_objective as parse_objective
+from dropsim.campaign.tune_records import FreshCheck as FreshCheck
+from dropsim.campaign.tune_records import TrialProgress as TrialProgress
+from dropsim.campaign.tune_records import TrialRecord as TrialRecord
+from dropsim.campaign.tune_records import TuneResult as TuneResult
+from dropsim.campaign.tune_records import fresh_check as fresh_check
+from dropsim.io.atomic import ResultsError, atomic_write, lock_folder
+from dropsim.io.campaign_folder import (
+    check_folder_manifest,
+    read_described_table,
+    scenario_sha256,
+    write_described_table,
+)
+from dropsim.io.impacts_table import read_impacts
 from dropsim.scenario import MAX_ROOT_SEED, Scenario
 
 __all__ = [
@@ -98,9 +117,6 @@ DEFAULT_FRESH_DROPS = 1000
 DEFAULT_SAMPLER_SEED = 0
 #: Trials drawn at random (uniformly in the box) before TPE models the results.
 N_STARTUP_TRIALS = 10
-#: Resamples and level of every bootstrap interval.
-N_BOOTSTRAP = 2000
-CI_LEVEL = 0.95
 #: Significant digits of a tried value, counted on its bound's width (a 1,400 m wide range
 #: is tried to the metre): the values tried are the values printed, exactly.
 RESOLUTION_DIGITS = 4
@@ -134,147 +150,8 @@ _FRESH_WORD = 0x46525348
 _SAMPLER = "optuna.samplers.TPESampler"
 
 
-class TuneError(ValueError):
-    """A search that cannot be set up (bad key, bounds or objective); the message is one line."""
-
-
-class TuneMismatchError(_results.ResultsError):
+class TuneMismatchError(ResultsError):
     """The output folder holds another search, or trials that do not replay."""
-
-
-# -- objective ---------------------------------------------------------------------------------
-
-
-def _median_counting_failures(miss: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The median of each row of ``miss`` (numpy's linear rule) where ``inf`` (a failed drop)
-    sorts last: infinite once the middle reaches a failure, exact otherwise."""
-    s = np.sort(miss, axis=-1)
-    n = s.shape[-1]
-    lo, hi = s[..., (n - 1) // 2], s[..., n // 2]
-    with np.errstate(invalid="ignore"):
-        return np.where(lo == hi, lo, 0.5 * (lo + hi))
-
-
-@dataclass(frozen=True, kw_only=True)
-class Objective:
-    """What a trial is scored by.
-
-    Attributes
-    ----------
-    kind : {"cep", "p_within"}
-        ``"cep"``: the median radial miss about the target [m], to minimise; ``"p_within"``:
-        the share of drops that land within ``radius_m`` of it [-], to maximise. A drop that
-        did not land is a miss beyond any radius in both.
-    radius_m : float
-        The radius of ``"p_within"`` [m] (NaN for ``"cep"``).
-    """
-
-    kind: Literal["cep", "p_within"]
-    radius_m: float = math.nan
-
-    def __post_init__(self) -> None:
-        if self.kind not in ("cep", "p_within"):
-            raise TuneError(f"objective: expected cep or p_within:R, got {self.kind!r}")
-        if self.kind == "p_within" and not (math.isfinite(self.radius_m) and self.radius_m > 0):
-            raise TuneError(f"objective: p_within:R needs a radius R > 0 m, got {self.radius_m!r}")
-
-    @property
-    def name(self) -> str:
-        """As the command line spells it: ``cep`` or ``p_within:25``."""
-        return "cep" if self.kind == "cep" else f"p_within:{self.radius_m:g}"
-
-    @property
-    def label(self) -> str:
-        """For people: ``CEP`` or ``p(miss <= 25 m)``."""
-        return "CEP" if self.kind == "cep" else f"p(miss <= {self.radius_m:g} m)"
-
-    @property
-    def unit(self) -> str:
-        return " m" if self.kind == "cep" else ""
-
-    @property
-    def minimize(self) -> bool:
-        return self.kind == "cep"
-
-    def values(self, miss_m: ArrayLike) -> NDArray[np.float64]:
-        """The objective of each row of ``miss_m`` (shape (..., n) radial misses [m], ``inf``
-        for a drop that did not land)."""
-        m = np.asarray(miss_m, dtype=float)
-        if self.kind == "cep":
-            return _median_counting_failures(m)
-        return np.asarray(np.mean(m <= self.radius_m, axis=-1), dtype=float)
-
-    def value(self, miss_m: ArrayLike) -> float:
-        """The objective of one trial's drops (NaN for no drop)."""
-        m = np.asarray(miss_m, dtype=float)
-        return float(self.values(m)) if m.size else math.nan
-
-    def better(self, a: float, b: float) -> bool:
-        """Whether objective ``a`` is strictly better than ``b``."""
-        return a < b if self.minimize else a > b
-
-    def format(self, value: float) -> str:
-        return f"{value:.2f} m" if self.kind == "cep" else f"{value:.3f}"
-
-
-def parse_objective(text: str) -> Objective:
-    """``cep`` or ``p_within:R`` (R in metres).
-
-    Raises
-    ------
-    TuneError
-    """
-    t = str(text).strip()
-    if t == "cep":
-        return Objective(kind="cep")
-    head, sep, radius = t.partition(":")
-    if head == "p_within" and sep:
-        try:
-            r = float(radius)
-        except ValueError:
-            r = math.nan
-        if math.isfinite(r) and r > 0:
-            return Objective(kind="p_within", radius_m=r)
-    raise TuneError(f"--objective: expected cep or p_within:R (R > 0, in m), got {text!r}")
-
-
-def misses(df: pd.DataFrame) -> NDArray[np.float64]:
-    """Radial misses about the target [m] of an impacts table, by drop id, ``inf`` for a drop
-    that did not land."""
-    df = df.sort_values("drop_id")
-    x, y = df[X_COLUMN].to_numpy(dtype=float), df[Y_COLUMN].to_numpy(dtype=float)
-    ok = landed_mask(df[STATUS_COLUMN].to_numpy(), x, y)
-    return np.where(ok, np.hypot(np.where(ok, x, 0.0), np.where(ok, y, 0.0)), np.inf)
-
-
-def _bootstrap(
-    statistic: Callable[[NDArray[np.int64]], NDArray[np.float64]],
-    n: int,
-    rng: np.random.Generator,
-) -> tuple[float, float]:
-    """Percentile interval (:data:`CI_LEVEL`, :data:`N_BOOTSTRAP` resamples) of a statistic
-    of resampled drop indices (it gets an index matrix, one resample a row)."""
-    if n < 2:
-        return (math.nan, math.nan)
-    block = max(1, 500_000 // n)
-    boot = np.empty(N_BOOTSTRAP)
-    for start in range(0, N_BOOTSTRAP, block):
-        stop = min(N_BOOTSTRAP, start + block)
-        boot[start:stop] = statistic(rng.integers(0, n, size=(stop - start, n)))
-    alpha = 1.0 - CI_LEVEL
-    with np.errstate(invalid="ignore"):
-        low, high = np.quantile(boot, [alpha / 2.0, 1.0 - alpha / 2.0], method="linear")
-    return (float(low), float(high))
-
-
-def objective_ci(
-    objective: Objective, miss_m: NDArray[np.float64], root_seed: int
-) -> tuple[float, float]:
-    """Bootstrap interval of a trial's objective, resampling its drops (seeded from the root
-    seed, so every trial resamples the same drop ids)."""
-    return _bootstrap(
-        lambda idx: objective.values(miss_m[idx]), miss_m.size, bootstrap_rng(root_seed)
-    )
 
 
 # -- the search space ----------------------------------------------------------------------------
@@ -323,7 +200,7 @@ class TunedParam:
 def _numeric_keys(cls: type, prefix: str = "") -> dict[str, tuple[tuple[str, ...], float, bool]]:
     """The numeric YAML keys of a guidance law's parameter dataclass: key -> (attribute path,
     factor from the key's unit to the field's, integer)."""
-    from dropsim.io.scenario_yaml import _yaml_name
+    from dropsim.io.fields import yaml_name as _yaml_name
 
     out: dict[str, tuple[tuple[str, ...], float, bool]] = {}
     hints = typing.get_type_hints(cls)
@@ -480,12 +357,14 @@ class TuneDesign:
 
     def guidance_mapping(self, values: Mapping[str, float | int]) -> dict[str, Any]:
         """The file's ``guidance`` section with ``values`` set (nested keys as mappings)."""
-        from dropsim.io.sweep_yaml import _set, _unshared
+        from dropsim.io.sweep_yaml import set_key as _set
+        from dropsim.io.sweep_yaml import unshared as _unshared
 
         data = {"guidance": _unshared(self.data.get("guidance") or {})}
         for key, value in values.items():
             _set(data, f"guidance.{key}", value, str(self.path))
-        return data["guidance"]
+        section: dict[str, Any] = data["guidance"]
+        return section
 
     def section_text(self, values: Mapping[str, float | int]) -> str:
         """A ready ``guidance:`` section (YAML) with ``values`` set."""
@@ -505,8 +384,9 @@ class TuneDesign:
         built = self._built.get(ident)
         if built is not None:
             return built
-        from dropsim.io.scenario_yaml import ScenarioError, parse_scenario
-        from dropsim.io.sweep_yaml import _unshared
+        from dropsim.io.fields import ScenarioError
+        from dropsim.io.scenario_reader import parse_scenario
+        from dropsim.io.sweep_yaml import unshared as _unshared
 
         data = _unshared(self.data)
         data.pop("sweep", None)
@@ -544,13 +424,13 @@ def load_tune(
 
     Raises
     ------
-    dropsim.io.scenario_yaml.ScenarioError
+    dropsim.io.fields.ScenarioError
         The file is not a valid scenario.
     TuneError
         A key that is not a numeric key of the scenario's guidance law, bounds that make no
         valid scenario, a truth that depends on the guidance (``wind.ramp_top: guidance_tip``).
     """
-    from dropsim.io.scenario_yaml import parse_scenario, read_scenario_data
+    from dropsim.io.scenario_reader import parse_scenario, read_scenario_data
 
     p = Path(path)
     data, text = read_scenario_data(p)
@@ -621,188 +501,6 @@ def fresh_root_seed(root_seed: int) -> int:
     return int(word) & MAX_ROOT_SEED
 
 
-# -- records ---------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, kw_only=True)
-class TrialRecord:
-    """One finished trial (a row of the trials table).
-
-    Attributes
-    ----------
-    trial : int
-    values : dict
-        The tuned keys' values flown.
-    is_defaults : bool
-        The scenario's own values (trial 0, when inside the bounds).
-    objective, objective_ci_low, objective_ci_high : float
-        The objective of its drops and its bootstrap interval.
-    cep_m : float
-        Median radial miss, failed drops counted beyond any radius [m].
-    n_landed, n_failed : int
-    """
-
-    trial: int
-    values: dict[str, float | int]
-    is_defaults: bool
-    objective: float
-    objective_ci_low: float
-    objective_ci_high: float
-    cep_m: float
-    n_landed: int
-    n_failed: int
-
-    def row(self) -> dict[str, Any]:
-        return {
-            "trial": self.trial,
-            **self.values,
-            "is_defaults": self.is_defaults,
-            "objective": self.objective,
-            "objective_ci_low": self.objective_ci_low,
-            "objective_ci_high": self.objective_ci_high,
-            "cep_m": self.cep_m,
-            "n_landed": self.n_landed,
-            "n_failed": self.n_failed,
-        }
-
-
-@dataclass(frozen=True, kw_only=True)
-class FreshCheck:
-    """The tuned values against the defaults on fresh drops (tuned minus defaults).
-
-    Attributes
-    ----------
-    root_seed : int
-        The fresh root seed.
-    n_drops : int
-        Drops of each campaign (the same drop ids: paired).
-    defaults, tuned : float
-        The objective of each on those drops.
-    defaults_ci, tuned_ci : (float, float)
-        Their bootstrap intervals.
-    difference, difference_ci : float, (float, float)
-        tuned - defaults and its paired bootstrap interval (drop ids resampled jointly).
-    ratio, ratio_ci : float, (float, float)
-        For the CEP: defaults / tuned (above 1: the tuned values are better) and its paired
-        interval; NaN for ``p_within``.
-    """
-
-    root_seed: int
-    n_drops: int
-    defaults: float
-    tuned: float
-    defaults_ci: tuple[float, float]
-    tuned_ci: tuple[float, float]
-    difference: float
-    difference_ci: tuple[float, float]
-    ratio: float = math.nan
-    ratio_ci: tuple[float, float] = (math.nan, math.nan)
-
-    def verdict(self, objective: Objective) -> str:
-        """One sentence: whether the paired interval shows the tuned values better, worse, or
-        neither, on the fresh drops."""
-        low, high = self.difference_ci
-        better, worse = (high < 0, low > 0) if objective.minimize else (low > 0, high < 0)
-        if self.difference == 0.0 and low == high == 0.0:
-            return "the tuned values are the defaults: no difference"
-        if better:
-            return "the tuned values are better than the defaults on the fresh drops"
-        if worse:
-            return (
-                "the tuned values are WORSE than the defaults on the fresh drops: the search "
-                "fitted its drops; keep the defaults, or tune with more drops"
-            )
-        return (
-            "on the fresh drops the tuned values are not shown better than the defaults (the "
-            "interval holds 0)"
-        )
-
-
-def fresh_check(
-    objective: Objective, miss_defaults: NDArray[np.float64], miss_tuned: NDArray[np.float64],
-    root_seed: int,
-) -> FreshCheck:  # fmt: skip
-    """Paired comparison of two campaigns of the same drops (misses by drop id)."""
-    n = miss_defaults.size
-    if miss_tuned.size != n:
-        raise ValueError("miss_tuned: expected the same drops as miss_defaults")
-    d, t = objective.value(miss_defaults), objective.value(miss_tuned)
-
-    def ci(f: Callable[[NDArray[np.int64]], NDArray[np.float64]]) -> tuple[float, float]:
-        return _bootstrap(f, n, bootstrap_rng(root_seed))  # the same resamples for every one
-
-    ov = objective.values
-    out = FreshCheck(
-        root_seed=root_seed,
-        n_drops=n,
-        defaults=d,
-        tuned=t,
-        defaults_ci=ci(lambda i: ov(miss_defaults[i])),
-        tuned_ci=ci(lambda i: ov(miss_tuned[i])),
-        difference=t - d,
-        difference_ci=ci(lambda i: ov(miss_tuned[i]) - ov(miss_defaults[i])),
-    )
-    if objective.kind == "cep":
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out = dataclasses.replace(
-                out,
-                ratio=d / t if t > 0 else math.nan,
-                ratio_ci=ci(lambda i: ov(miss_defaults[i]) / ov(miss_tuned[i])),
-            )
-    return out
-
-
-@dataclass(frozen=True, kw_only=True)
-class TrialProgress:
-    """What a running search reports: the campaign it is flying and that campaign's progress.
-
-    Attributes
-    ----------
-    what : str
-        ``"trial 3"``, ``"fresh defaults"`` or ``"fresh tuned"``.
-    n_trials : int
-    progress : Progress
-    """
-
-    what: str
-    n_trials: int
-    progress: Progress
-
-
-@dataclass(frozen=True, kw_only=True)
-class TuneResult:
-    """Outcome of :func:`run_tune`.
-
-    Attributes
-    ----------
-    out_dir, table_path, guidance_path : Path
-        The folder, the trials table and the tuned ``guidance:`` section (YAML).
-    trials : tuple of TrialRecord
-        Every trial, in order.
-    best : TrialRecord
-        The best trial on the tuning drops (the first of equals).
-    section : str
-        The best values as a ready ``guidance:`` section (YAML).
-    fresh : FreshCheck
-    n_run : int
-        Drops flown by this invocation.
-    wall_time_s : float
-    notes : tuple of str
-        What the search did that the user should know (defaults outside the bounds).
-    """
-
-    out_dir: Path
-    table_path: Path
-    guidance_path: Path
-    trials: tuple[TrialRecord, ...]
-    best: TrialRecord
-    section: str
-    fresh: FreshCheck
-    n_run: int
-    wall_time_s: float
-    notes: tuple[str, ...] = ()
-
-
 # -- the folder ---------------------------------------------------------------------------------
 
 
@@ -815,7 +513,7 @@ def tune_description(
     return {
         "format": _FORMAT,
         "scenario_file": str(design.path),
-        "scenario_sha256": _results.scenario_sha256(design.text),
+        "scenario_sha256": scenario_sha256(design.text),
         "params": [p.describe() for p in design.params],
         "objective": design.objective.name,
         "n_drops": int(n_drops),
@@ -827,12 +525,12 @@ def tune_description(
             "multivariate": True,
             "optuna_version": optuna.__version__,
         },
-        "dropsim_version": dropsim.__version__,
+        "dropsim_version": __version__,
     }
 
 
 def _check_manifest(out_dir: Path, description: dict[str, Any], *, resume: bool) -> None:
-    _results.check_folder_manifest(
+    check_folder_manifest(
         out_dir,
         TUNE_MANIFEST,
         TRIALS_DIR,
@@ -847,7 +545,7 @@ def _check_manifest(out_dir: Path, description: dict[str, Any], *, resume: bool)
 
 def _write_text(path: Path, text: str) -> None:
     data = text.encode("utf-8")
-    _results.atomic_write(path, lambda f: f.write(data))
+    atomic_write(path, lambda f: f.write(data))
 
 
 def _trials_frame(design: TuneDesign, trials: Sequence[TrialRecord]) -> pd.DataFrame:
@@ -864,9 +562,9 @@ def _trials_frame(design: TuneDesign, trials: Sequence[TrialRecord]) -> pd.DataF
 def _write_trials(path: Path, df: pd.DataFrame, description: dict[str, Any]) -> None:
     meta = {
         TUNE_METADATA_KEY.encode(): json.dumps(description).encode("utf-8"),
-        b"dropsim.dropsim_version": dropsim.__version__.encode(),
+        b"dropsim.dropsim_version": __version__.encode(),
     }
-    _results.write_described_table(path, df, meta)
+    write_described_table(path, df, meta)
 
 
 def read_trials(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
@@ -874,10 +572,10 @@ def read_trials(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
 
     Raises
     ------
-    dropsim.io.results.ResultsError
+    dropsim.io.atomic.ResultsError
         Not readable, or not a trials table.
     """
-    return _results.read_described_table(path, TUNE_METADATA_KEY, "trials table")
+    return read_described_table(path, TUNE_METADATA_KEY, "trials table")
 
 
 def _records(design: TuneDesign, df: pd.DataFrame) -> list[TrialRecord]:
@@ -987,17 +685,11 @@ def run_tune(
     TuneMismatchError
         ``resume`` and ``out_dir`` holds another search, or its trials do not replay.
     dropsim.campaign.runner.CampaignInterrupted, dropsim.campaign.runner.CampaignError,
-    dropsim.io.results.ResultsError
+    dropsim.io.atomic.ResultsError
         As :func:`~dropsim.campaign.runner.run_campaign`; the finished trials are kept.
     """
     t0 = time.perf_counter()
-    for name, v, least in (("n_drops", n_drops, 2), ("n_trials", n_trials, 1),
-                           ("fresh_drops", fresh_drops, 2)):  # fmt: skip
-        if isinstance(v, bool) or not isinstance(v, int) or v < least:
-            raise TuneError(f"{name}: expected an integer >= {least}, got {v!r}")
-    for name, v in (("root_seed", root_seed), ("sampler_seed", sampler_seed)):
-        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= MAX_ROOT_SEED:
-            raise TuneError(f"{name}: expected an integer 0 to 2**63 - 1, got {v!r}")
+    _check_run_arguments(n_drops, n_trials, fresh_drops, root_seed, sampler_seed)
     import optuna
 
     if backend == "loky" and jobs < 0:
@@ -1009,129 +701,212 @@ def run_tune(
     description = tune_description(
         design, n_drops=n_drops, root_seed=root_seed, sampler_seed=sampler_seed
     )
-    objective = design.objective
+    search = _Search(
+        design=design, out_dir=out_dir, description=description, n_drops=n_drops,
+        n_trials=n_trials, root_seed=root_seed,
+        flights=_Flights(jobs=jobs, backend=backend, scheduler=scheduler, n_trials=n_trials,
+                         progress=progress, on_warning=on_warning),
+    )  # fmt: skip
     notes = []
-    enqueue = _defaults_inside(design)
-    if not enqueue:
+    if not search.enqueue:
         notes.append("the scenario's own values are outside the bounds: no trial flies them")
-    table_path = out_dir / TRIALS_TABLE
-    n_run = 0
-
-    def fly(sc: Scenario, n: int, seed: int, folder: Path, what: str) -> NDArray[np.float64]:
-        nonlocal n_run
-
-        def report(p: Progress) -> None:
-            if progress is not None:
-                progress(TrialProgress(what=what, n_trials=n_trials, progress=p))
-
-        summary: CampaignSummary = run_campaign(
-            sc, n_drops=n, root_seed=seed, jobs=jobs, out_dir=folder, backend=backend,
-            scheduler=scheduler, resume=True, progress=report, on_warning=on_warning,
-        )  # fmt: skip
-        n_run += summary.n_run
-        df, _ = _results.read_impacts(summary.impacts_path)
-        return misses(df)
-
     verbosity = optuna.logging.get_verbosity()
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     try:
         with (
-            _results.lock_folder(out_dir),
-            shared_dask_scheduler(backend, scheduler, jobs) as scheduler,
+            lock_folder(out_dir),
+            shared_dask_scheduler(backend, scheduler, jobs) as search.flights.scheduler,
         ):
             _check_manifest(out_dir, description, resume=resume)
             _write_text(out_dir / TUNE_MANIFEST, json.dumps(description, indent=1) + "\n")
-            done: list[TrialRecord] = []
-            if table_path.exists():
-                df, meta = read_trials(table_path)
-                if {k: v for k, v in meta.items() if k != "scenario_file"} != {
-                    k: v for k, v in description.items() if k != "scenario_file"
-                }:
-                    raise TuneMismatchError(f"{table_path}: trials of another search")
-                done = _records(design, df)
-            study = _study(design, sampler_seed)
-            if enqueue:
-                study.enqueue_trial(design.defaults)
-            dists = _distributions(design)
-            trials: list[TrialRecord] = []
-            width = max(4, len(str(n_trials - 1)))
-            for k in range(n_trials):
-                ask = study.ask(dists)
-                is_defaults = enqueue and k == 0
-                values = (
-                    design.defaults
-                    if is_defaults
-                    else {p.key: p.round(ask.params[p.key]) for p in design.params}
-                )
-                if k < len(done):
-                    record = done[k]
-                    if record.values != values or record.is_defaults != is_defaults:
-                        raise TuneMismatchError(
-                            f"{table_path}: trial {k} does not replay (recorded "
-                            f"{record.values}, the sampler now asks {values}); the search "
-                            "cannot be continued in this folder"
-                        )
-                    fresh_now = False
-                else:
-                    sc = design.scenario(values, f"trial {k}")
-                    miss = fly(
-                        sc,
-                        n_drops,
-                        root_seed,
-                        out_dir / TRIALS_DIR / f"t{k:0{width}d}",
-                        f"trial {k}",
-                    )
-                    value = objective.value(miss)
-                    low, high = objective_ci(objective, miss, root_seed)
-                    landed = int(np.count_nonzero(np.isfinite(miss)))
-                    record = TrialRecord(
-                        trial=k, values=values, is_defaults=is_defaults, objective=value,
-                        objective_ci_low=low, objective_ci_high=high,
-                        cep_m=float(_median_counting_failures(miss)), n_landed=landed,
-                        n_failed=int(miss.size - landed),
-                    )  # fmt: skip
-                    done.append(record)
-                    _write_trials(table_path, _trials_frame(design, done), description)
-                    fresh_now = True
-                study.tell(ask, record.objective)  # inf (most drops failed) is allowed
-                trials.append(record)
-                if on_trial is not None:
-                    on_trial(record, fresh_now)
-            # the best of the first n_trials trials (a folder may hold more)
-            best = trials[0]
-            for t in trials[1:]:
-                if objective.better(t.objective, best.objective):
-                    best = t
-            seed = fresh_root_seed(root_seed)
-            fresh = out_dir / FRESH_DIR
-            miss_d = fly(design.base, fresh_drops, seed, fresh / "defaults", "fresh defaults")
-            tuned_sc = design.scenario(best.values, f"trial {best.trial}")
-            miss_t = (
-                miss_d
-                if best.is_defaults
-                else fly(
-                    tuned_sc, fresh_drops, seed, fresh / f"t{best.trial:0{width}d}", "fresh tuned"
-                )
-            )
-            check = fresh_check(objective, miss_d, miss_t, seed)
+            trials = search.trials(sampler_seed, on_trial)
+            best = search.best(trials)
+            check = search.fresh(best, fresh_drops)
             section = design.section_text(best.values)
             guidance_path = out_dir / TUNED_GUIDANCE
             _write_text(
                 guidance_path,
-                f"# dropsim tune of {design.path}: trial {best.trial}, {objective.label} "
-                f"{objective.format(best.objective)} on the tuning drops\n" + section,
+                f"# dropsim tune of {design.path}: trial {best.trial}, {design.objective.label} "
+                f"{design.objective.format(best.objective)} on the tuning drops\n" + section,
             )
     finally:
         optuna.logging.set_verbosity(verbosity)
     return TuneResult(
         out_dir=out_dir,
-        table_path=table_path,
+        table_path=search.table_path,
         guidance_path=guidance_path,
         trials=tuple(trials),
         best=best,
         section=section,
         fresh=check,
-        n_run=n_run,
+        n_run=search.flights.n_run,
         wall_time_s=time.perf_counter() - t0,
         notes=tuple(notes),
     )
+
+
+def _check_run_arguments(
+    n_drops: int, n_trials: int, fresh_drops: int, root_seed: int, sampler_seed: int
+) -> None:
+    """:class:`TuneError` for counts and seeds out of their ranges."""
+    for name, v, least in (("n_drops", n_drops, 2), ("n_trials", n_trials, 1),
+                           ("fresh_drops", fresh_drops, 2)):  # fmt: skip
+        if isinstance(v, bool) or not isinstance(v, int) or v < least:
+            raise TuneError(f"{name}: expected an integer >= {least}, got {v!r}")
+    for name, v in (("root_seed", root_seed), ("sampler_seed", sampler_seed)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= MAX_ROOT_SEED:
+            raise TuneError(f"{name}: expected an integer 0 to 2**63 - 1, got {v!r}")
+
+
+@dataclass(kw_only=True)
+class _Flights:
+    """The campaigns of a search (trials and fresh drops), and the drops they flew now."""
+
+    jobs: int
+    backend: str
+    scheduler: str | None
+    n_trials: int
+    progress: Callable[[TrialProgress], None] | None
+    on_warning: Callable[[str], None] | None
+    n_run: int = 0
+
+    def fly(self, sc: Scenario, n: int, seed: int, folder: Path, what: str) -> NDArray[np.float64]:
+        """Fly (or resume) the campaign in ``folder``; its misses, in drop order."""
+        progress = self.progress
+
+        def report(p: Progress) -> None:
+            if progress is not None:
+                progress(TrialProgress(what=what, n_trials=self.n_trials, progress=p))
+
+        summary: CampaignSummary = run_campaign(
+            sc, n_drops=n, root_seed=seed, jobs=self.jobs, out_dir=folder, backend=self.backend,
+            scheduler=self.scheduler, resume=True, progress=report, on_warning=self.on_warning,
+        )  # fmt: skip
+        self.n_run += summary.n_run
+        df, _ = read_impacts(summary.impacts_path)
+        return misses(df)
+
+
+@dataclass(kw_only=True)
+class _Search:
+    """One search: its trials (replayed from the folder, then flown) and its fresh check."""
+
+    design: TuneDesign
+    out_dir: Path
+    description: dict[str, Any]
+    n_drops: int
+    n_trials: int
+    root_seed: int
+    flights: _Flights
+
+    @property
+    def enqueue(self) -> bool:
+        """Whether trial 0 flies the scenario's own values."""
+        return _defaults_inside(self.design)
+
+    @property
+    def table_path(self) -> Path:
+        return self.out_dir / TRIALS_TABLE
+
+    @property
+    def width(self) -> int:
+        """Digits of a trial's folder name."""
+        return max(4, len(str(self.n_trials - 1)))
+
+    def recorded(self) -> list[TrialRecord]:
+        """The trials on disk (of this very search)."""
+        if not self.table_path.exists():
+            return []
+        df, meta = read_trials(self.table_path)
+        if {k: v for k, v in meta.items() if k != "scenario_file"} != {
+            k: v for k, v in self.description.items() if k != "scenario_file"
+        }:
+            raise TuneMismatchError(f"{self.table_path}: trials of another search")
+        return _records(self.design, df)
+
+    def trials(
+        self, sampler_seed: int, on_trial: Callable[[TrialRecord, bool], None] | None
+    ) -> list[TrialRecord]:
+        """The first ``n_trials`` trials, each told to the sampler: those on disk replayed
+        (the sampler must ask for the very values recorded), the rest flown and written."""
+        design = self.design
+        done = self.recorded()
+        study = _study(design, sampler_seed)
+        if self.enqueue:
+            study.enqueue_trial(design.defaults)
+        dists = _distributions(design)
+        trials: list[TrialRecord] = []
+        for k in range(self.n_trials):
+            ask = study.ask(dists)
+            is_defaults = self.enqueue and k == 0
+            values = (
+                design.defaults
+                if is_defaults
+                else {p.key: p.round(ask.params[p.key]) for p in design.params}
+            )
+            flown_now = k >= len(done)
+            if flown_now:
+                done.append(self.fly_trial(k, values, is_defaults))
+                _write_trials(self.table_path, _trials_frame(design, done), self.description)
+            record = done[k]
+            self.check_replay(record, k, values, is_defaults)
+            study.tell(ask, record.objective)  # inf (most drops failed) is allowed
+            trials.append(record)
+            if on_trial is not None:
+                on_trial(record, flown_now)
+        return trials
+
+    def check_replay(
+        self, record: TrialRecord, k: int, values: dict[str, float | int], is_defaults: bool
+    ) -> None:
+        """:class:`TuneMismatchError` when a recorded trial is not what the sampler asks."""
+        if record.values != values or record.is_defaults != is_defaults:
+            raise TuneMismatchError(
+                f"{self.table_path}: trial {k} does not replay (recorded "
+                f"{record.values}, the sampler now asks {values}); the search "
+                "cannot be continued in this folder"
+            )
+
+    def fly_trial(self, k: int, values: dict[str, float | int], is_defaults: bool) -> TrialRecord:
+        """Fly trial ``k`` with ``values`` on the search's drops; its record."""
+        objective = self.design.objective
+        miss = self.flights.fly(
+            self.design.scenario(values, f"trial {k}"),
+            self.n_drops,
+            self.root_seed,
+            self.out_dir / TRIALS_DIR / f"t{k:0{self.width}d}",
+            f"trial {k}",
+        )
+        low, high = objective_ci(objective, miss, self.root_seed)
+        landed = int(np.count_nonzero(np.isfinite(miss)))
+        return TrialRecord(
+            trial=k, values=values, is_defaults=is_defaults, objective=objective.value(miss),
+            objective_ci_low=low, objective_ci_high=high,
+            cep_m=float(_median_counting_failures(miss)), n_landed=landed,
+            n_failed=int(miss.size - landed),
+        )  # fmt: skip
+
+    def best(self, trials: Sequence[TrialRecord]) -> TrialRecord:
+        """The best of ``trials`` (the first of equals; a folder may hold more trials)."""
+        best = trials[0]
+        for t in trials[1:]:
+            if self.design.objective.better(t.objective, best.objective):
+                best = t
+        return best
+
+    def fresh(self, best: TrialRecord, fresh_drops: int) -> FreshCheck:
+        """The defaults and the best values on ``fresh_drops`` drops of the fresh root seed."""
+        design = self.design
+        seed = fresh_root_seed(self.root_seed)
+        fresh = self.out_dir / FRESH_DIR
+        fly = self.flights.fly
+        miss_d = fly(design.base, fresh_drops, seed, fresh / "defaults", "fresh defaults")
+        tuned_sc = design.scenario(best.values, f"trial {best.trial}")
+        miss_t = (
+            miss_d
+            if best.is_defaults
+            else fly(
+                tuned_sc, fresh_drops, seed, fresh / f"t{best.trial:0{self.width}d}", "fresh tuned"
+            )
+        )
+        return fresh_check(design.objective, miss_d, miss_t, seed)

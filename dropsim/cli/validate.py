@@ -15,12 +15,14 @@ from dropsim.cli._common import (
     report_warnings,
 )
 
+_PathArgument = Annotated[
+    Path,
+    typer.Argument(help="Scenario YAML file to check.", show_default=False),
+]
+
 
 def validate(
-    path: Annotated[
-        Path,
-        typer.Argument(help="Scenario YAML file to check.", show_default=False),
-    ],
+    path: _PathArgument,
     strict: Annotated[bool, typer.Option("--strict", help=STRICT_HELP)] = False,
     plugin: PluginOption = None,
 ) -> None:
@@ -33,12 +35,10 @@ def validate(
     30 m.
     """
 
-    from dropsim.io.scenario_yaml import (
-        ScenarioError,
-        load_scenario,
-        parafoil_provenance,
-        resolved_summary,
-    )
+    from dropsim.io.fields import ScenarioError
+    from dropsim.io.scenario_reader import load_scenario
+    from dropsim.io.scenario_writer import resolved_summary
+    from dropsim.io.sections.vehicle import parafoil_provenance
 
     try:
         scenario = load_scenario(path, plugins=plugin or ())
