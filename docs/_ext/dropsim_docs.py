@@ -21,6 +21,7 @@ At ``builder-inited`` it
 from __future__ import annotations
 
 import copy
+import datetime
 import logging as pylogging
 import dataclasses
 import inspect
@@ -137,10 +138,11 @@ def _manual() -> dict[tuple[str, str], tuple[str, str, str]]:
         vehicle,
         wind,
     )
+    from dropsim.io.sections import atmosphere as atmosphere_section
 
     out: dict[tuple[str, str], tuple[str, str, str]] = {}
-    for module in (scenario_reader, placement, guidance, control, sensors, wind, dispersions,
-                   sweep, vehicle):  # fmt: skip
+    for module in (scenario_reader, placement, atmosphere_section, guidance, control, sensors,
+                   wind, dispersions, sweep, vehicle):  # fmt: skip
         out.update(module.KEY_DOCS)
     return out
 
@@ -300,7 +302,44 @@ def coverage_variants(base: dict[str, Any]) -> list[dict[str, Any]]:
     b["prior"] = {"wind": {"speed_mps": 4.0, "towards_deg": 0.0}}
     c = copy.deepcopy(base)
     c["prior"] = {"wind": "true_wind"}
-    return [base, a, b, c]
+    return [base, a, b, c, *_weather_variants(base)]
+
+
+def _weather_variants(base: dict[str, Any]) -> list[dict[str, Any]]:
+    """A gridded wind and atmosphere (a GRIB2 file written here, which needs the weather
+    extra) and a Wyoming sounding with its format named."""
+    try:
+        from dropsim.io.weather.synthetic import write_grib2
+    except ImportError:  # pragma: no cover - the extra is part of every docs build
+        raise ExtensionError(
+            "the key reference of wind: {model: gridded} needs the weather extra: "
+            "pip install -e '.[weather]'"
+        ) from None
+    folder = GENERATED / "coverage"
+    folder.mkdir(parents=True, exist_ok=True)
+
+    def field(name: str, lat: Any, lon: Any, level: float, step: float, member: int) -> Any:
+        height = 44_330.8 * (1.0 - (level / 1013.25) ** 0.190263) + 0.0 * lat
+        return {"u": 3.0 + 0.0 * lat, "v": 1.0 + 0.0 * lat, "t": 288.0 - 0.0065 * height,
+                "gh": height}[name]  # fmt: skip
+
+    run = datetime.datetime(2026, 12, 24, 12, tzinfo=datetime.UTC)
+    grib = write_grib2(
+        folder / "forecast.grib2", field, lats=(48.0, 47.0), lons=(8.0, 9.0),
+        levels=(1013.25, 900.0, 800.0), names=("u", "v", "t", "gh"), run=run,
+    )  # fmt: skip
+    d = copy.deepcopy(base)
+    d["dispersions"] = {}  # the ramp's wind dispersions do not apply to a profile
+    d["site"] = {"latitude_deg": 47.5, "longitude_deg": 8.5, "elevation_m": 0.0}
+    d["wind"] = {"model": "gridded", "file": str(grib), "time_utc": "2026-12-24T12:00Z",
+                 "member": "all"}  # fmt: skip
+    d["atmosphere"] = {"model": "profile", "file": str(grib), "time_utc": "2026-12-24T12:00Z"}
+    e = copy.deepcopy(d)
+    del e["atmosphere"]
+    e["site"] = {"latitude_deg": 46.81, "longitude_deg": 6.94, "elevation_m": 491.0}
+    sounding = EXAMPLES / "weather" / "wyoming_example.txt"
+    e["wind"] = {"model": "profile", "file": str(sounding), "format": "wyoming"}
+    return [d, e]
 
 
 def discover_scenario_keys() -> tuple[dict[str, list[str]], dict[str, list[str]]]:

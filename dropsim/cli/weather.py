@@ -65,7 +65,8 @@ def _request(
         fail("expected exactly one of --site LAT,LON or --scenario FILE")
     elevation = None
     if scenario is not None:
-        from dropsim.io.scenario_yaml import ScenarioError, load_scenario
+        from dropsim.io.fields import ScenarioError
+        from dropsim.io.scenario_reader import load_scenario
 
         try:
             s = load_scenario(scenario)
@@ -75,6 +76,10 @@ def _request(
             fail(f"{scenario}: the scenario has no site (expected site: {{latitude_deg, ...}})")
         lat, lon = math.degrees(s.site.latitude_rad), math.degrees(s.site.longitude_rad)
         elevation = s.site.height_m
+        # without --time, the scenario's own (wind: {model: gridded, time_utc: ...})
+        named = [f.keys for f in s.from_files if f.section == "wind" and "time_utc" in f.keys]
+        if time is None and named:
+            time = str(named[0]["time_utc"])
     else:
         lat, lon = _site(str(site))
     try:
@@ -143,7 +148,7 @@ def plot_profile(profile: WeatherProfile, ax: Any = None) -> Any:
 
 
 def _write_outputs(profile: WeatherProfile, out: Path | None, plot: Path | None) -> None:
-    from dropsim.io.results import atomic_write
+    from dropsim.io.atomic import atomic_write
     from dropsim.io.weather import sounding_csv_text
 
     if out is not None:

@@ -163,6 +163,8 @@ class FieldReader:
         self.inputs = inputs if inputs is not None else InputFiles()
         self.rel_dir = rel_dir
         self.scope = scope
+        #: What the sections derived rather than read (one line each, for the commands).
+        self.notes: list[str] = []
 
     def error(self, key: str, reason: str) -> ScenarioError:
         return ScenarioError(self.display, key, reason)

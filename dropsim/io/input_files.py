@@ -92,6 +92,49 @@ class InputFiles:
         )
         return path, text
 
+    def read_bytes(
+        self, r: FieldReader, written: str, key: str, *, max_bytes: int, what: str, limit: str
+    ) -> tuple[Path, bytes]:
+        """The path read (for messages) and the bytes of the (binary) file ``written``
+        names at ``key``, recorded like :meth:`read_text`'s."""
+        name = self.name_of(written, r.rel_dir)
+        if self.source is not None and self.copies is not None:
+            expected = self.copies.get(name)
+            if expected is None:
+                raise r.error(
+                    key, f"{what} {cut(name, 200)}: not among the campaign folder's input copies"
+                )
+            path, data = Path(expected.path), self.source.read(expected)
+            if hashlib.sha256(data).hexdigest() != expected.sha256:
+                raise r.error(
+                    key,
+                    f"{path}: this copy of the input file {cut(name, 200)} differs from the "
+                    "digest the campaign recorded (edited or damaged)",
+                )
+        else:
+            path = Path(written) if Path(written).is_absolute() else r.base_dir / written
+            try:
+                size = path.stat().st_size
+                if size > max_bytes:
+                    raise r.error(key, f"{what} {path}: larger than {max_bytes} bytes ({limit})")
+                data = path.read_bytes()
+            except OSError as exc:
+                raise r.error(
+                    key, f"{what} {cut(str(path), 200)}: cannot be read ({exc.strerror or exc})"
+                ) from None
+        if len(data) > max_bytes:
+            raise r.error(key, f"{what} {path}: larger than {max_bytes} bytes ({limit})")
+        self.files.append(
+            InputFile(
+                key=r.scope + key,
+                name=name,
+                sha256=hashlib.sha256(data).hexdigest(),
+                size_bytes=len(data),
+                path=str(path),
+            )
+        )
+        return path, data
+
     def csv_names(self, r: FieldReader, written: str, key: str) -> tuple[Path, list[str]]:
         """The folder ``written`` names at ``key`` (for messages) and the names of its
         ``*.csv`` files relative to it, sorted."""

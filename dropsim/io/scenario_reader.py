@@ -237,7 +237,7 @@ def parse_scenario_document(
                 source_text=text,
                 input_files=tuple(inputs.files if copies is None else copies.files),
                 from_files=tuple(from_files),
-                notes=notes,
+                notes=(*notes, *r.notes),
                 vehicle_warnings=vehicle.warnings,
             ),
             {
@@ -289,7 +289,12 @@ def _atmosphere(
         return None
     n_read = len(r.inputs.files)
     atmosphere = atmosphere_section(
-        r, top["atmosphere"], "atmosphere", place.ground_elevation_m, place.release_altitude_m
+        r,
+        top["atmosphere"],
+        "atmosphere",
+        place.ground_elevation_m,
+        place.release_altitude_m,
+        place.site,
     )
     if len(r.inputs.files) > n_read:
         from_files.append(_from_files("atmosphere", top["atmosphere"], atmosphere))
@@ -303,7 +308,7 @@ def _wind(
     ``from_files`` when read from files."""
     n_read = len(r.inputs.files)
     wind, gusts, ensemble = wind_section(
-        r, top["wind"], "wind", place.ground_elevation_m, place.release_altitude_m
+        r, top["wind"], "wind", place.ground_elevation_m, place.release_altitude_m, place.site
     )
     if len(r.inputs.files) > n_read:
         from_files.append(_from_files("wind", top["wind"], ensemble or wind))
@@ -359,14 +364,15 @@ def _check_profiles_cover(
 
 
 #: The keys of a section that name its data's files (written as the scenario wrote them).
-_FILE_KEYS = ("file", "members")
+_FILE_KEYS = ("file", "members", "time_utc", "member", "format")
 
 
 def _from_files(section: str, node: Mapping[str, Any], value: object) -> FromFiles:
     """The record that ``section`` (which read files) is written by its file keys."""
-    return FromFiles(
-        section=section, keys={k: node[k] for k in _FILE_KEYS if k in node}, value=value
-    )
+    keys = {k: node[k] for k in _FILE_KEYS if k in node}
+    if node.get("model") == "gridded":  # written back as itself, not as a profile
+        keys = {"model": "gridded", **keys}
+    return FromFiles(section=section, keys=keys, value=value)
 
 
 def load_scenario(path: str | Path, *, plugins: Sequence[str] = ()) -> Scenario:

@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from dropsim.frames import Site
 from dropsim.io.fields import FieldReader, describe_value, join_key, point_values, short_repr
 from dropsim.io.sections.soundings import (
     SOUNDING_ALTITUDES,
@@ -17,15 +18,50 @@ from dropsim.io.sections.soundings import (
     csv_altitudes_agl,
     read_sounding_csv,
 )
+from dropsim.io.weather.scenario_inputs import forecast_profile, names_a_forecast
+from dropsim.io.weather.scenario_winds import thermo_rows
 from dropsim.truth.atmosphere import (
     PROFILE_DENSITY_RANGE_KGPM3,
     Atmosphere,
     density_from_temperature_pressure_kgpm3,
 )
 
+#: The descriptions of this section's keys in the generated key reference.
+KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("atmosphere", "model"): (
+        "choice",
+        "the vehicle's air",
+        "`constant` (`density_kgpm3`), `isa` (`temperature_offset_K`) or `profile` (`table` or "
+        "`file`) ([atmosphere](../model/atmosphere-and-site.md)).",
+    ),
+    ("atmosphere", "table"): (
+        "list of rows",
+        "none",
+        "`model: profile`: rows `{altitude_m, temperature_K, pressure_Pa}` or `{altitude_m, "
+        "density_kgpm3}`, altitudes above the ground.",
+    ),
+    ("atmosphere", "file"): (
+        "path",
+        "none",
+        "`model: profile`: a CSV sounding with temperature and pressure (or density) columns, a "
+        "Wyoming or EOL cls sounding, or a GRIB or netCDF forecast (with `time_utc`).",
+    ),
+    ("atmosphere", "time_utc"): (
+        "ISO 8601 time",
+        "none",
+        "With a GRIB or netCDF `file`: the time at which its temperature and pressure are read at "
+        "the site (required for such a file).",
+    ),
+}
+
 
 def atmosphere_section(
-    r: FieldReader, node: Any, key: str, ground_elevation_m: float | None, release_altitude_m: float
+    r: FieldReader,
+    node: Any,
+    key: str,
+    ground_elevation_m: float | None,
+    release_altitude_m: float,
+    site: Site | None = None,
 ) -> Atmosphere:
     m = r.mapping(node, key)
     if "model" not in m:
@@ -39,17 +75,7 @@ def atmosphere_section(
         return r.build(key, lambda: Atmosphere(model="constant", density_kgpm3=rho),
                        {"density_kgpm3": join_key(key, "density_kgpm3")})  # fmt: skip
     if model == "profile":
-        r.check_keys(m, key, ("model", "table", "file"), ())
-        if ("table" in m) == ("file" in m):
-            raise r.error(
-                key, "expected exactly one of table (inline rows) or file (a CSV sounding)"
-            )
-        if "table" in m:
-            where, label = join_key(key, "table"), ""
-            alt, rho_rows = _density_table(r, m["table"], where)
-        else:
-            where, label = join_key(key, "file"), f"{short_repr(m['file'])}: "
-            alt, rho_rows = _density_sounding(r, m["file"], where, ground_elevation_m)
+        where, label, alt, rho_rows = _profile_rows(r, m, key, ground_elevation_m, site)
         if alt[0] > 0.0:
             raise r.error(
                 where,
@@ -80,6 +106,58 @@ def atmosphere_section(
     dt = r.number(m.get("temperature_offset_K", 0.0), join_key(key, "temperature_offset_K"))
     return r.build(key, lambda: Atmosphere(model="isa", temperature_offset_K=dt),
                    {"temperature_offset_K": join_key(key, "temperature_offset_K")})  # fmt: skip
+
+
+def _profile_rows(
+    r: FieldReader,
+    m: dict[str, Any],
+    key: str,
+    ground_elevation_m: float | None,
+    site: Site | None,
+) -> tuple[str, str, list[float], list[float]]:
+    """The key, the label of messages, the altitudes above the ground and the densities of
+    ``{model: profile, table: [...]}``, ``{..., file: sounding}`` or ``{..., file:
+    forecast, time_utc: ...}``."""
+    r.check_keys(m, key, ("model", "table", "file", "time_utc"), ())
+    if ("table" in m) == ("file" in m):
+        raise r.error(key, "expected exactly one of table (inline rows) or file (a CSV sounding)")
+    if "table" in m:
+        where = join_key(key, "table")
+        return (where, "", *_density_table(r, m["table"], where))
+    where, label = join_key(key, "file"), f"{short_repr(m['file'])}: "
+    if names_a_forecast(r, m["file"]):
+        return (where, label, *_density_forecast(r, m, key, ground_elevation_m, site))
+    if "time_utc" in m:
+        raise r.error(join_key(key, "time_utc"), "only for a forecast file (GRIB or netCDF)")
+    return (where, label, *_density_sounding(r, m["file"], where, ground_elevation_m))
+
+
+def _density_forecast(
+    r: FieldReader,
+    m: dict[str, Any],
+    key: str,
+    ground_elevation_m: float | None,
+    site: Site | None,
+) -> tuple[list[float], list[float]]:
+    """The density of a gridded forecast's column at the site and ``time_utc``, from its
+    temperature and its levels' pressure (the first member's: the density is the same for
+    every drop of a campaign)."""
+    profile = forecast_profile(r, m, key, site, ground_elevation_m)
+    r.notes.extend(profile.notes)
+    rows = thermo_rows(profile, ground_elevation_m or 0.0)
+    where = join_key(key, "file")
+    if rows is None:
+        raise r.error(
+            where,
+            f"{profile.source}: no temperature and pressure on the wind's levels (expected "
+            "air temperature t on pressure levels, or with a pressure field)",
+        )
+    alt, t_k, p_pa = rows
+    rho = [
+        _checked_density(r, where, _density_of(r, where, float(t), float(p)))
+        for t, p in zip(t_k, p_pa, strict=True)
+    ]
+    return [float(a) for a in alt], rho
 
 
 def _density_table(r: FieldReader, node: Any, key: str) -> tuple[list[float], list[float]]:

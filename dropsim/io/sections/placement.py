@@ -271,4 +271,15 @@ KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
         "none",
         "Release altitude above mean sea level.",
     ),
+    ("site", "latitude_deg"): (
+        "float [deg]",
+        "required",
+        "WGS84 latitude of the NED origin (the target's ground).",
+    ),
+    ("site", "longitude_deg"): ("float [deg]", "required", "WGS84 longitude, east positive."),
+    ("site", "elevation_m"): (
+        "float [m]",
+        "required",
+        "Elevation of the ground above mean sea level.",
+    ),
 }

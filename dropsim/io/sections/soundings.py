@@ -16,6 +16,9 @@ from dropsim.io.fields import DEG, FieldReader, short_repr
 from dropsim.io.safe_yaml import (
     cut,
 )
+from dropsim.io.weather.profile import WeatherFileError
+from dropsim.io.weather.scenario_winds import from_the_ground
+from dropsim.io.weather.soundings import detect_sounding_format, parse_sounding
 from dropsim.truth.wind import (
     ProfileWind,
 )
@@ -86,10 +89,17 @@ class CsvTable:
 
 
 def read_sounding_csv(
-    r: FieldReader, node: Any, key: str, known: Sequence[str], expected: str
+    r: FieldReader,
+    node: Any,
+    key: str,
+    known: Sequence[str],
+    expected: str,
+    fmt: str | None = None,
 ) -> CsvTable:
     """The numeric table of a sounding file: ``#`` comment lines, a header of ``known``
-    columns (each at most once), then one row of finite numbers per line."""
+    columns (each at most once), then one row of finite numbers per line; or, for a
+    Wyoming or EOL cls sounding (detected, or named by ``fmt``), the table of its levels
+    (:func:`weather_sounding_table`)."""
     name = r.string(node, key)
     if r.inputs.copies is None:
         path = Path(name) if Path(name).is_absolute() else r.base_dir / name
@@ -106,6 +116,8 @@ def read_sounding_csv(
     )
     # A byte-order mark (as spreadsheet programs write) is not part of the header.
     text = text.removeprefix("\ufeff")
+    if fmt is not None or detect_sounding_format(text) is not None:
+        return weather_sounding_table(r, key, path, text, fmt)
     lines = [
         (i + 1, ln.strip())
         for i, ln in enumerate(text.splitlines())
@@ -174,20 +186,41 @@ def csv_altitudes_agl(
     return alt
 
 
+def weather_sounding_table(
+    r: FieldReader, key: str, path: Path, text: str, fmt: str | None
+) -> CsvTable:
+    """A Wyoming or EOL cls sounding as the table a CSV sounding would give: altitude above
+    sea level, speed, direction from and, where present, temperature and pressure, one row
+    per level (numbered from 1 in messages: a level, not the file's line)."""
+    try:
+        profile = parse_sounding(text, path, fmt)
+    except WeatherFileError as exc:
+        raise r.error(key, str(exc)) from None
+    r.notes.extend(profile.notes)
+    header = ["altitude_msl_m", "speed_mps", "from_deg"]
+    columns = [profile.altitude_msl_m[0], profile.speed_mps[0], profile.from_deg[0]]
+    if profile.temperature_K is not None and profile.pressure_Pa is not None:
+        header += ["temperature_K", "pressure_Pa"]
+        columns += [profile.temperature_K[0], profile.pressure_Pa[0]]
+    rows = [(k + 1, [float(c[k]) for c in columns]) for k in range(len(columns[0]))]
+    return CsvTable(path, 0, header, rows)
+
+
 def sounding_file(
-    r: FieldReader, node: Any, key: str, ground_elevation_m: float | None
+    r: FieldReader, node: Any, key: str, ground_elevation_m: float | None, fmt: str | None = None
 ) -> ProfileWind:
     """A sounding from a CSV file: ``#`` comment lines, a header naming an altitude column
     (``altitude_agl_m``/``altitude_msl_m``, or ``_ft``), a speed column (``speed_mps``,
     ``speed_kt`` or ``speed_kmh``) and ``from_deg`` (meteorological, clockwise from
     north), one row per level, strictly increasing altitude. Temperature, pressure and
-    density columns (the atmosphere's) may be present; the wind does not read them."""
+    density columns (the atmosphere's) may be present; the wind does not read them. A
+    Wyoming or EOL cls sounding (detected, or ``fmt``) is read as its levels' table."""
     expected = (
         f"a header with one of {', '.join(SOUNDING_ALTITUDES)}, one of "
         f"{', '.join(SOUNDING_SPEEDS)} and from_deg"
     )
     known = (*SOUNDING_ALTITUDES, *SOUNDING_SPEEDS, "from_deg", *SOUNDING_THERMO)
-    csv = read_sounding_csv(r, node, key, known, expected)
+    csv = read_sounding_csv(r, node, key, known, expected, fmt)
     path = csv.path
     alt = csv_altitudes_agl(r, csv, key, ground_elevation_m, expected)
     speed_col = csv.column(tuple(SOUNDING_SPEEDS))
@@ -217,17 +250,6 @@ def sounding_file(
     wind = ProfileWind(
         altitude_m=np.array(alt), speed_mps=np.array(speed), from_direction_rad=np.array(from_rad)
     )
-    if alt[0] < 0.0 and alt[-1] > 0.0:
-        # Rows below the ground (a sounding from a lower station): replaced by one row at
-        # the ground, interpolated in components like every other altitude.
-        tab, tn, te = wind.arrays(None)
-        n0, e0 = float(np.interp(0.0, tab, tn)), float(np.interp(0.0, tab, te))
-        above = wind.altitude_m > 0.0
-        wind = ProfileWind(
-            altitude_m=np.concatenate(([0.0], wind.altitude_m[above])),
-            speed_mps=np.concatenate(([math.hypot(n0, e0)], wind.speed_mps[above])),
-            from_direction_rad=np.concatenate(
-                ([math.atan2(-e0, -n0) % (2.0 * math.pi)], wind.from_direction_rad[above])
-            ),
-        )
-    return wind
+    # Rows below the ground (a sounding from a lower station): replaced by one row at the
+    # ground, interpolated in components like every other altitude.
+    return from_the_ground(wind)

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from dropsim.frames import Site
 from dropsim.io.fields import (
     DEG,
     FieldReader,
@@ -17,6 +18,9 @@ from dropsim.io.fields import (
     point_values,
 )
 from dropsim.io.sections.soundings import not_a_regular_file, sounding_file
+from dropsim.io.weather.scenario_inputs import forecast_profile
+from dropsim.io.weather.scenario_winds import member_winds
+from dropsim.io.weather.soundings import SOUNDING_FORMATS
 from dropsim.truth.wind import (
     DRYDEN_INTENSITIES_W20_MPS,
     DrydenGusts,
@@ -24,7 +28,7 @@ from dropsim.truth.wind import (
     RampWind,
 )
 
-_WIND_MODELS = ("ramp", "profile", "ensemble")
+_WIND_MODELS = ("ramp", "profile", "ensemble", "gridded")
 _GUST_MODELS = ("dryden",)
 _PROFILE_COLUMNS = ("altitude_m", "speed_mps", "from_deg")
 
@@ -94,7 +98,12 @@ def _profile_source(
         raise r.error(key, "expected exactly one of table (inline rows) or file (a CSV sounding)")
     if "table" in m:
         return _profile_table(r, m["table"], join_key(key, "table"))
-    return sounding_file(r, m["file"], join_key(key, "file"), ground_elevation_m)
+    fmt = None
+    if "format" in m:
+        fmt = r.choice(m["format"], join_key(key, "format"), ("csv", *SOUNDING_FORMATS))
+    if fmt == "csv":
+        fmt = None
+    return sounding_file(r, m["file"], join_key(key, "file"), ground_elevation_m, fmt)
 
 
 def ensemble_mean(members: Sequence[ProfileWind]) -> ProfileWind:
@@ -163,6 +172,28 @@ def _ensemble_members(
     return tuple(out)
 
 
+def _gridded(
+    r: FieldReader,
+    m: Mapping[str, Any],
+    key: str,
+    ground_elevation_m: float | None,
+    site: Site | None,
+) -> tuple[ProfileWind, tuple[ProfileWind, ...]]:
+    """``{model: gridded, file: forecast.grib2, time_utc: ..., member: all}``: the forecast's
+    column at the site and time; several members are an ensemble (one a drop, the forecast
+    their mean), as ``model: ensemble``'s."""
+    r.check_keys(m, key, ("model", "file", "time_utc", "member", "gusts"), ("file", "time_utc"))
+    member = None
+    if m.get("member", "all") != "all":
+        member = r.integer(m["member"], join_key(key, "member"))
+    profile = forecast_profile(r, m, key, site, ground_elevation_m, member)
+    r.notes.extend(profile.notes)
+    members = member_winds(profile, ground_elevation_m or 0.0)
+    if len(members) == 1:
+        return members[0], ()
+    return ensemble_mean(members), members
+
+
 def _gusts_section(r: FieldReader, node: Any, key: str) -> DrydenGusts | None:
     """``gusts: none`` or ``{model: dryden, intensity: light|moderate|severe|surface_wind}``
     or ``{model: dryden, w20_mps: 7.7}`` (with an optional ``altitude_step_m``)."""
@@ -200,6 +231,7 @@ def wind_section(
     key: str,
     ground_elevation_m: float | None = None,
     release_altitude_m: float | None = None,
+    site: Site | None = None,
 ) -> tuple[RampWind | ProfileWind, DrydenGusts | None, tuple[ProfileWind, ...]]:
     m = r.mapping(node, key)
     if "model" not in m:
@@ -215,7 +247,10 @@ def wind_section(
         mkey = join_key(key, "members")
         members = _ensemble_members(r, m["members"], mkey, ground_elevation_m)
         return ensemble_mean(members), gusts, members
-    r.check_keys(m, key, ("model", "table", "file", "gusts"), ())
+    if model == "gridded":
+        wind, members = _gridded(r, m, key, ground_elevation_m, site)
+        return wind, gusts, members
+    r.check_keys(m, key, ("model", "table", "file", "format", "gusts"), ())
     wind = _profile_source(r, m, key, ground_elevation_m)
     return wind, gusts, ()
 
@@ -283,6 +318,26 @@ KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
     ("wind", "file"): (
         "path",
         "none",
-        "CSV sounding, units in the header (docs/model/atmosphere-and-site.md).",
+        "CSV sounding, units in the header (docs/model/atmosphere-and-site.md), a Wyoming or EOL "
+        "cls sounding, or (`model: gridded`) a GRIB or netCDF forecast ([winds from a "
+        "forecast](../guide/winds-from-a-forecast.md)).",
+    ),
+    ("wind", "format"): (
+        "choice",
+        "detected",
+        "The sounding file's format: `csv`, `wyoming` (University of Wyoming text listing) or "
+        "`eol-cls` (NCAR EOL dropsonde); without it, detected from the text.",
+    ),
+    ("wind", "time_utc"): (
+        "ISO 8601 time",
+        "required",
+        "`model: gridded`: the drop's time (`2026-12-24T15:00Z`; without a zone, UTC); the "
+        "forecast is interpolated linearly between the two valid times around it.",
+    ),
+    ("wind", "member"): (
+        "int or `all`",
+        "`all`",
+        "`model: gridded`: one ensemble member by its number, or every member (several members are"
+        " an ensemble: one a drop, the forecast their mean).",
     ),
 }

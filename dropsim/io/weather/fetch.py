@@ -162,7 +162,7 @@ def fetch_forecast(req: FetchRequest, out: str | Path, *, now_utc: datetime | No
     WeatherFileError, ValueError
         One line: the client missing or failing, a time beyond the run's last step.
     """
-    from dropsim.io.results import atomic_write
+    from dropsim.io.atomic import atomic_write
 
     target = Path(out)
     now = datetime.now(UTC) if now_utc is None else now_utc

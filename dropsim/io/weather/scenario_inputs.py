@@ -28,7 +28,8 @@ from dropsim.io.weather.gridded import is_gridded_file, starts_like_a_forecast
 from dropsim.io.weather.scenario_winds import read_gridded_data
 
 #: Largest forecast file a scenario names [bytes]: the largest copy a campaign folder keeps
-#: (``dropsim.io.results.MAX_COPY_BYTES``; tests/test_weather_scenario.py checks they agree).
+#: (``dropsim.io.campaign_folder.MAX_COPY_BYTES``; tests/test_weather_scenario.py checks
+#: that they agree).
 MAX_FORECAST_BYTES = 64 << 20
 
 
