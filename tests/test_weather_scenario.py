@@ -232,3 +232,23 @@ def test_weather_show_takes_the_site_and_time_from_the_scenario(forecast_folder:
     )
     assert code == 0, stderr
     assert "3 members (0-2), 2026-12-24T13:30:00+00:00" in stdout
+
+
+def test_a_replan_takes_a_wyoming_sounding_or_a_forecast(
+    forecast_folder: Path, wyoming_folder: Path
+) -> None:
+    """``plan --update-wind`` (scenario_with_wind) accepts the new formats as they are."""
+    from dropsim.io.scenario_identity import scenario_with_wind
+
+    gridded = scenario(forecast_folder, GRIDDED, elevation=491.0)  # Payerne's station
+    sc, _ = scenario_with_wind(gridded, forecast_folder / "ens.grib2")
+    assert len(sc.wind_ensemble) == 3  # the forecast at the scenario's own time
+    sc, _ = scenario_with_wind(gridded, wyoming_folder / "payerne.txt")
+    assert sc.nominal.wind == member_winds(read_sounding(wyoming_folder / "payerne.txt"), 491.0)[0]
+    profile = scenario(
+        forecast_folder,
+        "{model: profile, table: [{altitude_m: 0, speed_mps: 3, from_deg: 250},"
+        " {altitude_m: 2000, speed_mps: 5, from_deg: 260}]}",
+    )
+    with pytest.raises(ScenarioError, match=r"a forecast file needs the drop's time"):
+        scenario_with_wind(profile, forecast_folder / "ens.grib2")

@@ -28,6 +28,7 @@ from dropsim.io.safe_yaml import (
 )
 from dropsim.io.scenario_reader import parse_scenario, parse_scenario_document
 from dropsim.io.scenario_writer import ScenarioDumper, scenario_mapping
+from dropsim.io.weather import weather_file_kind
 from dropsim.scenario import (
     Scenario,
     input_files_digest,
@@ -193,13 +194,45 @@ def name_and_wind_heading(resolved_text: str) -> tuple[str | None, float | None]
     )
 
 
+def _new_wind_section(w: Path, data: dict[Any, Any]) -> dict[str, Any]:
+    """The wind section a re-plan's wind file stands for: a sounding (CSV, Wyoming, EOL cls)
+    as ``{model: profile, file}``, a GRIB or netCDF forecast as ``{model: gridded, file}``
+    at the scenario's own ``wind.time_utc``, or the YAML wind section the file holds."""
+    if w.suffix.lower() == ".csv" or weather_file_kind(w) == "sounding":
+        if not w.is_file():
+            raise ScenarioError(str(w), "", "no such sounding file (expected a CSV file)")
+        return {"model": "profile", "file": str(w.resolve())}
+    if weather_file_kind(w) == "gridded":
+        old = data.get("wind")
+        when = old.get("time_utc") if isinstance(old, dict) else None
+        if when is None:
+            raise ScenarioError(
+                str(w),
+                "wind",
+                "a forecast file needs the drop's time (expected the "
+                "scenario's wind.time_utc, or a YAML wind section {model: gridded, file, "
+                "time_utc})",
+            )
+        return {"model": "gridded", "file": str(w.resolve()), "time_utc": when}
+    doc, _ = read_yaml(w)
+    section = doc.get("wind") if isinstance(doc, dict) and "wind" in doc else doc
+    if not isinstance(section, dict) or "model" not in section:
+        raise ScenarioError(str(w), "wind", "expected a wind section (a mapping with model: ...)")
+    section = dict(section)
+    if section.get("file") is not None:  # relative to the wind file's folder
+        section["file"] = str((w.parent / str(section["file"])).resolve())
+    return section
+
+
 def scenario_with_wind(
     path: str | Path, wind_path: str | Path, *, plugins: Sequence[str] = ()
 ) -> tuple[Scenario, list[str]]:
     """A scenario file read with its forecast replaced by a new wind (a re-plan's).
 
-    ``wind_path`` is a sounding CSV (read as ``wind: {model: profile, file: ...}``) or a YAML
-    file holding a ``wind`` section (or the section itself). The section replaces the
+    ``wind_path`` is a sounding (a CSV, Wyoming or EOL cls file, read as ``wind: {model:
+    profile, file: ...}``), a GRIB or netCDF forecast (read as ``wind: {model: gridded,
+    ...}`` at the scenario's ``wind.time_utc``) or a YAML file holding a ``wind`` section
+    (or the section itself). The section replaces the
     scenario's; the scenario's gusts stay unless the new section gives its own. What the
     scenario derives from the forecast follows it: the prior wind (``prior.wind: forecast``,
     the default), the assumed wind (no ``guidance.assumed_wind_*``), the dispersions of a
@@ -221,20 +254,7 @@ def scenario_with_wind(
     data, _ = read_yaml(p)
     if not isinstance(data, dict):
         return parse_scenario(data, path=p), []  # its own error
-    if w.suffix.lower() == ".csv":
-        if not w.is_file():
-            raise ScenarioError(str(w), "", "no such sounding file (expected a CSV file)")
-        section: Any = {"model": "profile", "file": str(w.resolve())}
-    else:
-        doc, _ = read_yaml(w)
-        section = doc.get("wind") if isinstance(doc, dict) and "wind" in doc else doc
-        if not isinstance(section, dict) or "model" not in section:
-            raise ScenarioError(
-                str(w), "wind", "expected a wind section (a mapping with model: ...)"
-            )
-        section = dict(section)
-        if section.get("file") is not None:  # relative to the wind file's folder
-            section["file"] = str((w.parent / str(section["file"])).resolve())
+    section = _new_wind_section(w, data)
     old = data.get("wind")
     if isinstance(old, dict) and "gusts" in old and "gusts" not in section:
         section["gusts"] = old["gusts"]

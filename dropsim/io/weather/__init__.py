@@ -51,6 +51,7 @@ __all__ = [
     "sounding_csv_text",
     "standard_altitude_from_pressure_m",
     "utc_time",
+    "weather_file_kind",
 ]
 
 
@@ -68,3 +69,19 @@ def read_weather_profile(
             raise WeatherFileError(p, "a gridded forecast needs a site (expected --site LAT,LON)")
         return read_gridded_profile(p, request)
     return read_sounding(p, fmt)
+
+
+def weather_file_kind(path: str | Path) -> str:
+    """``"gridded"`` (GRIB, netCDF), ``"sounding"`` (Wyoming, EOL cls) or ``""`` (neither,
+    or no such file), from the file's first bytes."""
+    p = Path(path)
+    if not p.is_file():
+        return ""
+    if is_gridded_file(p):
+        return "gridded"
+    try:
+        with p.open("rb") as f:
+            head = f.read(20_000).decode("utf-8", errors="replace")
+    except OSError:
+        return ""
+    return "sounding" if detect_sounding_format(head) is not None else ""
