@@ -50,6 +50,11 @@ BUNDLE_COLUMNS = ("pass_id", "bundle", "pass_closest_approach_m")
 def aircraft_airspeed_mps(scenario: Scenario) -> float:
     """The aircraft's true airspeed of a scenario's run-in [m/s].
 
+    Parameters
+    ----------
+    scenario : Scenario
+        A scenario with a ``deployment`` section (its ``aircraft_speed_mps``).
+
     Raises
     ------
     ParameterError
@@ -69,7 +74,17 @@ def release_offset_m(
 ) -> tuple[float, float]:
     """How far the aircraft has flown ``delay_s`` after the pass's first release, NED [m]:
     its airspeed along the release heading plus the pass's wind (without gusts) at the
-    release altitude, times the delay."""
+    release altitude, times the delay.
+
+    Parameters
+    ----------
+    sampled : SampledDrop
+        The pass (its release heading, altitude and wind).
+    airspeed_mps : float
+        The aircraft's true airspeed [m/s].
+    delay_s : float
+        Time after the pass's first release [s].
+    """
     cfg = sampled.config
     alt, wn, we = cfg.wind.arrays(None)
     h = cfg.release_altitude_m
@@ -93,7 +108,26 @@ def bundle_drop(
     interval_s: float,
     airspeed_mps: float,
 ) -> SampledDrop:
-    """Bundle ``bundle`` of the pass ``sampled`` (bundle 0 is the pass itself, untouched)."""
+    """Bundle ``bundle`` of the pass ``sampled`` (bundle 0 is the pass itself, untouched).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The campaign's scenario.
+    sampled : SampledDrop
+        The pass: its wind, gusts and aircraft errors are the bundle's.
+    root_seed : int
+        The campaign's root seed; the bundle's own opening and sensor streams are drawn
+        from it, the pass and the bundle number.
+    pass_id : int
+        The pass's index in the campaign.
+    bundle : int
+        The bundle's number in the stick, 0 for the first out.
+    interval_s : float
+        Time between two bundles' releases [s].
+    airspeed_mps : float
+        The aircraft's true airspeed along the run-in [m/s].
+    """
     if bundle == 0:
         return sampled
     dn, de = release_offset_m(sampled, airspeed_mps, bundle * interval_s)
@@ -156,7 +190,17 @@ def pass_track(
     sampled: SampledDrop, result: Any, delay_s: float
 ) -> tuple[FloatArray, FloatArray] | None:
     """A bundle's canopy on the pass's clock: its recorded trajectory's times (from the end of
-    its opening) moved by its release delay and the opening time, and its NED positions."""
+    its opening) moved by its release delay and the opening time, and its NED positions.
+
+    Parameters
+    ----------
+    sampled : SampledDrop
+        The bundle's sampled drop (its opening time).
+    result : DropResult
+        The bundle's flown drop, recorded; None or no trajectory gives None.
+    delay_s : float
+        The bundle's release after the pass's first [s].
+    """
     tr = result.trajectory
     if tr is None or not len(tr.time_s):
         return None
@@ -174,6 +218,17 @@ def run_pass(
     :meth:`Bundles.drop_id`, ``drop_index`` the pass's (the seed's index), and
     :data:`BUNDLE_COLUMNS`. A stick of one flies without recording: its row is today's
     drop's plus those columns.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The campaign's scenario.
+    bundles : Bundles
+        The stick: how many bundles a pass and their interval.
+    root_seed : int
+        The campaign's root seed.
+    pass_id : int
+        The pass's index (the seed streams' drop index).
     """
     from dropsim.campaign.drops import _seed_columns, fly_sampled, run_drop
     from dropsim.sim import DropResult

@@ -98,6 +98,17 @@ def read_text_file(
     """The UTF-8 text of a regular file of at most ``max_bytes`` bytes (``limit`` names that
     bound in the message of a file too large): :func:`read_bytes_file`, decoded.
 
+    Parameters
+    ----------
+    path : Path
+        The file.
+    max_bytes : int
+        Largest size read [bytes].
+    what : str
+        What the file is, for messages ("scenario", "sounding", ...).
+    limit : str
+        The name of the size bound, for the message of a file too large.
+
     Raises
     ------
     YamlFileError
