@@ -141,7 +141,7 @@ def _measure_startup(repeats: int) -> list[dict[str, Any]]:
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         task = Path(tmp) / "task.pkl"
-        task.write_bytes(pickle.dumps((parallel._run_chunk, scenario, seed, [0], setup)))
+        task.write_bytes(pickle.dumps((parallel.run_chunk, scenario, seed, [0], setup)))
         for _ in range(repeats):
             cmd = [sys.executable, __file__, "--startup-child", str(task)]
             done = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=tmp)

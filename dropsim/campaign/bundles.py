@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim.campaign.drops import _seed_columns, fly_sampled, run_drop
 from dropsim.errors import ParameterError
 from dropsim.scenario import SampledDrop, Scenario, stream_seed
 from dropsim.truth.aircraft import Bundles
@@ -230,7 +231,6 @@ def run_pass(
     pass_id : int
         The pass's index (the seed streams' drop index).
     """
-    from dropsim.campaign.drops import _seed_columns, fly_sampled, run_drop
     from dropsim.sim import DropResult
 
     def columns(bundle: int) -> dict[str, Any]:

@@ -12,7 +12,6 @@ with a site.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from dropsim.scenario import SampledDrop, Scenario, seed_text
@@ -20,7 +19,6 @@ from dropsim.sim import (
     DropResult,
     FlightSetup,
     flight_setup,
-    install_flight_setup,
     simulate_drop,
 )
 
@@ -130,23 +128,6 @@ def impact_geodetic(
         "impact_latitude_deg": math.degrees(lat),
         "impact_longitude_deg": math.degrees(lon),
     }
-
-
-def _run_chunk(
-    scenario: Scenario,
-    root_seed: int,
-    drop_ids: Sequence[int],
-    setup: FlightSetup | None = None,
-) -> list[dict[str, Any]]:
-    """Worker task: the rows of a chunk of drops, in the order given; ``setup`` (the
-    campaign process's trims and MPC gains, :func:`campaign_setup`) is installed first."""
-    if setup is not None:
-        install_flight_setup(setup)
-    if scenario.bundles is not None:  # rows are bundles: fly each pass once, in one task
-        from dropsim.campaign.bundles import run_chunk_of_passes
-
-        return run_chunk_of_passes(scenario, scenario.bundles, root_seed, drop_ids)
-    return [run_drop(scenario, root_seed, int(i)) for i in drop_ids]
 
 
 def campaign_setup(scenario: Scenario, root_seed: int, drop_id: int) -> FlightSetup | None:

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from dropsim.campaign.plan import CI_LEVEL, wilson_interval
+from dropsim.campaign.plan.points import CI_LEVEL, wilson_interval
 from dropsim.io.dz_polygons import (
     BOUNDARY_COLOUR,
     HAZARD_COLOUR,

@@ -32,7 +32,8 @@ from concurrent.futures.process import BrokenProcessPool
 from contextlib import AbstractContextManager, ExitStack, contextmanager, nullcontext
 from typing import Any
 
-from dropsim.campaign.drops import _one_line, _run_chunk, _seed_columns, campaign_setup
+from dropsim.campaign.drops import _one_line, _seed_columns, campaign_setup
+from dropsim.campaign.tasks import run_chunk
 from dropsim.scenario import Scenario
 from dropsim.sim import DropResult, FlightSetup
 
@@ -560,7 +561,7 @@ def _fly_round(
     def tasks() -> Iterator[Any]:
         for c in _chunks(ids, chunk):
             handed_out.append(c)
-            yield joblib.delayed(_run_chunk)(scenario, root_seed, c, setup)
+            yield joblib.delayed(run_chunk)(scenario, root_seed, c, setup)
 
     saved: set[int] = set()
     death: BaseException | None = None

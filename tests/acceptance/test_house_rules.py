@@ -122,3 +122,43 @@ def test_the_drawn_layers_are_the_import_contracts() -> None:
         for layer in contract["layers"]
     ]
     assert _drawn_layers() == declared
+
+
+def test_no_import_circle() -> None:
+    """No two modules import each other, directly or through others (lazy imports inside
+    functions count; imports under ``TYPE_CHECKING`` do not): Tarjan's strongly connected
+    components of grimp's import graph are all single modules."""
+    import grimp
+
+    graph = grimp.build_graph("dropsim", exclude_type_checking_imports=True)
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    circles: list[list[str]] = []
+
+    def visit(module: str) -> None:
+        index[module] = low[module] = len(index)
+        stack.append(module)
+        on_stack.add(module)
+        for imported in graph.find_modules_directly_imported_by(module):
+            if imported not in index:
+                visit(imported)
+                low[module] = min(low[module], low[imported])
+            elif imported in on_stack:
+                low[module] = min(low[module], index[imported])
+        if low[module] == index[module]:
+            component = []
+            while True:
+                top = stack.pop()
+                on_stack.discard(top)
+                component.append(top)
+                if top == module:
+                    break
+            if len(component) > 1:
+                circles.append(sorted(component))
+
+    for module in sorted(graph.modules):
+        if module not in index:
+            visit(module)
+    assert not circles, f"import circles: {circles}"

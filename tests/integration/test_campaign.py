@@ -580,7 +580,7 @@ def test_worker_task_imports_no_table_plot_or_scipy_libraries(scenario: Scenario
 
     setup = drops.campaign_setup(scenario, SEED, 2)
     assert setup is not None
-    task = pickle.dumps((parallel._run_chunk, scenario, SEED, [2], setup))
+    task = pickle.dumps((parallel.run_chunk, scenario, SEED, [2], setup))
     code = (
         "import pickle, sys\n"
         "fn, sc, seed, ids, setup = pickle.loads(sys.stdin.buffer.read())\n"
@@ -594,7 +594,7 @@ def test_worker_task_imports_no_table_plot_or_scipy_libraries(scenario: Scenario
     )
     heavy, rows = pickle.loads(done.stdout)
     assert heavy == []
-    assert parallel._run_chunk.__module__ == "dropsim.campaign.drops"
+    assert parallel.run_chunk.__module__ == "dropsim.campaign.tasks"
     assert rows_equal(rows[0], run_drop(scenario, SEED, 2))
 
 
