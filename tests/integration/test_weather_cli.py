@@ -14,8 +14,7 @@ from typer.testing import CliRunner
 pytest.importorskip("cfgrib")
 
 from _support import ROOT
-from _support.weather_files import write_grib2, wyoming_text
-from test_weather_gridded import LATS, LEVELS, LONS, field
+from _support.weather_files import LATS, LEVELS, LONS, field, write_grib2, wyoming_text
 
 import dropsim
 from dropsim.cli import app

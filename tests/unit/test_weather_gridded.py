@@ -18,7 +18,7 @@ import pytest
 pytest.importorskip("xarray")
 pytest.importorskip("cfgrib")
 
-from _support.weather_files import RUN, write_grib2
+from _support.weather_files import G0, H0, LATS, LEVELS, LONS, RUN, field, write_grib2
 
 from dropsim.io.weather import (
     GriddedRequest,
@@ -27,33 +27,6 @@ from dropsim.io.weather import (
     read_gridded_profile,
     standard_altitude_from_pressure_m,
 )
-
-G0 = 9.80665
-LATS = (48.0, 47.5, 47.0, 46.5)
-LONS = (7.0, 7.5, 8.0, 8.5)
-LEVELS = (1000.0, 925.0, 850.0, 700.0, 500.0)
-#: Geopotential height of each level at (0 N, 0 E) [gpm] (plus 10 gpm per degree north and
-#: 4 per degree east below): about the standard atmosphere's.
-H0 = {1000.0: 110.0, 925.0: 760.0, 850.0: 1460.0, 700.0: 3010.0, 500.0: 5570.0}
-
-
-def height_gpm(lat: np.ndarray, lon: np.ndarray, level: float, step: float) -> np.ndarray:
-    return H0[level] + 10.0 * (lat - 47.0) + 4.0 * (lon - 7.0) + 2.0 * step + 0.0 * lat
-
-
-def field(name: str, lat: np.ndarray, lon: np.ndarray, level: float, step: float, m: int):
-    """Bilinear in (lat, lon), linear in the step, a different value per level and member."""
-    if name == "u":
-        return 1.0 + 0.5 * lat + 0.25 * lon + 0.1 * lat * lon + 2.0 * step + 3.0 * m - level / 100
-    if name == "v":
-        return -2.0 + 0.3 * lat - 0.2 * lon - 0.05 * lat * lon + step - m + level / 200
-    if name == "t":
-        return 290.0 - 0.0065 * height_gpm(lat, lon, level, step) + 0.1 * m
-    if name == "z":
-        return G0 * height_gpm(lat, lon, level, step)
-    if name == "gh":
-        return height_gpm(lat, lon, level, step)
-    raise AssertionError(name)
 
 
 def expected(lat: float, lon: float, step: float, m: int, level: float) -> dict[str, float]:

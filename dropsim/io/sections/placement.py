@@ -207,6 +207,13 @@ def _bearing_and_range(
 #: keys of this section that no parameter dataclass mirrors: (section, key) -> (type,
 #: default, description); section "" is the top level, "dist:<name>" a distribution's.
 KEY_DOCS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("site", "terrain"): (
+        "path",
+        "none (flat ground)",
+        "Elevation model of the ground: a GeoTIFF (the `terrain` extra) or a plain CSV grid, "
+        "relative to the scenario file; the drop ends where its path meets it "
+        "([terrain](../model/atmosphere-and-site.md#terrain)).",
+    ),
     ("target", "north_m"): (
         "float",
         "required",
