@@ -99,7 +99,7 @@ def cell_scenario(tmp: Path, vehicle: str, h_m: float, profile: str, ratio: floa
     """The cell's scenario, released at the kinematic estimate's centre."""
     from dropsim.campaign.plan import PlanSettings, kinematic_estimate
     from dropsim.io.scenario_reader import load_scenario
-    from dropsim.truth.dynamics import trim
+    from dropsim.truth.trim import trim
 
     spec = VEHICLES[vehicle]
     path = tmp / "cell.yaml"

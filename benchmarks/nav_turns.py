@@ -34,9 +34,10 @@ from numpy.typing import NDArray
 
 from dropsim.frames import dcm_ned_to_body
 from dropsim.gnc.navigation import NavigationSettings, Navigator
-from dropsim.truth.dynamics import IX_D, IX_PSI, IX_R, Plant, WindTable, trim
+from dropsim.truth.dynamics import IX_D, IX_PSI, IX_R, Plant, WindTable
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorErrors, draw_biases, measure
+from dropsim.truth.trim import trim
 
 FloatArray = NDArray[np.float64]
 

@@ -12,8 +12,9 @@ import time
 
 import numpy as np
 
-from dropsim.truth.dynamics import N_STATES, Plant, WindTable, rhs_reference, trim
+from dropsim.truth.dynamics import N_STATES, Plant, WindTable, rhs_reference
 from dropsim.truth.parafoil import ParafoilParams
+from dropsim.truth.trim import trim
 
 
 def main() -> None:

@@ -33,6 +33,7 @@ from dropsim.gnc.mpc import MpcController, MpcSettings, RollYawModel
 from dropsim.gnc.navigation import NavigationSettings, Navigator
 from dropsim.trajectory import Trajectory, TrajectoryRecorder
 from dropsim.truth import dynamics
+from dropsim.truth import trim as trim_analysis
 from dropsim.truth.actuator import Servo, ServoSettings
 from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.deployment import Deployment
@@ -409,11 +410,11 @@ class FlightSetup:
     would compute (same code, same inputs; pickling keeps every bit).
     """
 
-    trims: tuple[tuple[ParafoilParams, dynamics.Trim], ...]
+    trims: tuple[tuple[ParafoilParams, trim_analysis.Trim], ...]
     controllers: tuple[tuple[tuple[Any, ...], MpcController], ...]
 
 
-_INSTALLED_TRIMS: dict[ParafoilParams, dynamics.Trim] = {}
+_INSTALLED_TRIMS: dict[ParafoilParams, trim_analysis.Trim] = {}
 _INSTALLED_CONTROLLERS: dict[tuple[Any, ...], MpcController] = {}
 
 
@@ -433,14 +434,14 @@ def install_flight_setup(setup: FlightSetup) -> None:
     _INSTALLED_CONTROLLERS.update(setup.controllers)
 
 
-def _trim(params: ParafoilParams) -> dynamics.Trim:
+def _trim(params: ParafoilParams) -> trim_analysis.Trim:
     installed = _INSTALLED_TRIMS.get(params)
     return installed if installed is not None else _solve_trim(params)
 
 
 @functools.lru_cache(maxsize=32)
-def _solve_trim(params: ParafoilParams) -> dynamics.Trim:
-    return dynamics.trim(params)
+def _solve_trim(params: ParafoilParams) -> trim_analysis.Trim:
+    return trim_analysis.trim(params)
 
 
 @functools.lru_cache(maxsize=32)
@@ -469,7 +470,7 @@ def _make_controller(
     if model_name == "paper_eq35":  # its sample time is checked by DropConfig
         model = RollYawModel.paper_eq35()
     else:
-        ad, bd = dynamics.linearize_roll_yaw(params, sample_time_s)
+        ad, bd = trim_analysis.linearize_roll_yaw(params, sample_time_s)
         model = RollYawModel(Ad=ad, Bd=bd, sample_time_s=sample_time_s)
     return MpcController(model, settings)
 

@@ -282,7 +282,7 @@ def _holding_the_default(
 
 def _rule_bounds(key: str, default: float, base: Scenario) -> tuple[float, float, str]:
     """The bounds of a key the user gave none for, and the rule that made them."""
-    from dropsim.truth.dynamics import steady_turn, trim
+    from dropsim.truth.trim import steady_turn, trim
 
     parafoil = base.nominal.parafoil
     height_m = base.nominal.release_altitude_m

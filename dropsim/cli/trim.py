@@ -58,13 +58,13 @@ def trim(
     """Print the trim glide, steady turns and the discrete roll/yaw model."""
     import numpy as np
 
-    from dropsim.truth import dynamics
+    from dropsim.truth import trim as trim_analysis
 
     deflections = _brakes(brake)
     source = str(parafoil) if parafoil is not None else variant
     v = _vehicle(parafoil, variant, sample_time, deflections)
     try:
-        ad, bd = dynamics.linearize_roll_yaw(v.params, sample_time)
+        ad, bd = trim_analysis.linearize_roll_yaw(v.params, sample_time)
     except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
         fail(f"{source}: the roll/yaw model cannot be computed ({exc})")
     for s in v.turns:
@@ -73,7 +73,7 @@ def trim(
             fail(f"{source}: no steady turn at delta_a/d = {s.delta_a:g} (the turn is not finite)")
     if not (np.all(np.isfinite(ad)) and np.all(np.isfinite(bd))):
         fail(f"{source}: the roll/yaw model is not finite")
-    for w in (*v.notes, *dynamics.vehicle_warnings(v.params, v.trim, v.turns)):
+    for w in (*v.notes, *trim_analysis.vehicle_warnings(v.params, v.trim, v.turns)):
         print(f"dropsim: warning: {source}: {w}", file=sys.stderr)
     for line in _lines(v, source, sample_time, ad, bd):
         print(line)
@@ -97,7 +97,7 @@ def _vehicle(
     """Read the parafoil (the file, or the named variant) and fly its trim and turns; a
     one-line error (exit 2) names the file and what is wrong."""
     from dropsim.sim import MAX_CONTROL_PERIOD_S
-    from dropsim.truth import dynamics
+    from dropsim.truth import trim as trim_analysis
     from dropsim.truth.parafoil import parafoil_by_name
 
     try:
@@ -114,9 +114,9 @@ def _vehicle(
             raise ValueError(
                 f"--sample-time: expected 0 < T <= {MAX_CONTROL_PERIOD_S:g} s, got {sample_time!r}"
             )
-        t = dynamics.trim(params)
-        turns = tuple(dynamics.steady_turn(params, da) for da in deflections)
-    except (ValueError, dynamics.TrimError) as exc:
+        t = trim_analysis.trim(params)
+        turns = tuple(trim_analysis.steady_turn(params, da) for da in deflections)
+    except (ValueError, trim_analysis.TrimError) as exc:
         where = f"{parafoil}: " if parafoil is not None and str(parafoil) not in str(exc) else ""
         fail(f"{where}{exc}")
     except RuntimeError as exc:  # no steady glide: bad input, as `validate` reports it

@@ -48,14 +48,14 @@ from dropsim.frames import wrap_angle
 from dropsim.scenario import Fixed, Scenario, mean_wind_below_ned_mps
 from dropsim.sim import DropResult, simulate_drop
 from dropsim.truth.atmosphere import isa_density_kgpm3
-from dropsim.truth.dynamics import (
+from dropsim.truth.parafoil import ParafoilParams
+from dropsim.truth.trim import (
     SteadyTurn,
     TrimError,
     steady_turn,
     trim,
     vehicle_warnings,
 )
-from dropsim.truth.parafoil import ParafoilParams
 
 __all__ = [
     "MAX_DENSITY_DEVIATION",

@@ -45,13 +45,13 @@ from dropsim.scenario.seeds import (
 from dropsim.scenario.winds import wind_at_ned_mps
 from dropsim.sim import MAX_RELEASE_ALTITUDE_M, DropConfig
 from dropsim.truth.aircraft import Bundles
-from dropsim.truth.dynamics import trim
 from dropsim.truth.sensors import (
     MEASUREMENT_NAMES,
     SensorBiases,
     SensorErrors,
     draw_biases,
 )
+from dropsim.truth.trim import trim
 from dropsim.truth.wind import DrydenGusts, GustProfile, ProfileWind, RampWind
 
 if TYPE_CHECKING:  # the drop zone is the io layer's (shapely); no drop depends on it

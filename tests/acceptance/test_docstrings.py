@@ -63,23 +63,6 @@ def _exported() -> Iterator[tuple[str, object]]:
 
 EXPORTED = sorted(_exported(), key=lambda item: item[0])
 
-#: Docstrings that cannot be completed inside the module bound: dropsim/truth/dynamics.py is
-#: at 987 of its 1,000 lines, and their Parameters and Attributes sections take about sixty.
-#: They pass once the trim and steady-turn analysis moves into a module of its own; strict,
-#: so that this list must shrink as they do.
-WAITING_FOR_A_SPLIT = {
-    f"dropsim.truth.dynamics.{name}": "truth/dynamics.py has no room below 1,000 lines"
-    for name in (
-        "SteadyTurn",
-        "aero_angles",
-        "lateral_eigenvalue",
-        "linearize_roll_yaw",
-        "steady_turn",
-        "trim_guess",
-        "vehicle_warnings",
-    )
-}
-
 
 def _documented_as_attributes(obj: object) -> set[str]:
     """The names a class's docstring documents under Attributes."""
@@ -120,9 +103,6 @@ def test_the_modules_export_something_to_check() -> None:
             q,
             obj,
             id=q,
-            marks=[pytest.mark.xfail(reason=WAITING_FOR_A_SPLIT[q], strict=True)]
-            if q in WAITING_FOR_A_SPLIT
-            else [],
         )
         for q, obj in EXPORTED
     ],

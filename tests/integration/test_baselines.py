@@ -23,6 +23,7 @@ from dropsim.io.fields import ScenarioError
 from dropsim.io.scenario_reader import load_scenario
 from dropsim.sim import DropConfig, simulate_drop
 from dropsim.truth import dynamics
+from dropsim.truth import trim as trim_analysis
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorErrors
 from dropsim.truth.wind import RampWind
@@ -59,7 +60,7 @@ def test_constant_rate_turn_lands_within_a_few_metres(wind_mps: float) -> None:
     mode), so it drifts about 0.5 s x (Vh + W) = 5 m further downwind, and there is no update
     to take it out. Measured 5.8 / 4.9 m downwind (the IDVD turn: 0.8 / 1.0 m); bound 8 m.
     From the paper's TIPs as printed it lands 12.6 / 14.4 m downwind (IDVD: 0.15 / 0.22 m)."""
-    trim = dynamics.trim(ParafoilParams())
+    trim = trim_analysis.trim(ParafoilParams())
     x_tip = _eq7_tip_x_m(trim.Vh_mps, trim.Vv_mps, wind_mps)
     cfg = DropConfig(
         release_north_m=x_tip,
@@ -103,7 +104,7 @@ def test_spiral_in_calm_air_lands_within_its_radius_plus_the_approach_error() ->
     assert result.status == "landed"
     tr = result.trajectory
     assert tr is not None
-    r = 2.0 * dynamics.trim(cfg.parafoil).Vh_mps / math.radians(20.0)  # the default radius
+    r = 2.0 * trim_analysis.trim(cfg.parafoil).Vh_mps / math.radians(20.0)  # the default radius
     assert r == pytest.approx(38.0, abs=0.2)
     phase = tr.phase
     state = tr.state

@@ -364,12 +364,12 @@ def test_numerical_warnings_do_not_leak_raw() -> None:
     trim computation is made to divide by zero first (the command goes on, exit 0)."""
     code = (
         "import numpy as np\n"
-        "from dropsim.truth import dynamics\n"
-        "original = dynamics.trim\n"
+        "from dropsim.truth import trim as trim_analysis\n"
+        "original = trim_analysis.trim\n"
         "def trim(*args, **kwargs):\n"
         "    np.float64(1.0) / np.float64(0.0)\n"
         "    return original(*args, **kwargs)\n"
-        "dynamics.trim = trim\n"
+        "trim_analysis.trim = trim\n"
         "from dropsim.cli import main\n"
         "main()\n"
     )

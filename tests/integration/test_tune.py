@@ -33,7 +33,7 @@ from dropsim.cli import app
 from dropsim.io.atomic import ResultsError
 from dropsim.io.impacts_table import read_impacts
 from dropsim.io.scenario_reader import load_scenario
-from dropsim.truth.dynamics import steady_turn, trim
+from dropsim.truth.trim import steady_turn, trim
 
 SMALL_YAML = """\
 schema_version: 1

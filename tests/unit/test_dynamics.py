@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from dropsim.truth import dynamics
+from dropsim.truth import trim as trim_analysis
 from dropsim.truth.dynamics import IX_D, IX_E, IX_N, IX_PSI, Plant, WindTable
 from dropsim.truth.parafoil import ParafoilParams, parafoil_by_name
 
@@ -34,7 +35,7 @@ B_EQ35 = np.array([-0.006, 0.0501, -0.0131, 0.1098])
 def test_trim_matches_model_spec() -> None:
     """docs/model/plant.md#trim: Vh 6.625, Vv 3.489 m/s, alpha 27.85 deg. 0.5 %: the page quotes
     four significant figures, and the solver converges to 1e-13."""
-    t = dynamics.trim(PARAMS)
+    t = trim_analysis.trim(PARAMS)
     assert t.Vh_mps == pytest.approx(6.625, rel=5e-3)
     assert t.Vv_mps == pytest.approx(3.489, rel=5e-3)
     assert math.degrees(t.alpha_rad) == pytest.approx(27.85, rel=5e-3)
@@ -44,7 +45,7 @@ def test_trim_matches_model_spec() -> None:
 def test_recalibrated_variant_trims_at_quoted_speeds() -> None:
     """docs/model/plant.md#recalibrated-variant: CD0 = 0.214, Cm0 = 0.3654 glide at the
     paper's 6.82 / 3.05 m/s."""
-    t = dynamics.trim(parafoil_by_name("slegers2011_recalibrated"))
+    t = trim_analysis.trim(parafoil_by_name("slegers2011_recalibrated"))
     assert t.Vh_mps == pytest.approx(6.82, rel=5e-3)
     assert t.Vv_mps == pytest.approx(3.05, rel=5e-3)
 
@@ -52,7 +53,7 @@ def test_recalibrated_variant_trims_at_quoted_speeds() -> None:
 @pytest.mark.parametrize(("delta_a", "rate_degps"), [(0.25, 6.96), (0.5, 13.99), (1.0, 28.41)])
 def test_steady_turn_rates(delta_a: float, rate_degps: float) -> None:
     """docs/model/plant.md#steady-turns; 2 % covers the averaging window and RK4 step choice."""
-    turn = dynamics.steady_turn(PARAMS, delta_a)
+    turn = trim_analysis.steady_turn(PARAMS, delta_a)
     assert math.degrees(turn.turn_rate_radps) == pytest.approx(rate_degps, rel=0.02)
     assert turn.bank_rad > 0.0  # a right brake banks right
 
@@ -60,7 +61,7 @@ def test_steady_turn_rates(delta_a: float, rate_degps: float) -> None:
 def test_linearisation_reproduces_eq35() -> None:
     """docs/model/plant.md#linearisation: every entry of A within 0.01 of eq. (35) (the paper
     prints 2-3 significant figures; the documented fit is 0.0032)."""
-    ad, _ = dynamics.linearize_roll_yaw(PARAMS, 0.5)
+    ad, _ = trim_analysis.linearize_roll_yaw(PARAMS, 0.5)
     assert np.max(np.abs(ad - A_EQ35)) < 0.01
 
 
@@ -75,7 +76,7 @@ def test_linearisation_input_is_paper_b_over_0221() -> None:
     on the vector (relative to its norm) and elementwise on the three others, and pin B[2]
     at its measured 6.1 % so a change of the model shows up.
     """
-    _, bd = dynamics.linearize_roll_yaw(PARAMS, 0.5)
+    _, bd = trim_analysis.linearize_roll_yaw(PARAMS, 0.5)
     expected = B_EQ35 / 0.221
     assert np.linalg.norm(bd - expected) / np.linalg.norm(expected) < 0.05
     for i in (0, 1, 3):
@@ -88,7 +89,7 @@ def test_compiled_rhs_equals_numpy_reference() -> None:
     plant = Plant(PARAMS)
     plant_exact = Plant(dataclasses.replace(PARAMS, exact_wind_apparent_mass=True))
     rng = np.random.default_rng(20111)
-    x_trim = dynamics.trim(PARAMS).state
+    x_trim = trim_analysis.trim(PARAMS).state
     for _ in range(200):
         x = x_trim + rng.normal(scale=[5, 5, 5, 0.3, 0.2, 3, 1, 1, 1, 0.5, 0.5, 0.5])
         da = float(rng.uniform(-1.2, 1.2))
@@ -106,7 +107,7 @@ def test_compiled_rhs_equals_numpy_reference() -> None:
 
 def _turning_flight(dt_s: float) -> np.ndarray:
     plant = Plant(PARAMS)
-    x0 = dynamics.trim(PARAMS).state.copy()
+    x0 = trim_analysis.trim(PARAMS).state.copy()
     x0[IX_D] = -1000.0
     n = round(60.0 / dt_s)
     states, n_done = plant.propagate(x0, 0.5, n, dt_s, WindTable.uniform(3.0, 1.0))
@@ -134,7 +135,7 @@ def test_uniform_wind_shifts_track(exact: bool, tol_m: float) -> None:
     amount: measured 0.89 m after 40 s of turning at 0.3 brake in 4.7 m/s; bound 1.5 m."""
     params = dataclasses.replace(PARAMS, exact_wind_apparent_mass=exact)
     plant = Plant(params)
-    x0 = dynamics.trim(PARAMS).state.copy()
+    x0 = trim_analysis.trim(PARAMS).state.copy()
     x0[IX_D] = -500.0
     wn, we = 4.0, -2.5
     n, dt = 800, 0.05
@@ -153,7 +154,7 @@ def test_uniform_wind_shifts_track(exact: bool, tol_m: float) -> None:
 
 def test_propagation_stops_at_ground() -> None:
     plant = Plant(PARAMS)
-    x0 = dynamics.trim(PARAMS).state.copy()
+    x0 = trim_analysis.trim(PARAMS).state.copy()
     x0[IX_D] = -10.0
     states, n_done = plant.propagate(x0, 0.0, 1000, 0.05, WindTable.uniform(0.0, 0.0))
     assert n_done < 1000
@@ -224,7 +225,7 @@ def test_the_loops_stepper_is_propagate_with_its_checks_done_once() -> None:
     table, through to the ground; and refuses a wrong buffer once, at setup."""
     params = parafoil_by_name("slegers2011")
     plant = Plant(params)
-    x0 = dynamics.trim(params).state.copy()
+    x0 = trim_analysis.trim(params).state.copy()
     x0[IX_D] = -40.0
     wind = WindTable(
         np.array([0.0, 30.0, 100.0]), np.array([1.0, 2.0, 3.0]), np.array([0.5, -1.0, 0.0])

@@ -215,11 +215,12 @@ def test_rejects_bad_shapes_and_non_finite_input(model: RollYawModel) -> None:
 def _fly_heading_step(ctrl: MpcController, step_rad: float, duration_s: float):
     """Close the loop on the plant with the true [phi, psi, p, r]; brake held between samples."""
     from dropsim.truth import dynamics
+    from dropsim.truth import trim as trim_analysis
     from dropsim.truth.parafoil import ParafoilParams
 
     params = ParafoilParams()
     plant = dynamics.Plant(params)
-    x = dynamics.trim(params).state.copy()
+    x = trim_analysis.trim(params).state.copy()
     x[2] = -2000.0  # high enough never to land
     wind = dynamics.WindTable.uniform(0.0, 0.0)
     dt_plant = 0.05  # the paper's RK4 step (section 6)
@@ -238,10 +239,10 @@ def _fly_heading_step(ctrl: MpcController, step_rad: float, duration_s: float):
 
 
 def _plant_model(sample_time_s: float) -> RollYawModel:
-    from dropsim.truth import dynamics
+    from dropsim.truth import trim as trim_analysis
     from dropsim.truth.parafoil import ParafoilParams
 
-    ad, bd = dynamics.linearize_roll_yaw(ParafoilParams(), sample_time_s)
+    ad, bd = trim_analysis.linearize_roll_yaw(ParafoilParams(), sample_time_s)
     return RollYawModel(Ad=ad, Bd=bd, sample_time_s=sample_time_s)
 
 

@@ -19,9 +19,10 @@ import pytest
 
 from dropsim.frames import dcm_ned_to_body
 from dropsim.gnc.navigation import Estimate, NavigationSettings, Navigator
-from dropsim.truth.dynamics import IX_D, IX_PSI, IX_R, Plant, WindTable, trim
+from dropsim.truth.dynamics import IX_D, IX_PSI, IX_R, Plant, WindTable
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.sensors import SensorBiases, SensorErrors, draw_biases, measure
+from dropsim.truth.trim import trim
 
 G = 9.81
 VH = 6.62  # m/s, trim of the Appendix 2 model (docs/model/plant.md#trim)

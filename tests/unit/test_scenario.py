@@ -37,9 +37,9 @@ from dropsim.scenario import (
     stream_seed,
 )
 from dropsim.sim import DropConfig
-from dropsim.truth.dynamics import trim
 from dropsim.truth.parafoil import PARAFOIL_VARIANTS
 from dropsim.truth.sensors import MEASUREMENT_NAMES, SensorErrors
+from dropsim.truth.trim import trim
 from dropsim.truth.wind import ProfileWind, RampWind
 
 SHIPPED = sorted(SCENARIOS.glob("*.yaml"))

@@ -19,6 +19,7 @@ from dropsim.io.scenario_identity import scenario_from_stored_text
 from dropsim.io.scenario_reader import load_scenario
 from dropsim.scenario import DISPERSED_BY_FIELD, STREAMS, Fixed, GaussMarkov, Scenario
 from dropsim.truth import dynamics
+from dropsim.truth import trim as trim_analysis
 from dropsim.truth.atmosphere import Atmosphere, isa_density_kgpm3
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.wind import ProfileWind
@@ -188,7 +189,7 @@ def test_density_is_a_per_step_input_of_the_compiled_kernel() -> None:
     as the vehicle's own density; a glide in thinner air sinks faster by sqrt(rho0/rho)."""
     params = ParafoilParams()
     plant = dynamics.Plant(params)
-    x = dynamics.trim(params).state.copy()
+    x = trim_analysis.trim(params).state.copy()
     x[dynamics.IX_D] = -1500.0
     wind = np.array([2.0, -1.0, 0.0])
     for rho in (1.225, 1.0, 0.8):

@@ -27,7 +27,7 @@ from dropsim.frames import Site
 from dropsim.gnc.guidance.unguided import UnguidedParams
 from dropsim.io.terrain import PLAIN_GRID_CORNER, TerrainFileError, read_terrain
 from dropsim.sim import DropConfig, DropResult, simulate_drop
-from dropsim.truth import dynamics
+from dropsim.truth import trim as trim_analysis
 from dropsim.truth.terrain import Terrain, TerrainExtentError
 from dropsim.truth.wind import RampWind
 
@@ -136,7 +136,7 @@ def test_a_slope_rising_along_the_glide_shortens_it_as_the_glide_path_predicts(
     thousandth of the shortening (tens to hundreds of metres) and far above those errors."""
     height = 600.0
     config = straight_glide(height)
-    trim = dynamics.trim(config.parafoil)
+    trim = trim_analysis.trim(config.parafoil)
     glide = trim.Vh_mps / trim.Vv_mps
     flat = fly(config)
     sloped = fly(dataclasses.replace(config, terrain=plane(0.0, slope, 0.0)))

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from dropsim.truth import dynamics
+from dropsim.truth import trim as trim_analysis
 from dropsim.truth.dynamics import IX_P, IX_PHI, IX_U, IX_W, Plant
 from dropsim.truth.parafoil import ParafoilParams
 
@@ -41,7 +42,7 @@ ALL_ON = dataclasses.replace(
 
 
 def _state(rng: np.random.Generator) -> np.ndarray:
-    x = dynamics.trim(PAPER).state.copy()
+    x = trim_analysis.trim(PAPER).state.copy()
     x[3:6] += rng.normal(0.0, 0.2, 3)
     x[6:9] += rng.normal(0.0, 1.0, 3)
     x[9:12] = rng.normal(0.0, 0.5, 3)
@@ -181,18 +182,18 @@ def test_impossible_coefficients_rejected() -> None:
 
 def test_trim_refuses_what_no_parafoil_does() -> None:
     """Non-converging or implausible trims and diverging turns are TrimErrors (one line)."""
-    with pytest.raises(dynamics.TrimError, match="outside the plausible"):
-        dynamics.trim(dataclasses.replace(PAPER, mass_kg=15550.0))
-    with pytest.raises(dynamics.TrimError, match="diverges"):
-        dynamics.steady_turn(dataclasses.replace(PAPER, mass_kg=200.0), 1.0)
-    with pytest.raises(dynamics.TrimError, match="climbs"):
-        dynamics.trim(dataclasses.replace(PAPER, CD0=0.0, CDa2=0.0))
+    with pytest.raises(trim_analysis.TrimError, match="outside the plausible"):
+        trim_analysis.trim(dataclasses.replace(PAPER, mass_kg=15550.0))
+    with pytest.raises(trim_analysis.TrimError, match="diverges"):
+        trim_analysis.steady_turn(dataclasses.replace(PAPER, mass_kg=200.0), 1.0)
+    with pytest.raises(trim_analysis.TrimError, match="climbs"):
+        trim_analysis.trim(dataclasses.replace(PAPER, CD0=0.0, CDa2=0.0))
 
 
 @pytest.mark.parametrize("target_mps", [3.01, 7.5, 30.0, 80.0, 149.9])
 def test_trim_converges_over_the_plausible_range(target_mps: float) -> None:
     """The wing-loading guess converges for glides from 3 to 150 m/s: the paper's polars
     with the mass scaled to put the trim airspeed at the target (V ~ sqrt(m))."""
-    m = PAPER.mass_kg * (target_mps / dynamics.trim(PAPER).airspeed_mps) ** 2
-    t = dynamics.trim(dataclasses.replace(PAPER, mass_kg=m))
+    m = PAPER.mass_kg * (target_mps / trim_analysis.trim(PAPER).airspeed_mps) ** 2
+    t = trim_analysis.trim(dataclasses.replace(PAPER, mass_kg=m))
     assert t.airspeed_mps == pytest.approx(target_mps, rel=1e-9)

@@ -17,6 +17,7 @@ from dropsim.io.fields import ScenarioError
 from dropsim.io.scenario_reader import load_scenario
 from dropsim.io.sections.vehicle import read_parafoil
 from dropsim.truth import dynamics
+from dropsim.truth import trim as trim_analysis
 from dropsim.truth.parafoil import MassPart, ParafoilParams, combine_parts, with_mass
 
 TOGLIA = ROOT / "vehicles" / "toglia2010_paraglider.yaml"
@@ -62,7 +63,7 @@ def test_toglia_apparent_mass_is_lissaman_brown_of_the_printed_geometry() -> Non
 def test_toglia_trim_matches_the_reports_6dof_glide() -> None:
     """Fig. 8(b), 6-DoF curve: 2850 m flown for 735 m of height, glide ratio 3.88; Fig. 9(b):
     pitch settles near +6 deg. Read off the printed curves to about 3 % and 1 deg."""
-    t = dynamics.trim(read_parafoil(TOGLIA).params)
+    t = trim_analysis.trim(read_parafoil(TOGLIA).params)
     assert t.glide_ratio == pytest.approx(3.88, rel=0.03)
     assert math.degrees(t.theta_rad) == pytest.approx(6.0, abs=1.0)
 
@@ -72,7 +73,7 @@ def test_toglia_turn_matches_the_reports_spiral() -> None:
     left-minus-right convention) the spiral spans x 456-561 m and y 18-123 m, radius about
     52.5 m, turning from +X towards +Y (right). Figure read to about 2 m: 5 %."""
     p = read_parafoil(TOGLIA).params
-    turn = dynamics.steady_turn(p, -1.0)  # full deflection = 20 deg; right minus left = -1
+    turn = trim_analysis.steady_turn(p, -1.0)  # full deflection = 20 deg; right minus left = -1
     assert turn.radius_m == pytest.approx(52.5, rel=0.05)
     assert turn.turn_rate_radps > 0.0
 
@@ -85,7 +86,7 @@ def test_heavy_cargo_trims_at_the_sources_angle_of_attack() -> None:
     27.85 deg, the alpha where its Cm0 + Cma alpha vanishes; printed to 4 figures (0.01 deg).
     Its speed, 17.70 m/s, is not a trim of the printed parameters (the weight needs 19.74 m/s
     with the canopy and payload drag as printed); the source does not call it one."""
-    t = dynamics.trim(read_parafoil(HEAVY).params)
+    t = trim_analysis.trim(read_parafoil(HEAVY).params)
     assert math.degrees(t.alpha_rad) == pytest.approx(math.degrees(math.atan2(8.27, 15.65)),
                                                       abs=0.01)  # fmt: skip
 
@@ -183,7 +184,7 @@ def test_scenario_flying_a_published_vehicle_derives_its_guidance() -> None:
     sc = load_scenario(ROOT / "scenarios" / "toglia2010_paraglider_montecarlo.yaml")
     g = sc.nominal.guidance
     vh = sc.trim_Vh_mps
-    turn = dynamics.steady_turn(sc.nominal.parafoil, 0.7)
+    turn = trim_analysis.steady_turn(sc.nominal.parafoil, 0.7)
     assert vh / turn.radius_m < math.radians(20)
     assert g.turn_radius_m == pytest.approx(turn.radius_m, rel=1e-12)
     assert sc.notes and "turn_radius_m" in sc.notes[0]

@@ -72,7 +72,7 @@ def maneuver_margin_m(scenario: Scenario) -> float:
     radius at full brake for a law without one [m]."""
     radius = getattr(scenario.nominal.guidance, "turn_radius_m", None)
     if not isinstance(radius, float):
-        from dropsim.truth.dynamics import steady_turn
+        from dropsim.truth.trim import steady_turn
 
         nom = scenario.nominal
         radius = float(steady_turn(nom.parafoil, nom.control.brake_limit).radius_m)

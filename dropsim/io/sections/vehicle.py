@@ -334,7 +334,7 @@ def read_parafoil(path: str | Path) -> VehicleFile:
 
 
 def _check_glides(r: FieldReader, params: ParafoilParams, key: str) -> None:
-    from dropsim.truth.dynamics import TrimError, trim
+    from dropsim.truth.trim import TrimError, trim
 
     try:
         trim(params)
@@ -391,7 +391,7 @@ def derive_guidance(
     TrimError
         If the vehicle has no trim glide or no steady turn at the planned brake.
     """
-    from dropsim.truth.dynamics import steady_turn, trim
+    from dropsim.truth.trim import steady_turn, trim
 
     glide = trim(parafoil)
     alt, north, east = wind.arrays(None)
@@ -429,7 +429,7 @@ def derived_guidance(
     absent = [k for k in DERIVED_GUIDANCE if k in law_fields and k not in given]
     if not absent:
         return guidance, ()
-    from dropsim.truth.dynamics import TrimError
+    from dropsim.truth.trim import TrimError
 
     try:
         derived = derive_guidance(parafoil, place.release_altitude_m, wind, assumed_towards_rad)
