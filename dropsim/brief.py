@@ -27,6 +27,9 @@ from dropsim.io.grid_refs import GridRef, grid_ref
 from dropsim.report import _table
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from matplotlib.artist import Artist
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
@@ -129,11 +132,12 @@ def draw_run_in(ax: Axes, window: ReleaseWindow, span_m: float) -> list[Any]:
 def card_map(
     scenario: Scenario, plan_dir: Path, doc: dict[str, Any], window: ReleaseWindow
 ) -> Figure:
-    """The plan's map (:func:`dropsim.plots.plan_plot`) with the run-in and its window."""
+    """The plan's map (:func:`dropsim.plots.plan_plot`) with the run-in and its window, and the
+    scenario's drop zone where it has one (:func:`dropsim.plots.draw_drop_zone`)."""
     import pyarrow.parquet as pq
 
     from dropsim.campaign.plan import TABLE
-    from dropsim.plots import plan_plot
+    from dropsim.plots import draw_drop_zone, plan_plot
 
     table = pq.read_table(Path(plan_dir) / TABLE).to_pandas()
     points = {
@@ -156,19 +160,25 @@ def card_map(
         release_altitude_m=nom.release_altitude_m,
         title=f"{scenario.name}: run-in and release window",
     )
-    add_run_in(fig, window, float(doc["regions"]["guided"]["bound"]["radius_m"]))
+    zone = scenario.drop_zone
+    hazards = [] if zone is None else [(f"hazard {h.name}", h.rings_ned) for h in zone.hazards]
+    handles = [] if zone is None else draw_drop_zone(fig.axes[0], zone.boundary.rings_ned, hazards)
+    add_run_in(fig, window, float(doc["regions"]["guided"]["bound"]["radius_m"]), handles)
     return fig
 
 
-def add_run_in(fig: Figure, window: ReleaseWindow, bound_radius_m: float) -> None:
+def add_run_in(
+    fig: Figure, window: ReleaseWindow, bound_radius_m: float, more: Sequence[Artist] = ()
+) -> None:
     """Draw the run-in and its window on a plan's map (:func:`dropsim.plots.plan_plot`'s
-    figure), across the bound searched, and add them to its legend."""
+    figure), across the bound searched, and add them to its legend (after ``more``, other
+    artists drawn on the map)."""
     ax = fig.axes[0]
     handles = draw_run_in(ax, window, 1.2 * bound_radius_m)
     legend = ax.get_legend()
     old = list(legend.legend_handles) if legend is not None else []
     ax.legend(
-        handles=[*old, *handles],
+        handles=[*old, *more, *handles],
         loc="upper center",
         bbox_to_anchor=(0.5, -0.09),
         ncol=2,

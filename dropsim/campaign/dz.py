@@ -13,12 +13,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
 from dropsim.campaign.plan.points import CI_LEVEL, wilson_interval
+from dropsim.frames import ned_to_target
 from dropsim.io.dz_polygons import (
     BOUNDARY_COLOUR,
     HAZARD_COLOUR,
@@ -26,6 +27,13 @@ from dropsim.io.dz_polygons import (
     DropZone,
     DropZoneOutcome,
 )
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from dropsim.scenario import Scenario
+
+    FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -204,6 +212,19 @@ def stored_drop_zone(results: Path, scenario_text: str) -> DropZone | None:
     dropsim.io.fields.ScenarioError, dropsim.io.atomic.ResultsError
         The stored scenario or its copies cannot be read (one line).
     """
+    sc = stored_zone_scenario(results, scenario_text)
+    return None if sc is None else sc.drop_zone
+
+
+def stored_zone_scenario(results: Path, scenario_text: str) -> Scenario | None:
+    """A campaign's stored scenario when it has a drop zone, built from the copies its
+    folder keeps of its input files (``None`` when it has no ``dz:`` section).
+
+    Raises
+    ------
+    dropsim.io.fields.ScenarioError, dropsim.io.atomic.ResultsError
+        The stored scenario or its copies cannot be read (one line).
+    """
     if not names_drop_zone(scenario_text):
         return None
     from dropsim.io.campaign_folder import read_input_copies
@@ -211,7 +232,25 @@ def stored_drop_zone(results: Path, scenario_text: str) -> DropZone | None:
 
     path = Path(results)
     copies = read_input_copies(path if path.is_dir() else path.parent)
-    return scenario_from_stored_text(scenario_text, str(results), copies=copies).drop_zone
+    return scenario_from_stored_text(scenario_text, str(results), copies=copies)
+
+
+def target_frame_zone(
+    zone: DropZone, target_north_m: float, target_east_m: float, wind_towards_rad: float
+) -> tuple[list[FloatArray], list[tuple[str, list[FloatArray]]]]:
+    """A drop zone's rings in the assumed-wind target frame (:func:`dropsim.frames.ned_to_target`),
+    each of shape (k, 2), (down range, cross range) [m], as :func:`dropsim.plots.cep_plot`
+    draws them: the boundary's, and each hazard's labelled ``hazard <file>``."""
+
+    def rings(area: Area) -> list[FloatArray]:
+        out: list[FloatArray] = []
+        for ring in area.rings_ned:
+            x, y = ned_to_target(ring[:, 0], ring[:, 1], target_north_m, target_east_m,
+                                 wind_towards_rad)  # fmt: skip
+            out.append(np.column_stack([x, y]))
+        return out
+
+    return rings(zone.boundary), [(f"hazard {h.name}", rings(h)) for h in zone.hazards]
 
 
 # -- maps ------------------------------------------------------------------------------------------

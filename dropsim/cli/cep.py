@@ -13,6 +13,7 @@ from dropsim.cli._common import EXIT_OUTPUT_ERROR, fail
 if TYPE_CHECKING:
     import pandas as pd
 
+    from dropsim.plots.dispersion import TargetFrameZone
     from dropsim.summaries import DispersionStats
 
 #: Format of a plot whose file name has no extension (written to exactly that name).
@@ -90,27 +91,34 @@ def cep(
         print(
             f"{table.partial}: statistics of the drops finished so far (the campaign is unfinished)"
         )
-    for line in [*stats.lines(about=about), *_drop_zone_lines(table)]:
+    zone_lines, zone = _drop_zone(table)
+    for line in [*stats.lines(about=about), *zone_lines]:
         print(line)
     if plot is not None:
-        _plot(table, stats, plot, about=about, colour_by_ratio=colour_by_ratio)
+        _plot(table, stats, plot, about=about, colour_by_ratio=colour_by_ratio, zone=zone)
     if csv is not None:
         _write_csv(table.df, csv)
 
 
-def _drop_zone_lines(table: _Table) -> list[str]:
-    """The p lines of a campaign with a drop zone (``dz:``; none without), from its folder's
-    copies of the polygon files; a stored scenario or copies that cannot be read fail with
-    one line."""
-    from dropsim.campaign.dz import drop_zone_summary, stored_drop_zone
+def _drop_zone(table: _Table) -> tuple[list[str], TargetFrameZone | None]:
+    """The p lines of a campaign with a drop zone (``dz:``; none without) and its polygons in
+    the table's target frame (for the plot), from its folder's copies of the polygon files;
+    a stored scenario or copies that cannot be read fail with one line."""
+    from dropsim.campaign.dz import drop_zone_summary, stored_zone_scenario, target_frame_zone
     from dropsim.io.atomic import ResultsError
     from dropsim.io.fields import ScenarioError
 
     try:
-        zone = stored_drop_zone(table.path, table.scenario_text)
+        sc = stored_zone_scenario(table.path, table.scenario_text)
     except (ScenarioError, ResultsError) as exc:
         fail(f"dz: {exc}")
-    return [] if zone is None else drop_zone_summary(zone, table.df).lines()
+    if sc is None or sc.drop_zone is None:
+        return [], None
+    nom = sc.nominal
+    rings = target_frame_zone(
+        sc.drop_zone, nom.target_north_m, nom.target_east_m, nom.assumed_wind_towards_rad
+    )
+    return drop_zone_summary(sc.drop_zone, table.df).lines(), rings
 
 
 def _check_plot_format(plot: Path) -> None:
@@ -165,9 +173,15 @@ def _read(results: Path) -> _Table:
 
 
 def _plot(
-    table: _Table, stats: DispersionStats, plot: Path, *, about: str, colour_by_ratio: bool
+    table: _Table,
+    stats: DispersionStats,
+    plot: Path,
+    *,
+    about: str,
+    colour_by_ratio: bool,
+    zone: TargetFrameZone | None,
 ) -> None:
-    """The dispersion plot and the miss histogram beside it."""
+    """The dispersion plot (with the drop zone, if any) and the miss histogram beside it."""
     from dropsim.io.scenario_identity import name_and_wind_heading
     from dropsim.plots import cep_plot, miss_histogram
 
@@ -191,6 +205,7 @@ def _plot(
             scenario_name=name,
             wind_towards_rad=wind_heading,
             colour_by=df[ratio_column].to_numpy(dtype=float) if colour_by_ratio else None,
+            drop_zone=zone,
         ).savefig(plot, dpi=150, format=fmt)
         landed = df["status"].to_numpy() == "landed"
         miss_histogram(

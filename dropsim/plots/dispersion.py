@@ -10,6 +10,7 @@ horizontal axis, down range up the vertical axis.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -20,9 +21,16 @@ from numpy.typing import ArrayLike, NDArray
 
 from dropsim.errors import ParameterError
 from dropsim.plots._common import axes_of, finite_pairs, north_arrow, target_frame_axes
+from dropsim.plots.dz import draw_drop_zone
 from dropsim.summaries import DispersionStats
 
-__all__ = ["cep_plot", "miss_histogram"]
+__all__ = ["TargetFrameZone", "cep_plot", "miss_histogram"]
+
+#: A drop zone in the target frame: the boundary's rings and each hazard's (label, rings),
+#: every ring an array of shape (k, 2) of (down range, cross range) [m].
+TargetFrameZone = tuple[
+    Sequence[NDArray[np.float64]], Sequence[tuple[str, Sequence[NDArray[np.float64]]]]
+]
 
 
 def cep_plot(
@@ -37,6 +45,7 @@ def cep_plot(
     wind_towards_rad: float | None = None,
     colour_by: ArrayLike | None = None,
     colour_label: str = "wind-to-airspeed ratio W/Vh [-]",
+    drop_zone: TargetFrameZone | None = None,
     ax: Axes | None = None,
 ) -> Figure:
     """Impact dispersion with the target, the CEP circle and the containment ellipses.
@@ -68,6 +77,10 @@ def cep_plot(
         points by, with a colour bar; None: one colour.
     colour_label : str
         Label of that colour bar.
+    drop_zone : (boundary rings, hazards) or None
+        A drop zone to draw under the impacts (:func:`dropsim.plots.dz.draw_drop_zone`): the
+        boundary's rings and each hazard's (label, rings), every ring of shape (k, 2) in the
+        target frame, (down range, cross range) [m]; None: no drop zone.
     ax : matplotlib.axes.Axes or None
         Axes to draw on; a new figure when None.
 
@@ -85,6 +98,8 @@ def cep_plot(
     y_all = np.asarray(crossrange_m, dtype=float)
     x, y = finite_pairs(x_all, y_all)
     fig, ax = axes_of(ax, (7.2, 6.4) if colour_by is not None else (6.4, 6.4))
+    if drop_zone is not None:
+        draw_drop_zone(ax, *drop_zone)
     _impacts(fig, ax, x_all, y_all, x, y, colour_by, colour_label)
     ax.plot(0.0, 0.0, marker="+", color="black", ms=14, mew=2, ls="", label="target", zorder=4)
     has_mpi = math.isfinite(stats.mpi_x_m) and math.isfinite(stats.mpi_y_m)

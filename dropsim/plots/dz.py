@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
@@ -58,13 +59,7 @@ def drop_zone_plot(
         fig = owner
     north = np.asarray(impact_north_m, dtype=float)
     east = np.asarray(impact_east_m, dtype=float)
-    for i, ring in enumerate(boundary_rings_ned):
-        ax.plot(ring[:, 1], ring[:, 0], color=BOUNDARY_COLOUR, lw=2.0,
-                label="boundary" if i == 0 else None, zorder=2)  # fmt: skip
-    for label, rings in hazards:
-        for k, ring in enumerate(rings):
-            ax.fill(ring[:, 1], ring[:, 0], color=HAZARD_COLOUR, alpha=0.35, lw=1.5,
-                    ec=HAZARD_COLOUR, label=label if k == 0 else None, zorder=2)  # fmt: skip
+    draw_drop_zone(ax, boundary_rings_ned, hazards)
     ok = np.isfinite(north) & np.isfinite(east)
     ax.scatter(east[ok], north[ok], s=10, color="tab:blue", alpha=0.7, linewidths=0,
                label=f"impacts ({int(ok.sum())})", zorder=3)  # fmt: skip
@@ -80,6 +75,40 @@ def drop_zone_plot(
     ax.set_title(title or "Impacts on the drop zone")
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), fontsize="small", framealpha=0.9)
     return fig
+
+
+def draw_drop_zone(
+    ax: Axes,
+    boundary_rings: Sequence[NDArray[np.float64]],
+    hazards: Sequence[tuple[str, Sequence[NDArray[np.float64]]]],
+) -> list[Artist]:
+    """Draw a drop zone's boundary (outlined) and hazards (filled) into ``ax``.
+
+    Each ring is an array of shape (k, 2) of (vertical, horizontal) plot coordinates [m]:
+    (north, east) on a map of the site's NED frame, (down range, cross range) on a plot of
+    the assumed-wind target frame (:func:`dropsim.plots.cep_plot`).
+
+    Each artist's ``gid`` names it (``dz_boundary_<ring>``, ``dz_hazard_<hazard>_<ring>``;
+    an SVG keeps them as element ids).
+
+    Returns
+    -------
+    list of matplotlib.artist.Artist
+        The labelled artists ("boundary", then one per hazard), for a legend.
+    """
+    labelled: list[Artist] = []
+    for i, ring in enumerate(boundary_rings):
+        (line,) = ax.plot(ring[:, 1], ring[:, 0], color=BOUNDARY_COLOUR, lw=2.0,
+                          label="boundary" if i == 0 else None, zorder=2,
+                          gid=f"dz_boundary_{i}")  # fmt: skip
+        labelled += [line] if i == 0 else []
+    for j, (label, rings) in enumerate(hazards):
+        for k, ring in enumerate(rings):
+            (patch,) = ax.fill(ring[:, 1], ring[:, 0], color=HAZARD_COLOUR, alpha=0.35, lw=1.5,
+                               ec=HAZARD_COLOUR, label=label if k == 0 else None, zorder=2,
+                               gid=f"dz_hazard_{j}_{k}")  # fmt: skip
+            labelled += [patch] if k == 0 else []
+    return labelled
 
 
 def _contours(ax: Axes, terrain: tuple[ArrayLike, ArrayLike, ArrayLike], step_m: float) -> None:

@@ -15,11 +15,15 @@ import subprocess
 from pathlib import Path
 
 import mgrs
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 from _support import ROOT
+from matplotlib.lines import Line2D
 from typer.testing import CliRunner
 
+from dropsim.brief import card_map
+from dropsim.campaign.plan import read_plan_of
 from dropsim.campaign.release_window import WindowError, plan_window, scenario_run_in
 from dropsim.cli import app
 from dropsim.io.scenario_reader import load_scenario
@@ -89,6 +93,43 @@ def test_card_positions_are_the_plans_through_the_mgrs_library(
     # self-contained: the only image is inline, nothing is fetched
     assert re.findall(r'src="([a-z]+):', page) == ["data"]
     assert "http" not in page.replace("http-equiv", "")
+
+
+def test_card_map_draws_the_scenarios_drop_zone(planned: tuple[Path, Path], tmp_path: Path) -> None:
+    scenario, plan_dir = planned
+    plain = load_scenario(scenario)
+    doc = read_plan_of(plain, plan_dir)
+    window = plan_window(plain, plan_dir, doc)
+    assert all(
+        a.get_gid() is None for a in card_map(plain, plan_dir, doc, window).axes[0].get_children()
+    )
+    # the same scenario with the example site's drop zone (same site and target)
+    dz = ROOT / "scenarios" / "dz"
+    with_dz = tmp_path / "with_dz.yaml"
+    with_dz.write_text(
+        scenario.read_text() + f"dz: {{boundary: {dz / 'example_site_boundary.geojson'}, "
+        f"hazards: [{dz / 'example_site_road.geojson'}, {dz / 'example_site_shed.kml'}]}}\n"
+    )
+    sc = load_scenario(with_dz)
+    assert sc.drop_zone is not None
+    fig = card_map(sc, plan_dir, doc, window)
+    ax = fig.axes[0]
+    drawn = {a.get_gid(): a for a in ax.get_children() if a.get_gid()}
+    assert set(drawn) == {"dz_boundary_0", "dz_hazard_0_0", "dz_hazard_1_0"}
+    # in the map's NED frame: east across, north up
+    boundary = drawn["dz_boundary_0"]
+    assert isinstance(boundary, Line2D)
+    ring = sc.drop_zone.boundary.rings_ned[0]
+    assert np.array_equal(boundary.get_xdata(), ring[:, 1])
+    assert np.array_equal(boundary.get_ydata(), ring[:, 0])
+    legend = ax.get_legend()
+    assert legend is not None
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert "boundary" in labels
+    assert [f"hazard {h.name}" for h in sc.drop_zone.hazards] == [
+        t for t in labels if t.startswith("hazard ")
+    ]
+    fig.savefig(tmp_path / "card_map.png", dpi=80)
 
 
 def test_card_of_another_scenario_or_without_a_speed_is_one_line(

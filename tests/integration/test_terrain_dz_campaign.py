@@ -8,16 +8,19 @@ from __future__ import annotations
 
 import json
 import shutil
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 from _support import ROOT
+from matplotlib.path import Path as MplPath
 from typer.testing import CliRunner
 
-from dropsim.campaign.dz import drop_zone_summary
+from dropsim.campaign.dz import drop_zone_summary, target_frame_zone
 from dropsim.cli import app
+from dropsim.frames import target_to_ned
 from dropsim.io.campaign_folder import read_input_copies
 from dropsim.io.scenario_reader import load_scenario
 
@@ -94,6 +97,37 @@ def test_the_map_draws_the_boundary_and_the_hazards(campaign: Path) -> None:
     assert [f["properties"]["kind"] for f in dz] == ["dz_boundary", "dz_hazard", "dz_hazard"]
     assert all(f["geometry"]["type"] == "Polygon" for f in dz)
     assert dz[0]["properties"]["line"].startswith("p(inside the boundary) = ")
+
+
+@pytest.mark.slow
+def test_the_cep_plot_draws_the_drop_zone_in_the_tables_target_frame(
+    campaign: Path, tmp_path: Path
+) -> None:
+    plot = tmp_path / "cep.svg"
+    res = runner.invoke(app, ["cep", str(campaign), "--plot", str(plot)])
+    assert res.exit_code == 0, res.stderr
+    ids = {e.get("id") for e in ET.parse(plot).iter()}
+    assert {"dz_boundary_0", "dz_hazard_0_0", "dz_hazard_1_0"} <= ids
+    # the rings are in the frame of the table's misses: an impact is inside the boundary
+    # drawn in that frame exactly where the polygon geometry puts it inside in NED
+    sc = load_scenario(EXAMPLE)
+    zone, nom = sc.drop_zone, sc.nominal
+    assert zone is not None
+    boundary, hazards = target_frame_zone(
+        zone, nom.target_north_m, nom.target_east_m, nom.assumed_wind_towards_rad
+    )
+    assert [h[0] for h in hazards] == [f"hazard {h.name}" for h in zone.hazards]
+    df = pd.read_parquet(campaign / "impacts.parquet")
+    misses = df[["miss_downwind_m", "miss_crosswind_m"]].to_numpy()
+    drawn = MplPath(boundary[0]).contains_points(misses)
+    inside = zone.boundary.contains(df["impact_north_m"].to_numpy(), df["impact_east_m"].to_numpy())
+    assert np.array_equal(drawn, inside)
+    for ring_xy, ring_ned in zip(boundary, zone.boundary.rings_ned, strict=True):
+        north, east = target_to_ned(
+            ring_xy[:, 0], ring_xy[:, 1], nom.target_north_m, nom.target_east_m,
+            nom.assumed_wind_towards_rad,
+        )  # fmt: skip
+        assert np.allclose(np.column_stack([north, east]), ring_ned, rtol=0, atol=1e-9)
 
 
 @pytest.mark.slow
