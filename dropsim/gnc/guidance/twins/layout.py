@@ -37,3 +37,8 @@ N_OUT = 6
 MAX_EVENTS = 8
 #: The event names, in the order of their codes (the same tuple as dropsim.sim.EVENT_NAMES).
 EVENT_CODES = ("release", "em_skipped", "unreachable", "em_exit", "tip", "fa_start", "impact")
+
+
+class TwinUnsupported(Exception):
+    """A law, option or input the compiled twins do not cover: the drop flies in Python
+    (``engine="auto"``), or ``engine="compiled"`` refuses it with this reason."""
