@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -38,7 +39,7 @@ from dropsim.truth.actuator import Servo, ServoSettings
 from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.deployment import Deployment
 from dropsim.truth.parafoil import ParafoilParams
-from dropsim.truth.sensors import SensorBiases, SensorErrors, SensorSampler
+from dropsim.truth.sensors import N_CHANNELS, SensorBiases, SensorErrors, SensorSampler
 from dropsim.truth.terrain import Terrain, TerrainExtentError
 from dropsim.truth.wind import GustProfile, ProfileWind, RampWind, with_gusts
 
@@ -520,8 +521,19 @@ def _state_ok(x: list[float]) -> bool:
     )
 
 
+#: How a drop is flown: ``"python"``, the loop of this module (any law, and the only one that
+#: records a trajectory); ``"compiled"``, one numba call (:mod:`dropsim.drop_kernel`) for the
+#: built-in laws; ``"auto"``, compiled where every part has a twin, else Python. The tables
+#: are the same either way (tests/integration/test_compiled_drop.py).
+ENGINES = ("python", "compiled", "auto")
+
+
 def simulate_drop(
-    config: DropConfig, rng: np.random.Generator, *, record: bool = False
+    config: DropConfig,
+    rng: np.random.Generator,
+    *,
+    record: bool = False,
+    engine: Literal["python", "compiled", "auto"] = "auto",
 ) -> DropResult:
     """Fly one drop from release (or from the TIP) to impact.
 
@@ -532,7 +544,10 @@ def simulate_drop(
         Source of the per-sample sensor noise (the drop's ``sensors`` stream).
     record : bool
         Keep time histories (at the control period) in ``DropResult.trajectory``, a
-        :class:`~dropsim.trajectory.Trajectory`.
+        :class:`~dropsim.trajectory.Trajectory` (always flown by the Python loop).
+    engine : {"auto", "python", "compiled"}
+        Which loop flies the drop (:data:`ENGINES`); the result is the same. ``"compiled"``
+        raises a :class:`~dropsim.errors.ParameterError` for a law without a compiled twin.
 
     Returns
     -------
@@ -542,6 +557,12 @@ def simulate_drop(
         status with its message.
     """
     biases = config.sensor_biases if config.sensor_biases is not None else SensorBiases.zero()
+    if engine != "python" and not record:
+        if engine not in ENGINES:
+            raise ParameterError("engine", f"expected one of {', '.join(ENGINES)}, got {engine!r}")
+        compiled = _compiled_drop(config, biases, rng, required=engine == "compiled")
+        if compiled is not None:
+            return compiled
     sampler = SensorSampler(config.sensors, biases, rng)
     try:
         return _fly(config, sampler, record)
@@ -567,18 +588,7 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
         prior_airspeed_h_mps=cfg.prior_airspeed_h_mps or trim.Vh_mps,
         prior_sink_rate_mps=cfg.prior_sink_rate_mps or trim.Vv_mps,
     )
-    context = GuidanceContext(
-        target_north_m=cfg.target_north_m,
-        target_east_m=cfg.target_east_m,
-        assumed_wind_towards_rad=cfg.assumed_wind_towards_rad,
-        horizon_steps=controller.horizon_steps,
-        control_period_s=st.control_period_s,
-        start=cfg.start,
-        forecast=None
-        if cfg.forecast_wind is None
-        else WindForecast(*cfg.forecast_wind.arrays(None)),
-        wind_estimate_lag_s=cfg.navigation.wind_lag_s(st.control_period_s, trim.Vh_mps),
-    )
+    context = _guidance_context(cfg, controller.horizon_steps, trim)
     law = cfg.law.cls(cfg.guidance, context)
     fsw = FlightSoftware(navigator, law, controller)
     servo = None if cfg.actuator is None else Servo(cfg.actuator)
@@ -805,3 +815,159 @@ def _record(
     )
     if out.plan is not None:  # a final turn planned at this sample, NED
         rec.add_plan(out.plan.time_s, out.plan.north_m, out.plan.east_m)
+
+
+#: Sensor samples drawn at a time for the compiled drop (a paper drop takes about 400).
+_NOISE_BLOCK = 128
+
+
+def _compiled_drop(
+    cfg: DropConfig, biases: SensorBiases, rng: np.random.Generator, *, required: bool
+) -> DropResult | None:
+    """The drop flown by :func:`dropsim.drop_kernel.fly`, or ``None`` where it must be flown
+    by the Python loop (a law without a twin under ``"auto"``; a condition the Python loop
+    turns into an error row, in which case ``rng`` is set back to where it was)."""
+    from dropsim import drop_kernel as K
+    from dropsim.gnc.guidance.twins.dispatch import twin_for
+    from dropsim.gnc.guidance.twins.layout import TwinUnsupported
+
+    trim = _trim(cfg.parafoil)
+    controller = _controller(*_controller_key(cfg))
+    context = _guidance_context(cfg, controller.horizon_steps, trim)
+    cfg.law.cls(cfg.guidance, context)  # the Python law's own checks, and its errors
+    try:
+        law_code, lp, lm = twin_for(cfg.law.cls, cfg.guidance, context)
+    except TwinUnsupported as exc:
+        if required:
+            raise ParameterError("engine", f"'compiled' cannot fly this drop: {exc}") from None
+        return None
+    start = rng.bit_generator.state
+    result = _fly_kernel(cfg, K, law_code, lp, lm, controller, trim, biases, rng)
+    if result is None:  # re-flown by the Python loop from the same stream
+        rng.bit_generator.state = start
+    return result
+
+
+def _guidance_context(
+    cfg: DropConfig, horizon_steps: int, trim: trim_analysis.Trim
+) -> GuidanceContext:
+    """The mission the law flies (as ``_fly`` builds it)."""
+    st = cfg.sim
+    return GuidanceContext(
+        target_north_m=cfg.target_north_m,
+        target_east_m=cfg.target_east_m,
+        assumed_wind_towards_rad=cfg.assumed_wind_towards_rad,
+        horizon_steps=horizon_steps,
+        control_period_s=st.control_period_s,
+        start=cfg.start,
+        forecast=None
+        if cfg.forecast_wind is None
+        else WindForecast(*cfg.forecast_wind.arrays(None)),
+        wind_estimate_lag_s=cfg.navigation.wind_lag_s(st.control_period_s, trim.Vh_mps),
+    )
+
+
+def _fly_kernel(
+    cfg: DropConfig,
+    K: types.ModuleType,
+    law_code: int,
+    lp: FloatArray,
+    lm: FloatArray,
+    controller: MpcController,
+    trim: trim_analysis.Trim,
+    biases: SensorBiases,
+    rng: np.random.Generator,
+) -> DropResult | None:
+    """The loop of :func:`_compiled_drop`: the kernel's calls and what Python does between
+    them (noise blocks, the wind table at the TIP), then the result as ``_fly`` makes it."""
+    st = cfg.sim
+    plant = _plant(cfg.flown_parafoil)
+    wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(None), cfg.gusts))
+    density = density_table(cfg) or plant._density
+    w0n, w0e = wind_table.at(cfg.release_altitude_m)
+    state = release_state(cfg, w0n, w0e)
+    terrain = cfg.terrain
+    _check_release_over_terrain(terrain, state)
+    navigator = Navigator(
+        cfg.navigation,
+        prior_wind_ned_mps=cfg.prior_wind_ned_mps or (0.0, 0.0),
+        prior_airspeed_h_mps=cfg.prior_airspeed_h_mps or trim.Vh_mps,
+        prior_sink_rate_mps=cfg.prior_sink_rate_mps or trim.Vv_mps,
+    )
+    s = np.zeros(K.N_SET)
+    s[K.S_DT] = st.dt_s
+    s[K.S_PERIOD] = st.control_period_s
+    s[K.S_MAX_TIME] = st.max_time_s
+    s[K.S_FOLLOWS_TIP] = float(bool(cfg.wind.follows_guidance_tip))
+    if cfg.actuator is not None:
+        a = cfg.actuator
+        s[K.S_HAS_SERVO] = 1.0
+        s[K.S_SERVO_GAIN] = (
+            1.0 if a.time_constant_s == 0.0 else -math.expm1(-st.dt_s / a.time_constant_s)
+        )
+        s[K.S_SERVO_MAX_STEP] = (
+            math.inf if a.rate_limit_per_s is None else a.rate_limit_per_s * st.dt_s
+        )
+    s[K.S_MIN_SINK] = navigator._min_sink
+    s[K.S_CONVERGED_VAR] = navigator._converged_var
+    s[K.S_MPC_G_SUM] = controller._g_sum
+    s[K.S_MPC_LIMIT] = controller._limit
+    empty = np.zeros(2)
+    tn, te, th = empty, empty, np.zeros((2, 2))
+    if terrain is not None:
+        s[K.S_HAS_TERRAIN] = 1.0
+        s[K.S_TERRAIN_HIGHEST] = terrain.highest_m
+        tn, te, th = terrain.north_m, terrain.east_m, terrain.height_m
+    ctl = np.zeros(K.N_CTL)
+    n_sub = round(st.control_period_s / st.dt_s)
+    buf = np.empty((n_sub + 1, dynamics.N_STATES))
+    one = np.empty((2, dynamics.N_STATES))
+    held = np.empty(n_sub)
+    drop_events = np.empty((K.MAX_DROP_EVENTS, K.N_EVENT_COLUMNS))
+    events: list[PhaseEvent] = [_event("release", 0.0, state)]
+    noise_sigmas = cfg.sensors._noise
+    before = rng.bit_generator.state
+    noise = rng.standard_normal((_NOISE_BLOCK, N_CHANNELS))
+    noise *= noise_sigmas
+    noise += biases.values
+    while True:
+        code = K.fly(
+            state, ctl, s, noise, plant._packed, wind_table.altitude_m, wind_table.north_mps,
+            wind_table.east_mps, density.altitude_m, density.density_kgpm3, tn, te, th,
+            navigator._x, navigator._c, law_code, lp, lm, controller._g, controller._h, buf,
+            one, held, drop_events,
+        )  # fmt: skip
+        if code == K.NEED_NOISE:
+            before = rng.bit_generator.state
+            noise = rng.standard_normal((_NOISE_BLOCK, N_CHANNELS))
+            noise *= noise_sigmas
+            noise += biases.values
+            ctl[K.C_NOISE_NEXT] = 0.0
+            continue
+        if code == K.NEED_TIP_WIND:
+            tip_alt = float(ctl[K.C_TIP_ALT])
+            wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(tip_alt), cfg.gusts))
+            continue
+        break
+    if code == K.FALLBACK:
+        return None
+    used = int(ctl[K.C_NOISE_NEXT])  # SensorSampler.close: the stream just after the samples
+    if used < _NOISE_BLOCK:
+        rng.bit_generator.state = before
+        rng.standard_normal((used, N_CHANNELS))
+    for row in drop_events[: int(ctl[K.C_N_EVENTS])]:
+        name = EVENT_NAMES[int(row[0])]
+        events.append(PhaseEvent(name, float(row[1]), float(row[2]), float(row[3]), float(row[4])))
+    t = float(ctl[K.C_T])
+    if code == K.DIVERGED:
+        return _failed("diverged", f"plant state diverged at t = {t:.1f} s", events)
+    if code == K.TIMEOUT:
+        return _failed(
+            "timeout",
+            f"still airborne at {-state[dynamics.IX_D]:.0f} m after {st.max_time_s:.0f} s",
+            events,
+        )
+    n_done = int(ctl[K.C_N_DONE])
+    return _impact(
+        cfg, buf[n_done - 1], buf[n_done], t + (n_done - 1) * st.dt_s, st.dt_s, events, None
+    )
