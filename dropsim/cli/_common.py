@@ -81,6 +81,14 @@ def _one_line(message: object) -> str:
 BackendOption = Annotated[
     str, typer.Option("--backend", help="Parallel backend: loky (local) or dask.")
 ]
+EngineOption = Annotated[
+    str,
+    typer.Option(
+        "--engine",
+        help="Drop loop: compiled (built-in laws), python (any law), or auto (compiled "
+        "where it can). Results are the same.",
+    ),
+]
 SchedulerOption = Annotated[
     str | None,
     typer.Option(
@@ -90,14 +98,19 @@ SchedulerOption = Annotated[
 ]
 
 
-def check_parallel(jobs: int, backend: str = "loky", scheduler: str | None = None) -> None:
-    """One-line errors (exit 2) for ``--jobs``, ``--backend`` and ``--scheduler``."""
+def check_parallel(
+    jobs: int, backend: str = "loky", scheduler: str | None = None, engine: str = "auto"
+) -> None:
+    """One-line errors (exit 2) for ``--jobs``, ``--backend``, ``--scheduler`` and
+    ``--engine``."""
     if jobs == 0:
         fail("--jobs: expected a non-zero integer (-1: every core)")
     if backend not in ("loky", "dask"):
         fail(f"--backend: expected 'loky' or 'dask', got {backend!r}")
     if scheduler is not None and backend != "dask":
         fail("--scheduler: only used with --backend dask")
+    if engine not in ("auto", "python", "compiled"):
+        fail(f"--engine: expected 'auto', 'python' or 'compiled', got {engine!r}")
 
 
 PluginOption = Annotated[

@@ -72,6 +72,8 @@ class CampaignOptions:
         Continue what the output folder holds.
     quiet : bool
         No notices, progress or summary.
+    engine : {"auto", "python", "compiled"}
+        The drop loop (:data:`dropsim.sim.ENGINES`); not part of any result.
     """
 
     jobs: int
@@ -79,17 +81,20 @@ class CampaignOptions:
     scheduler: str | None = None
     resume: bool = False
     quiet: bool = False
+    engine: str = "auto"
 
     def __post_init__(self) -> None:
-        check_parallel(self.jobs, self.backend, self.scheduler)
+        check_parallel(self.jobs, self.backend, self.scheduler, self.engine)
 
     def keywords(self) -> dict[str, Any]:
-        """``jobs``, ``backend``, ``scheduler`` and ``resume`` as the library takes them."""
+        """``jobs``, ``backend``, ``scheduler``, ``resume`` and ``engine`` as the library
+        takes them."""
         return {
             "jobs": self.jobs,
             "backend": self.backend,
             "scheduler": self.scheduler,
             "resume": self.resume,
+            "engine": self.engine,
         }
 
 

@@ -11,6 +11,7 @@ import typer
 from dropsim.cli._common import (
     MAX_DROPS,
     MAX_ROOT_SEED,
+    EngineOption,
     PluginOption,
     check_address_space,
     fail,
@@ -65,6 +66,7 @@ def budget(
     drops: _DropsOption = None,
     seed: _SeedOption = None,
     jobs: JobsOption = -1,
+    engine: EngineOption = "auto",
     out: _OutOption = None,
     resume: _ResumeOption = False,
     strict: StrictOption = False,
@@ -84,7 +86,7 @@ def budget(
         fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
     if seed is not None and not 0 <= seed <= MAX_ROOT_SEED:
         fail(f"--seed: expected 0 <= seed <= 2**63 - 1, got {seed}")
-    options = CampaignOptions(jobs=jobs, resume=resume)
+    options = CampaignOptions(jobs=jobs, resume=resume, engine=engine)
     from dropsim.campaign.budget import run_budget
     from dropsim.io.scenario_reader import load_scenario
 
@@ -99,6 +101,7 @@ def budget(
             n_drops=sc.campaign.n_drops if drops is None else drops,
             root_seed=root_seed_of(seed, sc.campaign.root_seed),
             jobs=options.jobs,
+            engine=options.engine,
             out_dir=out_dir,
             resume=options.resume,
             on_variant=_report_variant,

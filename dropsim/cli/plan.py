@@ -17,6 +17,7 @@ from dropsim.cli._common import (
     EXIT_OUTPUT_ERROR,
     MAX_ROOT_SEED,
     BackendOption,
+    EngineOption,
     PluginOption,
     SchedulerOption,
     check_address_space,
@@ -308,6 +309,7 @@ def plan(
     jobs: JobsOption = -1,
     backend: BackendOption = "loky",
     scheduler: SchedulerOption = None,
+    engine: EngineOption = "auto",
     resume: _ResumeOption = False,
     quiet: _QuietOption = False,
     strict: StrictOption = False,
@@ -323,7 +325,12 @@ def plan(
     a mode's search stopped at --max-drops.
     """
     options = CampaignOptions(
-        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet
+        jobs=jobs,
+        backend=backend,
+        scheduler=scheduler,
+        resume=resume,
+        quiet=quiet,
+        engine=engine,
     )
     _check_arguments(rays, update_wind, from_dir)
     settings = _settings(

@@ -11,6 +11,7 @@ from dropsim.cli._common import (
     EXIT_OUTPUT_ERROR,
     MAX_DROPS,
     BackendOption,
+    EngineOption,
     PluginOption,
     SchedulerOption,
     check_address_space,
@@ -98,6 +99,7 @@ def run(
     out: _OutOption = None,
     backend: BackendOption = "loky",
     scheduler: SchedulerOption = None,
+    engine: EngineOption = "auto",
     resume: _ResumeOption = False,
     force: _ForceOption = False,
     quiet: _QuietOption = False,
@@ -114,7 +116,12 @@ def run(
     if drops is not None and not 1 <= drops <= MAX_DROPS:
         fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
     options = CampaignOptions(
-        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet
+        jobs=jobs,
+        backend=backend,
+        scheduler=scheduler,
+        resume=resume,
+        quiet=quiet,
+        engine=engine,
     )
     _check_release(force, resume, release_at, plan_dir)
     from dropsim.campaign.runner import run_campaign

@@ -11,6 +11,7 @@ import typer
 from dropsim.cli._common import (
     EXIT_OUTPUT_ERROR,
     BackendOption,
+    EngineOption,
     PluginOption,
     SchedulerOption,
     check_address_space,
@@ -100,6 +101,7 @@ def sweep(
     out: _OutOption = None,
     backend: BackendOption = "loky",
     scheduler: SchedulerOption = None,
+    engine: EngineOption = "auto",
     resume: _ResumeOption = False,
     plot: _PlotOption = None,
     quiet: _QuietOption = False,
@@ -117,7 +119,12 @@ def sweep(
     if drops is not None and drops < 1:
         fail(f"--drops: expected an integer >= 1, got {drops}")
     options = CampaignOptions(
-        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet
+        jobs=jobs,
+        backend=backend,
+        scheduler=scheduler,
+        resume=resume,
+        quiet=quiet,
+        engine=engine,
     )
     from dropsim.campaign import sweep as _sweep
 

@@ -11,6 +11,7 @@ import typer
 from dropsim.cli._common import (
     MAX_ROOT_SEED,
     BackendOption,
+    EngineOption,
     PluginOption,
     SchedulerOption,
     fail,
@@ -91,6 +92,7 @@ def tune(
     out: _OutOption = None,
     backend: BackendOption = "loky",
     scheduler: SchedulerOption = None,
+    engine: EngineOption = "auto",
     resume: _ResumeOption = False,
     quiet: _QuietOption = False,
     strict: StrictOption = False,
@@ -111,7 +113,12 @@ def tune(
     _check_counts(drops=drops, trials=trials, fresh_drops=fresh_drops)
     _check_seeds(seed=seed, sampler_seed=sampler_seed)
     options = CampaignOptions(
-        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet
+        jobs=jobs,
+        backend=backend,
+        scheduler=scheduler,
+        resume=resume,
+        quiet=quiet,
+        engine=engine,
     )
     with exit_codes():
         goal = _tune.parse_objective(objective)
