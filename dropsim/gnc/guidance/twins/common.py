@@ -1,0 +1,224 @@
+"""Compiled twins of the scalar helpers the guidance laws share (:mod:`..common`,
+:func:`dropsim.frames.wrap_angle`, :mod:`..final_approach`), and of the Python builtins
+whose bits numba's own versions do not reproduce.
+
+Every function here is written operation for operation as its Python source, over the
+target-frame state array ``s`` (``layout.S_*``), so that the compiled laws give the same
+floats as the Python ones (tests/unit/test_twin_phases.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from dropsim.gnc.guidance.common import (
+    CROSS_TRACK_TIME_CONSTANT_S,
+    MAX_INTERCEPT_RAD,
+    MAX_TAILWIND_FRACTION,
+    RAMP_TURN_ABOVE_RAD,
+)
+from dropsim.gnc.guidance.final_approach import (
+    _FA_CROSS_TRACK_TIME_CONSTANT_S,
+    _FA_MAX_OFFSET_RAD,
+)
+from dropsim.gnc.guidance.twins.layout import S_PSI, S_VH, S_W, S_WC, S_X, S_Y
+
+FloatArray = NDArray[np.float64]
+
+__all__ = [
+    "CROSS_TRACK_TIME_CONSTANT_S",
+    "MAX_INTERCEPT_RAD",
+    "MAX_TAILWIND_FRACTION",
+    "RAMP_TURN_ABOVE_RAD",
+    "fa_offset_rad",
+    "final_approach",
+    "follow_line",
+    "line_heading",
+    "np_minimum",
+    "planning_wind_mps",
+    "py_hypot",
+    "py_max",
+    "py_min",
+    "turn_refs",
+    "wrap_angle",
+]
+
+_TWO_PI = 2.0 * math.pi
+# Veltkamp's splitting constant 2**27 + 1: x * it splits a double into two 26-bit halves.
+_SPLIT = 134217729.0
+# The smallest normal double; below 2**-1024 the scale 2**-e of py_hypot would overflow.
+_MIN_EXPONENT = -1023
+
+
+# -- Python's builtins ------------------------------------------------------------------------
+
+
+@numba.njit(cache=True, fastmath=False)
+def py_min(a: float, b: float) -> float:  # pragma: no cover - compiled
+    """Python's ``min(a, b)`` of two floats: ``a`` unless ``b < a`` (so a NaN first stays)."""
+    return b if b < a else a
+
+
+@numba.njit(cache=True, fastmath=False)
+def py_max(a: float, b: float) -> float:  # pragma: no cover - compiled
+    """Python's ``max(a, b)`` of two floats: ``a`` unless ``b > a``."""
+    return b if b > a else a
+
+
+@numba.njit(cache=True, fastmath=False)
+def py_hypot(x: float, y: float) -> float:  # pragma: no cover - compiled
+    """CPython 3.11's ``math.hypot(x, y)``, which is not the C library's: the squares are
+    summed exactly (Veltkamp splitting of the scaled components, compensated sums) and the
+    square root is corrected once by its residual, so the result is almost always the
+    correctly rounded one. numba's ``math.hypot`` calls the C library and differs in the
+    last bit on a few inputs in a thousand."""
+    ax = abs(x)
+    ay = abs(y)
+    found_nan = ax != ax or ay != ay
+    biggest = 0.0
+    if ax > biggest:
+        biggest = ax
+    if ay > biggest:
+        biggest = ay
+    if math.isinf(biggest):
+        return biggest
+    if found_nan:
+        return math.nan
+    if biggest == 0.0:
+        return biggest
+    max_e = math.frexp(biggest)[1]
+    csum = 1.0
+    frac1 = 0.0
+    if max_e < _MIN_EXPONENT:  # tiny components: divide by the largest instead of scaling
+        for v in (ax, ay):
+            t = v / biggest
+            t = t * t
+            old = csum
+            csum += t
+            frac1 += (old - csum) + t
+        return biggest * math.sqrt(csum - 1.0 + frac1)
+    scale = math.ldexp(1.0, -max_e)
+    frac2 = 0.0
+    frac3 = 0.0
+    for v in (ax, ay):
+        t = v * scale
+        split = t * _SPLIT
+        hi = split - (split - t)
+        lo = t - hi
+        sq = hi * hi
+        old = csum
+        csum += sq
+        frac1 += (old - csum) + sq
+        sq = 2.0 * hi * lo
+        old = csum
+        csum += sq
+        frac2 += (old - csum) + sq
+        frac3 += lo * lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2 + frac3))
+    split = h * _SPLIT
+    hi = split - (split - h)
+    lo = h - hi
+    sq = -hi * hi
+    old = csum
+    csum += sq
+    frac1 += (old - csum) + sq
+    sq = -2.0 * hi * lo
+    old = csum
+    csum += sq
+    frac2 += (old - csum) + sq
+    sq = -lo * lo
+    old = csum
+    csum += sq
+    frac3 += (old - csum) + sq
+    residual = csum - 1.0 + (frac1 + frac2 + frac3)
+    return (h + residual / (2.0 * h)) / scale
+
+
+@numba.njit(cache=True, fastmath=False)
+def np_minimum(a: float, b: float) -> float:  # pragma: no cover - compiled
+    """``np.minimum`` of two floats: a NaN on either side, else the smaller (``b`` on a tie,
+    which only tells ``0.0`` from ``-0.0``)."""
+    if a != a:
+        return a
+    if b != b:
+        return b
+    return a if a < b else b
+
+
+@numba.njit(cache=True, fastmath=False)
+def wrap_angle(angle_rad: float) -> float:  # pragma: no cover - compiled
+    """:func:`dropsim.frames.wrap_angle` of a float: to (-pi, pi] [rad] (numba's float ``%``
+    is Python's floored modulo)."""
+    return math.pi - (math.pi - angle_rad) % _TWO_PI
+
+
+# -- dropsim.gnc.guidance.common --------------------------------------------------------------
+
+
+@numba.njit(cache=True, fastmath=False)
+def planning_wind_mps(s: FloatArray) -> float:  # pragma: no cover - compiled
+    """:func:`~dropsim.gnc.guidance.common.planning_wind_mps` [m/s]."""
+    return py_min(s[S_W], MAX_TAILWIND_FRACTION * s[S_VH])
+
+
+@numba.njit(cache=True, fastmath=False)
+def line_heading(
+    s: FloatArray, direction_rad: float, offset_m: float
+) -> float:  # pragma: no cover - compiled
+    """:func:`~dropsim.gnc.guidance.common.line_heading` [rad]."""
+    c = math.cos(direction_rad)
+    sn = math.sin(direction_rad)
+    e = -s[S_X] * sn + (s[S_Y] - offset_m) * c
+    w_par_x = -s[S_W]
+    w_par_y = s[S_WC]
+    w_perp = -w_par_x * sn + w_par_y * c
+    sin_delta = (-e / CROSS_TRACK_TIME_CONSTANT_S - w_perp) / py_max(s[S_VH], 0.1)
+    lim = math.sin(MAX_INTERCEPT_RAD)
+    return direction_rad + math.asin(py_max(-lim, py_min(lim, sin_delta)))
+
+
+@numba.njit(cache=True, fastmath=False)
+def follow_line(
+    s: FloatArray, direction_rad: float, offset_m: float
+) -> float:  # pragma: no cover - compiled
+    """:func:`~dropsim.gnc.guidance.common.follow_line` [rad]."""
+    psi = line_heading(s, direction_rad, offset_m)
+    return s[S_PSI] + wrap_angle(psi - s[S_PSI])
+
+
+@numba.njit(cache=True, fastmath=False)
+def turn_refs(
+    s: FloatArray,
+    heading_rad: float,
+    direction: int,
+    turn_radius_m: float,
+    offsets_s: FloatArray,
+    out: FloatArray,
+) -> None:  # pragma: no cover - compiled
+    """:func:`~dropsim.gnc.guidance.common.turn_refs` into ``out`` (``len(offsets_s)``)."""
+    rate = py_max(s[S_VH], 1.0) / turn_radius_m
+    remaining = (direction * (heading_rad - s[S_PSI])) % _TWO_PI
+    for k in range(offsets_s.shape[0]):
+        out[k] = s[S_PSI] + direction * np_minimum(rate * offsets_s[k], remaining)
+
+
+# -- dropsim.gnc.guidance.final_approach ------------------------------------------------------
+
+
+@numba.njit(cache=True, fastmath=False)
+def fa_offset_rad(s: FloatArray) -> float:  # pragma: no cover - compiled
+    """:func:`~dropsim.gnc.guidance.final_approach.fa_offset_rad` [rad]."""
+    sin_delta = (s[S_Y] / _FA_CROSS_TRACK_TIME_CONSTANT_S + s[S_WC]) / py_max(s[S_VH], 0.1)
+    lim = math.sin(_FA_MAX_OFFSET_RAD)
+    return math.asin(py_max(-lim, py_min(lim, sin_delta)))
+
+
+@numba.njit(cache=True, fastmath=False)
+def final_approach(s: FloatArray) -> float:  # pragma: no cover - compiled
+    """:func:`~dropsim.gnc.guidance.final_approach.final_approach` [rad]."""
+    psi = -math.pi + fa_offset_rad(s)
+    return s[S_PSI] + wrap_angle(psi - s[S_PSI])
