@@ -43,6 +43,7 @@ __all__ = [
     "py_hypot",
     "py_max",
     "py_min",
+    "py_round",
     "turn_refs",
     "wrap_angle",
 ]
@@ -147,6 +148,14 @@ def np_minimum(a: float, b: float) -> float:  # pragma: no cover - compiled
     if b != b:
         return b
     return a if a < b else b
+
+
+@numba.njit(cache=True, fastmath=False)
+def py_round(x: float) -> float:  # pragma: no cover - compiled
+    """Python's ``round(x)`` of a finite float, as the float of the int it returns: to the
+    nearest, ties to even, and ``0`` never negative (``+ 0.0`` makes ``rint``'s ``-0.0``
+    ``0.0``). The caller checks ``x`` is finite (where ``round`` raises)."""
+    return np.rint(x) + 0.0
 
 
 @numba.njit(cache=True, fastmath=False)

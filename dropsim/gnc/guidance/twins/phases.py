@@ -42,6 +42,7 @@ from dropsim.gnc.guidance.twins.common import (
     py_hypot,
     py_max,
     py_min,
+    py_round,
     turn_refs,
     wrap_angle,
 )
@@ -223,7 +224,7 @@ def crt_refs(
     turns = (s[S_PSI] - refs_out[0]) / _TWO_PI
     if not math.isfinite(turns):
         return 1
-    shift = _TWO_PI * np.rint(turns)  # round(): to the nearest, ties to even
+    shift = _TWO_PI * py_round(turns)
     for k in range(offsets_s.shape[0]):
         refs_out[k] = refs_out[k] + shift
     return 0
