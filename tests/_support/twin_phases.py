@@ -10,6 +10,7 @@ the test's Python reference builds too.
 
 from __future__ import annotations
 
+import itertools
 import sys
 from collections.abc import Mapping
 from pathlib import Path
@@ -18,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dropsim.gnc.guidance.twins import common, frame_state, phases, spiral, unguided
-from dropsim.gnc.guidance.twins.layout import MAX_EVENTS, N_OUT, N_S
+from dropsim.gnc.guidance.twins.layout import MAX_EVENTS, N_OUT, N_S, O_FAIL, S_PSI
 
 FloatArray = NDArray[np.float64]
 
@@ -48,51 +49,7 @@ def evaluate(inputs: Mapping[str, FloatArray]) -> dict[str, FloatArray]:
     - ``<law>_lp_<d>``, ``<law>_lm_<d>``, ``<law>_est_<d>`` (T, N_EST), ``<law>_h_<d>``: a law
       replayed over the estimates of drop ``d`` from its packed parameters and memory.
     """
-    states = inputs["states"]
-    n = states.shape[0]
-    h = OFFSETS_S.shape[0]
-    res: dict[str, FloatArray] = {}
-    res["planning_wind"] = np.array([common.planning_wind_mps(s) for s in states])
-    res["fa_offset"] = np.array([common.fa_offset_rad(s) for s in states])
-    res["final_approach"] = np.array([common.final_approach(s) for s in states])
-    res["line_heading"] = np.array(
-        [[common.line_heading(s, d, o) for d, o in LINES] for s in states]
-    ).reshape(n, len(LINES))
-    res["follow_line"] = np.array(
-        [[common.follow_line(s, d, o) for d, o in LINES] for s in states]
-    ).reshape(n, len(LINES))
-    turn = np.zeros((n, len(TURN_CHANGES_RAD), 2, len(TURN_RADII_M), h))
-    for i, s in enumerate(states):
-        for a, change in enumerate(TURN_CHANGES_RAD):
-            for b, direction in enumerate(SIDES):
-                for c, radius in enumerate(TURN_RADII_M):
-                    common.turn_refs(
-                        s, s[4] + change, direction, radius, OFFSETS_S, turn[i, a, b, c]
-                    )
-    res["turn_refs"] = turn
-    due = np.zeros((n, 2, 2))
-    for i, s in enumerate(states):
-        for a, on in enumerate((True, False)):
-            for b, past in enumerate((True, False)):
-                due[i, a, b] = phases.backing_due(s, on, past)
-    res["backing_due"] = due
-    approach = np.zeros((n, len(SIDES), len(BACKING_DT_S), 3))
-    for i, s in enumerate(states):
-        for a, side in enumerate(SIDES):
-            for b, dt in enumerate(BACKING_DT_S):
-                approach[i, a, b] = phases.backing_approach(s, side, dt)
-    res["backing_approach"] = approach
-    res["reach_gap"] = np.array([phases.reach_gap_m(s) for s in states]).reshape(n, 3)
-    res["within_reach_again"] = np.array([phases.within_reach_again(s) for s in states], float)
-    mm = np.zeros((n, len(TURN_RADII_M), 2 + h))
-    for i, s in enumerate(states):
-        for a, radius in enumerate(TURN_RADII_M):
-            refs = np.zeros(h)
-            ramped, psi = phases.min_miss(s, radius, OFFSETS_S, refs)
-            mm[i, a, 0] = float(ramped)
-            mm[i, a, 1] = psi if not ramped else 0.0
-            mm[i, a, 2:] = refs
-    res["min_miss"] = mm
+    res = _state_functions(inputs["states"])
     gu = np.zeros((inputs["gu_states"].shape[0], 3))
     for i, (s, mem) in enumerate(zip(inputs["gu_states"], inputs["gu_mem"], strict=True)):
         rm = mem.copy()
@@ -106,6 +63,45 @@ def evaluate(inputs: Mapping[str, FloatArray]) -> dict[str, FloatArray]:
         while f"{name}_est_{d}" in inputs:
             res.update(_replay(name, module, d, inputs))
             d += 1
+    return res
+
+
+def _state_functions(states: FloatArray) -> dict[str, FloatArray]:
+    n, h = states.shape[0], OFFSETS_S.shape[0]
+    res: dict[str, FloatArray] = {
+        "planning_wind": np.array([common.planning_wind_mps(s) for s in states]),
+        "fa_offset": np.array([common.fa_offset_rad(s) for s in states]),
+        "final_approach": np.array([common.final_approach(s) for s in states]),
+        "line_heading": np.array(
+            [[common.line_heading(s, d, o) for d, o in LINES] for s in states]
+        ).reshape(n, len(LINES)),
+        "follow_line": np.array(
+            [[common.follow_line(s, d, o) for d, o in LINES] for s in states]
+        ).reshape(n, len(LINES)),
+        "reach_gap": np.array([phases.reach_gap_m(s) for s in states]).reshape(n, 3),
+        "within_reach_again": np.array([phases.within_reach_again(s) for s in states], float),
+        "turn_refs": np.zeros((n, len(TURN_CHANGES_RAD), len(SIDES), len(TURN_RADII_M), h)),
+        "backing_due": np.zeros((n, 2, 2)),
+        "backing_approach": np.zeros((n, len(SIDES), len(BACKING_DT_S), 3)),
+        "min_miss": np.zeros((n, len(TURN_RADII_M), 2 + h)),
+    }
+    for i, s in enumerate(states):
+        for (a, change), (b, direction), (c, radius) in itertools.product(
+            enumerate(TURN_CHANGES_RAD), enumerate(SIDES), enumerate(TURN_RADII_M)
+        ):
+            common.turn_refs(
+                s, s[S_PSI] + change, direction, radius, OFFSETS_S, res["turn_refs"][i, a, b, c]
+            )
+        for (a, on), (b, past) in itertools.product(enumerate((True, False)), repeat=2):
+            res["backing_due"][i, a, b] = phases.backing_due(s, on, past)
+        for (a, side), (b, dt) in itertools.product(enumerate(SIDES), enumerate(BACKING_DT_S)):
+            res["backing_approach"][i, a, b] = phases.backing_approach(s, side, dt)
+        for a, radius in enumerate(TURN_RADII_M):
+            refs = np.zeros(h)
+            ramped, psi = phases.min_miss(s, radius, OFFSETS_S, refs)
+            res["min_miss"][i, a, 0] = float(ramped)
+            res["min_miss"][i, a, 1] = psi if not ramped else 0.0
+            res["min_miss"][i, a, 2:] = refs
     return res
 
 
@@ -151,7 +147,7 @@ def _replay(
     update = module.update  # type: ignore[attr-defined]
     for t, e in enumerate(est):
         update(lp, lm, e, refs[t], outs[t], events[t])
-        if outs[t, 5] != 0.0:  # O_FAIL: the rest would be flown in Python
+        if outs[t, O_FAIL] != 0.0:  # the rest would be flown in Python
             break
     return {f"{name}_refs_{d}": refs, f"{name}_out_{d}": outs, f"{name}_events_{d}": events}
 

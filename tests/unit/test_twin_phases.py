@@ -15,6 +15,8 @@ bits as compiled.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import itertools
 import math
 import os
 import subprocess
@@ -42,6 +44,7 @@ from dropsim.gnc.guidance import (
 from dropsim.gnc.guidance import spiral as spiral_law
 from dropsim.gnc.guidance.base import Phase, TargetFrameState, mirrored, target_state
 from dropsim.gnc.guidance.constant_rate_turn import ConstantRateTurn
+from dropsim.gnc.guidance.frame import FrameMemory
 from dropsim.gnc.guidance.spiral import Spiral
 from dropsim.gnc.guidance.twins import common as tcommon
 from dropsim.gnc.guidance.twins import phases as tphases
@@ -118,6 +121,32 @@ class Records:
     phases_seen: set[str] = dataclasses.field(default_factory=set)
     wind_over_airspeed: list[float] = dataclasses.field(default_factory=list)
 
+    def phase_law(self, law: pattern.PatternLaw, s: TargetFrameState) -> None:
+        self.states.append(s)
+        self.phases_seen.add(law.phase.value)
+        self.wind_over_airspeed.append(-s.W_mps / s.Vh_mps)
+
+    def turn(self, law: ConstantRateTurn, s: TargetFrameState) -> None:
+        p = law.params
+        memory = (law._t0, law._psi0, law._rate, law._duration)
+        params = (p.turn_radius_m, p.entry_lead_time_s, p.entry_lead_gain)
+        self.crt.append((s, memory, params, law._offsets))
+
+    def turn_start(self, law: ConstantRateTurn, s: TargetFrameState) -> None:
+        self.crt_start.append((s, law.params.turn_radius_m))
+
+    def frame(
+        self, est: Estimate, *, target_north_m: float, target_east_m: float, chi_rad: float
+    ) -> None:
+        self.est.append((est, target_north_m, target_east_m, chi_rad))
+
+    def law_update(self, name: str, law: Any, est: Estimate) -> None:
+        """One update of a law: a new run when the law object is another one."""
+        runs = self.laws[name]
+        if not runs or runs[-1][1] is not law:
+            runs.append((law.params, law, []))
+        runs[-1][2].append(est)
+
 
 def _variant(path: Path, *, wind_scale: float = 1.0, parafoil: str | None = None) -> Scenario:
     """A shipped scenario with its winds (nominal, prior, dispersed speeds) scaled and,
@@ -186,60 +215,30 @@ def _drops() -> Iterator[tuple[DropConfig, np.random.Generator]]:
     yield _config(paper, 7, "unguided", False)
 
 
+def _wrap(mp: pytest.MonkeyPatch, owner: Any, name: str, before: Callable[..., None]) -> None:
+    """Make ``owner.name`` call ``before`` with its arguments first."""
+    original = getattr(owner, name)
+
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        before(*args, **kwargs)
+        return original(*args, **kwargs)
+
+    mp.setattr(owner, name, wrapper)
+
+
 def _record_drops(mp: pytest.MonkeyPatch) -> Records:
     rec = Records()
-
-    def wrap(owner: Any, name: str, before: Callable[..., None]) -> None:
-        original = getattr(owner, name)
-
-        def wrapper(*args: Any, **kwargs: Any) -> Any:
-            before(*args, **kwargs)
-            return original(*args, **kwargs)
-
-        mp.setattr(owner, name, wrapper)
-
-    def phase_law(law: Any, s: TargetFrameState) -> None:
-        rec.states.append(s)
-        rec.phases_seen.add(law.phase.value)
-        rec.wind_over_airspeed.append(-s.W_mps / s.Vh_mps)
-
-    def crt_memory(law: ConstantRateTurn) -> tuple[float, ...]:
-        return (law._t0, law._psi0, law._rate, law._duration)
-
-    def crt_params(law: ConstantRateTurn) -> tuple[float, ...]:
-        p = law.params
-        return (p.turn_radius_m, p.entry_lead_time_s, p.entry_lead_gain)
-
-    def crt_refs(law: ConstantRateTurn, s: TargetFrameState) -> None:
-        rec.crt.append((s, crt_memory(law), crt_params(law), law._offsets))
-
-    def frame(est: Estimate, *, target_north_m: float, target_east_m: float, chi_rad: float):
-        rec.est.append((est, target_north_m, target_east_m, chi_rad))
-
-    def law_update(name: str) -> Callable[..., None]:
-        def before(law: Any, est: Estimate) -> None:
-            runs = rec.laws[name]
-            if not runs or runs[-1][1] is not law:
-                runs.append((law.params, law, []))
-            runs[-1][2].append(est)
-
-        return before
-
-    wrap(pattern.PatternLaw, "_phase_law", phase_law)
-    wrap(min_miss, "give_up", lambda s, mem: rec.give_up.append((s, mem.unreachable_since_s)))
-    wrap(backing, "backing_due", lambda s, p, past_tip: rec.states.append(s))
-    wrap(backing, "backing_approach", lambda s, side, dt: rec.states.append(s))
-    wrap(ConstantRateTurn, "final_turn_refs", crt_refs)
-    wrap(ConstantRateTurn, "final_turn_done", crt_refs)
-    wrap(
-        ConstantRateTurn,
-        "start_final_turn",
-        lambda law, s: rec.crt_start.append((s, law.params.turn_radius_m)),
-    )
-    wrap(pattern, "target_state", frame)
-    wrap(spiral_law, "target_state", frame)
-    wrap(Spiral, "update", law_update("spiral"))
-    wrap(Unguided, "update", law_update("unguided"))
+    _wrap(mp, pattern.PatternLaw, "_phase_law", rec.phase_law)
+    _wrap(mp, min_miss, "give_up", lambda s, mem: rec.give_up.append((s, mem.unreachable_since_s)))
+    _wrap(mp, backing, "backing_due", lambda s, p, past_tip: rec.states.append(s))
+    _wrap(mp, backing, "backing_approach", lambda s, side, dt: rec.states.append(s))
+    _wrap(mp, ConstantRateTurn, "final_turn_refs", rec.turn)
+    _wrap(mp, ConstantRateTurn, "final_turn_done", rec.turn)
+    _wrap(mp, ConstantRateTurn, "start_final_turn", rec.turn_start)
+    _wrap(mp, pattern, "target_state", rec.frame)
+    _wrap(mp, spiral_law, "target_state", rec.frame)
+    _wrap(mp, Spiral, "update", functools.partial(rec.law_update, "spiral"))
+    _wrap(mp, Unguided, "update", functools.partial(rec.law_update, "unguided"))
     for cfg, rng in _drops():
         result = simulate_drop(cfg, rng)
         assert result.status == "landed", result.message
@@ -400,56 +399,61 @@ def _inputs(rec: Records) -> dict[str, np.ndarray]:
 _RAISES = (ArithmeticError, ValueError, ParameterError)
 
 
+def _or_fail(call: Callable[[], Any], failed: Any) -> Any:
+    """``call()``, or ``failed`` where the Python raises (the twin's fail flag)."""
+    try:
+        return call()
+    except _RAISES:
+        return failed
+
+
 def _reference_states(states: np.ndarray) -> dict[str, np.ndarray]:
     n, h = states.shape[0], tp.OFFSETS_S.shape[0]
     objs = [_state(row) for row in states]
-    res: dict[str, np.ndarray] = {}
-    res["planning_wind"] = np.array([common.planning_wind_mps(s) for s in objs])
-    res["fa_offset"] = np.array([final_approach.fa_offset_rad(s) for s in objs])
-    res["final_approach"] = np.array([final_approach.final_approach(s) for s in objs])
-    res["line_heading"] = np.array(
-        [[common.line_heading(s, d, o) for d, o in tp.LINES] for s in objs]
+    backing_on = (
+        GuidanceParams(strong_wind_approach="backing"),
+        GuidanceParams(strong_wind_approach="paper"),
     )
-    res["follow_line"] = np.array(
-        [[common.follow_line(s, d, o) for d, o in tp.LINES] for s in objs]
-    )
-    turn = np.zeros((n, len(tp.TURN_CHANGES_RAD), 2, len(tp.TURN_RADII_M), h))
-    due = np.zeros((n, 2, 2))
-    approach = np.zeros((n, len(tp.SIDES), len(tp.BACKING_DT_S), 3))
-    mm = np.zeros((n, len(tp.TURN_RADII_M), 2 + h))
+    res: dict[str, np.ndarray] = {
+        "planning_wind": np.array([common.planning_wind_mps(s) for s in objs]),
+        "fa_offset": np.array([final_approach.fa_offset_rad(s) for s in objs]),
+        "final_approach": np.array([final_approach.final_approach(s) for s in objs]),
+        "line_heading": np.array(
+            [[common.line_heading(s, d, o) for d, o in tp.LINES] for s in objs]
+        ),
+        "follow_line": np.array([[common.follow_line(s, d, o) for d, o in tp.LINES] for s in objs]),
+        "reach_gap": np.array([min_miss.reach_gap_m(s) for s in objs]),
+        "within_reach_again": np.array([min_miss.within_reach_again(s) for s in objs], float),
+        "turn_refs": np.zeros(
+            (n, len(tp.TURN_CHANGES_RAD), len(tp.SIDES), len(tp.TURN_RADII_M), h)
+        ),
+        "backing_due": np.zeros((n, 2, 2)),
+        "backing_approach": np.zeros((n, len(tp.SIDES), len(tp.BACKING_DT_S), 3)),
+        "min_miss": np.zeros((n, len(tp.TURN_RADII_M), 2 + h)),
+    }
     for i, s in enumerate(objs):
-        for a, change in enumerate(tp.TURN_CHANGES_RAD):
-            for b, direction in enumerate(tp.SIDES):
-                for c, radius in enumerate(tp.TURN_RADII_M):
-                    turn[i, a, b, c] = common.turn_refs(
-                        s, s.psi_rad + change, direction, radius, tp.OFFSETS_S
-                    )
-        for a, on in enumerate((True, False)):
-            p = GuidanceParams(strong_wind_approach="backing" if on else "paper")
-            for b, past in enumerate((True, False)):
-                try:
-                    due[i, a, b] = float(backing.backing_due(s, p, past_tip=past))
-                except _RAISES:
-                    due[i, a, b] = -1.0
-        for a, side in enumerate(tp.SIDES):
-            for b, dt in enumerate(tp.BACKING_DT_S):
-                try:
-                    approach[i, a, b] = (*backing.backing_approach(s, side, dt), 0)
-                except _RAISES:
-                    approach[i, a, b] = (math.nan, side, 1)
+        for (a, change), (b, direction), (c, radius) in itertools.product(
+            enumerate(tp.TURN_CHANGES_RAD), enumerate(tp.SIDES), enumerate(tp.TURN_RADII_M)
+        ):
+            psi = s.psi_rad + change
+            res["turn_refs"][i, a, b, c] = common.turn_refs(s, psi, direction, radius, tp.OFFSETS_S)
+        for (a, p), (b, past) in itertools.product(enumerate(backing_on), enumerate((True, False))):
+            due = functools.partial(backing.backing_due, s, p, past_tip=past)
+            res["backing_due"][i, a, b] = _or_fail(lambda due=due: float(due()), -1.0)
+        for (a, side), (b, dt) in itertools.product(
+            enumerate(tp.SIDES), enumerate(tp.BACKING_DT_S)
+        ):
+            approach = functools.partial(backing.backing_approach, s, side, dt)
+            res["backing_approach"][i, a, b] = _or_fail(
+                lambda approach=approach: (*approach(), 0), (math.nan, side, 1)
+            )
         for a, radius in enumerate(tp.TURN_RADII_M):
             psi = min_miss.min_miss(s, radius, tp.OFFSETS_S)
             if isinstance(psi, float):
-                mm[i, a, 1] = psi
+                res["min_miss"][i, a, 1] = psi
             else:
-                mm[i, a, 0] = 1.0
-                mm[i, a, 2:] = psi
-    res["turn_refs"] = turn
-    res["backing_due"] = due
-    res["backing_approach"] = approach
-    res["reach_gap"] = np.array([min_miss.reach_gap_m(s) for s in objs])
-    res["within_reach_again"] = np.array([min_miss.within_reach_again(s) for s in objs], float)
-    res["min_miss"] = mm
+                res["min_miss"][i, a, 0] = 1.0
+                res["min_miss"][i, a, 2:] = psi
     return res
 
 
@@ -479,7 +483,7 @@ class _Turn(ConstantRateTurn):
         self._plan = None
         self._side = 1
         self._tn = self._te = 0.0
-        self._frame = pattern.FrameMemory(0.0)
+        self._frame = FrameMemory(0.0)
 
 
 def _reference_turn(inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -155,7 +155,7 @@ def py_round(x: float) -> float:  # pragma: no cover - compiled
     """Python's ``round(x)`` of a finite float, as the float of the int it returns: to the
     nearest, ties to even, and ``0`` never negative (``+ 0.0`` makes ``rint``'s ``-0.0``
     ``0.0``). The caller checks ``x`` is finite (where ``round`` raises)."""
-    return np.rint(x) + 0.0
+    return float(np.rint(x) + 0.0)
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -196,7 +196,7 @@ def follow_line(
 ) -> float:  # pragma: no cover - compiled
     """:func:`~dropsim.gnc.guidance.common.follow_line` [rad]."""
     psi = line_heading(s, direction_rad, offset_m)
-    return s[S_PSI] + wrap_angle(psi - s[S_PSI])
+    return float(s[S_PSI] + wrap_angle(psi - s[S_PSI]))
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -230,4 +230,4 @@ def fa_offset_rad(s: FloatArray) -> float:  # pragma: no cover - compiled
 def final_approach(s: FloatArray) -> float:  # pragma: no cover - compiled
     """:func:`~dropsim.gnc.guidance.final_approach.final_approach` [rad]."""
     psi = -math.pi + fa_offset_rad(s)
-    return s[S_PSI] + wrap_angle(psi - s[S_PSI])
+    return float(s[S_PSI] + wrap_angle(psi - s[S_PSI]))

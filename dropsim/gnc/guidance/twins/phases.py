@@ -146,7 +146,7 @@ def give_up(s: FloatArray, rm: FloatArray) -> bool:  # pragma: no cover - compil
     since = s[S_TIME] if rm[RM_HAS_SINCE] == 0.0 else rm[RM_SINCE]
     rm[RM_HAS_SINCE] = 1.0
     rm[RM_SINCE] = since
-    return s[S_TIME] - since >= REACH_CONFIRM_S - 1e-9
+    return bool(s[S_TIME] - since >= REACH_CONFIRM_S - 1e-9)
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -233,4 +233,4 @@ def crt_refs(
 @numba.njit(cache=True, fastmath=False)
 def crt_done(s: FloatArray, cm: FloatArray) -> bool:  # pragma: no cover - compiled
     """``ConstantRateTurn.final_turn_done``."""
-    return s[S_TIME] - cm[CRT_T0] >= cm[CRT_DURATION]
+    return bool(s[S_TIME] - cm[CRT_T0] >= cm[CRT_DURATION])

@@ -135,7 +135,7 @@ def _ramped(
 
 @numba.njit(cache=True, fastmath=False)
 def _continued(s: FloatArray, psi_rad: float) -> float:  # pragma: no cover - compiled
-    return s[S_PSI] + wrap_angle(psi_rad - s[S_PSI])
+    return float(s[S_PSI] + wrap_angle(psi_rad - s[S_PSI]))
 
 
 @numba.njit(cache=True, fastmath=False)
