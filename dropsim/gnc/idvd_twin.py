@@ -35,7 +35,7 @@ FloatArray = NDArray[np.float64]
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
 
-# -- the packed settings, float64[idvd_settings_size(n_nodes)] --------------------------------
+# -- the packed settings, float64[idvd_settings_size(n_nodes)] ---------------------------------
 I_N_NODES = 0  #: IdvdSettings.n_nodes (an integer as a float)
 I_PSIDOT_MAX = 1  #: psidot_max_radps
 I_K_PSI = 2  #: k_psi
@@ -47,7 +47,7 @@ I_MARGIN = 7  #: psidot_margin_radps
 I_TIME_TOL = 8  #: time_tol_s
 I_BASIS = 9  #: phi (N x 6), then dphi (N x 6), row-major
 
-# -- the plan, float64[plan_size(n_nodes)] (a FinalTurn) --------------------------------------
+# -- the plan, float64[plan_size(n_nodes)] (a FinalTurn) ---------------------------------------
 P_TAU_F = 0  #: tau_f_s
 P_TOTAL = 1  #: total_time_s
 P_REQUIRED = 2  #: required_time_s
@@ -284,9 +284,9 @@ def heading_command_twin(
     if math.isnan(t):
         return t
     if t > dx[n_nodes - 1]:
-        return dy[n_nodes - 1]
+        return float(dy[n_nodes - 1])
     if t < dx[0]:
-        return dy[0]
+        return float(dy[0])
     lo = 0  # the largest j with dx[j] <= t (node times strictly increase)
     hi = n_nodes - 1
     if dx[hi] <= t:
@@ -299,9 +299,9 @@ def heading_command_twin(
             hi = mid
     j = lo
     if j == n_nodes - 1 or dx[j] == t:
-        return dy[j]
+        return float(dy[j])
     slope = (dy[j + 1] - dy[j]) / (dx[j + 1] - dx[j])
-    res = slope * (t - dx[j]) + dy[j]
+    res: float = slope * (t - dx[j]) + dy[j]
     if math.isnan(res):
         res = slope * (t - dx[j + 1]) + dy[j + 1]
         if math.isnan(res) and dy[j] == dy[j + 1]:

@@ -53,7 +53,7 @@ from dropsim.gnc.idvd_twin import (
 
 _TWO_PI = 2.0 * math.pi
 
-# -- the turn's parameters, float64[T_IDVD + idvd_settings_size(N)] ---------------------------
+# -- the turn's parameters, float64[T_IDVD + idvd_settings_size(N)] ----------------------------
 T_EXIT_LEAD = 0  #: exit_lead_s
 T_ENTRY_LEAD_TIME = 1  #: entry_lead_time_s (tpre)
 T_ENTRY_LEAD_GAIN = 2  #: entry_lead_gain (Kturn)
@@ -229,7 +229,7 @@ def turn_update(
 @numba.njit(cache=True, fastmath=False)
 def turn_exit_due(s: FloatArray, tm: FloatArray) -> bool:  # pragma: no cover - compiled
     """``final_turn.exit_due``: time to hand over to the final approach."""
-    return s[S_TIME] >= tm[M_TEXIT]
+    return bool(s[S_TIME] >= tm[M_TEXIT])
 
 
 @numba.njit(cache=True, fastmath=False)
