@@ -589,3 +589,62 @@ def test_the_interpreted_twin_is_the_python_too(
     assert done.returncode == 0, done.stderr[-3000:]
     total = eval(done.stdout.strip().splitlines()[-1])
     assert total["plans"] > 100 and total["calls"] > 2000
+
+
+@numba.njit(fastmath=False)
+def _fly_turn_in_slices(
+    states: np.ndarray, lp: np.ndarray, lm: np.ndarray, offsets: np.ndarray, refs: np.ndarray
+) -> int:  # pragma: no cover - compiled
+    """The turn flown from compiled code as the pattern's twin flies it: its parameters and
+    memory slices of larger arrays, a start, then per state the due tests, the update and
+    the headings."""
+    tp = lp[3:]
+    tm = lm[2 : 2 + twin.turn_mem_size(tp)]
+    w = states[0, 6]  # W < 0 here, so planning_wind_mps(s) is W
+    if twin.turn_solve_start(states[0], tp, 7.5, 0.1, w, w, tm):
+        return -1
+    for k in range(1, states.shape[0]):
+        s = states[k]
+        if twin.turn_exit_due(s, tm):
+            return k
+        if twin.turn_update_due(s, tm) and twin.turn_update(s, tp, 0.1, s[6], s[6], tm):
+            return -1
+        if twin.turn_refs(s, tp, tm, offsets, refs[k]):
+            return -1
+    return states.shape[0]
+
+
+def test_the_twin_runs_inside_compiled_code_on_slices() -> None:
+    """Called from another compiled function with ``tp`` and ``tm`` slices of larger arrays
+    (as the pattern's twin will), the turn flies as the Python along a straight glide from
+    the TIP: the same headings at every step and the same handover step."""
+    p = GuidanceParams(n_updates=3)
+    tp = twin.pack_turn_params(p)
+    lp = np.concatenate([np.full(3, np.nan), tp])
+    lm = np.full(2 + twin.turn_mem_size(tp) + 4, np.nan)
+    offsets = np.arange(1, 21) * 0.1
+    states = []
+    s = _BASE
+    for _ in range(400):
+        states.append(_array(s))
+        s = dataclasses.replace(
+            s,
+            time_s=s.time_s + 0.1,
+            x_m=s.x_m + 0.1 * (s.Vh_mps * math.cos(s.psi_rad) - s.W_mps),
+            y_m=s.y_m + 0.1 * s.Vh_mps * math.sin(s.psi_rad),
+            z_m=s.z_m + 0.1 * s.Vv_mps,
+            psi_rad=s.psi_rad - 0.01,
+            W_mps=s.W_mps - 0.003,
+        )
+    refs = np.full((len(states), offsets.size), np.nan)
+    done = _fly_turn_in_slices(np.array(states), lp, lm, offsets, refs)
+    mem = final_turn.start(_state(tuple(states[0])), p, 7.5, 0.1)
+    k = 1
+    while not final_turn.exit_due(st := _state(tuple(states[k])), mem):
+        if final_turn.update_due(st, mem):
+            mem = final_turn.update(st, p, mem, 0.1)
+        _same(f"refs at step {k}", final_turn.final_turn(st, p, mem, offsets), refs[k])
+        k += 1
+    assert done == k > 100
+    compare_memory(mem, tp, lm[2 : 2 + twin.turn_mem_size(tp)])
+    assert not mem.update_times_s  # all three updates flown
