@@ -31,11 +31,13 @@ continues exactly where the last one stopped.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from dropsim._numba_cache import key_on_sources
 from dropsim.gnc.guidance.twins import layout as L
 from dropsim.gnc.guidance.twins.dispatch import law_update
 from dropsim.gnc.guidance.twins.pymath import py_hypot
@@ -368,3 +370,17 @@ def fly(  # noqa: C901 - the loop of sim._fly, kept whole to read against it
         ctl[C_T] = periods * period
         if ctl[C_T] > s[S_MAX_TIME]:
             return TIMEOUT
+
+
+def _kernel_sources() -> list[Path]:
+    """Every file whose compiled code :func:`fly` runs."""
+    root = Path(__file__).resolve().parent
+    twins = sorted((root / "gnc" / "guidance" / "twins").glob("*.py"))
+    named = [
+        "gnc/navigation.py", "gnc/idvd.py", "gnc/idvd_twin.py", "gnc/idvd_search.py",
+        "truth/dynamics.py",
+    ]  # fmt: skip
+    return [*twins, *(root / n for n in named)]
+
+
+key_on_sources(fly, _kernel_sources())
