@@ -37,7 +37,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from dropsim._numba_cache import key_on_sources
+from dropsim._cache_keys import key_on_sources
 from dropsim.gnc.guidance.twins import layout as L
 from dropsim.gnc.guidance.twins.dispatch import law_update
 from dropsim.gnc.guidance.twins.pymath import py_hypot
