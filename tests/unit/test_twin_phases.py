@@ -650,34 +650,6 @@ def test_the_interpreted_twins_give_the_compiled_bits(
 
 
 @numba.njit(cache=True)
-def _hypots(
-    xy: np.ndarray, out: np.ndarray, libm: np.ndarray
-) -> None:  # pragma: no cover - compiled
-    for i in range(xy.shape[0]):
-        out[i] = tcommon.py_hypot(xy[i, 0], xy[i, 1])
-        libm[i] = math.hypot(xy[i, 0], xy[i, 1])
-
-
-def test_py_hypot_is_cpythons_math_hypot() -> None:
-    """py_hypot against math.hypot on 1e6 inputs: normal, huge, tiny, subnormal, zeros,
-    infinities and NaN. numba's own math.hypot (the C library's) is shown to differ, which is
-    why the twin exists."""
-    rng = np.random.default_rng(3)
-    n = 1_000_000
-    xy = rng.standard_normal((n, 2)) * np.exp2(rng.integers(-80, 80, (n, 2)).astype(float))
-    xy[: n // 10] = rng.standard_normal((n // 10, 2)) * np.exp2(
-        rng.integers(-1074, 1020, (n // 10, 2)).astype(float)
-    )
-    special = [0.0, -0.0, math.inf, -math.inf, math.nan, 5e-324, 1e308, 2.2250738585072014e-308]
-    xy[-2000:] = rng.choice(special, (2000, 2))
-    out, libm = np.empty(n), np.empty(n)
-    _hypots(xy, out, libm)
-    want = np.array([math.hypot(x, y) for x, y in xy.tolist()])
-    assert_same_bits("py_hypot", out, want)
-    assert (_bits(libm) != _bits(want)).any()
-
-
-@numba.njit(cache=True)
 def _scalars(a: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
     for i in range(a.shape[0]):
         out[i, 0] = tcommon.wrap_angle(a[i, 0])

@@ -1,6 +1,7 @@
 """Compiled twins of the scalar helpers the guidance laws share (:mod:`..common`,
 :func:`dropsim.frames.wrap_angle`, :mod:`..final_approach`), and of the Python builtins
-whose bits numba's own versions do not reproduce.
+whose bits numba's own versions do not reproduce (``math.hypot`` is
+:func:`.pymath.py_hypot`, re-exported here).
 
 Every function here is written operation for operation as its Python source, over the
 target-frame state array ``s`` (``layout.S_*``), so that the compiled laws give the same
@@ -26,6 +27,7 @@ from dropsim.gnc.guidance.final_approach import (
     _FA_MAX_OFFSET_RAD,
 )
 from dropsim.gnc.guidance.twins.layout import S_PSI, S_VH, S_W, S_WC, S_X, S_Y
+from dropsim.gnc.guidance.twins.pymath import py_hypot
 
 FloatArray = NDArray[np.float64]
 
@@ -49,10 +51,6 @@ __all__ = [
 ]
 
 _TWO_PI = 2.0 * math.pi
-# Veltkamp's splitting constant 2**27 + 1: x * it splits a double into two 26-bit halves.
-_SPLIT = 134217729.0
-# The smallest normal double; below 2**-1024 the scale 2**-e of py_hypot would overflow.
-_MIN_EXPONENT = -1023
 
 
 # -- Python's builtins ------------------------------------------------------------------------
@@ -68,75 +66,6 @@ def py_min(a: float, b: float) -> float:  # pragma: no cover - compiled
 def py_max(a: float, b: float) -> float:  # pragma: no cover - compiled
     """Python's ``max(a, b)`` of two floats: ``a`` unless ``b > a``."""
     return b if b > a else a
-
-
-@numba.njit(cache=True, fastmath=False)
-def py_hypot(x: float, y: float) -> float:  # pragma: no cover - compiled
-    """CPython 3.11's ``math.hypot(x, y)``, which is not the C library's: the squares are
-    summed exactly (Veltkamp splitting of the scaled components, compensated sums) and the
-    square root is corrected once by its residual, so the result is almost always the
-    correctly rounded one. numba's ``math.hypot`` calls the C library and differs in the
-    last bit on a few inputs in a thousand."""
-    ax = abs(x)
-    ay = abs(y)
-    found_nan = ax != ax or ay != ay
-    biggest = 0.0
-    if ax > biggest:
-        biggest = ax
-    if ay > biggest:
-        biggest = ay
-    if math.isinf(biggest):
-        return biggest
-    if found_nan:
-        return math.nan
-    if biggest == 0.0:
-        return biggest
-    max_e = math.frexp(biggest)[1]
-    csum = 1.0
-    frac1 = 0.0
-    if max_e < _MIN_EXPONENT:  # tiny components: divide by the largest instead of scaling
-        for v in (ax, ay):
-            t = v / biggest
-            t = t * t
-            old = csum
-            csum += t
-            frac1 += (old - csum) + t
-        return biggest * math.sqrt(csum - 1.0 + frac1)
-    scale = math.ldexp(1.0, -max_e)
-    frac2 = 0.0
-    frac3 = 0.0
-    for v in (ax, ay):
-        t = v * scale
-        split = t * _SPLIT
-        hi = split - (split - t)
-        lo = t - hi
-        sq = hi * hi
-        old = csum
-        csum += sq
-        frac1 += (old - csum) + sq
-        sq = 2.0 * hi * lo
-        old = csum
-        csum += sq
-        frac2 += (old - csum) + sq
-        frac3 += lo * lo
-    h = math.sqrt(csum - 1.0 + (frac1 + frac2 + frac3))
-    split = h * _SPLIT
-    hi = split - (split - h)
-    lo = h - hi
-    sq = -hi * hi
-    old = csum
-    csum += sq
-    frac1 += (old - csum) + sq
-    sq = -2.0 * hi * lo
-    old = csum
-    csum += sq
-    frac2 += (old - csum) + sq
-    sq = -lo * lo
-    old = csum
-    csum += sq
-    frac3 += (old - csum) + sq
-    residual = csum - 1.0 + (frac1 + frac2 + frac3)
-    return (h + residual / (2.0 * h)) / scale
 
 
 @numba.njit(cache=True, fastmath=False)
