@@ -20,35 +20,17 @@ from dropsim.gnc.guidance.common import (
     CROSS_TRACK_TIME_CONSTANT_S,
     MAX_INTERCEPT_RAD,
     MAX_TAILWIND_FRACTION,
-    RAMP_TURN_ABOVE_RAD,
 )
+from dropsim.gnc.guidance.common import RAMP_TURN_ABOVE_RAD as RAMP_TURN_ABOVE_RAD
 from dropsim.gnc.guidance.final_approach import (
     _FA_CROSS_TRACK_TIME_CONSTANT_S,
     _FA_MAX_OFFSET_RAD,
 )
 from dropsim.gnc.guidance.twins.layout import S_PSI, S_VH, S_W, S_WC, S_X, S_Y
-from dropsim.gnc.guidance.twins.pymath import py_hypot
+from dropsim.gnc.guidance.twins.pymath import py_hypot as py_hypot
 
 FloatArray = NDArray[np.float64]
 
-__all__ = [
-    "CROSS_TRACK_TIME_CONSTANT_S",
-    "MAX_INTERCEPT_RAD",
-    "MAX_TAILWIND_FRACTION",
-    "RAMP_TURN_ABOVE_RAD",
-    "fa_offset_rad",
-    "final_approach",
-    "follow_line",
-    "line_heading",
-    "np_minimum",
-    "planning_wind_mps",
-    "py_hypot",
-    "py_max",
-    "py_min",
-    "py_round",
-    "turn_refs",
-    "wrap_angle",
-]
 
 _TWO_PI = 2.0 * math.pi
 
