@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import inspect
 import itertools
 import math
 import os
@@ -239,8 +240,11 @@ def _record_drops(mp: pytest.MonkeyPatch) -> Records:
     _wrap(mp, spiral_law, "target_state", rec.frame)
     _wrap(mp, Spiral, "update", functools.partial(rec.law_update, "spiral"))
     _wrap(mp, Unguided, "update", functools.partial(rec.law_update, "unguided"))
+    # the Python loop: the recording is of what the Python laws see (the compiled drop, where
+    # simulate_drop has one, would call the twins instead)
+    python = {"engine": "python"} if "engine" in inspect.signature(simulate_drop).parameters else {}
     for cfg, rng in _drops():
-        result = simulate_drop(cfg, rng)
+        result = simulate_drop(cfg, rng, **python)
         assert result.status == "landed", result.message
     # the law object is kept only to tell drops apart: keep its context instead
     for runs in rec.laws.values():
