@@ -29,8 +29,8 @@ def key_on_sources(dispatcher: Any, paths: Iterable[Path]) -> None:
     Uses numba's cache index (``_cache._cache_file._source_stamp``, not a public API): where
     it is not there (``NUMBA_DISABLE_JIT``, another numba), nothing is done.
     """
-    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    cache_file: Any = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
     stamp = getattr(cache_file, "_source_stamp", None)
-    if stamp is None:
+    if cache_file is None or stamp is None:
         return
     cache_file._source_stamp = (stamp, sources_digest(paths))

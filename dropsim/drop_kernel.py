@@ -97,14 +97,14 @@ _IX_MEAS_D, _IX_MEAS_PSI = 2, 5
 def _remainder(x: float, y: float) -> float:  # pragma: no cover - compiled
     """``math.remainder(x, y)`` for finite ``x`` and ``y > 0``, as CPython computes it."""
     absx = abs(x)
-    m = np.fmod(absx, y)
+    m = float(np.fmod(absx, y))
     c = y - m
     if m < c:
         r = m
     elif m > c:
         r = -c
     else:  # half way: the even multiple
-        r = m - 2.0 * np.fmod(0.5 * (absx - m), y)
+        r = m - 2.0 * float(np.fmod(0.5 * (absx - m), y))
     return math.copysign(1.0, x) * r
 
 
@@ -131,7 +131,7 @@ def _state_ok(x: FloatArray) -> bool:  # pragma: no cover - compiled
     for i in range(12):
         if not math.isfinite(x[i]):
             return False
-    return abs(x[3]) <= _MAX_ATTITUDE_RAD and abs(x[4]) <= _MAX_ATTITUDE_RAD
+    return bool(abs(x[3]) <= _MAX_ATTITUDE_RAD and abs(x[4]) <= _MAX_ATTITUDE_RAD)
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -170,7 +170,7 @@ def _mpc_command(
     d = refs[0] - psi_est
     if not -_PI < d <= _PI:
         u -= s[S_MPC_G_SUM] * (_TWO_PI * math.ceil((d - _PI) / _TWO_PI))
-    lim = s[S_MPC_LIMIT]
+    lim = float(s[S_MPC_LIMIT])
     if u > lim:
         return lim
     if u < -lim:
@@ -201,15 +201,15 @@ def _terrain_height(
     tn: FloatArray, te: FloatArray, th: FloatArray, north: float, east: float
 ) -> float:  # pragma: no cover - compiled
     """``Terrain.heights`` at one point inside the grid."""
-    i = np.searchsorted(tn, north, side="right") - 1
+    i = int(np.searchsorted(tn, north, side="right")) - 1
     i = min(max(i, 0), tn.shape[0] - 2)
-    j = np.searchsorted(te, east, side="right") - 1
+    j = int(np.searchsorted(te, east, side="right")) - 1
     j = min(max(j, 0), te.shape[0] - 2)
     t = (north - tn[i]) / (tn[i + 1] - tn[i])
     u = (east - te[j]) / (te[j + 1] - te[j])
     south = th[i, j] + u * (th[i, j + 1] - th[i, j])
     north_side = th[i + 1, j] + u * (th[i + 1, j + 1] - th[i + 1, j])
-    return south + t * (north_side - south)
+    return float(south + t * (north_side - south))
 
 
 @numba.njit(cache=True, fastmath=False)

@@ -11,8 +11,9 @@ for its exact products, so a twin that calls it gets Python's bits
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from fractions import Fraction
-from typing import Any
+from typing import Any, cast
 
 import numba
 from llvmlite import ir
@@ -35,13 +36,20 @@ def _fma_compiled(typingctx: Any, x: Any, y: Any, z: Any) -> Any:  # pragma: no 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         f64 = ir.DoubleType()
         fnty = ir.FunctionType(f64, [f64, f64, f64])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.fma.f64")
+        fn = cgutils.get_or_insert_function(  # type: ignore[no-untyped-call]
+            builder.module, fnty, "llvm.fma.f64"
+        )
         return builder.call(fn, args)
 
     return sig, codegen
 
 
-_fma = _fma_interpreted if numba.config.DISABLE_JIT else _fma_compiled
+_DISABLE_JIT = bool(getattr(numba.config, "DISABLE_JIT", 0))
+_fma: Callable[[float, float, float], float] = (
+    _fma_interpreted
+    if _DISABLE_JIT
+    else cast("Callable[[float, float, float], float]", _fma_compiled)
+)
 
 
 @numba.njit(cache=True, fastmath=False)
