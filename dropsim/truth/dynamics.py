@@ -400,70 +400,101 @@ def _rhs_kernel(  # noqa: C901 - a numba kernel (above)
     out[5] = qs_rc / ct
 
 
+# The wind and density lookups of the RK4 stages. They are written into the propagation loop
+# (helpers only where they take no array or cannot raise): numba does not inline one compiled
+# function into another by itself, and a call, or a function inlined at numba's IR level
+# (``inline="always"``) that can raise (a division: ZeroDivisionError), increments and
+# decrements the reference count of each array it is given (an atomic operation in numba's
+# runtime), which cost more than the lookups' arithmetic (three lookups and a derivative
+# made 16 such operations per stage). The floating-point operations are those of
+# :func:`_interp`, which is numba's ``np.interp`` for one point.
+
+#: What :func:`_locate` found: the table's value at a node, between two nodes, a NaN.
+_AT_NODE, _BETWEEN, _NAN = 0, 1, 2
+
+
+@numba.njit(cache=True, inline="always")
+def _locate(x: float, xp: FloatArray, j: int) -> tuple[int, int]:
+    """Where ``np.interp(x, xp, fp)`` takes its value (``xp`` strictly increasing), its
+    search started from the segment ``j`` (any index; the previous stage's).
+
+    Returns ``(i, kind)``: ``_AT_NODE``, ``fp[i]`` (a one-node table, a hold outside the
+    table, a node hit exactly); ``_BETWEEN``, between the nodes ``i`` and ``i + 1``
+    (:func:`_between`); ``_NAN``, ``x`` itself (``i`` is ``j``). The same cases, in the same
+    order, as numba's ``np.interp``. Inside the table the segment, the largest ``i`` with
+    ``xp[i] <= x``, has one answer, the one numba's binary search over the whole table
+    finds. Along a descent the altitude moves by a fraction of a gust table's 1 m spacing
+    per stage, so the guess ``j`` or a neighbour is nearly always the answer; otherwise a
+    binary search over the rest of the table.
+    """
+    n = xp.shape[0]
+    i, kind = 0, _AT_NODE  # one exit, no call: numba then drops its counting of xp's references
+    if n == 1:
+        pass
+    elif math.isnan(x):
+        i, kind = j, _NAN
+    elif x > xp[n - 1]:
+        i = n - 1
+    elif x < xp[0]:
+        pass
+    else:
+        lo, hi = 0, 0  # a range [lo, hi) to search, when the neighbours are not the answer
+        if xp[j] <= x:
+            if j + 1 == n or x < xp[j + 1]:
+                i = j
+            elif j + 2 == n or x < xp[j + 2]:
+                i = j + 1
+            else:
+                lo, hi = j + 3, n  # xp[j + 2] <= x
+        elif xp[j - 1] <= x:  # x < xp[j], so j >= 1
+            i = j - 1
+        else:
+            lo, hi = 1, j - 1  # xp[0] <= x < xp[j - 1]
+        if lo > 0:
+            while lo < hi:  # the first index in [lo, hi) with x < xp[index]
+                mid = lo + ((hi - lo) >> 1)
+                if x >= xp[mid]:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            i = lo - 1
+        if i != n - 1 and xp[i] != x:
+            kind = _BETWEEN
+    return i, kind
+
+
+@numba.njit(cache=True, inline="always")
+def _between(x: float, x0: float, x1: float, f0: float, f1: float) -> float:
+    """``np.interp``'s value at ``x0 < x < x1`` between the nodes ``(x0, f0)``, ``(x1, f1)``:
+    the slope formed on the fly, and a NaN from one side retried from the other."""
+    slope = (f1 - f0) / (x1 - x0)
+    res: float = slope * (x - x0) + f0
+    if math.isnan(res):
+        res = slope * (x - x1) + f1
+        if math.isnan(res) and f0 == f1:
+            res = f0
+    return res
+
+
 @numba.njit(cache=True)
 def _interp(x: float, xp: FloatArray, fp: FloatArray) -> float:
-    """``np.interp(x, xp, fp)`` for one point, without allocating.
+    """``np.interp(x, xp, fp)`` for one point, without allocating (``xp`` strictly increasing).
 
     The same arithmetic, branch for branch, as numba's ``np.interp`` (itself a facsimile of
     NumPy's ``arr_interp`` for a scalar, where the slope is formed on the fly): held at the
     end values outside the table, a one-point table is its value everywhere, a NaN
     altitude gives NaN, a node hit exactly gives its value, and a NaN from one side is
-    retried from the other. So a drop flies bit for bit as it did through ``np.interp``,
-    which allocated an array on every call (8 calls per RK4 step). Tested equal to
-    ``np.interp`` on edge cases and random points (tests/unit/test_dynamics.py).
+    retried from the other. :func:`_propagate_kernel` makes the same lookups inline (its
+    searches started from the previous stage's segment). Tested equal to ``np.interp``
+    and to the plain binary search the plant used before, on edge cases and random
+    points (tests/unit/test_wind_interp.py).
     """
-    n = xp.shape[0]
-    if n == 1:
-        return float(fp[0])
-    if math.isnan(x):
-        return x
-    if x > xp[n - 1]:
-        return float(fp[n - 1])
-    if x < xp[0]:
-        return float(fp[0])
-    # the largest j with xp[j] <= x (xp strictly increasing): what numba's search returns
-    lo = 0
-    hi = n
-    while lo < hi:
-        mid = lo + ((hi - lo) >> 1)
-        if x >= xp[mid]:
-            lo = mid + 1
-        else:
-            hi = mid
-    j = lo - 1
-    if j == n - 1 or xp[j] == x:
-        return float(fp[j])
-    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
-    res: float = slope * (x - xp[j]) + fp[j]
-    if math.isnan(res):
-        res = slope * (x - xp[j + 1]) + fp[j + 1]
-        if math.isnan(res) and fp[j] == fp[j + 1]:
-            res = fp[j]
-    return res
-
-
-@numba.njit(cache=True)
-def _stage(
-    x: FloatArray,
-    da: float,
-    ds: float,
-    alt: FloatArray,
-    wnt: FloatArray,
-    wet: FloatArray,
-    ralt: FloatArray,
-    rhot: FloatArray,
-    P: FloatArray,
-    out: FloatArray,
-) -> None:
-    """One derivative of an RK4 step, with the wind and the density at the state's altitude.
-
-    A constant atmosphere is a one-point table, whose interpolation is its one value at any
-    altitude (numpy's rule): :func:`_interp` reads it directly, so the paper's scenarios pay
-    nothing for the atmosphere model.
-    """
-    h = -x[2]
-    rho = _interp(h, ralt, rhot)
-    _rhs_kernel(x, da, ds, _interp(h, alt, wnt), _interp(h, alt, wet), rho, P, out)
+    i, kind = _locate(x, xp, 0)
+    if kind == _AT_NODE:
+        return float(fp[i])
+    if kind == _BETWEEN:
+        return _between(x, xp[i], xp[i + 1], fp[i], fp[i + 1])
+    return x
 
 
 @numba.njit(cache=True)
@@ -481,28 +512,58 @@ def _propagate_kernel(
     P: FloatArray,
     out: FloatArray,
 ) -> int:
+    """RK4 steps from ``x0`` (:meth:`Plant.propagate`), the wind (``alt``, ``wnt``, ``wet``)
+    and the density (``ralt``, ``rhot``) interpolated at each stage's altitude as
+    :func:`_interp` does; writes ``out[0 .. n_done]`` and returns ``n_done``.
+
+    The four stages are one loop: the derivative ``kd`` of each stage is summed into ``acc``
+    as it comes, ``((k1 + 2 k2) + 2 k3) + k4``, the order of the RK4 formula's sum.
+    """
     n = x0.shape[0]
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    xs = np.empty(n)
+    kd = np.empty(n)  # the stage's derivative
+    acc = np.empty(n)  # k1 + 2 k2 + 2 k3 + k4, so far
+    xs = np.empty(n)  # the stage's state
     x = x0.copy()
+    half, sixth = 0.5 * dt, dt / 6.0
+    jw = jr = 0  # the tables' segments at the last stage (searches start there)
     out[0, :] = x
     for step in range(n_steps):
         da = da_steps[step]
-        _stage(x, da, ds, alt, wnt, wet, ralt, rhot, P, k1)
         for i in range(n):
-            xs[i] = x[i] + 0.5 * dt * k1[i]
-        _stage(xs, da, ds, alt, wnt, wet, ralt, rhot, P, k2)
-        for i in range(n):
-            xs[i] = x[i] + 0.5 * dt * k2[i]
-        _stage(xs, da, ds, alt, wnt, wet, ralt, rhot, P, k3)
-        for i in range(n):
-            xs[i] = x[i] + dt * k3[i]
-        _stage(xs, da, ds, alt, wnt, wet, ralt, rhot, P, k4)
-        for i in range(n):
-            x[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            xs[i] = x[i]
+        for stage in range(4):
+            h = -xs[2]
+            jr, kind = _locate(h, ralt, jr)
+            if kind == _AT_NODE:
+                rho = rhot[jr]
+            elif kind == _BETWEEN:
+                rho = _between(h, ralt[jr], ralt[jr + 1], rhot[jr], rhot[jr + 1])
+            else:
+                rho = h
+            jw, kind = _locate(h, alt, jw)
+            if kind == _AT_NODE:
+                wn, we = wnt[jw], wet[jw]
+            elif kind == _BETWEEN:
+                wn = _between(h, alt[jw], alt[jw + 1], wnt[jw], wnt[jw + 1])
+                we = _between(h, alt[jw], alt[jw + 1], wet[jw], wet[jw + 1])
+            else:
+                wn = we = h
+            _rhs_kernel(xs, da, ds, wn, we, rho, P, kd)
+            if stage == 0:
+                for i in range(n):
+                    acc[i] = kd[i]
+                    xs[i] = x[i] + half * kd[i]
+            elif stage == 1:
+                for i in range(n):
+                    acc[i] = acc[i] + 2.0 * kd[i]
+                    xs[i] = x[i] + half * kd[i]
+            elif stage == 2:
+                for i in range(n):
+                    acc[i] = acc[i] + 2.0 * kd[i]
+                    xs[i] = x[i] + dt * kd[i]
+            else:
+                for i in range(n):
+                    x[i] = x[i] + sixth * (acc[i] + kd[i])
         out[step + 1, :] = x
         if x[2] >= 0.0:  # reached the ground
             return step + 1
@@ -660,7 +721,7 @@ def compiled_kernels_cached() -> bool:
     numba's cache index (not a public API): anything unexpected counts as cached, so that
     at worst a notice is missing.
     """
-    kernels: tuple[Any, ...] = (_rhs_kernel, _interp, _stage, _propagate_kernel)
+    kernels: tuple[Any, ...] = (_rhs_kernel, _propagate_kernel)  # (the rest is inlined)
     for kernel in kernels:
         try:
             if not kernel._cache._cache_file._load_index():
