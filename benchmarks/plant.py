@@ -1,7 +1,10 @@
 """Benchmark of the 6-DoF plant: one derivative and one 700 m open-loop descent.
 
 Prints the compiled cost (first call, which includes numba's compile or cache load, reported
-separately) and, for contrast, the cost of the plain-numpy reference right-hand side.
+separately) and, for contrast, the cost of the plain-numpy reference right-hand side; then
+the same descent (about a drop's RK4 steps) in one call through the tables a drop gives the
+plant: a uniform wind, a sheared sounding with Dryden gusts (1 m nodes), and that with the
+ISA density, which the plant interpolates at every RK4 stage.
 
 Run:  python benchmarks/plant.py
 """
@@ -12,9 +15,11 @@ import time
 
 import numpy as np
 
-from dropsim.truth.dynamics import N_STATES, Plant, WindTable, rhs_reference
+from dropsim.truth.atmosphere import Atmosphere
+from dropsim.truth.dynamics import N_STATES, DensityTable, Plant, WindTable, rhs_reference
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.trim import trim
+from dropsim.truth.wind import DrydenGusts, ProfileWind, with_gusts
 
 
 def main() -> None:
@@ -72,6 +77,43 @@ def main() -> None:
         f"700 m descent at numpy cost (est.) : {per_numpy * 4 * n_done:9.2f} s "
         f"(4 x {n_done} derivatives)"
     )
+
+    print("the same descent in one call, by the tables interpolated at each RK4 stage:")
+    buf = np.empty((n_steps + 1, N_STATES))
+    for label, table, density in _atmospheres():
+        times = []
+        for _ in range(30):
+            t0 = time.perf_counter()
+            _, n_done = plant.propagate(x0, 0.1, n_steps, 0.05, table, out=buf, density=density)
+            times.append(time.perf_counter() - t0)
+        t = float(np.median(times))
+        print(
+            f"  {label:34s}: {t * 1e3:7.2f} ms  ({n_done} RK4 steps, "
+            f"{t / (4 * n_done) * 1e9:5.0f} ns a stage, {table.altitude_m.size} wind nodes)"
+        )
+
+
+def _atmospheres() -> list[tuple[str, WindTable, DensityTable | None]]:
+    """(label, wind, density): the paper's uniform wind; own_drop_1500m.yaml's sounding
+    (250-290 deg, 3-9 m/s) with moderate Dryden gusts at 1 m nodes; that with the ISA
+    density above a 420 m site (nodes every 10 m)."""
+    sounding = ProfileWind(
+        altitude_m=np.array([0.0, 300.0, 600.0, 900.0, 1200.0, 1500.0]),
+        speed_mps=np.array([3.0, 4.5, 6.0, 7.0, 8.0, 9.0]),
+        from_direction_rad=np.radians([250.0, 260.0, 270.0, 275.0, 285.0, 290.0]),
+    )
+    gusts = DrydenGusts(w20_mps=15.4).realise(
+        np.random.default_rng(20110336), top_altitude_m=800.0, airspeed_mps=7.9, sink_rate_mps=4.6
+    )
+    gusty = WindTable(*with_gusts(sounding.arrays(None), gusts))
+    isa = DensityTable(
+        *Atmosphere(model="isa").table(ground_elevation_m=420.0, top_altitude_m=800.0)
+    )
+    return [
+        ("uniform wind, constant density", WindTable.uniform(4.75, 0.0), None),
+        ("sounding + gusts, constant density", gusty, None),
+        ("sounding + gusts, ISA density", gusty, isa),
+    ]
 
 
 if __name__ == "__main__":

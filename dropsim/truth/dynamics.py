@@ -413,8 +413,10 @@ def _rhs_kernel(  # noqa: C901 - a numba kernel (above)
 _AT_NODE, _BETWEEN, _NAN = 0, 1, 2
 
 
+# Above the complexity bound (13 > 12) on purpose: the holds and the search in one function
+# with one exit, which numba inlines without counting references (above).
 @numba.njit(cache=True, inline="always")
-def _locate(x: float, xp: FloatArray, j: int) -> tuple[int, int]:
+def _locate(x: float, xp: FloatArray, j: int) -> tuple[int, int]:  # noqa: C901 - (above)
     """Where ``np.interp(x, xp, fp)`` takes its value (``xp`` strictly increasing), its
     search started from the segment ``j`` (any index; the previous stage's).
 
@@ -497,8 +499,10 @@ def _interp(x: float, xp: FloatArray, fp: FloatArray) -> float:
     return x
 
 
+# Above the complexity bound (16 > 12) on purpose: the lookups are written into the loop
+# (above), so that a stage makes no call but the derivative's.
 @numba.njit(cache=True)
-def _propagate_kernel(
+def _propagate_kernel(  # noqa: C901 - a numba kernel (above)
     x0: FloatArray,
     da_steps: FloatArray,
     ds: float,

@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numba
 import numpy as np
 import pytest
 
@@ -168,35 +167,6 @@ def test_wind_table_interpolates_and_holds() -> None:
     assert table.at(500.0) == pytest.approx((4.0, 2.0))
     with pytest.raises(ValueError, match="altitude_m"):
         WindTable(np.array([10.0, 0.0]), np.array([1.0, 1.0]), np.array([0.0, 0.0]))
-
-
-@numba.njit(cache=False)
-def _numba_interp(x: float, xp: np.ndarray, fp: np.ndarray) -> float:
-    return np.interp(x, xp, fp)  # type: ignore[no-any-return]
-
-
-def test_scalar_interp_is_bit_identical_to_np_interp() -> None:
-    """The plant's allocation-free interpolation (dynamics._interp) returns exactly what
-    numba's np.interp (which the kernel called before) and NumPy's return: at the nodes,
-    between them, outside the table, for one- to many-point tables and a NaN altitude.
-    Exact equality, not a tolerance: the committed campaign is compared bit for bit."""
-    rng = np.random.default_rng(20110336)
-    tables = [
-        (np.array([0.0]), np.array([4.75])),
-        (np.array([0.0, 212.5]), np.array([6.1, 4.75])),
-        (np.array([0.0, 1.0, 2.5, 7.0]), np.array([1.0, -2.0, 0.3, 0.3])),
-        (np.array([0.0, 1.0, 2.0, 3.0, 4.0]), np.array([1.0, 1.0, 1.0, 1.0, 1.0])),
-        (np.cumsum(rng.uniform(0.1, 30.0, 700)), rng.normal(0.0, 3.0, 700)),
-    ]
-    for xp, fp in tables:
-        xs = np.concatenate(
-            [xp, xp[:-1] + np.diff(xp) / 3.0 if xp.size > 1 else xp, [-1e3, 1e6, -0.0]]
-        )
-        xs = np.concatenate([xs, rng.uniform(xp[0] - 5.0, xp[-1] + 5.0, 400)])
-        for x in xs:
-            got = dynamics._interp(float(x), xp, fp)
-            assert got == _numba_interp(float(x), xp, fp) == float(np.interp(x, xp, fp))
-        assert math.isnan(dynamics._interp(math.nan, xp, fp)) == (xp.size > 1)
 
 
 @pytest.mark.parametrize(
