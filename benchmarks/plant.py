@@ -78,15 +78,16 @@ def main() -> None:
         f"(4 x {n_done} derivatives)"
     )
 
-    print("the same descent in one call, by the tables interpolated at each RK4 stage:")
-    buf = np.empty((n_steps + 1, N_STATES))
+    # CPU time, the least of 30 runs: on a shared machine the one least disturbed by others
+    print("the same descent in one call, by the tables interpolated at each RK4 stage")
+    print("(CPU time, the least of 30 calls):")
     for label, table, density in _atmospheres():
         times = []
         for _ in range(30):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             _, n_done = plant.propagate(x0, 0.1, n_steps, 0.05, table, out=buf, density=density)
-            times.append(time.perf_counter() - t0)
-        t = float(np.median(times))
+            times.append(time.process_time() - t0)
+        t = min(times)
         print(
             f"  {label:34s}: {t * 1e3:7.2f} ms  ({n_done} RK4 steps, "
             f"{t / (4 * n_done) * 1e9:5.0f} ns a stage, {table.altitude_m.size} wind nodes)"
