@@ -1,10 +1,15 @@
-"""Where the CPU time of one closed-loop paper drop goes, component by component.
+"""Where the CPU time of one closed-loop paper drop goes in the Python engine, component by
+component.
 
 Flies the first drops of ``scenarios/slegers2011_montecarlo.yaml`` (or ``--scenario``) in
-this process and prints:
+this process with the Python loop (``simulate_drop(..., engine="python")`` where the tree has
+other engines) and prints:
 
 - CPU milliseconds per drop (``time.process_time`` over the drops, sampling excluded), and
   the control steps, RK4 steps and IDVD solves per drop;
+- where ``simulate_drop``'s default engine is not the Python loop (``"auto"``: the compiled
+  drop where every part has a twin), its CPU milliseconds per drop too, and how many of the
+  drops it handed to the Python loop;
 - the share of each component: the plant (compiled RK4 with the wind and density tables),
   the sensors, navigation, guidance (of which: the target-frame state and the IDVD solves),
   the MPC, and the loop's own bookkeeping (the rest).
@@ -22,6 +27,7 @@ Run:  python benchmarks/profile_drop.py            (100 drops, about 2 s on an i
 from __future__ import annotations
 
 import argparse
+import inspect
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -123,6 +129,41 @@ def _wrapper_overhead_s() -> float:
     return max(0.0, (time.perf_counter() - t0 - bare) / n)
 
 
+def _engines() -> tuple[dict[str, Any], str | None]:
+    """The keywords that make ``simulate_drop`` fly the Python loop, and its default engine
+    (None where that is the Python loop, or where this tree has no other)."""
+    param = inspect.signature(simulate_drop).parameters.get("engine")
+    if param is None:
+        return {}, None
+    return {"engine": "python"}, None if param.default == "python" else str(param.default)
+
+
+def _default_engine_cpu_s(scenario: Any, seed: int, n_drops: int) -> tuple[float, int]:
+    """CPU time per drop of ``simulate_drop`` with its default engine [s], and the number of
+    drops the Python loop flew (``sim._fly`` calls: drops without a compiled twin, or re-flown
+    by the loop)."""
+    warm = scenario.sample(seed, 0)  # the compiled drop's numba cache
+    simulate_drop(warm.config, warm.rng)
+    samples = [scenario.sample(seed, i) for i in range(n_drops)]
+    loop = sim_module._fly
+    in_python = 0
+
+    def counted(*args: Any, **kwargs: Any) -> Any:
+        nonlocal in_python
+        in_python += 1
+        return loop(*args, **kwargs)
+
+    sim_module._fly = counted
+    try:
+        c0 = time.process_time()
+        for s in samples:
+            simulate_drop(s.config, s.rng)
+        cpu_s = (time.process_time() - c0) / n_drops
+    finally:
+        sim_module._fly = loop
+    return cpu_s, in_python
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--drops", type=int, default=100, help="drops to fly (default 100)")
@@ -131,12 +172,14 @@ def main() -> None:
     scenario = load_scenario(args.scenario)
     seed = scenario.campaign.root_seed
 
+    python_engine, default_engine = _engines()
+
     warm = scenario.sample(seed, 0)  # numba's cache, the trim and the MPC gains
-    simulate_drop(warm.config, warm.rng)
+    simulate_drop(warm.config, warm.rng, **python_engine)
 
     samples = [scenario.sample(seed, i) for i in range(args.drops)]
     c0 = time.process_time()
-    results = [simulate_drop(s.config, s.rng) for s in samples]
+    results = [simulate_drop(s.config, s.rng, **python_engine) for s in samples]
     cpu_s = (time.process_time() - c0) / args.drops
     landed = sum(r.status == "landed" for r in results)
 
@@ -146,14 +189,26 @@ def main() -> None:
     t0 = time.perf_counter()
     with _timed(timers, overhead_s):
         for s in samples:
-            simulate_drop(s.config, s.rng)
+            simulate_drop(s.config, s.rng, **python_engine)
+    if timers[COMPONENTS[0][0]].calls == 0:
+        raise SystemExit("the drops were not flown by the Python loop: nothing to profile")
     # the wrappers' cost is taken off the components and off the total alike
     total_s = time.perf_counter() - t0 - overhead_s * sum(t.calls for t in timers.values())
     scale = cpu_s * args.drops / total_s  # wall inside this process -> its CPU time
 
     steps = timers[COMPONENTS[0][0]].calls / args.drops
     print(f"scenario: {args.scenario.name}   drops: {args.drops} ({landed} landed)")
-    print(f"CPU per drop: {1e3 * cpu_s:.2f} ms   (time.process_time, sampling excluded)")
+    print(
+        f"CPU per drop, Python engine: {1e3 * cpu_s:.2f} ms   "
+        "(time.process_time, sampling excluded)"
+    )
+    if default_engine is not None:
+        default_s, in_python = _default_engine_cpu_s(scenario, seed, args.drops)
+        print(
+            f"CPU per drop, default engine ({default_engine!r}): {1e3 * default_s:.2f} ms "
+            f"= {default_s / cpu_s:.2f} x the Python engine's   "
+            f"({in_python} of {args.drops} drops flown by the Python loop)"
+        )
     print(
         f"per drop: {steps:.0f} control steps, about {10 * steps:.0f} RK4 steps, "
         f"{timers['  IDVD solves'].calls / args.drops:.1f} IDVD solves   "
