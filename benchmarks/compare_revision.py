@@ -19,9 +19,11 @@ plan
     drop flown, the plan's search and bookkeeping included.
 startup
     Wall time of ``dropsim run <scenario> --drops 1`` (interpreter start-up, imports, the
-    scenario, one drop, the table), warm: with the tree's numba cache filled (by a warm-up
-    run before the rounds), and cold: ``NUMBA_CACHE_DIR`` set to a new empty directory, which
-    numba then uses instead of the in-tree ``__pycache__`` folders, so it compiles everything.
+    scenario, one drop, the table), warm: with the tree's numba cache and Python bytecode
+    filled (by a warm-up run before the rounds; the children write bytecode even where
+    ``PYTHONDONTWRITEBYTECODE`` is set), and cold: ``NUMBA_CACHE_DIR`` set to a new empty
+    directory, which numba then uses instead of the in-tree ``__pycache__`` folders, so it
+    compiles everything (the bytecode stays warm).
 campaign
     Only with ``--full`` or ``--drops``: wall time of ``dropsim run <scenario> --drops 10000
     --jobs 2`` (``--drops`` sets the number).
@@ -186,8 +188,9 @@ class Tree:
         return ["--engine", self.engine] if self.engine is not None and self.cli_engine else []
 
 
-#: Not inherited by the children: each tree's numba cache is its own ``__pycache__`` folders.
-_CLEARED_ENV = ("PYTHONPATH", "NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT")
+#: Not inherited by the children: each tree's numba cache is its own ``__pycache__`` folders,
+#: and a warm start finds the bytecode (``.pyc``) that the warm-up run wrote there.
+_CLEARED_ENV = ("PYTHONPATH", "NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT", "PYTHONDONTWRITEBYTECODE")
 
 
 @dataclass
@@ -354,6 +357,7 @@ def _measure(
 ) -> list[Series]:
     """The rounds: every chosen measurement, base then current, in each round."""
     impacts: set[str] = set()  # fingerprints of the cpu children's results
+    plan_drops: set[int] = set()  # the drops each plan flew
 
     def cpu(tree: Tree) -> list[float]:
         options = {"batches": args.batches, "batch_drops": args.batch_drops}
@@ -363,7 +367,9 @@ def _measure(
         return values
 
     def plan(tree: Tree) -> list[float]:
-        values: list[float] = _child_values("plan", tree, {})["values"]
+        out = _child_values("plan", tree, {})
+        plan_drops.add(out["drops"])
+        values: list[float] = out["values"]
         return values
 
     issue_case = (campaign_drops, args.jobs) == (10_000, 2)  # the target is for this case
@@ -412,6 +418,9 @@ def _measure(
     if impacts:
         same = "identical" if len(impacts) == 1 else "NOT identical"
         print(f"cpu: the drops' statuses and impact points in the two trees are {same}")
+    if plan_drops:
+        flown = " and ".join(str(n) for n in sorted(plan_drops))
+        print(f"plan: {flown} drops flown{' in both trees' if len(plan_drops) == 1 else ''}")
     return [series for _, series, _ in steps]
 
 
