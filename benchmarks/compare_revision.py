@@ -115,7 +115,9 @@ def _child_cpu(tree: Path, batches: int, batch_drops: int, engine: str | None) -
         c0 = time.process_time()
         results = [simulate_drop(s.config, s.rng, **kwargs) for s in samples]
         values.append(1e3 * (time.process_time() - c0) / batch_drops)
-        impacts += [(r.status, r.impact_north_m.hex(), r.impact_east_m.hex()) for r in results]
+        impacts += [
+            (r.status, float(r.impact_north_m).hex(), float(r.impact_east_m).hex()) for r in results
+        ]
     fingerprint = hashlib.sha256(repr(impacts).encode()).hexdigest()[:16]
     return {"values": values, "impacts": fingerprint}
 
