@@ -320,7 +320,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--rounds, --batches and --batch-drops must be >= 1")
     campaign_drops = 10_000 if args.drops is None else args.drops
 
-    base_rev = _git("rev-parse", "--verify", f"{args.base}^{{commit}}")
+    try:
+        base_rev = _git("rev-parse", "--verify", "--quiet", f"{args.base}^{{commit}}")
+    except SystemExit:
+        parser.error(f"--base: {args.base!r} is not a commit of {ROOT}")
     head = _git("rev-parse", "--short", "HEAD")
     dirty = (
         " + uncommitted changes" if _git("status", "--porcelain", "--untracked-files=no") else ""
