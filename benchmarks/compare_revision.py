@@ -23,7 +23,8 @@ startup
     filled (by a warm-up run before the rounds; the children write bytecode even where
     ``PYTHONDONTWRITEBYTECODE`` is set), and cold: ``NUMBA_CACHE_DIR`` set to a new empty
     directory, which numba then uses instead of the in-tree ``__pycache__`` folders, so it
-    compiles everything (the bytecode stays warm).
+    compiles everything, and ``DROPSIM_CACHE_DIR`` too (dropsim's own caches, such as the
+    trim's, where the tree has them); the bytecode stays warm.
 campaign
     Only with ``--full`` or ``--drops``: wall time of ``dropsim run <scenario> --drops 10000
     --jobs 2`` (``--drops`` sets the number).
@@ -231,10 +232,10 @@ def _cli_wall_s(tree: Tree, drops: int, jobs: int, cold: bool = False) -> float:
     """Wall time of ``dropsim run <scenario> --drops N --jobs J`` in a fresh interpreter [s]."""
     with tempfile.TemporaryDirectory() as tmp:
         env = {}
-        if cold:
-            cache = Path(tmp) / "numba-cache"
-            cache.mkdir()
-            env["NUMBA_CACHE_DIR"] = str(cache)
+        if cold:  # empty caches: numba's, and dropsim's own (the trim's, where it has one)
+            for name, folder in (("NUMBA_CACHE_DIR", "numba"), ("DROPSIM_CACHE_DIR", "dropsim")):
+                (Path(tmp) / folder).mkdir()
+                env[name] = str(Path(tmp) / folder)
         cmd = [sys.executable, "-c", CLI, "run", str(tree.path / SCENARIO)]
         cmd += ["--drops", str(drops), "--jobs", str(jobs), "--out", str(Path(tmp) / "out")]
         cmd += ["--quiet", *tree.cli_options()]

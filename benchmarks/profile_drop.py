@@ -138,30 +138,35 @@ def _engines() -> tuple[dict[str, Any], str | None]:
     return {"engine": "python"}, None if param.default == "python" else str(param.default)
 
 
-def _default_engine_cpu_s(scenario: Any, seed: int, n_drops: int) -> tuple[float, int]:
-    """CPU time per drop of ``simulate_drop`` with its default engine [s], and the number of
-    drops the Python loop flew (``sim._fly`` calls: drops without a compiled twin, or re-flown
-    by the loop)."""
+def _default_engine_cpu_s(scenario: Any, seed: int, n_drops: int) -> tuple[float, str]:
+    """CPU time per drop of ``simulate_drop`` with its default engine [s], and how many drops
+    the Python loop flew (calls of ``sim._fly``, the loop: drops without a compiled twin, or
+    re-flown by the loop), as text."""
     warm = scenario.sample(seed, 0)  # the compiled drop's numba cache
     simulate_drop(warm.config, warm.rng)
     samples = [scenario.sample(seed, i) for i in range(n_drops)]
-    loop = sim_module._fly
+    loop = getattr(sim_module, "_fly", None)
     in_python = 0
 
     def counted(*args: Any, **kwargs: Any) -> Any:
         nonlocal in_python
         in_python += 1
+        assert loop is not None
         return loop(*args, **kwargs)
 
-    sim_module._fly = counted
+    if loop is not None:
+        sim_module._fly = counted
     try:
         c0 = time.process_time()
         for s in samples:
             simulate_drop(s.config, s.rng)
         cpu_s = (time.process_time() - c0) / n_drops
     finally:
-        sim_module._fly = loop
-    return cpu_s, in_python
+        if loop is not None:
+            sim_module._fly = loop
+    if loop is None:
+        return cpu_s, "drops flown by the Python loop: unknown (no sim._fly)"
+    return cpu_s, f"{in_python} of {n_drops} drops flown by the Python loop"
 
 
 def main() -> None:
@@ -207,7 +212,7 @@ def main() -> None:
         print(
             f"CPU per drop, default engine ({default_engine!r}): {1e3 * default_s:.2f} ms "
             f"= {default_s / cpu_s:.2f} x the Python engine's   "
-            f"({in_python} of {args.drops} drops flown by the Python loop)"
+            f"({in_python})"
         )
     print(
         f"per drop: {steps:.0f} control steps, about {10 * steps:.0f} RK4 steps, "
