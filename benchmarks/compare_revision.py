@@ -407,7 +407,7 @@ def _measure(
         ),
         (
             "startup" if not args.no_cold else "",
-            Series("run --drops 1, cold numba cache", "s", "(none)", None),
+            Series("run --drops 1, cold caches", "s", "(none)", None),
             lambda tree: [_cli_wall_s(tree, 1, 1, cold=True)],
         ),
     ]
