@@ -158,6 +158,7 @@ def run_campaign(
     backend: str = "loky",
     resume: bool = False,
     progress: Callable[[Progress], None] | None = None,
+    engine: str = "auto",
 ) -> CampaignSummary:
     """Fly a Monte Carlo campaign in parallel and write ``out_dir/impacts.parquet``.
 
@@ -181,6 +182,8 @@ def run_campaign(
     progress : callable or None
         Called with a ``Progress`` (drops done, failed, rate [1/s], remaining time [s])
         after each chunk of drops is written.
+    engine : {"auto", "python", "compiled"}
+        The loop that flies each drop; the table does not depend on it.
 
     Returns
     -------
@@ -220,6 +223,7 @@ def run_campaign(
         backend=backend,
         resume=resume,
         progress=progress,
+        engine=engine,
     )
 
 
@@ -339,6 +343,7 @@ def error_budget(
     root_seed: int | None = None,
     jobs: int = -1,
     resume: bool = False,
+    engine: str = "auto",
 ) -> ErrorBudget:
     """Error budget: the CEP with all error sources, each alone, each removed, and none.
 
@@ -361,6 +366,8 @@ def error_budget(
         Worker processes (-1: every core; 1: in this process).
     resume : bool
         Continue an interrupted budget in ``out_dir``.
+    engine : {"auto", "python", "compiled"}
+        The loop that flies each drop; the budget does not depend on it.
 
     Returns
     -------
@@ -388,6 +395,7 @@ def error_budget(
         jobs=jobs,
         out_dir=Path(out_dir),
         resume=resume,
+        engine=engine,
     )
 
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from dropsim.campaign.drops import check_engine
 from dropsim.campaign.runner import run_campaign
 from dropsim.errors import ParameterError
 from dropsim.io.atomic import lock_folder
@@ -435,6 +436,7 @@ def run_budget(
     out_dir: Path,
     resume: bool = False,
     on_variant: Callable[[int, int, BudgetRow], None] | None = None,
+    engine: str = "auto",
 ) -> ErrorBudget:
     """Fly the campaign of every variant of the error budget and gather the statistics.
 
@@ -457,6 +459,8 @@ def run_budget(
         is completed, the rest are flown.
     on_variant : callable or None
         Called as ``on_variant(done, total, row)`` after each variant's campaign.
+    engine : str
+        The loop that flies the drops, as in :func:`~dropsim.campaign.runner.run_campaign`.
 
     Returns
     -------
@@ -464,6 +468,8 @@ def run_budget(
 
     Raises
     ------
+    dropsim.errors.ParameterError
+        ``engine`` is not one of :data:`dropsim.campaign.drops.ENGINES`.
     dropsim.campaign.runner.CampaignError
         Bad arguments, or a campaign that was interrupted
         (:class:`~dropsim.campaign.runner.CampaignInterrupted`; finished variants and drops
@@ -478,6 +484,7 @@ def run_budget(
     Slegers & Yakimenko (2011), section 6.
     """
     t_start = time.perf_counter()
+    check_engine(engine)
     out_dir = Path(out_dir)
     variants = budget_variants(scenario)
     rows: list[BudgetRow] = []
@@ -491,6 +498,7 @@ def run_budget(
                 jobs=jobs,
                 out_dir=out_dir / v.name,
                 resume=resume,
+                engine=engine,
             )
             s = summary.stats
             row = BudgetRow(

@@ -211,7 +211,7 @@ def pass_track(
 
 
 def run_pass(
-    scenario: Scenario, bundles: Bundles, root_seed: int, pass_id: int
+    scenario: Scenario, bundles: Bundles, root_seed: int, pass_id: int, *, engine: str = "auto"
 ) -> list[dict[str, Any]]:
     """Sample and fly every bundle of one pass; their rows, in bundle order. Never raises.
 
@@ -230,6 +230,8 @@ def run_pass(
         The campaign's root seed.
     pass_id : int
         The pass's index (the seed streams' drop index).
+    engine : str
+        The loop that flies each bundle (:data:`dropsim.campaign.drops.ENGINES`).
     """
     from dropsim.sim import DropResult
 
@@ -239,7 +241,7 @@ def run_pass(
     if bundles.count == 1:
         return [
             {
-                **run_drop(scenario, root_seed, pass_id),
+                **run_drop(scenario, root_seed, pass_id, engine=engine),
                 **columns(0),
                 "pass_closest_approach_m": math.nan,
             }
@@ -265,7 +267,9 @@ def run_pass(
             scenario, first, root_seed=root_seed, pass_id=pass_id, bundle=k,
             interval_s=bundles.interval_s, airspeed_mps=airspeed,
         )  # fmt: skip
-        row, result = fly_sampled(scenario, _seed_columns(root_seed, pass_id), sampled, record=True)
+        row, result = fly_sampled(
+            scenario, _seed_columns(root_seed, pass_id), sampled, record=True, engine=engine
+        )
         rows.append({**row, **columns(k)})
         tracks.append(
             None if result is None else pass_track(sampled, result, k * bundles.interval_s)
@@ -275,7 +279,12 @@ def run_pass(
 
 
 def run_chunk_of_passes(
-    scenario: Scenario, bundles: Bundles, root_seed: int, drop_ids: Sequence[int]
+    scenario: Scenario,
+    bundles: Bundles,
+    root_seed: int,
+    drop_ids: Sequence[int],
+    *,
+    engine: str = "auto",
 ) -> list[dict[str, Any]]:
     """The rows of these ``drop_ids`` (bundles), in the order given: each pass they belong to
     flown once (a chunk of whole passes flies each pass once; a lone bundle, as a campaign
@@ -283,7 +292,7 @@ def run_chunk_of_passes(
     wanted = [int(i) for i in drop_ids]
     rows: dict[int, dict[str, Any]] = {}
     for pass_id in dict.fromkeys(bundles.pass_of(i)[0] for i in wanted):
-        for row in run_pass(scenario, bundles, root_seed, pass_id):
+        for row in run_pass(scenario, bundles, root_seed, pass_id, engine=engine):
             rows[int(row["drop_id"])] = row
     return [rows[i] for i in wanted]
 

@@ -14,12 +14,24 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
+from dropsim import sim
+from dropsim.errors import ParameterError
 from dropsim.scenario import SampledDrop, Scenario, seed_text
 from dropsim.sim import (
     DropResult,
     FlightSetup,
     flight_setup,
     simulate_drop,
+)
+
+#: Whether :func:`dropsim.sim.simulate_drop` chooses its loop (``engine``). Until the
+#: compiled drop is merged it does not, and every engine is the Python loop.
+_SIM_TAKES_ENGINE = hasattr(sim, "ENGINES")
+#: The loops that can fly a drop (:func:`dropsim.sim.simulate_drop`'s ``engine``): the
+#: Python loop, the compiled drop, or the compiled one where it can fly the drop. The table
+#: does not depend on the choice.
+ENGINES: tuple[str, ...] = (
+    tuple(sim.ENGINES) if _SIM_TAKES_ENGINE else ("python", "compiled", "auto")
 )
 
 if TYPE_CHECKING:
@@ -41,7 +53,17 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]:
+def check_engine(engine: object) -> str:
+    """``engine`` when it is one of :data:`ENGINES`; else a :class:`ParameterError` naming
+    them. Entry points that fly drops call it first, before any folder is written."""
+    if not isinstance(engine, str) or engine not in ENGINES:
+        raise ParameterError("engine", f"expected one of {', '.join(ENGINES)}, got {engine!r}")
+    return engine
+
+
+def run_drop(
+    scenario: Scenario, root_seed: int, drop_id: int, *, engine: str = "auto"
+) -> dict[str, Any]:
     """Sample and fly one drop; return its row of the impacts table. Never raises.
 
     Parameters
@@ -51,6 +73,8 @@ def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]
         Campaign root seed.
     drop_id : int
         Index of the drop (>= 0).
+    engine : str
+        The loop that flies it (:data:`ENGINES`); the row does not depend on it.
 
     Returns
     -------
@@ -66,22 +90,29 @@ def run_drop(scenario: Scenario, root_seed: int, drop_id: int) -> dict[str, Any]
     except Exception as exc:
         row.update(DropResult.failure("error", f"sampling: {_one_line(exc)}").as_row())
         return row
-    return fly_sampled(scenario, row, sampled)[0]
+    return fly_sampled(scenario, row, sampled, engine=engine)[0]
 
 
 def fly_sampled(
-    scenario: Scenario, row: dict[str, Any], sampled: SampledDrop, *, record: bool = False
+    scenario: Scenario,
+    row: dict[str, Any],
+    sampled: SampledDrop,
+    *,
+    record: bool = False,
+    engine: str = "auto",
 ) -> tuple[dict[str, Any], DropResult | None]:
     """Fly a sampled drop and complete its ``row`` (:func:`run_drop`); also the result
     (``None`` when the flight raised). Never raises."""
     row.update(sampled.inputs)
     result = None
+    # simulate_drop's defaults are not passed (tests stand in for it with (config, rng))
+    options: dict[str, Any] = {}
+    if record:
+        options["record"] = True
+    if engine != "auto" and _SIM_TAKES_ENGINE:
+        options["engine"] = engine
     try:
-        # (without recording called as before: tests stand in for simulate_drop)
-        if record:
-            result = simulate_drop(sampled.config, sampled.rng, record=True)
-        else:
-            result = simulate_drop(sampled.config, sampled.rng)
+        result = simulate_drop(sampled.config, sampled.rng, **options)
         result_row = result.as_row()
     except Exception as exc:
         result_row = DropResult.failure("error", _one_line(exc)).as_row()

@@ -56,10 +56,16 @@ for _note in _import_notes:
 BACKENDS = ("loky", "dask")
 #: Largest number of drops in one chunk (one task, one part file).
 MAX_CHUNK = 200
-#: Chunks per worker below :data:`MAX_CHUNK`: enough that the last ones are short and no core
-#: waits long for the other at the end, few enough that a part file is not written for every
-#: few drops.
+#: Chunks per worker below :data:`MAX_CHUNK`: few enough that a part file is not written for
+#: every few drops (the chunks taper towards the end, :func:`tapered_chunks`).
 CHUNKS_PER_WORKER = 12
+#: Smallest chunk of the tapering end of a campaign (:func:`tapered_chunks`): a few times a
+#: task's own cost (its dispatch and the parent's part write, a few ms) even for a 3 ms drop.
+MIN_TAPERED_CHUNK = 8
+#: Drops still to hand out per worker and chunk at the end of a campaign: a chunk holds at
+#: most ``1 / (TAPER * workers)`` of them, so that the last chunks are short and no worker
+#: waits long for the others.
+TAPER = 2
 #: With ``jobs=-1`` (every core), a campaign of fewer drops still to fly runs in the calling
 #: process: starting workers costs more than they win below about this many drops
 #: (docs/validation/performance.md#how-many-workers).
@@ -110,6 +116,40 @@ def _init_loky_worker(parent_pid: int) -> None:
 def _chunks(ids: Sequence[int], size: int) -> Iterator[list[int]]:
     for start in range(0, len(ids), size):
         yield list(ids[start : start + size])
+
+
+def tapered_chunks(
+    ids: Sequence[int], largest: int, n_workers: int, multiple: int = 1
+) -> Iterator[list[int]]:
+    """``ids`` in consecutive chunks of at most ``largest`` that shrink towards the end.
+
+    Each chunk holds ``ceil(left / (TAPER * n_workers))`` of the ``left`` drops not yet in a
+    chunk, at most ``largest`` and at least :data:`MIN_TAPERED_CHUNK` (guided
+    self-scheduling): the campaign's bulk goes out in chunks of ``largest``, and the last
+    chunks each cost a fraction of a chunk, so that the workers finish within about one short
+    chunk of each other instead of one worker flying a whole large chunk while the other
+    waits. Every size is a multiple of ``multiple`` (a chunk of bundles holds whole passes).
+    The rows do not depend on the chunks.
+
+    Parameters
+    ----------
+    ids : sequence of int
+        The drops to fly, in order.
+    largest : int
+        Largest chunk, >= 1.
+    n_workers : int
+        Worker processes, >= 1.
+    multiple : int
+        Every chunk's size is a multiple of it, >= 1.
+    """
+    start = 0
+    n = len(ids)
+    while start < n:
+        left = n - start
+        size = min(largest, max(MIN_TAPERED_CHUNK, math.ceil(left / (TAPER * n_workers))))
+        size = multiple * math.ceil(size / multiple)
+        yield list(ids[start : start + size])
+        start += size
 
 
 def worker_count(jobs: int) -> int:
@@ -457,8 +497,13 @@ def fly_drops(
     backend: str,
     save: Callable[[list[dict[str, Any]]], None],
     ctrl_c: StopSignals,
+    engine: str = "auto",
+    taper: bool = False,
 ) -> None:
     """Fly ``missing`` in chunks of ``size`` on the current joblib backend, saving each chunk.
+
+    With ``taper``, the chunks shrink towards the end (:func:`tapered_chunks`; ``size`` is
+    the largest); ``engine`` is passed to every drop (:func:`dropsim.campaign.tasks.run_chunk`).
 
     When a worker process dies, the drops it may have been flying (those handed out and not
     yet saved) are flown again one a task; those in flight when a worker dies again are
@@ -466,18 +511,26 @@ def fly_drops(
     :data:`CRASH_ATTEMPTS` times (then :func:`crash_row`). The rows do not depend on how
     often this happened: a drop is a pure function of its id.
     """
-    pending = list(missing)  # flown in chunks of `size`
+    pending: Sequence[int] = missing  # flown in chunks of `size` (runs, not a list)
     retry: list[int] = []  # suspects after a worker death: one drop a task
     alone: list[int] = []  # suspects after a death among the retries: one task at a time
     deaths: dict[int, int] = {}
     fruitless = 0
     n_jobs = -1 if backend == "dask" else jobs
+    multiple = 1 if scenario.bundles is None else scenario.bundles.count
+    n_workers = max(1, worker_count(jobs))
+
+    def chunks(ids: Sequence[int], size: int) -> Iterator[list[int]]:
+        if taper and size > 1:
+            return tapered_chunks(ids, size, n_workers, multiple)
+        return _chunks(ids, size)
+
     setup = campaign_setup(scenario, root_seed, missing[0]) if missing else None
     while pending or retry or alone:
         ctrl_c.check()
         ids, chunk = _next_round(pending, retry, alone, size)
         death, saved, in_flight = _fly_round(
-            scenario, root_seed, ids, chunk, n_jobs, save, ctrl_c, setup
+            scenario, root_seed, chunks(ids, chunk), n_jobs, save, ctrl_c, setup, engine
         )
         done = saved | set(in_flight)
         if alone:
@@ -493,8 +546,8 @@ def fly_drops(
 
 
 def _next_round(
-    pending: list[int], retry: list[int], alone: list[int], size: int
-) -> tuple[list[int], int]:
+    pending: Sequence[int], retry: list[int], alone: list[int], size: int
+) -> tuple[Sequence[int], int]:
     """The ids of the next round and their chunk size: the first suspect to fly alone, else
     the retries one a task, else the pending drops in chunks of ``size``."""
     if alone:
@@ -547,21 +600,21 @@ def _count_fruitless(
 def _fly_round(
     scenario: Scenario,
     root_seed: int,
-    ids: Sequence[int],
-    chunk: int,
+    chunks: Iterator[list[int]],
     n_jobs: int,
     save: Callable[[list[dict[str, Any]]], None],
     ctrl_c: StopSignals,
     setup: FlightSetup | None = None,
+    engine: str = "auto",
 ) -> tuple[BaseException | None, set[int], list[int]]:
-    """One joblib run over ``ids``: (the worker death that ended it or None, the ids saved,
+    """One joblib run over ``chunks``: (the worker death that ended it or None, the ids saved,
     the ids handed out to workers and not saved)."""
     handed_out: list[list[int]] = []  # appended to by joblib's dispatching thread
 
     def tasks() -> Iterator[Any]:
-        for c in _chunks(ids, chunk):
+        for c in chunks:
             handed_out.append(c)
-            yield joblib.delayed(run_chunk)(scenario, root_seed, c, setup)
+            yield joblib.delayed(run_chunk)(scenario, root_seed, c, setup, engine)
 
     saved: set[int] = set()
     death: BaseException | None = None

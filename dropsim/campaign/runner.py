@@ -43,7 +43,8 @@ from typing import Any
 from dropsim._version import __version__
 from dropsim.campaign import parallel as _parallel
 from dropsim.campaign import stats as _stats
-from dropsim.campaign.drops import _one_line
+from dropsim.campaign.drops import ENGINES as ENGINES
+from dropsim.campaign.drops import _one_line, check_engine
 from dropsim.campaign.drops import impact_geodetic as impact_geodetic
 from dropsim.campaign.drops import run_drop as run_drop
 from dropsim.campaign.parallel import BACKENDS as BACKENDS
@@ -62,8 +63,8 @@ from dropsim.campaign.parallel import stop_signals as stop_signals
 from dropsim.io.atomic import OutputError, lock_folder
 from dropsim.io.campaign_folder import CampaignIdentity, append_run_log, is_complete_table
 from dropsim.io.impacts_schema import SCHEMA_VERSION, impacts_schema
-from dropsim.io.impacts_table import IMPACTS, ImpactsMetadata, environment_versions, read_impacts
-from dropsim.io.parts import PartStore
+from dropsim.io.impacts_table import IMPACTS, ImpactsMetadata, environment_versions
+from dropsim.io.parts import PartStore, read_columns
 from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, MAX_ROOT_SEED_TEXT, Scenario
 from dropsim.summaries import DispersionStats
 
@@ -222,6 +223,7 @@ def run_campaign(
     progress: Callable[[Progress], None] | None = None,
     chunk_size: int | None = None,
     on_warning: Callable[[str], None] | None = None,
+    engine: str = "auto",
 ) -> CampaignSummary:
     """Fly every drop of a campaign in parallel and write ``out_dir/impacts.parquet``.
 
@@ -260,6 +262,10 @@ def run_campaign(
     on_warning : callable or None
         Called with a one-line message for each part on disk that does not verify against
         the manifest (it is flown again).
+    engine : {"auto", "python", "compiled"}
+        The loop that flies each drop (:data:`ENGINES`, see
+        :func:`dropsim.sim.simulate_drop`). Not part of the campaign's identity: the table
+        does not depend on it, and a campaign may be resumed with another.
 
     Returns
     -------
@@ -267,6 +273,8 @@ def run_campaign(
 
     Raises
     ------
+    dropsim.errors.ParameterError
+        ``engine`` is not one of :data:`ENGINES`.
     CampaignOutputError
         A part, the manifest or the final table could not be written; the drops saved
         before are on disk.
@@ -284,6 +292,7 @@ def run_campaign(
         ``out_dir`` already holds a campaign and ``resume`` is false, or holds another one.
     """
     t_start = time.perf_counter()
+    check_engine(engine)
     if isinstance(n_drops, bool) or not isinstance(n_drops, int) or not 1 <= n_drops <= MAX_DROPS:
         raise CampaignError(f"n_drops: expected an integer 1 to {MAX_DROPS} (10^8), got {n_drops}")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs == 0:
@@ -320,6 +329,7 @@ def run_campaign(
             chunk_size=chunk_size,
             on_warning=on_warning,
             t_start=t_start,
+            engine=engine,
         )
     return summary
 
@@ -338,6 +348,7 @@ def _run_locked(
     chunk_size: int | None,
     on_warning: Callable[[str], None] | None,
     t_start: float,
+    engine: str,
 ) -> CampaignSummary:
     """:func:`run_campaign` once the output folder's lock is held."""
     text = _identity_text(scenario)
@@ -378,8 +389,9 @@ def _run_locked(
                 flown = replace(scenario, input_files=(), from_files=())
                 with _parallel.backend_context(backend, scheduler, n_workers):
                     _parallel.fly_drops(
-                        flown, root_seed, missing, size, jobs, backend, save, ctrl_c
-                    )
+                        flown, root_seed, missing, size, jobs, backend, save, ctrl_c,
+                        engine=engine, taper=chunk_size is None,
+                    )  # fmt: skip
                 ctrl_c.check()  # a press lost while the workers shut down still stops here
             if missing or not final.exists():
                 store.finalize(_metadata(text, root_seed, n_drops))
@@ -394,8 +406,7 @@ def _run_locked(
             out_dir, n_run=tally.n_run, n_drops=n_drops, backend=backend, jobs=jobs,
             wall=wall_time_s,
         )  # fmt: skip
-    df, _ = read_impacts(final)
-    summary_stats = _stats.campaign_stats(df, root_seed)
+    summary_stats = _final_stats(final, root_seed)
     return CampaignSummary(
         out_dir=out_dir,
         impacts_path=final,
@@ -407,6 +418,13 @@ def _run_locked(
         wall_time_s=wall_time_s,
         stats=summary_stats,
     )
+
+
+def _final_stats(final: Path, root_seed: int) -> DispersionStats:
+    """The statistics of a campaign's final table, from the columns they read only: the
+    summary of 10^5 drops then takes as little memory as that of 10^4."""
+    wanted = (_stats.X_COLUMN, _stats.Y_COLUMN, _stats.STATUS_COLUMN, _stats.WIND_RATIO_COLUMN)
+    return _stats.campaign_stats(read_columns(final, wanted), root_seed)
 
 
 def _workers_here(

@@ -32,6 +32,7 @@ import pandas as pd
 from dropsim._version import __version__
 from dropsim.campaign import stats as _stats
 from dropsim.campaign.compare import compare_tables
+from dropsim.campaign.drops import check_engine
 from dropsim.campaign.runner import CampaignSummary, Progress, run_campaign, shared_dask_scheduler
 from dropsim.io.atomic import ResultsError, atomic_write, lock_folder
 from dropsim.io.campaign_folder import (
@@ -267,6 +268,7 @@ def run_sweep(
     on_campaign: Callable[[SweepCampaign, CampaignSummary], None] | None = None,
     on_warning: Callable[[str], None] | None = None,
     chunk_size: int | None = None,
+    engine: str = "auto",
 ) -> SweepResult:
     """Fly every campaign of a sweep and write ``sweep.parquet`` and ``summary.parquet``.
 
@@ -274,7 +276,7 @@ def run_sweep(
     ----------
     design : SweepDesign
         From :func:`dropsim.io.sweep_yaml.load_sweep`.
-    n_drops, root_seed, jobs, backend, scheduler, chunk_size
+    n_drops, root_seed, jobs, backend, scheduler, chunk_size, engine
         As for :func:`dropsim.campaign.runner.run_campaign`, the same for every campaign.
     out_dir : Path
         The sweep's folder.
@@ -299,6 +301,7 @@ def run_sweep(
         As :func:`~dropsim.campaign.runner.run_campaign`; the campaigns done are kept.
     """
     t0 = time.perf_counter()
+    check_engine(engine)
     campaigns = campaigns_of(design)
     scenarios = [design.scenario(c.point, c.law) for c in campaigns]  # every error up front
     out_dir = Path(out_dir)
@@ -329,6 +332,7 @@ def run_sweep(
                 progress=report,
                 chunk_size=chunk_size,
                 on_warning=on_warning,
+                engine=engine,
             )
             n_run += summary.n_run
             if on_campaign is not None:

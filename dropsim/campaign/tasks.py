@@ -23,6 +23,7 @@ def run_chunk(
     root_seed: int,
     drop_ids: Sequence[int],
     setup: FlightSetup | None = None,
+    engine: str = "auto",
 ) -> list[dict[str, Any]]:
     """Worker task: the rows of a chunk of drops, in the order given.
 
@@ -37,9 +38,12 @@ def run_chunk(
     setup : FlightSetup or None
         The campaign process's trims and MPC gains
         (:func:`dropsim.campaign.drops.campaign_setup`), installed first.
+    engine : str
+        The loop that flies each drop (:data:`dropsim.campaign.drops.ENGINES`); the rows do
+        not depend on it.
     """
     if setup is not None:
         install_flight_setup(setup)
     if scenario.bundles is not None:  # rows are bundles: fly each pass once, in one task
-        return run_chunk_of_passes(scenario, scenario.bundles, root_seed, drop_ids)
-    return [run_drop(scenario, root_seed, int(i)) for i in drop_ids]
+        return run_chunk_of_passes(scenario, scenario.bundles, root_seed, drop_ids, engine=engine)
+    return [run_drop(scenario, root_seed, int(i), engine=engine) for i in drop_ids]

@@ -51,6 +51,7 @@ import yaml
 from numpy.typing import NDArray
 
 from dropsim._version import __version__
+from dropsim.campaign.drops import check_engine
 from dropsim.campaign.runner import (
     CampaignSummary,
     Progress,
@@ -674,6 +675,7 @@ def run_tune(
     progress: Callable[[TrialProgress], None] | None = None,
     on_trial: Callable[[TrialRecord, bool], None] | None = None,
     on_warning: Callable[[str], None] | None = None,
+    engine: str = "auto",
 ) -> TuneResult:
     """Search the tuned keys, write ``OUT/trials.parquet``, check the best on fresh drops.
 
@@ -708,9 +710,13 @@ def run_tune(
         Called with each trial's record and whether it was flown now (False: found on disk).
     on_warning : callable or None
         Receives one-line warnings of the campaigns.
+    engine : str
+        As for :func:`dropsim.campaign.runner.run_campaign`, for every campaign.
 
     Raises
     ------
+    dropsim.errors.ParameterError
+        ``engine`` is not one of :data:`dropsim.campaign.drops.ENGINES`.
     TuneError
         Bad arguments.
     TuneMismatchError
@@ -720,6 +726,7 @@ def run_tune(
         As :func:`~dropsim.campaign.runner.run_campaign`; the finished trials are kept.
     """
     t0 = time.perf_counter()
+    check_engine(engine)
     _check_run_arguments(n_drops, n_trials, fresh_drops, root_seed, sampler_seed)
     import optuna
 
@@ -736,7 +743,7 @@ def run_tune(
         design=design, out_dir=out_dir, description=description, n_drops=n_drops,
         n_trials=n_trials, root_seed=root_seed,
         flights=_Flights(jobs=jobs, backend=backend, scheduler=scheduler, n_trials=n_trials,
-                         progress=progress, on_warning=on_warning),
+                         progress=progress, on_warning=on_warning, engine=engine),
     )  # fmt: skip
     notes = []
     if not search.enqueue:
@@ -799,6 +806,7 @@ class _Flights:
     n_trials: int
     progress: Callable[[TrialProgress], None] | None
     on_warning: Callable[[str], None] | None
+    engine: str = "auto"
     n_run: int = 0
 
     def fly(self, sc: Scenario, n: int, seed: int, folder: Path, what: str) -> NDArray[np.float64]:
@@ -812,6 +820,7 @@ class _Flights:
         summary: CampaignSummary = run_campaign(
             sc, n_drops=n, root_seed=seed, jobs=self.jobs, out_dir=folder, backend=self.backend,
             scheduler=self.scheduler, resume=True, progress=report, on_warning=self.on_warning,
+            engine=self.engine,
         )  # fmt: skip
         self.n_run += summary.n_run
         df, _ = read_impacts(summary.impacts_path)

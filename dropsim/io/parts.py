@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import bisect
 import contextlib
+import functools
 import json
 import operator
 import re
@@ -23,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from dropsim.errors import ParameterError
@@ -72,13 +74,38 @@ _INPUT_FILES_LINE = re.compile(r"^input_files:", re.MULTILINE)
 @dataclass(frozen=True)
 class _Part:
     file: str
-    drop_ids: tuple[int, ...]
+    drop_ids: Sequence[int]  # a range when consecutive (:func:`_compact`)
     sha256: str = ""
     n_rows: int = -1  # as listed; -1: the length of drop_ids
+
+    @functools.cached_property
+    def manifest_line(self) -> str:
+        """The part's line of the manifest (made once: the manifest is rewritten for every
+        part, and its older lines do not change)."""
+        entry = {
+            "file": self.file,
+            "n_rows": len(self.drop_ids),
+            "sha256": self.sha256,
+            "drop_ids": _to_runs(self.drop_ids),
+        }
+        return json.dumps(entry, separators=(", ", ": "))
+
+
+def _compact(ids: Sequence[int]) -> Sequence[int]:
+    """``ids`` as a ``range`` when they are consecutive and ascending (a chunk's usually are),
+    else as a tuple: what a part holds in memory, not a list per drop."""
+    if len(ids) and list(ids) == list(range(ids[0], ids[0] + len(ids))):
+        return range(ids[0], ids[0] + len(ids))
+    return tuple(ids)
 
 
 #: The only part file names that are followed (no separators, no ``..``, no links out).
 _PART_NAME = re.compile(r"part-\d{8}-\d{8}\.parquet")
+
+#: Rows of the final table written at a time (its row groups hold at least this many, but
+#: the last): :meth:`PartStore.finalize` streams the parts through a buffer of about this
+#: size, so assembling 10^5 drops takes no more memory than assembling 10^4.
+FINAL_ROW_GROUP = 8192
 
 
 def _write_table(path: Path, table: pa.Table) -> None:
@@ -196,6 +223,7 @@ class PartStore:
         self.scenario_identity_text = scenario_identity_text
         self.input_files = tuple(input_files)
         self._parts: list[_Part] = []
+        self._done: set[int] = set()  # the drop ids of self._parts
         #: One line per listed part that did not verify and will be flown again.
         self.rejected: list[str] = []
         #: Whether the folder already holds this campaign's complete final table.
@@ -236,6 +264,7 @@ class PartStore:
         elif self.input_files:
             write_input_copies(self.out_dir, self.input_files)  # before the manifest names them
         self._write_manifest(self._parts)
+        self._done = {i for p in self._parts for i in p.drop_ids}
 
     def _check_inputs(self) -> None:
         """The folder's input copies are this campaign's, each with its digest (on resume)."""
@@ -378,7 +407,7 @@ class PartStore:
                 ids = self._listed_ids(p["drop_ids"])
                 part = _Part(
                     file=str(p["file"]),
-                    drop_ids=tuple(ids),
+                    drop_ids=_compact(ids),
                     sha256=str(p.get("sha256", "")),
                     n_rows=int(p["n_rows"]),
                 )
@@ -405,19 +434,10 @@ class PartStore:
             "identity": asdict(self.identity),
             # the resolved scenario, so that a refused resume can name the keys that changed
             "scenario": self.scenario_identity_text,
-            "parts": [
-                {
-                    "file": p.file,
-                    "n_rows": len(p.drop_ids),
-                    "sha256": p.sha256,
-                    "drop_ids": _to_runs(p.drop_ids),
-                }
-                for p in parts
-            ],
         }
         # One line per part keeps the file readable and diffable at thousands of parts.
-        head = json.dumps({k: v for k, v in doc.items() if k != "parts"}, indent=1)[:-2]
-        lines = [json.dumps(p, separators=(", ", ": ")) for p in doc["parts"]]
+        head = json.dumps(doc, indent=1)[:-2]
+        lines = [p.manifest_line for p in parts]
         text = head + ',\n "parts": [\n  ' + ",\n  ".join(lines) + "\n ]\n}\n"
         path = self.parts_dir / MANIFEST
         try:
@@ -433,7 +453,7 @@ class PartStore:
         final table is complete)."""
         if self.final_complete:
             return set(range(self.identity.n_drops))
-        return {i for p in self._parts for i in p.drop_ids}
+        return set(self._done)
 
     def missing_ids(self) -> IdRanges:
         """Drop ids of the campaign not yet written, ascending (as runs, never a list the
@@ -477,8 +497,7 @@ class PartStore:
         if not rows:
             raise ParameterError("rows", "expected at least one row")
         ids = [int(r["drop_id"]) for r in rows]
-        done = self.completed_ids()
-        clash = sorted(set(ids) & done)
+        clash = sorted(self._done.intersection(ids))
         if clash or len(set(ids)) != len(ids):
             raise ParameterError("rows", f"drop ids written twice: {clash or ids}")
         name = f"part-{min(ids):08d}-{max(ids):08d}.parquet"
@@ -487,8 +506,9 @@ class PartStore:
             _write_table(path, rows_to_table(rows, self.schema))
         except OSError as exc:
             raise cannot_write(path, exc) from None
-        part = _Part(file=name, drop_ids=tuple(ids), sha256=file_sha256(path))
+        part = _Part(file=name, drop_ids=_compact(ids), sha256=file_sha256(path))
         self._write_manifest([*self._parts, part])
+        self._done.update(ids)
         return path
 
     def finalize(self, metadata: ImpactsMetadata) -> Path:
@@ -523,27 +543,63 @@ class PartStore:
                 f"{self.out_dir}: {len(missing)} of {self.identity.n_drops} drops missing; "
                 "resume the campaign to complete it"
             )
-        tables = []
-        for f in sorted(self.part_files):
-            try:
-                tables.append(pq.read_table(f, schema=self.schema))
-            except (OSError, pa.ArrowException) as exc:
-                first = " ".join(str(exc).split())
-                raise ResultsError(
-                    f"{f}: not a part of this campaign's schema ({first}); delete it and "
-                    "resume to recompute it"
-                ) from None
-        table = pa.concat_tables(tables) if tables else self.schema.empty_table()
-        table = table.sort_by("drop_id")
         meta = dict(self.schema.metadata or {})
         meta.update(metadata.to_parquet_metadata())
-        table = table.replace_schema_metadata(meta)
+        schema = self.schema.with_metadata(meta)
+
+        def write(f: Any) -> None:
+            with pq.ParquetWriter(f, schema) as writer:
+                for batch in self._sorted_rows():
+                    writer.write_table(batch.replace_schema_metadata(meta))
+
         path = self.out_dir / IMPACTS
         try:
-            _write_table(path, table)
+            atomic_write(path, write)
         except OSError as exc:
             raise cannot_write(path, exc) from None
         return path
+
+    def _read_part(self, path: Path) -> pa.Table:
+        try:
+            return pq.read_table(path, schema=self.schema)
+        except (OSError, pa.ArrowException) as exc:
+            first = " ".join(str(exc).split())
+            raise ResultsError(
+                f"{path}: not a part of this campaign's schema ({first}); delete it and "
+                "resume to recompute it"
+            ) from None
+
+    def _sorted_rows(self) -> Iterator[pa.Table]:
+        """Every listed part's rows in drop-id order, about :data:`FINAL_ROW_GROUP` at a time.
+
+        The parts are read in the order of their smallest drop id, one at a time. The rows
+        below the next part's smallest id can come from no later part, so they are final;
+        the others (a part whose ids reach past the next one's, as after a worker's death
+        or a resume) wait for the parts to come. Memory holds a row group and the parts
+        that overlap, not the campaign.
+        """
+        parts = sorted(self._parts, key=lambda p: min(p.drop_ids))
+        firsts = [min(p.drop_ids) for p in parts]
+        held: pa.Table | None = None  # read, not yet final
+        ready: list[pa.Table] = []
+        n_ready = 0
+        for k, part in enumerate(parts):
+            table = self._read_part(self.parts_dir / part.file)
+            held = table if held is None else pa.concat_tables([held, table])
+            held = held.sort_by("drop_id")
+            if k + 1 < len(parts):
+                final = pc.less(held.column("drop_id"), firsts[k + 1])
+                ready.append(held.filter(final))
+                held = held.filter(pc.invert(final))
+            else:
+                ready.append(held)
+                held = None
+            n_ready += ready[-1].num_rows
+            if n_ready >= FINAL_ROW_GROUP or held is None:
+                yield pa.concat_tables(ready).combine_chunks()
+                ready, n_ready = [], 0
+        if not parts:
+            yield self.schema.empty_table()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -644,6 +700,25 @@ def read_partial(out_dir: Path) -> tuple[pd.DataFrame, PartialCampaign]:
         dropsim_version=identity.dropsim_version,
         scenario_text=str(doc.get("scenario", "")),
     )
+
+
+def read_columns(path: Path, names: Iterable[str]) -> pd.DataFrame:
+    """Those of the columns ``names`` that the table at ``path`` has, in the order given.
+
+    What the end of a campaign reads of its own final table for the summary statistics: a
+    few columns of 10^5 drops are a few MB, the whole table tens.
+
+    Raises
+    ------
+    ResultsError
+        The file cannot be read.
+    """
+    try:
+        present = set(pq.read_schema(path).names)
+        table = pq.read_table(path, columns=[n for n in names if n in present])
+    except (OSError, pa.ArrowException) as exc:
+        raise ResultsError(f"{path}: unreadable table ({_first_line(exc)})") from None
+    return table.to_pandas()
 
 
 def _first_line(exc: BaseException) -> str:

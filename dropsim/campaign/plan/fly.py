@@ -277,7 +277,8 @@ class Flyer:
             from joblib import Parallel, delayed
 
             outs = Parallel(n_jobs=n_par, backend="loky")(
-                delayed(fly_point)(*a, {"jobs": 1}) for a in args
+                delayed(fly_point)(*a, {"jobs": 1, "engine": self.run_kwargs.get("engine", "auto")})
+                for a in args
             )
         else:
             outs = [fly_point(*a, self.run_kwargs) for a in args]

@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from dropsim.campaign.drops import check_engine
 from dropsim.campaign.parallel import shared_dask_scheduler
 from dropsim.campaign.plan.bound import (
     KinematicEstimate,
@@ -38,6 +39,7 @@ def plan_release(
     resume: bool = False,
     progress: Callable[[str], None] | None = None,
     update: WindUpdate | None = None,
+    engine: str = "auto",
 ) -> PlanResult:
     """Plan the release: the LAR, its CARP and the unguided footprint; write the table.
 
@@ -62,14 +64,19 @@ def plan_release(
         Re-plan the finished plan in ``update.from_dir`` under the scenario's (new) wind:
         the same lattice, its old CARP and old boundary cells flown first, then only where
         the decisions changed (:func:`~dropsim.campaign.plan.replan.replan_search`).
+    engine : str
+        The loop that flies the drops, as for :func:`dropsim.campaign.runner.run_campaign`.
 
     Raises
     ------
+    dropsim.errors.ParameterError
+        ``engine`` is not one of :data:`dropsim.campaign.drops.ENGINES`.
     PlanError
         A scenario it cannot plan, a folder holding another plan, an old plan it cannot read.
     CampaignInterrupted, CampaignOutputError, ...
         As raised by the campaign of a point (its drops are saved; ``resume`` continues).
     """
+    check_engine(engine)
     check_plannable(scenario)
     check_criterion(scenario, settings)
     out_dir = Path(out_dir)
@@ -86,7 +93,7 @@ def plan_release(
         lock_folder(out_dir),
         shared_dask_scheduler(backend, scheduler, jobs) as shared,
     ):
-        run_kwargs = {"jobs": jobs, "backend": backend, "scheduler": shared}
+        run_kwargs = {"jobs": jobs, "backend": backend, "scheduler": shared, "engine": engine}
         scenario, anchor = anchor_ramp(scenario, settings, out_dir, run_kwargs)
         if anchor is not None and progress is not None:
             progress(anchor.line())
