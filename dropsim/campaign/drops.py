@@ -24,14 +24,15 @@ from dropsim.sim import (
     simulate_drop,
 )
 
+_SIM_ENGINES: tuple[str, ...] | None = getattr(sim, "ENGINES", None)
 #: Whether :func:`dropsim.sim.simulate_drop` chooses its loop (``engine``). Until the
 #: compiled drop is merged it does not, and every engine is the Python loop.
-_SIM_TAKES_ENGINE = hasattr(sim, "ENGINES")
+_SIM_TAKES_ENGINE = _SIM_ENGINES is not None
 #: The loops that can fly a drop (:func:`dropsim.sim.simulate_drop`'s ``engine``): the
 #: Python loop, the compiled drop, or the compiled one where it can fly the drop. The table
 #: does not depend on the choice.
 ENGINES: tuple[str, ...] = (
-    tuple(sim.ENGINES) if _SIM_TAKES_ENGINE else ("python", "compiled", "auto")
+    ("python", "compiled", "auto") if _SIM_ENGINES is None else tuple(_SIM_ENGINES)
 )
 
 if TYPE_CHECKING:

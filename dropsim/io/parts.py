@@ -482,7 +482,8 @@ class PartStore:
         ----------
         rows : sequence of mapping
             One record per drop, each with an integer ``drop_id`` not already written, and
-            only columns of the store's schema (see :func:`rows_to_table`).
+            only columns of the store's schema (see :func:`rows_to_table`); written in
+            drop-id order.
 
         Returns
         -------
@@ -496,6 +497,8 @@ class PartStore:
         """
         if not rows:
             raise ParameterError("rows", "expected at least one row")
+        # in drop-id order, as the manifest lists them (as runs) and checks them on resume
+        rows = sorted(rows, key=lambda r: int(r["drop_id"]))
         ids = [int(r["drop_id"]) for r in rows]
         clash = sorted(self._done.intersection(ids))
         if clash or len(set(ids)) != len(ids):
@@ -718,7 +721,8 @@ def read_columns(path: Path, names: Iterable[str]) -> pd.DataFrame:
         table = pq.read_table(path, columns=[n for n in names if n in present])
     except (OSError, pa.ArrowException) as exc:
         raise ResultsError(f"{path}: unreadable table ({_first_line(exc)})") from None
-    return table.to_pandas()
+    df: pd.DataFrame = table.to_pandas()
+    return df
 
 
 def _first_line(exc: BaseException) -> str:
