@@ -21,11 +21,14 @@ import sys
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import pytest
 from _support import ROOT
 
+from dropsim.campaign.runner import run_campaign
 from dropsim.errors import ParameterError
 from dropsim.gnc.guidance import resolve_law
+from dropsim.io.impacts_table import read_impacts
 from dropsim.io.scenario_reader import load_scenario
 from dropsim.sim import DropConfig, DropResult, simulate_drop
 
@@ -52,8 +55,7 @@ def _same(a: DropResult, b: DropResult) -> list[str]:
         k
         for k in ra
         if not (
-            ra[k] == rb[k]
-            or (isinstance(ra[k], float) and math.isnan(ra[k]) and math.isnan(rb[k]))  # type: ignore[arg-type]
+            ra[k] == rb[k] or (isinstance(ra[k], float) and math.isnan(ra[k]) and math.isnan(rb[k]))  # type: ignore[arg-type]
         )
     ]
     if a.events != b.events:
@@ -70,13 +72,31 @@ def _assert_both_ways(config: DropConfig, rng: Any) -> DropResult:
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
-def test_every_shipped_scenario_flies_the_same_both_ways(name: str) -> None:
+def test_every_shipped_scenario_flies_the_same_tables_both_ways(name: str, tmp_path) -> None:
+    """The scenario's first drops as a campaign (bundles, terrain and drop-zone columns
+    included), flown by each engine in one process: the impacts tables are equal with
+    ``check_exact`` (every float to the bit), and their metadata too."""
     scenario = load_scenario(ROOT / "scenarios" / name)
-    statuses = []
+    tables = {}
+    for engine in ("python", "compiled"):
+        run_campaign(
+            scenario, n_drops=N_DROPS, root_seed=scenario.campaign.root_seed, jobs=1,
+            out_dir=tmp_path / engine, engine=engine,
+        )  # fmt: skip
+        tables[engine] = read_impacts(tmp_path / engine / "impacts.parquet")
+    python, compiled = tables["python"], tables["compiled"]
+    assert len(python[0]) >= N_DROPS
+    pd.testing.assert_frame_equal(python[0], compiled[0], check_exact=True)
+    assert python[1] == compiled[1]
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_every_shipped_scenario_leaves_the_sensor_stream_in_the_same_place(name: str) -> None:
+    """Drop by drop, the result and where the drop's sensor stream ends are the same."""
+    scenario = load_scenario(ROOT / "scenarios" / name)
     for index in range(N_DROPS):
         drop = scenario.sample(scenario.campaign.root_seed, index)
-        statuses.append(_assert_both_ways(drop.config, drop.rng).status)
-    assert statuses  # the drops were flown (their statuses may be any)
+        _assert_both_ways(drop.config, drop.rng)
 
 
 @pytest.mark.parametrize("law", ["unguided", "spiral", "constant_rate_turn", "slegers2011"])
@@ -116,6 +136,7 @@ def test_an_unknown_engine_is_refused() -> None:
 _INTERPRETED = """
 import json, sys
 import numpy as np
+from dropsim.io.impacts_table import read_impacts
 from dropsim.io.scenario_reader import load_scenario
 from dropsim.sim import simulate_drop
 scenario = load_scenario(sys.argv[1])
