@@ -144,7 +144,8 @@ rows = []
 for index in range(int(sys.argv[2])):
     drop = scenario.sample(scenario.campaign.root_seed, index)
     result = simulate_drop(drop.config, drop.rng, engine="compiled")
-    rows.append({k: (v if isinstance(v, str) else float(v).hex()) for k, v in result.as_row().items()})
+    row = result.as_row()
+    rows.append({k: (v if isinstance(v, str) else float(v).hex()) for k, v in row.items()})
 print(json.dumps(rows))
 """
 
