@@ -2,22 +2,48 @@
 
 Each returns ``(value, fail)``: ``fail`` is True exactly where the Python function raises
 (its argument checks, and CPython's OverflowError of ``Vh ** 2``, see :func:`py_pow`); the
-value is then meaningless. The fast path taken when :func:`~dropsim.gnc.analytic._in_range` holds and the
-detailed checks otherwise are both reproduced, since a check that passes there (a sum that
-overflows) computes on.
+value is then meaningless. The fast path taken when :func:`~dropsim.gnc.analytic._in_range`
+holds and the detailed checks otherwise are both reproduced, since a check that passes there
+(a sum that overflows) computes on.
 """
 
 from __future__ import annotations
 
 import math
+import platform
+from typing import Any
 
 import numba
-import numpy as np
+from llvmlite import ir
+from numba.core import types
+from numba.extending import intrinsic
 
 _jit = numba.njit(cache=True, fastmath=False)
 
-#: The exponent 2 as a run-time value for :func:`py_pow` (an array element, not a literal).
-_TWO = np.array([2.0])
+# The register class of a float64 in inline assembly, by architecture.
+_FLOAT_REGISTER = {"x86_64": "x", "amd64": "x", "aarch64": "w", "arm64": "w"}.get(
+    platform.machine().lower(), "r"
+)
+
+
+def _opaque_interpreted(x: float) -> float:
+    return x
+
+
+@intrinsic
+def _opaque_compiled(typingctx: Any, x: Any) -> Any:  # pragma: no cover - compiled
+    """``x``, through an empty inline-assembly statement the optimiser cannot see into: a
+    constant passed through it is no longer a constant (see :func:`py_pow`)."""
+    sig = types.float64(types.float64)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        fnty = ir.FunctionType(ir.DoubleType(), [ir.DoubleType()])
+        return builder.asm(fnty, "", f"={_FLOAT_REGISTER},0", args, side_effect=False)
+
+    return sig, codegen
+
+
+_opaque = _opaque_interpreted if numba.config.DISABLE_JIT else _opaque_compiled
 
 
 @_jit
@@ -28,8 +54,8 @@ def py_pow(x: float, y: float) -> tuple[float, bool]:  # pragma: no cover - comp
 
     ``pow(x, 2.0)`` differs from ``x * x`` in the last bit for about 0.1 % of ``x`` (the C
     library's pow is not correctly rounded), and numba turns a literal exponent into
-    multiplications (``x ** 2``; LLVM folds ``pow(x, 2.0)`` too): so ``y`` must reach here as
-    a run-time value (:data:`_TWO`).
+    multiplications (``x ** 2``; LLVM folds ``pow(x, 2.0)`` too, even from a global array):
+    so ``y`` must reach here as a run-time value (through :func:`_opaque`).
     """
     if math.isnan(x) or math.isinf(x) or x == 0.0:
         return math.pow(x, y), False
@@ -86,8 +112,8 @@ def dswitch_m(
     if fail:
         return math.nan, True
     bracket = -z / Vv - Tturn - (L + W * Tturn) / closing
-    vh2, over1 = py_pow(Vh, _TWO[0])
-    w2, over2 = py_pow(W, _TWO[0])
+    vh2, over1 = py_pow(Vh, _opaque(2.0))
+    w2, over2 = py_pow(W, _opaque(2.0))
     if over1 or over2:
         return math.nan, True
     return W * Tturn + (vh2 - w2) / (2.0 * Vh) * bracket, False
