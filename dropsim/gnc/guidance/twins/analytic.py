@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import platform
+from collections.abc import Callable
 from typing import Any
 
 import numba
@@ -43,7 +44,9 @@ def _opaque_compiled(typingctx: Any, x: Any) -> Any:  # pragma: no cover - compi
     return sig, codegen
 
 
-_opaque = _opaque_interpreted if numba.config.DISABLE_JIT else _opaque_compiled
+_opaque: Callable[[float], float] = _opaque_interpreted
+if not numba.config.DISABLE_JIT:  # type: ignore[attr-defined]
+    _opaque = _opaque_compiled  # type: ignore[assignment]
 
 
 @_jit

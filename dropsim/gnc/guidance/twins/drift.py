@@ -54,13 +54,13 @@ def interp(x: float, xp: np.ndarray, fp: np.ndarray) -> float:  # pragma: no cov
     beyond the ends, the node's value on a node, the slope from the node below)."""
     n = xp.size
     if n == 1:  # numpy's own branch: the value everywhere, NaN included
-        return fp[0]
+        return float(fp[0])
     if math.isnan(x):
         return x
     if x > xp[n - 1]:
-        return fp[n - 1]
+        return float(fp[n - 1])
     if x < xp[0]:
-        return fp[0]
+        return float(fp[0])
     lo, hi = 0, n  # the last j with xp[j] <= x
     while lo < hi:
         mid = lo + ((hi - lo) >> 1)
@@ -70,14 +70,14 @@ def interp(x: float, xp: np.ndarray, fp: np.ndarray) -> float:  # pragma: no cov
             hi = mid
     j = lo - 1
     if j == n - 1 or xp[j] == x:
-        return fp[j]
+        return float(fp[j])
     slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
     r = slope * (x - xp[j]) + fp[j]
     if math.isnan(r):
         r = slope * (x - xp[j + 1]) + fp[j + 1]
         if math.isnan(r) and fp[j] == fp[j + 1]:
             r = fp[j]
-    return r
+    return float(r)
 
 
 @_jit

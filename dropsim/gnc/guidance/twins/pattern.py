@@ -14,6 +14,7 @@ raises, ``out[O_FAIL]`` is set and the update returns (the drop is re-flown in P
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
@@ -123,7 +124,7 @@ _KINDS = {Slegers2011: KIND_SLEGERS2011, ConstantRateTurn: KIND_CONSTANT_RATE_TU
 
 
 def pack(
-    law_cls: type, params: PatternParams, context: GuidanceContext
+    law_cls: type[Any], params: PatternParams, context: GuidanceContext
 ) -> tuple[FloatArray, FloatArray]:
     """(parameters, initial memory) of ``law_cls(params, context)``, ``law_cls`` one of
     :class:`Slegers2011` and :class:`ConstantRateTurn` (exactly; a subclass is a plug-in).
@@ -142,9 +143,9 @@ def pack(
     if forecast_on and context.forecast is None:
         raise TwinUnsupported("drift_model 'forecast' without a forecast (the law refuses it)")
     if kind == KIND_SLEGERS2011:
-        tp, turn_mem = sy.pack_turn(params)  # type: ignore[arg-type]
+        tp, turn_mem = sy.pack_turn(params)
     else:
-        tp, turn_mem = crt.pack_turn(params)  # type: ignore[arg-type]
+        tp, turn_mem = crt.pack_turn(params)
     fc = pack_forecast(context.forecast if forecast_on else None)
     offs = context.horizon_offsets_s
     head = np.zeros(N_P)
@@ -227,7 +228,7 @@ def _view(lm: FloatArray) -> FloatArray:  # pragma: no cover - compiled
 @_jit
 def _after_tip(lm: FloatArray) -> bool:  # pragma: no cover - compiled
     phase = lm[M_PHASE]
-    return (
+    return bool(
         phase == FINAL_TURN
         or phase == FINAL_APPROACH
         or phase == BACKING
@@ -418,9 +419,9 @@ def _phase_law(
         ramped, psi = phases.min_miss(s, R, offs, psi_out)
         return ramped, psi, False
     if phase == BACKING:
-        psi, side, fail = phases.backing_approach(s, int(lm[M_BACKING_SIDE]), lp[P_DT])
+        psi, side, failed = phases.backing_approach(s, int(lm[M_BACKING_SIDE]), lp[P_DT])
         lm[M_BACKING_SIDE] = side
-        return False, psi, fail != 0
+        return False, psi, failed != 0
     return False, final_approach(s), False
 
 
