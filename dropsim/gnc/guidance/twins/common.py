@@ -1,6 +1,7 @@
 """Compiled twins of the scalar helpers the guidance laws share (:mod:`..common`,
 :func:`dropsim.frames.wrap_angle`, :mod:`..final_approach`), and of the Python builtins
-whose bits numba's own versions do not reproduce.
+whose bits numba's own versions do not reproduce (``math.hypot`` is
+:func:`.pymath.py_hypot`, re-exported here).
 
 Every function here is written operation for operation as its Python source, over the
 target-frame state array ``s`` (``layout.S_*``), so that the compiled laws give the same
@@ -19,39 +20,19 @@ from dropsim.gnc.guidance.common import (
     CROSS_TRACK_TIME_CONSTANT_S,
     MAX_INTERCEPT_RAD,
     MAX_TAILWIND_FRACTION,
-    RAMP_TURN_ABOVE_RAD,
 )
+from dropsim.gnc.guidance.common import RAMP_TURN_ABOVE_RAD as RAMP_TURN_ABOVE_RAD
 from dropsim.gnc.guidance.final_approach import (
     _FA_CROSS_TRACK_TIME_CONSTANT_S,
     _FA_MAX_OFFSET_RAD,
 )
 from dropsim.gnc.guidance.twins.layout import S_PSI, S_VH, S_W, S_WC, S_X, S_Y
+from dropsim.gnc.guidance.twins.pymath import py_hypot as py_hypot
 
 FloatArray = NDArray[np.float64]
 
-__all__ = [
-    "CROSS_TRACK_TIME_CONSTANT_S",
-    "MAX_INTERCEPT_RAD",
-    "MAX_TAILWIND_FRACTION",
-    "RAMP_TURN_ABOVE_RAD",
-    "fa_offset_rad",
-    "final_approach",
-    "follow_line",
-    "line_heading",
-    "np_minimum",
-    "planning_wind_mps",
-    "py_hypot",
-    "py_max",
-    "py_min",
-    "turn_refs",
-    "wrap_angle",
-]
 
 _TWO_PI = 2.0 * math.pi
-# Veltkamp's splitting constant 2**27 + 1: x * it splits a double into two 26-bit halves.
-_SPLIT = 134217729.0
-# The smallest normal double; below 2**-1024 the scale 2**-e of py_hypot would overflow.
-_MIN_EXPONENT = -1023
 
 
 # -- Python's builtins ------------------------------------------------------------------------
@@ -70,75 +51,6 @@ def py_max(a: float, b: float) -> float:  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, fastmath=False)
-def py_hypot(x: float, y: float) -> float:  # pragma: no cover - compiled
-    """CPython 3.11's ``math.hypot(x, y)``, which is not the C library's: the squares are
-    summed exactly (Veltkamp splitting of the scaled components, compensated sums) and the
-    square root is corrected once by its residual, so the result is almost always the
-    correctly rounded one. numba's ``math.hypot`` calls the C library and differs in the
-    last bit on a few inputs in a thousand."""
-    ax = abs(x)
-    ay = abs(y)
-    found_nan = ax != ax or ay != ay
-    biggest = 0.0
-    if ax > biggest:
-        biggest = ax
-    if ay > biggest:
-        biggest = ay
-    if math.isinf(biggest):
-        return biggest
-    if found_nan:
-        return math.nan
-    if biggest == 0.0:
-        return biggest
-    max_e = math.frexp(biggest)[1]
-    csum = 1.0
-    frac1 = 0.0
-    if max_e < _MIN_EXPONENT:  # tiny components: divide by the largest instead of scaling
-        for v in (ax, ay):
-            t = v / biggest
-            t = t * t
-            old = csum
-            csum += t
-            frac1 += (old - csum) + t
-        return biggest * math.sqrt(csum - 1.0 + frac1)
-    scale = math.ldexp(1.0, -max_e)
-    frac2 = 0.0
-    frac3 = 0.0
-    for v in (ax, ay):
-        t = v * scale
-        split = t * _SPLIT
-        hi = split - (split - t)
-        lo = t - hi
-        sq = hi * hi
-        old = csum
-        csum += sq
-        frac1 += (old - csum) + sq
-        sq = 2.0 * hi * lo
-        old = csum
-        csum += sq
-        frac2 += (old - csum) + sq
-        frac3 += lo * lo
-    h = math.sqrt(csum - 1.0 + (frac1 + frac2 + frac3))
-    split = h * _SPLIT
-    hi = split - (split - h)
-    lo = h - hi
-    sq = -hi * hi
-    old = csum
-    csum += sq
-    frac1 += (old - csum) + sq
-    sq = -2.0 * hi * lo
-    old = csum
-    csum += sq
-    frac2 += (old - csum) + sq
-    sq = -lo * lo
-    old = csum
-    csum += sq
-    frac3 += (old - csum) + sq
-    residual = csum - 1.0 + (frac1 + frac2 + frac3)
-    return (h + residual / (2.0 * h)) / scale
-
-
-@numba.njit(cache=True, fastmath=False)
 def np_minimum(a: float, b: float) -> float:  # pragma: no cover - compiled
     """``np.minimum`` of two floats: a NaN on either side, else the smaller (``b`` on a tie,
     which only tells ``0.0`` from ``-0.0``)."""
@@ -147,6 +59,14 @@ def np_minimum(a: float, b: float) -> float:  # pragma: no cover - compiled
     if b != b:
         return b
     return a if a < b else b
+
+
+@numba.njit(cache=True, fastmath=False)
+def py_round(x: float) -> float:  # pragma: no cover - compiled
+    """Python's ``round(x)`` of a finite float, as the float of the int it returns: to the
+    nearest, ties to even, and ``0`` never negative (``+ 0.0`` makes ``rint``'s ``-0.0``
+    ``0.0``). The caller checks ``x`` is finite (where ``round`` raises)."""
+    return float(np.rint(x) + 0.0)
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -187,7 +107,7 @@ def follow_line(
 ) -> float:  # pragma: no cover - compiled
     """:func:`~dropsim.gnc.guidance.common.follow_line` [rad]."""
     psi = line_heading(s, direction_rad, offset_m)
-    return s[S_PSI] + wrap_angle(psi - s[S_PSI])
+    return float(s[S_PSI] + wrap_angle(psi - s[S_PSI]))
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -221,4 +141,4 @@ def fa_offset_rad(s: FloatArray) -> float:  # pragma: no cover - compiled
 def final_approach(s: FloatArray) -> float:  # pragma: no cover - compiled
     """:func:`~dropsim.gnc.guidance.final_approach.final_approach` [rad]."""
     psi = -math.pi + fa_offset_rad(s)
-    return s[S_PSI] + wrap_angle(psi - s[S_PSI])
+    return float(s[S_PSI] + wrap_angle(psi - s[S_PSI]))
