@@ -21,10 +21,13 @@ from numba.extending import intrinsic
 
 _jit = numba.njit(cache=True, fastmath=False)
 
-# The register class of a float64 in inline assembly, by architecture.
+# The register class of a float64 in inline assembly, by architecture (None: unknown here).
 _FLOAT_REGISTER = {"x86_64": "x", "amd64": "x", "aarch64": "w", "arm64": "w"}.get(
-    platform.machine().lower(), "r"
+    platform.machine().lower()
 )
+#: Whether :func:`py_pow` gives CPython's bits on this machine (elsewhere the pattern's twins
+#: refuse to fly: :func:`dropsim.gnc.guidance.twins.pattern.pack`).
+EXACT_POW = _FLOAT_REGISTER is not None or bool(numba.config.DISABLE_JIT)  # type: ignore[attr-defined]
 
 
 def _opaque_interpreted(x: float) -> float:
@@ -45,7 +48,7 @@ def _opaque_compiled(typingctx: Any, x: Any) -> Any:  # pragma: no cover - compi
 
 
 _opaque: Callable[[float], float] = _opaque_interpreted
-if not numba.config.DISABLE_JIT:  # type: ignore[attr-defined]
+if _FLOAT_REGISTER is not None and not numba.config.DISABLE_JIT:  # type: ignore[attr-defined]
     _opaque = _opaque_compiled  # type: ignore[assignment]
 
 

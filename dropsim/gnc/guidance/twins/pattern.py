@@ -14,6 +14,7 @@ raises, ``out[O_FAIL]`` is set and the update returns (the drop is re-flown in P
 from __future__ import annotations
 
 import math
+import platform
 from typing import Any
 
 import numba
@@ -28,6 +29,7 @@ from dropsim.gnc.guidance.slegers2011 import Slegers2011
 from dropsim.gnc.guidance.twins import constant_rate_turn as crt
 from dropsim.gnc.guidance.twins import phases
 from dropsim.gnc.guidance.twins import slegers2011 as sy
+from dropsim.gnc.guidance.twins.analytic import EXACT_POW
 from dropsim.gnc.guidance.twins.common import final_approach, py_min
 from dropsim.gnc.guidance.twins.drift import pack_forecast
 from dropsim.gnc.guidance.twins.energy_management import (
@@ -132,11 +134,14 @@ def pack(
     Raises
     ------
     TwinUnsupported
-        Another class, or what the law's constructor refuses (it then raises in Python).
+        Another class, what the law's constructor refuses (it then raises in Python), or a
+        machine where the twin cannot reproduce CPython's ``x ** 2`` (:mod:`.analytic`).
     """
     kind = _KINDS.get(law_cls)
     if kind is None:
         raise TwinUnsupported(f"{law_cls.__name__} has no compiled pattern twin")
+    if not EXACT_POW:
+        raise TwinUnsupported(f"no exact x ** 2 on a {platform.machine()} machine")
     if not isinstance(params, law_cls.Params):
         raise TwinUnsupported(f"params: expected {law_cls.Params.__name__}")
     forecast_on = getattr(params, "drift_model", "constant") == "forecast"
