@@ -14,6 +14,8 @@ raises, ``out[O_FAIL]`` is set and the update returns (the drop is re-flown in P
 from __future__ import annotations
 
 import math
+import platform
+from typing import Any
 
 import numba
 import numpy as np
@@ -27,6 +29,7 @@ from dropsim.gnc.guidance.slegers2011 import Slegers2011
 from dropsim.gnc.guidance.twins import constant_rate_turn as crt
 from dropsim.gnc.guidance.twins import phases
 from dropsim.gnc.guidance.twins import slegers2011 as sy
+from dropsim.gnc.guidance.twins.analytic import EXACT_POW
 from dropsim.gnc.guidance.twins.common import final_approach, py_min
 from dropsim.gnc.guidance.twins.drift import pack_forecast
 from dropsim.gnc.guidance.twins.energy_management import (
@@ -123,7 +126,7 @@ _KINDS = {Slegers2011: KIND_SLEGERS2011, ConstantRateTurn: KIND_CONSTANT_RATE_TU
 
 
 def pack(
-    law_cls: type, params: PatternParams, context: GuidanceContext
+    law_cls: type[Any], params: PatternParams, context: GuidanceContext
 ) -> tuple[FloatArray, FloatArray]:
     """(parameters, initial memory) of ``law_cls(params, context)``, ``law_cls`` one of
     :class:`Slegers2011` and :class:`ConstantRateTurn` (exactly; a subclass is a plug-in).
@@ -131,20 +134,23 @@ def pack(
     Raises
     ------
     TwinUnsupported
-        Another class, or what the law's constructor refuses (it then raises in Python).
+        Another class, what the law's constructor refuses (it then raises in Python), or a
+        machine where the twin cannot reproduce CPython's ``x ** 2`` (:mod:`.analytic`).
     """
     kind = _KINDS.get(law_cls)
     if kind is None:
         raise TwinUnsupported(f"{law_cls.__name__} has no compiled pattern twin")
+    if not EXACT_POW:
+        raise TwinUnsupported(f"no exact x ** 2 on a {platform.machine()} machine")
     if not isinstance(params, law_cls.Params):
         raise TwinUnsupported(f"params: expected {law_cls.Params.__name__}")
     forecast_on = getattr(params, "drift_model", "constant") == "forecast"
     if forecast_on and context.forecast is None:
         raise TwinUnsupported("drift_model 'forecast' without a forecast (the law refuses it)")
     if kind == KIND_SLEGERS2011:
-        tp, turn_mem = sy.pack_turn(params)  # type: ignore[arg-type]
+        tp, turn_mem = sy.pack_turn(params)
     else:
-        tp, turn_mem = crt.pack_turn(params)  # type: ignore[arg-type]
+        tp, turn_mem = crt.pack_turn(params)
     fc = pack_forecast(context.forecast if forecast_on else None)
     offs = context.horizon_offsets_s
     head = np.zeros(N_P)
@@ -227,7 +233,7 @@ def _view(lm: FloatArray) -> FloatArray:  # pragma: no cover - compiled
 @_jit
 def _after_tip(lm: FloatArray) -> bool:  # pragma: no cover - compiled
     phase = lm[M_PHASE]
-    return (
+    return bool(
         phase == FINAL_TURN
         or phase == FINAL_APPROACH
         or phase == BACKING
@@ -418,9 +424,9 @@ def _phase_law(
         ramped, psi = phases.min_miss(s, R, offs, psi_out)
         return ramped, psi, False
     if phase == BACKING:
-        psi, side, fail = phases.backing_approach(s, int(lm[M_BACKING_SIDE]), lp[P_DT])
+        psi, side, failed = phases.backing_approach(s, int(lm[M_BACKING_SIDE]), lp[P_DT])
         lm[M_BACKING_SIDE] = side
-        return False, psi, fail != 0
+        return False, psi, failed != 0
     return False, final_approach(s), False
 
 
