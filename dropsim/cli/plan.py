@@ -325,12 +325,7 @@ def plan(
     a mode's search stopped at --max-drops.
     """
     options = CampaignOptions(
-        jobs=jobs,
-        backend=backend,
-        scheduler=scheduler,
-        resume=resume,
-        quiet=quiet,
-        engine=engine,
+        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet, engine=engine
     )
     _check_arguments(rays, update_wind, from_dir)
     settings = _settings(

@@ -113,17 +113,10 @@ def run(
     Results do not depend on --jobs or --backend, and a campaign stopped by Ctrl-C (or a
     crash) continues with --resume, running exactly the drops that are missing.
     """
-    if drops is not None and not 1 <= drops <= MAX_DROPS:
-        fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
     options = CampaignOptions(
-        jobs=jobs,
-        backend=backend,
-        scheduler=scheduler,
-        resume=resume,
-        quiet=quiet,
-        engine=engine,
+        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet, engine=engine
     )
-    _check_release(force, resume, release_at, plan_dir)
+    _check_flags(drops, force, resume, release_at, plan_dir)
     from dropsim.campaign.runner import run_campaign
     from dropsim.io.scenario_reader import load_scenario
 
@@ -159,10 +152,13 @@ def run(
         show.lines(stick_lines_of_run(sc, summary.impacts_path, plan_dir))
 
 
-def _check_release(
-    force: bool, resume: bool, release_at: str | None, plan_dir: Path | None
+def _check_flags(
+    drops: int | None, force: bool, resume: bool, release_at: str | None, plan_dir: Path | None
 ) -> None:
-    """One-line errors (exit 2) for --force with --resume and for --release-at with --plan."""
+    """One-line errors (exit 2) for --drops, --force with --resume and --release-at with
+    --plan."""
+    if drops is not None and not 1 <= drops <= MAX_DROPS:
+        fail(f"--drops: expected an integer 1 to {MAX_DROPS} (10^8), got {drops}")
     if force and resume:
         fail("--force and --resume: choose one (--force deletes what --resume would continue)")
     if release_at is not None and release_at != "carp":

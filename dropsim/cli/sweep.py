@@ -119,12 +119,7 @@ def sweep(
     if drops is not None and drops < 1:
         fail(f"--drops: expected an integer >= 1, got {drops}")
     options = CampaignOptions(
-        jobs=jobs,
-        backend=backend,
-        scheduler=scheduler,
-        resume=resume,
-        quiet=quiet,
-        engine=engine,
+        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet, engine=engine
     )
     from dropsim.campaign import sweep as _sweep
 

@@ -113,12 +113,7 @@ def tune(
     _check_counts(drops=drops, trials=trials, fresh_drops=fresh_drops)
     _check_seeds(seed=seed, sampler_seed=sampler_seed)
     options = CampaignOptions(
-        jobs=jobs,
-        backend=backend,
-        scheduler=scheduler,
-        resume=resume,
-        quiet=quiet,
-        engine=engine,
+        jobs=jobs, backend=backend, scheduler=scheduler, resume=resume, quiet=quiet, engine=engine
     )
     with exit_codes():
         goal = _tune.parse_objective(objective)
