@@ -9,6 +9,7 @@ not import the plant.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -220,7 +221,15 @@ MIN_GUST_STEP_M = 0.1
 def _pow(base: FloatArray, exponent: float) -> FloatArray:
     """``base ** exponent`` element by element with the C library's ``pow`` (numpy's power
     on arrays may dispatch to other code on another CPU, dropsim/_fixed_order.py)."""
-    return _fixed_order.elementwise(lambda v: math.pow(v, exponent), base)
+    return _per_value(lambda v: math.pow(v, exponent), base)
+
+
+def _per_value(f: Callable[[float], float], values: FloatArray) -> FloatArray:
+    """``_fixed_order.elementwise(f, values)``, ``f`` called once per distinct value: the
+    nodes of a realisation above the model's ceiling (most of them, for a release above
+    305 m) share one scale length and intensity. Not for signed zeros (collapsed)."""
+    distinct, inverse = np.unique(values, return_inverse=True)
+    return np.asarray(_fixed_order.elementwise(f, distinct)[inverse.reshape(np.shape(values))])
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -385,13 +394,16 @@ class DrydenGusts:
         # the same gusts below). Node k is correlated with node k-1 by exp(-step / ell),
         # ell taken at the lower node (at the default 1 m step the upper node's would change
         # the correlation by 2 % at most, at 10 ft, and far less above).
-        a = _fixed_order.elementwise(math.exp, -self.altitude_step_m / ell[:-1]).tolist()
+        a = _per_value(math.exp, -self.altitude_step_m / ell[:-1])
         gain = np.sqrt(1.0 - np.square(a)).tolist()
         xi = rng.standard_normal((n, 2))
-        north, east = [float(xi[0, 0])], [float(xi[0, 1])]
-        for k, (x_n, x_e) in enumerate(xi[1:].tolist()):  # sequential: plain floats
-            north.append(a[k] * north[-1] + gain[k] * x_n)
-            east.append(a[k] * east[-1] + gain[k] * x_e)
+        g_n, g_e = float(xi[0, 0]), float(xi[0, 1])
+        north, east = [g_n], [g_e]
+        for a_k, gain_k, (x_n, x_e) in zip(a.tolist(), gain, xi[1:].tolist(), strict=True):
+            g_n = a_k * g_n + gain_k * x_n  # sequential: plain floats
+            g_e = a_k * g_e + gain_k * x_e
+            north.append(g_n)
+            east.append(g_e)
         sigma = self.sigma_mps(alt)
         return GustProfile(
             altitude_m=alt, north_mps=np.array(north) * sigma, east_mps=np.array(east) * sigma

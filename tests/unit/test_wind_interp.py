@@ -1,4 +1,5 @@
-"""The plant's wind and density lookups give the floats of ``np.interp`` bit for bit.
+"""The plant's wind and density lookups give the floats of ``np.interp`` bit for bit; a
+drop's gust realisation is the same as before.
 
 ``dynamics._propagate_kernel`` looks the tables up inline, each search started from the
 previous stage's segment, one search for the wind's north and east. The results must be
@@ -21,9 +22,11 @@ import pytest
 from _support import ROOT
 from _support.plant_cases import brake_steps, release_state, tables
 
+from dropsim import _fixed_order
 from dropsim.truth import dynamics
 from dropsim.truth.dynamics import N_STATES, Plant
 from dropsim.truth.parafoil import parafoil_by_name
+from dropsim.truth.wind import DRYDEN_CEILING_M, DRYDEN_FLOOR_M, DrydenGusts
 
 
 @numba.njit(cache=False)
@@ -239,9 +242,11 @@ _REPLAY = """
 import json, math, sys
 import numpy as np
 from _support.plant_cases import brake_steps, release_state, tables
+from dropsim import _fixed_order
 from dropsim.truth import dynamics
 from dropsim.truth.dynamics import N_STATES, Plant
 from dropsim.truth.parafoil import parafoil_by_name
+from dropsim.truth.wind import DRYDEN_CEILING_M, DRYDEN_FLOOR_M, DrydenGusts
 
 def bits(v):
     return "nan" if math.isnan(v) else float(v).hex()
@@ -291,3 +296,56 @@ def test_the_compiled_lookups_are_the_interpreted_source(tmp_path) -> None:
     assert len(compiled) == 4 * len(tables())
     assert all(len(v) > 0 for v in compiled.values())
     assert compiled == interpreted
+
+
+def _reference_realise(
+    gusts: DrydenGusts, seed: int, top_m: float, airspeed_mps: float, sink_mps: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """DrydenGusts.realise before (dropsim 50606a9): each node's pow and exp, its loop."""
+
+    def pow_(base: np.ndarray, e: float) -> np.ndarray:
+        return _fixed_order.elementwise(lambda v: math.pow(v, e), base)
+
+    step = gusts.altitude_step_m
+    n = math.ceil(top_m / step) + 1
+    alt = np.arange(n, dtype=np.float64) * step
+    h_ft = np.clip(alt, DRYDEN_FLOOR_M, DRYDEN_CEILING_M) / 0.3048
+    ell = h_ft / pow_(0.177 + 0.000823 * h_ft, 1.2) * 0.3048 * sink_mps / airspeed_mps
+    a = _fixed_order.elementwise(math.exp, -step / ell[:-1]).tolist()
+    gain = np.sqrt(1.0 - np.square(a)).tolist()
+    xi = np.random.default_rng(seed).standard_normal((n, 2))
+    north, east = [float(xi[0, 0])], [float(xi[0, 1])]
+    for k, (x_n, x_e) in enumerate(xi[1:].tolist()):
+        north.append(a[k] * north[-1] + gain[k] * x_n)
+        east.append(a[k] * east[-1] + gain[k] * x_e)
+    assert gusts.w20_mps is not None
+    sigma = 0.1 * gusts.w20_mps / pow_(0.177 + 0.000823 * h_ft, 0.4)
+    return alt, np.array(north) * sigma, np.array(east) * sigma
+
+
+@pytest.mark.parametrize(
+    ("w20", "step", "top", "airspeed", "sink"),
+    [
+        (7.7, 1.0, 800.0, 7.9, 4.6),  # the paper's canopy, moderate, a 700 m release
+        (3.0, 1.0, 1600.0, 7.9, 4.6),  # the own drop
+        (23.1, 0.1, 310.0, 12.0, 6.0),  # severe, the finest step, across the ceiling
+        (0.0, 3.7, 3000.0, 20.0, 9.5),  # no wind at 20 ft; heavy cargo's speeds
+        (15.4, 10.0, 12.5, 7.9, 4.6),  # below the model's floor to above it in two nodes
+    ],
+)
+def test_a_gust_realisation_is_the_one_before(
+    w20: float, step: float, top: float, airspeed: float, sink: float
+) -> None:
+    """DrydenGusts.realise computes each distinct altitude's pow and exp once (those above
+    1000 ft share one) and runs its recursion on local floats: the realisation is the one
+    of before, bit for bit, from the same stream."""
+    gusts = DrydenGusts(w20_mps=w20, altitude_step_m=step)
+    for seed in (0, 20110336):
+        got = gusts.realise(
+            np.random.default_rng(seed), top_altitude_m=top, airspeed_mps=airspeed,
+            sink_rate_mps=sink,
+        )  # fmt: skip
+        want = _reference_realise(gusts, seed, top, airspeed, sink)
+        for g, w in zip((got.altitude_m, got.north_mps, got.east_mps), want, strict=True):
+            assert g.dtype == np.float64
+            assert [v.hex() for v in g.tolist()] == [v.hex() for v in w.tolist()]
