@@ -99,7 +99,7 @@ def _estimates_of_a_drop(
 
     monkeypatch.setattr(Slegers2011, "update", recording)
     drop = sc.nominal_drop(sensor_errors=True)
-    assert simulate_drop(drop.config, drop.rng).status == "landed"
+    assert simulate_drop(drop.config, drop.rng, engine="python").status == "landed"
     monkeypatch.undo()
     return seen
 

@@ -187,7 +187,7 @@ def record(monkeypatch: pytest.MonkeyPatch, config: DropConfig, rng: Any) -> dic
         m.setattr(final_turn, "update_due", rec_update_due)
         m.setattr(final_turn, "exit_due", rec_exit_due)
         m.setattr(final_turn, "final_turn", rec_refs)
-        result = simulate_drop(config, rng)
+        result = simulate_drop(config, rng, engine="python")  # the Python law records
     assert result.status == "landed", result.message
     return {"p": seen["p"], "events": events}
 
