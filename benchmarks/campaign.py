@@ -113,6 +113,7 @@ class TreeSampler:
         self.cpu: dict[int, float] = {}
         self.busy: dict[int, list[float]] = {}  # pid -> [first, last] time its CPU moved [s]
         self.spans_frozen = False  # set once the campaign has returned: workers' exit is not work
+        self.own_cpu_s = 0.0  # this thread's CPU [s], taken out of the campaign process's
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
@@ -128,6 +129,7 @@ class TreeSampler:
     def _run(self) -> None:
         while not self._stop.wait(self.period_s):
             self.sample()
+        self.own_cpu_s = time.thread_time()
 
     def sample(self) -> None:
         me = os.getpid()
@@ -183,11 +185,13 @@ def _child(scenario_path: Path, n_drops: int, jobs: int, out_dir: Path, period_s
         mid = os.times()
         get_reusable_executor().shutdown(wait=True)  # reap the workers: their rusage counts now
     after = os.times()
+    mid_cpu = mid.user + mid.system - tree.own_cpu_s  # the sampler's CPU is not the campaign's
     cpu = (
         (after.user - before.user)
         + (after.system - before.system)
         + (after.children_user - before.children_user)
         + (after.children_system - before.children_system)
+        - tree.own_cpu_s
     )
     me = os.getpid()
     # loky's resource tracker uses no CPU to speak of: the workers are the ones that did
@@ -200,7 +204,8 @@ def _child(scenario_path: Path, n_drops: int, jobs: int, out_dir: Path, period_s
                 "jobs": jobs,
                 "wall_s": wall,
                 "cpu_s": cpu,
-                "parent_cpu_s": (mid.user - before.user) + (mid.system - before.system),
+                "parent_cpu_s": mid_cpu - (before.user + before.system),
+                "sampler_cpu_s": tree.own_cpu_s,
                 "n_parts": len(parts),
                 "first_part_s": parts[0] - t0 if parts else None,
                 "last_part_s": parts[-1] - t0 if parts else None,
