@@ -138,7 +138,9 @@ class TreeSampler:
         for pid in [me, *_descendants(me)]:
             rss, hwm = _status_kib(pid)
             total += rss
-            self.hwm_kib[pid] = max(self.hwm_kib.get(pid, 0), hwm)
+            if hwm:  # the last reading: exec resets VmHWM, so a worker read between its fork
+                # and its exec (still the campaign process's image) does not count as its peak
+                self.hwm_kib[pid] = hwm
             if pid == me:
                 continue
             cpu = _cpu_s(pid)
