@@ -379,6 +379,10 @@ def main() -> None:
         "--crossover", action="store_true", help="small campaigns at --jobs 1 and 2"
     )
     parser.add_argument(
+        "--crossover-drops", type=int, nargs="+", default=[50, 100, 200, 400, 800, 1600],
+        metavar="N", help="their sizes (a cheaper drop moves the crossover up)",
+    )  # fmt: skip
+    parser.add_argument(
         "--memory", action="store_true", help="process tree's peak memory (--memory-drops)"
     )
     parser.add_argument(
@@ -416,7 +420,7 @@ def main() -> None:
 
     if args.crossover:
         print("\nsmall campaigns, wall time (sets parallel.MIN_DROPS_FOR_WORKERS):")
-        for n in (50, 100, 150, 200, 400):
+        for n in args.crossover_drops:
             one = _measure(args.scenario, n, 1, args.sample_s)
             two = _measure(args.scenario, n, 2, args.sample_s)
             print(
