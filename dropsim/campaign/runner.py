@@ -257,8 +257,9 @@ def run_campaign(
     progress : callable or None
         Called with a :class:`Progress` at the start and after each chunk is written.
     chunk_size : int or None
-        Drops per task and per part file; default :func:`default_chunk_size`. Does not
-        change the results.
+        Drops per task and per part file. Default: at most :func:`default_chunk_size`,
+        the last chunks shorter (:func:`~dropsim.campaign.parallel.tapered_chunks`), so that
+        no worker waits long for the others at the end. Does not change the results.
     on_warning : callable or None
         Called with a one-line message for each part on disk that does not verify against
         the manifest (it is flown again).
