@@ -211,7 +211,9 @@ def _child(scenario_path: Path, n_drops: int, jobs: int, out_dir: Path, period_s
                 "n_parts": len(parts),
                 "first_part_s": parts[0] - t0 if parts else None,
                 "last_part_s": parts[-1] - t0 if parts else None,
-                "worker_busy_s": sorted([s - start, e - start] for s, e in workers.values()),
+                "worker_busy_s": sorted(
+                    [s - start, e - start, tree.cpu[p]] for p, (s, e) in workers.items()
+                ),
                 "n_failed": summary.n_failed,
                 "cep_m": summary.stats.cep_m,
                 "tree_peak_rss_mib": tree.peak_tree_kib / 1024,
@@ -313,10 +315,13 @@ def _where_time_goes(r: dict[str, Any]) -> list[str]:
         f"{r['wall_s'] - r['last_part_s']:.2f} s)"
     ]
     spans = r["worker_busy_s"]
-    for k, (s, e) in enumerate(spans):
-        lines.append(f"    worker {k}: busy {s:6.2f} to {e:7.2f} s")
+    for k, (s, e, cpu) in enumerate(spans):
+        lines.append(
+            f"    worker {k}: busy {s:6.2f} to {e:7.2f} s, {cpu:6.2f} s CPU "
+            f"({cpu / max(e - s, 1e-9):.0%} of the span: the rest it waited or was preempted)"
+        )
     if len(spans) > 1:
-        ends = sorted(e for _, e in spans)
+        ends = sorted(e for _, e, _ in spans)
         lines.append(
             f"    end wait: first worker idle at {ends[0]:.2f} s, last at {ends[-1]:.2f} s "
             f"({ends[-1] - ends[0]:.2f} s, sampled every --sample-s)"
