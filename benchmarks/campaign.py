@@ -28,11 +28,17 @@ shared with other work, wall times and even CPU times move with the load (conten
 cores and caches): the efficiency is only meaningful on an idle machine; the load average is
 printed before and after.
 
-Run:  python benchmarks/campaign.py                      (10,000 paper drops, about 6 min on
+Another process busy on the machine takes its share from one of the workers of the
+parallel run and from nothing in the one-process run: the efficiency falls with any load
+(each worker's CPU as a share of its busy span shows it).
+
+Run:  python benchmarks/campaign.py                      (10,000 paper drops: 3 to 5 min on
                                                            two idle cores)
       python benchmarks/campaign.py --drops 2000 --repeats 3
-      python benchmarks/campaign.py --scenario scenarios/slegers2011_fig7.yaml   (a short drop)
-      python benchmarks/campaign.py --memory --skip-throughput   (10,000 and 100,000 drops)
+      python benchmarks/campaign.py --scenario scenarios/slegers2011_fig7.yaml   (a 4 ms drop
+                                                           from the turn initiation point)
+      python benchmarks/campaign.py --memory --skip-throughput   (10,000 and 100,000 paper
+                                                           drops at --jobs 2: about 10 min)
       python benchmarks/campaign.py --crossover --skip-throughput
 """
 
