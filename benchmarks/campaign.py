@@ -28,11 +28,17 @@ shared with other work, wall times and even CPU times move with the load (conten
 cores and caches): the efficiency is only meaningful on an idle machine; the load average is
 printed before and after.
 
-Run:  python benchmarks/campaign.py                      (10,000 paper drops, about 6 min on
+Another process busy on the machine takes its share from one of the workers of the
+parallel run and from nothing in the one-process run: the efficiency falls with any load
+(each worker's CPU as a share of its busy span shows it).
+
+Run:  python benchmarks/campaign.py                      (10,000 paper drops: 3 to 5 min on
                                                            two idle cores)
       python benchmarks/campaign.py --drops 2000 --repeats 3
-      python benchmarks/campaign.py --scenario scenarios/slegers2011_fig7.yaml   (a short drop)
-      python benchmarks/campaign.py --memory --skip-throughput   (10,000 and 100,000 drops)
+      python benchmarks/campaign.py --scenario scenarios/slegers2011_fig7.yaml   (a 4 ms drop
+                                                           from the turn initiation point)
+      python benchmarks/campaign.py --memory --skip-throughput   (10,000 and 100,000 paper
+                                                           drops at --jobs 2: about 10 min)
       python benchmarks/campaign.py --crossover --skip-throughput
 """
 
@@ -113,6 +119,7 @@ class TreeSampler:
         self.cpu: dict[int, float] = {}
         self.busy: dict[int, list[float]] = {}  # pid -> [first, last] time its CPU moved [s]
         self.spans_frozen = False  # set once the campaign has returned: workers' exit is not work
+        self.own_cpu_s = 0.0  # this thread's CPU [s], taken out of the campaign process's
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
@@ -128,6 +135,7 @@ class TreeSampler:
     def _run(self) -> None:
         while not self._stop.wait(self.period_s):
             self.sample()
+        self.own_cpu_s = time.thread_time()
 
     def sample(self) -> None:
         me = os.getpid()
@@ -136,7 +144,9 @@ class TreeSampler:
         for pid in [me, *_descendants(me)]:
             rss, hwm = _status_kib(pid)
             total += rss
-            self.hwm_kib[pid] = max(self.hwm_kib.get(pid, 0), hwm)
+            if hwm:  # the last reading: exec resets VmHWM, so a worker read between its fork
+                # and its exec (still the campaign process's image) does not count as its peak
+                self.hwm_kib[pid] = hwm
             if pid == me:
                 continue
             cpu = _cpu_s(pid)
@@ -183,11 +193,13 @@ def _child(scenario_path: Path, n_drops: int, jobs: int, out_dir: Path, period_s
         mid = os.times()
         get_reusable_executor().shutdown(wait=True)  # reap the workers: their rusage counts now
     after = os.times()
+    mid_cpu = mid.user + mid.system - tree.own_cpu_s  # the sampler's CPU is not the campaign's
     cpu = (
         (after.user - before.user)
         + (after.system - before.system)
         + (after.children_user - before.children_user)
         + (after.children_system - before.children_system)
+        - tree.own_cpu_s
     )
     me = os.getpid()
     # loky's resource tracker uses no CPU to speak of: the workers are the ones that did
@@ -200,11 +212,14 @@ def _child(scenario_path: Path, n_drops: int, jobs: int, out_dir: Path, period_s
                 "jobs": jobs,
                 "wall_s": wall,
                 "cpu_s": cpu,
-                "parent_cpu_s": (mid.user - before.user) + (mid.system - before.system),
+                "parent_cpu_s": mid_cpu - (before.user + before.system),
+                "sampler_cpu_s": tree.own_cpu_s,
                 "n_parts": len(parts),
                 "first_part_s": parts[0] - t0 if parts else None,
                 "last_part_s": parts[-1] - t0 if parts else None,
-                "worker_busy_s": sorted([s - start, e - start] for s, e in workers.values()),
+                "worker_busy_s": sorted(
+                    [s - start, e - start, tree.cpu[p]] for p, (s, e) in workers.items()
+                ),
                 "n_failed": summary.n_failed,
                 "cep_m": summary.stats.cep_m,
                 "tree_peak_rss_mib": tree.peak_tree_kib / 1024,
@@ -306,10 +321,13 @@ def _where_time_goes(r: dict[str, Any]) -> list[str]:
         f"{r['wall_s'] - r['last_part_s']:.2f} s)"
     ]
     spans = r["worker_busy_s"]
-    for k, (s, e) in enumerate(spans):
-        lines.append(f"    worker {k}: busy {s:6.2f} to {e:7.2f} s")
+    for k, (s, e, cpu) in enumerate(spans):
+        lines.append(
+            f"    worker {k}: busy {s:6.2f} to {e:7.2f} s, {cpu:6.2f} s CPU "
+            f"({cpu / max(e - s, 1e-9):.0%} of the span: the rest it waited or was preempted)"
+        )
     if len(spans) > 1:
-        ends = sorted(e for _, e in spans)
+        ends = sorted(e for _, e, _ in spans)
         lines.append(
             f"    end wait: first worker idle at {ends[0]:.2f} s, last at {ends[-1]:.2f} s "
             f"({ends[-1] - ends[0]:.2f} s, sampled every --sample-s)"
@@ -372,6 +390,10 @@ def main() -> None:
         "--crossover", action="store_true", help="small campaigns at --jobs 1 and 2"
     )
     parser.add_argument(
+        "--crossover-drops", type=int, nargs="+", default=[50, 100, 200, 400, 800, 1600],
+        metavar="N", help="their sizes (a cheaper drop moves the crossover up)",
+    )  # fmt: skip
+    parser.add_argument(
         "--memory", action="store_true", help="process tree's peak memory (--memory-drops)"
     )
     parser.add_argument(
@@ -409,7 +431,7 @@ def main() -> None:
 
     if args.crossover:
         print("\nsmall campaigns, wall time (sets parallel.MIN_DROPS_FOR_WORKERS):")
-        for n in (50, 100, 150, 200, 400):
+        for n in args.crossover_drops:
             one = _measure(args.scenario, n, 1, args.sample_s)
             two = _measure(args.scenario, n, 2, args.sample_s)
             print(
