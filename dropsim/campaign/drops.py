@@ -14,25 +14,14 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
-from dropsim import sim
 from dropsim.errors import ParameterError
 from dropsim.scenario import SampledDrop, Scenario, seed_text
 from dropsim.sim import (
+    ENGINES,
     DropResult,
     FlightSetup,
     flight_setup,
     simulate_drop,
-)
-
-_SIM_ENGINES: tuple[str, ...] | None = getattr(sim, "ENGINES", None)
-#: Whether :func:`dropsim.sim.simulate_drop` chooses its loop (``engine``). Until the
-#: compiled drop is merged it does not, and every engine is the Python loop.
-_SIM_TAKES_ENGINE = _SIM_ENGINES is not None
-#: The loops that can fly a drop (:func:`dropsim.sim.simulate_drop`'s ``engine``): the
-#: Python loop, the compiled drop, or the compiled one where it can fly the drop. The table
-#: does not depend on the choice.
-ENGINES: tuple[str, ...] = (
-    ("python", "compiled", "auto") if _SIM_ENGINES is None else tuple(_SIM_ENGINES)
 )
 
 if TYPE_CHECKING:
@@ -110,7 +99,7 @@ def fly_sampled(
     options: dict[str, Any] = {}
     if record:
         options["record"] = True
-    if engine != "auto" and _SIM_TAKES_ENGINE:
+    if engine != "auto":
         options["engine"] = engine
     try:
         result = simulate_drop(sampled.config, sampled.rng, **options)

@@ -57,7 +57,6 @@ def test_the_engine_reaches_every_drop(scenario: Scenario, monkeypatch: pytest.M
         return real(config, rng, **{k: v for k, v in options.items() if k != "engine"})
 
     monkeypatch.setattr(drops, "simulate_drop", spy)
-    monkeypatch.setattr(drops, "_SIM_TAKES_ENGINE", True)
     rows = tasks.run_chunk(scenario, SEED, [0, 1], None, "python")
     assert [r["drop_id"] for r in rows] == [0, 1]
     assert seen == [{"engine": "python"}] * 2
