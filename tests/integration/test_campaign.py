@@ -85,6 +85,22 @@ def test_chunking_does_not_change_results(
     assert [p["n_rows"] for p in manifest["parts"]] == [5, 5, 2]
 
 
+def test_tapered_chunks_on_workers_equal_one_part(scenario: Scenario, tmp_path: Path) -> None:
+    """A campaign large enough for its default chunks to taper (more than MIN_TAPERED_CHUNK
+    drops a chunk) on two workers writes the table of the same campaign flown as one part in
+    this process; its parts shrink towards the end."""
+    n = 2 * parallel.CHUNKS_PER_WORKER * 2 * parallel.MIN_TAPERED_CHUNK  # chunks of 16
+    one = run_campaign(
+        scenario, n_drops=n, root_seed=SEED, jobs=1, out_dir=tmp_path / "one", chunk_size=n
+    )
+    two = run_campaign(scenario, n_drops=n, root_seed=SEED, jobs=2, out_dir=tmp_path / "two")
+    same_table(two.impacts_path, one.impacts_path)
+    manifest = json.loads((tmp_path / "two" / "parts" / "manifest.json").read_text())
+    sizes = [k for _, k in sorted((p["drop_ids"][0][0], p["n_rows"]) for p in manifest["parts"])]
+    assert sizes[0] == 16 and sizes == sorted(sizes, reverse=True) and sum(sizes) == n
+    assert sizes[-2] == parallel.MIN_TAPERED_CHUNK  # the last holds what is left
+
+
 def test_single_drop_rerun_equals_its_row(scenario: Scenario, reference: Path) -> None:
     for drop_id in (0, 7, N_DROPS - 1):
         assert rows_equal(run_drop(scenario, SEED, drop_id), table_row(reference, drop_id))
