@@ -384,3 +384,13 @@ def _kernel_sources() -> list[Path]:
 
 
 key_on_sources(fly, _kernel_sources())
+
+
+def kernel_cached() -> bool:
+    """Whether numba's on-disk cache holds a current build of :func:`fly` (False: the next
+    compiled drop builds it, some tens of seconds once per install or upgrade). Reads
+    numba's cache index (not a public API): anything unexpected counts as cached."""
+    try:
+        return bool(fly._cache._cache_file._load_index())
+    except Exception:
+        return True

@@ -821,6 +821,21 @@ def _record(
 _NOISE_BLOCK = 128
 
 
+def _read_only(a: FloatArray) -> FloatArray:
+    """``a`` as a read-only, contiguous float64 array (a view where it can be): numba
+    compiles a kernel once per argument type, and a writeable array is another type."""
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    if a.flags.writeable:
+        a = a.view()
+        a.flags.writeable = False
+    return a
+
+
+#: The terrain's arrays of a drop without one (not read by the kernel), typed as a
+#: terrain's are.
+_NO_TERRAIN = (_read_only(np.zeros(2)), _read_only(np.zeros(2)), _read_only(np.zeros((2, 2))))
+
+
 def _compiled_drop(
     cfg: DropConfig, biases: SensorBiases, rng: np.random.Generator, *, required: bool
 ) -> DropResult | None:
@@ -912,12 +927,11 @@ def _fly_kernel(
     s[K.S_CONVERGED_VAR] = navigator._converged_var
     s[K.S_MPC_G_SUM] = controller._g_sum
     s[K.S_MPC_LIMIT] = controller._limit
-    empty = np.zeros(2)
-    tn, te, th = empty, empty, np.zeros((2, 2))
+    tn, te, th = _NO_TERRAIN
     if terrain is not None:
         s[K.S_HAS_TERRAIN] = 1.0
         s[K.S_TERRAIN_HIGHEST] = terrain.highest_m
-        tn, te, th = terrain.north_m, terrain.east_m, terrain.height_m
+        tn, te, th = (_read_only(a) for a in (terrain.north_m, terrain.east_m, terrain.height_m))
     ctl = np.zeros(K.N_CTL)
     n_sub = round(st.control_period_s / st.dt_s)
     buf = np.empty((n_sub + 1, dynamics.N_STATES))

@@ -273,11 +273,12 @@ class Display:
 def compile_notice(stream: TextIO) -> None:
     """Say so when the compiled plant is not cached yet (the first run after installing or
     upgrading dropsim builds it, in every worker, before the first drop finishes)."""
+    from dropsim.drop_kernel import kernel_cached
     from dropsim.truth.dynamics import compiled_kernels_cached
 
-    if not compiled_kernels_cached():
+    if not (compiled_kernels_cached() and kernel_cached()):
         print(
-            "dropsim: building the compiled plant (first run after install or upgrade; "
+            "dropsim: building the compiled drop (first run after install or upgrade; "
             "about 20-60 s, cached afterwards)",
             file=stream,
             flush=True,

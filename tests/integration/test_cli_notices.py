@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from _support import ROOT
 
+from dropsim import drop_kernel
 from dropsim.cli import _options as run_cli
 from dropsim.io.scenario_reader import load_scenario
 from dropsim.sim import simulate_drop
@@ -24,15 +25,17 @@ def test_kernels_are_cached_once_a_drop_has_flown() -> None:
     drop = sc.nominal_drop(sensor_errors=False)
     simulate_drop(drop.config, drop.rng)
     assert dynamics.compiled_kernels_cached() is True
+    assert drop_kernel.kernel_cached() is True
 
 
 @pytest.mark.parametrize("cached", [True, False])
 def test_compile_notice_only_when_not_cached(monkeypatch: pytest.MonkeyPatch, cached: bool) -> None:
     monkeypatch.setattr(dynamics, "compiled_kernels_cached", lambda: cached)
+    monkeypatch.setattr(drop_kernel, "kernel_cached", lambda: True)
     out = io.StringIO()
     run_cli.compile_notice(out)
     text = out.getvalue()
-    assert ("building the compiled plant" in text) is (not cached)
+    assert ("building the compiled drop" in text) is (not cached)
     assert text.count("\n") == (0 if cached else 1)
 
 
