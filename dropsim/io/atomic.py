@@ -22,12 +22,13 @@ import errno
 import hashlib
 import math
 import os
-import secrets
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
+
+from dropsim._atomic import atomic_write as atomic_write
 
 LOCK_FILE = ".dropsim.lock"
 
@@ -142,47 +143,6 @@ def lock_folder(folder: Path) -> Iterator[Path]:
         yield folder
     finally:
         os.close(fd)  # releases the lock
-
-
-def _fsync_dir(directory: Path) -> None:
-    """Make a rename in ``directory`` durable (no-op where directories cannot be opened)."""
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def atomic_write(path: Path, write: Callable[[IO[bytes]], object]) -> None:
-    """Write a file so that ``path`` is either absent, the old file, or complete.
-
-    Parameters
-    ----------
-    path : Path
-        Destination.
-    write : callable
-        Writes the content to the binary file object it is given.
-    """
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
-    # O_EXCL: never share a temporary file; mode 0o666 lets the umask decide, as for open().
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-    _fsync_dir(path.parent)
 
 
 def is_temp_file(path: Path) -> bool:

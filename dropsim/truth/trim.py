@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from dropsim import _fixed_order
 from dropsim.errors import ParameterError
+from dropsim.truth import trim_cache
 from dropsim.truth.dynamics import Plant
 from dropsim.truth.parafoil import ParafoilParams
 from dropsim.truth.plant_inputs import (
@@ -127,7 +128,10 @@ def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
 
     Unknowns u, w, theta with phi = v = p = q = r = 0; equations u_dot = w_dot = q_dot = 0.
     The search starts from :func:`trim_guess` and, should that fail, from the same wing
-    loading at angles of attack from -6 to 63 deg.
+    loading at angles of attack from -6 to 63 deg. The search's solution is kept by
+    :mod:`dropsim.truth.trim_cache` (in memory and on disk, keyed by the exact parameters,
+    the code and the environment), so a vehicle is searched once, not in every process;
+    everything else is computed from it each time.
 
     Parameters
     ----------
@@ -142,43 +146,17 @@ def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
         glide, or a pitch trim that is unstable (a longitudinal eigenvalue with a positive
         real part).
     """
-    import scipy.optimize  # here, not at the top: a campaign worker is given its trims
-
     zero_wind = np.zeros(3)
     plant = Plant(
         params
     )  # the compiled right-hand side: no BLAS, the order of its operations fixed
-
-    def residual(z: FloatArray) -> FloatArray:
-        x = np.zeros(N_STATES)
-        x[IX_U], x[IX_W], x[IX_THETA] = z
-        d = plant.rhs(x, 0.0, zero_wind, delta_s)
-        return np.array([d[IX_U], d[IX_W], d[IX_Q]])
-
-    _, _, clds, cdds, _ = params.brake_derivatives()
-    ds = min(1.0, max(0.0, delta_s))
-    starts = [trim_guess(params, delta_s)]
-    starts += [_guess_at(params, a, ds, clds, cdds) for a in np.arange(-0.1, 1.15, 0.1)]
-    sol = None
-    for start in starts:
-        with np.errstate(all="ignore"):
-            candidate = scipy.optimize.root(residual, start, tol=1e-13)
-        if (
-            candidate.success
-            and np.all(np.isfinite(candidate.x))
-            and np.max(np.abs(candidate.fun)) < 1e-8
-            and candidate.x[0] > 0.0
-            and abs(candidate.x[2]) < math.pi / 2
-        ):
-            sol = candidate
-            break
-    if sol is None:
-        raise TrimError(
-            f"trim did not converge: no steady glide found from {len(starts)} starting points "
-            "(wing-loading guess and alpha from -6 to 63 deg)"
-        )
+    cache_key = trim_cache.key(params, delta_s)
+    solution = trim_cache.load(cache_key)
+    if solution is None:
+        solution = _solve_glide(params, delta_s, plant)
+        trim_cache.store(cache_key, solution)
     x = np.zeros(N_STATES)
-    x[IX_U], x[IX_W], x[IX_THETA] = sol.x
+    x[IX_U], x[IX_W], x[IX_THETA] = solution
     d = plant.rhs(x, 0.0, zero_wind, delta_s)
     vh = math.hypot(d[IX_N], d[IX_E])
     vv = d[IX_D]
@@ -209,6 +187,42 @@ def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
         alpha_rad=math.atan2(x[IX_W], x[IX_U]),
         theta_rad=float(x[IX_THETA]),
         glide_ratio=vh / vv,
+    )
+
+
+def _solve_glide(
+    params: ParafoilParams, delta_s: float, plant: Plant
+) -> tuple[float, float, float]:
+    """The root search of :func:`trim`: u [m/s], w [m/s], theta [rad] of the glide."""
+    import scipy.optimize  # here, not at the top: a solved trim is usually in trim_cache
+
+    zero_wind = np.zeros(3)
+
+    def residual(z: FloatArray) -> FloatArray:
+        x = np.zeros(N_STATES)
+        x[IX_U], x[IX_W], x[IX_THETA] = z
+        d = plant.rhs(x, 0.0, zero_wind, delta_s)
+        return np.array([d[IX_U], d[IX_W], d[IX_Q]])
+
+    _, _, clds, cdds, _ = params.brake_derivatives()
+    ds = min(1.0, max(0.0, delta_s))
+    starts = [trim_guess(params, delta_s)]
+    starts += [_guess_at(params, a, ds, clds, cdds) for a in np.arange(-0.1, 1.15, 0.1)]
+    for start in starts:
+        with np.errstate(all="ignore"):
+            candidate = scipy.optimize.root(residual, start, tol=1e-13)
+        if (
+            candidate.success
+            and np.all(np.isfinite(candidate.x))
+            and np.max(np.abs(candidate.fun)) < 1e-8
+            and candidate.x[0] > 0.0
+            and abs(candidate.x[2]) < math.pi / 2
+        ):
+            u, w, theta = (float(v) for v in candidate.x)
+            return u, w, theta
+    raise TrimError(
+        f"trim did not converge: no steady glide found from {len(starts)} starting points "
+        "(wing-loading guess and alpha from -6 to 63 deg)"
     )
 
 
