@@ -62,7 +62,12 @@ from dropsim.campaign.parallel import stop_signals as stop_signals
 from dropsim.io.atomic import OutputError, lock_folder
 from dropsim.io.campaign_folder import CampaignIdentity, append_run_log, is_complete_table
 from dropsim.io.impacts_schema import SCHEMA_VERSION, impacts_schema
-from dropsim.io.impacts_table import IMPACTS, ImpactsMetadata, environment_versions, read_impacts
+from dropsim.io.impacts_table import (
+    IMPACTS,
+    ImpactsMetadata,
+    environment_versions,
+    read_column_arrays,
+)
 from dropsim.io.parts import PartStore
 from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, MAX_ROOT_SEED_TEXT, Scenario
 from dropsim.summaries import DispersionStats
@@ -394,8 +399,7 @@ def _run_locked(
             out_dir, n_run=tally.n_run, n_drops=n_drops, backend=backend, jobs=jobs,
             wall=wall_time_s,
         )  # fmt: skip
-    df, _ = read_impacts(final)
-    summary_stats = _stats.campaign_stats(df, root_seed)
+    summary_stats = _final_stats(final, root_seed)
     return CampaignSummary(
         out_dir=out_dir,
         impacts_path=final,
@@ -407,6 +411,14 @@ def _run_locked(
         wall_time_s=wall_time_s,
         stats=summary_stats,
     )
+
+
+def _final_stats(final: Path, root_seed: int) -> DispersionStats:
+    """The statistics of a campaign's final table, from the columns they read (as numpy
+    arrays: no pandas)."""
+    wanted = (_stats.X_COLUMN, _stats.Y_COLUMN, _stats.STATUS_COLUMN, _stats.WIND_RATIO_COLUMN)
+    columns = read_column_arrays(final, wanted)
+    return _stats.stats_from_columns(columns, _stats.bootstrap_rng(root_seed))
 
 
 def _workers_here(

@@ -35,7 +35,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -44,7 +43,9 @@ from dropsim.io.atomic import ResultsError, atomic_write, cannot_write, cut_text
 from dropsim.io.impacts_schema import SCHEMA_VERSION
 from dropsim.io.impacts_table import ImpactsMetadata, read_impacts
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # pandas is imported where a frame is made (pyarrow's to_pandas)
+    import pandas as pd
+
     from dropsim.scenario import InputFile, Scenario
 
 

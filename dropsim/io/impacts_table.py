@@ -13,20 +13,22 @@ from __future__ import annotations
 
 import platform
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from importlib import metadata as _metadata
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from dropsim._version import __version__
 from dropsim.io.atomic import ResultsError, atomic_write, cut_text
 from dropsim.io.impacts_schema import DECLARED_IN, SCHEMA_VERSION, validate_impacts_schema
+
+if TYPE_CHECKING:  # pandas is imported where a frame is made (pyarrow's to_pandas)
+    import pandas as pd
 
 IMPACTS = "impacts.parquet"
 
@@ -187,12 +189,57 @@ def rows_to_table(rows: Sequence[Mapping[str, Any]], schema: pa.Schema) -> pa.Ta
             )
     arrays = []
     for f in schema:
+        values = [r.get(f.name) for r in rows]
+        built = _array_from_buffers(values, f.type)
+        if built is not None:
+            arrays.append(built)
+            continue
         try:
-            arrays.append(pa.array([r.get(f.name) for r in rows], type=f.type))
+            arrays.append(pa.array(values, type=f.type))
         except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, OverflowError) as exc:
             first = " ".join(str(exc).split())
             raise ValueError(f"column {f.name!r}: expected {f.type} values ({first})") from None
     return pa.Table.from_arrays(arrays, schema=schema)
+
+
+#: The Python type :func:`_array_from_buffers` takes for each Arrow type it builds.
+_PLAIN_TYPES = {pa.float64(): float, pa.int64(): int, pa.string(): str}
+_INT64_MAX = 2**63 - 1
+
+
+def _array_from_buffers(values: list[Any], arrow_type: pa.DataType) -> pa.Array | None:
+    """``pa.array(values, type=arrow_type)`` built from its buffers, or ``None`` to leave the
+    column to ``pa.array``.
+
+    Only for float64, int64 and string columns whose every value is ``None`` (null) or of
+    exactly the matching Python type (``float``, ``int``, ``str``; not a subclass such as
+    ``bool`` or ``numpy.float64``): the array is then the one ``pa.array`` makes, the same
+    bits (tests/unit/test_results.py), without ``pa.array``'s import of pandas (pyarrow asks
+    pandas whether a list is one of its objects), 0.2 s of a one-drop campaign.
+    """
+    plain = _PLAIN_TYPES.get(arrow_type)
+    if plain is None or not all(v is None or type(v) is plain for v in values):
+        return None
+    valid = [v is not None for v in values]
+    n_null = len(values) - sum(valid)
+    validity = pa.py_buffer(np.packbits(valid, bitorder="little")) if n_null else None
+    if plain is str:
+        try:
+            encoded = [v.encode("utf-8") if v is not None else b"" for v in values]
+        except UnicodeEncodeError:  # a lone surrogate: pa.array says what is wrong
+            return None
+        offsets = np.zeros(len(values) + 1, dtype=np.int64)
+        np.cumsum([len(b) for b in encoded], out=offsets[1:])
+        if offsets[-1] > np.iinfo(np.int32).max:  # past a string array's 32-bit offsets
+            return None
+        buffers = [validity, pa.py_buffer(offsets.astype(np.int32)), pa.py_buffer(b"".join(encoded))]
+    else:
+        if plain is int and not all(v is None or -_INT64_MAX - 1 <= v <= _INT64_MAX for v in values):
+            return None
+        zero = 0.0 if plain is float else 0
+        data = np.array([zero if v is None else v for v in values], dtype=arrow_type.to_pandas_dtype())
+        buffers = [validity, pa.py_buffer(data)]
+    return pa.Array.from_buffers(arrow_type, len(values), buffers, null_count=n_null)
 
 
 def read_impacts(path: Path) -> tuple[pd.DataFrame, ImpactsMetadata]:
@@ -237,6 +284,61 @@ def read_impacts(path: Path) -> tuple[pd.DataFrame, ImpactsMetadata]:
     df = table.to_pandas()
     _check_rows(df, meta, path)
     return df, meta
+
+
+def read_parquet(path: Path, *, columns: Sequence[str] | None = None) -> pa.Table:
+    """``pyarrow.parquet.read_table(path, columns=columns)`` of one file, read without
+    ``pyarrow.dataset`` (whose import imports pandas: 0.2 s of a one-drop campaign).
+
+    The same table for a file as written here (no partitioning, no pandas index).
+
+    Raises
+    ------
+    OSError, pyarrow.ArrowException
+        As ``read_table``: the file is missing or not Parquet.
+    """
+    with pq.ParquetFile(path) as f:
+        return f.read(columns=columns)
+
+
+def read_column_arrays(path: Path, names: Iterable[str]) -> dict[str, np.ndarray]:
+    """Those of the columns ``names`` that the table at ``path`` has, as numpy arrays.
+
+    The arrays a pandas frame of the table would give (``df[name].to_numpy()``: strings as
+    objects, a float column's nulls as NaN), read with pyarrow alone: what a campaign's
+    summary needs of its own final table, without importing pandas.
+
+    Raises
+    ------
+    ResultsError
+        The file cannot be read.
+    """
+    try:
+        present = set(pq.read_schema(path).names)
+        table = read_parquet(path, columns=[n for n in names if n in present])
+    except (OSError, pa.ArrowException) as exc:
+        first_line = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ResultsError(f"{path}: not a readable Parquet file ({first_line})") from None
+    return {name: _numpy_column(table.column(name)) for name in table.column_names}
+
+
+def _numpy_column(column: pa.ChunkedArray) -> np.ndarray:
+    """``column`` as pandas' ``to_numpy()`` gives it, float64 and string columns without
+    pandas (pyarrow's own ``to_numpy`` imports it): a float64 column's values from its
+    buffer, nulls as NaN; strings as objects, nulls as NaN."""
+    if column.type == pa.float64():
+        arr = column.combine_chunks()
+        values = np.frombuffer(
+            arr.buffers()[1], dtype=np.float64, count=len(arr), offset=8 * arr.offset
+        ).copy()
+        if arr.null_count:
+            bits = np.frombuffer(arr.buffers()[0], dtype=np.uint8)
+            valid = np.unpackbits(bits, count=arr.offset + len(arr), bitorder="little")
+            values[~valid[arr.offset :].astype(bool)] = np.nan
+        return values
+    if column.type == pa.string():  # a null as pandas gives it: NaN
+        return np.array([np.nan if v is None else v for v in column.to_pylist()], dtype=object)
+    return column.to_numpy()
 
 
 def _check_rows(df: pd.DataFrame, meta: ImpactsMetadata, path: Path) -> None:

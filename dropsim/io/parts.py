@@ -21,7 +21,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -51,10 +50,13 @@ from dropsim.io.impacts_table import (
     META_PREFIX,
     ImpactsMetadata,
     read_impacts,
+    read_parquet,
     rows_to_table,
 )
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from dropsim.scenario import InputFile
 
 
@@ -526,7 +528,10 @@ class PartStore:
         tables = []
         for f in sorted(self.part_files):
             try:
-                tables.append(pq.read_table(f, schema=self.schema))
+                part = read_parquet(f)  # the file's own schema: the campaign's, normally
+                if not part.schema.equals(self.schema):
+                    part = pq.read_table(f, schema=self.schema)  # cast, or say why not
+                tables.append(part.replace_schema_metadata(self.schema.metadata))
             except (OSError, pa.ArrowException) as exc:
                 first = " ".join(str(exc).split())
                 raise ResultsError(
@@ -617,6 +622,8 @@ def read_partial(out_dir: Path) -> tuple[pd.DataFrame, PartialCampaign]:
     ResultsError
         No manifest, or a listed part that cannot be read.
     """
+    import pandas as pd  # here: a campaign flying drops does not need it
+
     out_dir = Path(out_dir)
     doc = _manifest_doc(out_dir)
     if doc is None:
