@@ -232,13 +232,16 @@ def _array_from_buffers(values: list[Any], arrow_type: pa.DataType) -> pa.Array 
         np.cumsum([len(b) for b in encoded], out=offsets[1:])
         if offsets[-1] > np.iinfo(np.int32).max:  # past a string array's 32-bit offsets
             return None
-        buffers = [validity, pa.py_buffer(offsets.astype(np.int32)), pa.py_buffer(b"".join(encoded))]
+        data = pa.py_buffer(b"".join(encoded))
+        buffers = [validity, pa.py_buffer(offsets.astype(np.int32)), data]
     else:
-        if plain is int and not all(v is None or -_INT64_MAX - 1 <= v <= _INT64_MAX for v in values):
+        if plain is int and not all(
+            v is None or -_INT64_MAX - 1 <= v <= _INT64_MAX for v in values
+        ):
             return None
-        zero = 0.0 if plain is float else 0
-        data = np.array([zero if v is None else v for v in values], dtype=arrow_type.to_pandas_dtype())
-        buffers = [validity, pa.py_buffer(data)]
+        zero, dtype = (0.0, np.float64) if plain is float else (0, np.int64)
+        values_or_zero = [zero if v is None else v for v in values]
+        buffers = [validity, pa.py_buffer(np.array(values_or_zero, dtype=dtype))]
     return pa.Array.from_buffers(arrow_type, len(values), buffers, null_count=n_null)
 
 
