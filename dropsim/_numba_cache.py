@@ -62,7 +62,7 @@ def install() -> str:
         return _state
     import numba
     from numba.core import caching
-    from numba.core.runtime import rtsys
+    from numba.core.runtime import nrt
 
     version = ".".join(numba.__version__.split(".")[:2])
     cache_class: Any = caching.Cache
@@ -79,7 +79,7 @@ def install() -> str:
         module = getattr(getattr(self, "_py_func", None), "__module__", None) or ""
         if not module.startswith("dropsim.") or not self._enabled:
             return full_load(self, sig, target_context)
-        rtsys.initialize(target_context)  # what the cached code needs of the refresh
+        nrt.rtsys.initialize(target_context)  # what the cached code needs of the refresh
         with self._guard_against_spurious_io_errors():
             key = self._index_key(sig, target_context.codegen())
             data = self._cache_file.load(key)

@@ -341,7 +341,8 @@ def _numpy_column(column: pa.ChunkedArray) -> np.ndarray:
         return values
     if column.type == pa.string():  # a null as pandas gives it: NaN
         return np.array([np.nan if v is None else v for v in column.to_pylist()], dtype=object)
-    return column.to_numpy()
+    other: np.ndarray = column.to_numpy()
+    return other
 
 
 def _check_rows(df: pd.DataFrame, meta: ImpactsMetadata, path: Path) -> None:
