@@ -19,6 +19,7 @@ not lost where Python would lose it.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import re
@@ -28,7 +29,6 @@ import threading
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures.process import BrokenProcessPool
 from contextlib import AbstractContextManager, ExitStack, contextmanager, nullcontext
 from typing import Any
 
@@ -40,17 +40,35 @@ from dropsim.sim import DropResult, FlightSetup
 # joblib says at import when this system cannot give worker processes their semaphores (no
 # /dev/shm, say): "... joblib will operate in serial mode", a line before whatever the command
 # says next, even a one-line error about the input. It is kept here and said once, as a
-# campaign's warning, when a campaign would have used workers.
-with warnings.catch_warnings(record=True) as _import_notes:
-    warnings.simplefilter("always")
-    import joblib
-#: Why joblib cannot start worker processes on this system ('' when it can).
-NO_WORKERS_REASON = " ".join(
-    next((str(w.message) for w in _import_notes if "serial mode" in str(w.message)), "").split()
-)
-for _note in _import_notes:
-    if "serial mode" not in str(_note.message):
-        warnings.warn_explicit(_note.message, _note.category, _note.filename, _note.lineno)
+# campaign's warning, when a campaign would have used workers. joblib is imported only for
+# workers (or dask): a campaign flown in this process does without it (0.15 s of start-up).
+
+
+@functools.cache
+def _joblib() -> Any:
+    """joblib, imported here with its import-time notes caught (:func:`no_workers_reason`)."""
+    with warnings.catch_warnings(record=True) as notes:
+        warnings.simplefilter("always")
+        import joblib
+    global _no_workers_reason
+    _no_workers_reason = " ".join(
+        next((str(w.message) for w in notes if "serial mode" in str(w.message)), "").split()
+    )
+    for note in notes:
+        if "serial mode" not in str(note.message):
+            warnings.warn_explicit(note.message, note.category, note.filename, note.lineno)
+    return joblib
+
+
+_no_workers_reason = ""
+
+
+def no_workers_reason() -> str:
+    """Why joblib cannot start worker processes on this system ('' when it can); imports
+    joblib."""
+    _joblib()
+    return _no_workers_reason
+
 
 #: Backends of :func:`dropsim.campaign.runner.run_campaign`.
 BACKENDS = ("loky", "dask")
@@ -408,7 +426,7 @@ def dask_context(scheduler: str | None, n_workers: int) -> AbstractContextManage
             client = stack.enter_context(new_client(cluster))
             client.register_plugin(_quiet_worker_plugin(), name="dropsim-quiet-shutdown")
         stack.callback(set_levels, [logging.CRITICAL + 1] * len(noisy))
-        stack.enter_context(joblib.parallel_config(backend="dask", client=client))
+        stack.enter_context(_joblib().parallel_config(backend="dask", client=client))
     except Exception as exc:
         stack.close()
         where = f"scheduler {scheduler}" if scheduler else "a local dask cluster"
@@ -426,9 +444,9 @@ def backend_context(
     the campaign's process dies."""
     if backend == "dask":
         return dask_context(scheduler, n_workers)
-    if NO_WORKERS_REASON:
+    if n_workers == 1 or no_workers_reason():
         return nullcontext()
-    loky: AbstractContextManager[Any] = joblib.parallel_config(
+    loky: AbstractContextManager[Any] = _joblib().parallel_config(
         backend="loky", initializer=_init_loky_worker, initargs=(os.getpid(),)
     )
     return loky
@@ -479,6 +497,8 @@ class WorkersKeepDying(Exception):
 
 def _is_worker_death(exc: BaseException) -> bool:
     """A loky worker that died (TerminatedWorkerError) or dask's KilledWorker."""
+    from concurrent.futures.process import BrokenProcessPool
+
     return isinstance(exc, BrokenProcessPool) or type(exc).__name__ == "KilledWorker"
 
 
@@ -609,6 +629,15 @@ def _fly_round(
 ) -> tuple[BaseException | None, set[int], list[int]]:
     """One joblib run over ``chunks``: (the worker death that ended it or None, the ids saved,
     the ids handed out to workers and not saved)."""
+    saved: set[int] = set()
+    if n_jobs == 1:  # in this process, one chunk after the other, as joblib would fly them
+        for c in chunks:
+            rows = run_chunk(scenario, root_seed, c, setup, engine)
+            save(rows)
+            saved.update(int(r["drop_id"]) for r in rows)
+            ctrl_c.check()
+        return None, saved, []
+    joblib = _joblib()
     handed_out: list[list[int]] = []  # appended to by joblib's dispatching thread
 
     def tasks() -> Iterator[Any]:
@@ -616,7 +645,6 @@ def _fly_round(
             handed_out.append(c)
             yield joblib.delayed(run_chunk)(scenario, root_seed, c, setup, engine)
 
-    saved: set[int] = set()
     death: BaseException | None = None
     parallel = joblib.Parallel(
         n_jobs=n_jobs,

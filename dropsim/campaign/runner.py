@@ -51,8 +51,8 @@ from dropsim.campaign.parallel import BACKENDS as BACKENDS
 from dropsim.campaign.parallel import CHUNKS_PER_WORKER as CHUNKS_PER_WORKER
 from dropsim.campaign.parallel import MAX_CHUNK as MAX_CHUNK
 from dropsim.campaign.parallel import MIN_DROPS_FOR_WORKERS as MIN_DROPS_FOR_WORKERS
-from dropsim.campaign.parallel import NO_WORKERS_REASON, StopSignals, WorkersKeepDying
 from dropsim.campaign.parallel import CampaignError as CampaignError
+from dropsim.campaign.parallel import StopSignals, WorkersKeepDying
 from dropsim.campaign.parallel import address_space_limit_bytes as address_space_limit_bytes
 from dropsim.campaign.parallel import crash_row as crash_row
 from dropsim.campaign.parallel import default_chunk_size as default_chunk_size
@@ -439,11 +439,12 @@ def _workers_here(
 ) -> int:
     """``jobs``, or 1 when this system cannot start loky workers (joblib would fall back to
     threads, with a warning of its own); says so once when drops are to be flown."""
-    if NO_WORKERS_REASON and backend == "loky" and _parallel.worker_count(jobs) > 1:
+    reason = _parallel.no_workers_reason() if _parallel.worker_count(jobs) > 1 else ""
+    if reason and backend == "loky":
         if n_missing and on_warning is not None:
             on_warning(
-                f"no worker processes on this system ({NO_WORKERS_REASON}): the drops are "
-                "flown in this process"
+                f"no worker processes on this system ({reason}): the drops are flown in this "
+                "process"
             )
         return 1
     return jobs
