@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pymap3d
 from numpy.typing import ArrayLike, NDArray
 
 from dropsim.frames import Site
@@ -56,6 +55,8 @@ def ned_to_geodetic(
         np.asarray(east_m, dtype=float),
         np.asarray(down_m, dtype=float),
     )
+    import pymap3d  # here: a campaign that writes no geodetic columns does without it
+
     lat, lon, h = pymap3d.ned2geodetic(
         n, e, d, site.latitude_rad, site.longitude_rad, site.height_m, deg=False
     )
@@ -89,6 +90,8 @@ def geodetic_to_ned(
         np.asarray(longitude_rad, dtype=float),
         np.asarray(height_m, dtype=float),
     )
+    import pymap3d
+
     n, e, d = pymap3d.geodetic2ned(
         lat, lon, h, site.latitude_rad, site.longitude_rad, site.height_m, deg=False
     )

@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from dropsim.errors import ParameterError
@@ -596,6 +595,8 @@ class PartStore:
             held = table if held is None else pa.concat_tables([held, table])
             held = held.sort_by("drop_id")
             if k + 1 < len(parts):
+                import pyarrow.compute as pc  # here: 0.1 s to import; one part does without
+
                 final = pc.less(held.column("drop_id"), firsts[k + 1])
                 ready.append(held.filter(final))
                 held = held.filter(pc.invert(final))
