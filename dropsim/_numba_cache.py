@@ -16,7 +16,7 @@ loaded as numba does it. The same bytes are loaded either way, so results cannot
 ``tests/unit/test_numba_cache.py`` runs the kernels loaded both ways. It relies on numba's
 private cache API, so it installs itself only on the numba version it was checked with
 (:data:`CHECKED_NUMBA`) and only where that API is as expected; ``DROPSIM_NUMBA_FULL_LOAD=1``
-turns it off. docs/validation/performance.md#start-up says what it saves.
+turns it off (docs/reference/reproducible-environment.md#caches-and-start-up).
 """
 
 from __future__ import annotations
