@@ -14,6 +14,7 @@ from __future__ import annotations
 import bisect
 import contextlib
 import functools
+import itertools
 import json
 import operator
 import re
@@ -593,7 +594,9 @@ class PartStore:
         for k, part in enumerate(parts):
             table = self._read_part(self.parts_dir / part.file)
             held = table if held is None else pa.concat_tables([held, table])
-            held = held.sort_by("drop_id")
+            ids = held.column("drop_id").to_pylist()
+            if any(a > b for a, b in itertools.pairwise(ids)):  # sorted: kept as is
+                held = held.sort_by("drop_id")  # (its import of pyarrow.compute: 0.1 s)
             if k + 1 < len(parts):
                 import pyarrow.compute as pc  # here: 0.1 s to import; one part does without
 
