@@ -1,6 +1,6 @@
 """The campaign's own writing and reading without pandas (dropsim.io.impacts_table): the
 arrays built from buffers are pa.array's, the columns read as numpy are pandas' to_numpy(),
-and a one-drop campaign imports neither pandas nor joblib's pandas-importing friends."""
+and a one-drop campaign imports none of pandas, joblib, pyarrow.compute and scipy.optimize."""
 
 from __future__ import annotations
 
@@ -111,7 +111,7 @@ def test_a_one_drop_campaign_imports_no_pandas(tmp_path: Path) -> None:
         f"sys.argv = ['dropsim', 'run', {str(SCENARIO)!r}, '--drops', '1',"
         f" '--out', {str(tmp_path / 'out')!r}, '-q']\n"
         "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
-        "heavy = ('pandas', 'pyarrow.dataset', 'scipy.optimize')\n"
+        "heavy = ('pandas', 'pyarrow.dataset', 'pyarrow.compute', 'scipy.optimize', 'joblib')\n"
         "print(sorted(m for m in heavy if m in sys.modules))\n"
     )
     env = {**os.environ, "DROPSIM_CACHE_DIR": str(tmp_path / "cache")}
