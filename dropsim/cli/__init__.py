@@ -9,6 +9,7 @@ in :mod:`dropsim.cli._common` (docs/reference/exit-codes.md).
 
 from __future__ import annotations
 
+import gc
 from typing import Annotated
 
 import typer
@@ -54,4 +55,10 @@ _commands.register(app)
 
 def main() -> None:
     """Console-script entry point."""
-    app()
+    try:
+        app()
+    finally:
+        # The interpreter's last collection at exit walks every object numpy, numba and
+        # pyarrow made (a third of a second of CPU after `dropsim run --drops 1`): the
+        # command is done and its files are closed, so those objects are left out of it.
+        gc.freeze()

@@ -13,7 +13,6 @@ The exit codes (docs/reference/exit-codes.md):
 
 from __future__ import annotations
 
-import gc
 import sys
 import traceback
 import warnings
@@ -156,10 +155,6 @@ class DropsimGroup(TyperGroup):
         if not standalone_mode:  # a caller that handles click's exceptions itself
             return super().main(args, prog_name, complete_var, standalone_mode, **extra)
         code = self._run(args, prog_name, complete_var, **extra)
-        # The interpreter's last collection at exit walks every object numba, pandas and
-        # pyarrow made (a third of a second of CPU after `dropsim run --drops 1`): the
-        # command is done and its files closed, so those objects are left out of it.
-        gc.freeze()
         sys.exit(code)
 
     def _run(
