@@ -221,7 +221,7 @@ class Scenario:
         self._check_name()
         self._check_forecast_dispersions()
         self._check_dispersed_release_and_mass()
-        glide = trim(self.nominal.parafoil)
+        glide = trim(self.nominal.parafoil, store=True)  # stored: every process trims it
         object.__setattr__(self, "trim_Vh_mps", float(glide.Vh_mps))
         object.__setattr__(self, "trim_Vv_mps", float(glide.Vv_mps))
         self._check_gust_step()

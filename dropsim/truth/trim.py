@@ -123,21 +123,24 @@ def _guess_at(p: ParafoilParams, alpha: float, ds: float, clds: float, cdds: flo
     )
 
 
-def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
+def trim(params: ParafoilParams, delta_s: float = 0.0, *, store: bool = False) -> Trim:
     """Solve the steady straight glide in still air (delta_a = 0).
 
     Unknowns u, w, theta with phi = v = p = q = r = 0; equations u_dot = w_dot = q_dot = 0.
     The search starts from :func:`trim_guess` and, should that fail, from the same wing
-    loading at angles of attack from -6 to 63 deg. The search's solution is kept by
-    :mod:`dropsim.truth.trim_cache` (in memory and on disk, keyed by the exact parameters,
-    the code and the environment), so a vehicle is searched once, not in every process;
-    everything else is computed from it each time.
+    loading at angles of attack from -6 to 63 deg. A solution stored in
+    :mod:`dropsim.truth.trim_cache` (on disk, keyed by the exact parameters, the code and
+    the environment) is used instead of searching; everything else is computed from it
+    each time.
 
     Parameters
     ----------
     params : ParafoilParams
     delta_s : float
         Normalised symmetric brake [-] held in the glide.
+    store : bool
+        Also store a solution searched here in the cache (for the vehicles a scenario
+        names, which every process of its campaigns trims; not for one drop's vehicle).
 
     Raises
     ------
@@ -154,7 +157,8 @@ def trim(params: ParafoilParams, delta_s: float = 0.0) -> Trim:
     solution = trim_cache.load(cache_key)
     if solution is None:
         solution = _solve_glide(params, delta_s, plant)
-        trim_cache.store(cache_key, solution)
+        if store:
+            trim_cache.store(cache_key, solution)
     x = np.zeros(N_STATES)
     x[IX_U], x[IX_W], x[IX_THETA] = solution
     d = plant.rhs(x, 0.0, zero_wind, delta_s)

@@ -18,10 +18,12 @@ for; a missing, unreadable, corrupt or foreign file is a miss, and the caller so
 :func:`store` writes the file anew, atomically). Nothing else of the trim is stored: the
 state, speeds and stability checks are recomputed from the solution every time.
 
-The folder is ``$DROPSIM_CACHE_DIR/trims`` if that is set, else ``$XDG_CACHE_HOME/dropsim/trims``
+Every trim reads the cache; only the vehicles a scenario names are written to it
+(``trim(..., store=True)``, :class:`dropsim.scenario.Scenario`): a campaign that disperses
+the vehicle's mass solves a new vehicle for every drop, and those are not kept. The folder
+is ``$DROPSIM_CACHE_DIR/trims`` if that is set, else ``$XDG_CACHE_HOME/dropsim/trims``
 (``~/.cache/dropsim/trims``). ``DROPSIM_NO_TRIM_CACHE=1`` turns the cache off. A folder that
-cannot be written only costs the solve. Within a process the solutions are also remembered
-in memory (:func:`load` and :func:`store` share a dictionary keyed the same way).
+cannot be written only costs the solve.
 """
 
 from __future__ import annotations
@@ -41,8 +43,6 @@ from dropsim.truth.parafoil import ParafoilParams
 
 #: Bumped when the key or the file's layout changes (old files then simply miss).
 FORMAT = 1
-
-_MEMORY: dict[str, tuple[float, float, float]] = {}
 
 
 def cache_dir() -> Path | None:
@@ -115,9 +115,6 @@ def _path(folder: Path, key_text: str) -> Path:
 
 def load(key_text: str) -> tuple[float, float, float] | None:
     """The solution (u [m/s], w [m/s], theta [rad]) stored under ``key_text``, or ``None``."""
-    remembered = _MEMORY.get(key_text)
-    if remembered is not None:
-        return remembered
     folder = cache_dir()
     if folder is None:
         return None
@@ -130,13 +127,11 @@ def load(key_text: str) -> tuple[float, float, float] | None:
         return None
     if not all(math.isfinite(v) for v in (u, w, theta)):
         return None
-    _MEMORY[key_text] = (u, w, theta)
     return u, w, theta
 
 
 def store(key_text: str, solution: tuple[float, float, float]) -> None:
-    """Remember ``solution`` under ``key_text`` (and write it to the cache folder, if on)."""
-    _MEMORY[key_text] = solution
+    """Write ``solution`` to the cache folder under ``key_text`` (if the cache is on)."""
     folder = cache_dir()
     if folder is None:
         return

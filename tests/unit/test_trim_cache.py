@@ -27,10 +27,9 @@ HEAVY = read_parafoil(ROOT / "vehicles" / "heavy_cargo_1555kg.yaml").params
 
 @pytest.fixture
 def cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """An empty cache folder of this test's own, and nothing remembered in memory."""
+    """An empty cache folder of this test's own."""
     monkeypatch.setenv("DROPSIM_CACHE_DIR", str(tmp_path))
     monkeypatch.delenv("DROPSIM_NO_TRIM_CACHE", raising=False)
-    monkeypatch.setattr(trim_cache, "_MEMORY", {})
     return tmp_path / "trims"
 
 
@@ -48,13 +47,13 @@ def solves(monkeypatch: pytest.MonkeyPatch) -> list[ParafoilParams]:
     return calls
 
 
+def _stored_trim(params: ParafoilParams, delta_s: float = 0.0) -> trim_analysis.Trim:
+    return trim_analysis.trim(params, delta_s, store=True)
+
+
 def _bits(t: trim_analysis.Trim) -> list[str]:
     values = [*t.state.tolist(), t.Vh_mps, t.Vv_mps, t.airspeed_mps, t.alpha_rad, t.theta_rad]
     return [float(v).hex() for v in [*values, t.glide_ratio]]
-
-
-def _forget() -> None:
-    trim_cache._MEMORY.clear()
 
 
 @pytest.mark.parametrize(
@@ -68,28 +67,40 @@ def test_a_cached_trim_is_the_solved_one_to_the_last_bit(
     delta_s: float,
 ) -> None:
     """Solved (and stored), then read back from the file alone: every field identical."""
-    solved = trim_analysis.trim(params, delta_s)
+    solved = _stored_trim(params, delta_s)
     assert len(solves) == 1
     assert len(list(cache.glob("trim-*.json"))) == 1
-    _forget()
-    cached = trim_analysis.trim(params, delta_s)
+    cached = _stored_trim(params, delta_s)
     assert len(solves) == 1  # from the file, not searched
     assert _bits(cached) == _bits(solved)
-    _forget()
     monkeypatch.setenv("DROPSIM_NO_TRIM_CACHE", "1")  # the cache off: searched again
-    assert _bits(trim_analysis.trim(params, delta_s)) == _bits(solved)
+    assert _bits(_stored_trim(params, delta_s)) == _bits(solved)
+    assert len(solves) == 2
+
+
+def test_only_stored_trims_are_written_and_every_trim_reads(
+    cache: Path, solves: list[ParafoilParams]
+) -> None:
+    """A drop's own vehicle (a dispersed mass) is solved, not written: a campaign of 10^5
+    such drops leaves no 10^5 files. The scenario's vehicle, stored, is then read by every
+    trim of it."""
+    solved = trim_analysis.trim(PAPER)
+    assert not cache.exists()
+    _stored_trim(PAPER)
+    assert len(solves) == 2
+    assert _bits(trim_analysis.trim(PAPER)) == _bits(solved)
     assert len(solves) == 2
 
 
 def test_another_vehicle_or_brake_is_a_miss(cache: Path, solves: list[ParafoilParams]) -> None:
     """The key holds every field exactly: the mass one ulp heavier is another vehicle (and
     another glide), as is another brake."""
-    trim_analysis.trim(PAPER)
+    _stored_trim(PAPER)
     heavier = dataclasses.replace(PAPER, mass_kg=math.nextafter(PAPER.mass_kg, math.inf))
     assert trim_cache.key(heavier, 0.0) != trim_cache.key(PAPER, 0.0)
     assert trim_cache.key(PAPER, -0.0) != trim_cache.key(PAPER, 0.0)
-    trim_analysis.trim(heavier)
-    trim_analysis.trim(PAPER, 0.25)
+    _stored_trim(heavier)
+    _stored_trim(PAPER, 0.25)
     assert solves == [PAPER, heavier, PAPER]
     assert len(list(cache.glob("trim-*.json"))) == 3
 
@@ -98,11 +109,10 @@ def test_other_code_or_environment_is_a_miss(
     cache: Path, solves: list[ParafoilParams], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A file written under another code digest or library version is not used."""
-    trim_analysis.trim(PAPER)
+    _stored_trim(PAPER)
     assert "\ncode " in trim_cache._environment()
-    _forget()
     monkeypatch.setattr(trim_cache, "_environment", lambda: "dropsim trim cache, other code")
-    trim_analysis.trim(PAPER)
+    _stored_trim(PAPER)
     assert len(solves) == 2
 
 
@@ -119,11 +129,10 @@ def test_other_code_or_environment_is_a_miss(
 def test_a_corrupt_file_is_solved_again_and_rewritten(
     cache: Path, solves: list[ParafoilParams], content: bytes
 ) -> None:
-    solved = trim_analysis.trim(PAPER)
+    solved = _stored_trim(PAPER)
     (path,) = cache.glob("trim-*.json")
     path.write_bytes(content)
-    _forget()
-    assert _bits(trim_analysis.trim(PAPER)) == _bits(solved)
+    assert _bits(_stored_trim(PAPER)) == _bits(solved)
     assert len(solves) == 2
     assert json.loads(path.read_text())["key"] == trim_cache.key(PAPER, 0.0)
 
@@ -131,16 +140,14 @@ def test_a_corrupt_file_is_solved_again_and_rewritten(
 def test_a_foreign_or_non_finite_entry_is_a_miss(cache: Path, solves: list[ParafoilParams]) -> None:
     """A file whose key is not the one asked for (a digest collision, or a hand edit), or
     whose solution is not finite, is solved again."""
-    trim_analysis.trim(PAPER)
+    _stored_trim(PAPER)
     (path,) = cache.glob("trim-*.json")
     entry = json.loads(path.read_text())
     path.write_text(json.dumps({**entry, "key": entry["key"] + " "}))
-    _forget()
-    trim_analysis.trim(PAPER)
+    _stored_trim(PAPER)
     assert len(solves) == 2
     path.write_text(json.dumps({**entry, "solution": ["nan", "0x1p+0", "0x1p+0"]}))
-    _forget()
-    trim_analysis.trim(PAPER)
+    _stored_trim(PAPER)
     assert len(solves) == 3
 
 
@@ -159,12 +166,11 @@ def test_the_file_is_written_atomically(
         _atomic.atomic_write(path, half)
 
     monkeypatch.setattr(trim_cache, "atomic_write", failing)
-    solved = trim_analysis.trim(PAPER)
+    solved = _stored_trim(PAPER)
     assert list(cache.iterdir()) == []
     monkeypatch.undo()  # the real writer again (and the fixtures' settings gone)
     monkeypatch.setenv("DROPSIM_CACHE_DIR", str(cache.parent))
-    monkeypatch.setattr(trim_cache, "_MEMORY", {})
-    assert _bits(trim_analysis.trim(PAPER)) == _bits(solved)
+    assert _bits(_stored_trim(PAPER)) == _bits(solved)
     assert [p.name.startswith("trim-") for p in cache.iterdir()] == [True]
 
 
@@ -174,14 +180,13 @@ def test_an_unwritable_folder_only_costs_the_solve(
     blocker = tmp_path / "not_a_folder"
     blocker.write_text("")
     monkeypatch.setenv("DROPSIM_CACHE_DIR", str(blocker))
-    monkeypatch.setattr(trim_cache, "_MEMORY", {})
-    assert trim_analysis.trim(PAPER).Vh_mps > 0
+    assert _stored_trim(PAPER).Vh_mps > 0
     assert len(solves) == 1
 
 
 def test_turned_off_nothing_is_written(cache: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("DROPSIM_NO_TRIM_CACHE", "1")
-    trim_analysis.trim(PAPER)
+    _stored_trim(PAPER)
     assert trim_cache.cache_dir() is None
     assert not cache.exists()
 
