@@ -51,8 +51,8 @@ from dropsim.campaign.parallel import BACKENDS as BACKENDS
 from dropsim.campaign.parallel import CHUNKS_PER_WORKER as CHUNKS_PER_WORKER
 from dropsim.campaign.parallel import MAX_CHUNK as MAX_CHUNK
 from dropsim.campaign.parallel import MIN_DROPS_FOR_WORKERS as MIN_DROPS_FOR_WORKERS
-from dropsim.campaign.parallel import NO_WORKERS_REASON, StopSignals, WorkersKeepDying
 from dropsim.campaign.parallel import CampaignError as CampaignError
+from dropsim.campaign.parallel import StopSignals, WorkersKeepDying
 from dropsim.campaign.parallel import address_space_limit_bytes as address_space_limit_bytes
 from dropsim.campaign.parallel import crash_row as crash_row
 from dropsim.campaign.parallel import default_chunk_size as default_chunk_size
@@ -63,8 +63,13 @@ from dropsim.campaign.parallel import stop_signals as stop_signals
 from dropsim.io.atomic import OutputError, lock_folder
 from dropsim.io.campaign_folder import CampaignIdentity, append_run_log, is_complete_table
 from dropsim.io.impacts_schema import SCHEMA_VERSION, impacts_schema
-from dropsim.io.impacts_table import IMPACTS, ImpactsMetadata, environment_versions
-from dropsim.io.parts import PartStore, read_columns
+from dropsim.io.impacts_table import (
+    IMPACTS,
+    ImpactsMetadata,
+    environment_versions,
+    read_column_arrays,
+)
+from dropsim.io.parts import PartStore
 from dropsim.scenario import MAX_DROPS, MAX_ROOT_SEED, MAX_ROOT_SEED_TEXT, Scenario
 from dropsim.summaries import DispersionStats
 
@@ -422,10 +427,12 @@ def _run_locked(
 
 
 def _final_stats(final: Path, root_seed: int) -> DispersionStats:
-    """The statistics of a campaign's final table, from the columns they read only: the
-    summary of 10^5 drops then takes as little memory as that of 10^4."""
+    """The statistics of a campaign's final table, from the columns they read only (as
+    numpy arrays: no pandas): the summary of 10^5 drops then takes as little memory as that
+    of 10^4."""
     wanted = (_stats.X_COLUMN, _stats.Y_COLUMN, _stats.STATUS_COLUMN, _stats.WIND_RATIO_COLUMN)
-    return _stats.campaign_stats(read_columns(final, wanted), root_seed)
+    columns = read_column_arrays(final, wanted)
+    return _stats.stats_from_columns(columns, _stats.bootstrap_rng(root_seed))
 
 
 def _workers_here(
@@ -433,11 +440,12 @@ def _workers_here(
 ) -> int:
     """``jobs``, or 1 when this system cannot start loky workers (joblib would fall back to
     threads, with a warning of its own); says so once when drops are to be flown."""
-    if NO_WORKERS_REASON and backend == "loky" and _parallel.worker_count(jobs) > 1:
+    reason = _parallel.no_workers_reason() if _parallel.worker_count(jobs) > 1 else ""
+    if reason and backend == "loky":
         if n_missing and on_warning is not None:
             on_warning(
-                f"no worker processes on this system ({NO_WORKERS_REASON}): the drops are "
-                "flown in this process"
+                f"no worker processes on this system ({reason}): the drops are flown in this "
+                "process"
             )
         return 1
     return jobs

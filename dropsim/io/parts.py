@@ -14,6 +14,7 @@ from __future__ import annotations
 import bisect
 import contextlib
 import functools
+import itertools
 import json
 import operator
 import re
@@ -22,9 +23,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 import pyarrow as pa
-import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from dropsim.errors import ParameterError
@@ -53,10 +52,13 @@ from dropsim.io.impacts_table import (
     META_PREFIX,
     ImpactsMetadata,
     read_impacts,
+    read_parquet,
     rows_to_table,
 )
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from dropsim.scenario import InputFile
 
 
@@ -354,7 +356,7 @@ class PartStore:
         try:
             if file_sha256(path) != part.sha256:
                 return "checksum differs from the manifest"
-            table = pq.read_table(path, columns=["drop_id"])
+            table = read_parquet(path, columns=["drop_id"])
         except (OSError, pa.ArrowException, KeyError) as exc:
             return f"unreadable ({one_line_text(exc)[:200]})"
         if table.num_rows != len(ids) or table.column("drop_id").to_pylist() != list(ids):
@@ -564,7 +566,10 @@ class PartStore:
 
     def _read_part(self, path: Path) -> pa.Table:
         try:
-            return pq.read_table(path, schema=self.schema)
+            part = read_parquet(path)  # the file's own schema: the campaign's, normally
+            if not part.schema.equals(self.schema):
+                part = pq.read_table(path, schema=self.schema)  # cast, or say why not
+            return part.replace_schema_metadata(self.schema.metadata)
         except (OSError, pa.ArrowException) as exc:
             first = " ".join(str(exc).split())
             raise ResultsError(
@@ -589,8 +594,12 @@ class PartStore:
         for k, part in enumerate(parts):
             table = self._read_part(self.parts_dir / part.file)
             held = table if held is None else pa.concat_tables([held, table])
-            held = held.sort_by("drop_id")
+            ids = held.column("drop_id").to_pylist()
+            if any(a > b for a, b in itertools.pairwise(ids)):  # sorted: kept as is
+                held = held.sort_by("drop_id")  # (its import of pyarrow.compute: 0.1 s)
             if k + 1 < len(parts):
+                import pyarrow.compute as pc  # here: 0.1 s to import; one part does without
+
                 final = pc.less(held.column("drop_id"), firsts[k + 1])
                 ready.append(held.filter(final))
                 held = held.filter(pc.invert(final))
@@ -676,6 +685,8 @@ def read_partial(out_dir: Path) -> tuple[pd.DataFrame, PartialCampaign]:
     ResultsError
         No manifest, or a listed part that cannot be read.
     """
+    import pandas as pd  # here: a campaign flying drops does not need it
+
     out_dir = Path(out_dir)
     doc = _manifest_doc(out_dir)
     if doc is None:
