@@ -391,6 +391,6 @@ def kernel_cached() -> bool:
     compiled drop builds it, some tens of seconds once per install or upgrade). Reads
     numba's cache index (not a public API): anything unexpected counts as cached."""
     try:
-        return bool(fly._cache._cache_file._load_index())
+        return bool(fly._cache._cache_file._load_index())  # type: ignore[attr-defined]
     except Exception:
         return True

@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, Any
 
 from dropsim.errors import ParameterError
 from dropsim.scenario import SampledDrop, Scenario, seed_text
+from dropsim.sim import ENGINES as ENGINES  # the loops a drop can be flown by
 from dropsim.sim import (
-    ENGINES,
     DropResult,
     FlightSetup,
     flight_setup,
