@@ -40,7 +40,8 @@ from numpy.typing import NDArray
 from dropsim._cache_keys import key_on_sources
 from dropsim.gnc.guidance.twins import layout as L
 from dropsim.gnc.guidance.twins.dispatch import law_update
-from dropsim.gnc.guidance.twins.pymath import py_hypot
+from dropsim.gnc.guidance.twins.pymath import py_hypot, py_remainder
+from dropsim.gnc.mpc import _command_kernel
 from dropsim.gnc.navigation import _nav_step
 from dropsim.truth.dynamics import _propagate_kernel
 
@@ -94,21 +95,6 @@ _IX_MEAS_D, _IX_MEAS_PSI = 2, 5
 
 
 @numba.njit(cache=True, fastmath=False)
-def _remainder(x: float, y: float) -> float:  # pragma: no cover - compiled
-    """``math.remainder(x, y)`` for finite ``x`` and ``y > 0``, as CPython computes it."""
-    absx = abs(x)
-    m = float(np.fmod(absx, y))
-    c = y - m
-    if m < c:
-        r = m
-    elif m > c:
-        r = -c
-    else:  # half way: the even multiple
-        r = m - 2.0 * float(np.fmod(0.5 * (absx - m), y))
-    return math.copysign(1.0, x) * r
-
-
-@numba.njit(cache=True, fastmath=False)
 def _measure(z: FloatArray, state: FloatArray, meas: FloatArray) -> bool:  # pragma: no cover
     """``sensors._add_state``: the noise and bias ``z`` plus the truth, psi wrapped; False
     where Python's ``math.remainder`` raises (an infinite psi)."""
@@ -120,7 +106,7 @@ def _measure(z: FloatArray, state: FloatArray, meas: FloatArray) -> bool:  # pra
         if math.isinf(psi):
             return False
         if not math.isnan(psi):
-            psi = _remainder(psi, _TWO_PI)
+            psi = py_remainder(psi, _TWO_PI)
         meas[_IX_MEAS_PSI] = _PI if psi <= -_PI else psi
     return True
 
@@ -157,13 +143,7 @@ def _mpc_command(
     g: FloatArray, h: FloatArray, refs: FloatArray, x4: FloatArray, s: FloatArray
 ) -> float:  # pragma: no cover - compiled
     """``MpcController.brake_command``; NaN where it raises (a non-finite command)."""
-    gr = 0.0
-    for i in range(g.shape[0]):
-        gr += g[i] * refs[i]
-    hx = 0.0
-    for i in range(h.shape[0]):
-        hx += h[i] * x4[i]
-    u = gr - hx
+    u = _command_kernel(g, refs, h, x4)
     if not math.isfinite(u):
         return math.nan
     psi_est = x4[1]
@@ -377,7 +357,7 @@ def _kernel_sources() -> list[Path]:
     root = Path(__file__).resolve().parent
     twins = sorted((root / "gnc" / "guidance" / "twins").glob("*.py"))
     named = [
-        "gnc/navigation.py", "gnc/idvd.py", "gnc/idvd_twin.py", "gnc/idvd_search.py",
+        "gnc/navigation.py", "gnc/mpc.py", "gnc/idvd.py", "gnc/idvd_twin.py", "gnc/idvd_search.py",
         "truth/dynamics.py",
     ]  # fmt: skip
     return [*twins, *(root / n for n in named)]

@@ -13,7 +13,7 @@ import math
 import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +25,7 @@ from dropsim.gnc.flight_software import FlightSoftware
 from dropsim.gnc.forecast import WindForecast
 from dropsim.gnc.guidance import (
     GuidanceContext,
+    GuidanceLaw,
     GuidanceOutput,
     GuidanceParams,
     ResolvedLaw,
@@ -39,7 +40,7 @@ from dropsim.truth.actuator import Servo, ServoSettings
 from dropsim.truth.atmosphere import Atmosphere
 from dropsim.truth.deployment import Deployment
 from dropsim.truth.parafoil import ParafoilParams
-from dropsim.truth.sensors import N_CHANNELS, SensorBiases, SensorErrors, SensorSampler
+from dropsim.truth.sensors import SensorBiases, SensorErrors, SensorSampler
 from dropsim.truth.terrain import Terrain, TerrainExtentError
 from dropsim.truth.wind import GustProfile, ProfileWind, RampWind, with_gusts
 
@@ -570,9 +571,22 @@ def simulate_drop(
         sampler.close()  # the stream ends where one draw per sample would leave it
 
 
-def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
-    """The loop of :func:`simulate_drop`."""
-    st = cfg.sim
+class _DropStart(NamedTuple):
+    """What both loops build before a drop's first sample (:func:`_drop_start`)."""
+
+    plant: dynamics.Plant
+    controller: MpcController
+    wind_table: dynamics.WindTable
+    density: dynamics.DensityTable | None
+    state: FloatArray
+    navigator: Navigator
+    context: GuidanceContext
+    law: GuidanceLaw
+
+
+def _drop_start(cfg: DropConfig) -> _DropStart:
+    """The plant, MPC, wind table, release state, navigator and law of a drop, made (and
+    checked, raising on the same inputs) in the same order for either loop."""
     plant = _plant(cfg.flown_parafoil)
     trim = _trim(cfg.parafoil)  # the flight software's calibration: the vehicle it knows
     controller = _controller(*_controller_key(cfg))
@@ -580,8 +594,7 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
     density = density_table(cfg)
     w0n, w0e = wind_table.at(cfg.release_altitude_m)
     state = release_state(cfg, w0n, w0e)
-    terrain = cfg.terrain
-    _check_release_over_terrain(terrain, state)
+    _check_release_over_terrain(cfg.terrain, state)
     navigator = Navigator(
         cfg.navigation,
         prior_wind_ned_mps=cfg.prior_wind_ned_mps or (0.0, 0.0),
@@ -590,6 +603,14 @@ def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
     )
     context = _guidance_context(cfg, controller.horizon_steps, trim)
     law = cfg.law.cls(cfg.guidance, context)
+    return _DropStart(plant, controller, wind_table, density, state, navigator, context, law)
+
+
+def _fly(cfg: DropConfig, sampler: SensorSampler, record: bool) -> DropResult:
+    """The loop of :func:`simulate_drop`."""
+    st = cfg.sim
+    plant, controller, wind_table, density, state, navigator, _, law = _drop_start(cfg)
+    terrain = cfg.terrain
     fsw = FlightSoftware(navigator, law, controller)
     servo = None if cfg.actuator is None else Servo(cfg.actuator)
     n_sub = round(st.control_period_s / st.dt_s)
@@ -846,20 +867,19 @@ def _compiled_drop(
     from dropsim.gnc.guidance.twins.dispatch import twin_for
     from dropsim.gnc.guidance.twins.layout import TwinUnsupported
 
-    trim = _trim(cfg.parafoil)
-    controller = _controller(*_controller_key(cfg))
-    context = _guidance_context(cfg, controller.horizon_steps, trim)
-    cfg.law.cls(cfg.guidance, context)  # the Python law's own checks, and its errors
+    start = _drop_start(cfg)
     try:
-        law_code, lp, lm = twin_for(cfg.law.cls, cfg.guidance, context)
+        law_code, lp, lm = twin_for(cfg.law.cls, cfg.guidance, start.context)
     except TwinUnsupported as exc:
         if required:
             raise ParameterError("engine", f"'compiled' cannot fly this drop: {exc}") from None
         return None
-    start = rng.bit_generator.state
-    result = _fly_kernel(cfg, K, law_code, lp, lm, controller, trim, biases, rng)
+    stream = rng.bit_generator.state
+    result = _fly_kernel(
+        cfg, K, start, law_code, lp, lm, SensorSampler(cfg.sensors, biases, rng, block=_NOISE_BLOCK)
+    )
     if result is None:  # re-flown by the Python loop from the same stream
-        rng.bit_generator.state = start
+        rng.bit_generator.state = stream
     return result
 
 
@@ -885,44 +905,26 @@ def _guidance_context(
 def _fly_kernel(
     cfg: DropConfig,
     K: types.ModuleType,
+    start: _DropStart,
     law_code: int,
     lp: FloatArray,
     lm: FloatArray,
-    controller: MpcController,
-    trim: trim_analysis.Trim,
-    biases: SensorBiases,
-    rng: np.random.Generator,
+    sampler: SensorSampler,
 ) -> DropResult | None:
     """The loop of :func:`_compiled_drop`: the kernel's calls and what Python does between
     them (noise blocks, the wind table at the TIP), then the result as ``_fly`` makes it."""
     st = cfg.sim
-    plant = _plant(cfg.flown_parafoil)
-    wind_table = dynamics.WindTable(*with_gusts(cfg.wind.arrays(None), cfg.gusts))
-    density = density_table(cfg) or plant._density
-    w0n, w0e = wind_table.at(cfg.release_altitude_m)
-    state = release_state(cfg, w0n, w0e)
+    plant, controller, wind_table, density, state, navigator = start[:6]
+    density = density or plant._density
     terrain = cfg.terrain
-    _check_release_over_terrain(terrain, state)
-    navigator = Navigator(
-        cfg.navigation,
-        prior_wind_ned_mps=cfg.prior_wind_ned_mps or (0.0, 0.0),
-        prior_airspeed_h_mps=cfg.prior_airspeed_h_mps or trim.Vh_mps,
-        prior_sink_rate_mps=cfg.prior_sink_rate_mps or trim.Vv_mps,
-    )
     s = np.zeros(K.N_SET)
     s[K.S_DT] = st.dt_s
     s[K.S_PERIOD] = st.control_period_s
     s[K.S_MAX_TIME] = st.max_time_s
     s[K.S_FOLLOWS_TIP] = float(bool(cfg.wind.follows_guidance_tip))
     if cfg.actuator is not None:
-        a = cfg.actuator
         s[K.S_HAS_SERVO] = 1.0
-        s[K.S_SERVO_GAIN] = (
-            1.0 if a.time_constant_s == 0.0 else -math.expm1(-st.dt_s / a.time_constant_s)
-        )
-        s[K.S_SERVO_MAX_STEP] = (
-            math.inf if a.rate_limit_per_s is None else a.rate_limit_per_s * st.dt_s
-        )
+        s[K.S_SERVO_GAIN], s[K.S_SERVO_MAX_STEP] = cfg.actuator.step_response(st.dt_s)
     s[K.S_MIN_SINK] = navigator._min_sink
     s[K.S_CONVERGED_VAR] = navigator._converged_var
     s[K.S_MPC_G_SUM] = controller._g_sum
@@ -939,11 +941,7 @@ def _fly_kernel(
     held = np.empty(n_sub)
     drop_events = np.empty((K.MAX_DROP_EVENTS, K.N_EVENT_COLUMNS))
     events: list[PhaseEvent] = [_event("release", 0.0, state)]
-    noise_sigmas = cfg.sensors._noise
-    before = rng.bit_generator.state
-    noise = rng.standard_normal((_NOISE_BLOCK, N_CHANNELS))
-    noise *= noise_sigmas
-    noise += biases.values
+    noise = sampler.rows()
     while True:
         code = K.fly(
             state, ctl, s, noise, plant._packed, wind_table.altitude_m, wind_table.north_mps,
@@ -952,10 +950,8 @@ def _fly_kernel(
             one, held, drop_events,
         )  # fmt: skip
         if code == K.NEED_NOISE:
-            before = rng.bit_generator.state
-            noise = rng.standard_normal((_NOISE_BLOCK, N_CHANNELS))
-            noise *= noise_sigmas
-            noise += biases.values
+            sampler.advance(len(noise))
+            noise = sampler.rows()
             ctl[K.C_NOISE_NEXT] = 0.0
             continue
         if code == K.NEED_TIP_WIND:
@@ -965,10 +961,8 @@ def _fly_kernel(
         break
     if code == K.FALLBACK:
         return None
-    used = int(ctl[K.C_NOISE_NEXT])  # SensorSampler.close: the stream just after the samples
-    if used < _NOISE_BLOCK:
-        rng.bit_generator.state = before
-        rng.standard_normal((used, N_CHANNELS))
+    sampler.advance(int(ctl[K.C_NOISE_NEXT]))
+    sampler.close()  # the stream just after the samples taken
     for row in drop_events[: int(ctl[K.C_N_EVENTS])]:
         name = EVENT_NAMES[int(row[0])]
         events.append(PhaseEvent(name, float(row[1]), float(row[2]), float(row[3]), float(row[4])))

@@ -41,6 +41,14 @@ class ServoSettings:
         if r is not None and not (math.isfinite(r) and r > 0.0):
             raise ParameterError("rate_limit_per_s", f"expected > 0 per s or null, got {r!r}")
 
+    def step_response(self, dt_s: float) -> tuple[float, float]:
+        """Per plant step of ``dt_s``: the fraction of the gap to the command closed,
+        ``1 - exp(-dt / tau)`` (1 without a lag), and the largest change, the rate limit
+        times ``dt_s`` (inf without one)."""
+        tau, rate = self.time_constant_s, self.rate_limit_per_s
+        gain = 1.0 if tau == 0.0 else -math.expm1(-dt_s / tau)
+        return gain, math.inf if rate is None else rate * dt_s
+
 
 class Servo:
     """The state of one servo during a drop: its position (normalised brake).
@@ -56,9 +64,7 @@ class Servo:
 
     def deliver(self, command: float, n_steps: int, dt_s: float) -> FloatArray:
         """Brake applied on each of the next ``n_steps`` plant steps [-], shape (n_steps,)."""
-        s = self.settings
-        gain = 1.0 if s.time_constant_s == 0.0 else -math.expm1(-dt_s / s.time_constant_s)
-        max_step = math.inf if s.rate_limit_per_s is None else s.rate_limit_per_s * dt_s
+        gain, max_step = self.settings.step_response(dt_s)
         out = np.empty(n_steps)
         y = self.position
         for k in range(n_steps):

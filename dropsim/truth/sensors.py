@@ -370,14 +370,30 @@ class SensorSampler:
     def measure(self, state: FloatArray) -> FloatArray:
         """One sample of every sensor (as :func:`measure`), a new array."""
         if self._next == len(self._rows):
-            self._before = self._rng.bit_generator.state
-            self._rows = self._rng.standard_normal((self._block, N_CHANNELS))
-            self._rows *= self._errors._noise
-            self._rows += self._biases.values  # as _add_truth adds it, element by element
-            self._next = 0
+            self._draw()
         z = self._rows[self._next]
         self._next += 1
         return _add_state(z, state)  # the bias is in the block already
+
+    def rows(self) -> FloatArray:
+        """The noise and bias of the samples still to come in the current block, one row a
+        sample (a view; a new block is drawn when this one is used up). A caller that adds
+        the truth itself (the compiled drop) says how many it took with :meth:`advance`."""
+        if self._next == len(self._rows):
+            self._draw()
+        return self._rows[self._next :]
+
+    def _draw(self) -> None:
+        """A new block, the stream's state before it kept for :meth:`close`."""
+        self._before = self._rng.bit_generator.state
+        self._rows = self._rng.standard_normal((self._block, N_CHANNELS))
+        self._rows *= self._errors._noise
+        self._rows += self._biases.values  # as _add_truth adds it, element by element
+        self._next = 0
+
+    def advance(self, n_samples: int) -> None:
+        """Count ``n_samples`` rows of :meth:`rows` as taken."""
+        self._next += n_samples
 
     def close(self) -> None:
         """Rewind the stream to just after the samples taken (drawn again, the same values)."""

@@ -76,3 +76,15 @@ def test_py_hypot_interpreted_is_the_same(tmp_path) -> None:
     n, bad = map(int, done.stdout.split())
     assert n == len(_pairs(2_000, 2))
     assert bad == 0
+
+
+def test_py_remainder_is_cpythons_remainder() -> None:
+    """The compiled ``math.remainder`` (the sensors' heading wrap in the compiled drop):
+    equal to CPython's for random finite angles by 2 pi, the half-way ties included."""
+    from dropsim.gnc.guidance.twins.pymath import py_remainder
+
+    rng = np.random.default_rng(3)
+    two_pi = 2.0 * math.pi
+    xs = [*(rng.standard_normal(50_000) * 40.0).tolist(), *(k * math.pi for k in range(-9, 10))]
+    xs += [-0.0, 0.0, 1e300, -1e-300]
+    assert all(_same(py_remainder(x, two_pi), math.remainder(x, two_pi)) for x in xs)

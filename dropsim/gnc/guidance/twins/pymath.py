@@ -16,6 +16,7 @@ from fractions import Fraction
 from typing import Any, cast
 
 import numba
+import numpy as np
 from llvmlite import ir
 from numba.core import cgutils, types
 from numba.extending import intrinsic
@@ -117,3 +118,19 @@ def py_hypot(x: float, y: float) -> float:  # pragma: no cover - compiled
     if math.isnan(a) or math.isnan(b):
         return math.nan
     return _norm2(a, b, top)
+
+
+@numba.njit(cache=True, fastmath=False)
+def py_remainder(x: float, y: float) -> float:  # pragma: no cover - compiled
+    """``math.remainder(x, y)`` for finite ``x`` and ``y > 0``, as CPython computes it (the
+    IEEE remainder through ``fmod``, exact)."""
+    absx = abs(x)
+    m = float(np.fmod(absx, y))
+    c = y - m
+    if m < c:
+        r = m
+    elif m > c:
+        r = -c
+    else:  # half way: the even multiple
+        r = m - 2.0 * float(np.fmod(0.5 * (absx - m), y))
+    return math.copysign(1.0, x) * r
